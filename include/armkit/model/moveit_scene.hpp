@@ -1,0 +1,87 @@
+#pragma once
+/// @file
+/// MoveIt planning-scene YAML and motion-plan-request YAML, as written by MoveIt and by
+/// MotionBenchMaker (`moveit_msgs/PlanningScene` and `moveit_msgs/MotionPlanRequest` serialised to
+/// YAML). Only the parts armkit uses are read; every error names the file, line and column.
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "armkit/core/error.hpp"
+#include "armkit/core/types.hpp"
+#include "armkit/model/robot_model.hpp"
+
+namespace armkit {
+
+/// One collision object of a scene. Its shapes are `Geometry` elements posed in the object frame
+/// (box: full edge lengths; cylinder: (radius, length, 0), axis z; sphere: (radius, 0, 0); mesh:
+/// resolved path and scale).
+struct SceneObjectDescription {
+  std::string id;
+  Pose X_WO = Pose::Identity();  ///< object frame in the world (identity when the file has none)
+  std::vector<Geometry> shapes;
+  SourceLocation where;
+};
+
+/// A MoveIt planning scene.
+struct PlanningSceneDescription {
+  std::string name;
+  std::string source_file;
+  std::string robot_model_name;
+  std::vector<SceneObjectDescription> objects;
+  /// Robot state of the scene, by joint name (rad or m).
+  std::map<std::string, double> joint_positions;
+  /// Pairs the scene's `allowed_collision_matrix` marks as allowed (value true), names sorted
+  /// within a pair, each pair once.
+  std::vector<std::pair<std::string, std::string>> allowed_pairs;
+};
+
+/// Reads a planning-scene YAML file. Handles: `world.collision_objects` with `primitives` (BOX,
+/// CYLINDER, SPHERE, CONE rejected with a clear error; the type in any letter case) and
+/// `primitive_poses`, `meshes` and `mesh_poses` (mesh `vertices`/`triangles` inline are not
+/// supported: error), an optional object-level `pose` (newer MoveIt: shape poses are relative to
+/// it; older files: shape poses are in the world), `header.frame_id` ignored, `operation` ADD or
+/// absent (REMOVE/APPEND/MOVE: error), `robot_state.joint_state`, `allowed_collision_matrix`.
+/// Quaternions are [x, y, z, w] (ROS order) and are normalised; a zero quaternion is an error.
+/// MoveIt cylinder `dimensions` are [height, radius]; box [x, y, z]; sphere [radius].
+/// @throws FileError if unreadable; ParseError (file:line:column, which field, what was expected)
+/// for anything malformed: wrong dimension count, negative or zero size, NaN, unknown type,
+/// mismatched `primitives`/`primitive_poses` lengths, ACM rows of the wrong length.
+PlanningSceneDescription load_moveit_scene(const std::filesystem::path& file);
+
+/// Reads planning-scene YAML text; `source_name` is used in messages; mesh resources are resolved
+/// against `base_dir`.
+PlanningSceneDescription load_moveit_scene_string(const std::string& yaml,
+                                                  const std::string& source_name,
+                                                  const std::filesystem::path& base_dir = {});
+
+/// A motion-plan request (joint-space start and goal).
+struct MotionPlanRequestDescription {
+  std::string source_file;
+  std::string group_name;
+  std::string planner_id;
+  double allowed_planning_time = 0.0;  ///< s; 0 when absent
+  int num_planning_attempts = 0;       ///< 0 when absent
+  /// `start_state.joint_state`, by joint name (rad or m).
+  std::map<std::string, double> start;
+  /// The first `goal_constraints` entry's `joint_constraints`, by joint name (rad or m), with
+  /// their tolerances (`tolerance_above`/`tolerance_below`, 0 when absent).
+  std::map<std::string, double> goal;
+  std::map<std::string, double> goal_tolerance_above;
+  std::map<std::string, double> goal_tolerance_below;
+};
+
+/// Reads a motion-plan-request YAML file.
+/// @throws FileError if unreadable; ParseError (file:line:column) when `start_state.joint_state`
+/// names and positions differ in length, a goal has no joint constraints (position and
+/// orientation constraints are not supported: error saying so), or a value is not a finite
+/// number.
+MotionPlanRequestDescription load_motion_plan_request(const std::filesystem::path& file);
+
+/// Reads motion-plan-request YAML text.
+MotionPlanRequestDescription load_motion_plan_request_string(const std::string& yaml,
+                                                             const std::string& source_name);
+
+}  // namespace armkit
