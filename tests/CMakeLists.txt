@@ -19,7 +19,7 @@ endfunction()
 armkit_test(armkit_unit_tests
   SOURCES unit/model_builder_test.cpp unit/urdf_diagnostics_test.cpp unit/dh_test.cpp
           unit/kinematics_test.cpp unit/statics_test.cpp unit/no_alloc_test.cpp
-          unit/sincos_test.cpp
+          unit/sincos_test.cpp unit/moveit_io_test.cpp
   LABELS unit
   LIBS armkit::kinematics)
 
@@ -29,7 +29,7 @@ armkit_test(armkit_ik_tests
   LIBS armkit::ik)
 
 armkit_test(armkit_shared_tests
-  SOURCES shared/shared_robots_test.cpp shared/kdl_fk_test.cpp
+  SOURCES shared/shared_robots_test.cpp shared/kdl_fk_test.cpp shared/moveit_io_shared_test.cpp
   LABELS shared
   LIBS armkit::kinematics armkit_kdl_peer)
 
@@ -94,7 +94,8 @@ set(ARMKIT_PUBLIC_HEADERS
   armkit/core/sincos.hpp armkit/core/types.hpp armkit/core/version.hpp armkit/ik/ik.hpp
   armkit/kinematics/chain.hpp armkit/kinematics/forward_kinematics.hpp armkit/kinematics/statics.hpp
   armkit/kinematics/torque_budget.hpp armkit/model/load.hpp armkit/model/robot_model.hpp
-  armkit/model/servo.hpp armkit/trajectory/cubic_trajectory.hpp armkit/trajectory/spline_timing.hpp
+  armkit/model/moveit_scene.hpp armkit/model/servo.hpp armkit/model/srdf.hpp
+  armkit/trajectory/cubic_trajectory.hpp armkit/trajectory/spline_timing.hpp
   armkit/trajectory/time_optimal.hpp armkit/trajectory/time_parameterization.hpp
   armkit/trajectory/trajectory_io.hpp)
 set(header_tus "")
