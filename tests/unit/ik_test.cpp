@@ -226,6 +226,7 @@ TEST(Ik, DeterministicForASeed) {
   std::mt19937_64 rng(2);
   IkSettings s;
   s.max_iterations = 2000;  // iteration-bounded: independent of the machine's speed
+  s.budget_s = 60.0;        // so the wall clock never ends a run first on a busy machine
   for (int k = 0; k < 50; ++k) {
     const Pose X = tree_fk(*chain, test::random_configuration(*chain, rng));
     const IkResult ra = a->solve(X, chain->neutral(), s), rb = b->solve(X, chain->neutral(), s);
