@@ -7,6 +7,7 @@
 #include "armkit/core/error.hpp"
 #include "armkit/core/version.hpp"
 #include "ik_cli.hpp"
+#include "plan_cli.hpp"
 #include "robot_cli.hpp"
 #include "traj_cli.hpp"
 
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   armkit::cli::add_robot_commands(app, run);
   armkit::cli::add_ik_commands(app, run);
   armkit::cli::add_trajectory_commands(app, run);
+  armkit::cli::add_planning_commands(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

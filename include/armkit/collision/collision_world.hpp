@@ -1,0 +1,129 @@
+#pragma once
+/// @file
+/// Collision checking of a robot against itself and a scene. The only layer that sees FCL and
+/// assimp; none of their types appear here.
+///
+/// A `CollisionWorld` is built once from a model, an allowed-collision matrix and scene objects,
+/// and is then queried through `const` member functions with a per-thread `CollisionContext`
+/// (which holds every buffer). Queries on one world from several threads, each with its own
+/// context, are safe. Adding, removing, attaching or detaching objects is not a query: do it while
+/// no other thread queries the world.
+///
+/// Two ways to the same answer: `in_collision` first tests conservative bounding spheres (every
+/// sphere set contains its geometry, so "no sphere touches" proves "no contact") and runs the exact
+/// FCL test only on the pairs whose spheres touch; `in_collision_exact` runs the exact test on
+/// every pair that is checked. Both give the same result; the tests hold them to it.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "armkit/collision/acm.hpp"
+#include "armkit/core/types.hpp"
+#include "armkit/model/moveit_scene.hpp"
+#include "armkit/model/robot_model.hpp"
+
+namespace armkit {
+
+/// How geometry is compared.
+struct CollisionOptions {
+  /// Clearance (m) a robot link (or a held object) must keep from the scene and from other links:
+  /// a pair closer than this counts as colliding. 0 = touching counts, as in MoveIt.
+  double padding = 0.0;
+};
+
+/// One colliding pair, for reports ("link 'forearm_link' with object 'shelf'").
+struct CollisionPair {
+  std::string first;   ///< a robot link or held object
+  std::string second;  ///< a robot link, a held object or a scene object
+  bool with_scene = false;
+};
+
+class CollisionWorld;
+
+/// Per-thread scratch space for queries on one world (link poses, counters).
+class CollisionContext {
+ public:
+  explicit CollisionContext(const CollisionWorld& world);
+  ~CollisionContext();
+  CollisionContext(CollisionContext&&) noexcept;
+  CollisionContext& operator=(CollisionContext&&) noexcept;
+  CollisionContext(const CollisionContext&) = delete;
+  CollisionContext& operator=(const CollisionContext&) = delete;
+
+  /// Number of state checks made with this context.
+  [[nodiscard]] std::uint64_t checks() const;
+  /// Number of exact (FCL) pair tests they needed.
+  [[nodiscard]] std::uint64_t exact_tests() const;
+
+  struct Impl;  ///< defined in the implementation
+
+ private:
+  friend class CollisionWorld;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A robot, the scene around it and what it holds.
+class CollisionWorld {
+ public:
+  /// Builds the robot's collision model: meshes loaded (assimp) into OBBRSS hierarchies,
+  /// primitives kept as primitives, a bounding-sphere set per link.
+  /// @throws FileError or ParseError for a mesh that cannot be read; InvalidArgument if the ACM
+  /// was made for another robot or the padding is negative or not finite.
+  CollisionWorld(RobotModelPtr model, AllowedCollisionMatrix acm, CollisionOptions options = {});
+  ~CollisionWorld();
+  CollisionWorld(const CollisionWorld&) = delete;
+  CollisionWorld& operator=(const CollisionWorld&) = delete;
+
+  /// Adds a scene object (its shapes posed in the world).
+  /// @throws InvalidArgument for a duplicate id or an empty object; FileError/ParseError for a
+  /// mesh.
+  void add_object(const SceneObjectDescription& object);
+  /// Adds every object of a planning scene and allows the scene ACM's pairs that name links or
+  /// objects of this world.
+  void add_scene(const PlanningSceneDescription& scene);
+  /// Removes a scene object or a held one. @throws InvalidArgument if there is none by that id.
+  void remove_object(const std::string& id);
+  /// Attaches an object to a link: it then moves with the link and is checked against the scene and
+  /// the robot, except the link and `touch_links` (a gripper's fingers). `X_LO` is the object frame
+  /// in the link frame; the object's shapes keep their poses in the object frame.
+  /// @throws InvalidArgument for an unknown link or a duplicate id.
+  void attach_object(const SceneObjectDescription& object, const std::string& link,
+                     const Pose& X_LO, const std::vector<std::string>& touch_links = {});
+  /// Turns a held object back into a scene object at the pose it has for configuration q.
+  void detach_object(const std::string& id, const Eigen::Ref<const VecX>& q);
+
+  [[nodiscard]] const RobotModel& model() const { return *model_; }
+  [[nodiscard]] const RobotModelPtr& model_ptr() const { return model_; }
+  [[nodiscard]] const AllowedCollisionMatrix& acm() const { return acm_; }
+  [[nodiscard]] const CollisionOptions& options() const { return options_; }
+  /// Ids of the scene objects, then of the held ones.
+  [[nodiscard]] std::vector<std::string> object_ids() const;
+
+  /// True if the robot at q (size model().num_positions()) touches itself, the scene or a held
+  /// object closer than the padding. Fast path: bounding spheres first.
+  [[nodiscard]] bool in_collision(CollisionContext& ctx, const Eigen::Ref<const VecX>& q) const;
+  /// Same answer, every checked pair tested with exact geometry (the strict check).
+  [[nodiscard]] bool in_collision_exact(CollisionContext& ctx,
+                                        const Eigen::Ref<const VecX>& q) const;
+  /// Every colliding pair at q (exact geometry), for messages.
+  [[nodiscard]] std::vector<CollisionPair> colliding_pairs(CollisionContext& ctx,
+                                                           const Eigen::Ref<const VecX>& q) const;
+  /// Smallest distance (m) between the robot (and held objects) and the scene at q, exact
+  /// geometry; 0 when touching or penetrating. +inf with an empty scene.
+  [[nodiscard]] double scene_clearance(CollisionContext& ctx,
+                                       const Eigen::Ref<const VecX>& q) const;
+
+  /// Internal data (defined in the implementation).
+  struct Data;
+  [[nodiscard]] const Data& data() const { return *data_; }
+
+ private:
+  RobotModelPtr model_;
+  AllowedCollisionMatrix acm_;
+  CollisionOptions options_;
+  std::unique_ptr<Data> data_;
+};
+
+}  // namespace armkit

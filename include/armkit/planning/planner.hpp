@@ -1,0 +1,153 @@
+#pragma once
+/// @file
+/// Joint-space motion planning: OMPL planners over an armkit `CollisionWorld`. The only layer that
+/// sees OMPL; none of its types appear here.
+///
+/// Every path returned as a success has been checked state by state with the collision world at
+/// no more than `PlannerSettings::resolution_rad` (∞-norm, rad or m) between checked states,
+/// after simplification. A `MotionPlanner` holds scratch space: use one per thread; they may
+/// share one world.
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "armkit/collision/collision_world.hpp"
+#include "armkit/kinematics/chain.hpp"
+#include "armkit/model/srdf.hpp"
+
+namespace armkit {
+
+/// What a planning call came to.
+enum class PlanStatus {
+  kSuccess,       ///< a path, re-validated at the stated resolution
+  kTimeout,       ///< no path within the time (or iteration) budget
+  kInvalidStart,  ///< the start is out of limits or in collision (see `collisions`)
+  kInvalidGoal,   ///< every goal is out of limits, in collision or unreachable by IK
+  kInfeasible,    ///< the planner proved or reported that no path exists
+};
+const char* to_string(PlanStatus status);
+
+/// The configuration entries a planner moves; the others stay at their start values.
+struct PlanningGroup {
+  std::string name;
+  std::vector<int> positions;  ///< indices into the model's configuration vector
+
+  /// Every position of the model.
+  static PlanningGroup all(const RobotModel& model);
+  /// The movable, non-mimic joints between two links.
+  static PlanningGroup from_chain(const RobotModel& model, const std::string& base,
+                                  const std::string& tip);
+  /// An SRDF group (chains, joints, links and subgroups expanded).
+  /// @throws InvalidArgument for an unknown group; ParseError for names the model lacks.
+  static PlanningGroup from_srdf(const RobotModel& model, const Srdf& srdf,
+                                 const std::string& name);
+};
+
+/// How to plan.
+struct PlannerSettings {
+  /// "armkit" (the default configuration: a direct connection first, then bidirectional RRT with
+  /// lazy coarse edge checks, shortcutting, and a fine re-check), or an OMPL planner by name: see
+  /// `planner_names()`.
+  std::string planner = "armkit";
+  /// OMPL planner parameters by name ("range", "goal_bias", ...). Unknown names are an error.
+  std::map<std::string, std::string> params;
+  double time_limit_s = 1.0;     ///< wall-clock budget for planning and simplification (s)
+  double resolution_rad = 0.01;  ///< largest joint step between checked states (∞-norm)
+  /// The "armkit" configuration's edge step while searching (∞-norm); every returned path is
+  /// re-checked at `resolution_rad`.
+  double coarse_resolution_rad = 0.05;
+  /// With a seed the run is deterministic: OMPL samples from armkit's seeded generator and the run
+  /// ends after `max_iterations` planner iterations instead of on wall-clock time (the time limit
+  /// still applies as a safety net).
+  std::optional<std::uint64_t> seed;
+  std::uint64_t max_iterations = 200000;
+  bool simplify = true;
+  /// Peer mode: OMPL's own discrete motion validator at this fraction of the space's extent
+  /// (MoveIt's `longest_valid_segment_fraction`, 0.005) and OMPL's path simplifier, for baselines.
+  /// 0: armkit's validator at the resolutions above.
+  double ompl_segment_fraction = 0.0;
+};
+
+/// Result of a planning call.
+struct PlanResult {
+  PlanStatus status = PlanStatus::kTimeout;
+  std::vector<VecX> path;                 ///< waypoints, full model configurations (start first)
+  std::string message;                    ///< why it failed, in words
+  std::vector<CollisionPair> collisions;  ///< for an invalid start or goal: what touches what
+  double solve_s = 0.0;                   ///< time inside the planner's solve call (s)
+  double simplify_s = 0.0;                ///< time simplifying and re-checking (s)
+  double total_s = 0.0;                   ///< whole call (s)
+  std::uint64_t checks = 0;               ///< state validity checks
+  std::uint64_t iterations = 0;
+  double length = 0.0;  ///< sum of Euclidean joint-space segment lengths (rad)
+  int goal_index = -1;  ///< which goal of the set was reached
+  int num_valid_goals = 0;
+  [[nodiscard]] bool success() const { return status == PlanStatus::kSuccess; }
+};
+
+/// A pose region for the tool: a box of positions around `X_center` (half extents in the centre
+/// frame, m) and a tolerance on the rotation angle from its orientation (rad).
+struct PoseRegion {
+  Pose X_center = Pose::Identity();
+  Vec3 half_extents = Vec3::Zero();
+  double rotation_tolerance = 0.0;
+};
+
+/// Plans for one group of one world.
+class MotionPlanner {
+ public:
+  /// @throws InvalidArgument for an empty world or a group index out of range.
+  explicit MotionPlanner(std::shared_ptr<const CollisionWorld> world, PlanningGroup group = {});
+  ~MotionPlanner();
+  MotionPlanner(const MotionPlanner&) = delete;
+  MotionPlanner& operator=(const MotionPlanner&) = delete;
+
+  /// Plans from `start` to any of `goals` (full model configurations; only the group's entries of
+  /// a goal are used). @throws InvalidArgument for wrong sizes, NaN, an unknown planner or
+  /// parameter.
+  PlanResult plan(const VecX& start, const std::vector<VecX>& goals,
+                  const PlannerSettings& settings = {});
+  /// Plans to a tool pose X_WT (chain base frame): up to `max_ik_solutions` IK solutions, each
+  /// checked, form the goal set.
+  PlanResult plan_to_pose(const VecX& start, const KinematicChainPtr& chain, const Pose& X_WT,
+                          const PlannerSettings& settings = {}, int max_ik_solutions = 8);
+  /// Plans to any pose in a region: poses are sampled in it and solved by IK into a goal set.
+  PlanResult plan_to_region(const VecX& start, const KinematicChainPtr& chain,
+                            const PoseRegion& region, const PlannerSettings& settings = {},
+                            int max_goals = 8);
+
+  /// True when the straight joint-space motion a→b is free at `resolution` (∞-norm) between
+  /// checked states, both ends included.
+  bool motion_valid(const VecX& a, const VecX& b, double resolution);
+  /// Strict check of a path with exact geometry at `resolution`; on failure `first_bad` gets the
+  /// index of the segment that fails.
+  bool path_valid_exact(const std::vector<VecX>& path, double resolution, int* first_bad = nullptr);
+
+  [[nodiscard]] const CollisionWorld& world() const { return *world_; }
+  [[nodiscard]] const PlanningGroup& group() const { return group_; }
+  /// Validity checks made by this planner so far.
+  [[nodiscard]] std::uint64_t checks() const;
+
+  struct Impl;  ///< defined in the implementation
+
+ private:
+  std::shared_ptr<const CollisionWorld> world_;
+  PlanningGroup group_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Planner names accepted by `PlannerSettings::planner`.
+std::vector<std::string> planner_names();
+
+/// Sum of Euclidean lengths of a path's segments (rad or m).
+double path_length(const std::vector<VecX>& path);
+
+/// The path with extra states so that no two consecutive ones differ by more than `step` in any
+/// entry (∞-norm).
+std::vector<VecX> interpolate_path(const std::vector<VecX>& path, double step);
+
+}  // namespace armkit

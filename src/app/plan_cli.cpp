@@ -1,0 +1,430 @@
+// Planning commands: `plan-bench` (BENCHMARKS.md §2) and `collision-bench`.
+
+#include "plan_cli.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <numeric>
+#include <sstream>
+
+#include "armkit/collision/collision_world.hpp"
+#include "armkit/core/error.hpp"
+#include "armkit/core/random.hpp"
+#include "armkit/core/version.hpp"
+#include "armkit/model/load.hpp"
+#include "armkit/model/moveit_scene.hpp"
+#include "armkit/model/srdf.hpp"
+#include "armkit/planning/planner.hpp"
+#include "robot_cli.hpp"
+
+namespace armkit::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+/// The peer: plain OMPL RRTConnect with MoveIt's defaults (range chosen by OMPL, discrete motion
+/// checks at 0.005 of the space's extent, OMPL's path simplifier) on armkit's collision checker.
+constexpr const char* kPeerName = "ompl_rrtconnect_moveit";
+constexpr double kMoveItSegmentFraction = 0.005;
+
+struct Robot {
+  RobotModelPtr model;
+  std::optional<Srdf> srdf;
+  AllowedCollisionMatrix acm;
+};
+
+Robot load_robot_for_planning(const std::string& urdf, const std::string& srdf_file) {
+  Robot r;
+  r.model = load_urdf(urdf);
+  if (!srdf_file.empty()) {
+    r.srdf = load_srdf(srdf_file);
+    r.acm = AllowedCollisionMatrix::from_srdf(*r.model, *r.srdf);
+  } else {
+    r.acm = compute_acm(r.model);
+  }
+  return r;
+}
+
+struct Problem {
+  std::string family;  // folder name
+  std::string name;    // family/NNNN
+  fs::path scene, request;
+};
+
+std::vector<Problem> find_problems(const std::vector<std::string>& dirs, int max_per_dir) {
+  std::vector<Problem> out;
+  for (const auto& d : dirs) {
+    const fs::path dir(d);
+    if (!fs::is_directory(dir)) throw FileError(d + ": not a directory of planning problems");
+    std::vector<fs::path> requests;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const auto n = e.path().filename().string();
+      if (n.rfind("request", 0) == 0 && e.path().extension() == ".yaml")
+        requests.push_back(e.path());
+    }
+    std::sort(requests.begin(), requests.end());
+    if (requests.empty())
+      throw FileError(d + ": no requestNNNN.yaml files (MotionBenchMaker layout expected)");
+    std::string family = dir.filename().string();
+    if (family.empty()) family = dir.parent_path().filename().string();
+    int k = 0;
+    for (const auto& rq : requests) {
+      if (max_per_dir > 0 && k >= max_per_dir) break;
+      const std::string id = rq.stem().string().substr(7);
+      const fs::path scene = dir / ("scene" + id + ".yaml");
+      if (!fs::exists(scene))
+        throw FileError(rq.string() + ": no matching scene file " + scene.string());
+      out.push_back(Problem{family, family + "/" + id, scene, rq});
+      ++k;
+    }
+  }
+  return out;
+}
+
+/// Joint values by name into a full configuration; names the model lacks (or that are not
+/// configuration entries, e.g. fixed gripper joints) are skipped.
+void apply_joints(const RobotModel& m, const std::map<std::string, double>& values, VecX& q) {
+  for (const auto& [name, v] : values) {
+    const auto j = m.find_joint(name);
+    if (!j) continue;
+    const int pi = m.joint(*j).position_index;
+    if (pi >= 0) q[pi] = v;
+  }
+}
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return std::nan("");
+  std::sort(v.begin(), v.end());
+  const double idx = p * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<size_t>(std::floor(idx)), hi = static_cast<size_t>(std::ceil(idx));
+  return v[lo] + (idx - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+struct Run {
+  std::string problem;
+  std::uint64_t seed = 0;
+  PlanStatus status = PlanStatus::kTimeout;
+  bool recheck_ok = false;
+  double time_s = 0.0, solve_s = 0.0, length = 0.0;
+  std::uint64_t checks = 0;
+  size_t waypoints = 0;
+};
+
+struct PlannerStats {
+  std::string name;
+  std::vector<Run> runs;
+};
+
+struct PlanBenchOptions {
+  std::string robot, srdf, json_out, ompl_log;
+  std::vector<std::string> problems;
+  int seeds = 10;
+  double time_limit = 1.0;
+  double resolution = 0.01;
+  std::string planners = "armkit";
+  int max_per_dir = 0;
+  bool no_peer = false;
+  bool quiet = false;
+};
+
+json stats_json(const PlannerStats& p, double resolution) {
+  std::vector<double> times, solve, lengths;
+  size_t ok = 0, recheck_failures = 0;
+  double total_time = 0.0;
+  std::uint64_t checks = 0;
+  std::map<std::string, size_t> statuses;
+  for (const auto& r : p.runs) {
+    const bool success = r.status == PlanStatus::kSuccess && r.recheck_ok;
+    if (r.status == PlanStatus::kSuccess && !r.recheck_ok) ++recheck_failures;
+    ok += success;
+    times.push_back(r.time_s * 1e3);
+    solve.push_back(r.solve_s * 1e3);
+    if (success) lengths.push_back(r.length);
+    total_time += r.time_s;
+    checks += r.checks;
+    ++statuses[r.status == PlanStatus::kSuccess && !r.recheck_ok ? "recheck_failed"
+                                                                 : to_string(r.status)];
+  }
+  const double n = static_cast<double>(p.runs.size());
+  json j;
+  j["planner"] = p.name;
+  j["runs"] = p.runs.size();
+  j["success_rate"] = n > 0 ? static_cast<double>(ok) / n : 0.0;
+  // Times of every run (a failed run counts with the time it took), planning plus simplification
+  // plus armkit's own re-check, as the caller waits for them.
+  j["median_ms"] = percentile(times, 0.5);
+  j["p95_ms"] = percentile(times, 0.95);
+  j["p99_ms"] = percentile(times, 0.99);
+  j["mean_ms"] = times.empty() ? 0.0 : std::accumulate(times.begin(), times.end(), 0.0) / n;
+  j["median_solve_ms"] = percentile(solve, 0.5);
+  j["mean_path_length"] = lengths.empty() ? 0.0
+                                          : std::accumulate(lengths.begin(), lengths.end(), 0.0) /
+                                                static_cast<double>(lengths.size());
+  j["checks_per_s"] = total_time > 0 ? static_cast<double>(checks) / total_time : 0.0;
+  j["recheck_failures"] = recheck_failures;
+  j["recheck_resolution_rad"] = resolution;
+  j["statuses"] = statuses;
+  return j;
+}
+
+int plan_bench(const PlanBenchOptions& o) {
+  const auto t_start = Clock::now();
+  const Robot robot = load_robot_for_planning(o.robot, o.srdf);
+  const RobotModel& m = *robot.model;
+  const auto problems = find_problems(o.problems, o.max_per_dir);
+  std::vector<std::string> planner_list;
+  {
+    std::stringstream ss(o.planners);
+    std::string item;
+    while (std::getline(ss, item, ','))
+      if (!item.empty()) planner_list.push_back(item);
+    const auto known = planner_names();
+    for (const auto& p : planner_list)
+      if (std::find(known.begin(), known.end(), p) == known.end())
+        throw InvalidArgument("--planners: unknown planner '" + p + "'");
+  }
+  std::vector<PlannerStats> stats;
+  for (const auto& p : planner_list) stats.push_back({p, {}});
+  if (!o.no_peer) stats.push_back({kPeerName, {}});
+
+  json invalid = json::array();
+  std::map<std::string, int> family_valid;
+  int n_valid = 0;
+  std::uint64_t total_checks = 0;
+  for (size_t pi = 0; pi < problems.size(); ++pi) {
+    const Problem& pb = problems[pi];
+    const auto scene = load_moveit_scene(pb.scene);
+    const auto request = load_motion_plan_request(pb.request);
+    auto world = std::make_shared<CollisionWorld>(robot.model, robot.acm);
+    world->add_scene(scene);
+    PlanningGroup group = PlanningGroup::all(m);
+    if (robot.srdf && !request.group_name.empty() && robot.srdf->find_group(request.group_name))
+      group = PlanningGroup::from_srdf(m, *robot.srdf, request.group_name);
+    VecX start = m.neutral_configuration();
+    apply_joints(m, scene.joint_positions, start);
+    apply_joints(m, request.start, start);
+    VecX goal = start;
+    apply_joints(m, request.goal, goal);
+
+    MotionPlanner planner(world, group);
+    // Validity under the exact model (meshes, scene primitives).
+    {
+      CollisionContext ctx(*world);
+      std::string which;
+      std::vector<CollisionPair> pairs;
+      if (world->in_collision_exact(ctx, start)) {
+        which = "start";
+        pairs = world->colliding_pairs(ctx, start);
+      } else if (world->in_collision_exact(ctx, goal)) {
+        which = "goal";
+        pairs = world->colliding_pairs(ctx, goal);
+      }
+      if (!which.empty()) {
+        json pj = json::array();
+        for (const auto& p : pairs) pj.push_back({p.first, p.second});
+        invalid.push_back({{"problem", pb.name}, {"invalid", which}, {"pairs", pj}});
+        if (!o.quiet)
+          std::cerr << pb.name << ": " << which << " in collision ("
+                    << (pairs.empty() ? std::string("?") : pairs[0].first + " / " + pairs[0].second)
+                    << "), left out\n";
+        continue;
+      }
+    }
+    ++n_valid;
+    ++family_valid[pb.family];
+    for (int s = 0; s < o.seeds; ++s) {
+      for (auto& st : stats) {
+        PlannerSettings ps;
+        ps.time_limit_s = o.time_limit;
+        ps.resolution_rad = o.resolution;
+        if (st.name == kPeerName) {
+          ps.planner = "RRTConnect";
+          ps.ompl_segment_fraction = kMoveItSegmentFraction;
+        } else {
+          ps.planner = st.name;
+          ps.seed = static_cast<std::uint64_t>(s + 1);
+          ps.max_iterations = ~0ull >> 1;  // the time limit ends benchmark runs
+        }
+        const PlanResult r = planner.plan(start, {goal}, ps);
+        Run run;
+        run.problem = pb.name;
+        run.seed = static_cast<std::uint64_t>(s + 1);
+        run.status = r.status;
+        run.time_s = r.total_s;
+        run.solve_s = r.solve_s;
+        run.checks = r.checks;
+        run.length = r.length;
+        run.waypoints = r.path.size();
+        total_checks += r.checks;
+        if (r.success()) run.recheck_ok = planner.path_valid_exact(r.path, o.resolution);
+        st.runs.push_back(run);
+      }
+    }
+    if (!o.quiet && (pi + 1) % 50 == 0)
+      std::cerr << "plan-bench: " << pi + 1 << "/" << problems.size() << " problems\n";
+  }
+
+  json out;
+  out["robot"] = m.name();
+  out["robot_file"] = o.robot;
+  out["problems"] = problems.size();
+  out["valid_problems"] = n_valid;
+  out["invalid_problems"] = problems.size() - static_cast<size_t>(n_valid);
+  out["invalid"] = invalid;
+  out["families"] = family_valid;
+  out["seeds"] = o.seeds;
+  out["time_limit_s"] = o.time_limit;
+  out["resolution_rad"] = o.resolution;
+  out["threads"] = 1;
+  out["armkit_version"] = std::string(version());
+  out["peer"] = o.no_peer ? ""
+                          : std::string(kPeerName) +
+                                ": OMPL RRTConnect, default range, discrete checks at 0.005 "
+                                "of the extent, OMPL PathSimplifier, same collision checker";
+  json results = json::array();
+  for (const auto& st : stats) results.push_back(stats_json(st, o.resolution));
+  // Per family, for the default configuration and the peer.
+  json fam = json::object();
+  for (const auto& st : stats) {
+    std::map<std::string, PlannerStats> by;
+    for (const auto& r : st.runs) {
+      const std::string f = r.problem.substr(0, r.problem.find('/'));
+      by[f].name = st.name;
+      by[f].runs.push_back(r);
+    }
+    for (auto& [f, ps] : by) fam[f][st.name] = stats_json(ps, o.resolution);
+  }
+  out["results"] = results;
+  out["per_family"] = fam;
+  out["wall_s"] = std::chrono::duration<double>(Clock::now() - t_start).count();
+  if (!o.json_out.empty()) {
+    std::ofstream f(o.json_out);
+    if (!f) throw FileError(o.json_out + ": cannot write");
+    f << out.dump(2) << "\n";
+  }
+  if (!o.quiet) {
+    std::printf("%-26s %8s %10s %10s %10s %12s %8s\n", "planner", "success", "median_ms", "p95_ms",
+                "p99_ms", "checks/s", "recheck");
+    for (const auto& r : results)
+      std::printf("%-26s %8.4f %10.3f %10.3f %10.3f %12.0f %8d\n",
+                  r["planner"].get<std::string>().c_str(), r["success_rate"].get<double>(),
+                  r["median_ms"].get<double>(), r["p95_ms"].get<double>(),
+                  r["p99_ms"].get<double>(), r["checks_per_s"].get<double>(),
+                  r["recheck_failures"].get<int>());
+    std::printf("problems %zu, valid %d, seeds %d, time limit %.3g s, resolution %.3g rad\n",
+                problems.size(), n_valid, o.seeds, o.time_limit, o.resolution);
+  }
+  return kOk;
+}
+
+struct CollisionBenchOptions {
+  std::string robot, srdf, json_out;
+  std::vector<std::string> problems;
+  int samples = 20000;
+  int max_per_dir = 10;
+  bool quiet = false;
+};
+
+int collision_bench(const CollisionBenchOptions& o) {
+  const Robot robot = load_robot_for_planning(o.robot, o.srdf);
+  const RobotModel& m = *robot.model;
+  const auto problems = find_problems(o.problems, o.max_per_dir);
+  const VecX lo = m.lower_limits(), hi = m.upper_limits();
+  double fast_s = 0, exact_s = 0;
+  std::uint64_t n = 0, colliding = 0, disagreements = 0, exact_tests = 0;
+  SplitMix64 rng{7};
+  for (const auto& pb : problems) {
+    auto world = std::make_shared<CollisionWorld>(robot.model, robot.acm);
+    world->add_scene(load_moveit_scene(pb.scene));
+    CollisionContext ctx(*world);
+    std::vector<VecX> qs;
+    for (int k = 0; k < o.samples; ++k) {
+      VecX q(m.num_positions());
+      for (int i = 0; i < q.size(); ++i) {
+        const double l = std::isfinite(lo[i]) ? lo[i] : -M_PI,
+                     h = std::isfinite(hi[i]) ? hi[i] : M_PI;
+        q[i] = l + (h - l) * rng.uniform();
+      }
+      qs.push_back(q);
+    }
+    std::vector<char> a(qs.size()), b(qs.size());
+    auto t0 = Clock::now();
+    for (size_t k = 0; k < qs.size(); ++k) a[k] = world->in_collision(ctx, qs[k]);
+    fast_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    exact_tests += ctx.exact_tests();
+    t0 = Clock::now();
+    for (size_t k = 0; k < qs.size(); ++k) b[k] = world->in_collision_exact(ctx, qs[k]);
+    exact_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    for (size_t k = 0; k < qs.size(); ++k) {
+      colliding += b[k];
+      disagreements += a[k] != b[k];
+    }
+    n += qs.size();
+  }
+  json out;
+  out["robot"] = m.name();
+  out["problems"] = problems.size();
+  out["samples"] = n;
+  out["colliding_fraction"] = static_cast<double>(colliding) / static_cast<double>(n);
+  out["disagreements"] = disagreements;
+  out["results"] = json::array(
+      {{{"checker", "armkit"},
+        {"checks_per_s", static_cast<double>(n) / fast_s},
+        {"exact_tests_per_check", static_cast<double>(exact_tests) / static_cast<double>(n)}},
+       {{"checker", "fcl_all_pairs"}, {"checks_per_s", static_cast<double>(n) / exact_s}}});
+  if (!o.json_out.empty()) {
+    std::ofstream f(o.json_out);
+    if (!f) throw FileError(o.json_out + ": cannot write");
+    f << out.dump(2) << "\n";
+  }
+  if (!o.quiet) std::cout << out.dump(2) << "\n";
+  return disagreements == 0 ? kOk : kJobFailed;
+}
+
+}  // namespace
+
+void add_planning_commands(CLI::App& app, std::function<int()>& run) {
+  auto o = std::make_shared<PlanBenchOptions>();
+  CLI::App* b = app.add_subcommand(
+      "plan-bench", "benchmark motion planning on MotionBenchMaker problems (BENCHMARKS.md §2)");
+  b->add_option("--robot", o->robot, "robot URDF")->required()->check(CLI::ExistingFile);
+  b->add_option("--srdf", o->srdf, "SRDF (groups, disabled collision pairs)")
+      ->check(CLI::ExistingFile);
+  b->add_option("--problems", o->problems, "folders of sceneNNNN.yaml + requestNNNN.yaml")
+      ->required();
+  b->add_option("--seeds", o->seeds, "runs per problem and planner")->check(CLI::PositiveNumber);
+  b->add_option("--time-limit", o->time_limit, "seconds per run")->check(CLI::PositiveNumber);
+  b->add_option("--resolution", o->resolution, "joint step of the strict re-check (rad)")
+      ->check(CLI::PositiveNumber);
+  b->add_option("--planners", o->planners, "comma-separated planner names (default armkit)");
+  b->add_option("--max-problems", o->max_per_dir, "at most this many problems per folder");
+  b->add_flag("--no-peer", o->no_peer, "skip the OMPL RRTConnect peer");
+  b->add_option("--json", o->json_out, "write results as JSON");
+  b->add_option("--ompl-log", o->ompl_log, "write OMPL's benchmark .log (Planner Arena)");
+  b->add_flag("--quiet", o->quiet, "no progress or table");
+  b->callback([o, &run] { run = [o] { return plan_bench(*o); }; });
+
+  auto c = std::make_shared<CollisionBenchOptions>();
+  CLI::App* cb = app.add_subcommand(
+      "collision-bench", "validity checks per second in planning scenes, beside plain FCL");
+  cb->add_option("--robot", c->robot, "robot URDF")->required()->check(CLI::ExistingFile);
+  cb->add_option("--srdf", c->srdf, "SRDF (disabled collision pairs)")->check(CLI::ExistingFile);
+  cb->add_option("--problems", c->problems, "folders of sceneNNNN.yaml files")->required();
+  cb->add_option("--samples", c->samples, "random configurations per scene")
+      ->check(CLI::PositiveNumber);
+  cb->add_option("--max-problems", c->max_per_dir, "scenes per folder (default 10)");
+  cb->add_option("--json", c->json_out, "write results as JSON");
+  cb->add_flag("--quiet", c->quiet, "no output");
+  cb->callback([c, &run] { run = [c] { return collision_bench(*c); }; });
+}
+
+}  // namespace armkit::cli

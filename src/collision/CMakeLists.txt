@@ -1,0 +1,4 @@
+armkit_layer(collision
+  SOURCES collision_world.cpp mesh_data.cpp acm.cpp
+  PUBLIC armkit::kinematics
+  PRIVATE fcl assimp::assimp yaml-cpp)

@@ -1,0 +1,599 @@
+#include "armkit/collision/collision_world.hpp"
+
+#include <fcl/fcl.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <set>
+
+#include "armkit/core/check.hpp"
+#include "armkit/core/error.hpp"
+#include "armkit/kinematics/forward_kinematics.hpp"
+#include "mesh_data.hpp"
+#include "world_data.hpp"
+
+namespace armkit {
+
+using collision_detail::Sphere;
+using GeomPtr = std::shared_ptr<fcl::CollisionGeometryd>;
+
+namespace collision_detail {
+
+namespace {
+
+template <typename BV>
+GeomPtr make_bvh(const Geometry& g) {
+  // One hierarchy per (file, scale, kind), shared by every link and thread that uses it.
+  static std::mutex mutex;
+  static std::map<std::pair<std::string, std::array<double, 3>>, GeomPtr> cache;
+  const auto key = std::make_pair(
+      g.mesh_path, std::array<double, 3>{g.mesh_scale.x(), g.mesh_scale.y(), g.mesh_scale.z()});
+  const TriangleMesh& mesh = load_mesh(g.mesh_path, g.mesh_scale);
+  std::lock_guard lock(mutex);
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  auto bvh = std::make_shared<fcl::BVHModel<BV>>();
+  std::vector<fcl::Triangle> tris;
+  tris.reserve(mesh.triangles.size());
+  for (const auto& t : mesh.triangles)
+    tris.emplace_back(static_cast<size_t>(t[0]), static_cast<size_t>(t[1]),
+                      static_cast<size_t>(t[2]));
+  bvh->beginModel(static_cast<int>(tris.size()), static_cast<int>(mesh.vertices.size()));
+  bvh->addSubModel(mesh.vertices, tris);
+  bvh->endModel();
+  bvh->computeLocalAABB();
+  cache.emplace(key, bvh);
+  return bvh;
+}
+
+}  // namespace
+
+FclGeometry make_fcl_geometry(const Geometry& g) {
+  switch (g.type) {
+    case GeometryType::kBox: {
+      auto p = std::make_shared<fcl::Boxd>(g.size.x(), g.size.y(), g.size.z());
+      return {p, p};
+    }
+    case GeometryType::kCylinder: {
+      auto p = std::make_shared<fcl::Cylinderd>(g.size.x(), g.size.y());
+      return {p, p};
+    }
+    case GeometryType::kSphere: {
+      auto p = std::make_shared<fcl::Sphered>(g.size.x());
+      return {p, p};
+    }
+    case GeometryType::kMesh:
+      // OBB for contact tests: FCL bounds a box, cylinder or sphere in closed form for OBB but
+      // fits an OBBRSS by an eigen-decomposition on every query. OBBRSS for distances.
+      return {make_bvh<fcl::OBBd>(g), make_bvh<fcl::OBBRSSd>(g)};
+  }
+  return {};
+}
+
+bool exact_pair(const FclGeometry& a, const Pose& Xa, const FclGeometry& b, const Pose& Xb,
+                double padding) {
+  fcl::CollisionRequestd creq;
+  fcl::CollisionResultd cres;
+  if (fcl::collide(a.collide.get(), Xa, b.collide.get(), Xb, creq, cres) > 0) return true;
+  if (padding <= 0.0) return false;
+  fcl::DistanceRequestd req;
+  fcl::DistanceResultd res;
+  return fcl::distance(a.distance.get(), Xa, b.distance.get(), Xb, req, res) < padding;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Building.
+
+void WorldData::build_robot(const RobotModel& model) {
+  const int nl = model.num_links();
+  // Body of each link: walk up through fixed joints.
+  link_body.assign(static_cast<size_t>(nl), -1);
+  std::vector<int> body_of_ref(static_cast<size_t>(nl), -1);
+  TreeWorkspace ws(model);
+  forward_kinematics(model, ws, model.neutral_configuration());
+  X_ref_link.assign(static_cast<size_t>(nl), Pose::Identity());
+  for (int l = 0; l < nl; ++l) {
+    int ref = l;
+    while (true) {
+      const int pj = model.link(ref).parent_joint;
+      if (pj < 0 || model.joint(pj).type != JointType::kFixed) break;
+      ref = model.joint(pj).parent_link;
+    }
+    if (body_of_ref[static_cast<size_t>(ref)] < 0) {
+      body_of_ref[static_cast<size_t>(ref)] = static_cast<int>(bodies.size());
+      bodies.push_back(Body{ref, {}, {}});
+    }
+    link_body[static_cast<size_t>(l)] = body_of_ref[static_cast<size_t>(ref)];
+    // Fixed joints only between ref and l: this pose does not depend on q.
+    X_ref_link[static_cast<size_t>(l)] =
+        ws.X_RL[static_cast<size_t>(ref)].inverse() * ws.X_RL[static_cast<size_t>(l)];
+  }
+  owners.clear();
+  for (int l = 0; l < nl; ++l) owners.push_back(Owner{model.link(l).name, l, false, {}});
+  for (int l = 0; l < nl; ++l)
+    for (const auto& g : model.link(l).collisions) add_geom(l, l, g.X_LG, g);
+}
+
+void WorldData::add_geom(int owner, int link, const Pose& X_LG, const Geometry& g) {
+  RobotGeom rg;
+  rg.owner = owner;
+  rg.link = link;
+  rg.body = link_body[static_cast<size_t>(link)];
+  rg.X_LG = X_LG;
+  rg.geom = make_fcl_geometry(g);
+  const Pose X_BG = X_ref_link[static_cast<size_t>(link)] * X_LG;
+  for (const auto& s : collision_detail::cover_spheres(g)) rg.spheres.push_back({X_BG * s.c, s.r});
+  rg.bound = collision_detail::enclosing_sphere(rg.spheres);
+  geoms.push_back(std::move(rg));
+}
+
+void WorldData::rebuild_pairs(const AllowedCollisionMatrix& acm) {
+  for (auto& b : bodies) {
+    b.geoms.clear();
+  }
+  for (int i = 0; i < static_cast<int>(geoms.size()); ++i)
+    bodies[static_cast<size_t>(geoms[static_cast<size_t>(i)].body)].geoms.push_back(i);
+  for (auto& b : bodies) {
+    std::vector<Sphere> all;
+    for (int g : b.geoms) all.push_back(geoms[static_cast<size_t>(g)].bound);
+    b.bound = all.empty() ? Sphere{} : collision_detail::enclosing_sphere(all);
+  }
+  auto allowed = [&](const Owner& a, const Owner& b) {
+    if (!a.attached && !b.attached) return acm.allowed(a.link, b.link);
+    if (a.attached && !b.attached)
+      return b.link == a.link || a.touch.count(b.name) > 0 || acm.names_allowed(a.name, b.name);
+    if (!a.attached && b.attached)
+      return a.link == b.link || b.touch.count(a.name) > 0 || acm.names_allowed(a.name, b.name);
+    return acm.names_allowed(a.name, b.name);
+  };
+  body_pairs.clear();
+  std::map<std::pair<int, int>, size_t> index;
+  for (int i = 0; i < static_cast<int>(geoms.size()); ++i)
+    for (int j = i + 1; j < static_cast<int>(geoms.size()); ++j) {
+      const auto& a = geoms[static_cast<size_t>(i)];
+      const auto& b = geoms[static_cast<size_t>(j)];
+      if (a.owner == b.owner) continue;
+      const Owner& oa = owners[static_cast<size_t>(a.owner)];
+      const Owner& ob = owners[static_cast<size_t>(b.owner)];
+      // Links joined rigidly never move against each other: nothing to check.
+      if (!oa.attached && !ob.attached && a.body == b.body) continue;
+      if (allowed(oa, ob)) continue;
+      const auto key = std::minmax(a.body, b.body);
+      auto it = index.find(key);
+      if (it == index.end()) {
+        it = index.emplace(key, body_pairs.size()).first;
+        body_pairs.push_back(BodyPair{key.first, key.second, {}});
+      }
+      body_pairs[it->second].pairs.emplace_back(i, j);
+    }
+  // Scene pairs: every geometry against every object it is not allowed to touch.
+  for (auto& g : geoms) {
+    g.scene_objects.clear();
+    for (int o = 0; o < static_cast<int>(objects.size()); ++o)
+      if (!acm.names_allowed(owners[static_cast<size_t>(g.owner)].name,
+                             objects[static_cast<size_t>(o)].id))
+        g.scene_objects.push_back(o);
+  }
+  ++generation;
+}
+
+SceneObject WorldData::make_object(const SceneObjectDescription& d) {
+  if (d.shapes.empty())
+    throw InvalidArgument((d.where.file.empty() ? "" : d.where.str() + ": ") + "scene object '" +
+                          d.id + "' has no shapes");
+  SceneObject o;
+  o.id = d.id;
+  std::vector<Sphere> bounds;
+  for (const auto& g : d.shapes) {
+    SceneShape s;
+    s.geom = make_fcl_geometry(g);
+    s.X_WS = d.X_WO * g.X_LG;
+    s.X_SW = s.X_WS.inverse();
+    switch (g.type) {
+      case GeometryType::kBox:
+        s.kind = SceneShape::Kind::kBox;
+        s.half = 0.5 * g.size;
+        break;
+      case GeometryType::kCylinder:
+        s.kind = SceneShape::Kind::kCylinder;
+        s.half = Vec3(g.size.x(), g.size.x(), 0.5 * g.size.y());
+        break;
+      case GeometryType::kSphere:
+        s.kind = SceneShape::Kind::kSphere;
+        s.half = Vec3::Constant(g.size.x());
+        break;
+      case GeometryType::kMesh: {
+        const auto [lo, hi] = collision_detail::local_bounds(g);
+        s.kind = SceneShape::Kind::kBox;
+        s.offset = 0.5 * (lo + hi);
+        s.half = 0.5 * (hi - lo);
+        break;
+      }
+    }
+    // A small margin keeps the sphere tests conservative under rounding.
+    s.half = s.half * (1.0 + 1e-9) + Vec3::Constant(1e-9);
+    s.bound = Sphere{s.X_WS * s.offset, s.half.norm()};
+    bounds.push_back(s.bound);
+    o.shapes.push_back(std::move(s));
+  }
+  o.bound = collision_detail::enclosing_sphere(bounds);
+  return o;
+}
+
+}  // namespace collision_detail
+
+// ---------------------------------------------------------------------------------------------
+// Context.
+
+struct CollisionContext::Impl {
+  explicit Impl(const RobotModel& model) : tree(model) {}
+  TreeWorkspace tree;
+  std::uint64_t generation = ~0ull;
+  std::vector<Pose> X_WB;  // body reference frames
+  std::vector<Pose> X_WG;  // geometry poses (valid where stamp == current)
+  std::vector<std::uint32_t> stamp;
+  std::uint32_t current = 0;
+  std::uint64_t checks = 0;
+  std::uint64_t exact = 0;
+
+  void sync(const collision_detail::WorldData& d) {
+    if (generation == d.generation) return;
+    X_WB.assign(d.bodies.size(), Pose::Identity());
+    X_WG.assign(d.geoms.size(), Pose::Identity());
+    stamp.assign(d.geoms.size(), 0);
+    current = 0;
+    generation = d.generation;
+  }
+};
+
+CollisionContext::CollisionContext(const CollisionWorld& world)
+    : impl_(std::make_unique<Impl>(world.model())) {
+  impl_->sync(world.data());
+}
+CollisionContext::~CollisionContext() = default;
+CollisionContext::CollisionContext(CollisionContext&&) noexcept = default;
+CollisionContext& CollisionContext::operator=(CollisionContext&&) noexcept = default;
+std::uint64_t CollisionContext::checks() const {
+  return impl_->checks;
+}
+std::uint64_t CollisionContext::exact_tests() const {
+  return impl_->exact;
+}
+
+// ---------------------------------------------------------------------------------------------
+// World.
+
+CollisionWorld::CollisionWorld(RobotModelPtr model, AllowedCollisionMatrix acm,
+                               CollisionOptions options)
+    : model_(std::move(model)),
+      acm_(std::move(acm)),
+      options_(options),
+      data_(std::make_unique<Data>()) {
+  if (!model_) throw InvalidArgument("CollisionWorld: no model");
+  if (!std::isfinite(options_.padding) || options_.padding < 0.0)
+    throw InvalidArgument("CollisionWorld: padding must be a finite number >= 0 m, got " +
+                          std::to_string(options_.padding));
+  if (acm_.size() != model_->num_links())
+    throw InvalidArgument("CollisionWorld: the allowed-collision matrix has " +
+                          std::to_string(acm_.size()) + " links, the model '" + model_->name() +
+                          "' has " + std::to_string(model_->num_links()));
+  for (int l = 0; l < model_->num_links(); ++l)
+    if (acm_.link_names()[static_cast<size_t>(l)] != model_->link(l).name)
+      throw InvalidArgument(
+          "CollisionWorld: the allowed-collision matrix was made for another "
+          "robot (link " +
+          std::to_string(l) + " is '" + acm_.link_names()[static_cast<size_t>(l)] + "', not '" +
+          model_->link(l).name + "')");
+  data_->build_robot(*model_);
+  data_->rebuild_pairs(acm_);
+}
+
+CollisionWorld::~CollisionWorld() = default;
+
+std::vector<std::string> CollisionWorld::object_ids() const {
+  std::vector<std::string> ids;
+  for (const auto& o : data_->objects) ids.push_back(o.id);
+  for (const auto& o : data_->owners)
+    if (o.attached) ids.push_back(o.name);
+  return ids;
+}
+
+namespace {
+bool id_taken(const collision_detail::WorldData& d, const std::string& id) {
+  for (const auto& o : d.objects)
+    if (o.id == id) return true;
+  for (const auto& o : d.owners)
+    if (o.name == id) return true;  // also rejects ids equal to link names
+  return false;
+}
+}  // namespace
+
+void CollisionWorld::add_object(const SceneObjectDescription& object) {
+  if (object.id.empty()) throw InvalidArgument("scene object without an id");
+  if (id_taken(*data_, object.id))
+    throw InvalidArgument("scene object id '" + object.id +
+                          "' is already used by an object or a link");
+  data_->objects.push_back(data_->make_object(object));
+  data_->rebuild_pairs(acm_);
+}
+
+void CollisionWorld::add_scene(const PlanningSceneDescription& scene) {
+  for (const auto& o : scene.objects) {
+    if (id_taken(*data_, o.id))
+      throw InvalidArgument(scene.source_file + ": scene object id '" + o.id +
+                            "' is already used by an object or a link");
+    data_->objects.push_back(data_->make_object(o));
+  }
+  for (const auto& [a, b] : scene.allowed_pairs) {
+    const auto la = model_->find_link(a), lb = model_->find_link(b);
+    if (la && lb)
+      acm_.set(*la, *lb, AllowedReason::kUser);
+    else
+      acm_.allow_names(a, b);
+  }
+  data_->rebuild_pairs(acm_);
+}
+
+void CollisionWorld::remove_object(const std::string& id) {
+  auto& objs = data_->objects;
+  auto it = std::find_if(objs.begin(), objs.end(), [&](const auto& o) { return o.id == id; });
+  if (it != objs.end()) {
+    objs.erase(it);
+    data_->rebuild_pairs(acm_);
+    return;
+  }
+  for (int o = model_->num_links(); o < static_cast<int>(data_->owners.size()); ++o)
+    if (data_->owners[static_cast<size_t>(o)].name == id) {
+      data_->remove_owner(o);
+      data_->rebuild_pairs(acm_);
+      return;
+    }
+  throw InvalidArgument("no scene or held object '" + id + "'");
+}
+
+void CollisionWorld::attach_object(const SceneObjectDescription& object, const std::string& link,
+                                   const Pose& X_LO, const std::vector<std::string>& touch_links) {
+  const auto l = model_->find_link(link);
+  if (!l) throw InvalidArgument("attach '" + object.id + "': the robot has no link '" + link + "'");
+  if (object.id.empty()) throw InvalidArgument("attached object without an id");
+  if (object.shapes.empty())
+    throw InvalidArgument("attached object '" + object.id + "' has no shapes");
+  if (id_taken(*data_, object.id))
+    throw InvalidArgument("object id '" + object.id + "' is already used by an object or a link");
+  for (const auto& t : touch_links)
+    if (!model_->find_link(t))
+      throw InvalidArgument("attach '" + object.id + "': touch link '" + t + "' is not a link");
+  const int owner = static_cast<int>(data_->owners.size());
+  data_->owners.push_back(collision_detail::Owner{
+      object.id, *l, true, std::set<std::string>(touch_links.begin(), touch_links.end())});
+  data_->attached_X_LO.emplace(owner, X_LO);
+  data_->attached_desc.emplace(owner, object);
+  for (const auto& g : object.shapes) data_->add_geom(owner, *l, X_LO * g.X_LG, g);
+  data_->rebuild_pairs(acm_);
+}
+
+void CollisionWorld::detach_object(const std::string& id, const Eigen::Ref<const VecX>& q) {
+  for (int o = model_->num_links(); o < static_cast<int>(data_->owners.size()); ++o) {
+    if (data_->owners[static_cast<size_t>(o)].name != id) continue;
+    TreeWorkspace ws(*model_);
+    forward_kinematics(*model_, ws, q);
+    SceneObjectDescription d = data_->attached_desc.at(o);
+    d.X_WO = ws.X_RL[static_cast<size_t>(data_->owners[static_cast<size_t>(o)].link)] *
+             data_->attached_X_LO.at(o);
+    data_->remove_owner(o);
+    data_->objects.push_back(data_->make_object(d));
+    data_->rebuild_pairs(acm_);
+    return;
+  }
+  throw InvalidArgument("no held object '" + id + "'");
+}
+
+namespace {
+
+using collision_detail::exact_pair;
+using collision_detail::WorldData;
+
+void prepare(const RobotModel& model, const WorldData& d, CollisionContext::Impl& c,
+             const Eigen::Ref<const VecX>& q) {
+  if (q.size() != model.num_positions())
+    throw InvalidArgument("collision check: expected " + std::to_string(model.num_positions()) +
+                          " joint values, got " + std::to_string(q.size()));
+  c.sync(d);
+  forward_kinematics(model, c.tree, q);
+  for (size_t b = 0; b < d.bodies.size(); ++b)
+    c.X_WB[b] = c.tree.X_RL[static_cast<size_t>(d.bodies[b].ref_link)];
+  if (++c.current == 0) {
+    std::fill(c.stamp.begin(), c.stamp.end(), 0u);
+    c.current = 1;
+  }
+  ++c.checks;
+}
+
+const Pose& geom_pose(const WorldData& d, CollisionContext::Impl& c, int g) {
+  const auto i = static_cast<size_t>(g);
+  if (c.stamp[i] != c.current) {
+    c.X_WG[i] = c.tree.X_RL[static_cast<size_t>(d.geoms[i].link)] * d.geoms[i].X_LG;
+    c.stamp[i] = c.current;
+  }
+  return c.X_WG[i];
+}
+
+bool exact_geom_shape(const WorldData& d, CollisionContext::Impl& c, int g,
+                      const collision_detail::SceneShape& s, double pad) {
+  ++c.exact;
+  return exact_pair(d.geoms[static_cast<size_t>(g)].geom, geom_pose(d, c, g), s.geom, s.X_WS, pad);
+}
+
+bool exact_geom_geom(const WorldData& d, CollisionContext::Impl& c, int a, int b, double pad) {
+  ++c.exact;
+  return exact_pair(d.geoms[static_cast<size_t>(a)].geom, geom_pose(d, c, a),
+                    d.geoms[static_cast<size_t>(b)].geom, geom_pose(d, c, b), pad);
+}
+
+// Conservative sphere tests: false proves the pair is apart by more than the padding.
+bool may_touch_scene(const WorldData& d, const CollisionContext::Impl& c, int g,
+                     const collision_detail::SceneShape& shape, double pad) {
+  const auto& geom = d.geoms[static_cast<size_t>(g)];
+  const Pose& X = c.X_WB[static_cast<size_t>(geom.body)];
+  const Vec3 cg = X * geom.bound.c;
+  if (!collision_detail::spheres_overlap(cg, geom.bound.r + pad, shape.bound.c, shape.bound.r))
+    return false;
+  if (!collision_detail::sphere_touches_shape(shape, cg, geom.bound.r + pad)) return false;
+  for (const auto& s : geom.spheres)
+    if (collision_detail::sphere_touches_shape(shape, X * s.c, s.r + pad)) return true;
+  return false;
+}
+
+bool may_touch_self(const WorldData& d, const CollisionContext::Impl& c, int i, int j, double pad) {
+  const auto& gi = d.geoms[static_cast<size_t>(i)];
+  const auto& gj = d.geoms[static_cast<size_t>(j)];
+  const Pose& Xi = c.X_WB[static_cast<size_t>(gi.body)];
+  const Pose& Xj = c.X_WB[static_cast<size_t>(gj.body)];
+  if (!collision_detail::spheres_overlap(Xi * gi.bound.c, gi.bound.r + pad, Xj * gj.bound.c,
+                                         gj.bound.r))
+    return false;
+  for (const auto& si : gi.spheres) {
+    const Vec3 ci = Xi * si.c;
+    for (const auto& sj : gj.spheres)
+      if (collision_detail::spheres_overlap(ci, si.r + pad, Xj * sj.c, sj.r)) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const VecX>& q) const {
+  const WorldData& d = *data_;
+  auto& c = *ctx.impl_;
+  prepare(*model_, d, c, q);
+  const double pad = options_.padding;
+  // Scene: body sphere, then geometry sphere, then each cover sphere, then exact geometry.
+  for (size_t b = 0; b < d.bodies.size(); ++b) {
+    const auto& body = d.bodies[b];
+    if (body.geoms.empty()) continue;
+    const Pose& X = c.X_WB[b];
+    const Vec3 cb = X * body.bound.c;
+    for (const auto& obj : d.objects) {
+      if (!collision_detail::spheres_overlap(cb, body.bound.r + pad, obj.bound.c, obj.bound.r))
+        continue;
+      const int oi = static_cast<int>(&obj - d.objects.data());
+      for (int g : body.geoms) {
+        const auto& so = d.geoms[static_cast<size_t>(g)].scene_objects;
+        if (!std::binary_search(so.begin(), so.end(), oi)) continue;
+        for (const auto& shape : obj.shapes)
+          if (may_touch_scene(d, c, g, shape, pad) && exact_geom_shape(d, c, g, shape, pad))
+            return true;
+      }
+    }
+  }
+  // Self: body spheres, geometry spheres, cover-sphere pairs, then exact geometry.
+  for (const auto& bp : d.body_pairs) {
+    const Pose& Xa = c.X_WB[static_cast<size_t>(bp.a)];
+    const Pose& Xb = c.X_WB[static_cast<size_t>(bp.b)];
+    const auto& ba = d.bodies[static_cast<size_t>(bp.a)];
+    const auto& bb = d.bodies[static_cast<size_t>(bp.b)];
+    if (!collision_detail::spheres_overlap(Xa * ba.bound.c, ba.bound.r + pad, Xb * bb.bound.c,
+                                           bb.bound.r))
+      continue;
+    for (const auto& [i, j] : bp.pairs)
+      if (may_touch_self(d, c, i, j, pad) && exact_geom_geom(d, c, i, j, pad)) return true;
+  }
+  return false;
+}
+
+bool CollisionWorld::in_collision_exact(CollisionContext& ctx,
+                                        const Eigen::Ref<const VecX>& q) const {
+  const WorldData& d = *data_;
+  auto& c = *ctx.impl_;
+  prepare(*model_, d, c, q);
+  const double pad = options_.padding;
+  for (int g = 0; g < static_cast<int>(d.geoms.size()); ++g)
+    for (int o : d.geoms[static_cast<size_t>(g)].scene_objects)
+      for (const auto& shape : d.objects[static_cast<size_t>(o)].shapes)
+        if (exact_geom_shape(d, c, g, shape, pad)) return true;
+  for (const auto& bp : d.body_pairs)
+    for (const auto& [i, j] : bp.pairs)
+      if (exact_geom_geom(d, c, i, j, pad)) return true;
+  return false;
+}
+
+std::vector<CollisionPair> CollisionWorld::colliding_pairs(CollisionContext& ctx,
+                                                           const Eigen::Ref<const VecX>& q) const {
+  const WorldData& d = *data_;
+  auto& c = *ctx.impl_;
+  prepare(*model_, d, c, q);
+  const double pad = options_.padding;
+  std::set<std::tuple<std::string, std::string, bool>> found;
+  for (int g = 0; g < static_cast<int>(d.geoms.size()); ++g)
+    for (int o : d.geoms[static_cast<size_t>(g)].scene_objects)
+      for (const auto& shape : d.objects[static_cast<size_t>(o)].shapes)
+        if (may_touch_scene(d, c, g, shape, pad) && exact_geom_shape(d, c, g, shape, pad))
+          found.emplace(d.owners[static_cast<size_t>(d.geoms[static_cast<size_t>(g)].owner)].name,
+                        d.objects[static_cast<size_t>(o)].id, true);
+  for (const auto& bp : d.body_pairs)
+    for (const auto& [i, j] : bp.pairs)
+      if (may_touch_self(d, c, i, j, pad) && exact_geom_geom(d, c, i, j, pad)) {
+        std::string a = d.owners[static_cast<size_t>(d.geoms[static_cast<size_t>(i)].owner)].name;
+        std::string b = d.owners[static_cast<size_t>(d.geoms[static_cast<size_t>(j)].owner)].name;
+        if (b < a) std::swap(a, b);
+        found.emplace(a, b, false);
+      }
+  std::vector<CollisionPair> out;
+  for (const auto& [a, b, scene] : found) out.push_back({a, b, scene});
+  return out;
+}
+
+double CollisionWorld::scene_clearance(CollisionContext& ctx,
+                                       const Eigen::Ref<const VecX>& q) const {
+  const WorldData& d = *data_;
+  auto& c = *ctx.impl_;
+  prepare(*model_, d, c, q);
+  double best = std::numeric_limits<double>::infinity();
+  for (int g = 0; g < static_cast<int>(d.geoms.size()); ++g) {
+    const auto& geom = d.geoms[static_cast<size_t>(g)];
+    const Vec3 cg = c.X_WB[static_cast<size_t>(geom.body)] * geom.bound.c;
+    for (int o : geom.scene_objects)
+      for (const auto& shape : d.objects[static_cast<size_t>(o)].shapes) {
+        // The bounding spheres give a lower bound: skip pairs that cannot beat the best so far.
+        const double lower = (cg - shape.bound.c).norm() - geom.bound.r - shape.bound.r;
+        if (lower >= best) continue;
+        fcl::CollisionRequestd creq;
+        fcl::CollisionResultd cres;
+        ++c.exact;
+        if (fcl::collide(geom.geom.collide.get(), geom_pose(d, c, g), shape.geom.collide.get(),
+                         shape.X_WS, creq, cres) > 0)
+          return 0.0;
+        fcl::DistanceRequestd req;
+        fcl::DistanceResultd res;
+        const double dist = fcl::distance(geom.geom.distance.get(), geom_pose(d, c, g),
+                                          shape.geom.distance.get(), shape.X_WS, req, res);
+        best = std::min(best, std::max(dist, 0.0));
+      }
+  }
+  return best;
+}
+
+}  // namespace armkit
+
+namespace armkit::collision_detail {
+
+void WorldData::remove_owner(int owner) {
+  geoms.erase(std::remove_if(geoms.begin(), geoms.end(),
+                             [&](const RobotGeom& g) { return g.owner == owner; }),
+              geoms.end());
+  for (auto& g : geoms)
+    if (g.owner > owner) --g.owner;
+  owners.erase(owners.begin() + owner);
+  std::map<int, Pose> x;
+  std::map<int, SceneObjectDescription> dsc;
+  for (auto& [k, v] : attached_X_LO)
+    if (k != owner) x.emplace(k > owner ? k - 1 : k, v);
+  for (auto& [k, v] : attached_desc)
+    if (k != owner) dsc.emplace(k > owner ? k - 1 : k, v);
+  attached_X_LO = std::move(x);
+  attached_desc = std::move(dsc);
+}
+
+}  // namespace armkit::collision_detail

@@ -1,0 +1,272 @@
+#include "mesh_data.hpp"
+
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <assimp/Importer.hpp>
+#include <cmath>
+#include <map>
+#include <mutex>
+#include <numbers>
+
+#include "armkit/core/error.hpp"
+
+namespace armkit::collision_detail {
+namespace {
+
+void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, TriangleMesh& out,
+             const Vec3& scale) {
+  const aiMatrix4x4 X = parent * node->mTransformation;
+  for (unsigned i = 0; i < node->mNumMeshes; ++i) {
+    const aiMesh* m = scene->mMeshes[node->mMeshes[i]];
+    const int base = static_cast<int>(out.vertices.size());
+    for (unsigned v = 0; v < m->mNumVertices; ++v) {
+      const aiVector3D p = X * m->mVertices[v];
+      out.vertices.emplace_back(p.x * scale.x(), p.y * scale.y(), p.z * scale.z());
+    }
+    for (unsigned f = 0; f < m->mNumFaces; ++f) {
+      const aiFace& face = m->mFaces[f];
+      if (face.mNumIndices != 3) continue;  // points and lines carry no volume
+      out.triangles.push_back({base + static_cast<int>(face.mIndices[0]),
+                               base + static_cast<int>(face.mIndices[1]),
+                               base + static_cast<int>(face.mIndices[2])});
+    }
+  }
+  for (unsigned c = 0; c < node->mNumChildren; ++c)
+    collect(scene, node->mChildren[c], X, out, scale);
+}
+
+TriangleMesh read_mesh(const std::string& path, const Vec3& scale) {
+  Assimp::Importer importer;
+  // Cameras and lights are dropped: one public Collada file fails validation on duplicate camera
+  // names otherwise.
+  importer.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS,
+                              aiComponent_CAMERAS | aiComponent_LIGHTS | aiComponent_TEXTURES |
+                                  aiComponent_MATERIALS | aiComponent_COLORS | aiComponent_NORMALS);
+  const aiScene* scene =
+      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                  aiProcess_RemoveComponent | aiProcess_SortByPType);
+  if (!scene || !scene->mRootNode)
+    throw FileError(path + ": cannot read mesh: " + importer.GetErrorString());
+  TriangleMesh mesh;
+  // Collada up-axis conversion lives in the root transform; RViz and MoveIt ignore it.
+  collect(scene, scene->mRootNode, aiMatrix4x4(), mesh, scale);
+  if (mesh.triangles.empty()) throw FileError(path + ": mesh has no triangles");
+  return mesh;
+}
+
+}  // namespace
+
+const TriangleMesh& load_mesh(const std::string& path, const Vec3& scale) {
+  static std::mutex mutex;
+  static std::map<std::pair<std::string, std::array<double, 3>>, std::unique_ptr<TriangleMesh>>
+      cache;
+  const auto key = std::make_pair(path, std::array<double, 3>{scale.x(), scale.y(), scale.z()});
+  std::lock_guard lock(mutex);
+  auto it = cache.find(key);
+  if (it == cache.end())
+    it = cache.emplace(key, std::make_unique<TriangleMesh>(read_mesh(path, scale))).first;
+  return *it->second;
+}
+
+namespace {
+
+// Triangles of a primitive whose convex hull contains it (a cylinder by a circumscribed prism).
+TriangleMesh primitive_mesh(const Geometry& g) {
+  TriangleMesh m;
+  if (g.type == GeometryType::kBox) {
+    const Vec3 h = 0.5 * g.size;
+    for (int i = 0; i < 8; ++i)
+      m.vertices.emplace_back((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(),
+                              (i & 4) ? h.z() : -h.z());
+    // Any triangulation works for covering: the cover bounds vertices of triangles.
+    const int f[12][3] = {{0, 1, 3}, {0, 3, 2}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
+                          {2, 3, 7}, {2, 7, 6}, {0, 2, 6}, {0, 6, 4}, {1, 3, 7}, {1, 7, 5}};
+    for (const auto& t : f) m.triangles.push_back({t[0], t[1], t[2]});
+  } else {  // cylinder
+    constexpr int n = 16;
+    const double R = g.size.x() / std::cos(std::numbers::pi / n), hz = 0.5 * g.size.y();
+    for (int i = 0; i < n; ++i) {
+      const double a = 2.0 * std::numbers::pi * i / n;
+      m.vertices.emplace_back(R * std::cos(a), R * std::sin(a), -hz);
+      m.vertices.emplace_back(R * std::cos(a), R * std::sin(a), hz);
+    }
+    for (int i = 0; i < n; ++i) {
+      const int a = 2 * i, b = 2 * ((i + 1) % n);
+      m.triangles.push_back({a, b, a + 1});
+      m.triangles.push_back({b, b + 1, a + 1});
+      if (i > 0 && i < n - 1) {
+        m.triangles.push_back({0, a, b});
+        m.triangles.push_back({1, a + 1, b + 1});
+      }
+    }
+  }
+  return m;
+}
+
+Sphere bound(const std::vector<Vec3>& pts) {
+  Vec3 lo = pts.front(), hi = pts.front();
+  for (const auto& p : pts) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  Sphere s{0.5 * (lo + hi), 0.0};
+  for (const auto& p : pts) s.r = std::max(s.r, (p - s.c).norm());
+  // Rounding margin: the cover must contain every vertex after the transforms applied to it.
+  s.r = s.r * (1.0 + 1e-9) + 1e-9;
+  return s;
+}
+
+}  // namespace
+
+std::vector<Sphere> cover_spheres(const Geometry& g) {
+  if (g.type == GeometryType::kMesh) {
+    // A mesh's cover depends only on its file and scale: computed once per process.
+    static std::mutex mutex;
+    static std::map<std::pair<std::string, std::array<double, 3>>, std::vector<Sphere>> cache;
+    const auto key = std::make_pair(
+        g.mesh_path, std::array<double, 3>{g.mesh_scale.x(), g.mesh_scale.y(), g.mesh_scale.z()});
+    {
+      std::lock_guard lock(mutex);
+      if (auto it = cache.find(key); it != cache.end()) return it->second;
+    }
+    auto cover = compute_cover(g);
+    std::lock_guard lock(mutex);
+    cache.emplace(key, cover);
+    return cover;
+  }
+  return compute_cover(g);
+}
+
+namespace {
+
+// Splits a set of triangles in two along the longest extent of their centroids until each part's
+// bounding sphere is small enough, then bounds each part. A sphere holding every vertex of a part
+// holds its triangles (a sphere is convex), so the union holds the whole surface.
+void split_cover(const TriangleMesh& mesh, std::vector<int>& tris, double target_r, int depth,
+                 std::vector<Sphere>& out) {
+  std::vector<Vec3> pts;
+  pts.reserve(tris.size() * 3);
+  for (int t : tris)
+    for (int i : mesh.triangles[static_cast<size_t>(t)])
+      pts.push_back(mesh.vertices[static_cast<size_t>(i)]);
+  const Sphere s = bound(pts);
+  if (s.r <= target_r || depth == 0 || tris.size() < 2) {
+    out.push_back(s);
+    return;
+  }
+  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+  std::vector<Vec3> centroids(tris.size());
+  for (size_t k = 0; k < tris.size(); ++k) {
+    const auto& t = mesh.triangles[static_cast<size_t>(tris[k])];
+    centroids[k] =
+        (mesh.vertices[static_cast<size_t>(t[0])] + mesh.vertices[static_cast<size_t>(t[1])] +
+         mesh.vertices[static_cast<size_t>(t[2])]) /
+        3.0;
+    lo = lo.cwiseMin(centroids[k]);
+    hi = hi.cwiseMax(centroids[k]);
+  }
+  int axis = 0;
+  (hi - lo).maxCoeff(&axis);
+  const double mid = 0.5 * (lo[axis] + hi[axis]);
+  std::vector<int> left, right;
+  for (size_t k = 0; k < tris.size(); ++k)
+    (centroids[k][axis] < mid ? left : right).push_back(tris[k]);
+  if (left.empty() || right.empty()) {
+    out.push_back(s);
+    return;
+  }
+  split_cover(mesh, left, target_r, depth - 1, out);
+  split_cover(mesh, right, target_r, depth - 1, out);
+}
+
+}  // namespace
+
+std::vector<Sphere> compute_cover(const Geometry& g) {
+  if (g.type == GeometryType::kSphere) return {Sphere{Vec3::Zero(), g.size.x() * (1.0 + 1e-12)}};
+  TriangleMesh prim;
+  const TriangleMesh* mesh = &prim;
+  if (g.type == GeometryType::kMesh)
+    mesh = &load_mesh(g.mesh_path, g.mesh_scale);
+  else
+    prim = primitive_mesh(g);
+  std::vector<Vec3> pts(mesh->vertices.begin(), mesh->vertices.end());
+  const Sphere whole = bound(pts);
+  // Spheres of about a quarter of the part's size (and at least 2 cm): at most 16 of them.
+  const double target = std::max(0.02, 0.25 * whole.r);
+  // Long thin triangles (a coarse cylinder's sides) would make every part as long as the link:
+  // split them at their longest edge first. The pieces are the same surface.
+  TriangleMesh fine;
+  fine.vertices = mesh->vertices;
+  const double max_edge = 0.5 * target;
+  std::vector<std::array<int, 3>> stack(mesh->triangles.begin(), mesh->triangles.end());
+  while (!stack.empty()) {
+    const auto t = stack.back();
+    stack.pop_back();
+    int e = 0;
+    double longest = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      const double len = (fine.vertices[static_cast<size_t>(t[(i + 1) % 3])] -
+                          fine.vertices[static_cast<size_t>(t[i])])
+                             .norm();
+      if (len > longest) {
+        longest = len;
+        e = i;
+      }
+    }
+    if (longest <= max_edge || fine.triangles.size() + stack.size() > 400000) {
+      fine.triangles.push_back(t);
+      continue;
+    }
+    const int a = t[e], b = t[(e + 1) % 3], c = t[(e + 2) % 3];
+    fine.vertices.push_back(
+        0.5 * (fine.vertices[static_cast<size_t>(a)] + fine.vertices[static_cast<size_t>(b)]));
+    const int m = static_cast<int>(fine.vertices.size()) - 1;
+    stack.push_back({a, m, c});
+    stack.push_back({m, b, c});
+  }
+  std::vector<int> all(fine.triangles.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  std::vector<Sphere> out;
+  split_cover(fine, all, target, 4, out);
+  return out;
+}
+
+Sphere enclosing_sphere(const std::vector<Sphere>& spheres) {
+  Vec3 lo = spheres.front().c, hi = spheres.front().c;
+  for (const auto& s : spheres) {
+    lo = lo.cwiseMin(s.c - Vec3::Constant(s.r));
+    hi = hi.cwiseMax(s.c + Vec3::Constant(s.r));
+  }
+  Sphere e{0.5 * (lo + hi), 0.0};
+  for (const auto& s : spheres) e.r = std::max(e.r, (s.c - e.c).norm() + s.r);
+  e.r = e.r * (1.0 + 1e-9) + 1e-9;
+  return e;
+}
+
+std::pair<Vec3, Vec3> local_bounds(const Geometry& g) {
+  switch (g.type) {
+    case GeometryType::kBox:
+      return {-0.5 * g.size, 0.5 * g.size};
+    case GeometryType::kCylinder: {
+      const Vec3 h(g.size.x(), g.size.x(), 0.5 * g.size.y());
+      return {-h, h};
+    }
+    case GeometryType::kSphere:
+      return {-Vec3::Constant(g.size.x()), Vec3::Constant(g.size.x())};
+    case GeometryType::kMesh: {
+      const auto& m = load_mesh(g.mesh_path, g.mesh_scale);
+      Vec3 lo = m.vertices.front(), hi = lo;
+      for (const auto& v : m.vertices) {
+        lo = lo.cwiseMin(v);
+        hi = hi.cwiseMax(v);
+      }
+      return {lo, hi};
+    }
+  }
+  return {Vec3::Zero(), Vec3::Zero()};
+}
+
+}  // namespace armkit::collision_detail

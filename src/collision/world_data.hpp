@@ -1,0 +1,126 @@
+#pragma once
+// Private: what a CollisionWorld holds, in the form the queries use.
+
+#include <fcl/geometry/collision_geometry.h>
+
+#include <map>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "armkit/collision/collision_world.hpp"
+#include "mesh_data.hpp"
+
+namespace armkit::collision_detail {
+
+/// FCL geometry for contact tests and for distance queries (the same object for primitives).
+struct FclGeometry {
+  std::shared_ptr<fcl::CollisionGeometryd> collide;
+  std::shared_ptr<fcl::CollisionGeometryd> distance;
+};
+
+/// A scene shape: FCL geometry, its pose, and a conservative analytic bound for sphere tests
+/// (a mesh is bounded by its local box).
+struct SceneShape {
+  enum class Kind { kBox, kCylinder, kSphere };
+  FclGeometry geom;
+  Pose X_WS = Pose::Identity();
+  Pose X_SW = Pose::Identity();
+  Kind kind = Kind::kBox;
+  Vec3 half = Vec3::Zero();  // box: half extents; cylinder: (r, r, half length); sphere: (r, r, r)
+  Vec3 offset = Vec3::Zero();  // centre of the bound in the shape frame
+  Sphere bound;                // in the world
+};
+
+struct SceneObject {
+  std::string id;
+  std::vector<SceneShape> shapes;
+  Sphere bound;
+};
+
+/// Who owns a robot-side geometry: a link, or an object held by a link.
+struct Owner {
+  std::string name;
+  int link = -1;
+  bool attached = false;
+  std::set<std::string> touch;
+};
+
+/// A geometry that moves with the robot. Spheres are in its body's reference frame.
+struct RobotGeom {
+  int owner = -1;
+  int link = -1;
+  int body = -1;
+  Pose X_LG = Pose::Identity();
+  FclGeometry geom;
+  std::vector<Sphere> spheres;
+  Sphere bound;
+  std::vector<int> scene_objects;  // objects to check against, ascending
+};
+
+/// Links joined by fixed joints move as one body, posed by its reference link.
+struct Body {
+  int ref_link = -1;
+  std::vector<int> geoms;
+  Sphere bound;
+};
+
+struct BodyPair {
+  int a = -1, b = -1;
+  std::vector<std::pair<int, int>> pairs;  // geometry pairs to check
+};
+
+struct WorldData {
+  std::vector<int> link_body;
+  std::vector<Pose> X_ref_link;  // link frame in its body's reference frame
+  std::vector<Body> bodies;
+  std::vector<Owner> owners;  // links first, then held objects
+  std::vector<RobotGeom> geoms;
+  std::vector<BodyPair> body_pairs;
+  std::vector<SceneObject> objects;
+  std::map<int, Pose> attached_X_LO;
+  std::map<int, SceneObjectDescription> attached_desc;
+  std::uint64_t generation = 0;
+
+  void build_robot(const RobotModel& model);
+  void add_geom(int owner, int link, const Pose& X_LG, const Geometry& g);
+  void rebuild_pairs(const AllowedCollisionMatrix& acm);
+  SceneObject make_object(const SceneObjectDescription& d);
+  void remove_owner(int owner);
+};
+
+FclGeometry make_fcl_geometry(const Geometry& g);
+bool exact_pair(const FclGeometry& a, const Pose& Xa, const FclGeometry& b, const Pose& Xb,
+                double padding);
+
+inline bool spheres_overlap(const Vec3& a, double ra, const Vec3& b, double rb) {
+  const double r = ra + rb;
+  return (a - b).squaredNorm() <= r * r;
+}
+
+/// May a sphere (centre in the world, radius r) touch the shape? Conservative: true whenever the
+/// sphere meets the shape's bound.
+inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, double r) {
+  const Vec3 p = s.X_SW * c_world - s.offset;
+  switch (s.kind) {
+    case SceneShape::Kind::kBox: {
+      const Vec3 d = (p.cwiseAbs() - s.half).cwiseMax(0.0);
+      return d.squaredNorm() <= r * r;
+    }
+    case SceneShape::Kind::kCylinder: {
+      const double dr = std::max(std::hypot(p.x(), p.y()) - s.half.x(), 0.0);
+      const double dz = std::max(std::abs(p.z()) - s.half.z(), 0.0);
+      return dr * dr + dz * dz <= r * r;
+    }
+    case SceneShape::Kind::kSphere:
+      return p.norm() <= r + s.half.x();
+  }
+  return true;
+}
+
+}  // namespace armkit::collision_detail
+
+namespace armkit {
+struct CollisionWorld::Data : collision_detail::WorldData {};
+}  // namespace armkit

@@ -1,0 +1,8 @@
+# OMPL_LIBRARIES also names Boost's development symlinks (libboost-serialization-dev and others),
+# which libompl-dev does not install; libompl itself carries its Boost runtime dependencies.
+list(GET OMPL_LIBRARIES 0 ARMKIT_OMPL_LIBRARY)
+armkit_layer(planning
+  SOURCES planner.cpp
+  PUBLIC armkit::collision armkit::ik
+  PRIVATE ${ARMKIT_OMPL_LIBRARY}
+  SYSTEM_INCLUDES ${OMPL_INCLUDE_DIR})

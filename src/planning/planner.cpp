@@ -1,0 +1,750 @@
+#include "armkit/planning/planner.hpp"
+
+#include <ompl/base/MotionValidator.h>
+#include <ompl/base/PlannerTerminationCondition.h>
+#include <ompl/base/ProblemDefinition.h>
+#include <ompl/base/SpaceInformation.h>
+#include <ompl/base/StateSampler.h>
+#include <ompl/base/goals/GoalStates.h>
+#include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/geometric/PathGeometric.h>
+#include <ompl/geometric/PathSimplifier.h>
+#include <ompl/geometric/planners/est/BiEST.h>
+#include <ompl/geometric/planners/est/EST.h>
+#include <ompl/geometric/planners/fmt/BFMT.h>
+#include <ompl/geometric/planners/fmt/FMT.h>
+#include <ompl/geometric/planners/informedtrees/ABITstar.h>
+#include <ompl/geometric/planners/informedtrees/BITstar.h>
+#include <ompl/geometric/planners/kpiece/BKPIECE1.h>
+#include <ompl/geometric/planners/kpiece/KPIECE1.h>
+#include <ompl/geometric/planners/kpiece/LBKPIECE1.h>
+#include <ompl/geometric/planners/prm/LazyPRM.h>
+#include <ompl/geometric/planners/prm/LazyPRMstar.h>
+#include <ompl/geometric/planners/prm/PRM.h>
+#include <ompl/geometric/planners/prm/PRMstar.h>
+#include <ompl/geometric/planners/rrt/BiTRRT.h>
+#include <ompl/geometric/planners/rrt/InformedRRTstar.h>
+#include <ompl/geometric/planners/rrt/LazyRRT.h>
+#include <ompl/geometric/planners/rrt/RRT.h>
+#include <ompl/geometric/planners/rrt/RRTConnect.h>
+#include <ompl/geometric/planners/rrt/RRTstar.h>
+#include <ompl/geometric/planners/rrt/TRRT.h>
+#include <ompl/geometric/planners/sbl/SBL.h>
+#include <ompl/geometric/planners/stride/STRIDE.h>
+#include <ompl/util/Console.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <mutex>
+#include <numbers>
+
+#include "armkit/core/error.hpp"
+#include "armkit/core/random.hpp"
+#include "armkit/ik/ik.hpp"
+#include "armkit/kinematics/forward_kinematics.hpp"
+
+namespace ob = ompl::base;
+namespace og = ompl::geometric;
+
+namespace armkit {
+
+const char* to_string(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kSuccess:
+      return "success";
+    case PlanStatus::kTimeout:
+      return "timeout";
+    case PlanStatus::kInvalidStart:
+      return "invalid_start";
+    case PlanStatus::kInvalidGoal:
+      return "invalid_goal";
+    case PlanStatus::kInfeasible:
+      return "infeasible";
+  }
+  return "unknown";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Groups.
+
+PlanningGroup PlanningGroup::all(const RobotModel& model) {
+  PlanningGroup g{"all", {}};
+  for (int i = 0; i < model.num_positions(); ++i) g.positions.push_back(i);
+  return g;
+}
+
+PlanningGroup PlanningGroup::from_chain(const RobotModel& model, const std::string& base,
+                                        const std::string& tip) {
+  PlanningGroup g{base + "->" + tip, {}};
+  const auto chain = KinematicChain::extract(
+      std::shared_ptr<const RobotModel>(std::shared_ptr<const RobotModel>{}, &model), base, tip);
+  for (int j : chain->variable_joints()) {
+    const int pi = model.joint(j).position_index;
+    if (pi >= 0 && std::find(g.positions.begin(), g.positions.end(), pi) == g.positions.end())
+      g.positions.push_back(pi);
+  }
+  std::sort(g.positions.begin(), g.positions.end());
+  return g;
+}
+
+PlanningGroup PlanningGroup::from_srdf(const RobotModel& model, const Srdf& srdf,
+                                       const std::string& name) {
+  std::vector<int> positions;
+  std::function<void(const std::string&, int)> expand = [&](const std::string& gname, int depth) {
+    const SrdfGroup* g = srdf.find_group(gname);
+    if (!g) {
+      std::string list;
+      for (const auto& x : srdf.groups) list += (list.empty() ? "" : ", ") + x.name;
+      throw InvalidArgument(srdf.source_file + ": no group '" + gname + "' (groups: " + list + ")");
+    }
+    if (depth > 32) throw ParseError(g->where, "group '" + gname + "' includes itself");
+    auto add_joint = [&](int j) {
+      const int pi = model.joint(j).position_index;
+      if (pi >= 0) positions.push_back(pi);
+    };
+    for (const auto& c : g->chains) {
+      if (!model.find_link(c.base_link) || !model.find_link(c.tip_link))
+        throw ParseError(g->where, "chain " + c.base_link + " -> " + c.tip_link +
+                                       ": the robot has no such link");
+      for (int p : from_chain(model, c.base_link, c.tip_link).positions) positions.push_back(p);
+    }
+    for (const auto& j : g->joints) {
+      const auto ji = model.find_joint(j);
+      if (!ji) throw ParseError(g->where, "group '" + gname + "' names unknown joint '" + j + "'");
+      add_joint(*ji);
+    }
+    for (const auto& l : g->links) {
+      const auto li = model.find_link(l);
+      if (!li) throw ParseError(g->where, "group '" + gname + "' names unknown link '" + l + "'");
+      if (model.link(*li).parent_joint >= 0) add_joint(model.link(*li).parent_joint);
+    }
+    for (const auto& s : g->subgroups) expand(s, depth + 1);
+  };
+  expand(name, 0);
+  std::sort(positions.begin(), positions.end());
+  positions.erase(std::unique(positions.begin(), positions.end()), positions.end());
+  return PlanningGroup{name, positions};
+}
+
+std::vector<std::string> planner_names() {
+  return {"armkit",  "RRTConnect", "RRT",       "RRTstar", "InformedRRTstar", "LazyRRT", "TRRT",
+          "BiTRRT",  "PRM",        "PRMstar",   "LazyPRM", "LazyPRMstar",     "BITstar", "ABITstar",
+          "KPIECE1", "BKPIECE1",   "LBKPIECE1", "EST",     "BiEST",           "SBL",     "STRIDE",
+          "FMT",     "BFMT"};
+}
+
+double path_length(const std::vector<VecX>& path) {
+  double L = 0.0;
+  for (size_t i = 1; i < path.size(); ++i) L += (path[i] - path[i - 1]).norm();
+  return L;
+}
+
+std::vector<VecX> interpolate_path(const std::vector<VecX>& path, double step) {
+  if (!(step > 0.0)) throw InvalidArgument("interpolate_path: step must be > 0");
+  std::vector<VecX> out;
+  if (path.empty()) return out;
+  out.push_back(path.front());
+  for (size_t i = 1; i < path.size(); ++i) {
+    const VecX d = path[i] - path[i - 1];
+    const int n = std::max(1, static_cast<int>(std::ceil(d.cwiseAbs().maxCoeff() / step - 1e-12)));
+    for (int k = 1; k <= n; ++k) out.push_back(path[i - 1] + (static_cast<double>(k) / n) * d);
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// OMPL adapters.
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void quiet_ompl() {
+  static std::once_flag once;
+  std::call_once(once, [] { ompl::msg::setLogLevel(ompl::msg::LOG_ERROR); });
+}
+
+/// Uniform samples from armkit's seeded generator (OMPL's own generator is process-global).
+class SeededSampler : public ob::StateSampler {
+ public:
+  SeededSampler(const ob::StateSpace* space, std::uint64_t seed)
+      : ob::StateSampler(space), rng_{seed} {}
+  void sampleUniform(ob::State* state) override {
+    const auto* rv = space_->as<ob::RealVectorStateSpace>();
+    auto* s = state->as<ob::RealVectorStateSpace::StateType>();
+    const auto& b = rv->getBounds();
+    for (unsigned i = 0; i < rv->getDimension(); ++i)
+      s->values[i] = b.low[i] + (b.high[i] - b.low[i]) * rng_.uniform();
+  }
+  void sampleUniformNear(ob::State* state, const ob::State* near, double distance) override {
+    const auto* rv = space_->as<ob::RealVectorStateSpace>();
+    auto* s = state->as<ob::RealVectorStateSpace::StateType>();
+    const auto* n = near->as<ob::RealVectorStateSpace::StateType>();
+    const auto& b = rv->getBounds();
+    for (unsigned i = 0; i < rv->getDimension(); ++i)
+      s->values[i] =
+          std::clamp(n->values[i] + distance * (2.0 * rng_.uniform() - 1.0), b.low[i], b.high[i]);
+  }
+  void sampleGaussian(ob::State* state, const ob::State* mean, double stdDev) override {
+    const auto* rv = space_->as<ob::RealVectorStateSpace>();
+    auto* s = state->as<ob::RealVectorStateSpace::StateType>();
+    const auto* m = mean->as<ob::RealVectorStateSpace::StateType>();
+    const auto& b = rv->getBounds();
+    for (unsigned i = 0; i < rv->getDimension(); ++i) {
+      // Box–Muller from two uniforms.
+      const double u1 = std::max(rng_.uniform(), 1e-300), u2 = rng_.uniform();
+      const double z = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+      s->values[i] = std::clamp(m->values[i] + stdDev * z, b.low[i], b.high[i]);
+    }
+  }
+
+ private:
+  SplitMix64 rng_;
+};
+
+}  // namespace
+
+struct MotionPlanner::Impl {
+  explicit Impl(const CollisionWorld& w) : ctx(w), full(w.model().num_positions()), world(&w) {
+    full.setZero();
+  }
+  CollisionContext ctx;
+  VecX full;  // full configuration buffer; non-group entries hold the start's values
+  const CollisionWorld* world;
+  std::vector<int> positions;
+
+  VecX to_full(const double* g) {
+    for (size_t i = 0; i < positions.size(); ++i) full[positions[i]] = g[i];
+    return full;
+  }
+  bool valid_group(const double* g) {
+    for (size_t i = 0; i < positions.size(); ++i) full[positions[i]] = g[i];
+    return !world->in_collision(ctx, full);
+  }
+  bool valid_full(const VecX& q) { return !world->in_collision(ctx, q); }
+
+  /// Checks the interior of a→b (group vectors) at `step`, in bisection order (collisions found
+  /// early), ends excluded. Uses the fast check.
+  bool segment_free(const double* a, const double* b, int dim, double step) {
+    double dmax = 0.0;
+    for (int i = 0; i < dim; ++i) dmax = std::max(dmax, std::abs(b[i] - a[i]));
+    const int n = std::max(1, static_cast<int>(std::ceil(dmax / step - 1e-12)));
+    if (n <= 1) return true;
+    std::vector<double> q(static_cast<size_t>(dim));
+    // Breadth-first bisection over the interval indices.
+    std::vector<std::pair<int, int>> queue{{0, n}};
+    queue.reserve(static_cast<size_t>(n));
+    for (size_t h = 0; h < queue.size(); ++h) {
+      const auto [lo, hi] = queue[h];
+      if (hi - lo < 2) continue;
+      const int mid = (lo + hi) / 2;
+      const double t = static_cast<double>(mid) / n;
+      for (int i = 0; i < dim; ++i) q[static_cast<size_t>(i)] = a[i] + t * (b[i] - a[i]);
+      if (!valid_group(q.data())) return false;
+      queue.emplace_back(lo, mid);
+      queue.emplace_back(mid, hi);
+    }
+    return true;
+  }
+};
+
+namespace {
+
+/// armkit's motion validator: the straight segment checked at a fixed ∞-norm step.
+class StepMotionValidator : public ob::MotionValidator {
+ public:
+  StepMotionValidator(const ob::SpaceInformationPtr& si, MotionPlanner::Impl& impl, double step)
+      : ob::MotionValidator(si), impl_(impl), step_(step) {}
+  bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
+    const auto* a = s1->as<ob::RealVectorStateSpace::StateType>()->values;
+    const auto* b = s2->as<ob::RealVectorStateSpace::StateType>()->values;
+    const int dim = static_cast<int>(si_->getStateDimension());
+    const bool ok = impl_.valid_group(b) && impl_.segment_free(a, b, dim, step_);
+    (ok ? valid_ : invalid_)++;
+    return ok;
+  }
+  bool checkMotion(const ob::State* s1, const ob::State* s2,
+                   std::pair<ob::State*, double>& last_valid) const override {
+    const auto* a = s1->as<ob::RealVectorStateSpace::StateType>()->values;
+    const auto* b = s2->as<ob::RealVectorStateSpace::StateType>()->values;
+    const int dim = static_cast<int>(si_->getStateDimension());
+    double dmax = 0.0;
+    for (int i = 0; i < dim; ++i) dmax = std::max(dmax, std::abs(b[i] - a[i]));
+    const int n = std::max(1, static_cast<int>(std::ceil(dmax / step_ - 1e-12)));
+    std::vector<double> q(static_cast<size_t>(dim));
+    for (int k = 1; k <= n; ++k) {
+      const double t = static_cast<double>(k) / n;
+      for (int i = 0; i < dim; ++i) q[static_cast<size_t>(i)] = a[i] + t * (b[i] - a[i]);
+      if (!impl_.valid_group(q.data())) {
+        const double tl = static_cast<double>(k - 1) / n;
+        if (last_valid.first) {
+          auto* s = last_valid.first->as<ob::RealVectorStateSpace::StateType>()->values;
+          for (int i = 0; i < dim; ++i) s[i] = a[i] + tl * (b[i] - a[i]);
+        }
+        last_valid.second = tl;
+        ++invalid_;
+        return false;
+      }
+    }
+    ++valid_;
+    return true;
+  }
+
+ private:
+  MotionPlanner::Impl& impl_;
+  double step_;
+};
+
+ob::PlannerPtr make_planner(const std::string& name, const ob::SpaceInformationPtr& si) {
+  if (name == "RRTConnect" || name == "armkit") return std::make_shared<og::RRTConnect>(si);
+  if (name == "RRT") return std::make_shared<og::RRT>(si);
+  if (name == "RRTstar") return std::make_shared<og::RRTstar>(si);
+  if (name == "InformedRRTstar") return std::make_shared<og::InformedRRTstar>(si);
+  if (name == "LazyRRT") return std::make_shared<og::LazyRRT>(si);
+  if (name == "TRRT") return std::make_shared<og::TRRT>(si);
+  if (name == "BiTRRT") return std::make_shared<og::BiTRRT>(si);
+  if (name == "PRM") return std::make_shared<og::PRM>(si);
+  if (name == "PRMstar") return std::make_shared<og::PRMstar>(si);
+  if (name == "LazyPRM") return std::make_shared<og::LazyPRM>(si);
+  if (name == "LazyPRMstar") return std::make_shared<og::LazyPRMstar>(si);
+  if (name == "BITstar") return std::make_shared<og::BITstar>(si);
+  if (name == "ABITstar") return std::make_shared<og::ABITstar>(si);
+  if (name == "KPIECE1") return std::make_shared<og::KPIECE1>(si);
+  if (name == "BKPIECE1") return std::make_shared<og::BKPIECE1>(si);
+  if (name == "LBKPIECE1") return std::make_shared<og::LBKPIECE1>(si);
+  if (name == "EST") return std::make_shared<og::EST>(si);
+  if (name == "BiEST") return std::make_shared<og::BiEST>(si);
+  if (name == "SBL") return std::make_shared<og::SBL>(si);
+  if (name == "STRIDE") return std::make_shared<og::STRIDE>(si);
+  if (name == "FMT") return std::make_shared<og::FMT>(si);
+  if (name == "BFMT") return std::make_shared<og::BFMT>(si);
+  std::string list;
+  for (const auto& n : planner_names()) list += (list.empty() ? "" : ", ") + n;
+  throw InvalidArgument("unknown planner '" + name + "' (known: " + list + ")");
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// The planner.
+
+MotionPlanner::MotionPlanner(std::shared_ptr<const CollisionWorld> world, PlanningGroup group)
+    : world_(std::move(world)), group_(std::move(group)) {
+  if (!world_) throw InvalidArgument("MotionPlanner: no collision world");
+  const int n = world_->model().num_positions();
+  if (group_.positions.empty()) group_ = PlanningGroup::all(world_->model());
+  for (int p : group_.positions)
+    if (p < 0 || p >= n)
+      throw InvalidArgument("MotionPlanner: group '" + group_.name + "' has position " +
+                            std::to_string(p) + ", the model has " + std::to_string(n));
+  impl_ = std::make_unique<Impl>(*world_);
+  impl_->positions = group_.positions;
+  quiet_ompl();
+}
+
+MotionPlanner::~MotionPlanner() = default;
+
+std::uint64_t MotionPlanner::checks() const {
+  return impl_->ctx.checks();
+}
+
+bool MotionPlanner::motion_valid(const VecX& a, const VecX& b, double resolution) {
+  if (a.size() != b.size() || a.size() != world_->model().num_positions())
+    throw InvalidArgument("motion_valid: configurations of the wrong size");
+  for (const auto& q : interpolate_path({a, b}, resolution))
+    if (world_->in_collision(impl_->ctx, q)) return false;
+  return true;
+}
+
+bool MotionPlanner::path_valid_exact(const std::vector<VecX>& path, double resolution,
+                                     int* first_bad) {
+  if (!path.empty() && world_->in_collision_exact(impl_->ctx, path.front())) {
+    if (first_bad) *first_bad = 0;
+    return false;
+  }
+  for (size_t i = 1; i < path.size(); ++i) {
+    const auto pts = interpolate_path({path[i - 1], path[i]}, resolution);
+    for (size_t k = 1; k < pts.size(); ++k)
+      if (world_->in_collision_exact(impl_->ctx, pts[k])) {
+        if (first_bad) *first_bad = static_cast<int>(i - 1);
+        return false;
+      }
+  }
+  return true;
+}
+
+namespace {
+
+void check_config(const RobotModel& m, const VecX& q, const char* what) {
+  if (q.size() != m.num_positions())
+    throw InvalidArgument(std::string("plan: ") + what + " has " + std::to_string(q.size()) +
+                          " values, the robot '" + m.name() + "' has " +
+                          std::to_string(m.num_positions()) + " positions");
+  if (!q.allFinite()) throw InvalidArgument(std::string("plan: ") + what + " has NaN or inf");
+}
+
+std::string limits_violation(const RobotModel& m, const VecX& q, const std::vector<int>& pos) {
+  const VecX lo = m.lower_limits(), hi = m.upper_limits();
+  for (int p : pos)
+    if (q[p] < lo[p] - 1e-9 || q[p] > hi[p] + 1e-9)
+      return "joint '" + m.joint(m.position_joints()[static_cast<size_t>(p)]).name + "' at " +
+             std::to_string(q[p]) + " is outside [" + std::to_string(lo[p]) + ", " +
+             std::to_string(hi[p]) + "]";
+  return {};
+}
+
+std::string pairs_text(const std::vector<CollisionPair>& pairs) {
+  std::string s;
+  for (const auto& p : pairs)
+    s += (s.empty() ? "" : "; ") + std::string(p.with_scene ? "link '" : "links '") + p.first +
+         (p.with_scene ? "' with object '" : "' and '") + p.second + "'";
+  return s.empty() ? "no pair found by the exact check" : s;
+}
+
+}  // namespace
+
+PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals,
+                               const PlannerSettings& settings) {
+  const auto t0 = Clock::now();
+  const RobotModel& m = world_->model();
+  check_config(m, start, "start");
+  for (const auto& g : goals) check_config(m, g, "goal");
+  if (!(settings.time_limit_s > 0.0) || !(settings.resolution_rad > 0.0) ||
+      !(settings.coarse_resolution_rad > 0.0))
+    throw InvalidArgument("plan: time limit and resolutions must be > 0");
+  const std::uint64_t checks0 = impl_->ctx.checks();
+  PlanResult r;
+  auto finish = [&](PlanResult& res) -> PlanResult {
+    res.total_s = seconds_since(t0);
+    res.checks = impl_->ctx.checks() - checks0;
+    if (res.success()) res.length = path_length(res.path);
+    return std::move(res);
+  };
+  const auto& pos = group_.positions;
+  const int dim = static_cast<int>(pos.size());
+
+  // Start and goals.
+  if (auto why = limits_violation(m, start, pos); !why.empty()) {
+    r.status = PlanStatus::kInvalidStart;
+    r.message = "start out of limits: " + why;
+    return finish(r);
+  }
+  if (world_->in_collision(impl_->ctx, start)) {
+    r.status = PlanStatus::kInvalidStart;
+    r.collisions = world_->colliding_pairs(impl_->ctx, start);
+    r.message = "start in collision: " + pairs_text(r.collisions);
+    return finish(r);
+  }
+  std::vector<VecX> valid_goals;
+  std::vector<int> goal_ids;
+  std::string goal_why;
+  for (size_t i = 0; i < goals.size(); ++i) {
+    VecX g = start;
+    for (int p : pos) g[p] = goals[i][p];
+    if (auto why = limits_violation(m, g, pos); !why.empty()) {
+      goal_why = "goal out of limits: " + why;
+      continue;
+    }
+    if (world_->in_collision(impl_->ctx, g)) {
+      if (r.collisions.empty()) r.collisions = world_->colliding_pairs(impl_->ctx, g);
+      goal_why = "goal in collision: " + pairs_text(r.collisions);
+      continue;
+    }
+    valid_goals.push_back(g);
+    goal_ids.push_back(static_cast<int>(i));
+  }
+  r.num_valid_goals = static_cast<int>(valid_goals.size());
+  if (valid_goals.empty()) {
+    r.status = PlanStatus::kInvalidGoal;
+    r.message = goals.empty() ? "no goal given" : goal_why;
+    return finish(r);
+  }
+  r.collisions.clear();
+  impl_->full = start;
+
+  const bool armkit_config = settings.planner == "armkit";
+  const bool peer = settings.ompl_segment_fraction > 0.0;
+  const double search_step = armkit_config
+                                 ? std::max(settings.coarse_resolution_rad, settings.resolution_rad)
+                                 : settings.resolution_rad;
+  auto group_of = [&](const VecX& q) {
+    VecX g(dim);
+    for (int i = 0; i < dim; ++i) g[i] = q[pos[static_cast<size_t>(i)]];
+    return g;
+  };
+  auto fine_ok = [&](const VecX& a, const VecX& b) {
+    const VecX ga = group_of(a), gb = group_of(b);
+    return impl_->segment_free(ga.data(), gb.data(), dim, settings.resolution_rad);
+  };
+
+  // The armkit configuration tries the straight motion to each goal first, nearest first.
+  if (armkit_config) {
+    std::vector<size_t> order(valid_goals.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+      return (valid_goals[a] - start).norm() < (valid_goals[b] - start).norm();
+    });
+    for (size_t i : order)
+      if (fine_ok(start, valid_goals[i])) {
+        r.status = PlanStatus::kSuccess;
+        r.path = {start, valid_goals[i]};
+        r.goal_index = goal_ids[i];
+        r.message = "direct motion";
+        return finish(r);
+      }
+  }
+
+  auto space = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(dim));
+  ob::RealVectorBounds bounds(static_cast<unsigned>(dim));
+  const VecX lo = m.lower_limits(), hi = m.upper_limits();
+  for (int i = 0; i < dim; ++i) {
+    const int p = pos[static_cast<size_t>(i)];
+    bounds.setLow(static_cast<unsigned>(i), std::isfinite(lo[p]) ? lo[p] : -std::numbers::pi);
+    bounds.setHigh(static_cast<unsigned>(i), std::isfinite(hi[p]) ? hi[p] : std::numbers::pi);
+  }
+  space->setBounds(bounds);
+  if (settings.seed) {
+    const std::uint64_t seed = *settings.seed;
+    space->setStateSamplerAllocator([seed](const ob::StateSpace* s) -> ob::StateSamplerPtr {
+      return std::make_shared<SeededSampler>(s, seed);
+    });
+  }
+  auto si = std::make_shared<ob::SpaceInformation>(space);
+  Impl& impl = *impl_;
+  si->setStateValidityChecker([&impl](const ob::State* s) {
+    return impl.valid_group(s->as<ob::RealVectorStateSpace::StateType>()->values);
+  });
+  if (peer)
+    si->setStateValidityCheckingResolution(settings.ompl_segment_fraction);
+  else
+    si->setMotionValidator(std::make_shared<StepMotionValidator>(si, impl, search_step));
+  si->setup();
+
+  auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+  {
+    ob::ScopedState<> s(space);
+    for (int i = 0; i < dim; ++i) s[static_cast<unsigned>(i)] = start[pos[static_cast<size_t>(i)]];
+    pdef->addStartState(s);
+    auto gs = std::make_shared<ob::GoalStates>(si);
+    for (const auto& g : valid_goals) {
+      ob::ScopedState<> st(space);
+      for (int i = 0; i < dim; ++i) st[static_cast<unsigned>(i)] = g[pos[static_cast<size_t>(i)]];
+      gs->addState(st);
+    }
+    pdef->setGoal(gs);
+  }
+  ob::PlannerPtr planner = make_planner(settings.planner, si);
+  for (const auto& [k, v] : settings.params) {
+    if (!planner->params().hasParam(k)) {
+      std::vector<std::string> names;
+      planner->params().getParamNames(names);
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      throw InvalidArgument("planner '" + settings.planner + "' has no parameter '" + k +
+                            "' (parameters: " + list + ")");
+    }
+    if (!planner->params().setParam(k, v))
+      throw InvalidArgument("planner '" + settings.planner + "': bad value '" + v +
+                            "' for parameter '" + k + "'");
+  }
+  planner->setProblemDefinition(pdef);
+  planner->setup();
+
+  const double deadline = settings.time_limit_s;
+  std::uint64_t iterations = 0;
+  const std::uint64_t max_it = settings.seed ? settings.max_iterations : ~0ull;
+  ob::PlannerTerminationCondition ptc([&] {
+    ++iterations;
+    return iterations > max_it || seconds_since(t0) > deadline;
+  });
+  const auto ts = Clock::now();
+  const ob::PlannerStatus st = planner->solve(ptc);
+  r.solve_s = seconds_since(ts);
+  r.iterations = iterations;
+  if (st != ob::PlannerStatus::EXACT_SOLUTION || !pdef->getSolutionPath()) {
+    r.status = st == ob::PlannerStatus::INVALID_GOAL || st == ob::PlannerStatus::INVALID_START
+                   ? PlanStatus::kInfeasible
+                   : PlanStatus::kTimeout;
+    r.message = std::string("planner ") + settings.planner + ": " + st.asString();
+    return finish(r);
+  }
+  auto& gpath = *pdef->getSolutionPath()->as<og::PathGeometric>();
+  const auto t_simplify = Clock::now();
+  if (peer && settings.simplify) {
+    og::PathSimplifier simplifier(si);
+    const double left = std::max(0.0, deadline - seconds_since(t0));
+    simplifier.simplify(gpath, left);
+  }
+  std::vector<VecX> path;
+  for (auto* s : gpath.getStates()) {
+    const auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
+    path.push_back(impl.to_full(v));
+  }
+  path.front() = start;  // exact start, not OMPL's copy
+  {
+    // Which goal was reached.
+    double best = 1e300;
+    for (size_t i = 0; i < valid_goals.size(); ++i) {
+      const double d = (valid_goals[i] - path.back()).norm();
+      if (d < best) {
+        best = d;
+        r.goal_index = goal_ids[i];
+      }
+    }
+  }
+
+  if (!peer) {
+    SplitMix64 rng{settings.seed.value_or(0x5eedull) ^ 0xa5a5a5a5ull};
+    auto edge_ok = [&](const VecX& a, const VecX& b, double step) {
+      const VecX ga = group_of(a), gb = group_of(b);
+      return impl.segment_free(ga.data(), gb.data(), dim, step);
+    };
+    if (settings.simplify) {
+      // Vertex reduction: connect each waypoint to the farthest later one it sees.
+      std::vector<VecX> reduced{path.front()};
+      size_t i = 0;
+      while (i + 1 < path.size()) {
+        size_t j = path.size() - 1;
+        while (j > i + 1 && !edge_ok(path[i], path[j], search_step)) --j;
+        reduced.push_back(path[j]);
+        i = j;
+      }
+      path = std::move(reduced);
+      // Random shortcuts between points on the path (not only waypoints).
+      const int attempts = 4 * static_cast<int>(path.size()) + 20;
+      for (int a = 0; a < attempts && path.size() > 2 && seconds_since(t0) < deadline; ++a) {
+        const int n = static_cast<int>(path.size());
+        int s1 = static_cast<int>(rng.uniform() * (n - 1)),
+            s2 = static_cast<int>(rng.uniform() * (n - 1));
+        if (s1 > s2) std::swap(s1, s2);
+        if (s2 - s1 < 1) continue;
+        const double u1 = rng.uniform(), u2 = rng.uniform();
+        const VecX p1 = path[static_cast<size_t>(s1)] +
+                        u1 * (path[static_cast<size_t>(s1) + 1] - path[static_cast<size_t>(s1)]);
+        const VecX p2 = path[static_cast<size_t>(s2)] +
+                        u2 * (path[static_cast<size_t>(s2) + 1] - path[static_cast<size_t>(s2)]);
+        // Shorter only if the new segment replaces a longer stretch.
+        double old_len = (path[static_cast<size_t>(s1) + 1] - p1).norm() +
+                         (p2 - path[static_cast<size_t>(s2)]).norm();
+        for (int k = s1 + 1; k < s2; ++k)
+          old_len += (path[static_cast<size_t>(k) + 1] - path[static_cast<size_t>(k)]).norm();
+        if ((p2 - p1).norm() >= old_len - 1e-9) continue;
+        if (!impl.valid_group(group_of(p1).data()) || !impl.valid_group(group_of(p2).data()))
+          continue;
+        if (!edge_ok(p1, p2, search_step)) continue;
+        std::vector<VecX> np(path.begin(), path.begin() + s1 + 1);
+        if ((p1 - np.back()).norm() > 1e-12) np.push_back(p1);
+        np.push_back(p2);
+        if ((path[static_cast<size_t>(s2) + 1] - p2).norm() > 1e-12 || s2 + 1 == n - 1)
+          for (int k = s2 + 1; k < n; ++k) np.push_back(path[static_cast<size_t>(k)]);
+        path = std::move(np);
+      }
+    }
+    // The fine re-check: every segment at the stated resolution. A segment found only by the
+    // coarse search step is repaired by planning it again at the fine step.
+    for (size_t k = 1; k < path.size(); ++k) {
+      if (fine_ok(path[k - 1], path[k])) continue;
+      if (search_step <= settings.resolution_rad) {
+        r.status = PlanStatus::kTimeout;
+        r.message = "internal: a searched edge failed its own re-check";
+        return finish(r);
+      }
+      PlannerSettings fine = settings;
+      fine.coarse_resolution_rad = settings.resolution_rad;
+      fine.time_limit_s = std::max(1e-3, deadline - seconds_since(t0));
+      fine.simplify = false;
+      PlanResult sub = plan(path[k - 1], {path[k]}, fine);
+      if (!sub.success()) {
+        r.status = PlanStatus::kTimeout;
+        r.message = "re-check failed and the repair did not finish in time";
+        r.simplify_s = seconds_since(t_simplify);
+        return finish(r);
+      }
+      path.erase(path.begin() + static_cast<long>(k));
+      path.insert(path.begin() + static_cast<long>(k), sub.path.begin() + 1, sub.path.end());
+      k += sub.path.size() - 2;
+    }
+  }
+  r.simplify_s = seconds_since(t_simplify);
+  r.path = std::move(path);
+  r.status = PlanStatus::kSuccess;
+  return finish(r);
+}
+
+PlanResult MotionPlanner::plan_to_pose(const VecX& start, const KinematicChainPtr& chain,
+                                       const Pose& X_WT, const PlannerSettings& settings,
+                                       int max_ik_solutions) {
+  PoseRegion region;
+  region.X_center = X_WT;
+  return plan_to_region(start, chain, region, settings, max_ik_solutions);
+}
+
+PlanResult MotionPlanner::plan_to_region(const VecX& start, const KinematicChainPtr& chain,
+                                         const PoseRegion& region, const PlannerSettings& settings,
+                                         int max_goals) {
+  if (!chain) throw InvalidArgument("plan_to_pose: no chain");
+  if (&chain->model() != &world_->model())
+    throw InvalidArgument("plan_to_pose: the chain was extracted from another model");
+  if (max_goals < 1) throw InvalidArgument("plan_to_pose: max_ik_solutions must be >= 1");
+  check_config(world_->model(), start, "start");
+  const auto t0 = Clock::now();
+  auto ik = make_ik_solver("armkit", chain);
+  const auto& vj = chain->variable_joints();
+  VecX seed(chain->dof());
+  for (int i = 0; i < chain->dof(); ++i)
+    seed[i] = start[world_->model().joint(vj[static_cast<size_t>(i)]).position_index];
+  IkSettings s;
+  s.mode = IkMode::kAll;
+  s.budget_s = std::min(0.05, 0.2 * settings.time_limit_s);
+  s.seed = settings.seed.value_or(1);
+  if (settings.seed) s.max_iterations = 20000;
+  SplitMix64 rng{s.seed};
+  std::vector<VecX> goals;
+  const bool is_region = region.half_extents.squaredNorm() > 0 || region.rotation_tolerance > 0;
+  const int pose_samples = is_region ? 4 * max_goals : 1;
+  for (int k = 0; k < pose_samples && static_cast<int>(goals.size()) < max_goals; ++k) {
+    Pose X = region.X_center;
+    if (is_region && k > 0) {
+      const Vec3 u(2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1);
+      X.translation() += region.X_center.linear() * region.half_extents.cwiseProduct(u);
+      Vec3 axis(2 * rng.uniform() - 1, 2 * rng.uniform() - 1, 2 * rng.uniform() - 1);
+      if (axis.norm() > 1e-9 && region.rotation_tolerance > 0)
+        X.linear() = region.X_center.linear() *
+                     Eigen::AngleAxisd(region.rotation_tolerance * rng.uniform(), axis.normalized())
+                         .toRotationMatrix();
+    }
+    const IkResult res = ik->solve(X, seed, s);
+    if (!res.solved()) continue;
+    auto sols = res.solutions.empty() ? std::vector<VecX>{res.q} : res.solutions;
+    // Nearest to the start first.
+    std::sort(sols.begin(), sols.end(),
+              [&](const VecX& a, const VecX& b) { return (a - seed).norm() < (b - seed).norm(); });
+    for (const auto& q : sols) {
+      VecX full = start;
+      for (int i = 0; i < chain->dof(); ++i)
+        full[world_->model().joint(vj[static_cast<size_t>(i)]).position_index] = q[i];
+      if (world_->in_collision(impl_->ctx, full)) continue;
+      goals.push_back(full);
+      if (static_cast<int>(goals.size()) >= max_goals) break;
+    }
+  }
+  if (goals.empty()) {
+    PlanResult r;
+    r.status = PlanStatus::kInvalidGoal;
+    r.message = "no collision-free IK solution for the goal pose";
+    r.total_s = seconds_since(t0);
+    return r;
+  }
+  PlannerSettings rest = settings;
+  rest.time_limit_s = std::max(1e-3, settings.time_limit_s - seconds_since(t0));
+  PlanResult r = plan(start, goals, rest);
+  r.total_s = seconds_since(t0);
+  return r;
+}
+
+}  // namespace armkit
