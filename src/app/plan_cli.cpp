@@ -114,7 +114,7 @@ struct Run {
   std::uint64_t seed = 0;
   PlanStatus status = PlanStatus::kTimeout;
   bool recheck_ok = false;
-  double time_s = 0.0, solve_s = 0.0, length = 0.0;
+  double time_s = 0.0, solve_s = 0.0, simplify_s = 0.0, verify_s = 0.0, length = 0.0;
   std::uint64_t checks = 0;
   size_t waypoints = 0;
 };
@@ -137,7 +137,7 @@ struct PlanBenchOptions {
 };
 
 json stats_json(const PlannerStats& p, double resolution) {
-  std::vector<double> times, solve, lengths;
+  std::vector<double> times, solve, simplify, verify, other, lengths;
   size_t ok = 0, recheck_failures = 0;
   double total_time = 0.0;
   std::uint64_t checks = 0;
@@ -148,6 +148,9 @@ json stats_json(const PlannerStats& p, double resolution) {
     ok += success;
     times.push_back(r.time_s * 1e3);
     solve.push_back(r.solve_s * 1e3);
+    simplify.push_back(r.simplify_s * 1e3);
+    verify.push_back(r.verify_s * 1e3);
+    other.push_back((r.time_s - r.solve_s - r.simplify_s - r.verify_s) * 1e3);
     if (success) lengths.push_back(r.length);
     total_time += r.time_s;
     checks += r.checks;
@@ -166,6 +169,10 @@ json stats_json(const PlannerStats& p, double resolution) {
   j["p99_ms"] = percentile(times, 0.99);
   j["mean_ms"] = times.empty() ? 0.0 : std::accumulate(times.begin(), times.end(), 0.0) / n;
   j["median_solve_ms"] = percentile(solve, 0.5);
+  j["median_simplify_ms"] = percentile(simplify, 0.5);
+  j["median_verify_ms"] = percentile(verify, 0.5);
+  // Checking the start and goals, the direct motion, setting OMPL up.
+  j["median_other_ms"] = percentile(other, 0.5);
   j["mean_path_length"] = lengths.empty() ? 0.0
                                           : std::accumulate(lengths.begin(), lengths.end(), 0.0) /
                                                 static_cast<double>(lengths.size());
@@ -261,6 +268,8 @@ int plan_bench(const PlanBenchOptions& o) {
         run.status = r.status;
         run.time_s = r.total_s;
         run.solve_s = r.solve_s;
+        run.simplify_s = r.simplify_s;
+        run.verify_s = r.verify_s;
         run.checks = r.checks;
         run.length = r.length;
         run.waypoints = r.path.size();

@@ -124,8 +124,11 @@ void WorldData::add_geom(int owner, int link, const Pose& X_LG, const Geometry& 
   rg.X_LG = X_LG;
   rg.geom = make_fcl_geometry(g);
   const Pose X_BG = X_ref_link[static_cast<size_t>(link)] * X_LG;
-  for (const auto& s : collision_detail::cover_spheres(g)) rg.spheres.push_back({X_BG * s.c, s.r});
-  rg.bound = collision_detail::enclosing_sphere(rg.spheres);
+  for (auto n : collision_detail::sphere_tree(g, collision_detail::kLeafRadius).nodes) {
+    n.s.c = X_BG * n.s.c;
+    rg.nodes.push_back(n);
+  }
+  rg.bound = rg.nodes.front().s;
   geoms.push_back(std::move(rg));
 }
 
@@ -440,26 +443,14 @@ bool may_touch_scene(const WorldData& d, const CollisionContext::Impl& c, int g,
   const Vec3 cg = X * geom.bound.c;
   if (!collision_detail::spheres_overlap(cg, geom.bound.r + pad, shape.bound.c, shape.bound.r))
     return false;
-  if (!collision_detail::sphere_touches_shape(shape, cg, geom.bound.r + pad)) return false;
-  for (const auto& s : geom.spheres)
-    if (collision_detail::sphere_touches_shape(shape, X * s.c, s.r + pad)) return true;
-  return false;
+  return collision_detail::tree_touches_shape(geom, X, shape, pad);
 }
 
 bool may_touch_self(const WorldData& d, const CollisionContext::Impl& c, int i, int j, double pad) {
   const auto& gi = d.geoms[static_cast<size_t>(i)];
   const auto& gj = d.geoms[static_cast<size_t>(j)];
-  const Pose& Xi = c.X_WB[static_cast<size_t>(gi.body)];
-  const Pose& Xj = c.X_WB[static_cast<size_t>(gj.body)];
-  if (!collision_detail::spheres_overlap(Xi * gi.bound.c, gi.bound.r + pad, Xj * gj.bound.c,
-                                         gj.bound.r))
-    return false;
-  for (const auto& si : gi.spheres) {
-    const Vec3 ci = Xi * si.c;
-    for (const auto& sj : gj.spheres)
-      if (collision_detail::spheres_overlap(ci, si.r + pad, Xj * sj.c, sj.r)) return true;
-  }
-  return false;
+  return collision_detail::trees_touch(gi, c.X_WB[static_cast<size_t>(gi.body)], gj,
+                                       c.X_WB[static_cast<size_t>(gj.body)], pad);
 }
 
 }  // namespace

@@ -121,42 +121,19 @@ Sphere bound(const std::vector<Vec3>& pts) {
 
 }  // namespace
 
-std::vector<Sphere> cover_spheres(const Geometry& g) {
-  if (g.type == GeometryType::kMesh) {
-    // A mesh's cover depends only on its file and scale: computed once per process.
-    static std::mutex mutex;
-    static std::map<std::pair<std::string, std::array<double, 3>>, std::vector<Sphere>> cache;
-    const auto key = std::make_pair(
-        g.mesh_path, std::array<double, 3>{g.mesh_scale.x(), g.mesh_scale.y(), g.mesh_scale.z()});
-    {
-      std::lock_guard lock(mutex);
-      if (auto it = cache.find(key); it != cache.end()) return it->second;
-    }
-    auto cover = compute_cover(g);
-    std::lock_guard lock(mutex);
-    cache.emplace(key, cover);
-    return cover;
-  }
-  return compute_cover(g);
-}
-
 namespace {
 
-// Splits a set of triangles in two along the longest extent of their centroids until each part's
-// bounding sphere is small enough, then bounds each part. A sphere holding every vertex of a part
-// holds its triangles (a sphere is convex), so the union holds the whole surface.
-void split_cover(const TriangleMesh& mesh, std::vector<int>& tris, double target_r, int depth,
-                 std::vector<Sphere>& out) {
+// Builds the subtree over `tris` and returns its node index.
+int build_node(const TriangleMesh& mesh, std::vector<int>& tris, double leaf_r, int depth,
+               SphereTree& tree) {
   std::vector<Vec3> pts;
   pts.reserve(tris.size() * 3);
   for (int t : tris)
     for (int i : mesh.triangles[static_cast<size_t>(t)])
       pts.push_back(mesh.vertices[static_cast<size_t>(i)]);
-  const Sphere s = bound(pts);
-  if (s.r <= target_r || depth == 0 || tris.size() < 2) {
-    out.push_back(s);
-    return;
-  }
+  const int id = static_cast<int>(tree.nodes.size());
+  tree.nodes.push_back({bound(pts), -1, -1});
+  if (tree.nodes[static_cast<size_t>(id)].s.r <= leaf_r || depth == 0 || tris.size() < 2) return id;
   Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
   std::vector<Vec3> centroids(tris.size());
   for (size_t k = 0; k < tris.size(); ++k) {
@@ -174,33 +151,32 @@ void split_cover(const TriangleMesh& mesh, std::vector<int>& tris, double target
   std::vector<int> left, right;
   for (size_t k = 0; k < tris.size(); ++k)
     (centroids[k][axis] < mid ? left : right).push_back(tris[k]);
-  if (left.empty() || right.empty()) {
-    out.push_back(s);
-    return;
-  }
-  split_cover(mesh, left, target_r, depth - 1, out);
-  split_cover(mesh, right, target_r, depth - 1, out);
+  if (left.empty() || right.empty()) return id;
+  std::vector<int>().swap(tris);
+  const int l = build_node(mesh, left, leaf_r, depth - 1, tree);
+  const int r = build_node(mesh, right, leaf_r, depth - 1, tree);
+  tree.nodes[static_cast<size_t>(id)].left = l;
+  tree.nodes[static_cast<size_t>(id)].right = r;
+  return id;
 }
 
-}  // namespace
-
-std::vector<Sphere> compute_cover(const Geometry& g) {
-  if (g.type == GeometryType::kSphere) return {Sphere{Vec3::Zero(), g.size.x() * (1.0 + 1e-12)}};
+SphereTree compute_tree(const Geometry& g, double leaf_r) {
+  SphereTree tree;
+  if (g.type == GeometryType::kSphere) {
+    tree.nodes.push_back({Sphere{Vec3::Zero(), g.size.x() * (1.0 + 1e-12)}, -1, -1});
+    return tree;
+  }
   TriangleMesh prim;
   const TriangleMesh* mesh = &prim;
   if (g.type == GeometryType::kMesh)
     mesh = &load_mesh(g.mesh_path, g.mesh_scale);
   else
     prim = primitive_mesh(g);
-  std::vector<Vec3> pts(mesh->vertices.begin(), mesh->vertices.end());
-  const Sphere whole = bound(pts);
-  // Spheres of about a quarter of the part's size (and at least 2 cm): at most 16 of them.
-  const double target = std::max(0.02, 0.25 * whole.r);
-  // Long thin triangles (a coarse cylinder's sides) would make every part as long as the link:
+  // Long thin triangles (a coarse cylinder's sides) would keep every part as long as the link:
   // split them at their longest edge first. The pieces are the same surface.
   TriangleMesh fine;
   fine.vertices = mesh->vertices;
-  const double max_edge = 0.5 * target;
+  const double max_edge = leaf_r;
   std::vector<std::array<int, 3>> stack(mesh->triangles.begin(), mesh->triangles.end());
   while (!stack.empty()) {
     const auto t = stack.back();
@@ -216,7 +192,7 @@ std::vector<Sphere> compute_cover(const Geometry& g) {
         e = i;
       }
     }
-    if (longest <= max_edge || fine.triangles.size() + stack.size() > 400000) {
+    if (longest <= max_edge || fine.triangles.size() + stack.size() > 300000) {
       fine.triangles.push_back(t);
       continue;
     }
@@ -229,9 +205,29 @@ std::vector<Sphere> compute_cover(const Geometry& g) {
   }
   std::vector<int> all(fine.triangles.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
-  std::vector<Sphere> out;
-  split_cover(fine, all, target, 4, out);
-  return out;
+  build_node(fine, all, leaf_r, 10, tree);
+  return tree;
+}
+
+}  // namespace
+
+const SphereTree& sphere_tree(const Geometry& g, double leaf_radius) {
+  // Keyed by everything the tree depends on; primitives by type and size.
+  static std::mutex mutex;
+  static std::map<std::tuple<std::string, std::array<double, 7>>, std::unique_ptr<SphereTree>>
+      cache;
+  const auto key = std::make_tuple(
+      g.type == GeometryType::kMesh ? g.mesh_path : std::string(),
+      std::array<double, 7>{static_cast<double>(static_cast<int>(g.type)), g.size.x(), g.size.y(),
+                            g.size.z(), g.mesh_scale.x() + leaf_radius * 1e3, g.mesh_scale.y(),
+                            g.mesh_scale.z()});
+  {
+    std::lock_guard lock(mutex);
+    if (auto it = cache.find(key); it != cache.end()) return *it->second;
+  }
+  auto tree = std::make_unique<SphereTree>(compute_tree(g, leaf_radius));
+  std::lock_guard lock(mutex);
+  return *cache.emplace(key, std::move(tree)).first->second;
 }
 
 Sphere enclosing_sphere(const std::vector<Sphere>& spheres) {

@@ -27,11 +27,21 @@ struct Sphere {
   double r = 0.0;
 };
 
-/// Spheres whose union contains the geometry (in the geometry's own frame, before X_LG): the
-/// triangles are split into slabs along the main axis and each slab's vertices bounded.
-std::vector<Sphere> cover_spheres(const Geometry& g);
-/// The same, without the per-process cache of mesh covers.
-std::vector<Sphere> compute_cover(const Geometry& g);
+/// A binary tree of spheres over a geometry's surface, in the geometry's frame: every node holds
+/// the triangles of its subtree, so "no leaf touches" proves "no contact". Node 0 is the root; a
+/// leaf has `left < 0`.
+struct SphereTree {
+  struct Node {
+    Sphere s;
+    int left = -1, right = -1;
+  };
+  std::vector<Node> nodes;
+};
+
+/// The sphere tree of a geometry (meshes cached per file and scale for the process): triangles are
+/// split at their longest edge until no edge is longer than a leaf, then split in two along the
+/// longest extent until a part's sphere is no bigger than `leaf_radius` (m) or 10 levels deep.
+const SphereTree& sphere_tree(const Geometry& g, double leaf_radius);
 
 /// One sphere containing all the given spheres.
 Sphere enclosing_sphere(const std::vector<Sphere>& spheres);

@@ -54,9 +54,9 @@ struct RobotGeom {
   int body = -1;
   Pose X_LG = Pose::Identity();
   FclGeometry geom;
-  std::vector<Sphere> spheres;
-  Sphere bound;
-  std::vector<int> scene_objects;  // objects to check against, ascending
+  std::vector<SphereTree::Node> nodes;  // the geometry's sphere tree, centres in the body frame
+  Sphere bound;                         // the root
+  std::vector<int> scene_objects;       // objects to check against, ascending
 };
 
 /// Links joined by fixed joints move as one body, posed by its reference link.
@@ -99,6 +99,10 @@ inline bool spheres_overlap(const Vec3& a, double ra, const Vec3& b, double rb) 
   return (a - b).squaredNorm() <= r * r;
 }
 
+/// Leaf size of the robot's sphere trees (m): surfaces farther apart than about twice this are
+/// told apart without an exact test.
+inline constexpr double kLeafRadius = 0.0035;
+
 /// May a sphere (centre in the world, radius r) touch the shape? Conservative: true whenever the
 /// sphere meets the shape's bound.
 inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, double r) {
@@ -117,6 +121,46 @@ inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, doubl
       return p.norm() <= r + s.half.x();
   }
   return true;
+}
+
+/// Does any leaf of the geometry's tree touch the shape (within `pad`)?
+inline bool tree_touches_shape(const RobotGeom& g, const Pose& X_WB, const SceneShape& s,
+                               double pad) {
+  int stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const auto& n = g.nodes[static_cast<size_t>(stack[--top])];
+    if (!sphere_touches_shape(s, X_WB * n.s.c, n.s.r + pad)) continue;
+    if (n.left < 0) return true;
+    stack[top++] = n.left;
+    stack[top++] = n.right;
+  }
+  return false;
+}
+
+/// Do any two leaves of two geometries' trees touch (within `pad`)?
+inline bool trees_touch(const RobotGeom& a, const Pose& Xa, const RobotGeom& b, const Pose& Xb,
+                        double pad) {
+  std::pair<int, int> stack[128];
+  int top = 0;
+  stack[top++] = {0, 0};
+  while (top > 0) {
+    const auto [i, j] = stack[--top];
+    const auto& na = a.nodes[static_cast<size_t>(i)];
+    const auto& nb = b.nodes[static_cast<size_t>(j)];
+    if (!spheres_overlap(Xa * na.s.c, na.s.r + pad, Xb * nb.s.c, nb.s.r)) continue;
+    const bool leaf_a = na.left < 0, leaf_b = nb.left < 0;
+    if (leaf_a && leaf_b) return true;
+    if (!leaf_a && (leaf_b || na.s.r >= nb.s.r)) {
+      stack[top++] = {na.left, j};
+      stack[top++] = {na.right, j};
+    } else {
+      stack[top++] = {i, nb.left};
+      stack[top++] = {i, nb.right};
+    }
+  }
+  return false;
 }
 
 }  // namespace armkit::collision_detail

@@ -539,6 +539,11 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     pdef->setGoal(gs);
   }
   ob::PlannerPtr planner = make_planner(settings.planner, si);
+  // The armkit configuration grows its trees in steps of at most 2 rad (OMPL's default, a fifth
+  // of the space's extent, is over 6 rad for a UR5: most long steps end in an obstacle).
+  if (armkit_config && !settings.params.count("range"))
+    planner->params().setParam("range",
+                               std::to_string(std::min(2.0, 0.2 * space->getMaximumExtent())));
   for (const auto& [k, v] : settings.params) {
     if (!planner->params().hasParam(k)) {
       std::vector<std::string> names;
@@ -616,8 +621,14 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
       }
       path = std::move(reduced);
       // Random shortcuts between points on the path (not only waypoints).
-      const int attempts = 4 * static_cast<int>(path.size()) + 20;
-      for (int a = 0; a < attempts && path.size() > 2 && seconds_since(t0) < deadline; ++a) {
+      // A few attempts per waypoint; a run of failures means the path is nearly as short as the
+      // obstacles allow.
+      const int attempts = std::min(2 * static_cast<int>(path.size()) + 10, 40);
+      int failures_in_a_row = 0;
+      for (int a = 0;
+           a < attempts && failures_in_a_row < 8 && path.size() > 2 && seconds_since(t0) < deadline;
+           ++a) {
+        ++failures_in_a_row;
         const int n = static_cast<int>(path.size());
         int s1 = static_cast<int>(rng.uniform() * (n - 1)),
             s2 = static_cast<int>(rng.uniform() * (n - 1));
@@ -637,6 +648,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
         if (!impl.valid_group(group_of(p1).data()) || !impl.valid_group(group_of(p2).data()))
           continue;
         if (!edge_ok(p1, p2, search_step)) continue;
+        failures_in_a_row = 0;
         std::vector<VecX> np(path.begin(), path.begin() + s1 + 1);
         if ((p1 - np.back()).norm() > 1e-12) np.push_back(p1);
         np.push_back(p2);
@@ -645,9 +657,12 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
         path = std::move(np);
       }
     }
+    r.simplify_s = seconds_since(t_simplify);
+    const auto t_verify = Clock::now();
     // The fine re-check: every segment at the stated resolution. A segment found only by the
     // coarse search step is repaired by planning it again at the fine step.
-    for (size_t k = 1; k < path.size(); ++k) {
+    // Edges searched at the fine step already passed it.
+    for (size_t k = 1; search_step > settings.resolution_rad && k < path.size(); ++k) {
       if (fine_ok(path[k - 1], path[k])) continue;
       if (search_step <= settings.resolution_rad) {
         r.status = PlanStatus::kTimeout;
@@ -669,8 +684,9 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
       path.insert(path.begin() + static_cast<long>(k), sub.path.begin() + 1, sub.path.end());
       k += sub.path.size() - 2;
     }
+    r.verify_s = seconds_since(t_verify);
   }
-  r.simplify_s = seconds_since(t_simplify);
+  if (peer) r.simplify_s = seconds_since(t_simplify);
   r.path = std::move(path);
   r.status = PlanStatus::kSuccess;
   return finish(r);

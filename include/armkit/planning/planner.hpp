@@ -79,9 +79,10 @@ struct PlanResult {
   std::string message;                    ///< why it failed, in words
   std::vector<CollisionPair> collisions;  ///< for an invalid start or goal: what touches what
   double solve_s = 0.0;                   ///< time inside the planner's solve call (s)
-  double simplify_s = 0.0;                ///< time simplifying and re-checking (s)
-  double total_s = 0.0;                   ///< whole call (s)
-  std::uint64_t checks = 0;               ///< state validity checks
+  double simplify_s = 0.0;                ///< time simplifying (s)
+  double verify_s = 0.0;     ///< time re-checking the simplified path at the fine resolution (s)
+  double total_s = 0.0;      ///< whole call (s)
+  std::uint64_t checks = 0;  ///< state validity checks
   std::uint64_t iterations = 0;
   double length = 0.0;  ///< sum of Euclidean joint-space segment lengths (rad)
   int goal_index = -1;  ///< which goal of the set was reached
