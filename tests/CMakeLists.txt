@@ -28,6 +28,16 @@ armkit_test(armkit_ik_tests
   LABELS unit
   LIBS armkit::ik)
 
+# The OMPL benchmark-log writer; its read-back test runs python3 (stdlib only) when found.
+armkit_test(armkit_ompl_log_tests
+  SOURCES unit/ompl_log_test.cpp ${PROJECT_SOURCE_DIR}/src/app/ompl_log.cpp
+  LABELS unit
+  LIBS armkit::core)
+target_include_directories(armkit_ompl_log_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/app)
+find_package(Python3 COMPONENTS Interpreter QUIET)
+target_compile_definitions(armkit_ompl_log_tests PRIVATE
+  ARMKIT_TEST_PYTHON="$<$<BOOL:${Python3_Interpreter_FOUND}>:${Python3_EXECUTABLE}>")
+
 armkit_test(armkit_shared_tests
   SOURCES shared/shared_robots_test.cpp shared/kdl_fk_test.cpp shared/moveit_io_shared_test.cpp
   LABELS shared

@@ -1,4 +1,4 @@
-add_executable(armkit main.cpp robot_cli.cpp traj_cli.cpp ik_cli.cpp plan_cli.cpp)
+add_executable(armkit main.cpp robot_cli.cpp traj_cli.cpp ik_cli.cpp plan_cli.cpp ompl_log.cpp)
 find_package(Threads REQUIRED)
 target_link_libraries(armkit PRIVATE Threads::Threads armkit::kinematics armkit::ik armkit::trajectory armkit::planning armkit_kdl_peer CLI11::CLI11 nlohmann_json::nlohmann_json)
 armkit_warnings(armkit)
