@@ -2,6 +2,7 @@
 
 #include "plan_cli.hpp"
 
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -22,6 +23,7 @@
 #include "armkit/model/moveit_scene.hpp"
 #include "armkit/model/srdf.hpp"
 #include "armkit/planning/planner.hpp"
+#include "ompl_log.hpp"
 #include "robot_cli.hpp"
 
 namespace armkit::cli {
@@ -183,6 +185,72 @@ json stats_json(const PlannerStats& p, double resolution) {
   return j;
 }
 
+/// Every run in OMPL's benchmark log format, one experiment over all problems (a `problem`
+/// column tells them apart), so Planner Arena can plot them.
+void write_plan_log(const PlanBenchOptions& o, const RobotModel& m,
+                    const std::vector<PlannerStats>& stats, const json& summary,
+                    Clock::time_point t_start) {
+  app::OmplLogExperiment e;
+  e.version = std::string(version());
+  e.name = "plan-bench_" + m.name();
+  char host[256] = "unknown";
+  if (gethostname(host, sizeof host - 1) != 0 || host[0] == 0)
+    std::snprintf(host, sizeof host, "unknown");
+  e.host = host;
+  {
+    const std::time_t now = std::time(nullptr);
+    char buf[64];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", std::gmtime(&now));
+    e.date = buf;
+  }
+  std::string setup = "robot " + o.robot + "\n";
+  for (const auto& p : o.problems) setup += "problems " + p + "\n";
+  setup += "resolution_rad " + std::to_string(o.resolution) + " (strict re-check)\n";
+  setup += "peer " + summary["peer"].get<std::string>() + "\n";
+  e.setup = setup;
+  e.seed = 1;
+  e.time_limit_s = o.time_limit;
+  e.memory_limit_mb = 0.0;
+  e.run_count = o.seeds;
+  e.total_duration_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  e.parameters.push_back({"robot", "STRING", m.name()});
+  e.parameters.push_back({"resolution", "REAL", std::to_string(o.resolution)});
+  const std::vector<std::string> status_names = {"success",      "timeout",    "invalid_start",
+                                                 "invalid_goal", "infeasible", "recheck_failed"};
+  e.enums.push_back({"status", status_names});
+  for (const auto& st : stats) {
+    app::OmplLogPlanner p;
+    p.name = "geometric_" + st.name;
+    p.common.push_back({"time_limit", std::to_string(o.time_limit)});
+    p.run_properties = {{"problem", "STRING"},
+                        {"seed", "INTEGER"},
+                        {"time", "REAL"},
+                        {"solved", "BOOLEAN"},
+                        {"status", "ENUM"},
+                        {"solution length", "REAL"},
+                        {"solution segments", "INTEGER"},
+                        {"valid checks", "INTEGER"},
+                        {"solve time", "REAL"},
+                        {"simplification time", "REAL"},
+                        {"recheck passed", "BOOLEAN"}};
+    for (const auto& r : st.runs) {
+      const bool solved = r.status == PlanStatus::kSuccess && r.recheck_ok;
+      const int status =
+          r.status == PlanStatus::kSuccess && !r.recheck_ok ? 5 : static_cast<int>(r.status);
+      p.runs.push_back(
+          {r.problem, std::to_string(r.seed), std::to_string(r.time_s), solved ? "1" : "0",
+           std::to_string(status), solved ? std::to_string(r.length) : "",
+           r.waypoints > 0 ? std::to_string(r.waypoints - 1) : "", std::to_string(r.checks),
+           std::to_string(r.solve_s), std::to_string(r.simplify_s + r.verify_s),
+           r.status == PlanStatus::kSuccess ? (r.recheck_ok ? "1" : "0") : ""});
+    }
+    e.planners.push_back(std::move(p));
+  }
+  std::ofstream f(o.ompl_log);
+  if (!f) throw FileError(o.ompl_log + ": cannot write");
+  app::write_ompl_log(f, e);
+}
+
 int plan_bench(const PlanBenchOptions& o) {
   const auto t_start = Clock::now();
   const Robot robot = load_robot_for_planning(o.robot, o.srdf);
@@ -320,6 +388,7 @@ int plan_bench(const PlanBenchOptions& o) {
     if (!f) throw FileError(o.json_out + ": cannot write");
     f << out.dump(2) << "\n";
   }
+  if (!o.ompl_log.empty()) write_plan_log(o, m, stats, out, t_start);
   if (!o.quiet) {
     std::printf("%-26s %8s %10s %10s %10s %12s %8s\n", "planner", "success", "median_ms", "p95_ms",
                 "p99_ms", "checks/s", "recheck");
