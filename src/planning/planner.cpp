@@ -763,4 +763,79 @@ PlanResult MotionPlanner::plan_to_region(const VecX& start, const KinematicChain
   return r;
 }
 
+CartesianResult MotionPlanner::plan_cartesian(const VecX& start, const KinematicChainPtr& chain,
+                                              const Pose& X_WT, const CartesianSettings& cs) {
+  if (!chain) throw InvalidArgument("plan_cartesian: no chain");
+  if (&chain->model() != &world_->model())
+    throw InvalidArgument("plan_cartesian: the chain was extracted from another model");
+  check_config(world_->model(), start, "start");
+  if (!(cs.step_m > 0) || !(cs.step_rad > 0) || !(cs.max_joint_jump > 0) ||
+      !(cs.resolution_rad > 0) || !(cs.ik_tolerance_m > 0))
+    throw InvalidArgument("plan_cartesian: steps, jump, resolution and tolerance must be > 0");
+  CartesianResult r;
+  const RobotModel& m = world_->model();
+  const auto& vj = chain->variable_joints();
+  auto chain_q = [&](const VecX& full) {
+    VecX q(chain->dof());
+    for (int i = 0; i < chain->dof(); ++i)
+      q[i] = full[m.joint(vj[static_cast<size_t>(i)]).position_index];
+    return q;
+  };
+  auto with_chain = [&](VecX full, const VecX& q) {
+    for (int i = 0; i < chain->dof(); ++i)
+      full[m.joint(vj[static_cast<size_t>(i)]).position_index] = q[i];
+    return full;
+  };
+  if (world_->in_collision(impl_->ctx, start)) {
+    r.status = PlanStatus::kInvalidStart;
+    r.message = "start in collision: " + pairs_text(world_->colliding_pairs(impl_->ctx, start));
+    return r;
+  }
+  ChainWorkspace ws(*chain);
+  const Pose X0 = tcp_pose(*chain, ws, chain_q(start));
+  const double dist = (X_WT.translation() - X0.translation()).norm();
+  const Eigen::Quaterniond q0(X0.linear()), q1(X_WT.linear());
+  const double angle = q0.angularDistance(q1);
+  const int n = std::max({1, static_cast<int>(std::ceil(dist / cs.step_m)),
+                          static_cast<int>(std::ceil(angle / cs.step_rad))});
+  auto ik = make_ik_solver("lm", chain);  // local: follows the seed's branch
+  IkSettings is;
+  is.tolerance = Vec6::Constant(cs.ik_tolerance_m);
+  is.budget_s = 0.01;
+  is.max_iterations = 500;
+  r.path.push_back(start);
+  VecX q = chain_q(start);
+  for (int k = 1; k <= n; ++k) {
+    const double t = static_cast<double>(k) / n;
+    Pose X = Pose::Identity();
+    X.linear() = q0.slerp(t, q1).toRotationMatrix();
+    X.translation() = X0.translation() + t * (X_WT.translation() - X0.translation());
+    const IkResult res = ik->solve(X, q, is);
+    if (!res.solved()) {
+      r.message = "no IK solution at " + std::to_string(100.0 * t) + "% of the line";
+      return r;
+    }
+    const double jump = (res.q - q).cwiseAbs().maxCoeff();
+    if (jump > cs.max_joint_jump) {
+      r.message = "joint jump of " + std::to_string(jump) + " at " + std::to_string(100.0 * t) +
+                  "% of the line (limit " + std::to_string(cs.max_joint_jump) +
+                  "): a singularity or a branch switch";
+      return r;
+    }
+    const VecX next = with_chain(r.path.back(), res.q);
+    for (const auto& p : interpolate_path({r.path.back(), next}, cs.resolution_rad))
+      if (world_->in_collision(impl_->ctx, p)) {
+        r.message = "collision at " + std::to_string(100.0 * t) +
+                    "% of the line: " + pairs_text(world_->colliding_pairs(impl_->ctx, p));
+        return r;
+      }
+    r.path.push_back(next);
+    r.fraction = t;
+    q = res.q;
+  }
+  r.status = PlanStatus::kSuccess;
+  r.message = "straight line in " + std::to_string(n) + " steps";
+  return r;
+}
+
 }  // namespace armkit

@@ -98,6 +98,24 @@ struct PoseRegion {
   double rotation_tolerance = 0.0;
 };
 
+/// A straight tool motion (approach, retreat).
+struct CartesianSettings {
+  double step_m = 0.005;         ///< largest tool translation between IK waypoints (m)
+  double step_rad = 0.05;        ///< largest tool rotation between IK waypoints (rad)
+  double max_joint_jump = 0.2;   ///< largest joint change between waypoints (∞-norm, rad or m)
+  double resolution_rad = 0.01;  ///< collision checks between waypoints (∞-norm)
+  double ik_tolerance_m = 1e-5;  ///< IK position tolerance (m); rotation: the same in rad
+};
+
+/// Result of a straight tool motion.
+struct CartesianResult {
+  PlanStatus status = PlanStatus::kInfeasible;
+  std::vector<VecX> path;  ///< full model configurations, start first (up to the failure)
+  double fraction = 0.0;   ///< share of the line achieved, 0–1
+  std::string message;
+  [[nodiscard]] bool success() const { return status == PlanStatus::kSuccess; }
+};
+
 /// Plans for one group of one world.
 class MotionPlanner {
  public:
@@ -120,6 +138,13 @@ class MotionPlanner {
   PlanResult plan_to_region(const VecX& start, const KinematicChainPtr& chain,
                             const PoseRegion& region, const PlannerSettings& settings = {},
                             int max_goals = 8);
+
+  /// Moves the tool along the straight line from its pose at `start` to X_WT (chain base frame),
+  /// rotation interpolated by slerp: IK at each waypoint seeded by the previous solution, a joint
+  /// jump above `max_joint_jump` (a branch switch or a singularity) stops the motion, and so does
+  /// a collision. Status kSuccess only when the whole line is done.
+  CartesianResult plan_cartesian(const VecX& start, const KinematicChainPtr& chain,
+                                 const Pose& X_WT, const CartesianSettings& settings = {});
 
   /// True when the straight joint-space motion a→b is free at `resolution` (∞-norm) between
   /// checked states, both ends included.
