@@ -72,6 +72,29 @@ set_tests_properties(bench.ik_smoke_mega6 PROPERTIES LABELS bench PASS_REGULAR_E
 add_test(NAME bench.ik_smoke_ur5 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DURDF=${ARMKIT_SHARED_DIR}/robots/ur5/ur5.urdf -P ${PROJECT_SOURCE_DIR}/tests/cli/ik_smoke_shared.cmake)
 set_tests_properties(bench.ik_smoke_ur5 PROPERTIES LABELS "bench;shared" SKIP_REGULAR_EXPRESSION "skipped:")
+# Planning benchmark smoke runs: 3 MotionBenchMaker problems per scene family, one seed.
+foreach(robot ur5 panda)
+  add_test(NAME bench.plan_smoke_${robot} COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+    -DSHARED=${ARMKIT_SHARED_DIR} -DROBOT=${robot} -DOUT_DIR=${CMAKE_CURRENT_BINARY_DIR}
+    -P ${PROJECT_SOURCE_DIR}/tests/cli/plan_smoke_shared.cmake)
+  set_tests_properties(bench.plan_smoke_${robot} PROPERTIES LABELS "bench;shared"
+    SKIP_REGULAR_EXPRESSION "skipped:" TIMEOUT 300)
+endforeach()
+add_test(NAME cli.collision_bench_ur5 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=collision-bench\;--robot\;${ARMKIT_SHARED_DIR}/robots/vamp_ur5/ur5.urdf\;--srdf\;${ARMKIT_SHARED_DIR}/robots/vamp_ur5/ur5.srdf\;--problems\;${ARMKIT_SHARED_DIR}/problems/mbm/ur5/table_pick_ur5\;--max-problems\;2\;--samples\;500
+  -DEXPECT_RC=0 -DEXPECT_TEXT=fcl_all_pairs -DREQUIRE=${ARMKIT_SHARED_DIR}/problems/mbm/ur5
+  -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+set_tests_properties(cli.collision_bench_ur5 PROPERTIES LABELS "cli;shared" SKIP_REGULAR_EXPRESSION "skipped:")
+add_test(NAME cli.plan_request_ur5 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=plan-request\;--robot\;${ARMKIT_SHARED_DIR}/robots/vamp_ur5/ur5.urdf\;--srdf\;${ARMKIT_SHARED_DIR}/robots/vamp_ur5/ur5.srdf\;--scene\;${ARMKIT_SHARED_DIR}/problems/mbm/ur5/box_ur5/scene0003.yaml\;--request\;${ARMKIT_SHARED_DIR}/problems/mbm/ur5/box_ur5/request0003.yaml\;--seed\;3
+  -DEXPECT_RC=0 -DEXPECT_TEXT=success -DREQUIRE=${ARMKIT_SHARED_DIR}/problems/mbm/ur5
+  -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+set_tests_properties(cli.plan_request_ur5 PROPERTIES LABELS "cli;shared" SKIP_REGULAR_EXPRESSION "skipped:")
+add_test(NAME cli.plan_request_bad_scene_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=plan-request\;--robot\;${ARMKIT_SHARED_DIR}/robots/vamp_ur5/ur5.urdf\;--srdf\;${ARMKIT_SHARED_DIR}/robots/vamp_ur5/ur5.srdf\;--scene\;${PROJECT_SOURCE_DIR}/tests/data/bad_scene.yaml\;--request\;${ARMKIT_SHARED_DIR}/problems/mbm/ur5/box_ur5/request0003.yaml
+  -DEXPECT_RC=2 -DEXPECT_TEXT=bad_scene.yaml:6:29 -DREQUIRE=${ARMKIT_SHARED_DIR}/problems/mbm/ur5
+  -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+set_tests_properties(cli.plan_request_bad_scene_exit_2 PROPERTIES LABELS "cli;shared" SKIP_REGULAR_EXPRESSION "skipped:")
 add_test(NAME cli.ik_bench_tracks COMMAND armkit ik-bench --urdf mega6 --base base_link --tip tool0
   --samples 100 --quiet --solvers armkit --seed-mode tracking --tolerance 1e-3 --rot-tolerance 1e-2
   --threads 2 --budget-sweep)

@@ -103,6 +103,38 @@ void apply_joints(const RobotModel& m, const std::map<std::string, double>& valu
   }
 }
 
+struct LoadedProblem {
+  std::shared_ptr<CollisionWorld> world;
+  PlanningGroup group;
+  VecX start, goal;
+};
+
+/// A MoveIt problem: the scene's objects and allowed pairs, the request's group, start (over the
+/// scene's robot state) and joint goal.
+LoadedProblem load_problem(const Robot& robot, const fs::path& scene_file,
+                           const fs::path& request_file) {
+  const RobotModel& m = *robot.model;
+  const auto scene = load_moveit_scene(scene_file);
+  const auto request = load_motion_plan_request(request_file);
+  auto world = std::make_shared<CollisionWorld>(robot.model, robot.acm);
+  world->add_scene(scene);
+  PlanningGroup group = PlanningGroup::all(m);
+  if (robot.srdf && !request.group_name.empty()) {
+    if (!robot.srdf->find_group(request.group_name))
+      throw InvalidArgument(request_file.string() + ": group '" + request.group_name +
+                            "' is not in " + robot.srdf->source_file);
+    group = PlanningGroup::from_srdf(m, *robot.srdf, request.group_name);
+  }
+  VecX start = m.neutral_configuration();
+  apply_joints(m, scene.joint_positions, start);
+  apply_joints(m, request.start, start);
+  VecX goal = start;
+  apply_joints(m, request.goal, goal);
+  if (request.goal.empty())
+    throw InvalidArgument(request_file.string() + ": the request has no joint goal");
+  return {world, group, start, goal};
+}
+
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return std::nan("");
   std::sort(v.begin(), v.end());
@@ -277,19 +309,7 @@ int plan_bench(const PlanBenchOptions& o) {
   std::uint64_t total_checks = 0;
   for (size_t pi = 0; pi < problems.size(); ++pi) {
     const Problem& pb = problems[pi];
-    const auto scene = load_moveit_scene(pb.scene);
-    const auto request = load_motion_plan_request(pb.request);
-    auto world = std::make_shared<CollisionWorld>(robot.model, robot.acm);
-    world->add_scene(scene);
-    PlanningGroup group = PlanningGroup::all(m);
-    if (robot.srdf && !request.group_name.empty() && robot.srdf->find_group(request.group_name))
-      group = PlanningGroup::from_srdf(m, *robot.srdf, request.group_name);
-    VecX start = m.neutral_configuration();
-    apply_joints(m, scene.joint_positions, start);
-    apply_joints(m, request.start, start);
-    VecX goal = start;
-    apply_joints(m, request.goal, goal);
-
+    auto [world, group, start, goal] = load_problem(robot, pb.scene, pb.request);
     MotionPlanner planner(world, group);
     // Validity under the exact model (meshes, scene primitives).
     {
@@ -404,6 +424,49 @@ int plan_bench(const PlanBenchOptions& o) {
   return kOk;
 }
 
+struct PlanRequestOptions {
+  std::string robot, srdf, scene, request, planner = "armkit", json_out;
+  double time_limit = 1.0, resolution = 0.01;
+  std::int64_t seed = -1;
+};
+
+int plan_request(const PlanRequestOptions& o) {
+  const Robot robot = load_robot_for_planning(o.robot, o.srdf);
+  auto [world, group, start, goal] = load_problem(robot, o.scene, o.request);
+  MotionPlanner planner(world, group);
+  PlannerSettings ps;
+  ps.planner = o.planner;
+  ps.time_limit_s = o.time_limit;
+  ps.resolution_rad = o.resolution;
+  if (o.seed >= 0) ps.seed = static_cast<std::uint64_t>(o.seed);
+  const PlanResult r = planner.plan(start, {goal}, ps);
+  json out;
+  out["status"] = to_string(r.status);
+  out["message"] = r.message;
+  out["time_ms"] = r.total_s * 1e3;
+  out["checks"] = r.checks;
+  out["resolution_rad"] = o.resolution;
+  json coll = json::array();
+  for (const auto& p : r.collisions) coll.push_back({p.first, p.second});
+  out["collisions"] = coll;
+  json names = json::array();
+  for (int j : robot.model->position_joints()) names.push_back(robot.model->joint(j).name);
+  out["joint_names"] = names;
+  json path = json::array();
+  for (const auto& q : r.path) path.push_back(std::vector<double>(q.data(), q.data() + q.size()));
+  out["path"] = path;
+  out["length_rad"] = r.length;
+  if (!o.json_out.empty()) {
+    std::ofstream f(o.json_out);
+    if (!f) throw FileError(o.json_out + ": cannot write");
+    f << out.dump(2) << "\n";
+  }
+  std::printf("%s: %s in %.3f ms, %zu waypoints, length %.3f rad%s%s\n", o.request.c_str(),
+              to_string(r.status), r.total_s * 1e3, r.path.size(), r.length,
+              r.message.empty() ? "" : " — ", r.message.c_str());
+  return r.success() ? kOk : kJobFailed;
+}
+
 struct CollisionBenchOptions {
   std::string robot, srdf, json_out;
   std::vector<std::string> problems;
@@ -490,6 +553,24 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
   b->add_option("--ompl-log", o->ompl_log, "write OMPL's benchmark .log (Planner Arena)");
   b->add_flag("--quiet", o->quiet, "no progress or table");
   b->callback([o, &run] { run = [o] { return plan_bench(*o); }; });
+
+  auto q = std::make_shared<PlanRequestOptions>();
+  CLI::App* pr = app.add_subcommand(
+      "plan-request", "plan one MoveIt motion-plan request in a MoveIt planning scene");
+  pr->add_option("--robot", q->robot, "robot URDF")->required()->check(CLI::ExistingFile);
+  pr->add_option("--srdf", q->srdf, "SRDF (groups, disabled collision pairs)")
+      ->check(CLI::ExistingFile);
+  pr->add_option("--scene", q->scene, "planning-scene YAML")->required()->check(CLI::ExistingFile);
+  pr->add_option("--request", q->request, "motion-plan-request YAML")
+      ->required()
+      ->check(CLI::ExistingFile);
+  pr->add_option("--planner", q->planner, "planner name (default armkit)");
+  pr->add_option("--time-limit", q->time_limit, "seconds")->check(CLI::PositiveNumber);
+  pr->add_option("--resolution", q->resolution, "joint step of the re-check (rad)")
+      ->check(CLI::PositiveNumber);
+  pr->add_option("--seed", q->seed, "deterministic run with this seed");
+  pr->add_option("--json", q->json_out, "write the status and path as JSON");
+  pr->callback([q, &run] { run = [q] { return plan_request(*q); }; });
 
   auto c = std::make_shared<CollisionBenchOptions>();
   CLI::App* cb = app.add_subcommand(

@@ -1,0 +1,38 @@
+# plan-bench smoke run on MotionBenchMaker problems; reports "skipped:" when the shared data is
+# absent. Checks the JSON: every run of armkit's configuration solved, none failing the re-check,
+# and the OMPL log written.
+if(NOT EXISTS "${SHARED}/problems/mbm/${ROBOT}")
+  message("skipped: ${SHARED}/problems/mbm/${ROBOT} not found")
+  return()
+endif()
+set(json ${OUT_DIR}/plan_smoke_${ROBOT}.json)
+set(log ${OUT_DIR}/plan_smoke_${ROBOT}.log)
+file(GLOB dirs LIST_DIRECTORIES true "${SHARED}/problems/mbm/${ROBOT}/*")
+list(FILTER dirs EXCLUDE REGEX "\\.txt$")
+execute_process(COMMAND ${ARMKIT} plan-bench --robot ${SHARED}/robots/vamp_${ROBOT}/${ROBOT}.urdf
+  --srdf ${SHARED}/robots/vamp_${ROBOT}/${ROBOT}.srdf --problems ${dirs} --max-problems 3 --seeds 1
+  --time-limit 1 --json ${json} --ompl-log ${log}
+  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+message("${out}")
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "plan-bench failed (${rc}): ${err}")
+endif()
+file(READ ${json} j)
+string(JSON n LENGTH "${j}" results)
+math(EXPR last "${n} - 1")
+foreach(i RANGE ${last})
+  string(JSON name GET "${j}" results ${i} planner)
+  string(JSON rf GET "${j}" results ${i} recheck_failures)
+  string(JSON sr GET "${j}" results ${i} success_rate)
+  if(name STREQUAL "armkit")
+    if(NOT rf EQUAL 0)
+      message(FATAL_ERROR "armkit returned ${rf} paths that fail the strict re-check")
+    endif()
+    if(sr LESS 0.99)
+      message(FATAL_ERROR "armkit solved only ${sr} of the smoke problems")
+    endif()
+  endif()
+endforeach()
+if(NOT EXISTS ${log})
+  message(FATAL_ERROR "no OMPL log written")
+endif()
