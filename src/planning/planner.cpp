@@ -508,11 +508,14 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     bounds.setHigh(static_cast<unsigned>(i), std::isfinite(hi[p]) ? hi[p] : std::numbers::pi);
   }
   space->setBounds(bounds);
+  // Each restart of the armkit configuration draws a new sample sequence.
+  auto restart = std::make_shared<std::uint64_t>(0);
   if (settings.seed) {
     const std::uint64_t seed = *settings.seed;
-    space->setStateSamplerAllocator([seed](const ob::StateSpace* s) -> ob::StateSamplerPtr {
-      return std::make_shared<SeededSampler>(s, seed);
-    });
+    space->setStateSamplerAllocator(
+        [seed, restart](const ob::StateSpace* s) -> ob::StateSamplerPtr {
+          return std::make_shared<SeededSampler>(s, seed + 0x9e3779b97f4a7c15ull * *restart);
+        });
   }
   auto si = std::make_shared<ob::SpaceInformation>(space);
   Impl& impl = *impl_;
@@ -568,7 +571,31 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     return iterations > max_it || seconds_since(t0) > deadline;
   });
   const auto ts = Clock::now();
-  const ob::PlannerStatus st = planner->solve(ptc);
+  ob::PlannerStatus st;
+  if (armkit_config) {
+    // Restarts: RRT-Connect's run time is heavy-tailed (a tree that grew into a pocket rarely gets
+    // out), so a run that is not done after a budget of iterations starts afresh, with budgets
+    // doubling. Iteration budgets keep seeded runs deterministic.
+    std::uint64_t budget = 1500;
+    while (true) {
+      const std::uint64_t stop_at = iterations + budget;
+      ob::PlannerTerminationCondition slice([&] {
+        ++iterations;
+        return iterations > max_it || iterations > stop_at || seconds_since(t0) > deadline;
+      });
+      st = planner->solve(slice);
+      if (st == ob::PlannerStatus::EXACT_SOLUTION || iterations > max_it ||
+          seconds_since(t0) > deadline)
+        break;
+      planner->clear();
+      pdef->clearSolutionPaths();
+      ++*restart;
+      ++r.restarts;
+      budget *= 2;
+    }
+  } else {
+    st = planner->solve(ptc);
+  }
   r.solve_s = seconds_since(ts);
   r.iterations = iterations;
   if (st != ob::PlannerStatus::EXACT_SOLUTION || !pdef->getSolutionPath()) {

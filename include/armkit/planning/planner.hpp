@@ -84,6 +84,7 @@ struct PlanResult {
   double total_s = 0.0;      ///< whole call (s)
   std::uint64_t checks = 0;  ///< state validity checks
   std::uint64_t iterations = 0;
+  int restarts = 0;     ///< fresh starts of the armkit configuration's search
   double length = 0.0;  ///< sum of Euclidean joint-space segment lengths (rad)
   int goal_index = -1;  ///< which goal of the set was reached
   int num_valid_goals = 0;
