@@ -130,7 +130,8 @@ set(ARMKIT_PUBLIC_HEADERS
   armkit/model/moveit_scene.hpp armkit/model/servo.hpp armkit/model/srdf.hpp
   armkit/trajectory/cubic_trajectory.hpp armkit/trajectory/spline_timing.hpp
   armkit/trajectory/time_optimal.hpp armkit/trajectory/time_parameterization.hpp
-  armkit/trajectory/trajectory_io.hpp)
+  armkit/trajectory/trajectory_io.hpp armkit/collision/acm.hpp armkit/collision/collision_world.hpp
+  armkit/planning/planner.hpp)
 set(header_tus "")
 foreach(h IN LISTS ARMKIT_PUBLIC_HEADERS)
   string(MAKE_C_IDENTIFIER "${h}" id)
@@ -139,5 +140,5 @@ foreach(h IN LISTS ARMKIT_PUBLIC_HEADERS)
   list(APPEND header_tus "${tu}")
 endforeach()
 add_library(armkit_header_check OBJECT ${header_tus})
-target_link_libraries(armkit_header_check PRIVATE armkit::ik armkit::trajectory)
+target_link_libraries(armkit_header_check PRIVATE armkit::ik armkit::trajectory armkit::planning)
 armkit_warnings(armkit_header_check)
