@@ -37,6 +37,10 @@ target_include_directories(armkit_ompl_log_tests PRIVATE ${PROJECT_SOURCE_DIR}/s
 find_package(Python3 COMPONENTS Interpreter QUIET)
 target_compile_definitions(armkit_ompl_log_tests PRIVATE
   ARMKIT_TEST_PYTHON="$<$<BOOL:${Python3_Interpreter_FOUND}>:${Python3_EXECUTABLE}>")
+armkit_test(armkit_collision_tests
+  SOURCES unit/collision_test.cpp unit/planning_test.cpp
+  LABELS unit
+  LIBS armkit::planning)
 
 armkit_test(armkit_shared_tests
   SOURCES shared/shared_robots_test.cpp shared/kdl_fk_test.cpp shared/moveit_io_shared_test.cpp

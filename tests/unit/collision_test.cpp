@@ -1,0 +1,556 @@
+// CollisionWorld and the allowed-collision matrix on small robots built in code: truth tables for
+// every primitive and a mesh against every scene primitive, padding, held objects, self collision
+// and the ACM (SRDF, computed and cached, YAML), clearance, and queries from several threads.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "armkit/collision/acm.hpp"
+#include "armkit/collision/collision_world.hpp"
+#include "armkit/model/srdf.hpp"
+#include "collision_test_support.hpp"
+
+namespace armkit {
+namespace {
+
+using test::box;
+using test::cylinder;
+using test::mesh;
+using test::object;
+using test::sphere;
+
+// ---------------------------------------------------------------------------------------------
+// The slider: a probe link on a prismatic x joint, so that q[0] is the probe's centre x (m).
+// Every probe shape reaches 0.05 m in +x from its centre; every scene shape (centred at x = 0.5)
+// reaches 0.1 m in -x, so the two touch at q = 0.35 on the line y = z = 0.
+
+RobotModelPtr slider(const Geometry& probe_shape) {
+  RobotModelBuilder b("slider", "code");
+  Link base;
+  base.name = "base";
+  b.add_link(base);
+  Link probe;
+  probe.name = "probe";
+  probe.collisions.push_back(probe_shape);
+  b.add_link(probe);
+  Joint j;
+  j.name = "x";
+  j.type = JointType::kPrismatic;
+  j.axis = Vec3::UnitX();
+  j.limits.lower = -2.0;
+  j.limits.upper = 2.0;
+  j.limits.velocity = 1.0;
+  b.add_joint(j, "base", "probe");
+  return b.build();
+}
+
+struct ProbeKind {
+  const char* name;
+  Geometry (*make)();
+};
+
+Geometry probe_box() {
+  return box(Vec3(0.1, 0.1, 0.1));
+}
+Geometry probe_cylinder() {
+  return cylinder(0.05, 0.1);
+}
+Geometry probe_sphere() {
+  return sphere(0.05);
+}
+Geometry probe_mesh() {
+  return mesh(test::cube_stl());
+}
+
+const ProbeKind kProbes[] = {{"box", probe_box},
+                             {"cylinder", probe_cylinder},
+                             {"sphere", probe_sphere},
+                             {"mesh", probe_mesh}};
+
+// Scene shapes reaching 0.1 m in -x from their centre (a cylinder with its axis along z).
+std::vector<std::pair<const char*, Geometry>> scene_shapes() {
+  return {
+      {"box", box(Vec3(0.2, 0.2, 0.2))}, {"cylinder", cylinder(0.1, 0.2)}, {"sphere", sphere(0.1)}};
+}
+
+// Big scene shapes centred at x = 0.5 that contain a probe centred there.
+std::vector<std::pair<const char*, Geometry>> big_scene_shapes() {
+  return {
+      {"box", box(Vec3(1.0, 1.0, 1.0))}, {"cylinder", cylinder(0.5, 1.0)}, {"sphere", sphere(0.5)}};
+}
+
+VecX q1(double x) {
+  VecX q(1);
+  q[0] = x;
+  return q;
+}
+
+// An overlap (m) every FCL pair reports as contact.
+constexpr double kTouch = 1e-6;
+
+// Both checks agree; returns their answer.
+bool checked(const CollisionWorld& world, CollisionContext& ctx, const VecX& q,
+             const std::string& what) {
+  const bool fast = world.in_collision(ctx, q);
+  const bool exact = world.in_collision_exact(ctx, q);
+  EXPECT_EQ(fast, exact) << what << ": in_collision and in_collision_exact disagree";
+  return exact;
+}
+
+TEST(CollisionTruthTable, PrimitiveAndMeshLinksAgainstSceneBoxCylinderSphere) {
+  for (const auto& probe : kProbes) {
+    const auto model = slider(probe.make());
+    for (const auto& [shape_name, shape] : scene_shapes()) {
+      const std::string what = std::string(probe.name) + " link vs " + shape_name + " object";
+      CollisionWorld world(model, AllowedCollisionMatrix(*model));
+      world.add_object(object("obstacle", Vec3(0.5, 0.0, 0.0), {shape}));
+      CollisionContext ctx(world);
+
+      EXPECT_TRUE(checked(world, ctx, q1(0.351), what + ", 1 mm overlap")) << what;
+      // Touching, up to FCL's GJK tolerance (box-cylinder pairs miss a 0.1 um overlap).
+      EXPECT_TRUE(checked(world, ctx, q1(0.35 + kTouch), what + ", touching")) << what;
+      EXPECT_TRUE(checked(world, ctx, q1(0.45), what + ", deep overlap")) << what;
+      EXPECT_FALSE(checked(world, ctx, q1(0.349), what + ", 1 mm apart")) << what;
+      EXPECT_FALSE(checked(world, ctx, q1(-1.0), what + ", far apart")) << what;
+
+      const auto pairs = world.colliding_pairs(ctx, q1(0.36));
+      ASSERT_EQ(pairs.size(), 1u) << what;
+      EXPECT_EQ(pairs[0].first, "probe") << what;
+      EXPECT_EQ(pairs[0].second, "obstacle") << what;
+      EXPECT_TRUE(pairs[0].with_scene) << what;
+      EXPECT_TRUE(world.colliding_pairs(ctx, q1(0.349)).empty()) << what;
+    }
+  }
+}
+
+TEST(CollisionTruthTable, LinkInsideBigSceneObjectCollides) {
+  // FCL treats primitives as solids, so a link (mesh links too) inside one is in collision.
+  for (const auto& probe : kProbes) {
+    const auto model = slider(probe.make());
+    for (const auto& [shape_name, shape] : big_scene_shapes()) {
+      const std::string what = std::string(probe.name) + " link inside a " + shape_name;
+      CollisionWorld world(model, AllowedCollisionMatrix(*model));
+      world.add_object(object("big", Vec3(0.5, 0.0, 0.0), {shape}));
+      CollisionContext ctx(world);
+      EXPECT_TRUE(checked(world, ctx, q1(0.5), what)) << what;
+      const auto pairs = world.colliding_pairs(ctx, q1(0.5));
+      ASSERT_EQ(pairs.size(), 1u) << what;
+      EXPECT_EQ(pairs[0].second, "big") << what;
+    }
+  }
+}
+
+TEST(CollisionTruthTable, SmallSceneObjectInsidePrimitiveLinkCollides) {
+  // The converse of the test above: a small scene object wholly inside a solid primitive link.
+  // The exact (FCL) test reports contact; the fast check must agree.
+  for (const auto& probe : {kProbes[0], kProbes[1], kProbes[2]}) {
+    const auto model = slider(probe.make());
+    const std::string what = std::string("small sphere inside a ") + probe.name + " link";
+    CollisionWorld world(model, AllowedCollisionMatrix(*model));
+    world.add_object(object("pebble", Vec3(0.5, 0.0, 0.0), {sphere(0.01)}));
+    CollisionContext ctx(world);
+    EXPECT_TRUE(world.in_collision_exact(ctx, q1(0.5))) << what;
+    EXPECT_TRUE(world.in_collision(ctx, q1(0.5))) << what << ": the fast check misses it";
+    EXPECT_EQ(world.colliding_pairs(ctx, q1(0.5)).size(), 1u) << what;
+  }
+}
+
+TEST(CollisionPadding, OneMillimetreGapCollidesOnlyWithLargerPadding) {
+  for (const auto& probe : kProbes) {
+    const auto model = slider(probe.make());
+    for (const auto& [shape_name, shape] : scene_shapes()) {
+      const std::string what = std::string(probe.name) + " link vs " + shape_name + " object";
+      CollisionOptions wide;
+      wide.padding = 0.002;
+      CollisionWorld padded(model, AllowedCollisionMatrix(*model), wide);
+      padded.add_object(object("obstacle", Vec3(0.5, 0.0, 0.0), {shape}));
+      CollisionContext ctx(padded);
+      EXPECT_TRUE(checked(padded, ctx, q1(0.349), what + ", 2 mm padding")) << what;
+      EXPECT_EQ(padded.colliding_pairs(ctx, q1(0.349)).size(), 1u) << what;
+      EXPECT_FALSE(checked(padded, ctx, q1(0.347), what + ", 3 mm gap, 2 mm padding")) << what;
+
+      CollisionOptions narrow;
+      narrow.padding = 0.0005;
+      CollisionWorld less(model, AllowedCollisionMatrix(*model), narrow);
+      less.add_object(object("obstacle", Vec3(0.5, 0.0, 0.0), {shape}));
+      CollisionContext ctx2(less);
+      EXPECT_FALSE(checked(less, ctx2, q1(0.349), what + ", 0.5 mm padding")) << what;
+      EXPECT_TRUE(less.colliding_pairs(ctx2, q1(0.349)).empty()) << what;
+    }
+  }
+}
+
+TEST(CollisionPadding, NegativeOrNanPaddingIsRejected) {
+  const auto model = slider(probe_box());
+  CollisionOptions o;
+  o.padding = -0.001;
+  EXPECT_THROW(CollisionWorld(model, AllowedCollisionMatrix(*model), o), InvalidArgument);
+  o.padding = std::nan("");
+  EXPECT_THROW(CollisionWorld(model, AllowedCollisionMatrix(*model), o), InvalidArgument);
+}
+
+TEST(CollisionWorldSetup, AcmOfAnotherRobotIsRejected) {
+  const auto model = slider(probe_box());
+  const auto arm = test::planar_arm(3);
+  EXPECT_THROW(CollisionWorld(model, AllowedCollisionMatrix(*arm)), InvalidArgument);
+}
+
+TEST(CollisionWorldSetup, WrongSizeConfigurationIsRejected) {
+  const auto model = slider(probe_box());
+  CollisionWorld world(model, AllowedCollisionMatrix(*model));
+  CollisionContext ctx(world);
+  EXPECT_THROW((void)world.in_collision(ctx, VecX::Zero(2)), InvalidArgument);
+  EXPECT_THROW((void)world.in_collision_exact(ctx, VecX::Zero(0)), InvalidArgument);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Held objects, on the two-link planar arm (links 0.3 m along x, 0.04 m square).
+
+TEST(CollisionAttached, HeldBoxMovesWithTheLastLink) {
+  const auto model = test::planar_arm(2);
+  CollisionWorld world(model, test::structural_acm(*model));
+  // A target just beyond the arm's reach at q = 0 (the arm ends at x = 0.6): x = 0.67 .. 0.71.
+  // (Not wholly inside the held box: see SmallSceneObjectInsidePrimitiveLinkCollides.)
+  world.add_object(object("target", Vec3(0.69, 0.0, 0.0), {box(Vec3(0.04, 0.04, 0.04))}));
+  CollisionContext ctx(world);
+  const VecX straight = VecX::Zero(2);
+  const VecX turned = (VecX(2) << 1.0, 0.0).finished();
+  EXPECT_FALSE(checked(world, ctx, straight, "arm alone"));
+
+  // A 5 cm box held 0.35 m along link2: it spans x = 0.625 .. 0.675 at q = 0.
+  Pose X_LO = Pose::Identity();
+  X_LO.translation() = Vec3(0.35, 0.0, 0.0);
+  world.attach_object(object("held", Vec3::Zero(), {box(Vec3(0.05, 0.05, 0.05))}), "link2", X_LO);
+  CollisionContext ctx2(world);
+  EXPECT_TRUE(checked(world, ctx2, straight, "held box at the target"));
+  EXPECT_TRUE(checked(world, ctx, straight, "an older context sees the change"));
+  const auto pairs = world.colliding_pairs(ctx2, straight);
+  ASSERT_EQ(pairs.size(), 1u);
+  EXPECT_EQ(pairs[0].first, "held");
+  EXPECT_EQ(pairs[0].second, "target");
+  EXPECT_TRUE(pairs[0].with_scene);
+  EXPECT_FALSE(checked(world, ctx2, turned, "held box turned away"));
+  EXPECT_EQ(world.object_ids(), (std::vector<std::string>{"target", "held"}));
+
+  // Removing the target frees the straight arm; removing the held box forgets it.
+  world.remove_object("target");
+  EXPECT_FALSE(checked(world, ctx2, straight, "target removed"));
+  world.remove_object("held");
+  EXPECT_TRUE(world.object_ids().empty());
+  EXPECT_THROW(world.remove_object("held"), InvalidArgument);
+  EXPECT_THROW(world.remove_object("never_there"), InvalidArgument);
+}
+
+TEST(CollisionAttached, TouchLinksAreNotReported) {
+  const auto model = test::planar_arm(2);
+  const VecX q = VecX::Zero(2);
+  // A 6 cm box around joint 2 overlaps link1 (and link2, its own link, which never counts).
+  Pose X_LO = Pose::Identity();
+  X_LO.translation() = Vec3(-0.005, 0.0, 0.0);
+  const auto grip = object("grip", Vec3::Zero(), {box(Vec3(0.06, 0.06, 0.06))});
+  {
+    CollisionWorld world(model, test::structural_acm(*model));
+    world.attach_object(grip, "link2", X_LO);
+    CollisionContext ctx(world);
+    EXPECT_TRUE(checked(world, ctx, q, "grip overlapping link1"));
+    const auto pairs = world.colliding_pairs(ctx, q);
+    ASSERT_EQ(pairs.size(), 1u);
+    EXPECT_EQ(pairs[0].first, "grip");
+    EXPECT_EQ(pairs[0].second, "link1");
+    EXPECT_FALSE(pairs[0].with_scene);
+  }
+  {
+    CollisionWorld world(model, test::structural_acm(*model));
+    world.attach_object(grip, "link2", X_LO, {"link1"});
+    CollisionContext ctx(world);
+    EXPECT_FALSE(checked(world, ctx, q, "grip with link1 as a touch link"));
+    EXPECT_TRUE(world.colliding_pairs(ctx, q).empty());
+  }
+}
+
+TEST(CollisionAttached, DetachLeavesTheObjectWhereItWas) {
+  const auto model = test::planar_arm(2);
+  CollisionWorld world(model, test::structural_acm(*model));
+  Pose X_LO = Pose::Identity();
+  X_LO.translation() = Vec3(0.35, 0.0, 0.0);
+  world.attach_object(object("held", Vec3::Zero(), {box(Vec3(0.05, 0.05, 0.05))}), "link2", X_LO);
+  CollisionContext ctx(world);
+  const VecX q_detach = (VecX(2) << 0.5, 0.0).finished();
+  // Held: no scene, so infinite clearance.
+  EXPECT_TRUE(std::isinf(world.scene_clearance(ctx, q_detach)));
+  world.detach_object("held", q_detach);
+  EXPECT_EQ(world.object_ids(), (std::vector<std::string>{"held"}));
+  // Now a scene object 25 mm beyond the end of link2 (x = 0.6 .. 0.625 along the arm).
+  EXPECT_NEAR(world.scene_clearance(ctx, q_detach), 0.025, 1e-5);
+  EXPECT_FALSE(checked(world, ctx, q_detach, "after detach"));
+  // It stays where it was when the arm moves away.
+  EXPECT_GT(world.scene_clearance(ctx, VecX::Zero(2)), 0.05);
+  // No longer held: detaching again is an error.
+  EXPECT_THROW(world.detach_object("held", q_detach), InvalidArgument);
+  // It is a scene object now: removable as one.
+  world.remove_object("held");
+  EXPECT_TRUE(world.object_ids().empty());
+}
+
+TEST(CollisionAttached, BadIdsAndLinksAreRejected) {
+  const auto model = test::planar_arm(2);
+  CollisionWorld world(model, test::structural_acm(*model));
+  const auto cube = object("cube", Vec3(1.0, 1.0, 0.0), {box(Vec3(0.1, 0.1, 0.1))});
+  world.add_object(cube);
+  EXPECT_THROW(world.add_object(cube), InvalidArgument);
+  EXPECT_THROW(world.attach_object(cube, "link2", Pose::Identity()), InvalidArgument);
+  auto other = cube;
+  other.id = "other";
+  EXPECT_THROW(world.attach_object(other, "no_such_link", Pose::Identity()), InvalidArgument);
+  EXPECT_THROW(world.attach_object(other, "link2", Pose::Identity(), {"no_such_link"}),
+               InvalidArgument);
+  auto named_like_link = cube;
+  named_like_link.id = "link1";
+  EXPECT_THROW(world.add_object(named_like_link), InvalidArgument);
+  auto empty = cube;
+  empty.id = "empty";
+  empty.shapes.clear();
+  EXPECT_THROW(world.add_object(empty), InvalidArgument);
+  world.attach_object(other, "link2", Pose::Identity());
+  EXPECT_THROW(world.attach_object(other, "link1", Pose::Identity()), InvalidArgument);
+  EXPECT_THROW(world.detach_object("cube", VecX::Zero(2)), InvalidArgument);  // not held
+  EXPECT_EQ(world.object_ids(), (std::vector<std::string>{"cube", "other"}));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Self collision and the ACM, on the three-link planar arm folded so that link3 crosses link1.
+
+const VecX kFolded = (VecX(3) << 0.0, 2.0, 2.62).finished();
+
+TEST(CollisionSelf, NonAdjacentLinksOverlapUntilAllowed) {
+  const auto model = test::planar_arm(3);
+  AllowedCollisionMatrix acm = test::structural_acm(*model);
+  {
+    CollisionWorld world(model, acm);
+    CollisionContext ctx(world);
+    EXPECT_FALSE(checked(world, ctx, VecX::Zero(3), "straight"));
+    EXPECT_TRUE(checked(world, ctx, kFolded, "folded"));
+    const auto pairs = world.colliding_pairs(ctx, kFolded);
+    ASSERT_EQ(pairs.size(), 1u);
+    EXPECT_EQ(pairs[0].first, "link1");
+    EXPECT_EQ(pairs[0].second, "link3");
+    EXPECT_FALSE(pairs[0].with_scene);
+  }
+  acm.set(model->link_index("link1"), model->link_index("link3"), AllowedReason::kUser);
+  EXPECT_EQ(acm.reason(model->link_index("link3"), model->link_index("link1")),
+            AllowedReason::kUser);
+  CollisionWorld world(model, acm);
+  CollisionContext ctx(world);
+  EXPECT_FALSE(checked(world, ctx, kFolded, "folded, pair allowed"));
+  EXPECT_TRUE(world.colliding_pairs(ctx, kFolded).empty());
+}
+
+TEST(CollisionSelf, AdjacentLinksCollideWithoutTheAcm) {
+  const auto model = test::planar_arm(3);
+  CollisionWorld world(model, AllowedCollisionMatrix(*model));
+  CollisionContext ctx(world);
+  // Links overlap at each joint: with nothing allowed every configuration collides.
+  EXPECT_TRUE(checked(world, ctx, VecX::Zero(3), "nothing allowed"));
+}
+
+TEST(CollisionSelf, SmallLinkInsideAnotherLinkCollides) {
+  // A 1 cm sphere on a "tip" link (fixed to link3, at its end) lands wholly inside link1's box
+  // (0.04 m square): link3's tip reaches (0.15, 0, 0) at this configuration. link1-link3 is
+  // allowed, so the only pair left is tip-link1, a solid sphere inside a solid box.
+  const auto model = test::planar_arm(3, 0.3, /*tip_sphere=*/0.01);
+  auto acm = test::structural_acm(*model);
+  acm.set(model->link_index("link1"), model->link_index("link3"), AllowedReason::kUser);
+  CollisionWorld world(model, acm);
+  CollisionContext ctx(world);
+  const double q2 = std::acos(-0.25);
+  const VecX q = (VecX(3) << 0.0, q2, 2.0 * std::numbers::pi - 2.0 * q2).finished();
+  EXPECT_TRUE(world.in_collision_exact(ctx, q));
+  EXPECT_TRUE(world.in_collision(ctx, q)) << "the fast check misses a link inside a link";
+  const auto pairs = world.colliding_pairs(ctx, q);
+  ASSERT_EQ(pairs.size(), 1u);
+  EXPECT_EQ(pairs[0].first, "link1");
+  EXPECT_EQ(pairs[0].second, "tip");
+}
+
+TEST(CollisionAcm, FromSrdfDisablesPairs) {
+  const auto model = test::planar_arm(3);
+  const std::string xml = R"(<?xml version="1.0"?>
+<robot name="planar3">
+  <disable_collisions link1="link1" link2="link3" reason="Never"/>
+  <disable_collisions link1="base" link2="link2" reason="User"/>
+</robot>
+)";
+  const Srdf srdf = load_srdf_string(xml, "planar3.srdf");
+  const auto acm = AllowedCollisionMatrix::from_srdf(*model, srdf);
+  const int base = model->link_index("base"), l1 = model->link_index("link1"),
+            l2 = model->link_index("link2"), l3 = model->link_index("link3");
+  EXPECT_EQ(acm.reason(l1, l3), AllowedReason::kNever);
+  EXPECT_EQ(acm.reason(base, l2), AllowedReason::kUser);
+  EXPECT_EQ(acm.reason(base, l1), AllowedReason::kAdjacent);  // structural pairs come too
+  EXPECT_EQ(acm.reason(l2, l3), AllowedReason::kAdjacent);
+  EXPECT_FALSE(acm.allowed(base, l3));
+  EXPECT_EQ(acm.num_allowed(), 5);
+  CollisionWorld world(model, acm);
+  CollisionContext ctx(world);
+  EXPECT_FALSE(checked(world, ctx, kFolded, "folded, SRDF allows link1-link3"));
+
+  // The same from a Srdf built in code.
+  Srdf code;
+  code.robot_name = "planar3";
+  code.disabled_collisions.push_back({"link3", "link1", "Never", {"code", 1, 0}});
+  const auto acm2 = AllowedCollisionMatrix::from_srdf(*model, code);
+  EXPECT_EQ(acm2.reason(l1, l3), AllowedReason::kNever);
+  EXPECT_EQ(acm2.num_allowed(), 4);
+}
+
+TEST(CollisionAcm, UnknownSrdfLinkIsAParseErrorAtItsLine) {
+  const auto model = test::planar_arm(3);
+  const std::string xml = R"(<?xml version="1.0"?>
+<robot name="planar3">
+  <disable_collisions link1="link1" link2="link3" reason="Never"/>
+  <disable_collisions link1="link1" link2="gripper" reason="Never"/>
+</robot>
+)";
+  const Srdf srdf = load_srdf_string(xml, "planar3.srdf");
+  try {
+    (void)AllowedCollisionMatrix::from_srdf(*model, srdf);
+    FAIL() << "expected ParseError";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.where().line, 4) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("planar3.srdf:4", 0), 0u) << e.what();
+    EXPECT_NE(std::string(e.what()).find("gripper"), std::string::npos) << e.what();
+  }
+}
+
+TEST(CollisionAcm, ComputedMatrixIsCachedAndRoundTrips) {
+  const auto model = test::planar_arm(3);
+  const auto dir = test::temp_dir("acm_cache");
+  std::filesystem::remove_all(dir);
+  AcmComputeOptions o;
+  o.samples = 300;
+  o.cache_dir = dir;
+  const auto acm = compute_acm(model, o);
+  const int base = model->link_index("base"), l1 = model->link_index("link1"),
+            l2 = model->link_index("link2"), l3 = model->link_index("link3");
+  EXPECT_EQ(acm.reason(base, l1), AllowedReason::kAdjacent);
+  EXPECT_EQ(acm.reason(l1, l2), AllowedReason::kAdjacent);
+  EXPECT_EQ(acm.reason(l2, l3), AllowedReason::kAdjacent);
+  // link1 and link3 can cross (see kFolded): never allowed as "never colliding".
+  EXPECT_FALSE(acm.allowed(l1, l3));
+
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) files.push_back(e.path());
+  ASSERT_EQ(files.size(), 1u);
+  EXPECT_EQ(files[0].extension(), ".yaml");
+  EXPECT_EQ(files[0].filename().string().rfind("planar3-", 0), 0u) << files[0];
+
+  // The second call reads the file: what it returns comes from the file, not from sampling.
+  const auto again = compute_acm(model, o);
+  for (int a = 0; a < model->num_links(); ++a)
+    for (int b = 0; b < model->num_links(); ++b)
+      EXPECT_EQ(again.reason(a, b), acm.reason(a, b)) << a << " " << b;
+  {
+    std::ofstream out(files[0]);
+    out << "disable_collisions:\n  - {link1: link1, link2: link3, reason: User}\n";
+  }
+  const auto from_file = compute_acm(model, o);
+  EXPECT_EQ(from_file.num_allowed(), 1);
+  EXPECT_EQ(from_file.reason(l1, l3), AllowedReason::kUser);
+  // Without the cache it samples again.
+  AcmComputeOptions no_cache = o;
+  no_cache.use_cache = false;
+  EXPECT_EQ(compute_acm(model, no_cache).num_allowed(), acm.num_allowed());
+
+  // to_yaml / from_yaml.
+  const auto back = AllowedCollisionMatrix::from_yaml(*model, acm.to_yaml(), "acm.yaml");
+  EXPECT_EQ(back.num_allowed(), acm.num_allowed());
+  for (int a = 0; a < model->num_links(); ++a)
+    for (int b = 0; b < model->num_links(); ++b)
+      EXPECT_EQ(back.reason(a, b), acm.reason(a, b)) << a << " " << b;
+  EXPECT_THROW((void)AllowedCollisionMatrix::from_yaml(
+                   *model, "disable_collisions:\n  - {link1: link1, link2: nope}\n", "x.yaml"),
+               ParseError);
+  std::filesystem::remove_all(dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Clearance.
+
+TEST(CollisionClearance, SphereLinkToBox) {
+  const auto model = slider(probe_sphere());
+  CollisionWorld world(model, AllowedCollisionMatrix(*model));
+  CollisionContext ctx(world);
+  EXPECT_TRUE(std::isinf(world.scene_clearance(ctx, q1(0.0))));
+  world.add_object(object("wall", Vec3(0.5, 0.0, 0.0), {box(Vec3(0.2, 0.2, 0.2))}));
+  EXPECT_NEAR(world.scene_clearance(ctx, q1(0.25)), 0.1, 1e-6);
+  EXPECT_NEAR(world.scene_clearance(ctx, q1(0.30)), 0.05, 1e-6);
+  // Touching (up to the rounding of 0.35 + 0.05) and penetrating.
+  EXPECT_NEAR(world.scene_clearance(ctx, q1(0.35)), 0.0, 1e-12);
+  EXPECT_EQ(world.scene_clearance(ctx, q1(0.35 + kTouch)), 0.0);
+  EXPECT_EQ(world.scene_clearance(ctx, q1(0.40)), 0.0);
+  // The nearest of several objects.
+  world.add_object(object("ball", Vec3(-0.5, 0.0, 0.0), {sphere(0.1)}));
+  EXPECT_NEAR(world.scene_clearance(ctx, q1(-0.2)), 0.15, 1e-6);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Threads: one world, a context per thread.
+
+TEST(CollisionThreads, TwoThreadsMatchASingleThreadedPass) {
+  const auto model = test::planar_arm(3, 0.3, 0.0, /*mesh_last_link=*/true);
+  CollisionWorld world(model, test::structural_acm(*model));
+  world.add_object(object("wall", Vec3(0.45, 0.2, 0.0), {box(Vec3(0.05, 0.3, 0.2))}));
+  world.add_object(object("post", Vec3(-0.3, -0.3, 0.0), {cylinder(0.05, 0.3)}));
+  world.add_object(object("ball", Vec3(0.0, 0.5, 0.0), {sphere(0.08)}));
+  constexpr int kPerThread = 2000;
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  std::vector<VecX> qs(2 * kPerThread);
+  for (auto& q : qs) q = (VecX(3) << u(rng), u(rng), u(rng)).finished();
+
+  std::vector<char> serial(qs.size());
+  int colliding = 0;
+  {
+    CollisionContext ctx(world);
+    for (size_t i = 0; i < qs.size(); ++i) {
+      serial[i] = world.in_collision(ctx, qs[i]) ? 1 : 0;
+      colliding += serial[i];
+    }
+    int disagree = 0;
+    for (size_t i = 0; i < qs.size(); ++i)
+      disagree += (world.in_collision_exact(ctx, qs[i]) ? 1 : 0) != serial[i];
+    EXPECT_EQ(disagree, 0);
+  }
+  // Both answers are common, or the comparison says little.
+  EXPECT_GT(colliding, 200);
+  EXPECT_LT(colliding, static_cast<int>(qs.size()) - 200);
+
+  std::vector<char> parallel(qs.size(), 2);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 2; ++t)
+    threads.emplace_back([&, t] {
+      CollisionContext ctx(world);
+      for (int k = 0; k < kPerThread; ++k) {
+        const size_t i = static_cast<size_t>(t * kPerThread + k);
+        parallel[i] = world.in_collision(ctx, qs[i]) ? 1 : 0;
+        // The exact check too: meshes (shared BVHs) and primitives.
+        if ((world.in_collision_exact(ctx, qs[i]) ? 1 : 0) != parallel[i]) parallel[i] = 3;
+      }
+    });
+  for (auto& th : threads) th.join();
+  int differ = 0;
+  for (size_t i = 0; i < qs.size(); ++i) differ += parallel[i] != serial[i];
+  EXPECT_EQ(differ, 0);
+}
+
+}  // namespace
+}  // namespace armkit
