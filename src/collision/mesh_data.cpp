@@ -73,39 +73,6 @@ const TriangleMesh& load_mesh(const std::string& path, const Vec3& scale) {
 
 namespace {
 
-// Triangles of a primitive whose convex hull contains it (a cylinder by a circumscribed prism).
-TriangleMesh primitive_mesh(const Geometry& g) {
-  TriangleMesh m;
-  if (g.type == GeometryType::kBox) {
-    const Vec3 h = 0.5 * g.size;
-    for (int i = 0; i < 8; ++i)
-      m.vertices.emplace_back((i & 1) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(),
-                              (i & 4) ? h.z() : -h.z());
-    // Any triangulation works for covering: the cover bounds vertices of triangles.
-    const int f[12][3] = {{0, 1, 3}, {0, 3, 2}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
-                          {2, 3, 7}, {2, 7, 6}, {0, 2, 6}, {0, 6, 4}, {1, 3, 7}, {1, 7, 5}};
-    for (const auto& t : f) m.triangles.push_back({t[0], t[1], t[2]});
-  } else {  // cylinder
-    constexpr int n = 16;
-    const double R = g.size.x() / std::cos(std::numbers::pi / n), hz = 0.5 * g.size.y();
-    for (int i = 0; i < n; ++i) {
-      const double a = 2.0 * std::numbers::pi * i / n;
-      m.vertices.emplace_back(R * std::cos(a), R * std::sin(a), -hz);
-      m.vertices.emplace_back(R * std::cos(a), R * std::sin(a), hz);
-    }
-    for (int i = 0; i < n; ++i) {
-      const int a = 2 * i, b = 2 * ((i + 1) % n);
-      m.triangles.push_back({a, b, a + 1});
-      m.triangles.push_back({b, b + 1, a + 1});
-      if (i > 0 && i < n - 1) {
-        m.triangles.push_back({0, a, b});
-        m.triangles.push_back({1, a + 1, b + 1});
-      }
-    }
-  }
-  return m;
-}
-
 Sphere bound(const std::vector<Vec3>& pts) {
   Vec3 lo = pts.front(), hi = pts.front();
   for (const auto& p : pts) {
@@ -160,18 +127,37 @@ int build_node(const TriangleMesh& mesh, std::vector<int>& tris, double leaf_r, 
   return id;
 }
 
+// A solid box [lo, hi] split in two along its longest side until the parts' spheres are leaves.
+int build_volume_node(const Vec3& lo, const Vec3& hi, double leaf_r, int depth, SphereTree& tree) {
+  const int id = static_cast<int>(tree.nodes.size());
+  const Sphere s{0.5 * (lo + hi), 0.5 * (hi - lo).norm() * (1.0 + 1e-9) + 1e-9};
+  tree.nodes.push_back({s, -1, -1});
+  if (s.r <= leaf_r || depth == 0) return id;
+  int axis = 0;
+  (hi - lo).maxCoeff(&axis);
+  Vec3 mid_hi = hi, mid_lo = lo;
+  mid_hi[axis] = mid_lo[axis] = 0.5 * (lo[axis] + hi[axis]);
+  const int l = build_volume_node(lo, mid_hi, leaf_r, depth - 1, tree);
+  const int r = build_volume_node(mid_lo, hi, leaf_r, depth - 1, tree);
+  tree.nodes[static_cast<size_t>(id)].left = l;
+  tree.nodes[static_cast<size_t>(id)].right = r;
+  return id;
+}
+
 SphereTree compute_tree(const Geometry& g, double leaf_r) {
   SphereTree tree;
   if (g.type == GeometryType::kSphere) {
     tree.nodes.push_back({Sphere{Vec3::Zero(), g.size.x() * (1.0 + 1e-12)}, -1, -1});
     return tree;
   }
-  TriangleMesh prim;
-  const TriangleMesh* mesh = &prim;
-  if (g.type == GeometryType::kMesh)
-    mesh = &load_mesh(g.mesh_path, g.mesh_scale);
-  else
-    prim = primitive_mesh(g);
+  if (g.type != GeometryType::kMesh) {
+    // FCL treats primitives as solids (a small object wholly inside a box link collides), so
+    // their trees cover the volume, not the surface: sub-boxes of the bounding box, 8 levels deep.
+    const auto [lo, hi] = local_bounds(g);
+    build_volume_node(lo, hi, leaf_r, 8, tree);
+    return tree;
+  }
+  const TriangleMesh* mesh = &load_mesh(g.mesh_path, g.mesh_scale);
   // Long thin triangles (a coarse cylinder's sides) would keep every part as long as the link:
   // split them at their longest edge first. The pieces are the same surface.
   TriangleMesh fine;

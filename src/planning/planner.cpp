@@ -6,6 +6,7 @@
 #include <ompl/base/SpaceInformation.h>
 #include <ompl/base/StateSampler.h>
 #include <ompl/base/goals/GoalStates.h>
+#include <ompl/base/spaces/RealVectorStateProjections.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/geometric/PathGeometric.h>
 #include <ompl/geometric/PathSimplifier.h>
@@ -149,7 +150,8 @@ std::vector<VecX> interpolate_path(const std::vector<VecX>& path, double step) {
   for (size_t i = 1; i < path.size(); ++i) {
     const VecX d = path[i] - path[i - 1];
     const int n = std::max(1, static_cast<int>(std::ceil(d.cwiseAbs().maxCoeff() / step - 1e-12)));
-    for (int k = 1; k <= n; ++k) out.push_back(path[i - 1] + (static_cast<double>(k) / n) * d);
+    for (int k = 1; k < n; ++k) out.push_back(path[i - 1] + (static_cast<double>(k) / n) * d);
+    out.push_back(path[i]);  // the waypoint itself, not a rounded copy
   }
   return out;
 }
@@ -217,6 +219,7 @@ struct MotionPlanner::Impl {
   VecX full;  // full configuration buffer; non-group entries hold the start's values
   const CollisionWorld* world;
   std::vector<int> positions;
+  int repair_depth = 0;
 
   VecX to_full(const double* g) {
     for (size_t i = 0; i < positions.size(); ++i) full[positions[i]] = g[i];
@@ -330,6 +333,42 @@ ob::PlannerPtr make_planner(const std::string& name, const ob::SpaceInformationP
 
 }  // namespace
 
+/// The names of a planner's parameters (built once per planner and dimension, on a dummy space).
+std::vector<std::string> planner_parameters(const std::string& name, unsigned dim) {
+  static std::mutex mutex;
+  static std::map<std::pair<std::string, unsigned>, std::vector<std::string>> cache;
+  std::lock_guard lock(mutex);
+  const auto key = std::make_pair(name, dim);
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  auto space = std::make_shared<ob::RealVectorStateSpace>(dim);
+  space->setBounds(-1.0, 1.0);
+  auto si = std::make_shared<ob::SpaceInformation>(space);
+  si->setStateValidityChecker([](const ob::State*) { return true; });
+  si->setup();
+  std::vector<std::string> names;
+  make_planner(name, si)->params().getParamNames(names);
+  return cache.emplace(key, names).first->second;
+}
+
+/// Unknown planner names and parameters are errors before anything is planned.
+void validate_planner(const PlannerSettings& settings, unsigned dim) {
+  const auto known = planner_names();
+  if (std::find(known.begin(), known.end(), settings.planner) == known.end()) {
+    std::string list;
+    for (const auto& n : known) list += (list.empty() ? "" : ", ") + n;
+    throw InvalidArgument("unknown planner '" + settings.planner + "' (known: " + list + ")");
+  }
+  if (settings.params.empty()) return;
+  const auto names = planner_parameters(settings.planner, std::max(dim, 1u));
+  for (const auto& [k, v] : settings.params)
+    if (std::find(names.begin(), names.end(), k) == names.end()) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      throw InvalidArgument("planner '" + settings.planner + "' has no parameter '" + k +
+                            "' (parameters: " + list + ")");
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // The planner.
 
@@ -417,6 +456,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
   if (!(settings.time_limit_s > 0.0) || !(settings.resolution_rad > 0.0) ||
       !(settings.coarse_resolution_rad > 0.0))
     throw InvalidArgument("plan: time limit and resolutions must be > 0");
+  validate_planner(settings, static_cast<unsigned>(group_.positions.size()));
   const std::uint64_t checks0 = impl_->ctx.checks();
   PlanResult r;
   auto finish = [&](PlanResult& res) -> PlanResult {
@@ -527,6 +567,16 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
   else
     si->setMotionValidator(std::make_shared<StepMotionValidator>(si, impl, search_step));
   si->setup();
+  if (dim <= 2) {
+    // OMPL 1.5.2's identity projection, the default for 1- and 2-dimensional spaces, maps a size
+    // in bytes as a size in entries and fails an Eigen assertion (KPIECE, SBL, STRIDE abort). An
+    // identity-matrix projection does the same job. Registered after setup, which would
+    // replace it.
+    const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(dim, dim);
+    auto projection = std::make_shared<ob::RealVectorLinearProjectionEvaluator>(space, identity);
+    projection->setup();
+    space->registerDefaultProjection(projection);
+  }
 
   auto pdef = std::make_shared<ob::ProblemDefinition>(si);
   {
@@ -688,19 +738,25 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     const auto t_verify = Clock::now();
     // The fine re-check: every segment at the stated resolution. A segment found only by the
     // coarse search step is repaired by planning it again at the fine step.
-    // Edges searched at the fine step already passed it.
-    for (size_t k = 1; search_step > settings.resolution_rad && k < path.size(); ++k) {
+    // Every segment, even when the search used the fine step: planners that keep the valid part
+    // of a blocked motion (KPIECE, EST) hold edges checked at another motion's points.
+    for (size_t k = 1; k < path.size(); ++k) {
       if (fine_ok(path[k - 1], path[k])) continue;
-      if (search_step <= settings.resolution_rad) {
+      // Repaired by the armkit configuration searching at the fine step; bounded depth.
+      if (impl.repair_depth >= 3) {
         r.status = PlanStatus::kTimeout;
-        r.message = "internal: a searched edge failed its own re-check";
+        r.message = "a segment kept failing the fine re-check after repairs";
         return finish(r);
       }
       PlannerSettings fine = settings;
+      fine.planner = "armkit";
+      fine.params.clear();
       fine.coarse_resolution_rad = settings.resolution_rad;
       fine.time_limit_s = std::max(1e-3, deadline - seconds_since(t0));
       fine.simplify = false;
+      ++impl.repair_depth;
       PlanResult sub = plan(path[k - 1], {path[k]}, fine);
+      --impl.repair_depth;
       if (!sub.success()) {
         r.status = PlanStatus::kTimeout;
         r.message = "re-check failed and the repair did not finish in time";
