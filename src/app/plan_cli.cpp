@@ -149,7 +149,7 @@ struct Run {
   PlanStatus status = PlanStatus::kTimeout;
   bool recheck_ok = false;
   double time_s = 0.0, solve_s = 0.0, simplify_s = 0.0, verify_s = 0.0, length = 0.0;
-  std::uint64_t checks = 0;
+  std::uint64_t checks = 0, exact_tests = 0;
   size_t waypoints = 0;
 };
 
@@ -174,7 +174,7 @@ json stats_json(const PlannerStats& p, double resolution) {
   std::vector<double> times, solve, simplify, verify, other, lengths;
   size_t ok = 0, recheck_failures = 0;
   double total_time = 0.0;
-  std::uint64_t checks = 0;
+  std::uint64_t checks = 0, exact = 0;
   std::map<std::string, size_t> statuses;
   for (const auto& r : p.runs) {
     const bool success = r.status == PlanStatus::kSuccess && r.recheck_ok;
@@ -188,6 +188,7 @@ json stats_json(const PlannerStats& p, double resolution) {
     if (success) lengths.push_back(r.length);
     total_time += r.time_s;
     checks += r.checks;
+    exact += r.exact_tests;
     ++statuses[r.status == PlanStatus::kSuccess && !r.recheck_ok ? "recheck_failed"
                                                                  : to_string(r.status)];
   }
@@ -211,6 +212,8 @@ json stats_json(const PlannerStats& p, double resolution) {
                                           : std::accumulate(lengths.begin(), lengths.end(), 0.0) /
                                                 static_cast<double>(lengths.size());
   j["checks_per_s"] = total_time > 0 ? static_cast<double>(checks) / total_time : 0.0;
+  j["exact_tests_per_check"] =
+      checks > 0 ? static_cast<double>(exact) / static_cast<double>(checks) : 0.0;
   j["recheck_failures"] = recheck_failures;
   j["recheck_resolution_rad"] = resolution;
   j["statuses"] = statuses;
@@ -349,8 +352,10 @@ int plan_bench(const PlanBenchOptions& o) {
           ps.seed = static_cast<std::uint64_t>(s + 1);
           ps.max_iterations = ~0ull >> 1;  // the time limit ends benchmark runs
         }
+        const std::uint64_t exact0 = planner.exact_tests();
         const PlanResult r = planner.plan(start, {goal}, ps);
         Run run;
+        run.exact_tests = planner.exact_tests() - exact0;
         run.problem = pb.name;
         run.seed = static_cast<std::uint64_t>(s + 1);
         run.status = r.status;

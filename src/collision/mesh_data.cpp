@@ -191,7 +191,7 @@ SphereTree compute_tree(const Geometry& g, double leaf_r) {
   }
   std::vector<int> all(fine.triangles.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
-  build_node(fine, all, leaf_r, 10, tree);
+  build_node(fine, all, leaf_r, 14, tree);
   return tree;
 }
 

@@ -40,7 +40,7 @@ struct SphereTree {
 
 /// The sphere tree of a geometry (meshes cached per file and scale for the process): triangles are
 /// split at their longest edge until no edge is longer than a leaf, then split in two along the
-/// longest extent until a part's sphere is no bigger than `leaf_radius` (m) or 10 levels deep.
+/// longest extent until a part's sphere is no bigger than `leaf_radius` (m) or 14 levels deep.
 const SphereTree& sphere_tree(const Geometry& g, double leaf_radius);
 
 /// One sphere containing all the given spheres.

@@ -101,12 +101,12 @@ inline bool spheres_overlap(const Vec3& a, double ra, const Vec3& b, double rb) 
 
 /// Leaf size of the robot's sphere trees (m): surfaces farther apart than about twice this are
 /// told apart without an exact test.
-inline constexpr double kLeafRadius = 0.0035;
+inline constexpr double kLeafRadius = 0.005;
 
-/// May a sphere (centre in the world, radius r) touch the shape? Conservative: true whenever the
-/// sphere meets the shape's bound.
-inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, double r) {
-  const Vec3 p = s.X_SW * c_world - s.offset;
+/// May a sphere (centre p in the shape's frame, radius r) touch the shape? Conservative: true
+/// whenever the sphere meets the shape's bound.
+inline bool sphere_touches_shape_local(const SceneShape& s, const Vec3& p_shape, double r) {
+  const Vec3 p = p_shape - s.offset;
   switch (s.kind) {
     case SceneShape::Kind::kBox: {
       const Vec3 d = (p.cwiseAbs() - s.half).cwiseMax(0.0);
@@ -123,15 +123,22 @@ inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, doubl
   return true;
 }
 
+/// The same with the centre in the world.
+inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, double r) {
+  return sphere_touches_shape_local(s, s.X_SW * c_world, r);
+}
+
 /// Does any leaf of the geometry's tree touch the shape (within `pad`)?
 inline bool tree_touches_shape(const RobotGeom& g, const Pose& X_WB, const SceneShape& s,
                                double pad) {
+  // Node centres straight into the shape's frame: one transform per visit.
+  const Pose X_SB = s.X_SW * X_WB;
   int stack[64];
   int top = 0;
   stack[top++] = 0;
   while (top > 0) {
     const auto& n = g.nodes[static_cast<size_t>(stack[--top])];
-    if (!sphere_touches_shape(s, X_WB * n.s.c, n.s.r + pad)) continue;
+    if (!sphere_touches_shape_local(s, X_SB * n.s.c, n.s.r + pad)) continue;
     if (n.left < 0) return true;
     stack[top++] = n.left;
     stack[top++] = n.right;
@@ -142,6 +149,8 @@ inline bool tree_touches_shape(const RobotGeom& g, const Pose& X_WB, const Scene
 /// Do any two leaves of two geometries' trees touch (within `pad`)?
 inline bool trees_touch(const RobotGeom& a, const Pose& Xa, const RobotGeom& b, const Pose& Xb,
                         double pad) {
+  // b's centres into a's body frame: one transform per visit.
+  const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
   std::pair<int, int> stack[128];
   int top = 0;
   stack[top++] = {0, 0};
@@ -149,7 +158,7 @@ inline bool trees_touch(const RobotGeom& a, const Pose& Xa, const RobotGeom& b, 
     const auto [i, j] = stack[--top];
     const auto& na = a.nodes[static_cast<size_t>(i)];
     const auto& nb = b.nodes[static_cast<size_t>(j)];
-    if (!spheres_overlap(Xa * na.s.c, na.s.r + pad, Xb * nb.s.c, nb.s.r)) continue;
+    if (!spheres_overlap(na.s.c, na.s.r + pad, X_ab * nb.s.c, nb.s.r)) continue;
     const bool leaf_a = na.left < 0, leaf_b = nb.left < 0;
     if (leaf_a && leaf_b) return true;
     if (!leaf_a && (leaf_b || na.s.r >= nb.s.r)) {

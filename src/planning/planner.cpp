@@ -391,6 +391,9 @@ MotionPlanner::~MotionPlanner() = default;
 std::uint64_t MotionPlanner::checks() const {
   return impl_->ctx.checks();
 }
+std::uint64_t MotionPlanner::exact_tests() const {
+  return impl_->ctx.exact_tests();
+}
 
 bool MotionPlanner::motion_valid(const VecX& a, const VecX& b, double resolution) {
   if (a.size() != b.size() || a.size() != world_->model().num_positions())

@@ -158,6 +158,8 @@ class MotionPlanner {
   [[nodiscard]] const PlanningGroup& group() const { return group_; }
   /// Validity checks made by this planner so far.
   [[nodiscard]] std::uint64_t checks() const;
+  /// Exact (FCL) pair tests those checks needed.
+  [[nodiscard]] std::uint64_t exact_tests() const;
 
   struct Impl;  ///< defined in the implementation
 
