@@ -1,6 +1,8 @@
 #pragma once
 // Shared helpers for armkit's tests: small robots built in code, paths to shared data.
 
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <filesystem>
 #include <random>
@@ -79,5 +81,49 @@ inline const char* kBranchyUrdf = R"(<?xml version="1.0"?>
 inline RobotModelPtr branchy() {
   return load_urdf_string(kBranchyUrdf, "branchy.urdf");
 }
+
+/// Line (1-based) of the unique occurrence of `needle` in `text`; a test failure when it is
+/// absent or not unique.
+inline int line_of(const std::string& text, const std::string& needle) {
+  const auto pos = text.find(needle);
+  if (pos == std::string::npos) {
+    ADD_FAILURE() << "'" << needle << "' is not in the test input";
+    return -1;
+  }
+  if (text.find(needle, pos + 1) != std::string::npos)
+    ADD_FAILURE() << "'" << needle << "' is not unique in the test input";
+  int line = 1;
+  for (size_t i = 0; i < pos; ++i) line += text[i] == '\n' ? 1 : 0;
+  return line;
+}
+
+/// The message of the ParseError that `load` throws ("" and a failure if it throws nothing or
+/// another type).
+template <typename F>
+std::string parse_error_of(F&& load) {
+  try {
+    load();
+  } catch (const ParseError& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "expected ParseError, got another exception: " << e.what();
+    return {};
+  }
+  ADD_FAILURE() << "expected ParseError, nothing was thrown";
+  return {};
+}
+
+/// A spherical-wrist 6R arm (OPW-like, with offsets a1, a2, a3, d4, d6) as a DH table.
+inline const char* kOpwDh = R"(name: opw
+angle_unit: deg
+joints:
+  - {a: 0.05, alpha: 90, d: 0.30, lower: -170, upper: 170, velocity: 90}
+  - {a: 0.35, alpha: 0, d: 0, theta_offset: 90, lower: -110, upper: 110, velocity: 90}
+  - {a: 0.04, alpha: 90, d: 0, lower: -120, upper: 150, velocity: 90}
+  - {a: 0, alpha: -90, d: 0.38, lower: -180, upper: 180, velocity: 90}
+  - {a: 0, alpha: 90, d: 0, lower: -120, upper: 120, velocity: 90}
+  - {a: 0, alpha: 0, d: 0.08, lower: -360, upper: 360, velocity: 90}
+tool: {xyz: [0.01, 0.0, 0.1]}
+)";
 
 }  // namespace armkit::test

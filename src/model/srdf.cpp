@@ -2,6 +2,7 @@
 // read with tinyxml2 so that every error names the file and line.
 
 #include "armkit/model/srdf.hpp"
+#include "xml_util.hpp"
 
 #include <tinyxml2.h>
 
@@ -98,13 +99,7 @@ const SrdfGroup* Srdf::find_group(const std::string& name) const {
 Srdf load_srdf_string(const std::string& xml, const std::string& source_name) {
   const std::string& file = source_name;
   tinyxml2::XMLDocument doc;
-  if (doc.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS) {
-    std::string msg = doc.ErrorStr() ? doc.ErrorStr() : "malformed XML";
-    // tinyxml2 prefixes "Error=... ErrorID=... (0x..) Line number=N: "; keep the readable part.
-    if (auto p = msg.find(": "); p != std::string::npos && msg.rfind("Error=", 0) == 0)
-      msg = msg.substr(p + 2);
-    throw ParseError({file, doc.ErrorLineNum()}, "malformed XML: " + msg);
-  }
+  xml::parse(doc, xml, file);
   const XMLElement* robot = doc.RootElement();
   if (robot == nullptr || std::string(robot->Name()) != "robot")
     throw ParseError({file, line_of(robot)}, "expected <robot> as the root element, found <" +

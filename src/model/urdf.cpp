@@ -13,6 +13,7 @@
 
 #include "armkit/model/load.hpp"
 #include "load_util.hpp"
+#include "xml_util.hpp"
 
 namespace armkit {
 namespace fs = std::filesystem;
@@ -93,13 +94,7 @@ void check_numbers(const std::string& file, const tinyxml2::XMLElement* e,
 
 Scan prescan(const std::string& xml, const std::string& file) {
   tinyxml2::XMLDocument doc;
-  if (doc.Parse(xml.c_str(), xml.size()) != tinyxml2::XML_SUCCESS) {
-    std::string msg = doc.ErrorStr() ? doc.ErrorStr() : "malformed XML";
-    // tinyxml2 prefixes "Error=... ErrorID=... (0x..) Line number=N: "; keep the readable part.
-    if (auto p = msg.find(": "); p != std::string::npos && msg.rfind("Error=", 0) == 0)
-      msg = msg.substr(p + 2);
-    throw ParseError({file, doc.ErrorLineNum()}, "malformed XML: " + msg);
-  }
+  xml::parse(doc, xml, file);
   const tinyxml2::XMLElement* robot = doc.RootElement();
   if (robot == nullptr || std::string(robot->Name()) != "robot")
     throw ParseError({file, line_of(robot)}, "expected <robot> as the root element, found <" +

@@ -13,17 +13,7 @@ namespace {
 
 // Arms built in code from DH tables: a spherical-wrist 6R (OPW-like, with offsets a1, a2, a3, d4,
 // d6), a UR-like 6R (axes 2–4 parallel), a 7R arm, and a 5R arm (not every pose reachable).
-const char* kOpw = R"(name: opw
-angle_unit: deg
-joints:
-  - {a: 0.05, alpha: 90, d: 0.30, lower: -170, upper: 170, velocity: 90}
-  - {a: 0.35, alpha: 0, d: 0, theta_offset: 90, lower: -110, upper: 110, velocity: 90}
-  - {a: 0.04, alpha: 90, d: 0, lower: -120, upper: 150, velocity: 90}
-  - {a: 0, alpha: -90, d: 0.38, lower: -180, upper: 180, velocity: 90}
-  - {a: 0, alpha: 90, d: 0, lower: -120, upper: 120, velocity: 90}
-  - {a: 0, alpha: 0, d: 0.08, lower: -360, upper: 360, velocity: 90}
-tool: {xyz: [0.01, 0.0, 0.1]}
-)";
+const char* kOpw = test::kOpwDh;
 const char* kUr = R"(name: ur_like
 joints:
   - {a: 0, alpha: 1.5707963267948966, d: 0.089159, lower: -6.28, upper: 6.28, velocity: 3}

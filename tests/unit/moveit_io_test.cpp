@@ -14,40 +14,15 @@
 
 #include "armkit/model/moveit_scene.hpp"
 #include "armkit/model/srdf.hpp"
+#include "test_support.hpp"
 
 namespace armkit {
 namespace {
 
 namespace fs = std::filesystem;
 
-// 1-based line of the only occurrence of `needle` in `text`.
-int line_of(const std::string& text, const std::string& needle) {
-  const auto pos = text.find(needle);
-  if (pos == std::string::npos) {
-    ADD_FAILURE() << "'" << needle << "' is not in the test input";
-    return -1;
-  }
-  if (text.find(needle, pos + 1) != std::string::npos)
-    ADD_FAILURE() << "'" << needle << "' is not unique in the test input";
-  int line = 1;
-  for (size_t i = 0; i < pos; ++i) line += text[i] == '\n' ? 1 : 0;
-  return line;
-}
-
-// The message of the ParseError that `load` throws ("" and a failure otherwise).
-template <typename F>
-std::string parse_error_of(F&& load) {
-  try {
-    load();
-  } catch (const ParseError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected ParseError, got another exception: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected ParseError, nothing was thrown";
-  return {};
-}
+using test::line_of;
+using test::parse_error_of;
 
 const SceneObjectDescription* find_object(const PlanningSceneDescription& s,
                                           const std::string& id) {

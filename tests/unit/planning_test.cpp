@@ -16,6 +16,7 @@
 #include "armkit/model/load.hpp"
 #include "armkit/planning/planner.hpp"
 #include "collision_test_support.hpp"
+#include "test_support.hpp"
 
 namespace armkit {
 namespace {
@@ -375,17 +376,7 @@ TEST(PlanningPath, Length) {
 // ---------------------------------------------------------------------------------------------
 // Planning to a pose on a 6R arm (spherical wrist) built from a DH table.
 
-const char* kOpw = R"(name: opw
-angle_unit: deg
-joints:
-  - {a: 0.05, alpha: 90, d: 0.30, lower: -170, upper: 170, velocity: 90}
-  - {a: 0.35, alpha: 0, d: 0, theta_offset: 90, lower: -110, upper: 110, velocity: 90}
-  - {a: 0.04, alpha: 90, d: 0, lower: -120, upper: 150, velocity: 90}
-  - {a: 0, alpha: -90, d: 0.38, lower: -180, upper: 180, velocity: 90}
-  - {a: 0, alpha: 90, d: 0, lower: -120, upper: 120, velocity: 90}
-  - {a: 0, alpha: 0, d: 0.08, lower: -360, upper: 360, velocity: 90}
-tool: {xyz: [0.01, 0.0, 0.1]}
-)";
+const char* kOpw = test::kOpwDh;
 
 TEST(PlanningToPose, FinalConfigurationReachesThePose) {
   const auto model = load_dh_yaml_string(kOpw, "opw.yaml");

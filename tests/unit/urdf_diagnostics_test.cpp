@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "armkit/model/load.hpp"
+#include "test_support.hpp"
 
 namespace armkit {
 namespace {
@@ -22,35 +23,8 @@ namespace fs = std::filesystem;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// 1-based line of the only occurrence of `needle` in `text`.
-int line_of(const std::string& text, const std::string& needle) {
-  const auto pos = text.find(needle);
-  if (pos == std::string::npos) {
-    ADD_FAILURE() << "'" << needle << "' is not in the test input";
-    return -1;
-  }
-  if (text.find(needle, pos + 1) != std::string::npos)
-    ADD_FAILURE() << "'" << needle << "' is not unique in the test input";
-  int line = 1;
-  for (size_t i = 0; i < pos; ++i) line += text[i] == '\n' ? 1 : 0;
-  return line;
-}
-
-// The message of the ParseError that `load` throws ("" and a failure if it throws nothing or
-// another type).
-template <typename F>
-std::string parse_error_of(F&& load) {
-  try {
-    load();
-  } catch (const ParseError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected ParseError, got another exception: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected ParseError, nothing was thrown";
-  return {};
-}
+using test::line_of;
+using test::parse_error_of;
 
 void expect_message(const std::string& message, const std::string& prefix,
                     std::initializer_list<std::string> words) {
