@@ -595,11 +595,11 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     pdef->setGoal(gs);
   }
   ob::PlannerPtr planner = make_planner(settings.planner, si);
-  // The armkit configuration grows its trees in steps of at most 2 rad (OMPL's default, a fifth
+  // The armkit configuration grows its trees in steps of at most 1 rad (OMPL's default, a fifth
   // of the space's extent, is over 6 rad for a UR5: most long steps end in an obstacle).
   if (armkit_config && !settings.params.count("range"))
     planner->params().setParam("range",
-                               std::to_string(std::min(2.0, 0.2 * space->getMaximumExtent())));
+                               std::to_string(std::min(1.0, 0.2 * space->getMaximumExtent())));
   for (const auto& [k, v] : settings.params) {
     if (!planner->params().hasParam(k)) {
       std::vector<std::string> names;
