@@ -38,7 +38,7 @@ find_package(Python3 COMPONENTS Interpreter QUIET)
 target_compile_definitions(armkit_ompl_log_tests PRIVATE
   ARMKIT_TEST_PYTHON="$<$<BOOL:${Python3_Interpreter_FOUND}>:${Python3_EXECUTABLE}>")
 armkit_test(armkit_collision_tests
-  SOURCES unit/collision_test.cpp unit/planning_test.cpp
+  SOURCES unit/collision_test.cpp unit/planning_test.cpp unit/timed_path_test.cpp
   LABELS unit
   LIBS armkit::planning)
 
@@ -135,7 +135,7 @@ set(ARMKIT_PUBLIC_HEADERS
   armkit/trajectory/cubic_trajectory.hpp armkit/trajectory/spline_timing.hpp
   armkit/trajectory/time_optimal.hpp armkit/trajectory/time_parameterization.hpp
   armkit/trajectory/trajectory_io.hpp armkit/collision/acm.hpp armkit/collision/collision_world.hpp
-  armkit/planning/planner.hpp)
+  armkit/planning/planner.hpp armkit/planning/timed_path.hpp)
 set(header_tus "")
 foreach(h IN LISTS ARMKIT_PUBLIC_HEADERS)
   string(MAKE_C_IDENTIFIER "${h}" id)

@@ -1,0 +1,120 @@
+#include "armkit/planning/timed_path.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "armkit/core/error.hpp"
+
+namespace armkit {
+
+TrajectoryLimits group_limits(const MotionPlanner& planner) {
+  const RobotModel& m = planner.world().model();
+  const auto& pos = planner.group().positions;
+  TrajectoryLimits l;
+  l.velocity.resize(static_cast<Eigen::Index>(pos.size()));
+  l.acceleration.resize(static_cast<Eigen::Index>(pos.size()));
+  for (size_t i = 0; i < pos.size(); ++i) {
+    const Joint& j = m.joint(m.position_joints()[static_cast<size_t>(pos[i])]);
+    if (!(j.limits.velocity > 0.0))
+      throw InvalidArgument("joint '" + j.name + "' has no velocity limit; give the limits");
+    l.joint_names.push_back(j.name);
+    l.velocity[static_cast<Eigen::Index>(i)] = j.limits.velocity;
+    l.acceleration[static_cast<Eigen::Index>(i)] = j.limits.acceleration;
+  }
+  return l;
+}
+
+namespace {
+
+// Index of the waypoint segment nearest to q (group vectors), by distance to each straight piece.
+size_t nearest_segment(const MatX& W, const VecX& q) {
+  size_t best = 0;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i + 1 < W.cols(); ++i) {
+    const VecX a = W.col(i), d = W.col(i + 1) - W.col(i);
+    const double len2 = d.squaredNorm();
+    const double t = len2 > 0 ? std::clamp((q - a).dot(d) / len2, 0.0, 1.0) : 0.0;
+    const double dist = (a + t * d - q).norm();
+    if (dist < best_d) {
+      best_d = dist;
+      best = static_cast<size_t>(i);
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+TimedPathResult time_path(MotionPlanner& planner, const std::vector<VecX>& path,
+                          const TrajectoryLimits& limits, const TimedPathSettings& settings) {
+  if (path.empty()) throw InvalidArgument("time_path: empty path");
+  if (!(settings.resolution_rad > 0.0) || settings.max_rounds < 1)
+    throw InvalidArgument("time_path: resolution must be > 0 and max_rounds >= 1");
+  const RobotModel& m = planner.world().model();
+  const auto& pos = planner.group().positions;
+  const auto dof = static_cast<Eigen::Index>(pos.size());
+  if (limits.dof() != dof)
+    throw InvalidArgument("time_path: limits for " + std::to_string(limits.dof()) +
+                          " joints, the group has " + std::to_string(dof));
+  for (const auto& q : path)
+    if (q.size() != m.num_positions())
+      throw InvalidArgument("time_path: a waypoint has " + std::to_string(q.size()) +
+                            " values, the robot has " + std::to_string(m.num_positions()));
+  const auto timer = make_time_parameterizer(settings.parameterizer);
+  TimedPathResult r;
+  r.waypoints = path;
+  // The slowest sampling that keeps every joint within the resolution between samples: the
+  // timed curve respects the (scaled) velocity limits.
+  double vmax = 0.0;
+  for (Eigen::Index j = 0; j < dof; ++j)
+    vmax = std::max(vmax, limits.velocity[j] * settings.timing.velocity_scaling);
+  const double dt = settings.resolution_rad / vmax * (1.0 - 1e-6);
+  CollisionContext ctx(planner.world());
+  for (r.rounds = 1; r.rounds <= settings.max_rounds; ++r.rounds) {
+    MatX W(dof, static_cast<Eigen::Index>(r.waypoints.size()));
+    for (size_t k = 0; k < r.waypoints.size(); ++k)
+      for (Eigen::Index j = 0; j < dof; ++j)
+        W(j, static_cast<Eigen::Index>(k)) = r.waypoints[k][pos[static_cast<size_t>(j)]];
+    r.timing = timer->compute(W, limits, settings.timing);
+    if (!r.timing.ok()) {
+      r.message = "timing failed: " + r.timing.diagnostics.message;
+      return r;
+    }
+    const CubicTrajectory& traj = r.timing.trajectory;
+    const double T = traj.duration();
+    std::vector<size_t> bad;
+    VecX full = r.waypoints.front(), g(dof);
+    const int n = static_cast<int>(std::ceil(T / dt));
+    for (int s = 0; s <= n; ++s) {
+      g = traj.position_at(std::min(T, s * dt));
+      for (Eigen::Index j = 0; j < dof; ++j) full[pos[static_cast<size_t>(j)]] = g[j];
+      if (planner.world().in_collision(ctx, full)) {
+        const size_t seg = W.cols() > 1 ? nearest_segment(W, g) : 0;
+        if (bad.empty() || bad.back() != seg) bad.push_back(seg);
+      }
+    }
+    if (bad.empty()) {
+      r.collision_free = true;
+      return r;
+    }
+    if (W.cols() < 2) {
+      r.message = "the held configuration is in collision";
+      return r;
+    }
+    std::sort(bad.begin(), bad.end());
+    bad.erase(std::unique(bad.begin(), bad.end()), bad.end());
+    // Midpoints, back to front so the indices stay valid.
+    for (auto it = bad.rbegin(); it != bad.rend(); ++it) {
+      const VecX mid = 0.5 * (r.waypoints[*it] + r.waypoints[*it + 1]);
+      r.waypoints.insert(r.waypoints.begin() + static_cast<long>(*it) + 1, mid);
+      ++r.inserted;
+    }
+  }
+  r.rounds = settings.max_rounds;
+  r.message = "the timed curve still touches the scene after " +
+              std::to_string(settings.max_rounds) + " densify-and-retime rounds";
+  return r;
+}
+
+}  // namespace armkit

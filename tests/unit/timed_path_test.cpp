@@ -1,0 +1,124 @@
+// Timing a planned path against the collision world: the spline's bulge is checked and removed.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "armkit/planning/timed_path.hpp"
+#include "collision_test_support.hpp"
+
+namespace armkit {
+namespace {
+
+using test::object;
+using test::sphere;
+
+// A gantry: prismatic x then y, a 2 cm sphere at the tool. Joint space is the workspace plane.
+RobotModelPtr gantry() {
+  RobotModelBuilder b("gantry");
+  Link base, carriage, tool;
+  base.name = "base";
+  carriage.name = "carriage";
+  tool.name = "tool";
+  tool.collisions.push_back(sphere(0.02));
+  b.add_link(base);
+  b.add_link(carriage);
+  b.add_link(tool);
+  Joint x, y;
+  x.name = "x";
+  x.type = JointType::kPrismatic;
+  x.axis = Vec3::UnitX();
+  y.name = "y";
+  y.type = JointType::kPrismatic;
+  y.axis = Vec3::UnitY();
+  for (Joint* j : {&x, &y}) {
+    j->limits.lower = -1.0;
+    j->limits.upper = 2.0;
+    j->limits.velocity = 1.0;
+    j->limits.acceleration = 2.0;
+  }
+  b.add_joint(x, "base", "carriage");
+  b.add_joint(y, "carriage", "tool");
+  return b.build();
+}
+
+VecX xy(double x, double y) {
+  VecX q(2);
+  q << x, y;
+  return q;
+}
+
+// Distance from p to the polyline (0,0)-(1,0)-(1,1).
+double to_polyline(const VecX& p) {
+  const double d1 = std::hypot(p.x() - std::clamp(p.x(), 0.0, 1.0), p.y());
+  const double d2 = std::hypot(p.x() - 1.0, p.y() - std::clamp(p.y(), 0.0, 1.0));
+  return std::min(d1, d2);
+}
+
+TEST(TimedPath, BulgeIntoAnObstacleIsRemovedByDensifying) {
+  const auto model = gantry();
+  const std::vector<VecX> path{xy(0, 0), xy(1, 0), xy(1, 1)};
+  const TrajectoryLimits limits = [&] {
+    auto w0 = std::make_shared<CollisionWorld>(model, AllowedCollisionMatrix(*model));
+    MotionPlanner p(w0);
+    return group_limits(p);
+  }();
+  // Where does the plain timed spline stray farthest from the checked straight segments?
+  MatX W(2, 3);
+  for (int k = 0; k < 3; ++k) W.col(k) = path[static_cast<size_t>(k)];
+  const TimingResult raw = make_time_parameterizer("armkit")->compute(W, limits);
+  ASSERT_TRUE(raw.ok());
+  VecX worst = W.col(0);
+  double deviation = 0.0;
+  for (int s = 0; s <= 2000; ++s) {
+    const VecX p = raw.trajectory.position_at(raw.trajectory.duration() * s / 2000.0);
+    if (to_polyline(p) > deviation) {
+      deviation = to_polyline(p);
+      worst = p;
+    }
+  }
+  ASSERT_GT(deviation, 0.03) << "the test needs a spline that bulges more than the tool sphere";
+  // An obstacle on the bulge that the straight segments (and the tool on them) clear.
+  const double radius = 0.5 * (deviation - 0.02);
+  auto world = std::make_shared<CollisionWorld>(model, AllowedCollisionMatrix(*model));
+  world->add_object(object("post", Vec3(worst.x(), worst.y(), 0.0), {sphere(radius)}));
+  MotionPlanner planner(world);
+  ASSERT_TRUE(planner.path_valid_exact(path, 0.005)) << "the straight path must be free";
+
+  const TimedPathResult r = time_path(planner, path, limits);
+  ASSERT_TRUE(r.ok()) << r.message;
+  EXPECT_GT(r.inserted, 0);
+  EXPECT_LE(max_limit_violation(r.timing.trajectory, limits), 1e-9);
+  // Independent check of the final curve, finer than the one time_path used.
+  CollisionContext ctx(*world);
+  const double T = r.timing.trajectory.duration();
+  for (int s = 0; s <= 20000; ++s)
+    ASSERT_FALSE(world->in_collision_exact(ctx, r.timing.trajectory.position_at(T * s / 20000.0)))
+        << "t = " << T * s / 20000.0;
+  // The timed trajectory still passes through every original waypoint.
+  for (const auto& q : path) {
+    double best = 1e9;
+    for (const auto& w : r.waypoints) best = std::min(best, (w - q).norm());
+    EXPECT_LT(best, 1e-12);
+  }
+}
+
+TEST(TimedPath, FreePathIsTimedOnceAndBadInputThrows) {
+  const auto model = gantry();
+  auto world = std::make_shared<CollisionWorld>(model, AllowedCollisionMatrix(*model));
+  MotionPlanner planner(world);
+  const auto limits = group_limits(planner);
+  const TimedPathResult r = time_path(planner, {xy(0, 0), xy(1, 0), xy(1, 1)}, limits);
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r.rounds, 1);
+  EXPECT_EQ(r.inserted, 0);
+  EXPECT_THROW((void)time_path(planner, {}, limits), InvalidArgument);
+  EXPECT_THROW((void)time_path(planner, {VecX::Zero(3)}, limits), InvalidArgument);
+  TimedPathSettings bad;
+  bad.parameterizer = "no_such";
+  EXPECT_THROW((void)time_path(planner, {xy(0, 0), xy(1, 0)}, limits, bad), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace armkit
