@@ -134,7 +134,7 @@ set(ARMKIT_PUBLIC_HEADERS
   armkit/model/moveit_scene.hpp armkit/model/servo.hpp armkit/model/srdf.hpp
   armkit/trajectory/cubic_trajectory.hpp armkit/trajectory/spline_timing.hpp
   armkit/trajectory/time_optimal.hpp armkit/trajectory/time_parameterization.hpp
-  armkit/trajectory/trajectory_io.hpp armkit/collision/acm.hpp armkit/collision/collision_world.hpp
+  armkit/trajectory/trajectory_io.hpp armkit/collision/acm.hpp armkit/collision/collision_world.hpp armkit/collision/fcl_baseline.hpp
   armkit/planning/planner.hpp armkit/planning/timed_path.hpp)
 set(header_tus "")
 foreach(h IN LISTS ARMKIT_PUBLIC_HEADERS)

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/fcl_baseline.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 #include "armkit/core/version.hpp"
@@ -485,7 +486,7 @@ int collision_bench(const CollisionBenchOptions& o) {
   const RobotModel& m = *robot.model;
   const auto problems = find_problems(o.problems, o.max_per_dir);
   const VecX lo = m.lower_limits(), hi = m.upper_limits();
-  double fast_s = 0, exact_s = 0;
+  double fast_s = 0, exact_s = 0, broad_s = 0;
   std::uint64_t n = 0, colliding = 0, disagreements = 0, exact_tests = 0;
   SplitMix64 rng{7};
   for (const auto& pb : problems) {
@@ -502,7 +503,7 @@ int collision_bench(const CollisionBenchOptions& o) {
       }
       qs.push_back(q);
     }
-    std::vector<char> a(qs.size()), b(qs.size());
+    std::vector<char> a(qs.size()), b(qs.size()), c(qs.size());
     auto t0 = Clock::now();
     for (size_t k = 0; k < qs.size(); ++k) a[k] = world->in_collision(ctx, qs[k]);
     fast_s += std::chrono::duration<double>(Clock::now() - t0).count();
@@ -510,9 +511,13 @@ int collision_bench(const CollisionBenchOptions& o) {
     t0 = Clock::now();
     for (size_t k = 0; k < qs.size(); ++k) b[k] = world->in_collision_exact(ctx, qs[k]);
     exact_s += std::chrono::duration<double>(Clock::now() - t0).count();
+    FclBaselineChecker fcl_checker(*world);
+    t0 = Clock::now();
+    for (size_t k = 0; k < qs.size(); ++k) c[k] = fcl_checker.in_collision(qs[k]);
+    broad_s += std::chrono::duration<double>(Clock::now() - t0).count();
     for (size_t k = 0; k < qs.size(); ++k) {
       colliding += b[k];
-      disagreements += a[k] != b[k];
+      disagreements += (a[k] != b[k]) + (c[k] != b[k]);
     }
     n += qs.size();
   }
@@ -526,7 +531,11 @@ int collision_bench(const CollisionBenchOptions& o) {
       {{{"checker", "armkit"},
         {"checks_per_s", static_cast<double>(n) / fast_s},
         {"exact_tests_per_check", static_cast<double>(exact_tests) / static_cast<double>(n)}},
+       {{"checker", "fcl_broadphase"}, {"checks_per_s", static_cast<double>(n) / broad_s}},
        {{"checker", "fcl_all_pairs"}, {"checks_per_s", static_cast<double>(n) / exact_s}}});
+  out["note"] =
+      "fcl_broadphase: MoveIt-style FCL (one object per geometry, dynamic AABB trees, ACM in the "
+      "callback); fcl_all_pairs: FCL on every checked pair, armkit's strict check";
   if (!o.json_out.empty()) {
     std::ofstream f(o.json_out);
     if (!f) throw FileError(o.json_out + ": cannot write");

@@ -16,6 +16,7 @@
 
 #include "armkit/collision/acm.hpp"
 #include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/fcl_baseline.hpp"
 #include "armkit/model/srdf.hpp"
 #include "collision_test_support.hpp"
 
@@ -550,6 +551,33 @@ TEST(CollisionThreads, TwoThreadsMatchASingleThreadedPass) {
   int differ = 0;
   for (size_t i = 0; i < qs.size(); ++i) differ += parallel[i] != serial[i];
   EXPECT_EQ(differ, 0);
+}
+
+}  // namespace
+}  // namespace armkit
+
+namespace armkit {
+namespace {
+
+TEST(CollisionFclBaseline, AgreesWithTheExactCheck) {
+  const auto model = test::planar_arm(3, 0.3, 0.0, /*mesh_last_link=*/true);
+  CollisionWorld world(model, test::structural_acm(*model));
+  world.add_object(test::object("wall", Vec3(0.45, 0.2, 0.0), {test::box(Vec3(0.05, 0.3, 0.2))}));
+  world.add_object(test::object("post", Vec3(-0.3, -0.3, 0.0), {test::cylinder(0.05, 0.3)}));
+  FclBaselineChecker baseline(world);
+  CollisionContext ctx(world);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  int colliding = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const VecX q = (VecX(3) << u(rng), u(rng), u(rng)).finished();
+    const bool exact = world.in_collision_exact(ctx, q);
+    ASSERT_EQ(baseline.in_collision(q), exact) << q.transpose();
+    colliding += exact;
+  }
+  EXPECT_GT(colliding, 100);
+  EXPECT_LT(colliding, 1900);
+  EXPECT_THROW((void)baseline.in_collision(VecX::Zero(2)), InvalidArgument);
 }
 
 }  // namespace
