@@ -43,6 +43,7 @@ add_subdirectory(src/ik)
 add_subdirectory(src/trajectory)
 add_subdirectory(src/collision)
 add_subdirectory(src/planning)
+add_subdirectory(src/task)
 # Peers (KDL) are baselines in `armkit ik-bench` and the tests, so the CLI needs them too.
 add_subdirectory(bench/peers)
 add_subdirectory(src/app)

@@ -9,6 +9,7 @@
 #include "ik_cli.hpp"
 #include "plan_cli.hpp"
 #include "robot_cli.hpp"
+#include "task_cli.hpp"
 #include "traj_cli.hpp"
 
 int main(int argc, char** argv) {
@@ -20,6 +21,7 @@ int main(int argc, char** argv) {
   armkit::cli::add_ik_commands(app, run);
   armkit::cli::add_trajectory_commands(app, run);
   armkit::cli::add_planning_commands(app, run);
+  armkit::cli::add_task_commands(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -91,6 +91,13 @@ void AllowedCollisionMatrix::allow_names(const std::string& a, const std::string
   if (it == extra_.end() || *it != key) extra_.insert(it, key);
 }
 
+void AllowedCollisionMatrix::forbid_names(const std::string& a, const std::string& b) {
+  auto p = std::minmax(a, b);
+  const std::pair<std::string, std::string> key{p.first, p.second};
+  auto it = std::lower_bound(extra_.begin(), extra_.end(), key);
+  if (it != extra_.end() && *it == key) extra_.erase(it);
+}
+
 bool AllowedCollisionMatrix::names_allowed(const std::string& a, const std::string& b) const {
   auto p = std::minmax(a, b);
   const std::pair<std::string, std::string> key{p.first, p.second};

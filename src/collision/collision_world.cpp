@@ -188,6 +188,7 @@ SceneObject WorldData::make_object(const SceneObjectDescription& d) {
                           d.id + "' has no shapes");
   SceneObject o;
   o.id = d.id;
+  o.X_WO = d.X_WO;
   std::vector<Sphere> bounds;
   for (const auto& g : d.shapes) {
     SceneShape s;
@@ -391,6 +392,29 @@ void CollisionWorld::detach_object(const std::string& id, const Eigen::Ref<const
     return;
   }
   throw InvalidArgument("no held object '" + id + "'");
+}
+
+void CollisionWorld::set_allowed(const std::string& a, const std::string& b, bool allowed) {
+  const auto la = model_->find_link(a), lb = model_->find_link(b);
+  if (la && lb)
+    acm_.set(*la, *lb, allowed ? AllowedReason::kUser : AllowedReason::kNone);
+  else if (allowed)
+    acm_.allow_names(a, b);
+  else
+    acm_.forbid_names(a, b);
+  data_->rebuild_pairs(acm_);
+}
+
+Pose CollisionWorld::object_pose(const std::string& id) const {
+  for (const auto& o : data_->objects)
+    if (o.id == id) return o.X_WO;
+  throw InvalidArgument("no scene object '" + id + "'");
+}
+
+bool shapes_touch(const Geometry& a, const Pose& X_Wa, const Geometry& b, const Pose& X_Wb) {
+  const auto ga = collision_detail::make_fcl_geometry(a);
+  const auto gb = collision_detail::make_fcl_geometry(b);
+  return collision_detail::exact_pair(ga, X_Wa, gb, X_Wb, 0.0);
 }
 
 namespace {

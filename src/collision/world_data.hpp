@@ -35,6 +35,7 @@ struct SceneShape {
 
 struct SceneObject {
   std::string id;
+  Pose X_WO = Pose::Identity();
   std::vector<SceneShape> shapes;
   Sphere bound;
 };

@@ -5,7 +5,7 @@ execute_process(COMMAND ${GEN} --source-dir ${SRC} --out-dir ${OUT} RESULT_VARIA
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "armkit_mega6gen failed (${rc})")
 endif()
-file(GLOB generated RELATIVE ${OUT} ${OUT}/robots/mega6/* ${OUT}/meshes/mega6/*)
+file(GLOB generated RELATIVE ${OUT} ${OUT}/robots/mega6/* ${OUT}/meshes/mega6/* ${OUT}/meshes/scenario/*)
 list(LENGTH generated n)
 if(n LESS 9)
   message(FATAL_ERROR "generator wrote only ${n} files")

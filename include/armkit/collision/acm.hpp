@@ -31,6 +31,8 @@ class AllowedCollisionMatrix {
   [[nodiscard]] AllowedReason reason(int a, int b) const;
   /// Allowed pairs that involve names that are not links (scene or held objects), name-sorted.
   void allow_names(const std::string& a, const std::string& b);
+  /// Undoes `allow_names`.
+  void forbid_names(const std::string& a, const std::string& b);
   [[nodiscard]] bool names_allowed(const std::string& a, const std::string& b) const;
 
   [[nodiscard]] int size() const { return n_; }

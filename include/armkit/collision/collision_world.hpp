@@ -93,6 +93,11 @@ class CollisionWorld {
                      const Pose& X_LO, const std::vector<std::string>& touch_links = {});
   /// Turns a held object back into a scene object at the pose it has for configuration q.
   void detach_object(const std::string& id, const Eigen::Ref<const VecX>& q);
+  /// Allows (or forbids again) contact between two named things: links, scene or held objects.
+  /// Two links: the matrix entry; anything else: by name.
+  void set_allowed(const std::string& a, const std::string& b, bool allowed);
+  /// The pose of a scene object (its frame in the world). @throws InvalidArgument if none.
+  [[nodiscard]] Pose object_pose(const std::string& id) const;
 
   [[nodiscard]] const RobotModel& model() const { return *model_; }
   [[nodiscard]] const RobotModelPtr& model_ptr() const { return model_; }
@@ -125,5 +130,10 @@ class CollisionWorld {
   CollisionOptions options_;
   std::unique_ptr<Data> data_;
 };
+
+/// Do two shapes, placed at X_Wa and X_Wb, touch (exact FCL test; primitives are solids, meshes
+/// are surfaces)? Their own `X_LG` is not applied.
+/// @throws FileError or ParseError for a mesh that cannot be read.
+bool shapes_touch(const Geometry& a, const Pose& X_Wa, const Geometry& b, const Pose& X_Wb);
 
 }  // namespace armkit

@@ -1,0 +1,70 @@
+// `armkit plan SCENARIO.yaml -o PLAN.json [--seed N] [--planner NAME] [--check]`.
+
+#include "task_cli.hpp"
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+#include <optional>
+
+#include "armkit/core/error.hpp"
+#include "armkit/task/pick_place.hpp"
+#include "armkit/task/scenario.hpp"
+#include "robot_cli.hpp"
+
+namespace armkit::cli {
+namespace {
+
+struct PlanOptions {
+  std::string scenario, out;
+  std::int64_t seed = -1;
+  std::string planner;
+  bool check = false;
+};
+
+int plan_command(const PlanOptions& o) {
+  if (o.check) {
+    const auto errors = check_scenario(o.scenario);
+    for (const auto& e : errors) std::cerr << e << "\n";
+    if (errors.empty()) std::printf("%s: no problems found\n", o.scenario.c_str());
+    return errors.empty() ? kOk : kBadInput;
+  }
+  if (o.out.empty()) throw InvalidArgument("plan: give the plan file with -o PLAN.json");
+  const Scenario s = load_scenario(o.scenario);
+  ScenarioPlanOptions po;
+  if (o.seed >= 0) po.seed = static_cast<std::uint64_t>(o.seed);
+  if (!o.planner.empty()) po.planner = o.planner;
+  const ScenarioPlan plan = plan_scenario(s, po);
+  {
+    std::ofstream f(o.out);
+    if (!f) throw FileError(o.out + ": cannot write");
+    f << plan_to_json(s, plan);
+  }
+  std::printf(
+      "%s: %s, %zu segments, %.1f ms planning (%.1f ms set-up, %.1f ms check), %.2f s of "
+      "motion -> %s\n",
+      o.scenario.c_str(), plan.success ? "planned" : "FAILED", plan.segments.size(),
+      plan.planning_s * 1e3, plan.setup_s * 1e3, plan.validation_s * 1e3, plan.motion_s,
+      o.out.c_str());
+  if (plan.failure)
+    std::fprintf(stderr, "armkit: task %d ('%s'), %s: %s (the plan so far is in %s)\n",
+                 plan.failure->task, plan.failure->object.c_str(), plan.failure->stage.c_str(),
+                 plan.failure->reason.c_str(), o.out.c_str());
+  return plan.success ? kOk : kJobFailed;
+}
+
+}  // namespace
+
+void add_task_commands(CLI::App& app, std::function<int()>& run) {
+  auto o = std::make_shared<PlanOptions>();
+  CLI::App* p = app.add_subcommand("plan", "plan a pick-and-place scenario (scenarios/README.md)");
+  p->add_option("scenario", o->scenario, "scenario YAML")->required()->check(CLI::ExistingFile);
+  p->add_option("-o,--output", o->out, "plan file (JSON)");
+  p->add_option("--seed", o->seed, "RNG seed (overrides the scenario's)");
+  p->add_option("--planner", o->planner, "planner name (overrides the scenario's)");
+  p->add_flag("--check", o->check, "report every problem of the file without planning");
+  p->callback([o, &run] { run = [o] { return plan_command(*o); }; });
+}
+
+}  // namespace armkit::cli

@@ -1,0 +1,345 @@
+#include "armkit/task/scenario.hpp"
+
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#include "../model/yaml_util.hpp"
+#include "armkit/core/paths.hpp"
+
+namespace armkit {
+namespace task_detail {
+
+namespace fs = std::filesystem;
+using yaml::check_keys;
+using yaml::number;
+using yaml::vec3;
+using yaml::where;
+
+/// Reads a scenario, either stopping at the first error (errors == nullptr) or collecting them.
+class ScenarioReader {
+ public:
+  ScenarioReader(std::string file, fs::path base, std::vector<std::string>* errors)
+      : file_(std::move(file)), base_(std::move(base)), errors_(errors) {}
+
+  /// Runs one field's parser; collects its error instead of stopping when collecting.
+  template <typename F>
+  void field(F&& f) {
+    try {
+      f();
+    } catch (const ParseError& e) {
+      if (!errors_) throw;
+      errors_->push_back(e.what());
+    }
+  }
+
+  Scenario read(const std::string& text) {
+    Scenario s;
+    s.source_file = file_;
+    const YAML::Node root = yaml::load_text(text, file_);
+    if (!root.IsMap()) throw ParseError({file_, 1, 1}, "a scenario is a YAML mapping");
+    field([&] {
+      check_keys(file_, root, "scenario",
+                 {"name", "robot", "tool", "scene", "objects", "tasks", "grasp", "planner",
+                  "limits", "seed", "start"});
+    });
+    field([&] { s.name = root["name"] ? yaml::string(file_, root["name"], "name") : "scenario"; });
+    if (!root["robot"])
+      field([&] { throw ParseError(where(file_, root), "missing field 'robot'"); });
+    else
+      field([&] { read_robot(root["robot"], s); });
+    if (root["tool"]) field([&] { read_tool(root["tool"], s); });
+    if (root["scene"]) read_shapes(root["scene"], "scene", false, s.scene);
+    if (!root["objects"])
+      field([&] { throw ParseError(where(file_, root), "missing field 'objects'"); });
+    else
+      read_shapes(root["objects"], "objects", true, s.objects);
+    if (!root["tasks"])
+      field([&] { throw ParseError(where(file_, root), "missing field 'tasks'"); });
+    else
+      read_tasks(root["tasks"], s);
+    if (root["grasp"]) field([&] { read_grasp(root["grasp"], s.grasp); });
+    if (root["planner"]) field([&] { read_planner(root["planner"], s); });
+    if (root["limits"]) field([&] { read_limits(root["limits"], s); });
+    if (root["seed"])
+      field([&] {
+        const double v = number(file_, root["seed"], "seed");
+        if (v < 0 || v != std::floor(v) || v > 9.0e15)
+          throw ParseError(where(file_, root["seed"]), "seed: expected a whole number >= 0");
+        s.seed = static_cast<std::uint64_t>(v);
+      });
+    if (root["start"])
+      field([&] {
+        const YAML::Node n = root["start"];
+        s.start_where = where(file_, n);
+        if (!n.IsSequence() || n.size() == 0)
+          throw ParseError(where(file_, n), "start: expected a list of joint values (rad)");
+        VecX q(static_cast<Eigen::Index>(n.size()));
+        for (size_t i = 0; i < n.size(); ++i)
+          q[static_cast<Eigen::Index>(i)] = number(file_, n[i], "start[" + std::to_string(i) + "]");
+        s.start = q;
+      });
+    // Cross-references that need no robot.
+    std::set<std::string> ids;
+    for (const auto* list : {&s.scene, &s.objects})
+      for (const auto& o : *list)
+        if (!ids.insert(o.id).second)
+          field([&] { throw ParseError(o.where, "id '" + o.id + "' is used twice"); });
+    std::set<std::string> objects;
+    for (const auto& o : s.objects) objects.insert(o.id);
+    for (const auto& t : s.tasks)
+      if (!objects.count(t.object))
+        field([&] {
+          throw ParseError(t.where, "task picks '" + t.object + "', which is not in 'objects'");
+        });
+    return s;
+  }
+
+ private:
+  Pose read_pose(const YAML::Node& map, const std::string& ctx) {
+    Vec3 xyz = Vec3::Zero(), rpy = Vec3::Zero();
+    if (map["xyz"]) xyz = vec3(file_, map["xyz"], ctx + ".xyz");
+    if (map["rpy"]) rpy = vec3(file_, map["rpy"], ctx + ".rpy");
+    return pose_from_xyz_rpy(xyz, rpy);
+  }
+
+  void read_robot(const YAML::Node& n, Scenario& s) {
+    s.robot_where = where(file_, n);
+    if (n.IsScalar()) {
+      s.robot = n.Scalar();
+    } else {
+      check_keys(file_, n, "robot", {"file", "srdf", "tip"});
+      if (!n["file"]) throw ParseError(where(file_, n), "robot: missing field 'file'");
+      s.robot = yaml::string(file_, n["file"], "robot.file");
+      s.robot_where = where(file_, n["file"]);
+      if (n["tip"]) s.tip = yaml::string(file_, n["tip"], "robot.tip");
+      if (n["srdf"]) {
+        const fs::path p = base_ / yaml::string(file_, n["srdf"], "robot.srdf");
+        if (!fs::exists(p))
+          throw ParseError(where(file_, n["srdf"]), "robot.srdf: no file " + p.string());
+        s.srdf_file = p;
+      }
+    }
+    const fs::path rel = base_ / s.robot;
+    if (fs::exists(rel) && fs::is_regular_file(rel)) {
+      s.robot_file = fs::weakly_canonical(rel);
+    } else if (auto shipped = resolve_robot_argument(s.robot)) {
+      s.robot_file = *shipped;
+    } else {
+      throw ParseError(s.robot_where, "robot: '" + s.robot +
+                                          "' is neither a file (relative to the scenario) nor a "
+                                          "shipped robot (mega6)");
+    }
+  }
+
+  void read_tool(const YAML::Node& n, Scenario& s) {
+    check_keys(file_, n, "tool", {"tcp", "gripper"});
+    if (n["tcp"]) {
+      check_keys(file_, n["tcp"], "tool.tcp", {"xyz", "rpy"});
+      s.X_tip_tcp = read_pose(n["tcp"], "tool.tcp");
+    }
+    if (n["gripper"]) {
+      const YAML::Node g = n["gripper"];
+      check_keys(file_, g, "tool.gripper", {"open_width", "closed_width", "finger", "palm"});
+      auto& gs = s.gripper;
+      gs.open_width = yaml::number_or(file_, g, "open_width", "tool.gripper", gs.open_width);
+      gs.closed_width = yaml::number_or(file_, g, "closed_width", "tool.gripper", gs.closed_width);
+      if (g["finger"]) gs.finger = vec3(file_, g["finger"], "tool.gripper.finger");
+      if (g["palm"]) gs.palm = vec3(file_, g["palm"], "tool.gripper.palm");
+      if (!(gs.open_width > 0))
+        throw ParseError(where(file_, g), "tool.gripper.open_width: must be > 0 m");
+      if (gs.closed_width < 0 || gs.closed_width >= gs.open_width)
+        throw ParseError(where(file_, g),
+                         "tool.gripper.closed_width: must be >= 0 and below open_width");
+      if ((gs.finger.array() <= 0).any())
+        throw ParseError(where(file_, g["finger"] ? g["finger"] : g),
+                         "tool.gripper.finger: every size must be > 0 m");
+      if ((gs.palm.array() < 0).any())
+        throw ParseError(where(file_, g["palm"]), "tool.gripper.palm: sizes must be >= 0 m");
+    }
+  }
+
+  // One shape: {id, box|cylinder|sphere|mesh, [scale], xyz, rpy, [mass]}.
+  ScenarioShape read_shape(const YAML::Node& n, const std::string& ctx, bool is_object) {
+    std::set<std::string> keys{"id", "box", "cylinder", "sphere", "mesh", "scale", "xyz", "rpy"};
+    if (is_object) keys.insert("mass");
+    check_keys(file_, n, ctx, keys);
+    ScenarioShape s;
+    s.where = where(file_, n);
+    if (!n["id"]) throw ParseError(where(file_, n), ctx + ": missing field 'id'");
+    s.id = yaml::string(file_, n["id"], ctx + ".id");
+    const std::string c = ctx + " '" + s.id + "'";
+    int kinds = 0;
+    Geometry& g = s.geometry;
+    if (n["box"]) {
+      ++kinds;
+      g.type = GeometryType::kBox;
+      g.size = vec3(file_, n["box"], c + ".box");
+      if ((g.size.array() <= 0).any())
+        throw ParseError(where(file_, n["box"]), c + ".box: every size must be > 0 m");
+    }
+    if (n["cylinder"]) {
+      ++kinds;
+      const YAML::Node y = n["cylinder"];
+      if (!y.IsSequence() || y.size() != 2)
+        throw ParseError(where(file_, y), c + ".cylinder: expected [radius, length] (m)");
+      g.type = GeometryType::kCylinder;
+      g.size = Vec3(number(file_, y[0], c + ".cylinder[0]"),
+                    number(file_, y[1], c + ".cylinder[1]"), 0.0);
+      if (g.size.x() <= 0 || g.size.y() <= 0)
+        throw ParseError(where(file_, y), c + ".cylinder: radius and length must be > 0 m");
+    }
+    if (n["sphere"]) {
+      ++kinds;
+      g.type = GeometryType::kSphere;
+      g.size = Vec3(number(file_, n["sphere"], c + ".sphere"), 0.0, 0.0);
+      if (g.size.x() <= 0)
+        throw ParseError(where(file_, n["sphere"]), c + ".sphere: the radius must be > 0 m");
+    }
+    if (n["mesh"]) {
+      ++kinds;
+      g.type = GeometryType::kMesh;
+      g.mesh_uri = yaml::string(file_, n["mesh"], c + ".mesh");
+      const fs::path p = base_ / g.mesh_uri;
+      if (!fs::exists(p))
+        throw ParseError(where(file_, n["mesh"]), c + ".mesh: no file " + p.string());
+      g.mesh_path = fs::weakly_canonical(p).string();
+      if (n["scale"]) g.mesh_scale = vec3(file_, n["scale"], c + ".scale");
+      if ((g.mesh_scale.array() <= 0).any())
+        throw ParseError(where(file_, n["scale"]), c + ".scale: every factor must be > 0");
+    } else if (n["scale"]) {
+      throw ParseError(where(file_, n["scale"]), c + ".scale: only meshes have a scale");
+    }
+    if (kinds != 1)
+      throw ParseError(where(file_, n),
+                       c + ": expected exactly one of box, cylinder, sphere, mesh");
+    g.X_LG = read_pose(n, c);
+    if (is_object) {
+      if (!n["mass"]) throw ParseError(where(file_, n), c + ": missing field 'mass' (kg)");
+      s.mass = number(file_, n["mass"], c + ".mass");
+      if (s.mass < 0) throw ParseError(where(file_, n["mass"]), c + ".mass: must be >= 0 kg");
+      if (g.type == GeometryType::kMesh)
+        throw ParseError(where(file_, n["mesh"]), c + ": objects to pick are boxes, cylinders or "
+                                                      "spheres (the grasp needs their width)");
+    }
+    return s;
+  }
+
+  void read_shapes(const YAML::Node& list, const std::string& ctx, bool objects,
+                   std::vector<ScenarioShape>& out) {
+    if (!list.IsSequence()) {
+      field([&] { throw ParseError(where(file_, list), ctx + ": expected a list"); });
+      return;
+    }
+    for (size_t i = 0; i < list.size(); ++i)
+      field([&] {
+        out.push_back(read_shape(list[i], ctx + "[" + std::to_string(i) + "]", objects));
+      });
+  }
+
+  void read_tasks(const YAML::Node& list, Scenario& s) {
+    if (!list.IsSequence() || list.size() == 0) {
+      field([&] { throw ParseError(where(file_, list), "tasks: expected a non-empty list"); });
+      return;
+    }
+    for (size_t i = 0; i < list.size(); ++i)
+      field([&] {
+        const std::string ctx = "tasks[" + std::to_string(i) + "]";
+        const YAML::Node t = list[i];
+        check_keys(file_, t, ctx, {"pick", "place"});
+        PickPlaceTask task;
+        task.where = where(file_, t);
+        if (!t["pick"]) throw ParseError(where(file_, t), ctx + ": missing field 'pick'");
+        task.object = yaml::string(file_, t["pick"], ctx + ".pick");
+        if (!t["place"]) throw ParseError(where(file_, t), ctx + ": missing field 'place'");
+        const YAML::Node p = t["place"];
+        task.place.where = where(file_, p);
+        check_keys(file_, p, ctx + ".place", {"xyz", "rpy", "region"});
+        if (p["region"]) {
+          const YAML::Node r = p["region"];
+          check_keys(file_, r, ctx + ".place.region", {"xyz", "size"});
+          if (!r["xyz"] || !r["size"])
+            throw ParseError(where(file_, r), ctx + ".place.region: needs 'xyz' and 'size'");
+          task.place.is_region = true;
+          task.place.xyz = vec3(file_, r["xyz"], ctx + ".place.region.xyz");
+          task.place.region_size = vec3(file_, r["size"], ctx + ".place.region.size");
+          if ((task.place.region_size.array() < 0).any())
+            throw ParseError(where(file_, r["size"]), ctx + ".place.region.size: must be >= 0 m");
+          if (p["xyz"])
+            throw ParseError(where(file_, p["xyz"]),
+                             ctx + ".place: give 'xyz' or 'region', not both");
+        } else {
+          if (!p["xyz"]) throw ParseError(where(file_, p), ctx + ".place: missing field 'xyz'");
+          task.place.xyz = vec3(file_, p["xyz"], ctx + ".place.xyz");
+        }
+        if (p["rpy"]) task.place.rpy = vec3(file_, p["rpy"], ctx + ".place.rpy");
+        s.tasks.push_back(task);
+      });
+  }
+
+  void read_grasp(const YAML::Node& n, GraspSettings& g) {
+    check_keys(file_, n, "grasp", {"strategy", "approach", "lift", "retreat"});
+    if (n["strategy"]) {
+      const std::string v = yaml::string(file_, n["strategy"], "grasp.strategy");
+      if (v == "top_down")
+        g.strategy = GraspStrategy::kTopDown;
+      else if (v == "side")
+        g.strategy = GraspStrategy::kSide;
+      else
+        throw ParseError(where(file_, n["strategy"]),
+                         "grasp.strategy: expected top_down or side, found '" + v + "'");
+    }
+    for (auto [key, ref] : {std::pair<const char*, double*>{"approach", &g.approach},
+                            {"lift", &g.lift},
+                            {"retreat", &g.retreat}}) {
+      *ref = yaml::number_or(file_, n, key, "grasp", *ref);
+      if (*ref < 0)
+        throw ParseError(where(file_, n[key]), std::string("grasp.") + key + ": must be >= 0 m");
+    }
+  }
+
+  void read_planner(const YAML::Node& n, Scenario& s) {
+    check_keys(file_, n, "planner", {"name", "time_limit", "resolution"});
+    if (n["name"]) s.planner = yaml::string(file_, n["name"], "planner.name");
+    s.time_limit_s = yaml::number_or(file_, n, "time_limit", "planner", s.time_limit_s);
+    s.resolution_rad = yaml::number_or(file_, n, "resolution", "planner", s.resolution_rad);
+    if (!(s.time_limit_s > 0))
+      throw ParseError(where(file_, n["time_limit"]), "planner.time_limit: must be > 0 s");
+    if (!(s.resolution_rad > 0) || s.resolution_rad > 0.01)
+      throw ParseError(where(file_, n["resolution"]),
+                       "planner.resolution: must be in (0, 0.01] rad");
+  }
+
+  void read_limits(const YAML::Node& n, Scenario& s) {
+    check_keys(file_, n, "limits", {"velocity_scaling", "acceleration_scaling"});
+    s.velocity_scaling = yaml::number_or(file_, n, "velocity_scaling", "limits", 1.0);
+    s.acceleration_scaling = yaml::number_or(file_, n, "acceleration_scaling", "limits", 1.0);
+    for (auto [key, v] : {std::pair<const char*, double>{"velocity_scaling", s.velocity_scaling},
+                          {"acceleration_scaling", s.acceleration_scaling}})
+      if (!(v > 0 && v <= 1))
+        throw ParseError(where(file_, n[key]),
+                         std::string("limits.") + key + ": must be in (0, 1]");
+  }
+
+  std::string file_;
+  fs::path base_;
+  std::vector<std::string>* errors_;
+};
+
+Scenario read_scenario(const fs::path& file, std::vector<std::string>* errors) {
+  std::ifstream in(file);
+  if (!in) throw FileError(file.string() + ": cannot read the scenario");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  ScenarioReader reader(file.string(), file.parent_path(), errors);
+  return reader.read(ss.str());
+}
+
+}  // namespace task_detail
+
+Scenario load_scenario(const std::filesystem::path& file) {
+  return task_detail::read_scenario(file, nullptr);
+}
+
+}  // namespace armkit
