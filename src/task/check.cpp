@@ -66,7 +66,8 @@ std::vector<std::string> check_scenario(const std::filesystem::path& file) {
                                     std::to_string(hi[i]) + "]"));
     }
   }
-  if (q.size() == m.num_positions() && st.world->in_collision(ctx, q)) {
+  const bool start_usable = !s.start || s.start->size() == m.num_positions();
+  if (start_usable && st.world->in_collision(ctx, q)) {
     std::string what;
     for (const auto& p : st.world->colliding_pairs(ctx, q)) what += " " + p.first + "/" + p.second;
     errors.push_back(at(s.start_where.file.empty() ? s.robot_where : s.start_where,

@@ -129,6 +129,23 @@ class Pipeline {
     return out;
   }
 
+  /// The object at X (world) touches no scene object and no other object where it now stands.
+  bool place_is_free(const ScenarioShape& obj, const Pose& X) {
+    for (const auto& sc : s_.scene)
+      if (shapes_touch(obj.geometry, X, sc.geometry, sc.geometry.X_LG)) return false;
+    for (const auto& o : s_.objects) {
+      if (o.id == obj.id) continue;
+      Pose X_o;
+      try {
+        X_o = st_.world->object_pose(o.id);
+      } catch (const InvalidArgument&) {
+        continue;  // held
+      }
+      if (shapes_touch(obj.geometry, X, o.geometry, X_o)) return false;
+    }
+    return true;
+  }
+
   bool valid(const VecX& q) {
     CollisionContext ctx(*st_.world);
     return !st_.world->in_collision(ctx, q);
@@ -207,6 +224,18 @@ class Pipeline {
     return true;
   }
 
+  // The reason of the attempt that got furthest, for the failure message.
+  struct Why {
+    int rank = -1;
+    std::string text;
+    void note(int r, std::string t) {
+      if (r >= rank) {
+        rank = r;
+        text = std::move(t);
+      }
+    }
+  };
+
   bool run_task(int t) {
     const PickPlaceTask& task = s_.tasks[static_cast<size_t>(t)];
     const std::string& id = task.object;
@@ -225,15 +254,28 @@ class Pipeline {
         task.place.rpy
             ? rotation_from_rpy(task.place.rpy->x(), task.place.rpy->y(), task.place.rpy->z())
             : X_WO.linear();
-    const int n_targets = task.place.is_region ? 8 : 1;
+    const int n_targets = task.place.is_region ? 16 : 1;
     for (int k = 0; k < n_targets; ++k) {
+      // A region: its centre, its corners and edge midpoints, then random points.
       Vec3 p = task.place.xyz;
-      if (task.place.is_region && k > 0)
+      if (task.place.is_region && k > 0 && k < 9) {
+        static constexpr double kPattern[8][2] = {{-1, -1}, {1, 1}, {-1, 1}, {1, -1},
+                                                  {-1, 0},  {1, 0}, {0, -1}, {0, 1}};
+        p.x() += 0.5 * kPattern[k - 1][0] * task.place.region_size.x();
+        p.y() += 0.5 * kPattern[k - 1][1] * task.place.region_size.y();
+      } else if (task.place.is_region && k >= 9) {
         for (int i = 0; i < 3; ++i) p[i] += (rng.uniform() - 0.5) * task.place.region_size[i];
+      }
       Pose X = Pose::Identity();
       X.linear() = R_place;
       X.translation() = p;
+      if (!place_is_free(*shape, X)) continue;
       targets.push_back(X);
+    }
+    if (targets.empty()) {
+      fail(t, id, "place",
+           "every place pose tried puts the object inside the scene or another object");
+      return false;
     }
     // A grasp is only worth trying when the place can be reached holding the object that way.
     auto place_reachable = [&](const Grasp& g) {
@@ -249,25 +291,26 @@ class Pipeline {
 
     // Pick: a grasp whose approach and lift work, then the transit to it.
     auto t0 = Clock::now();
-    std::string why = "no grasp fits between the open fingers";
+    Why why;
+    why.note(0, "no grasp fits between the open fingers");
     Grasp chosen;
     std::vector<VecX> transit, approach, lift;
     bool found = false;
     for (const Grasp& g : grasp_candidates(shape->geometry, X_WO, s_.grasp.strategy, s_.gripper)) {
       if (g.width >= s_.gripper.open_width - 1e-3) continue;
       if (!place_reachable(g)) {
-        why = "no grasp lets the arm reach both the object and its place";
+        why.note(1, "no grasp lets the arm reach both the object and its place");
         continue;
       }
       const Pose X_pre = g.X_WT * translate(Vec3(0, 0, -s_.grasp.approach));
       const auto pres = ik_all(X_pre, q_);
       if (pres.empty()) {
-        why = "no IK solution for the pre-grasp pose";
+        why.note(2, "no IK solution for the pre-grasp pose");
         continue;
       }
       for (size_t k = 0; k < pres.size() && k < 6 && !found; ++k) {
         if (!valid(pres[k])) {
-          why = "every pre-grasp configuration is in collision";
+          why.note(3, "every pre-grasp configuration is in collision");
           continue;
         }
         allow_gripper(id, true);
@@ -276,7 +319,7 @@ class Pipeline {
         plan_.stage_s["approach"] += since(tc);
         if (!a.success()) {
           allow_gripper(id, false);
-          why = "approach: " + a.message;
+          why.note(4, "approach: " + a.message);
           continue;
         }
         attach(id, a.path.back(), g.width);
@@ -287,7 +330,7 @@ class Pipeline {
         unattach(id, X_WO);
         if (!l.success()) {
           allow_gripper(id, false);
-          why = "lift: " + l.message;
+          why.note(5, "lift: " + l.message);
           continue;
         }
         allow_gripper(id, false);
@@ -295,7 +338,8 @@ class Pipeline {
         const PlanResult tr = planner_->plan(q_, {pres[k]}, settings_);
         plan_.stage_s["transit"] += since(tc);
         if (!tr.success()) {
-          why = "transit to the pre-grasp: " + std::string(to_string(tr.status)) + " " + tr.message;
+          why.note(6, "transit to the pre-grasp: " + std::string(to_string(tr.status)) + " " +
+                          tr.message);
           continue;
         }
         transit = tr.path;
@@ -307,7 +351,7 @@ class Pipeline {
       if (found) break;
     }
     if (!found) {
-      fail(t, id, "grasp", why);
+      fail(t, id, "grasp", why.text);
       return false;
     }
     if (!add_segment(SegmentKind::kTransit, t, id, transit, s_.gripper.open_width, {}, false, t0))
@@ -331,7 +375,8 @@ class Pipeline {
     // Place: a target whose straight placing and retreat work, then the transit to it.
     t0 = Clock::now();
     const Pose X_OT = X_WO.inverse() * chosen.X_WT;
-    why = "no place target";
+    why = Why{};
+    why.note(0, "no place target");
     found = false;
     std::vector<VecX> place, retreat;
     Pose placed;
@@ -339,19 +384,19 @@ class Pipeline {
       const Pose X_WT_place = X_WO_place * X_OT;
       const auto pres = ik_all(translate(up * s_.grasp.approach) * X_WT_place, q_);
       if (pres.empty()) {
-        why = "no IK solution for the pre-place pose";
+        why.note(2, "no IK solution for the pre-place pose");
         continue;
       }
       for (size_t k = 0; k < pres.size() && k < 6 && !found; ++k) {
         if (!valid(pres[k])) {
-          why = "every pre-place configuration is in collision";
+          why.note(3, "every pre-place configuration is in collision");
           continue;
         }
         auto tc = Clock::now();
         const CartesianResult pl = planner_->plan_cartesian(pres[k], st_.chain, X_WT_place, cs);
         plan_.stage_s["place"] += since(tc);
         if (!pl.success()) {
-          why = "place: " + pl.message;
+          why.note(4, "place: " + pl.message);
           continue;
         }
         release(id, pl.path.back());
@@ -361,14 +406,15 @@ class Pipeline {
         plan_.stage_s["retreat"] += since(tc);
         regrasp(id, pl.path.back(), chosen.width);
         if (!rt.success()) {
-          why = "retreat: " + rt.message;
+          why.note(5, "retreat: " + rt.message);
           continue;
         }
         tc = Clock::now();
         const PlanResult tr = planner_->plan(q_, {pres[k]}, settings_);
         plan_.stage_s["transit"] += since(tc);
         if (!tr.success()) {
-          why = "transit to the pre-place: " + std::string(to_string(tr.status)) + " " + tr.message;
+          why.note(6, "transit to the pre-place: " + std::string(to_string(tr.status)) + " " +
+                          tr.message);
           continue;
         }
         transit = tr.path;
@@ -380,7 +426,7 @@ class Pipeline {
       if (found) break;
     }
     if (!found) {
-      fail(t, id, "place", why);
+      fail(t, id, "place", why.text);
       return false;
     }
     if (!add_segment(SegmentKind::kTransit, t, id, transit, chosen.width, {id}, true, t0))

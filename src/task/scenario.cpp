@@ -141,7 +141,15 @@ class ScenarioReader {
     }
     if (n["gripper"]) {
       const YAML::Node g = n["gripper"];
-      check_keys(file_, g, "tool.gripper", {"open_width", "closed_width", "finger", "palm"});
+      check_keys(file_, g, "tool.gripper",
+                 {"open_width", "closed_width", "finger", "palm", "touch_links"});
+      if (g["touch_links"]) {
+        if (!g["touch_links"].IsSequence())
+          throw ParseError(where(file_, g["touch_links"]),
+                           "tool.gripper.touch_links: expected a list of link names");
+        for (const auto& l : g["touch_links"])
+          s.gripper.touch_links.push_back(yaml::string(file_, l, "tool.gripper.touch_links[]"));
+      }
       auto& gs = s.gripper;
       gs.open_width = yaml::number_or(file_, g, "open_width", "tool.gripper", gs.open_width);
       gs.closed_width = yaml::number_or(file_, g, "closed_width", "tool.gripper", gs.closed_width);

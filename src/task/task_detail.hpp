@@ -145,6 +145,12 @@ inline Setup make_setup(const Scenario& s) {
     for (int j : m.link(l).child_joints)
       if (m.joint(j).type == JointType::kFixed) stack.push_back(m.joint(j).child_link);
   }
+  for (const auto& l : s.gripper.touch_links) {
+    if (!m.find_link(l))
+      throw ParseError(s.robot_where,
+                       "tool.gripper.touch_links: '" + l + "' is not a link of '" + m.name() + "'");
+    st.tip_body.push_back(l);
+  }
   AllowedCollisionMatrix acm = s.srdf_file.empty()
                                    ? compute_acm(st.model)
                                    : AllowedCollisionMatrix::from_srdf(m, load_srdf(s.srdf_file));

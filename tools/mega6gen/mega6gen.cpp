@@ -203,20 +203,20 @@ int run(const fs::path& src, const fs::path& out) {
   fs::create_directories(out / "robots" / "mega6");
   fs::create_directories(out / "meshes" / "mega6");
   fs::create_directories(out / "meshes" / "scenario");
-  // Scenario props for the shipped scenarios (printed PLA parts too): an open bin 120 x 90 x 40 mm
-  // with 3 mm walls, origin at the centre of its floor's underside, and a two-board shelf
-  // 160 x 100 mm, boards at 0 and 150 mm, on two side walls 230 mm high.
+  // Scenario props for the shipped scenarios (printed PLA parts too): an open bin 160 x 120 x 40 mm
+  // with 3 mm walls, origin at the centre of its floor's underside, and a low two-board shelf
+  // 100 x 160 mm, boards at 0 and 55 mm, between two side walls 70 mm high.
   {
-    const double w = 0.003, bx = 0.12, by = 0.09, bh = 0.04;
+    const double w = 0.003, bx = 0.16, by = 0.12, bh = 0.04;
     const std::vector<Part> bin{box(Vec3(0, 0, w / 2), Vec3(bx, by, w)),
                                 box(Vec3((bx - w) / 2, 0, bh / 2), Vec3(w, by, bh)),
                                 box(Vec3(-(bx - w) / 2, 0, bh / 2), Vec3(w, by, bh)),
                                 box(Vec3(0, (by - w) / 2, bh / 2), Vec3(bx - 2 * w, w, bh)),
                                 box(Vec3(0, -(by - w) / 2, bh / 2), Vec3(bx - 2 * w, w, bh))};
     std::ofstream(out / "meshes" / "scenario" / "bin.stl") << stl("bin", bin);
-    const double sx = 0.10, sy = 0.16, t = 0.006, sh = 0.23;
+    const double sx = 0.10, sy = 0.16, t = 0.006, sh = 0.07;
     const std::vector<Part> shelf{box(Vec3(0, 0, t / 2), Vec3(sx, sy, t)),
-                                  box(Vec3(0, 0, 0.15 + t / 2), Vec3(sx, sy, t)),
+                                  box(Vec3(0, 0, 0.055 + t / 2), Vec3(sx, sy, t)),
                                   box(Vec3(0, (sy + t) / 2, sh / 2), Vec3(sx, t, sh)),
                                   box(Vec3(0, -(sy + t) / 2, sh / 2), Vec3(sx, t, sh))};
     std::ofstream(out / "meshes" / "scenario" / "shelf.stl") << stl("shelf", shelf);

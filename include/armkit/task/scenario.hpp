@@ -55,6 +55,9 @@ struct GripperSpec {
   double closed_width = 0.0;  ///< gap when closed on nothing (m); on an object: its width
   Vec3 finger = Vec3(0.006, 0.012, 0.035);  ///< finger box: across the gap, depth, length (m)
   Vec3 palm = Vec3(0.0, 0.0, 0.0);          ///< palm box (m); zero size = no palm
+  /// Robot links the gripper and a held object may touch besides the tip's rigid body (e.g. a
+  /// robot's own hand and fingers).
+  std::vector<std::string> touch_links;
 };
 
 /// A whole scenario.
