@@ -36,13 +36,13 @@ build() {
 main_job() {
   build
   local armkit="$build/src/app/armkit"
-  # The most complete job that exists so far: the reference arm, its torque budget, FK at the full
-  # horizontal extension, and IK (all branches) of a top-down grasp 22 cm in front of the base.
+  # The main job that exists so far: the reference arm, then a pick-and-place scenario planned,
+  # timed and re-validated into a plan file (execution on the simulated arm comes with the control
+  # layer).
   "$armkit" model info mega6 --torque-budget
   echo
-  "$armkit" fk mega6 --deg --joints 0,-90,90,0,0,0
-  echo
-  "$armkit" ik mega6 --xyz 0.22,0.04,0.02 --rpy 180,0,10 --deg --mode all
+  "$armkit" plan scenarios/mega6/pick_place.yaml --check
+  "$armkit" plan scenarios/mega6/pick_place.yaml -o "$build/pick_place.plan.json"
 }
 
 test_suite() {

@@ -47,6 +47,11 @@ armkit_test(armkit_shared_tests
   LABELS shared
   LIBS armkit::kinematics armkit_kdl_peer)
 
+armkit_test(armkit_task_tests
+  SOURCES task/task_test.cpp
+  LABELS files
+  LIBS armkit::task nlohmann_json::nlohmann_json)
+
 armkit_test(armkit_mega6_tests
   SOURCES shared/mega6_test.cpp
   LABELS files
@@ -99,6 +104,24 @@ add_test(NAME cli.plan_request_bad_scene_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKI
   -DEXPECT_RC=2 -DEXPECT_TEXT=bad_scene.yaml:6:29 -DREQUIRE=${ARMKIT_SHARED_DIR}/problems/mbm/ur5
   -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
 set_tests_properties(cli.plan_request_bad_scene_exit_2 PROPERTIES LABELS "cli;shared" SKIP_REGULAR_EXPRESSION "skipped:")
+# Scenarios: every shipped one plans through the CLI; the shared-robot ones skip without ../shared.
+file(GLOB mega6_scenarios ${PROJECT_SOURCE_DIR}/scenarios/mega6/*.yaml)
+foreach(f IN LISTS mega6_scenarios)
+  get_filename_component(n ${f} NAME_WE)
+  add_test(NAME cli.plan_mega6_${n} COMMAND armkit plan ${f} -o ${CMAKE_CURRENT_BINARY_DIR}/${n}.plan.json --seed 1)
+  set_tests_properties(cli.plan_mega6_${n} PROPERTIES LABELS "cli;files" PASS_REGULAR_EXPRESSION "planned")
+endforeach()
+foreach(n ur5_pick_place panda_pick_place)
+  add_test(NAME cli.plan_shared_${n} COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+    -DARGS=plan\;${PROJECT_SOURCE_DIR}/scenarios/shared/${n}.yaml\;-o\;${CMAKE_CURRENT_BINARY_DIR}/${n}.plan.json
+    -DEXPECT_RC=0 -DEXPECT_TEXT=planned -DREQUIRE=${ARMKIT_SHARED_DIR}/robots
+    -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+  set_tests_properties(cli.plan_shared_${n} PROPERTIES LABELS "cli;shared" SKIP_REGULAR_EXPRESSION "skipped:")
+endforeach()
+add_test(NAME cli.plan_check_bad_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=plan\;${PROJECT_SOURCE_DIR}/tests/data/bad_scenario.yaml\;--check -DEXPECT_RC=2
+  -DEXPECT_TEXT=bad_scenario.yaml:8:50 -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+set_tests_properties(cli.plan_check_bad_exit_2 PROPERTIES LABELS "cli;files")
 add_test(NAME cli.ik_bench_tracks COMMAND armkit ik-bench --urdf mega6 --base base_link --tip tool0
   --samples 100 --quiet --solvers armkit --seed-mode tracking --tolerance 1e-3 --rot-tolerance 1e-2
   --threads 2 --budget-sweep)
@@ -135,7 +158,8 @@ set(ARMKIT_PUBLIC_HEADERS
   armkit/trajectory/cubic_trajectory.hpp armkit/trajectory/spline_timing.hpp
   armkit/trajectory/time_optimal.hpp armkit/trajectory/time_parameterization.hpp
   armkit/trajectory/trajectory_io.hpp armkit/collision/acm.hpp armkit/collision/collision_world.hpp armkit/collision/fcl_baseline.hpp
-  armkit/planning/planner.hpp armkit/planning/timed_path.hpp)
+  armkit/planning/planner.hpp armkit/planning/timed_path.hpp armkit/task/scenario.hpp
+  armkit/task/pick_place.hpp)
 set(header_tus "")
 foreach(h IN LISTS ARMKIT_PUBLIC_HEADERS)
   string(MAKE_C_IDENTIFIER "${h}" id)
@@ -144,5 +168,5 @@ foreach(h IN LISTS ARMKIT_PUBLIC_HEADERS)
   list(APPEND header_tus "${tu}")
 endforeach()
 add_library(armkit_header_check OBJECT ${header_tus})
-target_link_libraries(armkit_header_check PRIVATE armkit::ik armkit::trajectory armkit::planning)
+target_link_libraries(armkit_header_check PRIVATE armkit::ik armkit::trajectory armkit::planning armkit::task)
 armkit_warnings(armkit_header_check)

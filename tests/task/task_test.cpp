@@ -1,0 +1,213 @@
+// Scenario files and the pick-and-place pipeline on the mega6 arm.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "armkit/task/pick_place.hpp"
+#include "armkit/task/scenario.hpp"
+#include "test_support.hpp"
+
+namespace armkit {
+namespace {
+
+namespace fs = std::filesystem;
+using test::line_of;
+using test::parse_error_of;
+
+fs::path scenarios_dir() {
+  return test::source_dir() / "scenarios";
+}
+
+// Writes `text` as a scenario beside the shipped ones (so relative mesh paths resolve) in a
+// temporary folder of the build.
+fs::path write_scenario(const std::string& name, const std::string& text) {
+  const fs::path dir = fs::path(::testing::TempDir()) / "armkit_task_tests" / "scenarios" / "mega6";
+  fs::create_directories(dir);
+  const fs::path f = dir / name;
+  std::ofstream(f) << text;
+  return f;
+}
+
+const char* kGood = R"(name: fresh
+robot: mega6
+tool:
+  gripper: {open_width: 0.045, finger: [0.006, 0.012, 0.035], palm: [0.02, 0.06, 0.008]}
+scene:
+  - {id: table, box: [0.8, 0.9, 0.02], xyz: [0.2, 0, -0.012]}
+  - {id: block, box: [0.04, 0.04, 0.05], xyz: [0.3, 0.0, 0.025]}
+objects:
+  - {id: part, box: [0.02, 0.02, 0.03], mass: 0.01, xyz: [0.2, 0.15, 0.015]}
+tasks:
+  - {pick: part, place: {xyz: [0.2, -0.15, 0.015]}}
+seed: 9
+)";
+
+TEST(Scenario, FreshFileWrittenForThisTestPlansAndValidates) {
+  const auto file = write_scenario("fresh.yaml", kGood);
+  EXPECT_TRUE(check_scenario(file).empty());
+  const Scenario s = load_scenario(file);
+  const ScenarioPlan plan = plan_scenario(s);
+  ASSERT_TRUE(plan.success) << (plan.failure ? plan.failure->stage + ": " + plan.failure->reason
+                                             : "");
+  EXPECT_EQ(plan.validation, "");
+  ASSERT_EQ(plan.segments.size(), 6u);
+  const SegmentKind order[] = {SegmentKind::kTransit, SegmentKind::kApproach,
+                               SegmentKind::kLift,    SegmentKind::kTransit,
+                               SegmentKind::kPlace,   SegmentKind::kRetreat};
+  for (size_t k = 0; k < 6; ++k) EXPECT_EQ(plan.segments[k].kind, order[k]) << k;
+  EXPECT_EQ(plan.segments[1].event.type, GripperEvent::Type::kClose);
+  EXPECT_DOUBLE_EQ(plan.segments[1].event.mass, 0.01);
+  EXPECT_EQ(plan.segments[4].event.type, GripperEvent::Type::kOpen);
+  EXPECT_EQ(plan.segments[2].held, std::vector<std::string>{"part"});
+  // Segments join: each starts where the previous one ended, at rest.
+  for (size_t k = 1; k < plan.segments.size(); ++k) {
+    const auto& a = plan.segments[k - 1].trajectory;
+    const auto& b = plan.segments[k].trajectory;
+    EXPECT_LT((a.position_at(a.duration()) - b.position_at(0)).cwiseAbs().maxCoeff(), 1e-9);
+  }
+  // Within the scaled limits everywhere.
+  for (const auto& seg : plan.segments)
+    EXPECT_LE(max_limit_violation(seg.trajectory, plan.limits), 1e-9);
+}
+
+TEST(Scenario, SameSeedSamePlan) {
+  const Scenario s = load_scenario(scenarios_dir() / "mega6" / "pick_place.yaml");
+  auto strip = [](const std::string& text) {
+    auto j = nlohmann::json::parse(text);
+    j.erase("metrics");
+    for (auto& seg : j["segments"]) seg.erase("planning_ms");
+    return j.dump();
+  };
+  const ScenarioPlan a = plan_scenario(s), b = plan_scenario(s);
+  ASSERT_TRUE(a.success);
+  EXPECT_EQ(strip(plan_to_json(s, a)), strip(plan_to_json(s, b)));
+  ScenarioPlanOptions other;
+  other.seed = 77;
+  const ScenarioPlan c = plan_scenario(s, other);
+  EXPECT_TRUE(c.success);
+  EXPECT_EQ(c.seed, 77u);
+}
+
+TEST(Scenario, EveryShippedMega6ScenarioPlans) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(scenarios_dir() / "mega6")) {
+    if (e.path().extension() != ".yaml") continue;
+    ++n;
+    const Scenario s = load_scenario(e.path());
+    EXPECT_TRUE(check_scenario(e.path()).empty()) << e.path();
+    const ScenarioPlan plan = plan_scenario(s);
+    EXPECT_TRUE(plan.success) << e.path() << ": "
+                              << (plan.failure ? plan.failure->stage + ": " + plan.failure->reason
+                                               : "");
+    EXPECT_LT(plan.planning_s, 1.0) << e.path();
+  }
+  EXPECT_GE(n, 5);
+}
+
+TEST(Scenario, AFailedStepStopsWithTheReasonAndKeepsThePlanSoFar) {
+  std::string text = kGood;
+  // A second task whose place is far out of reach.
+  const std::string task = "  - {pick: part, place: {xyz: [0.2, -0.15, 0.015]}}\n";
+  text.replace(text.find(task), task.size(),
+               task + "  - {pick: part, place: {xyz: [0.9, 0.0, 0.015]}}\n");
+  const auto file = write_scenario("unreachable.yaml", text);
+  const ScenarioPlan plan = plan_scenario(load_scenario(file));
+  EXPECT_FALSE(plan.success);
+  ASSERT_TRUE(plan.failure.has_value());
+  EXPECT_EQ(plan.failure->task, 1);
+  EXPECT_EQ(plan.failure->object, "part");
+  EXPECT_EQ(plan.failure->stage, "grasp");
+  EXPECT_EQ(plan.segments.size(), 6u) << "the first task's motion is kept";
+  const auto j = nlohmann::json::parse(plan_to_json(load_scenario(file), plan));
+  EXPECT_FALSE(j["success"].get<bool>());
+  EXPECT_EQ(j["failure"]["stage"], "grasp");
+  // --check sees it too, at the task's line.
+  const auto errors = check_scenario(file);
+  ASSERT_FALSE(errors.empty());
+  EXPECT_NE(errors[0].find("out of reach"), std::string::npos) << errors[0];
+}
+
+TEST(Scenario, ValidationCatchesAnObstacleThePlanDidNotKnow) {
+  const Scenario s = load_scenario(scenarios_dir() / "mega6" / "pick_place.yaml");
+  const ScenarioPlan plan = plan_scenario(s);
+  ASSERT_TRUE(plan.success);
+  Scenario changed = s;
+  ScenarioShape wall;
+  wall.id = "new_wall";
+  wall.geometry.type = GeometryType::kBox;
+  wall.geometry.size = Vec3(0.02, 0.8, 0.3);
+  wall.geometry.X_LG.translation() = Vec3(0.24, 0.0, 0.15);
+  changed.scene.push_back(wall);
+  const std::string why = validate_plan(changed, plan);
+  EXPECT_NE(why.find("new_wall"), std::string::npos) << why;
+}
+
+TEST(ScenarioErrors, EachProblemNamesFileLineColumnAndField) {
+  struct Case {
+    std::string needle, replacement, expect;
+  };
+  const std::vector<Case> cases{
+      {"name: fresh", "name: fresh\ncolour: red", "unknown key 'colour'"},
+      {"mass: 0.01, ", "", "missing field 'mass'"},
+      {"open_width: 0.045", "open_width: wide", "expected a number"},
+      {"open_width: 0.045", "open_width: .nan", "finite number"},
+      {"box: [0.02, 0.02, 0.03]", "box: [0.02, 0.02]", "expected a list of 3 numbers"},
+      {"box: [0.02, 0.02, 0.03]", "box: [0.02, -0.02, 0.03]", "must be > 0"},
+      {"pick: part", "pick: gear", "'gear', which is not in 'objects'"},
+      {"seed: 9", "seed: 9\ngrasp: {strategy: sideways}", "expected top_down or side"},
+      {"id: block", "id: table", "used twice"},
+      {"robot: mega6", "robot: no_such_robot.urdf", "neither a file"},
+  };
+  for (const auto& c : cases) {
+    std::string text = kGood;
+    const auto pos = text.find(c.needle);
+    ASSERT_NE(pos, std::string::npos) << c.needle;
+    text.replace(pos, c.needle.size(), c.replacement);
+    const auto file = write_scenario("bad.yaml", text);
+    const std::string msg = parse_error_of([&] { (void)load_scenario(file); });
+    EXPECT_NE(msg.find(file.string() + ":"), std::string::npos) << msg;
+    EXPECT_NE(msg.find(c.expect), std::string::npos) << "expected '" << c.expect << "' in: " << msg;
+  }
+}
+
+TEST(ScenarioErrors, CheckReportsEveryProblemWithItsLine) {
+  std::string text = kGood;
+  text.replace(text.find("open_width: 0.045"), 17, "open_width: wide");
+  text.replace(text.find("pick: part"), 10, "pick: gear");
+  text.replace(text.find("mass: 0.01, "), 12, "");
+  const auto file = write_scenario("many.yaml", text);
+  const auto errors = check_scenario(file);
+  ASSERT_GE(errors.size(), 3u);
+  const std::string all = [&] {
+    std::string a;
+    for (const auto& e : errors) a += e + "\n";
+    return a;
+  }();
+  EXPECT_NE(all.find(":" + std::to_string(line_of(text, "open_width: wide")) + ":"),
+            std::string::npos)
+      << all;
+  EXPECT_NE(all.find("gear"), std::string::npos) << all;
+  EXPECT_NE(all.find("missing field 'mass'"), std::string::npos) << all;
+}
+
+TEST(ScenarioErrors, CheckFindsObjectsInsideObstaclesAndStartsInCollision) {
+  std::string text = kGood;
+  // The part inside the block, and a lamp where the arm's start (all zeros) puts its tool.
+  text.replace(text.find("xyz: [0.2, 0.15, 0.015]"), 23, "xyz: [0.3, 0.0, 0.015]");
+  text.replace(text.find("scene:\n"), 7, "scene:\n  - {id: lamp, sphere: 0.03, xyz: [0.285, 0, 0.28]}\n");
+  const auto file = write_scenario("inside.yaml", text);
+  const auto errors = check_scenario(file);
+  std::string all;
+  for (const auto& e : errors) all += e + "\n";
+  EXPECT_NE(all.find("object 'part' intersects scene object 'block'"), std::string::npos) << all;
+  EXPECT_NE(all.find("start configuration is in collision"), std::string::npos) << all;
+  EXPECT_NE(all.find(":" + std::to_string(line_of(text, "{id: part")) + ":"), std::string::npos)
+      << all;
+}
+
+}  // namespace
+}  // namespace armkit
