@@ -494,9 +494,16 @@ std::string validate_plan(const Scenario& s, const ScenarioPlan& plan) {
     const double dt = s.resolution_rad / vmax * (1.0 - 1e-6);
     const double T = tr.duration();
     const int n = static_cast<int>(std::ceil(T / dt));
+    const VecX lo = m.lower_limits(), hi = m.upper_limits();
     for (int i = 0; i <= n; ++i) {
       const VecX g = tr.position_at(std::min(T, i * dt));
-      for (size_t j = 0; j < pos.size(); ++j) full[pos[j]] = g[static_cast<Eigen::Index>(j)];
+      for (size_t j = 0; j < pos.size(); ++j) {
+        full[pos[j]] = g[static_cast<Eigen::Index>(j)];
+        if (full[pos[j]] < lo[pos[j]] - 1e-9 || full[pos[j]] > hi[pos[j]] + 1e-9)
+          return where + ": joint '" + plan.joint_names[j] +
+                 "' leaves its position limits at t = " + std::to_string(std::min(T, i * dt)) +
+                 " s";
+      }
       if (st.world->in_collision_exact(ctx, full)) {
         std::string what;
         for (const auto& p : st.world->colliding_pairs(ctx, full))
@@ -517,7 +524,6 @@ std::string validate_plan(const Scenario& s, const ScenarioPlan& plan) {
       st.world->detach_object(seg.event.object, full);
       st.set_gap(seg.event.gap);
     }
-    (void)m;
   }
   return {};
 }

@@ -84,7 +84,8 @@ ScenarioPlan plan_scenario(const Scenario& scenario, const ScenarioPlanOptions& 
 
 /// The independent check: replays the plan in a fresh world (objects moved by its gripper
 /// events), checks every trajectory with exact geometry at no more than the scenario's
-/// resolution between samples, the limits analytically (≤ 1e-9 normalised excess) and the joins
+/// resolution between samples, joint position limits at the same samples, velocity and
+/// acceleration limits analytically (≤ 1e-9 normalised excess) and the joins
 /// between segments. Returns "" when it passes, else what failed.
 std::string validate_plan(const Scenario& scenario, const ScenarioPlan& plan);
 
