@@ -2,10 +2,12 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <unistd.h>
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "armkit/collision/collision_world.hpp"
 #include "armkit/core/error.hpp"
@@ -187,7 +189,7 @@ std::uint64_t fnv(std::uint64_t h, const Pose& X) {
 
 std::uint64_t model_hash(const RobotModel& model, const AcmComputeOptions& o) {
   std::uint64_t h = 0xcbf29ce484222325ull;
-  h = fnv(h, std::string("armkit-acm-v1"));
+  h = fnv(h, std::string("armkit-acm-v2"));
   for (const auto& l : model.links()) {
     h = fnv(h, l.name);
     for (const auto& g : l.collisions) {
@@ -238,8 +240,13 @@ AllowedCollisionMatrix compute_acm(const RobotModelPtr& model, const AcmComputeO
       if (in) {
         std::stringstream ss;
         ss << in.rdbuf();
+        const std::string text = ss.str();
+        const std::string end = "# end\n";
+        // Only a complete file (it ends with the marker written last) is used.
         try {
-          return AllowedCollisionMatrix::from_yaml(*model, ss.str(), cache_file.string());
+          if (text.size() >= end.size() &&
+              text.compare(text.size() - end.size(), end.size(), end) == 0)
+            return AllowedCollisionMatrix::from_yaml(*model, text, cache_file.string());
         } catch (const Error&) {
           // A damaged cache file is recomputed and rewritten.
         }
@@ -283,10 +290,13 @@ AllowedCollisionMatrix compute_acm(const RobotModelPtr& model, const AcmComputeO
     std::error_code ec;
     std::filesystem::create_directories(cache_file.parent_path(), ec);
     // Write then rename, so a concurrent reader never sees half a file.
-    const auto tmp = cache_file.string() + ".tmp" + std::to_string(options.seed);
+    // A temporary name of this process alone: two processes computing the same matrix at once
+    // (parallel tests) must not write into one file.
+    const auto tmp = cache_file.string() + ".tmp." + std::to_string(::getpid()) + "." +
+                     std::to_string(std::hash<std::thread::id>{}(std::this_thread::get_id()));
     {
       std::ofstream out(tmp);
-      out << acm.to_yaml();
+      out << acm.to_yaml() << "# end\n";
     }
     std::filesystem::rename(tmp, cache_file, ec);
   }
