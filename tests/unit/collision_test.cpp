@@ -461,11 +461,17 @@ TEST(CollisionAcm, ComputedMatrixIsCachedAndRoundTrips) {
       EXPECT_EQ(again.reason(a, b), acm.reason(a, b)) << a << " " << b;
   {
     std::ofstream out(files[0]);
-    out << "disable_collisions:\n  - {link1: link1, link2: link3, reason: User}\n";
+    out << "disable_collisions:\n  - {link1: link1, link2: link3, reason: User}\n# end\n";
   }
   const auto from_file = compute_acm(model, o);
   EXPECT_EQ(from_file.num_allowed(), 1);
   EXPECT_EQ(from_file.reason(l1, l3), AllowedReason::kUser);
+  {
+    // A file cut short (no end marker: a writer stopped half-way) is not used.
+    std::ofstream out(files[0]);
+    out << "disable_collisions:\n  - {link1: link1, link2: link3, reason: User}\n";
+  }
+  EXPECT_EQ(compute_acm(model, o).num_allowed(), acm.num_allowed());
   // Without the cache it samples again.
   AcmComputeOptions no_cache = o;
   no_cache.use_cache = false;

@@ -66,7 +66,8 @@ struct AcmComputeOptions {
   /// A pair colliding in at least this fraction of samples is "always" in collision.
   double always_fraction = 0.95;
   /// Cache folder; empty: `$XDG_CACHE_HOME/armkit/acm` or `~/.cache/armkit/acm`. The file name
-  /// holds a hash of the model (links, joints, geometry) and of these options.
+  /// holds a hash of the model (links, joints, geometry) and of these options. A cache file is
+  /// `to_yaml` followed by a `# end` line; a file without it (cut short) is recomputed.
   std::filesystem::path cache_dir;
   bool use_cache = true;
 };
