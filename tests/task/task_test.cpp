@@ -198,7 +198,8 @@ TEST(ScenarioErrors, CheckFindsObjectsInsideObstaclesAndStartsInCollision) {
   std::string text = kGood;
   // The part inside the block, and a lamp where the arm's start (all zeros) puts its tool.
   text.replace(text.find("xyz: [0.2, 0.15, 0.015]"), 23, "xyz: [0.3, 0.0, 0.015]");
-  text.replace(text.find("scene:\n"), 7, "scene:\n  - {id: lamp, sphere: 0.03, xyz: [0.285, 0, 0.28]}\n");
+  text.replace(text.find("scene:\n"), 7,
+               "scene:\n  - {id: lamp, sphere: 0.03, xyz: [0.285, 0, 0.28]}\n");
   const auto file = write_scenario("inside.yaml", text);
   const auto errors = check_scenario(file);
   std::string all;
@@ -207,6 +208,40 @@ TEST(ScenarioErrors, CheckFindsObjectsInsideObstaclesAndStartsInCollision) {
   EXPECT_NE(all.find("start configuration is in collision"), std::string::npos) << all;
   EXPECT_NE(all.find(":" + std::to_string(line_of(text, "{id: part")) + ":"), std::string::npos)
       << all;
+}
+
+}  // namespace
+}  // namespace armkit
+
+namespace armkit {
+namespace {
+
+TEST(Scenario, SideGraspFromAPedestal) {
+  const char* text = R"(name: side
+robot: mega6
+tool:
+  gripper: {open_width: 0.045, finger: [0.006, 0.012, 0.035], palm: [0.02, 0.06, 0.008]}
+scene:
+  - {id: table, box: [0.8, 0.9, 0.02], xyz: [0.2, 0, -0.012]}
+  - {id: pedestal, box: [0.03, 0.03, 0.068], xyz: [0.2, 0.1, 0.034]}
+  - {id: stand, box: [0.03, 0.03, 0.068], xyz: [0.2, -0.1, 0.034]}
+objects:
+  - {id: peg, box: [0.025, 0.025, 0.06], mass: 0.02, xyz: [0.2, 0.1, 0.1]}
+tasks:
+  - {pick: peg, place: {xyz: [0.2, -0.1, 0.1]}}
+grasp: {strategy: side, approach: 0.04, lift: 0.04, retreat: 0.04}
+)";
+  const auto file = write_scenario("side.yaml", text);
+  ASSERT_TRUE(check_scenario(file).empty());
+  const ScenarioPlan plan = plan_scenario(load_scenario(file));
+  ASSERT_TRUE(plan.success) << (plan.failure ? plan.failure->stage + ": " + plan.failure->reason
+                                             : "");
+  EXPECT_EQ(plan.validation, "");
+  // The tool pointed sideways when it closed: its z axis horizontal.
+  const GripperEvent& close = plan.segments[1].event;
+  ASSERT_EQ(close.type, GripperEvent::Type::kClose);
+  // X_LO is the object in the tip frame; the object's z (vertical) is then across the tool's z.
+  EXPECT_LT(std::abs(close.X_LO.linear().col(2).z()), 1e-6);
 }
 
 }  // namespace
