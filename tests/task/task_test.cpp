@@ -32,13 +32,16 @@ fs::path write_scenario(const std::string& name, const std::string& text) {
   return f;
 }
 
-const char* kGood = R"(name: fresh
-robot: mega6
+// mega6 with a gripper on a table: the start of the scenarios written in these tests.
+const std::string kMega6OnATable = R"(robot: mega6
 tool:
   gripper: {open_width: 0.045, finger: [0.006, 0.012, 0.035], palm: [0.02, 0.06, 0.008]}
 scene:
   - {id: table, box: [0.8, 0.9, 0.02], xyz: [0.2, 0, -0.012]}
-  - {id: block, box: [0.04, 0.04, 0.05], xyz: [0.3, 0.0, 0.025]}
+)";
+
+const std::string kGood = "name: fresh\n" + kMega6OnATable +
+                          R"(  - {id: block, box: [0.04, 0.04, 0.05], xyz: [0.3, 0.0, 0.025]}
 objects:
   - {id: part, box: [0.02, 0.02, 0.03], mass: 0.01, xyz: [0.2, 0.15, 0.015]}
 tasks:
@@ -217,13 +220,8 @@ namespace armkit {
 namespace {
 
 TEST(Scenario, SideGraspFromAPedestal) {
-  const char* text = R"(name: side
-robot: mega6
-tool:
-  gripper: {open_width: 0.045, finger: [0.006, 0.012, 0.035], palm: [0.02, 0.06, 0.008]}
-scene:
-  - {id: table, box: [0.8, 0.9, 0.02], xyz: [0.2, 0, -0.012]}
-  - {id: pedestal, box: [0.03, 0.03, 0.068], xyz: [0.2, 0.1, 0.034]}
+  const std::string text = "name: side\n" + kMega6OnATable +
+                           R"(  - {id: pedestal, box: [0.03, 0.03, 0.068], xyz: [0.2, 0.1, 0.034]}
   - {id: stand, box: [0.03, 0.03, 0.068], xyz: [0.2, -0.1, 0.034]}
 objects:
   - {id: peg, box: [0.025, 0.025, 0.06], mass: 0.02, xyz: [0.2, 0.1, 0.1]}
