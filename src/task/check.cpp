@@ -94,7 +94,8 @@ std::vector<std::string> check_scenario(const std::filesystem::path& file) {
     if (!o) continue;  // reported by the reader
     bool fits = false;
     if (!reachable(*ik, st,
-                   grasp_candidates(o->geometry, o->geometry.X_LG, s.grasp.strategy, s.gripper),
+                   grasp_candidates(o->geometry, o->geometry.X_LG, s.grasp.strategy, s.gripper,
+                                    s.X_world_base),
                    s.gripper.open_width, &fits))
       errors.push_back(at(o->where, fits ? "object '" + o->id +
                                                "' is out of reach: no IK solution "
@@ -115,8 +116,10 @@ std::vector<std::string> check_scenario(const std::filesystem::path& file) {
                                                     "' here puts it inside scene "
                                                     "object '" +
                                                     sc.id + "'"));
-    if (!reachable(*ik, st, grasp_candidates(o->geometry, X_place, s.grasp.strategy, s.gripper),
-                   s.gripper.open_width, &fits))
+    if (!reachable(
+            *ik, st,
+            grasp_candidates(o->geometry, X_place, s.grasp.strategy, s.gripper, s.X_world_base),
+            s.gripper.open_width, &fits))
       errors.push_back(at(task.place.where, "the place pose of '" + o->id + "' is out of reach"));
   }
   return errors;

@@ -243,7 +243,7 @@ class Pipeline {
     for (const auto& o : s_.objects)
       if (o.id == id) shape = &o;
     const Pose X_WO = st_.world->object_pose(id);
-    const Vec3 up = Vec3::UnitZ();
+    const Vec3 up = s_.up;
     CartesianSettings cs;
     cs.resolution_rad = s_.resolution_rad;
 
@@ -261,10 +261,13 @@ class Pipeline {
       if (task.place.is_region && k > 0 && k < 9) {
         static constexpr double kPattern[8][2] = {{-1, -1}, {1, 1}, {-1, 1}, {1, -1},
                                                   {-1, 0},  {1, 0}, {0, -1}, {0, 1}};
-        p.x() += 0.5 * kPattern[k - 1][0] * task.place.region_size.x();
-        p.y() += 0.5 * kPattern[k - 1][1] * task.place.region_size.y();
+        p += task.place.region_axes * Vec3(0.5 * kPattern[k - 1][0] * task.place.region_size.x(),
+                                           0.5 * kPattern[k - 1][1] * task.place.region_size.y(),
+                                           0.0);
       } else if (task.place.is_region && k >= 9) {
-        for (int i = 0; i < 3; ++i) p[i] += (rng.uniform() - 0.5) * task.place.region_size[i];
+        Vec3 offset;
+        for (int i = 0; i < 3; ++i) offset[i] = (rng.uniform() - 0.5) * task.place.region_size[i];
+        p += task.place.region_axes * offset;
       }
       Pose X = Pose::Identity();
       X.linear() = R_place;
@@ -296,7 +299,8 @@ class Pipeline {
     Grasp chosen;
     std::vector<VecX> transit, approach, lift;
     bool found = false;
-    for (const Grasp& g : grasp_candidates(shape->geometry, X_WO, s_.grasp.strategy, s_.gripper)) {
+    for (const Grasp& g :
+         grasp_candidates(shape->geometry, X_WO, s_.grasp.strategy, s_.gripper, s_.X_world_base)) {
       if (g.width >= s_.gripper.open_width - 1e-3) continue;
       if (!place_reachable(g)) {
         why.note(1, "no grasp lets the arm reach both the object and its place");

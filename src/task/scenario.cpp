@@ -80,6 +80,7 @@ class ScenarioReader {
           q[static_cast<Eigen::Index>(i)] = number(file_, n[i], "start[" + std::to_string(i) + "]");
         s.start = q;
       });
+    to_base_frame(s);
     // Cross-references that need no robot.
     std::set<std::string> ids;
     for (const auto* list : {&s.scene, &s.objects})
@@ -109,7 +110,11 @@ class ScenarioReader {
     if (n.IsScalar()) {
       s.robot = n.Scalar();
     } else {
-      check_keys(file_, n, "robot", {"file", "srdf", "tip"});
+      check_keys(file_, n, "robot", {"file", "srdf", "tip", "base"});
+      if (n["base"]) {
+        check_keys(file_, n["base"], "robot.base", {"xyz", "rpy"});
+        s.X_world_base = read_pose(n["base"], "robot.base");
+      }
       if (!n["file"]) throw ParseError(where(file_, n), "robot: missing field 'file'");
       s.robot = yaml::string(file_, n["file"], "robot.file");
       s.robot_where = where(file_, n["file"]);
@@ -130,6 +135,24 @@ class ScenarioReader {
       throw ParseError(s.robot_where, "robot: '" + s.robot +
                                           "' is neither a file (relative to the scenario) nor a "
                                           "shipped robot (mega6)");
+    }
+  }
+
+  // Every world pose of the scenario into the robot's base frame.
+  static void to_base_frame(Scenario& s) {
+    const Pose X_BW = s.X_world_base.inverse();
+    const Mat3 R_BW = X_BW.linear();
+    s.up = R_BW * Vec3::UnitZ();
+    for (auto* list : {&s.scene, &s.objects})
+      for (auto& o : *list) o.geometry.X_LG = X_BW * o.geometry.X_LG;
+    for (auto& t : s.tasks) {
+      t.place.xyz = X_BW * t.place.xyz;
+      t.place.region_axes = R_BW;
+      if (t.place.rpy) {
+        const Mat3 R =
+            R_BW * rotation_from_rpy(t.place.rpy->x(), t.place.rpy->y(), t.place.rpy->z());
+        t.place.rpy = rpy_from_rotation(R);
+      }
     }
   }
 

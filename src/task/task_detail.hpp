@@ -192,8 +192,12 @@ inline double extent_along(const Geometry& g, const Mat3& R_WO, const Vec3& dir)
   return 0.0;
 }
 
-inline std::vector<Grasp> grasp_candidates(const Geometry& g, const Pose& X_WO,
-                                           GraspStrategy strategy, const GripperSpec& gripper) {
+inline std::vector<Grasp> grasp_candidates(const Geometry& g, const Pose& X_BO_in,
+                                           GraspStrategy strategy, const GripperSpec& gripper,
+                                           const Pose& X_WB = Pose::Identity()) {
+  // Worked out in the world (top-down is the world's down), returned in the base frame.
+  const Pose X_WO = X_WB * X_BO_in;
+  const Pose X_BW = X_WB.inverse();
   std::vector<Grasp> out;
   const Mat3 R = X_WO.linear();
   const double half_height = 0.5 * extent_along(g, R, Vec3::UnitZ());
@@ -210,11 +214,13 @@ inline std::vector<Grasp> grasp_candidates(const Geometry& g, const Pose& X_WO,
                     Eigen::AngleAxisd(std::numbers::pi, Vec3::UnitX()))
                        .toRotationMatrix();
       X.translation() = Vec3(X_WO.translation().x(), X_WO.translation().y(), z);
-      out.push_back({X, extent_along(g, R, X.linear().col(1))});
+      out.push_back({X_BW * X, extent_along(g, R, X.linear().col(1))});
     }
   } else {
     // Side: the tool points horizontally from the robot's axis towards the object.
-    Vec3 d(X_WO.translation().x(), X_WO.translation().y(), 0.0);
+    const Vec3 base_in_world = X_WB.translation();
+    Vec3 d(X_WO.translation().x() - base_in_world.x(), X_WO.translation().y() - base_in_world.y(),
+           0.0);
     if (d.norm() < 1e-6) d = Vec3::UnitX();
     d.normalize();
     for (double dy : {0.0, 0.3, -0.3, 0.6, -0.6}) {
@@ -226,7 +232,7 @@ inline std::vector<Grasp> grasp_candidates(const Geometry& g, const Pose& X_WO,
         X.linear().col(1) = y;
         X.linear().col(2) = z;
         X.translation() = X_WO.translation();
-        out.push_back({X, extent_along(g, R, y)});
+        out.push_back({X_BW * X, extent_along(g, R, y)});
       }
     }
   }

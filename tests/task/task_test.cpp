@@ -244,3 +244,40 @@ grasp: {strategy: side, approach: 0.04, lift: 0.04, retreat: 0.04}
 
 }  // namespace
 }  // namespace armkit
+
+namespace armkit {
+namespace {
+
+TEST(Scenario, RobotBasePoseMovesTheWholeJob) {
+  // kGood's job with the robot standing at (1, 2, 0.5), turned 90 degrees: every pose written in
+  // the world. The plan, in the robot's joints, must be the same.
+  const std::string moved = R"(name: moved
+robot: {file: mega6, base: {xyz: [1, 2, 0.5], rpy: [0, 0, 1.5707963267948966]}}
+tool:
+  gripper: {open_width: 0.045, finger: [0.006, 0.012, 0.035], palm: [0.02, 0.06, 0.008]}
+scene:
+  - {id: table, box: [0.8, 0.9, 0.02], xyz: [1.0, 2.2, 0.488], rpy: [0, 0, 1.5707963267948966]}
+  - {id: block, box: [0.04, 0.04, 0.05], xyz: [1.0, 2.3, 0.525], rpy: [0, 0, 1.5707963267948966]}
+objects:
+  - {id: part, box: [0.02, 0.02, 0.03], mass: 0.01, xyz: [0.85, 2.2, 0.515], rpy: [0, 0, 1.5707963267948966]}
+tasks:
+  - {pick: part, place: {xyz: [1.15, 2.2, 0.515]}}
+seed: 9
+)";
+  const ScenarioPlan a = plan_scenario(load_scenario(write_scenario("base.yaml", kGood)));
+  const ScenarioPlan b = plan_scenario(load_scenario(write_scenario("moved.yaml", moved)));
+  ASSERT_TRUE(a.success);
+  ASSERT_TRUE(b.success) << (b.failure ? b.failure->stage + ": " + b.failure->reason : "");
+  ASSERT_EQ(a.segments.size(), b.segments.size());
+  for (size_t k = 0; k < a.segments.size(); ++k) {
+    const auto& ta = a.segments[k].trajectory;
+    const auto& tb = b.segments[k].trajectory;
+    // Equal up to the IK tolerance (1e-5 m, 1e-5 rad at the TCP) of the straight segments.
+    EXPECT_LT((ta.position_at(ta.duration()) - tb.position_at(tb.duration())).cwiseAbs().maxCoeff(),
+              1e-4)
+        << "segment " << k;
+  }
+}
+
+}  // namespace
+}  // namespace armkit

@@ -23,12 +23,14 @@ struct ScenarioShape {
   SourceLocation where;
 };
 
-/// Where an object goes: a pose, or any position in a box-shaped region (orientation kept).
+/// Where an object goes: a pose, or any position in a box-shaped region (orientation kept). The
+/// region's size is along the world's axes, `region_axes` (base frame).
 struct PlaceTarget {
   bool is_region = false;
-  Vec3 xyz = Vec3::Zero();          ///< object position (m), or the region's centre
-  Vec3 region_size = Vec3::Zero();  ///< full extents of the region (m)
-  std::optional<Vec3> rpy;          ///< object orientation (rad); absent: as picked
+  Vec3 xyz = Vec3::Zero();              ///< object position (m), or the region's centre
+  Vec3 region_size = Vec3::Zero();      ///< full extents of the region (m)
+  Mat3 region_axes = Mat3::Identity();  ///< the world's axes in the base frame
+  std::optional<Vec3> rpy;              ///< object orientation (rad); absent: as picked
   SourceLocation where;
 };
 
@@ -68,6 +70,11 @@ struct Scenario {
   std::filesystem::path robot_file;  ///< resolved
   std::filesystem::path srdf_file;   ///< optional SRDF (disabled collisions)
   std::string tip;                   ///< tip link ("" = tool0 when present, else the last link)
+  /// Where the robot stands in the scenario's world. Every pose of the scenario is converted to the
+  /// robot's base frame when read (the fields below hold base-frame values); `X_world_base` keeps
+  /// the original, and `up` is the world's up direction in the base frame.
+  Pose X_world_base = Pose::Identity();
+  Vec3 up = Vec3::UnitZ();
   Pose X_tip_tcp = Pose::Identity();
   GripperSpec gripper;
   std::vector<ScenarioShape> scene;
