@@ -19,6 +19,8 @@
 #include "armkit/core/random.hpp"
 #include "armkit/kinematics/chain.hpp"
 #include "armkit/model/load.hpp"
+#include "armkit/task/pick_place.hpp"
+#include "armkit/task/scenario.hpp"
 #include "armkit/trajectory/spline_timing.hpp"
 #include "armkit/trajectory/time_optimal.hpp"
 #include "armkit/trajectory/trajectory_io.hpp"
@@ -99,6 +101,32 @@ std::vector<BenchPath> builtin_paths(bool smoke) {
     const MatX D = densify_polyline(P, kDenseStep);
     out.push_back(
         {"random6_dense", "seed" + std::to_string(r) + "_n" + std::to_string(D.cols()), D, L});
+  }
+  // Planner paths: the transits of the shipped mega6 scenarios (OMPL, shortcut, seed 1), timed here
+  // with mega6's full limits.
+  {
+    std::vector<std::filesystem::path> files;
+    const auto dir = data_dir() / "scenarios" / "mega6";
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(dir, ec))
+      if (e.path().extension() == ".yaml") files.push_back(e.path());
+    std::sort(files.begin(), files.end());
+    if (smoke && files.size() > 1) files.resize(1);
+    for (const auto& f : files) {
+      const Scenario sc = load_scenario(f);
+      ScenarioPlanOptions po;
+      po.seed = 1;
+      po.validate = false;
+      const ScenarioPlan plan = plan_scenario(sc, po);
+      int k = 0;
+      for (const auto& seg : plan.segments) {
+        if (seg.kind != SegmentKind::kTransit || seg.waypoints.size() < 2) continue;
+        MatX P(dof, static_cast<Eigen::Index>(seg.waypoints.size()));
+        for (size_t i = 0; i < seg.waypoints.size(); ++i)
+          P.col(static_cast<Eigen::Index>(i)) = seg.waypoints[i].head(dof);
+        out.push_back({"planner", f.stem().string() + "_transit" + std::to_string(k++), P, L});
+      }
+    }
   }
   // Edge cases at mega6's limits.
   VecX a(dof), b(dof), c(dof);
