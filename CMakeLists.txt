@@ -59,7 +59,7 @@ endif()
 
 # Install and export: find_package(armkit) gives armkit::core, armkit::model, armkit::kinematics.
 install(DIRECTORY include/armkit DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY robots meshes DESTINATION ${CMAKE_INSTALL_DATADIR}/armkit)
+install(DIRECTORY robots meshes scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/armkit)
 install(EXPORT armkitTargets NAMESPACE armkit:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/armkit)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/armkitConfig.cmake.in
