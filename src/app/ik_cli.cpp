@@ -18,6 +18,7 @@
 #include "armkit/model/load.hpp"
 #include "kdl_ik_peer.hpp"
 #include "robot_cli.hpp"
+#include "stats.hpp"
 
 namespace armkit::cli {
 namespace fs = std::filesystem;
@@ -46,14 +47,6 @@ struct Row {
   bool deterministic = true;
   double attempts = 0, iterations = 0;  // sums over queries (armkit solvers)
 };
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double idx = p * static_cast<double>(v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(idx)), hi = static_cast<size_t>(std::ceil(idx));
-  return v[lo] + (v[hi] - v[lo]) * (idx - static_cast<double>(lo));
-}
 
 // An FK independent of the solvers' (the model's tree FK), for the success check.
 class Checker {
@@ -281,9 +274,9 @@ int ik_bench(const BenchArgs& a) {
     nlohmann::json j = {{"solver", r.solver},
                         {"solve_rate", rate},
                         {"mean_ms", mean},
-                        {"median_ms", percentile(r.ms, 0.5)},
-                        {"p99_ms", percentile(r.ms, 0.99)},
-                        {"max_ms", percentile(r.ms, 1.0)},
+                        {"median_ms", percentile(r.ms, 0.5, 0.0)},
+                        {"p99_ms", percentile(r.ms, 0.99, 0.0)},
+                        {"max_ms", percentile(r.ms, 1.0, 0.0)},
                         {"wrong", r.wrong},
                         {"mean_joint_jump_rad", jump},
                         {"mean_attempts", r.n ? r.attempts / r.n : 0.0},
@@ -291,8 +284,8 @@ int ik_bench(const BenchArgs& a) {
     if (r.solver.rfind("kdl", 0) != 0) j["deterministic"] = r.deterministic;
     out["results"].push_back(j);
     std::printf("  %-10s %8.2f%% %9.4f %9.4f %9.4f %6d %6.3f %-13s %8.2f %8.1f\n", r.solver.c_str(),
-                100 * rate, mean, percentile(r.ms, 0.5), percentile(r.ms, 0.99), r.wrong, jump,
-                r.solver.rfind("kdl", 0) == 0 ? "-" : (r.deterministic ? "yes" : "NO"),
+                100 * rate, mean, percentile(r.ms, 0.5, 0.0), percentile(r.ms, 0.99, 0.0), r.wrong,
+                jump, r.solver.rfind("kdl", 0) == 0 ? "-" : (r.deterministic ? "yes" : "NO"),
                 r.n ? r.attempts / r.n : 0.0, r.n ? r.iterations / r.n : 0.0);
   }
   for (const auto& s : skipped) std::printf("  skipped %s\n", s.c_str());

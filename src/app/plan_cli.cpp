@@ -26,6 +26,7 @@
 #include "armkit/planning/planner.hpp"
 #include "ompl_log.hpp"
 #include "robot_cli.hpp"
+#include "stats.hpp"
 
 namespace armkit::cli {
 namespace {
@@ -134,14 +135,6 @@ LoadedProblem load_problem(const Robot& robot, const fs::path& scene_file,
   if (request.goal.empty())
     throw InvalidArgument(request_file.string() + ": the request has no joint goal");
   return {world, group, start, goal};
-}
-
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double idx = p * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<size_t>(std::floor(idx)), hi = static_cast<size_t>(std::ceil(idx));
-  return v[lo] + (idx - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
 struct Run {

@@ -25,6 +25,7 @@
 #include "armkit/trajectory/time_optimal.hpp"
 #include "armkit/trajectory/trajectory_io.hpp"
 #include "robot_cli.hpp"
+#include "stats.hpp"
 
 namespace armkit::cli {
 namespace {
@@ -256,14 +257,6 @@ bool endpoints_ok(const CubicTrajectory& t, const MatX& P) {
          t.knot_velocity(last).cwiseAbs().maxCoeff() <= 1e-9;
 }
 
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double pos = q * static_cast<double>(v.size() - 1);
-  const size_t lo = static_cast<size_t>(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
 struct Stats {
   int paths = 0, failures = 0;
   std::vector<double> ratios, ms, ms20, durations;
@@ -284,14 +277,14 @@ struct Stats {
   json to_json(const std::string& method) const {
     json j = {{"method", method},
               {"paths", paths},
-              {"duration_ratio_median", quantile(ratios, 0.5)},
-              {"duration_ratio_p95", quantile(ratios, 0.95)},
+              {"duration_ratio_median", percentile(ratios, 0.5)},
+              {"duration_ratio_p95", percentile(ratios, 0.95)},
               {"duration_ratio_max",
                ratios.empty() ? std::nan("") : *std::max_element(ratios.begin(), ratios.end())},
               {"max_violation", max_violation},
               {"max_deviation_rad", max_deviation},
-              {"median_compute_ms", quantile(ms, 0.5)},
-              {"p99_compute_ms", quantile(ms, 0.99)},
+              {"median_compute_ms", percentile(ms, 0.5)},
+              {"p99_compute_ms", percentile(ms, 0.99)},
               {"failures", failures},
               {"total_duration_s", 0.0},
               {"reference_grid_change_max", max_grid_change},
@@ -299,7 +292,7 @@ struct Stats {
     double total = 0.0;
     for (double d : durations) total += d;
     j["total_duration_s"] = total;
-    if (!ms20.empty()) j["median_compute_ms_20_waypoints"] = quantile(ms20, 0.5);
+    if (!ms20.empty()) j["median_compute_ms_20_waypoints"] = percentile(ms20, 0.5);
     for (auto& [k, v] : j.items())
       if (v.is_number_float() && !std::isfinite(v.get<double>())) v = nullptr;
     return j;
@@ -328,10 +321,11 @@ void print_row(const std::string& label, const Stats& s) {
   char line[300];
   std::snprintf(
       line, sizeof line, "  %-24s %5d  %7s %7s %7s  %8s  %8s  %8s %8s  %4d  %10s\n", label.c_str(),
-      s.paths, f(quantile(s.ratios, 0.5), 4).c_str(), f(quantile(s.ratios, 0.95), 4).c_str(),
+      s.paths, f(percentile(s.ratios, 0.5), 4).c_str(), f(percentile(s.ratios, 0.95), 4).c_str(),
       f(s.ratios.empty() ? NAN : *std::max_element(s.ratios.begin(), s.ratios.end()), 4).c_str(),
-      e(s.max_violation).c_str(), f(s.max_deviation, 4).c_str(), f(quantile(s.ms, 0.5), 3).c_str(),
-      f(quantile(s.ms, 0.99), 3).c_str(), s.failures, f(sum(s.durations), 2).c_str());
+      e(s.max_violation).c_str(), f(s.max_deviation, 4).c_str(),
+      f(percentile(s.ms, 0.5), 3).c_str(), f(percentile(s.ms, 0.99), 3).c_str(), s.failures,
+      f(sum(s.durations), 2).c_str());
   std::cout << line;
 }
 
@@ -405,7 +399,7 @@ int traj_bench(const BenchOptions& opt) {
                                  {"reason", !error.empty() ? error : r.diagnostics.message}});
         continue;
       }
-      const double ms = quantile(times, 0.5);
+      const double ms = percentile(times, 0.5);
       s.ms.push_back(ms);
       if (p.set == "random6_raw" && p.waypoints.cols() == 20) s.ms20.push_back(ms);
       const CubicTrajectory& traj = r.trajectory;
@@ -465,8 +459,8 @@ int traj_bench(const BenchOptions& opt) {
               << "; curve moved from its raw spline: max " << f(all.max_path_deviation, 4)
               << " rad\n";
     if (!stats[mi].empty() && !all.ms20.empty())
-      std::cout << "    median compute for 20-waypoint raw paths: " << f(quantile(all.ms20, 0.5), 3)
-                << " ms\n";
+      std::cout << "    median compute for 20-waypoint raw paths: "
+                << f(percentile(all.ms20, 0.5), 3) << " ms\n";
   }
   if (!failures_list.empty()) {
     std::cout << "\n  failures:\n";

@@ -45,13 +45,7 @@ AllowedReason reason_from(const std::string& s) {
 void mark_structural(const RobotModel& model, AllowedCollisionMatrix& acm) {
   const int n = model.num_links();
   std::vector<int> body(static_cast<size_t>(n));
-  for (int l = 0; l < n; ++l) {
-    int ref = l;
-    while (model.link(ref).parent_joint >= 0 &&
-           model.joint(model.link(ref).parent_joint).type == JointType::kFixed)
-      ref = model.joint(model.link(ref).parent_joint).parent_link;
-    body[static_cast<size_t>(l)] = ref;
-  }
+  for (int l = 0; l < n; ++l) body[static_cast<size_t>(l)] = model.rigid_root(l);
   for (int a = 0; a < n; ++a)
     for (int b = a + 1; b < n; ++b) {
       const int ra = body[static_cast<size_t>(a)], rb = body[static_cast<size_t>(b)];

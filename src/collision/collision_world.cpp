@@ -95,12 +95,7 @@ void WorldData::build_robot(const RobotModel& model) {
   forward_kinematics(model, ws, model.neutral_configuration());
   X_ref_link.assign(static_cast<size_t>(nl), Pose::Identity());
   for (int l = 0; l < nl; ++l) {
-    int ref = l;
-    while (true) {
-      const int pj = model.link(ref).parent_joint;
-      if (pj < 0 || model.joint(pj).type != JointType::kFixed) break;
-      ref = model.joint(pj).parent_link;
-    }
+    const int ref = model.rigid_root(l);
     if (body_of_ref[static_cast<size_t>(ref)] < 0) {
       body_of_ref[static_cast<size_t>(ref)] = static_cast<int>(bodies.size());
       bodies.push_back(Body{ref, {}, {}});

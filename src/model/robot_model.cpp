@@ -21,6 +21,16 @@ const char* to_string(JointType type) {
   return "?";
 }
 
+int RobotModel::rigid_root(int link) const {
+  int ref = link;
+  while (links_.at(static_cast<size_t>(ref)).parent_joint >= 0) {
+    const Joint& j = joints_[static_cast<size_t>(links_[static_cast<size_t>(ref)].parent_joint)];
+    if (j.type != JointType::kFixed) break;
+    ref = j.parent_link;
+  }
+  return ref;
+}
+
 std::optional<int> RobotModel::find_link(const std::string& name) const {
   for (size_t i = 0; i < links_.size(); ++i)
     if (links_[i].name == name) return static_cast<int>(i);

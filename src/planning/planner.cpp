@@ -220,6 +220,8 @@ struct MotionPlanner::Impl {
   const CollisionWorld* world;
   std::vector<int> positions;
   int repair_depth = 0;
+  std::vector<double> scratch_q;
+  std::vector<std::pair<int, int>> scratch_queue;
 
   VecX to_full(const double* g) {
     for (size_t i = 0; i < positions.size(); ++i) full[positions[i]] = g[i];
@@ -238,10 +240,11 @@ struct MotionPlanner::Impl {
     for (int i = 0; i < dim; ++i) dmax = std::max(dmax, std::abs(b[i] - a[i]));
     const int n = std::max(1, static_cast<int>(std::ceil(dmax / step - 1e-12)));
     if (n <= 1) return true;
-    std::vector<double> q(static_cast<size_t>(dim));
-    // Breadth-first bisection over the interval indices.
-    std::vector<std::pair<int, int>> queue{{0, n}};
-    queue.reserve(static_cast<size_t>(n));
+    // Breadth-first bisection over the interval indices (buffers kept between calls).
+    auto& q = scratch_q;
+    q.resize(static_cast<size_t>(dim));
+    auto& queue = scratch_queue;
+    queue.assign(1, {0, n});
     for (size_t h = 0; h < queue.size(); ++h) {
       const auto [lo, hi] = queue[h];
       if (hi - lo < 2) continue;
@@ -520,9 +523,13 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     for (int i = 0; i < dim; ++i) g[i] = q[pos[static_cast<size_t>(i)]];
     return g;
   };
-  auto fine_ok = [&](const VecX& a, const VecX& b) {
+  // The interior of a→b (full configurations) free at `step`.
+  auto edge_ok = [&](const VecX& a, const VecX& b, double step) {
     const VecX ga = group_of(a), gb = group_of(b);
-    return impl_->segment_free(ga.data(), gb.data(), dim, settings.resolution_rad);
+    return impl_->segment_free(ga.data(), gb.data(), dim, step);
+  };
+  auto fine_ok = [&](const VecX& a, const VecX& b) {
+    return edge_ok(a, b, settings.resolution_rad);
   };
 
   // The armkit configuration tries the straight motion to each goal first, nearest first.
@@ -685,10 +692,6 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
 
   if (!peer) {
     SplitMix64 rng{settings.seed.value_or(0x5eedull) ^ 0xa5a5a5a5ull};
-    auto edge_ok = [&](const VecX& a, const VecX& b, double step) {
-      const VecX ga = group_of(a), gb = group_of(b);
-      return impl.segment_free(ga.data(), gb.data(), dim, step);
-    };
     if (settings.simplify) {
       // Vertex reduction: connect each waypoint to the farthest later one it sees.
       std::vector<VecX> reduced{path.front()};

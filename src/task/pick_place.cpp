@@ -48,6 +48,7 @@ class Pipeline {
     const auto t_setup = Clock::now();
     st_ = make_setup(s_);
     planner_ = std::make_unique<MotionPlanner>(st_.world, st_.group);
+    ctx_ = std::make_unique<CollisionContext>(*st_.world);
     plan_.robot_name = st_.model->name();
     plan_.tip_link = st_.tip;
     plan_.base_link = st_.base;
@@ -74,10 +75,9 @@ class Pipeline {
                                              " values, the robot has " + std::to_string(q_.size()));
       q_ = *s_.start;
     }
-    CollisionContext ctx(*st_.world);
-    if (st_.world->in_collision(ctx, q_)) {
+    if (!valid(q_)) {
       std::string what;
-      for (const auto& p : st_.world->colliding_pairs(ctx, q_))
+      for (const auto& p : st_.world->colliding_pairs(*ctx_, q_))
         what += " " + p.first + "/" + p.second;
       fail(-1, "", "start", "the start configuration is in collision:" + what);
       return finish(t0);
@@ -133,23 +133,14 @@ class Pipeline {
   bool place_is_free(const ScenarioShape& obj, const Pose& X) {
     for (const auto& sc : s_.scene)
       if (shapes_touch(obj.geometry, X, sc.geometry, sc.geometry.X_LG)) return false;
-    for (const auto& o : s_.objects) {
-      if (o.id == obj.id) continue;
-      Pose X_o;
-      try {
-        X_o = st_.world->object_pose(o.id);
-      } catch (const InvalidArgument&) {
-        continue;  // held
-      }
-      if (shapes_touch(obj.geometry, X, o.geometry, X_o)) return false;
-    }
+    // Called before the pick: every other object stands in the scene.
+    for (const auto& o : s_.objects)
+      if (o.id != obj.id && shapes_touch(obj.geometry, X, o.geometry, st_.world->object_pose(o.id)))
+        return false;
     return true;
   }
 
-  bool valid(const VecX& q) {
-    CollisionContext ctx(*st_.world);
-    return !st_.world->in_collision(ctx, q);
-  }
+  bool valid(const VecX& q) { return !st_.world->in_collision(*ctx_, q); }
 
   void allow_gripper(const std::string& object, bool allowed) {
     for (const char* part : {kFingerLeft, kFingerRight, kPalm})
@@ -176,8 +167,6 @@ class Pipeline {
     st_.world->detach_object(id, q);
     st_.set_gap(s_.gripper.open_width);
   }
-  /// Undo a release: the object back in the hand.
-  void regrasp(const std::string& id, const VecX& q, double gap) { attach(id, q, gap); }
   /// Undo an attach: the object back where it was.
   void unattach(const std::string& id, const Pose& X_WO) {
     st_.world->remove_object(id);
@@ -408,7 +397,7 @@ class Pipeline {
         const CartesianResult rt = planner_->plan_cartesian(
             pl.path.back(), st_.chain, X_WT_place * translate(Vec3(0, 0, -s_.grasp.retreat)), cs);
         plan_.stage_s["retreat"] += since(tc);
-        regrasp(id, pl.path.back(), chosen.width);
+        attach(id, pl.path.back(), chosen.width);  // undo the release
         if (!rt.success()) {
           why.note(5, "retreat: " + rt.message);
           continue;
@@ -456,6 +445,7 @@ class Pipeline {
   ScenarioPlanOptions o_;
   Setup st_;
   std::unique_ptr<MotionPlanner> planner_;
+  std::unique_ptr<CollisionContext> ctx_;  // for this pipeline's own checks
   std::unique_ptr<IkSolver> ik_;
   PlannerSettings settings_;
   ScenarioPlan plan_;

@@ -133,11 +133,7 @@ inline Setup make_setup(const Scenario& s) {
   st.chain = KinematicChain::extract(st.model, st.base, st.tip, s.X_tip_tcp);
   st.group = PlanningGroup::from_chain(m, st.base, st.tip);
   // Links rigidly joined to the tip: up through fixed joints, then everything fixed below.
-  int body = m.link_index(st.tip);
-  while (m.link(body).parent_joint >= 0 &&
-         m.joint(m.link(body).parent_joint).type == JointType::kFixed)
-    body = m.joint(m.link(body).parent_joint).parent_link;
-  std::vector<int> stack{body};
+  std::vector<int> stack{m.rigid_root(m.link_index(st.tip))};
   while (!stack.empty()) {
     const int l = stack.back();
     stack.pop_back();

@@ -123,6 +123,10 @@ class RobotModel {
   /// Joint index for each entry of a configuration vector.
   [[nodiscard]] const std::vector<int>& position_joints() const { return position_joints_; }
 
+  /// The link that carries `link` rigidly: up through fixed joints until a movable joint or the
+  /// root. Links with the same rigid root never move against each other.
+  [[nodiscard]] int rigid_root(int link) const;
+
   /// Link index by name, or nullopt.
   [[nodiscard]] std::optional<int> find_link(const std::string& name) const;
   /// Joint index by name, or nullopt.
