@@ -15,6 +15,8 @@ RestSplineWork::RestSplineWork(int dof_, int num_waypoints)
       diag_(static_cast<size_t>(num_waypoints)),
       sub_(static_cast<size_t>(num_waypoints)),
       sup_(static_cast<size_t>(num_waypoints)),
+      du2_(static_cast<size_t>(num_waypoints)),
+      pivot_(static_cast<size_t>(num_waypoints)),
       B_(num_waypoints, dof_) {}
 
 // Unknowns: accelerations M_1 … M_{N−1} (M_0 = M_N = 0). The extra knots Q_1 and Q_{N−1} follow
@@ -22,8 +24,8 @@ RestSplineWork::RestSplineWork(int dof_, int num_waypoints)
 // continuity at knot k gives the tridiagonal row
 //   h_{k−1} M_{k−1} + 2(h_{k−1}+h_k) M_k + h_k M_{k+1} = 6[(Q_{k+1}−Q_k)/h_k −
 //   (Q_k−Q_{k−1})/h_{k−1}]
-// with the extra knots substituted. Solved with partial pivoting (LAPACK dgtsv's scheme), since
-// the substitution can break diagonal dominance.
+// with the extra knots substituted. Factored with partial pivoting (LAPACK dgttrf's scheme),
+// since the substitution can break diagonal dominance; the factors stay for apply_inverse().
 bool RestSplineWork::solve(const MatX& P, const double* h) {
   const int m = N - 1;  // equations
   Q.col(0) = P.col(0);
@@ -57,44 +59,8 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
       }
     }
   }
-  // dgtsv: sub_[r] is A[r][r−1]; during elimination dl(i) = sub_[i+1] becomes the second
-  // superdiagonal of row i.
-  std::vector<double>& d = diag_;
-  std::vector<double>& du = sup_;
-  auto dl = [this](int i) -> double& { return sub_[static_cast<size_t>(i + 1)]; };
-  auto D = [&d](int i) -> double& { return d[static_cast<size_t>(i)]; };
-  auto U = [&du](int i) -> double& { return du[static_cast<size_t>(i)]; };
-  for (int i = 0; i < m - 1; ++i) {
-    if (std::abs(D(i)) >= std::abs(dl(i))) {
-      if (D(i) == 0.0) return false;
-      const double fact = dl(i) / D(i);
-      D(i + 1) -= fact * U(i);
-      B_.row(i + 1) -= fact * B_.row(i);
-      dl(i) = 0.0;
-    } else {
-      const double fact = D(i) / dl(i);
-      D(i) = dl(i);
-      const double temp = D(i + 1);
-      D(i + 1) = U(i) - fact * temp;
-      if (i < m - 2) {
-        dl(i) = U(i + 1);
-        U(i + 1) = -fact * dl(i);
-      } else {
-        dl(i) = 0.0;
-      }
-      U(i) = temp;
-      for (int c = 0; c < dof; ++c) {
-        const double bi = B_(i, c);
-        B_(i, c) = B_(i + 1, c);
-        B_(i + 1, c) = bi - fact * B_(i + 1, c);
-      }
-    }
-  }
-  if (D(m - 1) == 0.0) return false;
-  B_.row(m - 1) /= D(m - 1);
-  if (m >= 2) B_.row(m - 2) = (B_.row(m - 2) - U(m - 2) * B_.row(m - 1)) / D(m - 2);
-  for (int i = m - 3; i >= 0; --i)
-    B_.row(i) = (B_.row(i) - U(i) * B_.row(i + 1) - dl(i) * B_.row(i + 2)) / D(i);
+  if (!factor()) return false;
+  apply_inverse(B_);
   if (!B_.allFinite()) return false;
 
   M.col(0).setZero();
@@ -106,6 +72,114 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
     V.col(k) = (Q.col(k + 1) - Q.col(k)) / h[k] - (h[k] / 6.0) * (2.0 * M.col(k) + M.col(k + 1));
   V.col(N).setZero();
   return true;
+}
+
+// dgttrf: sub_[r] is A[r][r−1], so the multiplier of row i + 1 goes to sub_[i + 1]; a row
+// interchange moves fill-in to the second superdiagonal du2_.
+bool RestSplineWork::factor() {
+  const int m = N - 1;
+  auto dl = [this](int i) -> double& { return sub_[static_cast<size_t>(i + 1)]; };
+  auto D = [this](int i) -> double& { return diag_[static_cast<size_t>(i)]; };
+  auto U = [this](int i) -> double& { return sup_[static_cast<size_t>(i)]; };
+  std::fill(du2_.begin(), du2_.end(), 0.0);
+  for (int i = 0; i < m - 1; ++i) {
+    if (std::abs(D(i)) >= std::abs(dl(i))) {
+      if (D(i) == 0.0) return false;
+      const double fact = dl(i) / D(i);
+      dl(i) = fact;
+      D(i + 1) -= fact * U(i);
+      pivot_[static_cast<size_t>(i)] = 0;
+    } else {
+      const double fact = D(i) / dl(i);
+      D(i) = dl(i);
+      dl(i) = fact;
+      const double temp = U(i);
+      U(i) = D(i + 1);
+      D(i + 1) = temp - fact * D(i + 1);
+      if (i < m - 2) {
+        du2_[static_cast<size_t>(i)] = U(i + 1);
+        U(i + 1) = -fact * U(i + 1);
+      }
+      pivot_[static_cast<size_t>(i)] = 1;
+    }
+  }
+  return D(m - 1) != 0.0;
+}
+
+void RestSplineWork::apply_inverse(MatX& B) const {
+  const int m = N - 1;
+  auto dl = [this](int i) { return sub_[static_cast<size_t>(i + 1)]; };
+  for (int i = 0; i < m - 1; ++i) {
+    if (pivot_[static_cast<size_t>(i)] == 0) {
+      B.row(i + 1) -= dl(i) * B.row(i);
+    } else {
+      for (Eigen::Index c = 0; c < B.cols(); ++c) {
+        const double temp = B(i, c);
+        B(i, c) = B(i + 1, c);
+        B(i + 1, c) = temp - dl(i) * B(i, c);
+      }
+    }
+  }
+  const auto D = [this](int i) { return diag_[static_cast<size_t>(i)]; };
+  const auto U = [this](int i) { return sup_[static_cast<size_t>(i)]; };
+  B.row(m - 1) /= D(m - 1);
+  if (m >= 2) B.row(m - 2) = (B.row(m - 2) - U(m - 2) * B.row(m - 1)) / D(m - 2);
+  for (int i = m - 3; i >= 0; --i)
+    B.row(i) =
+        (B.row(i) - U(i) * B.row(i + 1) - du2_[static_cast<size_t>(i)] * B.row(i + 2)) / D(i);
+}
+
+// dM/dh_i and dV/dh_i into dM, dV. The system F(z, h) = 0 of the knot accelerations
+// z = (M_1 … M_{N−1}) gives dz/dh_i = −A⁻¹ ∂F/∂h_i, where ∂F/∂h_i holds z fixed but includes
+// the extra knots' dependence on h (Q_1 on h_0, Q_{N−1} on h_{N−1}).
+void RestSplineWork::sensitivities(const double* h, int i, MatX& G, MatX& dM, MatX& dV) const {
+  G.setZero(N - 1, dof);
+  dM.resize(dof, N + 1);
+  dV.resize(dof, N + 1);
+  // Row r of G is equation k = r + 1.
+  if (i >= 1 && i <= N - 1) {  // equation k = i, through h_k
+    const int k = i;
+    G.row(k - 1) +=
+        (2.0 * M.col(k) + M.col(k + 1) + 6.0 * (Q.col(k + 1) - Q.col(k)) / (h[k] * h[k]))
+            .transpose();
+  }
+  if (i + 1 <= N - 1) {  // equation k = i + 1, through h_{k−1}
+    const int k = i + 1;
+    G.row(k - 1) +=
+        (M.col(k - 1) + 2.0 * M.col(k) - 6.0 * (Q.col(k) - Q.col(k - 1)) / (h[k - 1] * h[k - 1]))
+            .transpose();
+  }
+  if (i == 0) {  // Q_1 = Q_0 + h_0² M_1 / 6
+    const VecX dq = h[0] / 3.0 * M.col(1);
+    G.row(0) += ((6.0 / h[1] + 6.0 / h[0]) * dq).transpose();
+    if (N - 1 >= 2) G.row(1) += (-6.0 / h[1] * dq).transpose();
+  }
+  if (i == N - 1) {  // Q_{N−1} = Q_N + h_{N−1}² M_{N−1} / 6
+    const VecX dq = h[N - 1] / 3.0 * M.col(N - 1);
+    G.row(N - 2) += ((6.0 / h[N - 1] + 6.0 / h[N - 2]) * dq).transpose();
+    if (N - 2 >= 1) G.row(N - 3) += (-6.0 / h[N - 2] * dq).transpose();
+  }
+  apply_inverse(G);
+  dM.col(0).setZero();
+  dM.col(N).setZero();
+  for (int k = 1; k <= N - 1; ++k) dM.col(k) = -G.row(k - 1).transpose();
+  // Knot positions: only the two extra knots move with h.
+  VecX dq1 = (h[0] * h[0] / 6.0) * dM.col(1);
+  if (i == 0) dq1 += h[0] / 3.0 * M.col(1);
+  VecX dqn = (h[N - 1] * h[N - 1] / 6.0) * dM.col(N - 1);
+  if (i == N - 1) dqn += h[N - 1] / 3.0 * M.col(N - 1);
+  auto dQ = [&](int k) -> VecX {
+    if (k == 1) return dq1;
+    if (k == N - 1) return dqn;
+    return VecX::Zero(dof);
+  };
+  for (int k = 0; k < N; ++k) {
+    VecX d = (dQ(k + 1) - dQ(k)) / h[k] - (h[k] / 6.0) * (2.0 * dM.col(k) + dM.col(k + 1));
+    if (k == i)
+      d -= (Q.col(k + 1) - Q.col(k)) / (h[k] * h[k]) + (2.0 * M.col(k) + M.col(k + 1)) / 6.0;
+    dV.col(k) = d;
+  }
+  dV.col(N).setZero();
 }
 
 double interior_velocity(double v0, double m0, double m1, double h) {

@@ -28,11 +28,22 @@ class RestSplineWork {
   [[nodiscard]] CubicTrajectory trajectory(const double* h,
                                            const std::vector<std::string>& names) const;
 
+  // Applies the inverse of the last solve's system matrix (factored) to B ((N−1) × any, in
+  // place): the sensitivities of the knot accelerations M_1 … M_{N−1} use it.
+  void apply_inverse(MatX& B) const;
+  // Derivatives of the last solve's knot accelerations and velocities with respect to the
+  // segment duration h_i (h: the durations of that solve): dM, dV (dof × N+1) are resized and
+  // filled; G ((N−1) × dof) is a work buffer.
+  void sensitivities(const double* h, int i, MatX& G, MatX& dM, MatX& dV) const;
+
   int dof, n, N;
   MatX Q, M, V;
 
  private:
-  std::vector<double> diag_, sub_, sup_;
+  bool factor();
+
+  std::vector<double> diag_, sub_, sup_, du2_;
+  std::vector<unsigned char> pivot_;
   MatX B_;  // (N−1) × dof right-hand sides
 };
 
@@ -42,5 +53,22 @@ double feasibility_scale(const RestSplineWork::Ratios& r);
 // The velocity of the cubic with end velocity v0, end accelerations m0, m1 over h at its interior
 // extremum, clamped to the segment (equals an end velocity when there is none inside).
 double interior_velocity(double v0, double m0, double m1, double h);
+
+// Settings of optimize_knot_times.
+struct KnotOptimizerOptions {
+  int max_evaluations = 60;                  // spline solves (with their gradients)
+  double ftol_rel = 1e-7;                    // relative change of the duration that stops it
+  double constraint_tolerance = 1e-9;        // of the normalised limits
+  double active_threshold = 0.3;             // limits below this ratio at the start are left out
+  double min_scale = 1e-3, max_scale = 1e3;  // bounds of each duration relative to the start
+};
+
+// Minimises the duration Σ h over the segment durations of the spline through P with NLopt's
+// SLSQP, subject to the exact limits of every segment (velocity at the knots and at the interior
+// extremum, acceleration at the knots, jerk), with analytic gradients. h (feasible) is replaced
+// by the optimiser's result, which is close to feasible but not checked: the caller scales it
+// to feasibility and keeps it only if shorter. Returns false (h unchanged) when NLopt fails.
+bool optimize_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLimits& L,
+                         const KnotOptimizerOptions& options, int& evaluations);
 
 }  // namespace armkit::detail

@@ -188,6 +188,21 @@ bool local_retime(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLim
   return make_feasible(w, P, h, L) >= 0.0;
 }
 
+// NLopt's knot-time optimisation started from a feasible h, on splines of at most
+// `max_segments` segments; its result is kept when it is shorter after the exact feasibility
+// scaling. The work holds h's spline on return.
+void optimize(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLimits& L,
+              const SplineTimingSettings& st, int& evaluations) {
+  if (w.N > st.nlopt_max_segments) return;
+  VecX h2 = h;
+  detail::KnotOptimizerOptions o;
+  o.max_evaluations = st.nlopt_max_evaluations;
+  if (detail::optimize_knot_times(w, P, h2, L, o, evaluations) &&
+      make_feasible(w, P, h2, L) > 0.0 && h2.sum() < h.sum())
+    h = h2;
+  w.solve(P, h.data());
+}
+
 // Densification guided by the time-optimal profile of the raw curve. A spline's acceleration is
 // continuous and piecewise linear, the optimum's jumps (from rest, at every switch between
 // accelerating and braking): knots are spread by a monitor that grows by one per `dt_target` of
@@ -196,6 +211,11 @@ bool local_retime(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLim
 // The waypoints stay knots; inside each waypoint segment new points of the raw curve sit at equal
 // monitor steps. Durations between the new points come from the profile. sigma is each new
 // point's parameter on the raw curve.
+// Most monitor units (knots) one grid cell's acceleration jump can add: more crowds knots into
+// segments so short that the reference's grid no longer resolves them (measured on traj-bench:
+// at 2 the reference moved by 18 % between 2001 and 4002 points on one path).
+constexpr double kMaxJumpKnots = 1.0;
+
 struct DenseKnots {
   MatX P;
   VecX T, sigma;
@@ -220,7 +240,7 @@ DenseKnots profile_knots(const CubicTrajectory& raw, const MatX& P, const VecX& 
       if (i + 2 == G) jump += acc.cwiseAbs().maxCoeff();  // back to rest at the end
       prev = acc;
       monitor[i + 1] = monitor[i] + (prof.time[i + 1] - prof.time[i]) / dt_target +
-                       std::min(2.0, jump_weight * jump);
+                       std::min(kMaxJumpKnots, jump_weight * jump);
     }
   }
   auto monitor_at = [&](double t) {
@@ -328,10 +348,12 @@ SplineTimeParameterizer::SplineTimeParameterizer(SplineTimingSettings settings)
     : settings_(settings) {
   if (!(settings_.deviation_tolerance >= 0.0) || settings_.dense_segments < 1 ||
       settings_.max_knots_per_segment < 0 || settings_.profile_grid_points < 2 ||
-      settings_.retime_iterations < 0)
+      settings_.retime_iterations < 0 || settings_.nlopt_max_segments < 0 ||
+      settings_.nlopt_max_evaluations < 1)
     throw InvalidArgument(
         "SplineTimeParameterizer: expected deviation_tolerance >= 0, dense_segments >= 1, "
-        "max_knots_per_segment >= 0, profile_grid_points >= 2 and retime_iterations >= 0");
+        "max_knots_per_segment >= 0, profile_grid_points >= 2, retime_iterations >= 0, "
+        "nlopt_max_segments >= 0 and nlopt_max_evaluations >= 1");
 }
 
 TimingResult SplineTimeParameterizer::do_compute(const MatX& P, const TrajectoryLimits& L) const {
@@ -362,6 +384,7 @@ TimingResult SplineTimeParameterizer::do_compute(const MatX& P, const Trajectory
       VecX h2 = split_durations(dk.T);
       RestSplineWork w2(d, static_cast<int>(dk.P.cols()));
       if (!local_retime(w2, dk.P, h2, L, st.retime_iterations, diag.evaluations)) continue;
+      optimize(w2, dk.P, h2, L, st, diag.evaluations);
       CubicTrajectory dense = w2.trajectory(h2.data(), L.joint_names);
       const double dev = deviation_from_raw(dense, waypoint_times(h2, dk.P.cols()), raw, dk.sigma);
       diag.path_deviation = dev;
@@ -380,6 +403,7 @@ TimingResult SplineTimeParameterizer::do_compute(const MatX& P, const Trajectory
       diag.message = "the spline system became singular";
       return res;
     }
+    if (settings_.optimize) optimize(w, P, h, L, st, diag.evaluations);
     diag.path_deviation = 0.0;
     if (settings_.densify) note += "kept the raw-waypoint spline; ";
     res.trajectory = w.trajectory(h.data(), L.joint_names);

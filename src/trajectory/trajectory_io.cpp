@@ -33,7 +33,6 @@ std::string g17(double v) {
   return b;
 }
 
-
 }  // namespace
 
 std::string to_trajectory_json(const CubicTrajectory& t, const TrajectoryLimits& limits) {

@@ -13,6 +13,7 @@
 #include "armkit/trajectory/spline_timing.hpp"
 #include "armkit/trajectory/time_optimal.hpp"
 #include "armkit/trajectory/trajectory_io.hpp"
+#include "spline_core.hpp"  // src/trajectory: the spline solve and its sensitivities
 
 namespace armkit {
 namespace {
@@ -170,6 +171,34 @@ TEST(RestSpline, C2ThroughWaypointsAndAtRest) {
     EXPECT_LT((dut.knot_position(n + 1) - P.col(n - 1)).norm(), 1e-9);
     for (int i = 1; i + 1 < n; ++i)
       EXPECT_LT((dut.knot_position(i + 1) - P.col(i)).norm(), 1e-9) << "waypoint " << i;
+  }
+}
+
+// The analytic derivatives of the knot accelerations and velocities with respect to every
+// segment duration (implicit differentiation of the spline system, which the knot-time
+// optimiser's gradients use) against central differences, on random paths and durations.
+TEST(RestSpline, SensitivitiesMatchFiniteDifferences) {
+  Rng rng{77};
+  for (int n : {2, 3, 4, 7}) {
+    const MatX P = random_path(rng, n);
+    VecX h(n + 1);
+    for (Eigen::Index k = 0; k < h.size(); ++k) h[k] = 0.05 + rng.uniform();
+    detail::RestSplineWork w(6, n), wp(6, n), wm(6, n);
+    ASSERT_TRUE(w.solve(P, h.data()));
+    MatX G, dM, dV;
+    for (int i = 0; i <= n; ++i) {
+      w.sensitivities(h.data(), i, G, dM, dV);
+      const double eps = 1e-6 * h[i];
+      VecX hp = h, hm = h;
+      hp[i] += eps;
+      hm[i] -= eps;
+      ASSERT_TRUE(wp.solve(P, hp.data()));
+      ASSERT_TRUE(wm.solve(P, hm.data()));
+      const MatX fdM = (wp.M - wm.M) / (2.0 * eps), fdV = (wp.V - wm.V) / (2.0 * eps);
+      const double scale = 1.0 + fdM.cwiseAbs().maxCoeff() + fdV.cwiseAbs().maxCoeff();
+      EXPECT_LT((dM - fdM).cwiseAbs().maxCoeff(), 1e-5 * scale) << "n " << n << ", h_" << i;
+      EXPECT_LT((dV - fdV).cwiseAbs().maxCoeff(), 1e-5 * scale) << "n " << n << ", h_" << i;
+    }
   }
 }
 

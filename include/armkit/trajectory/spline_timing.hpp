@@ -30,9 +30,10 @@ struct SplineTimingSettings {
   /// Target number of equal profile-time steps over the whole motion when densifying (≥ 1).
   int dense_segments = 72;
   /// Knots spent per unit jump of the profile's normalised joint acceleration (|Δθ̈| / θ̈_max),
-  /// where the spline's continuous acceleration must follow a switch (≥ 0). Off by default: with
-  /// the local re-timing, knots crowded at switches made the benchmark's medians worse.
-  double jump_weight = 0.0;
+  /// where the spline's continuous acceleration must follow a switch (≥ 0): with knots there, the
+  /// spline's acceleration can turn quickly. traj-bench, median / p95 duration ratio: 0 gives
+  /// 1.0414 / 1.1014, 0.5 gives 1.0252 / 1.0715, 1 gives 1.0198 / 1.0781 (2026-12-16).
+  double jump_weight = 0.5;
   /// Most knots inserted inside one waypoint segment (≥ 0).
   int max_knots_per_segment = 8;
   /// Grid points of the time-optimal profile that places the knots (≥ 2).
@@ -41,13 +42,22 @@ struct SplineTimingSettings {
   int retime_iterations = 16;
   /// Optimise knot times (true) or only scale the initial per-segment timing to feasibility.
   bool optimize = true;
+  /// After the local re-timing, NLopt's SLSQP minimises the duration over the knot times with
+  /// the exact per-segment limits as constraints (analytic gradients), on splines of at most
+  /// this many segments. SLSQP's dense subproblem grows with segments² × constraints: on an
+  /// 85-knot path it took 290 ms (against 0.5 ms without it), so longer splines keep the
+  /// local re-timing's result.
+  int nlopt_max_segments = 40;
+  /// Most constraint evaluations (spline solves with gradients) of one SLSQP run (≥ 1).
+  int nlopt_max_evaluations = 60;
 };
 
 /// armkit's default timing: the rest-to-rest C2 cubic spline through the waypoints, re-knotted
 /// along the time-optimal profile of its raw curve (within `deviation_tolerance`), then re-timed
 /// locally so that every segment saturates a limit (velocity at the ends and at the interior
-/// extremum, acceleration at the knots, constant jerk). A final exact pass scales time so that the
-/// result never violates a limit. @throws InvalidArgument (constructor) for invalid settings.
+/// extremum, acceleration at the knots, constant jerk), then (up to `nlopt_max_segments`) knot
+/// times optimised by NLopt's SLSQP against those limits. A final exact pass scales time so that
+/// the result never violates a limit. @throws InvalidArgument (constructor) for invalid settings.
 class SplineTimeParameterizer : public TimeParameterizer {
  public:
   explicit SplineTimeParameterizer(SplineTimingSettings settings = {});
