@@ -308,6 +308,9 @@ TEST(Armkit, BadSettingsThrow) {
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("dense_segments >= 1"), std::string::npos) << e.what();
   }
+  SplineTimingSettings no_evaluations;
+  no_evaluations.nlopt_max_evaluations = 0;
+  EXPECT_THROW(SplineTimeParameterizer{no_evaluations}, InvalidArgument);
 }
 
 TEST(Armkit, SingleJointNearClosedForm) {
@@ -319,6 +322,29 @@ TEST(Armkit, SingleJointNearClosedForm) {
   EXPECT_GE(r.trajectory.duration(), 0.320401 - 1e-6);  // cannot beat bang-bang
   EXPECT_LE(r.trajectory.duration(), 1.15 * 0.320401);
   EXPECT_LE(r.diagnostics.max_violation, 1e-9);
+}
+
+// NLopt's knot-time optimisation: on short paths (few knots) it shortens the local re-timing's
+// result towards the time optimum, and the result stays within every limit.
+TEST(Armkit, NloptKnotTimesShortenShortPaths) {
+  struct Case {
+    double d, v, a;
+  };
+  for (const Case& c : {Case{0.718599, 4.54, 28.0}, Case{-1.2, 2.967, 9.948}}) {
+    MatX P(1, 2);
+    P << 0.0, c.d;
+    const TrajectoryLimits L = one_joint(c.v, c.a);
+    const double optimum = rest_to_rest_time(c.d, c.v, c.a);
+    SplineTimingSettings without;
+    without.nlopt_max_segments = 0;
+    const TimingResult off = SplineTimeParameterizer(without).compute(P, L);
+    const TimingResult on = SplineTimeParameterizer().compute(P, L);
+    ASSERT_TRUE(off.ok() && on.ok());
+    EXPECT_LE(on.diagnostics.max_violation, 1e-9);
+    EXPECT_GE(on.trajectory.duration(), optimum - 1e-6);
+    EXPECT_LE(on.trajectory.duration(), 1.02 * optimum) << "d " << c.d;
+    EXPECT_LT(on.trajectory.duration(), off.trajectory.duration() - 0.01 * optimum) << "d " << c.d;
+  }
 }
 
 TEST(Armkit, BeatsNaiveBaseline) {
