@@ -130,22 +130,30 @@ struct SerialDriver::Impl {
   bool have_command = false;
   std::atomic<std::uint8_t> seq{0};
   bool link_lost = false;
+  std::string lost_reason;  // why the link is down (reconnection refused, …)
   LinkStats stats;
   Clock::time_point started{}, next_tick{};
   Clock::time_point first_state{}, last_state{};
 };
 
 SerialDriver::SerialDriver(std::vector<std::string> joints, SerialDriverSettings settings,
-                           std::unique_ptr<Transport> transport)
-    : joints_(std::move(joints)), settings_(std::move(settings)), impl_(std::make_unique<Impl>()) {
+                           TransportFactory open)
+    : joints_(std::move(joints)),
+      settings_(std::move(settings)),
+      open_(std::move(open)),
+      impl_(std::make_unique<Impl>()) {
   if (joints_.size() != proto::kJoints)
     throw InvalidArgument("serial driver: the firmware drives " + std::to_string(proto::kJoints) +
                           " joints, the plan has " + std::to_string(joints_.size()));
   if (!(settings_.setpoint_hz > 0 && settings_.setpoint_hz <= 2000) ||
       !(settings_.stale_after_s > 0) || !(settings_.ack_timeout_s > 0) ||
-      settings_.command_attempts < 1 || !(settings_.connect_timeout_s > 0))
+      settings_.command_attempts < 1 || !(settings_.connect_timeout_s > 0) ||
+      !(settings_.reconnect_interval_s > 0))
     throw InvalidArgument("serial driver: rates, timeouts and attempts must be positive");
-  impl_->link = std::move(transport);
+  if (!open_)
+    open_ = [port = settings_.port, baud = settings_.baud]() -> std::unique_ptr<Transport> {
+      return std::make_unique<SerialPort>(port, baud);
+    };
   impl_->position = VecX::Zero(dof());
   impl_->velocity = VecX::Zero(dof());
 }
@@ -161,21 +169,68 @@ bool SerialDriver::send_frame(proto::Message& msg) {
   std::uint8_t frame[proto::kMaxFrame];
   const std::size_t n = proto::encode(msg, frame);
   std::lock_guard<std::mutex> lock(impl_->write_mutex);
-  const bool ok = impl_->link->write(frame, n);
+  const bool ok = impl_->link && impl_->link->write(frame, n);
   if (ok) ++impl_->stats.frames_sent;
   return ok;
+}
+
+// Reopens the link until it opens or the driver stops, then asks for HELLO; the rx loop
+// declares the link back when a matching HELLO arrives.
+bool SerialDriver::reopen() {
+  const auto interval = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(settings_.reconnect_interval_s));
+  {
+    // Close the lost link first: a real board re-enumerates under the same name.
+    std::lock_guard<std::mutex> wl(impl_->write_mutex);
+    impl_->link.reset();
+  }
+  while (running_) {
+    std::this_thread::sleep_for(interval);
+    std::unique_ptr<Transport> t;
+    try {
+      t = open_();
+    } catch (const std::exception&) {
+      continue;  // not back yet
+    }
+    if (!t) continue;
+    std::lock_guard<std::mutex> wl(impl_->write_mutex);
+    impl_->link = std::move(t);
+    return true;
+  }
+  return false;
 }
 
 void SerialDriver::rx_loop() {
   proto::FrameDecoder decoder;
   std::uint8_t buf[512];
+  auto next_hello = Clock::now();
   while (running_) {
-    const long n = impl_->link->read(buf, sizeof buf, 20);
-    if (n < 0) {
+    bool lost = false;
+    {
       std::lock_guard<std::mutex> lock(impl_->m);
-      impl_->link_lost = true;
-      impl_->cv.notify_all();
-      return;
+      lost = impl_->link_lost;
+    }
+    if (lost && Clock::now() >= next_hello) {  // reconnecting: ask until the firmware answers
+      proto::Message hello{};
+      hello.type = proto::kHelloRequest;
+      send_frame(hello);
+      next_hello = Clock::now() + std::chrono::milliseconds(100);
+    }
+    // No link: a deactivate() stopped this thread while it was reopening one.
+    const long n = impl_->link ? impl_->link->read(buf, sizeof buf, 20) : -1;
+    if (n < 0) {
+      {
+        std::lock_guard<std::mutex> lock(impl_->m);
+        if (!impl_->link_lost) ++impl_->stats.links_lost;
+        impl_->link_lost = true;
+        impl_->have_command = false;  // no setpoints on the new link until activate()
+        impl_->have_state = false;    // nor the old link's telemetry
+        impl_->cv.notify_all();
+      }
+      if (!settings_.reconnect || !reopen()) return;
+      decoder.reset();
+      next_hello = Clock::now();
+      continue;
     }
     for (long i = 0; i < n; ++i) {
       proto::Message msg{};
@@ -193,6 +248,18 @@ void SerialDriver::rx_loop() {
         case proto::kHello:
           impl_->hello = msg.body.hello;
           impl_->have_hello = true;
+          if (impl_->link_lost) {
+            const proto::Hello& h = msg.body.hello;
+            if (h.protocol == proto::kProtocolVersion && h.joints == dof()) {
+              impl_->link_lost = false;
+              impl_->lost_reason.clear();
+              ++impl_->stats.reconnects;
+            } else {
+              impl_->lost_reason = "reconnected to firmware speaking protocol " +
+                                   std::to_string(h.protocol) + " with " +
+                                   std::to_string(h.joints) + " joints; refused";
+            }
+          }
           break;
         case proto::kState:
           impl_->state = msg.body.state;
@@ -229,18 +296,21 @@ void SerialDriver::tx_loop() {
   while (running_) {
     next += period;
     proto::Message msg{};
-    if (paused_) {
-      msg.type = proto::kHeartbeat;
-    } else {
-      msg.type = proto::kSetpoint;
+    msg.type = proto::kHeartbeat;
+    bool up = true;
+    {
       std::lock_guard<std::mutex> lock(impl_->m);
-      for (int i = 0; i < dof(); ++i) {
-        msg.body.setpoint.position[i] = to_urad(impl_->position[i]);
-        msg.body.setpoint.velocity[i] = to_urad(impl_->velocity[i]);
+      up = !impl_->link_lost;  // while the rx thread reconnects, nothing goes out
+      if (up && !paused_ && impl_->have_command) {
+        msg.type = proto::kSetpoint;
+        for (int i = 0; i < dof(); ++i) {
+          msg.body.setpoint.position[i] = to_urad(impl_->position[i]);
+          msg.body.setpoint.velocity[i] = to_urad(impl_->velocity[i]);
+        }
+        ++impl_->stats.setpoints_sent;
       }
-      ++impl_->stats.setpoints_sent;
     }
-    send_frame(msg);
+    if (up) send_frame(msg);
     std::this_thread::sleep_until(next);
   }
 }
@@ -259,13 +329,17 @@ std::optional<std::vector<std::uint8_t>> SerialDriver::command(std::uint8_t cmd,
     std::uint8_t frame[proto::kMaxFrame];
     const std::size_t n = proto::encode(msg, frame);
     std::unique_lock<std::mutex> lock(impl_->m);
+    if (impl_->link_lost) {
+      set_error("serial: link lost");
+      return std::nullopt;
+    }
     impl_->waiting_seq = msg.seq;
     impl_->acked = impl_->nacked = false;
     lock.unlock();
     const auto t0 = Clock::now();
     {
       std::lock_guard<std::mutex> wl(impl_->write_mutex);
-      if (!impl_->link->write(frame, n)) {
+      if (!impl_->link || !impl_->link->write(frame, n)) {
         set_error("serial: the link is gone");
         return std::nullopt;
       }
@@ -294,7 +368,7 @@ std::optional<std::vector<std::uint8_t>> SerialDriver::command(std::uint8_t cmd,
 }
 
 void SerialDriver::on_configure() {
-  if (!impl_->link) impl_->link = std::make_unique<SerialPort>(settings_.port, settings_.baud);
+  if (!impl_->link) impl_->link = open_();
   running_ = true;
   rx_ = std::thread([this] { rx_loop(); });
   const auto deadline =
@@ -346,7 +420,12 @@ void SerialDriver::on_deactivate() {
 bool SerialDriver::on_read(control::JointState& state) {
   std::lock_guard<std::mutex> lock(impl_->m);
   if (impl_->link_lost) {
-    set_error("serial: link lost");
+    std::string why = "serial: link lost";
+    if (!impl_->lost_reason.empty())
+      why += " (" + impl_->lost_reason + ")";
+    else if (settings_.reconnect)
+      why += " (reconnecting" + (settings_.port.empty() ? "" : " to " + settings_.port) + ")";
+    set_error(why);
     return false;
   }
   const double age = std::chrono::duration<double>(Clock::now() - impl_->state_time).count();
@@ -411,6 +490,11 @@ std::uint16_t SerialDriver::last_pulse(int j) const {
   if (j < 0 || j >= dof()) throw InvalidArgument("SerialDriver::last_pulse: bad joint index");
   std::lock_guard<std::mutex> lock(impl_->m);
   return impl_->state.joints[j].pulse;
+}
+
+bool SerialDriver::connected() const {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  return impl_->have_hello && !impl_->link_lost;
 }
 
 double SerialDriver::telemetry_age_s() const {

@@ -8,6 +8,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <memory>
+#include <mutex>
 #include <thread>
 
 #include "armkit/core/error.hpp"
@@ -127,6 +129,67 @@ TEST(SerialDriver, HandshakeStreamsAndCommands) {
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   EXPECT_FALSE(dut.read(js));
   EXPECT_NE(dut.last_error().find("stale"), std::string::npos);
+}
+
+// A pulled cable: the first device goes away mid-stream, another one appears. The driver
+// reports the loss at once, stops streaming, reopens the port on its own, redoes HELLO, and
+// after deactivate()/activate() streams to the new device. A device that answers HELLO with
+// another protocol is refused, and the reason is in the error.
+TEST(SerialDriver, ReconnectsAfterTheLinkIsLost) {
+  auto first = std::make_unique<FakeDevice>();
+  ASSERT_FALSE(first->path.empty()) << "skipped: no pty";
+  auto path_mutex = std::make_shared<std::mutex>();
+  auto path = std::make_shared<std::string>(first->path);
+  SerialDriverSettings s;
+  s.port = first->path;
+  s.reconnect_interval_s = 0.05;
+  std::atomic<int> opened{0};
+  SerialDriver dut(kJoints, s, [&, path, path_mutex]() -> std::unique_ptr<Transport> {
+    std::lock_guard<std::mutex> lock(*path_mutex);
+    ++opened;
+    return std::make_unique<SerialPort>(*path, 1000000);
+  });
+  dut.configure();
+  dut.activate();
+  control::JointState js;
+  ASSERT_TRUE(dut.read(js)) << dut.last_error();
+  EXPECT_TRUE(dut.connected());
+
+  FakeDevice second;
+  second.protocol = 9;  // at first the new device speaks another protocol
+  {
+    std::lock_guard<std::mutex> lock(*path_mutex);
+    *path = second.path;
+  }
+  first.reset();  // cable pulled
+  auto wait_for = [](auto done) {
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(3);
+    while (!done() && std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    return done();
+  };
+  ASSERT_TRUE(wait_for([&] { return dut.stats().links_lost == 1; }));
+  EXPECT_FALSE(dut.read(js));
+  EXPECT_NE(dut.last_error().find("link lost"), std::string::npos) << dut.last_error();
+  ASSERT_TRUE(wait_for([&] {
+    return !dut.read(js) && dut.last_error().find("protocol 9") != std::string::npos;
+  })) << dut.last_error();
+  EXPECT_FALSE(dut.connected());
+  EXPECT_EQ(second.setpoints.load(), 0);  // nothing is streamed to a refused device
+
+  second.protocol = proto::kProtocolVersion;  // the right firmware answers the next HELLO
+  ASSERT_TRUE(wait_for([&] { return dut.connected(); })) << dut.last_error();
+  EXPECT_EQ(dut.stats().reconnects, 1u);
+  EXPECT_GE(opened.load(), 2);
+  EXPECT_EQ(second.setpoints.load(), 0);  // not before the host activates again
+  dut.deactivate();
+  dut.activate();
+  ASSERT_TRUE(dut.read(js)) << dut.last_error();
+  control::JointCommand c;
+  c.position = VecX::Constant(6, -0.5);
+  for (int k = 0; k < 20; ++k) ASSERT_TRUE(dut.write(c, 0.005));
+  EXPECT_GT(second.setpoints.load(), 0);
+  EXPECT_EQ(second.last_position[3], -500000);
 }
 
 TEST(SerialDriver, RefusesAnotherProtocolAndMissingPorts) {

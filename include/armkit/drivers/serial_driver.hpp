@@ -9,6 +9,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -31,6 +32,10 @@ class Transport {
   /// −1 when the link is gone.
   virtual long read(std::uint8_t* data, std::size_t cap, int timeout_ms) = 0;
 };
+
+/// Opens the link, for the first connection and for every reconnection. Throws (e.g. FileError)
+/// while the device is not there.
+using TransportFactory = std::function<std::unique_ptr<Transport>()>;
 
 /// A termios serial port in raw mode (8N1, no flow control). Opening a pty works the same way.
 class SerialPort final : public Transport {
@@ -60,6 +65,8 @@ struct LinkStats {
   std::uint16_t loop_max_us = 0, loop_avg_us = 0;            ///< the firmware's loop timing
   std::uint16_t faults = 0;                                  ///< the firmware's fault bits
   std::uint8_t mode = 0;
+  std::uint32_t links_lost = 0;  ///< times the link went away (read error, port gone)
+  std::uint32_t reconnects = 0;  ///< times it came back (port reopened, HELLO matched)
 };
 
 /// Driver settings.
@@ -70,17 +77,23 @@ struct SerialDriverSettings {
   double stale_after_s = 0.1;   ///< telemetry older than this stops the execution
   double ack_timeout_s = 0.25;  ///< per command attempt
   int command_attempts = 3;
-  double connect_timeout_s = 3.0;  ///< HELLO handshake, including reconnects
+  double connect_timeout_s = 3.0;  ///< HELLO handshake at configure()
   bool real_time = true;           ///< write() waits for the wall clock (false: returns at once)
+  /// When the link goes away (cable pulled, board reset), reopen the port every
+  /// `reconnect_interval_s` and redo the HELLO handshake. The motion that was running stops
+  /// anyway (read() fails: the firmware holds, then detaches); once `connected()` again,
+  /// deactivate() and activate() resume from where the arm is.
+  bool reconnect = true;
+  double reconnect_interval_s = 0.2;
 };
 
 /// The serial hardware interface. Joint names come from the plan/model; the firmware must report
 /// the same joint count.
 class SerialDriver final : public control::HardwareInterface {
  public:
-  /// `transport`: null opens `settings.port` as a SerialPort at configure().
+  /// `open`: how to open the link; empty opens `settings.port` as a SerialPort at `settings.baud`.
   SerialDriver(std::vector<std::string> joints, SerialDriverSettings settings,
-               std::unique_ptr<Transport> transport = nullptr);
+               TransportFactory open = {});
   ~SerialDriver() override;
   [[nodiscard]] const std::vector<std::string>& joint_names() const override { return joints_; }
 
@@ -95,6 +108,9 @@ class SerialDriver final : public control::HardwareInterface {
   [[nodiscard]] std::uint16_t last_pulse(int j) const;
   /// Latest telemetry age (s).
   [[nodiscard]] double telemetry_age_s() const;
+  /// True while the link is up and the firmware has answered HELLO (false after a loss until a
+  /// reconnection's HELLO matched).
+  [[nodiscard]] bool connected() const;
   /// The firmware's version string from HELLO ("major.minor").
   [[nodiscard]] const std::string& firmware_version() const { return firmware_; }
 
@@ -110,9 +126,11 @@ class SerialDriver final : public control::HardwareInterface {
   struct Impl;
   void rx_loop();
   void tx_loop();
+  bool reopen();                         // rx thread: replaces the lost link; false when stopping
   bool send_frame(proto::Message& msg);  // assigns the sequence number
   std::vector<std::string> joints_;
   SerialDriverSettings settings_;
+  TransportFactory open_;
   std::unique_ptr<Impl> impl_;
   std::atomic<bool> running_{false}, paused_{false};
   std::thread rx_, tx_;
