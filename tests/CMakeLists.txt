@@ -250,6 +250,10 @@ if(TARGET armkit_hil)
     -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_execute.cmake)
   set_tests_properties(hil.execute_pick_place PROPERTIES LABELS "firmware;hil" TIMEOUT 120 RUN_SERIAL TRUE
     PASS_REGULAR_EXPRESSION "executed in")
+  add_test(NAME hil.calibrate COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/hil_calibrate -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_calibrate.cmake)
+  set_tests_properties(hil.calibrate PROPERTIES LABELS "firmware;hil" TIMEOUT 90 RUN_SERIAL TRUE
+    PASS_REGULAR_EXPRESSION "fits within tolerance")
 endif()
 add_test(NAME cli.execute_serial_missing_port_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DARGS=run\;${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml\;--driver\;serial\;--port\;/nonexistent/ttyACM7

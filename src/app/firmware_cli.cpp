@@ -84,12 +84,16 @@ struct CalibrateOptions {
 };
 
 // Sweeps each joint through `points` setpoints within ±range/2, records the pulse the firmware
-// sends and the pot angle it reads, fits pulse = m·θ + c by least squares (the seed paper's
-// calibration), writes it with CAL_SET and saves all joints to EEPROM.
+// sends and the pot angle it reads, and fits pulse = m·θ + c by least squares (the seed paper's
+// calibration). The firmware takes a calibration only while its servos are released, so the arm
+// first goes back to where it was found, then the joints are disabled (as they were before), the
+// fits written with CAL_SET and all joints saved to EEPROM.
 int calibrate(const CalibrateOptions& o) {
   if (o.port.empty()) throw InvalidArgument("calibrate: give the port, --port /dev/ttyACM0");
-  if (!(o.range_deg > 0 && o.range_deg <= 170) || o.points < 3 || o.points > 50)
-    throw InvalidArgument("calibrate: --range in (0, 170] degrees, --points in 3..50");
+  if (!(o.range_deg > 0 && o.range_deg <= 170) || o.points < 3 || o.points > 50 ||
+      !(o.settle_s > 0 && o.settle_s <= 10))
+    throw InvalidArgument(
+        "calibrate: --range in (0, 170] degrees, --points in 3..50, --settle in (0, 10] s");
   const std::vector<std::string> joints = {"j0", "j1", "j2", "j3", "j4", "j5"};
   drivers::SerialDriverSettings ds;
   ds.port = o.port;
@@ -106,7 +110,7 @@ int calibrate(const CalibrateOptions& o) {
     for (double t = 0; t < seconds; t += 0.01)
       if (!drv.write(cmd, 0.01)) throw Error(drv.last_error());
   };
-  int fitted = 0;
+  std::vector<proto::Calibration> cals;
   for (int j = 0; j < 6; ++j) {
     const auto cal_bytes = drv.command(proto::kCalGet, static_cast<std::uint8_t>(j));
     if (!cal_bytes) throw Error(drv.last_error());
@@ -139,16 +143,20 @@ int calibrate(const CalibrateOptions& o) {
                 cal.pwm_m / 65536.0, cal.pwm_c / 65536.0);
     cal.pwm_m = static_cast<std::int32_t>(std::lround(m * 65536.0));
     cal.pwm_c = static_cast<std::int32_t>(std::lround(c * 65536.0));
-    std::uint8_t args[16];
-    proto::pack_calibration(cal, args);
-    if (!drv.command(proto::kCalSet, static_cast<std::uint8_t>(j), args))
-      throw Error(drv.last_error());
+    cals.push_back(cal);
     cmd.position = home;
     hold(o.settle_s);
-    ++fitted;
+  }
+  if (!drv.command(proto::kDisable, 0xFF)) throw Error(drv.last_error());
+  for (int j = 0; j < 6; ++j) {
+    std::uint8_t args[16];
+    proto::pack_calibration(cals[static_cast<size_t>(j)], args);
+    if (!drv.command(proto::kCalSet, static_cast<std::uint8_t>(j), args))
+      throw Error("calibrate: joint " + std::to_string(j) + ": " + drv.last_error());
   }
   if (o.save && !drv.command(proto::kCalSave, 0xFF)) throw Error(drv.last_error());
-  std::printf("calibrated %d joints%s\n", fitted, o.save ? ", saved to EEPROM" : " (not saved)");
+  std::printf("calibrated 6 joints%s; servos released\n",
+              o.save ? ", saved to EEPROM" : " (not saved)");
   drv.deactivate();
   return kOk;
 }
@@ -174,6 +182,7 @@ void add_firmware_commands(CLI::App& app, std::function<int()>& run) {
   c->add_option("--baud", co->baud, "baud rate (1000000)");
   c->add_option("--range", co->range_deg, "sweep width per joint (degrees, default 60)");
   c->add_option("--points", co->points, "setpoints per joint (default 7)");
+  c->add_option("--settle", co->settle_s, "hold per setpoint before reading (s, default 0.6)");
   c->add_flag("!--no-save", co->save, "do not write the EEPROM");
   c->callback([co, &run] { run = [co] { return calibrate(*co); }; });
 }
