@@ -13,6 +13,8 @@
 //  - e-stop: the input pressed while enabled; time until every servo output is off;
 //  - the shipped pick-and-place plan through the HIL (the firmware's PID) against the pure
 //    simulation with the host PID: ratio of the worst joint tracking errors.
+// `armkit link-bench --port PATH`: steps 1–4 in real time on a board, or on `armkit hil`'s pty
+// (the e-stop and the tracking need the emulator's pins and truth).
 
 #include "link_bench.hpp"
 
@@ -37,6 +39,7 @@
 #include "armkit/core/paths.hpp"
 #include "armkit/core/random.hpp"
 #include "armkit/drivers/protocol.hpp"
+#include "armkit/drivers/serial_driver.hpp"
 #include "armkit/hil/avr_hil.hpp"
 #include "armkit/model/load.hpp"
 #include "armkit/sim/sim_arm.hpp"
@@ -60,11 +63,70 @@ fs::path default_elf() {
   return fs::path(ARMKIT_BUILD_DIR) / "firmware" / "armkit_mega.elf";
 }
 
-// The host side of the link in lockstep with the emulator: frames out, frames in, MCU time.
-class LockstepLink {
+// The bytes to and from the firmware and the clock they are timed on: the emulator in lockstep
+// (MCU time) or a serial port (wall clock).
+class Wire {
  public:
-  explicit LockstepLink(hil::HilRig& rig) : rig_(rig) {}
-  double now() const { return rig_.stats().mcu_time_s; }
+  virtual ~Wire() = default;
+  [[nodiscard]] virtual double now() const = 0;
+  /// Lets `step` seconds pass; false when the link or the emulator stopped.
+  virtual bool advance(double step) = 0;
+  virtual void send(const std::uint8_t* f, std::size_t n) = 0;
+  /// Appends what has arrived since the last call.
+  virtual void receive(std::vector<std::uint8_t>& out) = 0;
+};
+
+class HilWire final : public Wire {
+ public:
+  explicit HilWire(hil::HilRig& rig) : rig_(rig) {}
+  [[nodiscard]] double now() const override { return rig_.stats().mcu_time_s; }
+  bool advance(double step) override { return rig_.run_for(step); }
+  void send(const std::uint8_t* f, std::size_t n) override { rig_.send(f, n); }
+  void receive(std::vector<std::uint8_t>& out) override { rig_.receive(out); }
+
+ private:
+  hil::HilRig& rig_;
+};
+
+// A real board (or `armkit hil`'s pty) in real time.
+class PortWire final : public Wire {
+ public:
+  PortWire(const std::string& path, int baud) : port_(path, baud) {}
+  [[nodiscard]] double now() const override {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count();
+  }
+  bool advance(double step) override {
+    const double until = now() + step;
+    std::uint8_t buf[512];
+    do {
+      const double left_ms = 1e3 * (until - now());
+      const long n = port_.read(buf, sizeof buf, left_ms >= 1.0 ? static_cast<int>(left_ms) : 0);
+      if (n < 0) return false;
+      pending_.insert(pending_.end(), buf, buf + n);
+      if (n == 0 && left_ms < 1.0 && left_ms > 0)
+        std::this_thread::sleep_for(std::chrono::duration<double, std::milli>(left_ms));
+    } while (now() < until);
+    return true;
+  }
+  void send(const std::uint8_t* f, std::size_t n) override {
+    if (!port_.write(f, n)) throw Error("link-bench: " + port_.path() + ": the link is gone");
+  }
+  void receive(std::vector<std::uint8_t>& out) override {
+    out.insert(out.end(), pending_.begin(), pending_.end());
+    pending_.clear();
+  }
+
+ private:
+  drivers::SerialPort port_;
+  std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
+  std::vector<std::uint8_t> pending_;
+};
+
+// The host side of the link: frames out (optionally corrupted), frames in, on the wire's clock.
+class BenchLink {
+ public:
+  explicit BenchLink(Wire& wire) : wire_(wire) {}
+  double now() const { return wire_.now(); }
   void send(proto::Message& m, double corrupt = 0.0, bool* intact = nullptr) {
     m.seq = seq_++;
     std::uint8_t f[proto::kMaxFrame];
@@ -81,20 +143,20 @@ class LockstepLink {
     if (intact) *intact = ok && previous_delimiter_ok_;
     previous_delimiter_ok_ = delimiter_ok_;
     delimiter_ok_ = true;
-    rig_.send(f, n);
+    wire_.send(f, n);
     ++sent_;
   }
-  // Runs the emulator for `seconds` in steps of `step`, decoding what the firmware sends.
+  // Lets `seconds` pass in steps of `step`, decoding what the firmware sends.
   bool run(double seconds, double step = 1e-4) {
     for (double t = 0; t < seconds - 1e-12; t += step) {
-      if (!rig_.run_for(step)) return false;
+      if (!wire_.advance(step)) return false;
       poll();
     }
     return true;
   }
   void poll() {
     bytes_.clear();
-    rig_.receive(bytes_);
+    wire_.receive(bytes_);
     for (std::uint8_t b : bytes_) {
       proto::Message m{};
       const auto r = dec_.push(b, m);
@@ -148,7 +210,7 @@ class LockstepLink {
     send(m, corrupt, intact);
   }
 
-  hil::HilRig& rig_;
+  Wire& wire_;
   proto::FrameDecoder dec_;
   std::vector<std::uint8_t> bytes_;
   std::uint8_t seq_ = 0;
@@ -171,7 +233,12 @@ class HilLockstepDriver final : public control::HardwareInterface {
  public:
   HilLockstepDriver(hil::HilRig& rig, sim::SimArm& arm, std::vector<std::string> joints,
                     double setpoint_hz)
-      : link_(rig), rig_(rig), arm_(arm), joints_(std::move(joints)), period_(1.0 / setpoint_hz) {}
+      : wire_(rig),
+        link_(wire_),
+        rig_(rig),
+        arm_(arm),
+        joints_(std::move(joints)),
+        period_(1.0 / setpoint_hz) {}
   [[nodiscard]] const std::vector<std::string>& joint_names() const override { return joints_; }
   [[nodiscard]] control::TruthState truth() const override { return rig_.truth(); }
 
@@ -220,7 +287,8 @@ class HilLockstepDriver final : public control::HardwareInterface {
   }
 
  private:
-  LockstepLink link_;
+  HilWire wire_;
+  BenchLink link_;
   hil::HilRig& rig_;
   sim::SimArm& arm_;
   std::vector<std::string> joints_;
@@ -231,37 +299,85 @@ class HilLockstepDriver final : public control::HardwareInterface {
 struct LinkOptions {
   bool hil = false;
   std::string port, elf, json;
+  int baud = 1000000;
   long frames = 100000;
   double corrupt = 0.01;
   bool quick = false;
 };
 
+// The shipped plan through the firmware in the emulator (the firmware's PID) and in the pure
+// simulation (the host's PID): each run's worst joint tracking error (rad), or the HIL's fault.
+void track_plan_hil_vs_sim(const Mega6Rig& m, const fs::path& elf, double& hil_err, double& sim_err,
+                           std::string& hil_fault) {
+  const control::ExecutionPlan plan = shipped_pick_place_plan();
+  const auto chain =
+      KinematicChain::extract(m.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
+  {
+    sim::SimArm a2(m.model, m.servos, plan.joints, plan.tip_link);
+    a2.set_positions(plan.steps.front().trajectory.knot_position(0));
+    a2.configure();
+    a2.activate();
+    hil::HilRig r2(elf, a2);
+    r2.run_for(0.3);
+    HilLockstepDriver drv(r2, a2, plan.joints, 200.0);
+    control::ControllerSettings cs;
+    cs.kind = control::ControllerKind::kOpenLoop;  // the firmware closes the loop
+    control::JointController ctl(chain, m.servos, cs);
+    control::ExecutorSettings es;
+    const auto rep = control::execute_plan(plan, *chain, drv, ctl, nullptr, es);
+    if (rep.completed)
+      hil_err = rep.max_error_rad.maxCoeff();
+    else
+      hil_fault = rep.fault;
+  }
+  {
+    sim::SimArm a3(m.model, m.servos, plan.joints, plan.tip_link);
+    a3.set_positions(plan.steps.front().trajectory.knot_position(0));
+    control::ControllerSettings cs;
+    cs.kind = control::ControllerKind::kPid;
+    control::JointController ctl(chain, m.servos, cs);
+    const auto rep = control::execute_plan(plan, *chain, a3, ctl, nullptr, {});
+    if (rep.completed) sim_err = rep.max_error_rad.maxCoeff();
+  }
+}
+
 int link_bench(const LinkOptions& o) {
-  if (!o.hil)
+  if (o.hil == !o.port.empty())
     throw InvalidArgument(
-        "link-bench: only --hil is available in this build (a real board: run `armkit execute "
-        "--driver serial --port P` and read its link statistics)");
+        "link-bench: give either --hil (the firmware in the emulator, lockstep) or --port PATH (a "
+        "board, or the pty of `armkit hil`, in real time)");
   if (o.frames < 100 || o.frames > 10000000)
     throw InvalidArgument("link-bench: --frames in 100..1e7");
   if (!(o.corrupt >= 0 && o.corrupt <= 0.2))
     throw InvalidArgument("link-bench: --corrupt in 0..0.2");
-  const fs::path elf = o.elf.empty() ? default_elf() : fs::path(o.elf);
-  std::error_code ec;
-  if (!fs::is_regular_file(elf, ec))
-    throw FileError(elf.string() + ": no firmware ELF; run `armkit firmware build` first");
-  const Mega6Rig m = load_mega6_rig();
   auto wall0 = std::chrono::steady_clock::now();
   json out;
-
-  sim::SimArm arm(m.model, m.servos, m.joints, "tool0");
-  VecX q0 = VecX::Zero(6);
-  q0[1] = -0.5;
-  q0[2] = 0.8;
-  arm.set_positions(q0);
-  arm.configure();
-  arm.activate();
-  hil::HilRig rig(elf, arm);
-  LockstepLink link(rig);
+  // In the emulator: the simulated mega6 driven by the firmware, in lockstep. On a port: the
+  // wall clock, and no access to the pins (no e-stop test, no tracking truth).
+  fs::path elf;
+  std::unique_ptr<Mega6Rig> m;
+  std::unique_ptr<sim::SimArm> arm;
+  std::unique_ptr<hil::HilRig> rig;
+  std::unique_ptr<Wire> wire;
+  if (o.hil) {
+    elf = o.elf.empty() ? default_elf() : fs::path(o.elf);
+    std::error_code ec;
+    if (!fs::is_regular_file(elf, ec))
+      throw FileError(elf.string() + ": no firmware ELF; run `armkit firmware build` first");
+    m = std::make_unique<Mega6Rig>(load_mega6_rig());
+    arm = std::make_unique<sim::SimArm>(m->model, m->servos, m->joints, "tool0");
+    VecX q0 = VecX::Zero(6);
+    q0[1] = -0.5;
+    q0[2] = 0.8;
+    arm->set_positions(q0);
+    arm->configure();
+    arm->activate();
+    rig = std::make_unique<hil::HilRig>(elf, *arm);
+    wire = std::make_unique<HilWire>(*rig);
+  } else {
+    wire = std::make_unique<PortWire>(o.port, o.baud);
+  }
+  BenchLink link(*wire);
   link.run(0.3);  // boot
   for (int k = 0; k < 50 && !link.hello_; ++k) {
     proto::Message h{};
@@ -284,17 +400,21 @@ int link_bench(const LinkOptions& o) {
   std::uint64_t sp_sent = 0;
   double next = t_clean0, first_send = 0, last_send = 0;
   while (link.now() - t_clean0 < clean_s) {
-    if (link.now() >= next - 1e-9) {  // on the MCU clock: every 5 ms
+    // Up to the send time itself: on the 0.1 ms grid a send would be up to one step late.
+    const double wait = next - link.now();
+    if (wait > 1e-7) link.run(std::min(wait, 1e-4), std::min(wait, 1e-4));
+    if (link.now() >= next - 1e-7) {
       link.setpoint(hold, zero);
       if (sp_sent == 0) first_send = link.now();
       last_send = link.now();
       ++sp_sent;
       next += 0.005;
     }
-    link.run(1e-4);
   }
-  // Rates from the first to the last event of each stream.
-  const double setpoint_hz = sp_sent > 1 ? (sp_sent - 1) / (last_send - first_send) : 0.0;
+  // Rates from the first to the last event of each stream, to 0.01 Hz: the send times are known
+  // to the emulator's instruction (< 1 µs) or the host's clock, over a 2 s span.
+  const double setpoint_hz =
+      sp_sent > 1 ? std::round(100.0 * (sp_sent - 1) / (last_send - first_send)) / 100.0 : 0.0;
   const std::size_t states = link.state_times_.size() - states0;
   // Telemetry: STATE frames per second of the firmware's clock (its stamps), so that when a
   // frame waits behind another on the wire does not bias the rate.
@@ -364,61 +484,40 @@ int link_bench(const LinkOptions& o) {
     link.run(0.005);
   }
 
-  // 5. E-stop → outputs off.
-  const double t_stop = link.now();
-  rig.set_estop(true);
+  // 5. E-stop → outputs off (the emulator's input pin and timer outputs).
   double estop_ms = std::nan("");
-  while (link.now() - t_stop < 0.1) {
-    link.run(2e-5, 2e-5);
-    const auto p = rig.read_pulses_now();
-    if (std::none_of(p.attached.begin(), p.attached.end(), [](bool a) { return a; })) {
-      estop_ms = 1e3 * (link.now() - t_stop);
-      break;
+  hil::HilStats hs;
+  if (rig) {
+    const double t_stop = link.now();
+    rig->set_estop(true);
+    while (link.now() - t_stop < 0.1) {
+      link.run(2e-5, 2e-5);
+      const auto p = rig->read_pulses_now();
+      if (std::none_of(p.attached.begin(), p.attached.end(), [](bool a) { return a; })) {
+        estop_ms = 1e3 * (link.now() - t_stop);
+        break;
+      }
     }
+    rig->set_estop(false);
+    hs = rig->stats();
   }
-  rig.set_estop(false);
-  const hil::HilStats hs = rig.stats();
+  link.command(proto::kDisable);  // servos released, as they were found
 
   // 6. HIL tracking of the shipped plan against the pure simulation (both: joint PID).
-  const control::ExecutionPlan plan = shipped_pick_place_plan();
-  const auto chain =
-      KinematicChain::extract(m.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
   double hil_err = std::nan(""), sim_err = std::nan("");
   std::string hil_fault;
-  {
-    sim::SimArm a2(m.model, m.servos, plan.joints, plan.tip_link);
-    a2.set_positions(plan.steps.front().trajectory.knot_position(0));
-    a2.configure();
-    a2.activate();
-    hil::HilRig r2(elf, a2);
-    r2.run_for(0.3);
-    HilLockstepDriver drv(r2, a2, plan.joints, 200.0);
-    control::ControllerSettings cs;
-    cs.kind = control::ControllerKind::kOpenLoop;  // the firmware closes the loop
-    control::JointController ctl(chain, m.servos, cs);
-    control::ExecutorSettings es;
-    const auto rep = control::execute_plan(plan, *chain, drv, ctl, nullptr, es);
-    if (rep.completed)
-      hil_err = rep.max_error_rad.maxCoeff();
-    else
-      hil_fault = rep.fault;
-  }
-  {
-    sim::SimArm a3(m.model, m.servos, plan.joints, plan.tip_link);
-    a3.set_positions(plan.steps.front().trajectory.knot_position(0));
-    control::ControllerSettings cs;
-    cs.kind = control::ControllerKind::kPid;
-    control::JointController ctl(chain, m.servos, cs);
-    const auto rep = control::execute_plan(plan, *chain, a3, ctl, nullptr, {});
-    if (rep.completed) sim_err = rep.max_error_rad.maxCoeff();
-  }
+  if (rig) track_plan_hil_vs_sim(*m, elf, hil_err, sim_err, hil_fault);
   const double ratio = hil_err / sim_err;
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
 
   const double cpu = loop_avg_us / 1000.0 * 100.0;
-  std::printf("link-bench in the emulator (firmware %s, lockstep, %.1f s MCU time, %.1f s wall)\n",
-              elf.filename().c_str(), hs.mcu_time_s, wall);
+  if (rig)
+    std::printf(
+        "link-bench in the emulator (firmware %s, lockstep, %.1f s MCU time, %.1f s wall)\n",
+        elf.filename().c_str(), hs.mcu_time_s, wall);
+  else
+    std::printf("link-bench on %s at %d baud (real time, %.1f s)\n", o.port.c_str(), o.baud, wall);
   std::printf(
       "  control loop       worst %.0f µs, average %.0f µs per 1 ms period → %.1f %% of the "
       "MCU (target ≤ 50 %%)\n",
@@ -437,13 +536,19 @@ int link_bench(const LinkOptions& o) {
       static_cast<unsigned long long>(intact), static_cast<unsigned long long>(rejected),
       corrupted_accepted);
   std::printf("  stream loss        hold after %.1f ms (target ≤ 150 ms)\n", hold_ms);
-  std::printf("  e-stop             servo outputs off after %.3f ms (target ≤ one 1 ms period)\n",
-              estop_ms);
-  std::printf(
-      "  HIL tracking       worst joint error %.3f° through the firmware vs %.3f° in the "
-      "pure simulation (host PID): ratio %.2f (target ≤ 1.5)%s\n",
-      hil_err * 57.29577951308232, sim_err * 57.29577951308232, ratio,
-      hil_fault.empty() ? "" : (" — " + hil_fault).c_str());
+  if (rig) {
+    std::printf("  e-stop             servo outputs off after %.3f ms (target ≤ one 1 ms period)\n",
+                estop_ms);
+    std::printf(
+        "  HIL tracking       worst joint error %.3f° through the firmware vs %.3f° in the "
+        "pure simulation (host PID): ratio %.2f (target ≤ 1.5)%s\n",
+        hil_err * 57.29577951308232, sim_err * 57.29577951308232, ratio,
+        hil_fault.empty() ? "" : (" — " + hil_fault).c_str());
+  } else {
+    std::printf(
+        "  e-stop, tracking   not measured on a port (they need the board's pins: press the "
+        "e-stop during `armkit execute`, and compare with --hil)\n");
+  }
   if (hs.mcu_resets > 0)
     std::printf(
         "  WARNING: the MCU reset %llu times during the run (watchdog): counters above "
@@ -470,10 +575,13 @@ int link_bench(const LinkOptions& o) {
          {"hold_after_loss_ms", std::isnan(hold_ms) ? json(nullptr) : json(hold_ms)},
          {"estop_stop_ms", std::isnan(estop_ms) ? json(nullptr) : json(estop_ms)},
          {"hil_tracking_ratio", std::isfinite(ratio) ? json(ratio) : json(nullptr)},
-         {"hil_max_error_deg", hil_err * 57.29577951308232},
-         {"sim_max_error_deg", sim_err * 57.29577951308232},
-         {"mcu_time_s", hs.mcu_time_s},
-         {"mcu_resets", hs.mcu_resets},
+         {"hil_max_error_deg",
+          std::isfinite(hil_err) ? json(hil_err * 57.29577951308232) : json(nullptr)},
+         {"sim_max_error_deg",
+          std::isfinite(sim_err) ? json(sim_err * 57.29577951308232) : json(nullptr)},
+         {"mcu_time_s", rig ? json(hs.mcu_time_s) : json(nullptr)},
+         {"mcu_resets", rig ? json(hs.mcu_resets) : json(nullptr)},
+         {"port", o.hil ? json(nullptr) : json(o.port)},
          {"wall_s", wall}};
   if (!o.json.empty()) {
     std::ofstream f(o.json);
@@ -537,7 +645,8 @@ void add_link_commands(CLI::App& app, std::function<int()>& run) {
   auto l = std::make_shared<LinkOptions>();
   CLI::App* b = app.add_subcommand("link-bench", "measure the serial link and the firmware");
   b->add_flag("--hil", l->hil, "in the emulator (simavr), in lockstep");
-  b->add_option("--port", l->port, "a real board (not in this build)");
+  b->add_option("--port", l->port, "a board (or the pty of `armkit hil`), in real time");
+  b->add_option("--baud", l->baud, "baud rate with --port (1000000)");
   b->add_option("--frames", l->frames, "frames for the corruption test (default 100000)");
   b->add_option("--corrupt", l->corrupt, "fraction of bytes corrupted (default 0.01)");
   b->add_option("--elf", l->elf, "firmware ELF (default: the built one)");

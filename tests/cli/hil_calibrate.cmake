@@ -1,20 +1,12 @@
 # Starts `armkit hil` (the firmware in the emulator, real time, pty), runs `armkit calibrate`
 # through it and checks every joint's fit against the simulated servos' nominal mapping
 # (1273.24 ticks/rad, 3000 ticks at 0): the slope within 3 %, the offset within 10 ticks (5 µs).
-file(MAKE_DIRECTORY ${WORK})
+include(${CMAKE_CURRENT_LIST_DIR}/hil_pty.cmake)
+hil_start(pid)
 set(link ${WORK}/pty)
-file(REMOVE ${link})
-execute_process(COMMAND sh -c "${ARMKIT} hil --port-link ${link} --seconds 60 > ${WORK}/hil.log 2>&1 & echo $!"
-  OUTPUT_VARIABLE pid OUTPUT_STRIP_TRAILING_WHITESPACE)
-foreach(i RANGE 50)
-  if(EXISTS ${link})
-    break()
-  endif()
-  execute_process(COMMAND sleep 0.1)
-endforeach()
 execute_process(COMMAND ${ARMKIT} calibrate --port ${link} --points 3 --range 30 --settle 0.4
   RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-execute_process(COMMAND kill ${pid})
+hil_stop(${pid})
 message("${out}${err}")
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "calibrate through the HIL failed (${rc})")

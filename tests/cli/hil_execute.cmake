@@ -5,20 +5,12 @@ execute_process(COMMAND ${ARMKIT} plan ${SCENARIO} -o ${WORK}/plan.json RESULT_V
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "plan failed")
 endif()
+include(${CMAKE_CURRENT_LIST_DIR}/hil_pty.cmake)
+hil_start(pid --plan ${WORK}/plan.json)
 set(link ${WORK}/pty)
-file(REMOVE ${link})
-# The HIL runs in the background for at most 90 s.
-execute_process(COMMAND sh -c "${ARMKIT} hil --port-link ${link} --plan ${WORK}/plan.json --seconds 90 > ${WORK}/hil.log 2>&1 & echo $!"
-  OUTPUT_VARIABLE pid OUTPUT_STRIP_TRAILING_WHITESPACE)
-foreach(i RANGE 50)
-  if(EXISTS ${link})
-    break()
-  endif()
-  execute_process(COMMAND sleep 0.1)
-endforeach()
 execute_process(COMMAND ${ARMKIT} execute ${WORK}/plan.json --driver serial --port ${link}
   --json ${WORK}/report.json RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
-execute_process(COMMAND kill ${pid})
+hil_stop(${pid})
 message("${out}${err}")
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "execute through the HIL failed (${rc})")
