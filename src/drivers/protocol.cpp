@@ -5,7 +5,7 @@
 #include "armkit/drivers/protocol.hpp"
 
 #if defined(__AVR__)
-#include <util/crc16.h>
+#include <avr/pgmspace.h>
 #endif
 
 #include <string.h>
@@ -206,11 +206,46 @@ void read_body(const uint8_t* p, Message& msg) {
 
 }  // namespace
 
+#if defined(__AVR__)
+namespace {
+// The CRC of each byte value, MSB first (poly 0x1021): crc_table[b] = the bitwise loop below run
+// on crc = b << 8. Computed by the compiler, kept in flash (512 bytes).
+struct CrcTable {
+  uint16_t v[256];
+};
+constexpr uint16_t crc_of_byte(uint16_t crc, uint8_t bits) {
+  return bits == 0 ? crc
+                   : crc_of_byte(static_cast<uint16_t>((crc & 0x8000u) ? ((crc << 1) ^ 0x1021u)
+                                                                       : (crc << 1)),
+                                 static_cast<uint8_t>(bits - 1));
+}
+template <int... I>
+struct Seq {};
+template <int N, int... I>
+struct MakeSeq : MakeSeq<N - 1, N - 1, I...> {};
+template <int... I>
+struct MakeSeq<0, I...> {
+  using type = Seq<I...>;
+};
+template <int... I>
+constexpr CrcTable make_crc_table(Seq<I...>) {
+  return CrcTable{{crc_of_byte(static_cast<uint16_t>(static_cast<uint16_t>(I) << 8), 8)...}};
+}
+const CrcTable kCrcTable PROGMEM = make_crc_table(MakeSeq<256>::type());
+static_assert(crc_of_byte(0x0100u, 8) == 0x1021u, "the table's entry for 0x01 is the polynomial");
+}  // namespace
+#endif
+
 uint16_t crc16(const uint8_t* data, size_t n, uint16_t crc) {
 #if defined(__AVR__)
-  // avr-libc's hand-written CRC-16/XMODEM step is CRC-16/CCITT-FALSE's update (poly 0x1021, MSB
-  // first); started at 0xFFFF it gives the same check value, about 5× faster than the loop below.
-  for (size_t i = 0; i < n; ++i) crc = _crc_xmodem_update(crc, data[i]);
+  // Table-driven, a byte per step: ~25 cycles a byte against ~33 for avr-libc's
+  // _crc_xmodem_update (itself about 5× faster than the loop below). The same CRC-16/CCITT-FALSE
+  // update (poly 0x1021, MSB first), checked against the loop by firmware.protocol_avr_run.
+  for (size_t i = 0; i < n; ++i) {
+    const uint8_t index = static_cast<uint8_t>((crc >> 8) ^ data[i]);
+    crc =
+        static_cast<uint16_t>(static_cast<uint16_t>(crc << 8) ^ pgm_read_word(&kCrcTable.v[index]));
+  }
   return crc;
 #else
   for (size_t i = 0; i < n; ++i) {
@@ -370,6 +405,15 @@ FrameDecoder::Result FrameDecoder::push(uint8_t byte, Message& out) {
     }
     return kNone;
   }
+  return end_frame(out);
+}
+
+// Out of line on AVR: its Message on the stack would make every push set up a stack frame.
+#if defined(__AVR__)
+__attribute__((noinline))
+#endif
+FrameDecoder::Result
+FrameDecoder::end_frame(Message& out) {
   // The delimiter: the frame in buf_ is complete.
   const size_t len = len_;
   const bool overflow = overflow_;

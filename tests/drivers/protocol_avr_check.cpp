@@ -91,6 +91,18 @@ bool receive(proto::FrameDecoder& rx, const uint8_t* frame, size_t n, proto::Mes
   return got;
 }
 
+// CRC-16/CCITT-FALSE bit by bit, as the host computes it: the reference for the AVR's table.
+uint16_t crc16_bitwise(const uint8_t* data, size_t n, uint16_t crc) {
+  for (size_t i = 0; i < n; ++i) {
+    crc = static_cast<uint16_t>(crc ^ static_cast<uint16_t>(static_cast<uint16_t>(data[i]) << 8));
+    for (uint8_t bit = 0; bit < 8; ++bit) {
+      crc = static_cast<uint16_t>((crc & 0x8000u) ? (static_cast<uint16_t>(crc << 1) ^ 0x1021u)
+                                                  : static_cast<uint16_t>(crc << 1));
+    }
+  }
+  return crc;
+}
+
 // Each check returns 0 or its number.
 uint16_t run_checks() {
   const uint8_t check[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
@@ -152,6 +164,16 @@ uint16_t run_checks() {
   }
   if (proto::cobs_decode(enc, n, dec, sizeof dec) != sizeof raw) return 16;
   if (memcmp(raw, dec, sizeof raw) != 0) return 17;
+
+  // The CRC table: every byte value from every starting CRC's top byte, and longer runs.
+  for (uint16_t value = 0; value < 256; ++value) {
+    const uint8_t byte = static_cast<uint8_t>(value);
+    for (uint16_t top = 0; top < 256; top += 15) {
+      const uint16_t start = static_cast<uint16_t>((top << 8) | (value ^ 0x5A));
+      if (proto::crc16(&byte, 1, start) != crc16_bitwise(&byte, 1, start)) return 18;
+    }
+  }
+  if (proto::crc16(raw, sizeof raw) != crc16_bitwise(raw, sizeof raw, 0xFFFF)) return 19;
   return 0;
 }
 

@@ -221,6 +221,8 @@ class FrameDecoder {
   void reset();
 
  private:
+  Result end_frame(Message& out);  // push's delimiter: decodes the frame in buf_
+
   uint8_t buf_[kMaxFrame];  // the COBS bytes of the current frame, decoded in place
   size_t len_;              // bytes in buf_
   bool overflow_;           // the current frame outgrew buf_: discard until the next 0x00
