@@ -68,28 +68,98 @@ uint16_t rx_dropped() {
 }  // namespace firmware
 }  // namespace armkit
 
-ISR(USART0_RX_vect) {
+// The receive interrupt runs for every byte (up to 100 000 a second) and nests in the control
+// tick, so it is written out: the compiler's version saved and restored r0, r1, RAMPZ and five
+// more registers (~85 cycles a byte with the entry and RETI; this one ~60). The same logic as
+// in C: count a framing error or overrun, then store the byte unless the ring is full (counted
+// too); the byte is stored before the head that publishes it.
+ISR(USART0_RX_vect, ISR_NAKED) {
   using namespace armkit::firmware::uart;
-  const uint8_t status = UCSR0A;
-  const uint8_t b = UDR0;
-  if (status & (_BV(FE0) | _BV(DOR0))) ++g_rx_dropped;
-  const uint8_t head = g_rx_head;
-  const uint8_t next = static_cast<uint8_t>((head + 1) & (kRxSize - 1));
-  if (next == g_rx_tail) {
-    ++g_rx_dropped;
-    return;
-  }
-  g_rx[head] = b;
-  g_rx_head = next;
+  asm volatile(
+      "push r24\n\t"
+      "in r24, __SREG__\n\t"
+      "push r24\n\t"
+      "push r25\n\t"
+      "push r30\n\t"
+      "push r31\n\t"
+      "lds r25, %[ucsra]\n\t"  // the status first: reading UDR0 moves the FIFO on
+      "lds r24, %[udr]\n\t"
+      "andi r25, %[errors]\n\t"
+      "breq 1f\n\t"
+      "lds r30, %[dropped]\n\t"  // ++g_rx_dropped
+      "lds r31, %[dropped]+1\n\t"
+      "adiw r30, 1\n\t"
+      "sts %[dropped]+1, r31\n\t"
+      "sts %[dropped], r30\n\t"
+      "1:\n\t"
+      "lds r30, %[head]\n\t"
+      "mov r25, r30\n\t"  // next = (head + 1) & (kRxSize − 1)
+      "inc r25\n\t"
+      "andi r25, %[mask]\n\t"
+      "lds r31, %[tail]\n\t"
+      "cp r25, r31\n\t"
+      "brne 2f\n\t"
+      "lds r30, %[dropped]\n\t"  // full: ++g_rx_dropped, the byte is lost
+      "lds r31, %[dropped]+1\n\t"
+      "adiw r30, 1\n\t"
+      "sts %[dropped]+1, r31\n\t"
+      "sts %[dropped], r30\n\t"
+      "rjmp 3f\n\t"
+      "2:\n\t"
+      "clr r31\n\t"  // Z = g_rx + head
+      "subi r30, lo8(-(%[rx]))\n\t"
+      "sbci r31, hi8(-(%[rx]))\n\t"
+      "st Z, r24\n\t"
+      "sts %[head], r25\n\t"
+      "3:\n\t"
+      "pop r31\n\t"
+      "pop r30\n\t"
+      "pop r25\n\t"
+      "pop r24\n\t"
+      "out __SREG__, r24\n\t"
+      "pop r24\n\t"
+      "reti" ::[ucsra] "n"(_SFR_MEM_ADDR(UCSR0A)),
+      [udr] "n"(_SFR_MEM_ADDR(UDR0)), [errors] "n"(_BV(FE0) | _BV(DOR0)),
+      [dropped] "i"(&g_rx_dropped), [head] "i"(&g_rx_head), [tail] "i"(&g_rx_tail),
+      [mask] "n"(kRxSize - 1), [rx] "i"(g_rx));
 }
 
-ISR(USART0_UDRE_vect) {
+// The transmit interrupt, written out for the same reason: the next byte of the ring to UDR0, or,
+// with the ring empty, the interrupt disabled (write() enables it again).
+ISR(USART0_UDRE_vect, ISR_NAKED) {
   using namespace armkit::firmware::uart;
-  const uint8_t tail = g_tx_tail;
-  if (tail == g_tx_head) {
-    UCSR0B &= static_cast<uint8_t>(~_BV(UDRIE0));
-    return;
-  }
-  UDR0 = g_tx[tail];
-  g_tx_tail = static_cast<uint8_t>(tail + 1);
+  asm volatile(
+      "push r24\n\t"
+      "in r24, __SREG__\n\t"
+      "push r24\n\t"
+      "push r25\n\t"
+      "push r30\n\t"
+      "push r31\n\t"
+      "lds r25, %[tail]\n\t"
+      "lds r24, %[head]\n\t"
+      "cp r25, r24\n\t"
+      "brne 1f\n\t"
+      "lds r24, %[ucsrb]\n\t"  // empty: UCSR0B &= ~UDRIE0
+      "andi r24, %[not_udrie]\n\t"
+      "sts %[ucsrb], r24\n\t"
+      "rjmp 2f\n\t"
+      "1:\n\t"
+      "mov r30, r25\n\t"  // UDR0 = g_tx[tail]
+      "clr r31\n\t"
+      "subi r30, lo8(-(%[tx]))\n\t"
+      "sbci r31, hi8(-(%[tx]))\n\t"
+      "ld r24, Z\n\t"
+      "sts %[udr], r24\n\t"
+      "inc r25\n\t"  // 256 entries: the index wraps by itself
+      "sts %[tail], r25\n\t"
+      "2:\n\t"
+      "pop r31\n\t"
+      "pop r30\n\t"
+      "pop r25\n\t"
+      "pop r24\n\t"
+      "out __SREG__, r24\n\t"
+      "pop r24\n\t"
+      "reti" ::[ucsrb] "n"(_SFR_MEM_ADDR(UCSR0B)),
+      [not_udrie] "n"(static_cast<uint8_t>(~_BV(UDRIE0))), [udr] "n"(_SFR_MEM_ADDR(UDR0)),
+      [head] "i"(&g_tx_head), [tail] "i"(&g_tx_tail), [tx] "i"(g_tx));
 }
