@@ -77,6 +77,12 @@ if(ARMKIT_AVR_GXX)
               -DSRC=${PROJECT_SOURCE_DIR} -DELF=${CMAKE_CURRENT_BINARY_DIR}/fixed_avr_check.elf
               -P ${CMAKE_CURRENT_SOURCE_DIR}/control/fixed_avr_run.cmake)
     set_tests_properties(firmware.fixed_avr_run PROPERTIES LABELS firmware)
+    # The firmware's AVR-only joint arithmetic (assembly multiplies) against the portable code.
+    add_test(NAME firmware.joint_math_avr_run
+      COMMAND ${CMAKE_COMMAND} -DAVR_GXX=${ARMKIT_AVR_GXX} -DSIMAVR=${ARMKIT_SIMAVR}
+              -DSRC=${PROJECT_SOURCE_DIR} -DELF=${CMAKE_CURRENT_BINARY_DIR}/joint_math_avr_check.elf
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/firmware/joint_math_avr_run.cmake)
+    set_tests_properties(firmware.joint_math_avr_run PROPERTIES LABELS firmware)
   endif()
 endif()
 

@@ -7,8 +7,9 @@
 ///
 /// Units inside the firmware: the control loop works in Q16.16 rad (what Pid<Q16> takes: 15.3 µrad
 /// per unit) and keeps setpoints in Q8.24 rad (0.06 µrad per unit, so that a slow rate limit still
-/// moves every millisecond); the protocol's µrad and µrad/s are converted in the main loop, where
-/// 64-bit arithmetic is affordable. The 1 kHz path uses only 32-bit adds, compares, one 16×16-bit
+/// moves every millisecond); the protocol's µrad and µrad/s are converted in the main loop with a
+/// 32×32 → 64-bit product (on the AVR Fixed's assembly multiply, not avr-gcc's 64-bit library
+/// calls). The 1 kHz path uses only 32-bit adds, compares, one 16×16-bit
 /// product per joint (pot) and one Q16 product (pulse). Calibration values are Q16.16 as in
 /// docs/protocol.md; pulse widths are Timer 4/5 ticks of 0.5 µs.
 
@@ -41,24 +42,66 @@ constexpr int32_t clamp32(int32_t v, int32_t lo, int32_t hi) {
 }
 
 /// a·b / 2^shift rounded to nearest (ties towards +∞), saturated to int32; 0 < shift < 63.
-/// 64-bit: for the main loop's conversions, not the 1 kHz path.
+/// In 64-bit arithmetic: the reference, and what the host runs.
 constexpr int32_t mul_shift(int32_t a, int64_t b, int shift) {
   const int64_t p =
       (static_cast<int64_t>(a) * b + (static_cast<int64_t>(1) << (shift - 1))) >> shift;
   return p > 2147483647 ? 2147483647 : (p < -2147483647 - 1 ? -2147483647 - 1 : int32_t(p));
 }
 
+#if ARMKIT_FIXED_AVR_MULTIPLY
+/// As mul_shift for a 32-bit b, on Fixed's AVR 32×32 → 64-bit multiply (fixed_point.hpp) with
+/// the rounding and the shift done on the two 32-bit halves: ~150 cycles against ~350 for
+/// avr-gcc's 64-bit library calls (tests/firmware/joint_math_avr_check.cpp compares the two on
+/// the simulated chip). Inlined, so that the shift is a constant.
+__attribute__((always_inline)) inline int32_t mul_shift_avr(int32_t a, int32_t b, int shift) {
+  uint32_t lo = 0;
+  uint32_t hi = 0;
+  ::armkit::control::fixed_detail::mul_s32_wide(a, b, lo, hi);  // a·b = hi·2^32 + lo
+  // + 2^(shift − 1); |a·b| < 2^62, so hi cannot overflow.
+  if (shift <= 32) {
+    const uint32_t half = static_cast<uint32_t>(1) << (shift - 1);
+    lo += half;
+    if (lo < half) ++hi;
+  } else {
+    hi += static_cast<uint32_t>(1) << (shift - 33);
+  }
+  const int32_t top = static_cast<int32_t>(hi);
+  if (shift >= 32)
+    return top >> (shift - 32);  // within int32: GCC shifts signed values arithmetically
+  // The quotient fits int32 when hi is within [−2^(shift−1), 2^(shift−1)).
+  const int32_t limit = static_cast<int32_t>(static_cast<uint32_t>(1) << (shift - 1));
+  if (top >= limit) return 2147483647;
+  if (top < -limit) return -2147483647 - 1;
+  // lo's part from its top byte when that is all it is: avr-gcc shifts 32 bits by 26 in a loop.
+  const uint32_t low = shift >= 24
+                           ? static_cast<uint8_t>(static_cast<uint8_t>(lo >> 24) >> (shift - 24))
+                           : lo >> shift;
+  return static_cast<int32_t>((hi << (32 - shift)) | low);
+}
+#endif
+
+/// mul_shift for a 32-bit b: the AVR multiply at run time on the AVR, else mul_shift.
+constexpr int32_t mul_shift32(int32_t a, int32_t b, int shift) {
+#if ARMKIT_FIXED_AVR_MULTIPLY
+  return ARMKIT_FIXED_CONSTANT_EVALUATED(a, b) ? mul_shift(a, b, shift)
+                                               : mul_shift_avr(a, b, shift);
+#else
+  return mul_shift(a, b, shift);
+#endif
+}
+
 /// µrad → Q8.24 rad: x·2^24/10^6 = x·(2^50/10^6)/2^26; |urad| <= 10^8 (no overflow in 64 bits).
 constexpr int32_t urad_to_q24(int32_t urad) {
-  return mul_shift(urad, 1125899907, 26);
+  return mul_shift32(urad, 1125899907, 26);
 }
 /// µrad → Q16.16 rad.
 constexpr int32_t urad_to_q16(int32_t urad) {
-  return mul_shift(urad, 1125899907, 34);
+  return mul_shift32(urad, 1125899907, 34);
 }
 /// µrad/s → Q8.24 rad per millisecond: v·2^24/10^9 = v·(2^60/10^9)/2^36.
 constexpr int32_t urad_per_s_to_q24_per_ms(int32_t v) {
-  return mul_shift(v, 1152921505, 36);
+  return mul_shift32(v, 1152921505, 36);
 }
 
 /// Q16.16 rad → µrad, rounded: x·10^6/2^16 = 15·x + 265·x/2^10 (15625 = 15·1024 + 265), exact
@@ -67,9 +110,46 @@ constexpr int32_t q16_to_urad(int32_t q16) {
   return q16 > 8000000 ? 122070313
                        : (q16 < -8000000 ? -122070313 : 15 * q16 + ((265 * q16 + 512) >> 10));
 }
-/// Q8.24 → Q16.16 rad, rounded.
+/// Q8.24 → Q16.16 rad, rounded: bit 7 is the rounding bit (taken from the low byte: a 32-bit
+/// shift by 7 is a loop on the AVR).
 constexpr int32_t q24_to_q16(int32_t q24) {
-  return (q24 >> 8) + ((q24 >> 7) & 1);
+  return (q24 >> 8) + (static_cast<uint8_t>(q24 & 0xFF) >> 7);
+}
+
+#if ARMKIT_FIXED_AVR_MULTIPLY
+/// a·b, 16×16 → 32 bits unsigned, in four MUL instructions inline: avr-gcc calls __umulhisi3
+/// (~30 cycles with the call) for the C product (tests/firmware/joint_math_avr_check.cpp).
+inline uint32_t mul_u16_avr(uint16_t a, uint16_t b) {
+  uint32_t r;
+  uint8_t zero;
+  asm(""  // MUL leaves its product in r1:r0; r1 (__zero_reg__) is cleared again at the end.
+      "mul %A[a], %A[b]\n\t"
+      "movw %A[r], r0\n\t"
+      "mul %B[a], %B[b]\n\t"
+      "movw %C[r], r0\n\t"
+      "clr %[z]\n\t"
+      "mul %A[a], %B[b]\n\t"
+      "add %B[r], r0\n\t"
+      "adc %C[r], r1\n\t"
+      "adc %D[r], %[z]\n\t"
+      "mul %B[a], %A[b]\n\t"
+      "add %B[r], r0\n\t"
+      "adc %C[r], r1\n\t"
+      "adc %D[r], %[z]\n\t"
+      "clr __zero_reg__"
+      : [r] "=&r"(r), [z] "=&r"(zero)
+      : [a] "r"(a), [b] "r"(b));
+  return r;
+}
+#endif
+
+/// a·b, 16×16 → 32 bits unsigned: the AVR's inline multiply at run time on the AVR.
+constexpr uint32_t mul_u16(uint16_t a, uint16_t b) {
+#if ARMKIT_FIXED_AVR_MULTIPLY
+  return ARMKIT_FIXED_CONSTANT_EVALUATED(a, b) ? static_cast<uint32_t>(a) * b : mul_u16_avr(a, b);
+#else
+  return static_cast<uint32_t>(a) * b;
+#endif
 }
 
 /// The pot's angle map in the loop's form: θ (Q16 rad) = gain·filtered − offset with the gain
@@ -101,8 +181,14 @@ constexpr PotScale make_pot_scale(int32_t adc_k, int32_t adc_d) {
 
 /// The pot angle (Q16 rad) of a filtered reading (counts·32): two 16×16-bit products.
 constexpr int32_t pot_to_q16(uint16_t filtered, const PotScale& s) {
-  const int32_t whole = static_cast<int32_t>(s.gain_int) * filtered;  // |.| < 2^30
-  const uint32_t frac = static_cast<uint32_t>(s.gain_frac) * filtered;
+  // gain_int·filtered as ±|gain_int|·filtered (|.| < 2^31), on the unsigned multiply.
+  const uint32_t whole_magnitude =
+      mul_u16(s.gain_int < 0 ? static_cast<uint16_t>(0u - static_cast<uint16_t>(s.gain_int))
+                             : static_cast<uint16_t>(s.gain_int),
+              filtered);
+  const int32_t whole = s.gain_int < 0 ? -static_cast<int32_t>(whole_magnitude)
+                                       : static_cast<int32_t>(whole_magnitude);
+  const uint32_t frac = mul_u16(s.gain_frac, filtered);
   return whole + static_cast<int32_t>((frac + 0x8000u) >> 16) - s.offset;
 }
 

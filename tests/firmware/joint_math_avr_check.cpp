@@ -1,0 +1,113 @@
+// Firmware check: the firmware's AVR-only arithmetic on the ATmega2560, against the portable
+// code the host tests check. firmware/src/joint_math.hpp: the unit conversions on Fixed's AVR
+// multiply (mul_shift_avr) give the 64-bit mul_shift's values, the inline 16×16-bit multiply
+// (mul_u16_avr) and the pot map on it the C products'. Built with avr-g++ 5.4 and run in simavr by
+// the CTest test firmware.joint_math_avr_run; prints "joint math avr: PASS" on UART0, or the
+// number of the first failed check and its operands.
+
+#include <avr/interrupt.h>
+#include <avr/io.h>
+#include <avr/sleep.h>
+
+#include "armkit/control/fixed_point.hpp"
+#include "joint_math.hpp"
+
+#if !ARMKIT_FIXED_AVR_MULTIPLY
+#error "this check is for the AVR multiply"
+#endif
+
+namespace {
+
+namespace fw = armkit::firmware;
+
+void put_char(char c) {
+  while (!(UCSR0A & (1 << UDRE0))) {
+  }
+  UDR0 = static_cast<uint8_t>(c);
+}
+void put_string(const char* s) {
+  while (*s) put_char(*s++);
+}
+void put_hex(uint32_t v) {
+  for (int8_t shift = 28; shift >= 0; shift -= 4) {
+    put_char("0123456789abcdef"[(v >> shift) & 0xF]);
+  }
+}
+
+uint32_t g_state = 2463534242ul;
+uint32_t next_random() {  // xorshift32, fixed seed
+  g_state ^= g_state << 13;
+  g_state ^= g_state >> 17;
+  g_state ^= g_state << 5;
+  return g_state;
+}
+// A value of random bit length (0..32 bits) and random bits.
+uint32_t next_bits() {
+  const uint8_t bits = static_cast<uint8_t>(next_random() % 33);
+  const uint32_t mask = bits == 0 ? 0ul : (0xFFFFFFFFul >> (32 - bits));
+  return next_random() & mask;
+}
+
+uint16_t g_failed_check;
+void fail(uint16_t check, int32_t a, int32_t b, int32_t c) {
+  if (g_failed_check != 0) return;
+  g_failed_check = check;
+  put_string("joint math avr: FAIL check ");
+  put_hex(check);
+  put_string(" operands ");
+  put_hex(static_cast<uint32_t>(a));
+  put_char(' ');
+  put_hex(static_cast<uint32_t>(b));
+  put_char(' ');
+  put_hex(static_cast<uint32_t>(c));
+  put_char('\n');
+}
+
+}  // namespace
+
+int main() {
+  UBRR0 = 1;
+  UCSR0A = 1 << U2X0;
+  UCSR0B = 1 << TXEN0;
+  UCSR0C = (1 << UCSZ01) | (1 << UCSZ00);
+
+  // The conversions, over their domain (|µrad| <= 10^8) and beyond (saturation), as the 64-bit
+  // reference computes them on this chip (avr-gcc's 64-bit library).
+  for (uint16_t i = 0; i < 20000 && g_failed_check == 0; ++i) {
+    int32_t x = static_cast<int32_t>(next_bits());
+    if (next_random() & 1) x = -x;
+    if (i < 2) x = i == 0 ? 0x7FFFFFFFl : -0x7FFFFFFFl - 1;
+    if (fw::urad_to_q24(x) != fw::mul_shift(x, 1125899907, 26)) fail(2, x, fw::urad_to_q24(x), 0);
+    if (fw::urad_to_q16(x) != fw::mul_shift(x, 1125899907, 34)) fail(3, x, fw::urad_to_q16(x), 0);
+    if (fw::urad_per_s_to_q24_per_ms(x) != fw::mul_shift(x, 1152921505, 36)) {
+      fail(4, x, fw::urad_per_s_to_q24_per_ms(x), 0);
+    }
+    if (fw::mul_shift32(x, 0x7FFFFFFFl, 31) != fw::mul_shift(x, 0x7FFFFFFFl, 31) ||
+        fw::mul_shift32(x, -0x7FFFFFFFl - 1, 1) != fw::mul_shift(x, -0x7FFFFFFFl - 1, 1) ||
+        fw::mul_shift32(x, x, 32) != fw::mul_shift(x, x, 32) ||
+        fw::mul_shift32(x, 12345, 16) != fw::mul_shift(x, 12345, 16)) {
+      fail(5, x, 0, 0);
+    }
+  }
+  // The inline 16×16-bit multiply and the pot map on it, against the C products.
+  for (uint16_t i = 0; i < 20000 && g_failed_check == 0; ++i) {
+    const uint32_t r = next_random();
+    const uint16_t a = static_cast<uint16_t>(i < 2 ? 0xFFFF : r);
+    const uint16_t b = static_cast<uint16_t>(i < 1 ? 0xFFFF : r >> 16);
+    if (fw::mul_u16_avr(a, b) != static_cast<uint32_t>(a) * b) fail(6, a, b, fw::mul_u16_avr(a, b));
+    fw::PotScale pot;
+    pot.gain_int = static_cast<int16_t>(i < 3 ? -32768 : static_cast<int16_t>(next_random()));
+    pot.gain_frac = static_cast<uint16_t>(next_random());
+    pot.offset = static_cast<int32_t>(next_random() >> 2);
+    const uint16_t filtered = static_cast<uint16_t>(next_random() % 32737);
+    const int32_t expected =
+        static_cast<int32_t>(pot.gain_int) * filtered +
+        static_cast<int32_t>((static_cast<uint32_t>(pot.gain_frac) * filtered + 0x8000u) >> 16) -
+        pot.offset;
+    if (fw::pot_to_q16(filtered, pot) != expected) fail(7, pot.gain_int, filtered, expected);
+  }
+  if (g_failed_check == 0) put_string("joint math avr: PASS\n");
+  cli();
+  sleep_enable();
+  sleep_cpu();
+}
