@@ -25,6 +25,7 @@ set(ARMKIT_FW_HEADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/safety.hpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/calibration.hpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/joint_math.hpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/joint_pid.hpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/servo_pwm.hpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/adc.hpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/uart.hpp

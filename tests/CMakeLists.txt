@@ -77,7 +77,8 @@ if(ARMKIT_AVR_GXX)
               -DSRC=${PROJECT_SOURCE_DIR} -DELF=${CMAKE_CURRENT_BINARY_DIR}/fixed_avr_check.elf
               -P ${CMAKE_CURRENT_SOURCE_DIR}/control/fixed_avr_run.cmake)
     set_tests_properties(firmware.fixed_avr_run PROPERTIES LABELS firmware)
-    # The firmware's AVR-only joint arithmetic (assembly multiplies) against the portable code.
+    # The firmware's AVR-only joint arithmetic and PID (assembly multiplies) against the portable
+    # code and Pid<Q16>, on the simulated chip.
     add_test(NAME firmware.joint_math_avr_run
       COMMAND ${CMAKE_COMMAND} -DAVR_GXX=${ARMKIT_AVR_GXX} -DSIMAVR=${ARMKIT_SIMAVR}
               -DSRC=${PROJECT_SOURCE_DIR} -DELF=${CMAKE_CURRENT_BINARY_DIR}/joint_math_avr_check.elf
@@ -89,7 +90,8 @@ endif()
 # The firmware's pure logic (joint arithmetic, fault monitors) on the host; the sources are the
 # firmware's own (firmware/src), compiled for the ATmega2560 by the `firmware` target.
 armkit_test(armkit_firmware_logic_tests
-  SOURCES firmware/joint_math_test.cpp ${PROJECT_SOURCE_DIR}/firmware/src/safety.cpp
+  SOURCES firmware/joint_math_test.cpp firmware/joint_pid_test.cpp
+          ${PROJECT_SOURCE_DIR}/firmware/src/safety.cpp
   LABELS unit
   LIBS armkit::drivers)
 target_include_directories(armkit_firmware_logic_tests PRIVATE ${PROJECT_SOURCE_DIR}/firmware/src)

@@ -15,9 +15,9 @@
 
 #include "adc.hpp"
 #include "armkit/control/fixed_point.hpp"
-#include "armkit/control/pid.hpp"
 #include "calibration.hpp"
 #include "joint_math.hpp"
+#include "joint_pid.hpp"
 #include "safety.hpp"
 #include "servo_pwm.hpp"
 
@@ -27,29 +27,12 @@ namespace control {
 namespace {
 
 namespace proto = drivers::proto;
-using armkit::control::Pid;
-using armkit::control::PidCoefficients;
-using armkit::control::PidConfig;
 using armkit::control::Q16;
 
-// The host controller's PID gains (include/armkit/control/controller.hpp) on the firmware's
-// 1 kHz period, without the derivative (the 10-bit pot's derivative is mostly quantisation).
-constexpr PidConfig make_pid_config() {
-  PidConfig c;
-  c.kp = 0.3;         // rad of correction per rad of error
-  c.ki = 6.0;         // 1/s
-  c.out_min = -0.26;  // rad: |correction| <= 15°
-  c.out_max = 0.26;
-  c.integral_limit = 0.07;     // rad: 4°, covers gravity droop
-  c.integration_zone = 0.035;  // rad: integrate only near the setpoint
-  c.antiwindup_gain = 20.0;    // 1/s, back-calculation
-  c.dt_s = static_cast<double>(kJoints / kPidJointsPerTick) / kLoopHz;
-  return c;
-}
-static_assert(armkit::control::validate(make_pid_config()) == nullptr, "PID config");
-// Computed by the compiler: no floating point on the target.
-constexpr PidCoefficients<Q16> kPid = PidCoefficients<Q16>::from_config(make_pid_config());
-static_assert(kPid.ki_dt.raw() == 393 * (kJoints / kPidJointsPerTick),
+// Each joint's PID runs every kJoints / kPidJointsPerTick ticks (1 ms each).
+constexpr uint8_t kPidPeriodMs = kJoints / kPidJointsPerTick;
+static_assert(armkit::control::validate(joint_pid_config(kPidPeriodMs)) == nullptr, "PID config");
+static_assert(joint_pid_coefficients(kPidPeriodMs).ki_dt.raw() == 393 * kPidPeriodMs,
               "Ki·h = 0.006 per millisecond in Q16 (not rounded to 0)");
 
 // The 1 kHz tick: Timer 1 CTC at clock/8, 2000 ticks.
@@ -57,7 +40,7 @@ constexpr uint16_t kTimer1Top = 16000000UL / 8 / kLoopHz - 1;
 static_assert(kTimer1Top == 1999, "1 ms at 0.5 µs per tick");
 
 struct Joint {
-  Pid<Q16> pid{kPid};
+  JointPid<kPidPeriodMs> pid;  // Pid<Q16> for the firmware's coefficients (joint_pid.hpp)
   proto::Calibration cal;
   PotScale pot;  // cal's adc_k, adc_d in the loop's form
   safety::JointLimits limits;
@@ -129,7 +112,7 @@ void start_tracking() {
     jt.setpoint_q24 = clamp32(jt.measured_q16, -0x7FFFFF, 0x7FFFFF) * 256;  // Q16 → Q24
     jt.target_q24 = jt.setpoint_q24;
     jt.velocity_q24 = 0;
-    jt.pid.reset(Q16::from_raw(jt.measured_q16));
+    jt.pid.reset();
     jt.correction = Q16();
     safety::reset_tracking(jt.monitor, jt.measured_q16);
   }
