@@ -10,6 +10,7 @@
 #include <avr/interrupt.h>
 #include <avr/io.h>
 #include <avr/wdt.h>
+#include <stddef.h>
 #include <string.h>
 #include <util/atomic.h>
 
@@ -39,19 +40,23 @@ static_assert(joint_pid_coefficients(kPidPeriodMs).ki_dt.raw() == 393 * kPidPeri
 constexpr uint16_t kTimer1Top = 16000000UL / 8 / kLoopHz - 1;
 static_assert(kTimer1Top == 1999, "1 ms at 0.5 µs per tick");
 
+// The fields the 1 kHz loop reads first: the AVR loads and stores at most 63 bytes past a
+// pointer register, and avr-gcc recomputes the address for every field beyond.
 struct Joint {
+  int32_t target_q24 = 0;      // the host's setpoint extrapolated along its velocity (Q8.24 rad)
+  int32_t velocity_q24 = 0;    // its velocity, clamped (Q8.24 rad per ms)
+  int32_t setpoint_q24 = 0;    // rate-limited setpoint the PID tracks (Q8.24 rad)
+  int32_t measured_q16 = 0;    // filtered pot angle (Q16 rad)
   JointPid<kPidPeriodMs> pid;  // Pid<Q16> for the firmware's coefficients (joint_pid.hpp)
-  proto::Calibration cal;
-  PotScale pot;  // cal's adc_k, adc_d in the loop's form
-  safety::JointLimits limits;
   safety::JointMonitor monitor;
-  int32_t target_q24 = 0;    // the host's setpoint extrapolated along its velocity (Q8.24 rad)
-  int32_t velocity_q24 = 0;  // its velocity, clamped (Q8.24 rad per ms)
-  int32_t setpoint_q24 = 0;  // rate-limited setpoint the PID tracks (Q8.24 rad)
-  int32_t measured_q16 = 0;  // filtered pot angle (Q16 rad)
-  uint16_t pulse = 0;        // commanded pulse (ticks); 0 while detached
-  Q16 correction;            // the PID's latest output (Q16 rad)
+  safety::JointLimits limits;  // its loop fields within the first 64 bytes too
+  Q16 correction;              // the PID's latest output (Q16 rad)
+  uint16_t pulse = 0;          // commanded pulse (ticks); 0 while detached
+  PotScale pot;                // cal's adc_k, adc_d in the loop's form
+  proto::Calibration cal;
 };
+static_assert(offsetof(Joint, limits) + offsetof(safety::JointLimits, velocity_q24) <= 64,
+              "the loop's fields within reach of one pointer");
 
 Joint g_joints[kJoints];
 volatile uint8_t g_mode = kModeDisabled;
@@ -120,6 +125,21 @@ void start_tracking() {
   g_link_ms = g_now_ms;
 }
 
+// One joint's millisecond while the servos are driven: the target moved along the velocity
+// (extrapolate), clamped and rate limited into the setpoint, the PID (run_pid: its turn), the
+// pulse (new_pulses) and the tracking checks; returns their fault bits. Out of line: inlined into
+// tick()'s loop, avr-gcc runs out of registers and keeps most values on the stack.
+__attribute__((noinline)) uint16_t drive_joint(Joint& jt, bool extrapolate, bool run_pid,
+                                               bool new_pulses) {
+  if (extrapolate) jt.target_q24 += jt.velocity_q24;
+  const int32_t target = clamp32(jt.target_q24, jt.limits.min_q24, jt.limits.max_q24);
+  jt.setpoint_q24 = step_towards(jt.setpoint_q24, target, jt.limits.step_q24);
+  const Q16 r = Q16::from_raw(q24_to_q16(jt.setpoint_q24));
+  if (run_pid) jt.correction = jt.pid.step(r, Q16::from_raw(jt.measured_q16));
+  if (new_pulses) jt.pulse = pulse_ticks((r + jt.correction).raw(), jt.cal.pwm_m, jt.cal.pwm_c);
+  return safety::check_tracking(jt.monitor, jt.limits, r.raw(), jt.measured_q16);
+}
+
 // One control period. Runs with interrupts enabled (only the UART and ADC interrupts nest).
 void tick() {
   const uint16_t t0 = TCNT3;
@@ -167,17 +187,8 @@ void tick() {
     const uint8_t pid_last = static_cast<uint8_t>(pid_first + kPidJointsPerTick);
     g_pid_turn = pid_last == kJoints ? 0 : pid_last;
     for (uint8_t j = 0; j < kJoints; ++j) {
-      Joint& jt = g_joints[j];
-      if (extrapolate) jt.target_q24 += jt.velocity_q24;
-      const int32_t target = clamp32(jt.target_q24, jt.limits.min_q24, jt.limits.max_q24);
-      jt.setpoint_q24 = step_towards(jt.setpoint_q24, target, jt.limits.step_q24);
-      const Q16 r = Q16::from_raw(q24_to_q16(jt.setpoint_q24));
-      if (j >= pid_first && j < pid_last) {
-        jt.correction = jt.pid.step(r, Q16::from_raw(jt.measured_q16));
-      }
-      const Q16 correction = jt.correction;
-      if (new_pulses) jt.pulse = pulse_ticks((r + correction).raw(), jt.cal.pwm_m, jt.cal.pwm_c);
-      new_faults |= safety::check_tracking(jt.monitor, jt.limits, r.raw(), jt.measured_q16);
+      new_faults |=
+          drive_joint(g_joints[j], extrapolate, j >= pid_first && j < pid_last, new_pulses);
     }
   }
 

@@ -50,17 +50,18 @@ constexpr uint8_t kVelocityFaultWindows = 3;
 constexpr uint16_t kPotMin = 8;
 constexpr uint16_t kPotMax = 1015;
 
-/// One joint's limits as SET_LIMITS gave them, and in the loop's units.
+/// One joint's limits as SET_LIMITS gave them, and in the loop's units. The fields the 1 kHz
+/// loop reads come first (see control.cpp's Joint: the AVR reaches 64 bytes past a pointer).
 struct JointLimits {
-  drivers::proto::Limits given{};  ///< µrad, µrad/s, as set
-  int32_t min_q24 = 0;             ///< setpoint clamp (Q8.24 rad)
+  int32_t min_q24 = 0;  ///< setpoint clamp (Q8.24 rad)
   int32_t max_q24 = 0;
   int32_t step_q24 = 0;       ///< largest setpoint change per millisecond (Q8.24 rad), >= 1
-  int32_t velocity_q24 = 0;   ///< vmax per millisecond (Q8.24 rad), clamps host velocities
   int32_t following_q16 = 0;  ///< largest |setpoint − measured| (Q16 rad)
   int32_t low_q16 = 0;        ///< min − tolerance: a measured position below is a fault (Q16 rad)
   int32_t high_q16 = 0;       ///< max + tolerance
-  int32_t window_travel_q16 = 0;  ///< measured travel in a window above which it is too fast
+  int32_t window_travel_q16 = 0;   ///< measured travel in a window above which it is too fast
+  int32_t velocity_q24 = 0;        ///< vmax per millisecond (Q8.24 rad), clamps host velocities
+  drivers::proto::Limits given{};  ///< µrad, µrad/s, as set
 };
 
 /// The limits used until the host sets its own: ±90° (the nominal calibration's range), 6 rad/s
