@@ -73,7 +73,6 @@ uint16_t g_window_max_ticks;
 uint32_t g_window_sum_ticks;
 uint8_t g_window_count;
 uint8_t g_state_countdown = kStateEveryTicks;
-proto::State g_snapshot;
 volatile bool g_snapshot_ready;
 
 inline void barrier() {
@@ -90,20 +89,31 @@ bool estop_pressed() {
   return (PINE & _BV(PE4)) == 0;
 }
 
+// The STATE fields as the tick takes them, raw: take_state() converts them in the main loop (a
+// 32-bit division and six unit conversions: not in the tick).
+struct Snapshot {
+  uint32_t time_ms;
+  uint8_t mode;
+  uint16_t faults;
+  uint16_t max_ticks;
+  uint32_t sum_ticks;
+  uint8_t count;
+  int32_t measured_q16[kJoints];
+  uint16_t pulse[kJoints];
+};
+Snapshot g_snapshot;
+
 void snapshot(uint8_t mode, uint16_t faults) {
-  proto::State& s = g_snapshot;
+  Snapshot& s = g_snapshot;
   s.time_ms = g_now_ms;
   s.mode = mode;
   s.faults = faults;
-  s.loop_max_us = static_cast<uint16_t>(g_window_max_ticks / 2);
-  s.loop_avg_us =
-      g_window_count ? static_cast<uint16_t>(g_window_sum_ticks / g_window_count / 2) : 0;
-  s.rx_frames = 0;
-  s.rx_errors = 0;
-  s.last_seq = 0;
+  s.max_ticks = g_window_max_ticks;
+  s.sum_ticks = g_window_sum_ticks;
+  s.count = g_window_count;
   for (uint8_t j = 0; j < kJoints; ++j) {
-    s.joints[j].position = q16_to_urad(g_joints[j].measured_q16);
-    s.joints[j].pulse = g_joints[j].pulse;
+    s.measured_q16[j] = g_joints[j].measured_q16;
+    s.pulse[j] = g_joints[j].pulse;
   }
   g_window_max_ticks = 0;
   g_window_sum_ticks = 0;
@@ -386,7 +396,19 @@ void clear_fault_bits(uint16_t bits) {
 bool take_state(proto::State& state) {
   if (!g_snapshot_ready) return false;
   barrier();
-  memcpy(&state, &g_snapshot, sizeof state);
+  const Snapshot& s = g_snapshot;
+  state.time_ms = s.time_ms;
+  state.mode = s.mode;
+  state.faults = s.faults;
+  state.loop_max_us = static_cast<uint16_t>(s.max_ticks / 2);
+  state.loop_avg_us = s.count ? static_cast<uint16_t>(s.sum_ticks / s.count / 2) : 0;
+  state.rx_frames = 0;
+  state.rx_errors = 0;
+  state.last_seq = 0;
+  for (uint8_t j = 0; j < kJoints; ++j) {
+    state.joints[j].position = q16_to_urad(s.measured_q16[j]);
+    state.joints[j].pulse = s.pulse[j];
+  }
   barrier();
   g_snapshot_ready = false;
   return true;
