@@ -36,8 +36,8 @@ set(ARMKIT_FW_HEADERS
 set(ARMKIT_FW_DIR ${CMAKE_BINARY_DIR}/firmware)
 set(ARMKIT_FW_ELF ${ARMKIT_FW_DIR}/armkit_mega.elf)
 set(ARMKIT_FW_HEX ${ARMKIT_FW_DIR}/armkit_mega.hex)
-set(ARMKIT_FIRMWARE_PID_JOINTS_PER_TICK 3 CACHE STRING
-    "PID steps per 1 ms control tick: 3 (joints take turns, each PID at 500 Hz) or 6 (all at 1 kHz)")
+set(ARMKIT_FIRMWARE_PID_JOINTS_PER_TICK 6 CACHE STRING
+    "PID steps per 1 ms control tick: 6 (all at 1 kHz), 3 or 2 (joints take turns, each PID at 500 or 333 Hz)")
 set_property(CACHE ARMKIT_FIRMWARE_PID_JOINTS_PER_TICK PROPERTY STRINGS 2 3 6)
 set(ARMKIT_FW_FLAGS
   -mmcu=atmega2560 -DF_CPU=16000000UL -std=gnu++14 -Os -Wall -Wextra -Werror

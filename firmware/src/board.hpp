@@ -25,15 +25,17 @@ namespace firmware {
 constexpr uint8_t kJoints = 6;
 /// Control loop rate (Hz) and period (ms).
 constexpr uint16_t kLoopHz = 1000;
-/// PID steps per 1 ms tick. 3 (the default): the joints take turns, each PID runs at 500 Hz
-/// (coefficients for h = 2 ms). 6: every PID at 1 kHz. Everything else (pots, interpolation,
-/// rate limit, safety, link watchdog, e-stop) runs for every joint every tick. Measured in simavr
-/// under a 200 Hz SETPOINT stream: 6 PIDs per tick take 840 µs on average and up to 1.26 ms (a
-/// Pid<Q16> step costs ~1300 cycles = 80 µs on the 16 MHz AVR), which starves the main loop
-/// (received frames are lost) and overruns the period; 3 take 540 µs, at most 650 µs. Set with
-/// the CMake cache variable ARMKIT_FIRMWARE_PID_JOINTS_PER_TICK.
+/// PID steps per 1 ms tick. 6 (the default): every joint's PID runs at 1 kHz. 3 or 2: the joints
+/// take turns, each PID at 500 or 333 Hz (coefficients for h = 2 or 3 ms). Everything else (pots,
+/// interpolation, rate limit, safety, link watchdog, e-stop) runs for every joint every tick.
+/// Measured in simavr under a 200 Hz SETPOINT stream (Timer 3, reported in STATE): 6 PIDs per
+/// tick take 395 µs on average and at most ~650 µs; 3 take 320 µs, at most ~610 µs. A PID step
+/// (JointPid, joint_pid.hpp: Pid<Q16>::step specialised for these coefficients) costs ~240–360
+/// cycles on the 16 MHz AVR against ~870–1330 for Pid<Q16>::step, with which six PIDs per tick
+/// took 840 µs on average, up to 1.3 ms, and starved the main loop. Set with the CMake cache
+/// variable ARMKIT_FIRMWARE_PID_JOINTS_PER_TICK.
 #ifndef ARMKIT_FW_PID_JOINTS_PER_TICK
-#define ARMKIT_FW_PID_JOINTS_PER_TICK 3
+#define ARMKIT_FW_PID_JOINTS_PER_TICK 6
 #endif
 constexpr uint8_t kPidJointsPerTick = ARMKIT_FW_PID_JOINTS_PER_TICK;
 static_assert(kPidJointsPerTick == 6 || kPidJointsPerTick == 3 || kPidJointsPerTick == 2,

@@ -7,7 +7,7 @@
 /// EEPROM write in the main loop never delays it) and runs tick(): e-stop; per joint the filtered
 /// pot angle and pot check; the link watchdog; per joint the host setpoint extrapolated along its
 /// velocity (Δt clamped at 50 ms), clamped to the soft limits and rate limited to vmax, the Q16
-/// PID (rad) on the pot angle (kPidJointsPerTick of the six per tick, in turns: board.hpp),
+/// PID (rad, joint_pid.hpp) on the pot angle (kPidJointsPerTick of the six per tick: board.hpp),
 /// command = setpoint + correction, pulse = pwm_m·command + pwm_c (computed in the tick before
 /// the timers latch it), the tracking checks; then faults → mode, outputs, the STATE snapshot
 /// every 10 ms and the hardware watchdog. Timer 3 runs free at clock/8 (0.5 µs) to time each
