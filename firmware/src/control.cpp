@@ -10,14 +10,15 @@
 #include <avr/interrupt.h>
 #include <avr/io.h>
 #include <avr/wdt.h>
+#include <stddef.h>
 #include <string.h>
 #include <util/atomic.h>
 
 #include "adc.hpp"
 #include "armkit/control/fixed_point.hpp"
-#include "armkit/control/pid.hpp"
 #include "calibration.hpp"
 #include "joint_math.hpp"
+#include "joint_pid.hpp"
 #include "safety.hpp"
 #include "servo_pwm.hpp"
 
@@ -27,48 +28,35 @@ namespace control {
 namespace {
 
 namespace proto = drivers::proto;
-using armkit::control::Pid;
-using armkit::control::PidCoefficients;
-using armkit::control::PidConfig;
 using armkit::control::Q16;
 
-// The host controller's PID gains (include/armkit/control/controller.hpp) on the firmware's
-// 1 kHz period, without the derivative (the 10-bit pot's derivative is mostly quantisation).
-constexpr PidConfig make_pid_config() {
-  PidConfig c;
-  c.kp = 0.3;         // rad of correction per rad of error
-  c.ki = 6.0;         // 1/s
-  c.out_min = -0.26;  // rad: |correction| <= 15°
-  c.out_max = 0.26;
-  c.integral_limit = 0.07;     // rad: 4°, covers gravity droop
-  c.integration_zone = 0.035;  // rad: integrate only near the setpoint
-  c.antiwindup_gain = 20.0;    // 1/s, back-calculation
-  c.dt_s = static_cast<double>(kJoints / kPidJointsPerTick) / kLoopHz;
-  return c;
-}
-static_assert(armkit::control::validate(make_pid_config()) == nullptr, "PID config");
-// Computed by the compiler: no floating point on the target.
-constexpr PidCoefficients<Q16> kPid = PidCoefficients<Q16>::from_config(make_pid_config());
-static_assert(kPid.ki_dt.raw() == 393 * (kJoints / kPidJointsPerTick),
+// Each joint's PID runs every kJoints / kPidJointsPerTick ticks (1 ms each).
+constexpr uint8_t kPidPeriodMs = kJoints / kPidJointsPerTick;
+static_assert(armkit::control::validate(joint_pid_config(kPidPeriodMs)) == nullptr, "PID config");
+static_assert(joint_pid_coefficients(kPidPeriodMs).ki_dt.raw() == 393 * kPidPeriodMs,
               "Ki·h = 0.006 per millisecond in Q16 (not rounded to 0)");
 
 // The 1 kHz tick: Timer 1 CTC at clock/8, 2000 ticks.
 constexpr uint16_t kTimer1Top = 16000000UL / 8 / kLoopHz - 1;
 static_assert(kTimer1Top == 1999, "1 ms at 0.5 µs per tick");
 
+// The fields the 1 kHz loop reads first: the AVR loads and stores at most 63 bytes past a
+// pointer register, and avr-gcc recomputes the address for every field beyond.
 struct Joint {
-  Pid<Q16> pid{kPid};
-  proto::Calibration cal;
-  PotScale pot;  // cal's adc_k, adc_d in the loop's form
-  safety::JointLimits limits;
+  int32_t target_q24 = 0;      // the host's setpoint extrapolated along its velocity (Q8.24 rad)
+  int32_t velocity_q24 = 0;    // its velocity, clamped (Q8.24 rad per ms)
+  int32_t setpoint_q24 = 0;    // rate-limited setpoint the PID tracks (Q8.24 rad)
+  int32_t measured_q16 = 0;    // filtered pot angle (Q16 rad)
+  JointPid<kPidPeriodMs> pid;  // Pid<Q16> for the firmware's coefficients (joint_pid.hpp)
   safety::JointMonitor monitor;
-  int32_t target_q24 = 0;    // the host's setpoint extrapolated along its velocity (Q8.24 rad)
-  int32_t velocity_q24 = 0;  // its velocity, clamped (Q8.24 rad per ms)
-  int32_t setpoint_q24 = 0;  // rate-limited setpoint the PID tracks (Q8.24 rad)
-  int32_t measured_q16 = 0;  // filtered pot angle (Q16 rad)
-  uint16_t pulse = 0;        // commanded pulse (ticks); 0 while detached
-  Q16 correction;            // the PID's latest output (Q16 rad)
+  safety::JointLimits limits;  // its loop fields within the first 64 bytes too
+  Q16 correction;              // the PID's latest output (Q16 rad)
+  uint16_t pulse = 0;          // commanded pulse (ticks); 0 while detached
+  PotScale pot;                // cal's adc_k, adc_d in the loop's form
+  proto::Calibration cal;
 };
+static_assert(offsetof(Joint, limits) + offsetof(safety::JointLimits, velocity_q24) <= 64,
+              "the loop's fields within reach of one pointer");
 
 Joint g_joints[kJoints];
 volatile uint8_t g_mode = kModeDisabled;
@@ -85,7 +73,6 @@ uint16_t g_window_max_ticks;
 uint32_t g_window_sum_ticks;
 uint8_t g_window_count;
 uint8_t g_state_countdown = kStateEveryTicks;
-proto::State g_snapshot;
 volatile bool g_snapshot_ready;
 
 inline void barrier() {
@@ -102,20 +89,31 @@ bool estop_pressed() {
   return (PINE & _BV(PE4)) == 0;
 }
 
+// The STATE fields as the tick takes them, raw: take_state() converts them in the main loop (a
+// 32-bit division and six unit conversions: not in the tick).
+struct Snapshot {
+  uint32_t time_ms;
+  uint8_t mode;
+  uint16_t faults;
+  uint16_t max_ticks;
+  uint32_t sum_ticks;
+  uint8_t count;
+  int32_t measured_q16[kJoints];
+  uint16_t pulse[kJoints];
+};
+Snapshot g_snapshot;
+
 void snapshot(uint8_t mode, uint16_t faults) {
-  proto::State& s = g_snapshot;
+  Snapshot& s = g_snapshot;
   s.time_ms = g_now_ms;
   s.mode = mode;
   s.faults = faults;
-  s.loop_max_us = static_cast<uint16_t>(g_window_max_ticks / 2);
-  s.loop_avg_us =
-      g_window_count ? static_cast<uint16_t>(g_window_sum_ticks / g_window_count / 2) : 0;
-  s.rx_frames = 0;
-  s.rx_errors = 0;
-  s.last_seq = 0;
+  s.max_ticks = g_window_max_ticks;
+  s.sum_ticks = g_window_sum_ticks;
+  s.count = g_window_count;
   for (uint8_t j = 0; j < kJoints; ++j) {
-    s.joints[j].position = q16_to_urad(g_joints[j].measured_q16);
-    s.joints[j].pulse = g_joints[j].pulse;
+    s.measured_q16[j] = g_joints[j].measured_q16;
+    s.pulse[j] = g_joints[j].pulse;
   }
   g_window_max_ticks = 0;
   g_window_sum_ticks = 0;
@@ -129,12 +127,27 @@ void start_tracking() {
     jt.setpoint_q24 = clamp32(jt.measured_q16, -0x7FFFFF, 0x7FFFFF) * 256;  // Q16 → Q24
     jt.target_q24 = jt.setpoint_q24;
     jt.velocity_q24 = 0;
-    jt.pid.reset(Q16::from_raw(jt.measured_q16));
+    jt.pid.reset();
     jt.correction = Q16();
     safety::reset_tracking(jt.monitor, jt.measured_q16);
   }
   g_extrapolated_ms = kExtrapolationMaxMs;
   g_link_ms = g_now_ms;
+}
+
+// One joint's millisecond while the servos are driven: the target moved along the velocity
+// (extrapolate), clamped and rate limited into the setpoint, the PID (run_pid: its turn), the
+// pulse (new_pulses) and the tracking checks; returns their fault bits. Out of line: inlined into
+// tick()'s loop, avr-gcc runs out of registers and keeps most values on the stack.
+__attribute__((noinline)) uint16_t drive_joint(Joint& jt, bool extrapolate, bool run_pid,
+                                               bool new_pulses) {
+  if (extrapolate) jt.target_q24 += jt.velocity_q24;
+  const int32_t target = clamp32(jt.target_q24, jt.limits.min_q24, jt.limits.max_q24);
+  jt.setpoint_q24 = step_towards(jt.setpoint_q24, target, jt.limits.step_q24);
+  const Q16 r = Q16::from_raw(q24_to_q16(jt.setpoint_q24));
+  if (run_pid) jt.correction = jt.pid.step(r, Q16::from_raw(jt.measured_q16));
+  if (new_pulses) jt.pulse = pulse_ticks((r + jt.correction).raw(), jt.cal.pwm_m, jt.cal.pwm_c);
+  return safety::check_tracking(jt.monitor, jt.limits, r.raw(), jt.measured_q16);
 }
 
 // One control period. Runs with interrupts enabled (only the UART and ADC interrupts nest).
@@ -184,17 +197,8 @@ void tick() {
     const uint8_t pid_last = static_cast<uint8_t>(pid_first + kPidJointsPerTick);
     g_pid_turn = pid_last == kJoints ? 0 : pid_last;
     for (uint8_t j = 0; j < kJoints; ++j) {
-      Joint& jt = g_joints[j];
-      if (extrapolate) jt.target_q24 += jt.velocity_q24;
-      const int32_t target = clamp32(jt.target_q24, jt.limits.min_q24, jt.limits.max_q24);
-      jt.setpoint_q24 = step_towards(jt.setpoint_q24, target, jt.limits.step_q24);
-      const Q16 r = Q16::from_raw(q24_to_q16(jt.setpoint_q24));
-      if (j >= pid_first && j < pid_last) {
-        jt.correction = jt.pid.step(r, Q16::from_raw(jt.measured_q16));
-      }
-      const Q16 correction = jt.correction;
-      if (new_pulses) jt.pulse = pulse_ticks((r + correction).raw(), jt.cal.pwm_m, jt.cal.pwm_c);
-      new_faults |= safety::check_tracking(jt.monitor, jt.limits, r.raw(), jt.measured_q16);
+      new_faults |=
+          drive_joint(g_joints[j], extrapolate, j >= pid_first && j < pid_last, new_pulses);
     }
   }
 
@@ -392,7 +396,19 @@ void clear_fault_bits(uint16_t bits) {
 bool take_state(proto::State& state) {
   if (!g_snapshot_ready) return false;
   barrier();
-  memcpy(&state, &g_snapshot, sizeof state);
+  const Snapshot& s = g_snapshot;
+  state.time_ms = s.time_ms;
+  state.mode = s.mode;
+  state.faults = s.faults;
+  state.loop_max_us = static_cast<uint16_t>(s.max_ticks / 2);
+  state.loop_avg_us = s.count ? static_cast<uint16_t>(s.sum_ticks / s.count / 2) : 0;
+  state.rx_frames = 0;
+  state.rx_errors = 0;
+  state.last_seq = 0;
+  for (uint8_t j = 0; j < kJoints; ++j) {
+    state.joints[j].position = q16_to_urad(s.measured_q16[j]);
+    state.joints[j].pulse = s.pulse[j];
+  }
   barrier();
   g_snapshot_ready = false;
   return true;
