@@ -31,6 +31,7 @@ set(ARMKIT_FW_HEADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/uart.hpp
   ${PROJECT_SOURCE_DIR}/include/armkit/drivers/protocol.hpp
   ${PROJECT_SOURCE_DIR}/include/armkit/control/pid.hpp
+  ${PROJECT_SOURCE_DIR}/include/armkit/control/constant_pid.hpp
   ${PROJECT_SOURCE_DIR}/include/armkit/control/fixed_point.hpp)
 
 set(ARMKIT_FW_DIR ${CMAKE_BINARY_DIR}/firmware)

@@ -326,7 +326,7 @@ set(ARMKIT_PUBLIC_HEADERS
   armkit/trajectory/time_optimal.hpp armkit/trajectory/time_parameterization.hpp
   armkit/trajectory/trajectory_io.hpp armkit/collision/acm.hpp armkit/collision/collision_world.hpp armkit/collision/fcl_baseline.hpp
   armkit/planning/planner.hpp armkit/planning/timed_path.hpp armkit/task/scenario.hpp
-  armkit/task/pick_place.hpp armkit/control/fixed_point.hpp armkit/control/pid.hpp
+  armkit/task/pick_place.hpp armkit/control/fixed_point.hpp armkit/control/pid.hpp armkit/control/constant_pid.hpp
   armkit/control/safety.hpp armkit/control/hardware_interface.hpp armkit/control/servo_calibration.hpp
   armkit/control/servo_model.hpp armkit/control/controller.hpp armkit/control/executor.hpp
   armkit/sim/sim_arm.hpp armkit/drivers/protocol.hpp armkit/drivers/serial_driver.hpp)

@@ -30,10 +30,10 @@ constexpr uint16_t kLoopHz = 1000;
 /// interpolation, rate limit, safety, link watchdog, e-stop) runs for every joint every tick.
 /// Measured in simavr under a 200 Hz SETPOINT stream (Timer 3, reported in STATE): 6 PIDs per
 /// tick take 395 µs on average and at most ~650 µs; 3 take 320 µs, at most ~610 µs. A PID step
-/// (JointPid, joint_pid.hpp: Pid<Q16>::step specialised for these coefficients) costs ~240–360
-/// cycles on the 16 MHz AVR against ~870–1330 for Pid<Q16>::step, with which six PIDs per tick
-/// took 840 µs on average, up to 1.3 ms, and starved the main loop. Set with the CMake cache
-/// variable ARMKIT_FIRMWARE_PID_JOINTS_PER_TICK.
+/// (JointPid, joint_pid.hpp: the control layer's ConstantPid, Pid<Q16>::step specialised for
+/// these coefficients) costs ~240–360 cycles on the 16 MHz AVR against ~870–1330 for
+/// Pid<Q16>::step, with which six PIDs per tick took 840 µs on average, up to 1.3 ms, and starved
+/// the main loop. Set with the CMake cache variable ARMKIT_FIRMWARE_PID_JOINTS_PER_TICK.
 #ifndef ARMKIT_FW_PID_JOINTS_PER_TICK
 #define ARMKIT_FW_PID_JOINTS_PER_TICK 6
 #endif

@@ -15,6 +15,7 @@
 
 #include <stdint.h>
 
+#include "armkit/control/constant_pid.hpp"
 #include "armkit/control/fixed_point.hpp"
 
 namespace armkit {
@@ -116,41 +117,10 @@ constexpr int32_t q24_to_q16(int32_t q24) {
   return (q24 >> 8) + (static_cast<uint8_t>(q24 & 0xFF) >> 7);
 }
 
+using ::armkit::control::constant_pid_detail::mul_u16;
 #if ARMKIT_FIXED_AVR_MULTIPLY
-/// a·b, 16×16 → 32 bits unsigned, in four MUL instructions inline: avr-gcc calls __umulhisi3
-/// (~30 cycles with the call) for the C product (tests/firmware/joint_math_avr_check.cpp).
-inline uint32_t mul_u16_avr(uint16_t a, uint16_t b) {
-  uint32_t r;
-  uint8_t zero;
-  asm(""  // MUL leaves its product in r1:r0; r1 (__zero_reg__) is cleared again at the end.
-      "mul %A[a], %A[b]\n\t"
-      "movw %A[r], r0\n\t"
-      "mul %B[a], %B[b]\n\t"
-      "movw %C[r], r0\n\t"
-      "clr %[z]\n\t"
-      "mul %A[a], %B[b]\n\t"
-      "add %B[r], r0\n\t"
-      "adc %C[r], r1\n\t"
-      "adc %D[r], %[z]\n\t"
-      "mul %B[a], %A[b]\n\t"
-      "add %B[r], r0\n\t"
-      "adc %C[r], r1\n\t"
-      "adc %D[r], %[z]\n\t"
-      "clr __zero_reg__"
-      : [r] "=&r"(r), [z] "=&r"(zero)
-      : [a] "r"(a), [b] "r"(b));
-  return r;
-}
+using ::armkit::control::constant_pid_detail::mul_u16_avr;
 #endif
-
-/// a·b, 16×16 → 32 bits unsigned: the AVR's inline multiply at run time on the AVR.
-constexpr uint32_t mul_u16(uint16_t a, uint16_t b) {
-#if ARMKIT_FIXED_AVR_MULTIPLY
-  return ARMKIT_FIXED_CONSTANT_EVALUATED(a, b) ? static_cast<uint32_t>(a) * b : mul_u16_avr(a, b);
-#else
-  return static_cast<uint32_t>(a) * b;
-#endif
-}
 
 /// The pot's angle map in the loop's form: θ (Q16 rad) = gain·filtered − offset with the gain
 /// (Q16 rad per filtered unit, filtered = counts·32) split into an integer part and 16 fraction
