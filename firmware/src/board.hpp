@@ -12,7 +12,8 @@
 /// | 4     | OC5B, PL4, Arduino D45 | ADC4 (A4) |
 /// | 5     | OC5C, PL5, Arduino D44 | ADC5 (A5) |
 ///
-/// E-stop: PE4 (INT4, Arduino D2), active low, internal pull-up. Host link: UART0 (PE0/PE1, the
+/// E-stop: PE4 (INT4, Arduino D2), normally-closed contacts to GND, internal pull-up: low while
+/// released; high (stop) when pressed, cut or unplugged. Host link: UART0 (PE0/PE1, the
 /// USB serial of the board). Timers: 4 and 5 servo PWM, 1 the 1 kHz control tick, 3 free-running
 /// 0.5 µs clock for loop timing.
 

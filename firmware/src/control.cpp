@@ -83,10 +83,10 @@ bool driving(uint8_t mode) {
   return mode == kModeEnabled || mode == kModeHold;
 }
 
-// PE4 reads low while the e-stop is pressed (or its wire is cut: the pull-up makes an open
-// input read high, so a normally-closed button to ground is the fail-safe wiring).
+// The e-stop's normally-closed contacts hold PE4 low while it is released; pressing it opens
+// them, and so does a cut wire or an unplugged button: the pull-up then reads high (fail-safe).
 bool estop_pressed() {
-  return (PINE & _BV(PE4)) == 0;
+  return (PINE & _BV(PE4)) != 0;
 }
 
 // The STATE fields as the tick takes them, raw: take_state() converts them in the main loop (a
@@ -248,11 +248,12 @@ void init(const proto::Calibration (&cal)[kJoints], uint16_t boot_faults) {
   }
   g_faults = boot_faults;
   g_mode = kModeDisabled;
-  // E-stop: PE4 input with pull-up; INT4 on the falling edge detaches without waiting for the
-  // tick, which also polls the level (so a held button is seen even without an edge).
+  // E-stop: PE4 input with pull-up; INT4 on the rising edge (contacts opening) detaches without
+  // waiting for the tick, which also polls the level (so a held button is seen even without an
+  // edge, and so is a button missing at power-up).
   DDRE &= static_cast<uint8_t>(~_BV(PE4));
   PORTE |= _BV(PE4);
-  EICRB = (EICRB & static_cast<uint8_t>(~(_BV(ISC41) | _BV(ISC40)))) | _BV(ISC41);
+  EICRB = EICRB | _BV(ISC41) | _BV(ISC40);
   EIFR = _BV(INTF4);
   EIMSK |= _BV(INT4);
 }

@@ -26,6 +26,7 @@
 
 extern "C" {
 #include <avr_adc.h>
+#include <avr_extint.h>
 #include <avr_ioport.h>
 #include <avr_uart.h>
 #include <sim_avr.h>
@@ -350,7 +351,21 @@ struct HilRig::Impl {
   }
 
   void apply_estop(bool force_edge) {
-    const std::uint32_t level = estop_pressed ? 0 : 1;
+    // Normally-closed contacts to ground: released = low, pressed (contacts open) = high.
+    const std::uint32_t level = estop_pressed ? 1 : 0;
+    // Declared as the pin's external drive too: simavr 1.6 re-applies an input's internal
+    // pull-up (high) on every PORTE write unless an external level is set for the pin
+    // (simavr issue #204).
+    avr_ioport_external_t ext{};
+    ext.name = 'E';
+    ext.mask = 1u << kEstopPin;
+    ext.value = level << kEstopPin;
+    avr_ioctl(avr, AVR_IOCTL_IOPORT_SET_EXTERNAL('E'), &ext);
+    // INT4 is in its low-level mode from reset until the firmware sets it up, and simavr polls a
+    // low pin in that mode every cycle (one cycle timer per falling edge): with the released
+    // e-stop low that made the emulator ~5x slower. Edge-like behaviour instead (simavr resets
+    // it to strict on every MCU reset, hence here); the firmware uses the rising edge anyway.
+    avr_extint_set_strict_lvl_trig(avr, 4, 0);
     if (force_edge) avr_raise_irq(estop_irq, 1 - level);  // past simavr's same-value filter
     avr_raise_irq(estop_irq, level);
   }

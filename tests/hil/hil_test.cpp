@@ -245,11 +245,11 @@ TEST(HilRig, EstopPinLevelReachesTheFirmware) {
     EXPECT_EQ(r.size(), 1u);
     return r.empty() ? -1 : (r[0] >> 4) & 1;
   };
-  EXPECT_EQ(pe4(), 1);  // released: high
+  EXPECT_EQ(pe4(), 0);  // released: the normally-closed contacts hold it low
   dut.set_estop(true);
-  EXPECT_EQ(pe4(), 0);  // pressed: low
+  EXPECT_EQ(pe4(), 1);  // pressed (or cut): the pull-up reads high
   dut.set_estop(false);
-  EXPECT_EQ(pe4(), 1);
+  EXPECT_EQ(pe4(), 0);
 }
 
 // Raw echo of `n` bytes through link faults; returns what came back.
@@ -357,7 +357,7 @@ TEST(HilRig, WatchdogResetRestartsTheFirmware) {
   const auto cause = transact(dut, {0xA1}, 1);
   ASSERT_EQ(cause.size(), 1u);
   EXPECT_TRUE(cause[0] & 0x08) << "WDRF";
-  EXPECT_EQ(transact(dut, {0xA0}, 1).at(0) >> 4 & 1, 1);  // e-stop released after the reset
+  EXPECT_EQ(transact(dut, {0xA0}, 1).at(0) >> 4 & 1, 0);  // e-stop released (low) after the reset
   ASSERT_TRUE(dut.run_for(0.01));
   EXPECT_TRUE(dut.pulses().attached[0]);  // the program set its timers up again
   EXPECT_GE(dut.stats().exchanges, s.exchanges + 10);
@@ -622,6 +622,31 @@ struct FirmwareHost {
     send(m);
   }
 };
+
+// The e-stop is fail-safe (normally-closed contacts): an open circuit, as with the button
+// unplugged at power-up or a cut wire, reads as pressed. ENABLE is refused until the contacts
+// close and the fault is cleared; opening them while enabled detaches every servo at once.
+TEST(HilRealFirmware, AnOpenEstopCircuitStopsTheArm) {
+  REQUIRE_REAL_FW();
+  auto arm = make_arm();
+  hil::HilRig dut(elf, *arm);
+  dut.set_estop(true);  // nothing connected: the pull-up reads high from the start
+  FirmwareHost host(dut);
+  ASSERT_TRUE(host.run(0.05));
+  ASSERT_TRUE(host.have_state);
+  EXPECT_NE(host.state.faults & proto::kFaultEstop, 0);
+  EXPECT_EQ(host.command(proto::kEnable, 0xFF).type, proto::kNack);
+  dut.set_estop(false);  // the button plugged in, released
+  ASSERT_EQ(host.command(proto::kClearFault, 0xFF).type, proto::kAck);
+  ASSERT_EQ(host.command(proto::kEnable, 0xFF).type, proto::kAck);
+  ASSERT_TRUE(host.run(0.05));
+  for (int k = 0; k < 6; ++k) EXPECT_TRUE(dut.pulses().attached[static_cast<std::size_t>(k)]) << k;
+  dut.set_estop(true);  // the wire cut while driving
+  ASSERT_TRUE(dut.run_for(0.002));
+  for (int k = 0; k < 6; ++k) EXPECT_FALSE(dut.pulses().attached[static_cast<std::size_t>(k)]) << k;
+  ASSERT_TRUE(host.run(0.03));
+  EXPECT_NE(host.state.faults & proto::kFaultEstop, 0);
+}
 
 TEST(HilRealFirmware, CalibrationRoundTripAndEepromSave) {
   REQUIRE_REAL_FW();

@@ -12,7 +12,8 @@
 ///    bit makes it an output. A joint without a pulse keeps the last one (the servo holds).
 ///  - feedback pots on ADC0..ADC5 against AVcc = 5 V, refreshed from `SimArm::pot_voltages` every
 ///    1 ms of MCU time.
-///  - e-stop input on PE4, active low (released = high, as the pull-up leaves it).
+///  - e-stop input on PE4, normally-closed contacts to ground: released = low, pressed = high
+///    (what the pull-up gives when the contacts open or the wire is cut).
 ///  - UART0 at 1 Mbaud (8N1, 10 µs a byte) carries the serial protocol (docs/protocol.md), through
 ///    in-process queues or, in real-time mode, a pty.
 ///

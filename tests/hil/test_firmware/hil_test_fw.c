@@ -66,7 +66,7 @@ int main(void) {
   reset_cause = MCUSR;
   MCUSR = 0;
   wdt_disable(); /* a watchdog reset leaves it running */
-  DDRE &= (uint8_t)~(1 << PE4); /* e-stop: input with pull-up, active low */
+  DDRE &= (uint8_t)~(1 << PE4); /* e-stop: input with pull-up, normally-closed to GND */
   PORTE |= (1 << PE4);
   timers_init();
   UCSR0A = (1 << U2X0);
