@@ -69,20 +69,24 @@ if(ARMKIT_AVR_GXX)
     add_test(NAME firmware.protocol_avr_run
       COMMAND ${CMAKE_COMMAND} -DAVR_GXX=${ARMKIT_AVR_GXX} -DSIMAVR=${ARMKIT_SIMAVR}
               -DSRC=${PROJECT_SOURCE_DIR} -DELF=${CMAKE_CURRENT_BINARY_DIR}/protocol_avr_check.elf
-              -P ${CMAKE_CURRENT_SOURCE_DIR}/drivers/protocol_avr_run.cmake)
+              -DSOURCES=tests/drivers/protocol_avr_check.cpp,src/drivers/protocol.cpp
+              "-DPASS_TEXT=protocol avr: PASS" -P ${CMAKE_CURRENT_SOURCE_DIR}/avr_run.cmake)
     set_tests_properties(firmware.protocol_avr_run PROPERTIES LABELS firmware)
     # Fixed's AVR multiply (assembly) against its portable version, on the simulated chip.
     add_test(NAME firmware.fixed_avr_run
       COMMAND ${CMAKE_COMMAND} -DAVR_GXX=${ARMKIT_AVR_GXX} -DSIMAVR=${ARMKIT_SIMAVR}
               -DSRC=${PROJECT_SOURCE_DIR} -DELF=${CMAKE_CURRENT_BINARY_DIR}/fixed_avr_check.elf
-              -P ${CMAKE_CURRENT_SOURCE_DIR}/control/fixed_avr_run.cmake)
+              -DSOURCES=tests/control/fixed_avr_check.cpp "-DPASS_TEXT=fixed avr: PASS"
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/avr_run.cmake)
     set_tests_properties(firmware.fixed_avr_run PROPERTIES LABELS firmware)
     # The firmware's AVR-only joint arithmetic and PID (assembly multiplies) against the portable
     # code and Pid<Q16>, on the simulated chip.
     add_test(NAME firmware.joint_math_avr_run
       COMMAND ${CMAKE_COMMAND} -DAVR_GXX=${ARMKIT_AVR_GXX} -DSIMAVR=${ARMKIT_SIMAVR}
               -DSRC=${PROJECT_SOURCE_DIR} -DELF=${CMAKE_CURRENT_BINARY_DIR}/joint_math_avr_check.elf
-              -P ${CMAKE_CURRENT_SOURCE_DIR}/firmware/joint_math_avr_run.cmake)
+              -DSOURCES=tests/firmware/joint_math_avr_check.cpp "-DPASS_TEXT=joint math avr: PASS"
+              -DFLAGS=-DF_CPU=16000000UL,-I${PROJECT_SOURCE_DIR}/firmware/src
+              -P ${CMAKE_CURRENT_SOURCE_DIR}/avr_run.cmake)
     set_tests_properties(firmware.joint_math_avr_run PROPERTIES LABELS firmware)
   endif()
 endif()

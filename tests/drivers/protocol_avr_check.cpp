@@ -10,29 +10,15 @@
 
 #include "armkit/drivers/protocol.hpp"
 
+#include "avr_check.hpp"
+
 namespace {
 
+using avr_check::put_char;
+using avr_check::put_number;
+using avr_check::put_string;
+
 namespace proto = armkit::drivers::proto;
-
-void put_char(char c) {
-  while (!(UCSR0A & (1 << UDRE0))) {
-  }
-  UDR0 = static_cast<uint8_t>(c);
-}
-
-void put_string(const char* s) {
-  while (*s) put_char(*s++);
-}
-
-void put_number(uint16_t v) {
-  char digits[6];
-  uint8_t n = 0;
-  do {
-    digits[n++] = static_cast<char>('0' + v % 10);
-    v = static_cast<uint16_t>(v / 10);
-  } while (v != 0);
-  while (n > 0) put_char(digits[--n]);
-}
 
 const uint8_t kSetpointFrame[54] = {
     0x0C, 0x10, 0x07, 0x78, 0x56, 0x34, 0x12, 0xFE, 0xFF, 0xFF, 0xFF, 0x01, 0x01, 0x01,

@@ -21,7 +21,14 @@
 #error "this check is for the AVR multiply"
 #endif
 
+#include "avr_check.hpp"
+
 namespace {
+
+using avr_check::next_random;
+using avr_check::put_char;
+using avr_check::put_hex;
+using avr_check::put_string;
 
 using armkit::control::Pid;
 using armkit::control::Q16;
@@ -30,27 +37,6 @@ using armkit::firmware::JointPid;
 namespace fw = armkit::firmware;
 namespace pd = armkit::firmware::pid_detail;
 
-void put_char(char c) {
-  while (!(UCSR0A & (1 << UDRE0))) {
-  }
-  UDR0 = static_cast<uint8_t>(c);
-}
-void put_string(const char* s) {
-  while (*s) put_char(*s++);
-}
-void put_hex(uint32_t v) {
-  for (int8_t shift = 28; shift >= 0; shift -= 4) {
-    put_char("0123456789abcdef"[(v >> shift) & 0xF]);
-  }
-}
-
-uint32_t g_state = 2463534242ul;
-uint32_t next_random() {  // xorshift32, fixed seed
-  g_state ^= g_state << 13;
-  g_state ^= g_state >> 17;
-  g_state ^= g_state << 5;
-  return g_state;
-}
 // A value of random bit length (0..32 bits) and random bits.
 uint32_t next_bits() {
   const uint8_t bits = static_cast<uint8_t>(next_random() % 33);
