@@ -148,8 +148,10 @@ SerialDriver::SerialDriver(std::vector<std::string> joints, SerialDriverSettings
   if (!(settings_.setpoint_hz > 0 && settings_.setpoint_hz <= 2000) ||
       !(settings_.stale_after_s > 0) || !(settings_.ack_timeout_s > 0) ||
       settings_.command_attempts < 1 || !(settings_.connect_timeout_s > 0) ||
-      !(settings_.reconnect_interval_s > 0))
-    throw InvalidArgument("serial driver: rates, timeouts and attempts must be positive");
+      !(settings_.reconnect_interval_s > 0 && settings_.reconnect_interval_s <= 60))
+    throw InvalidArgument(
+        "serial driver: rates, timeouts and attempts must be positive, reconnect_interval_s in "
+        "(0, 60] s");
   if (!open_)
     open_ = [port = settings_.port, baud = settings_.baud]() -> std::unique_ptr<Transport> {
       return std::make_unique<SerialPort>(port, baud);
@@ -168,9 +170,15 @@ bool SerialDriver::send_frame(proto::Message& msg) {
   msg.seq = impl_->seq++;
   std::uint8_t frame[proto::kMaxFrame];
   const std::size_t n = proto::encode(msg, frame);
-  std::lock_guard<std::mutex> lock(impl_->write_mutex);
-  const bool ok = impl_->link && impl_->link->write(frame, n);
-  if (ok) ++impl_->stats.frames_sent;
+  bool ok = false;
+  {
+    std::lock_guard<std::mutex> lock(impl_->write_mutex);
+    ok = impl_->link && impl_->link->write(frame, n);
+  }
+  if (ok) {
+    std::lock_guard<std::mutex> lock(impl_->m);  // the stats are read under m
+    ++impl_->stats.frames_sent;
+  }
   return ok;
 }
 
@@ -185,12 +193,17 @@ bool SerialDriver::reopen() {
     impl_->link.reset();
   }
   while (running_) {
-    std::this_thread::sleep_for(interval);
+    // In slices, so that stopping the driver never waits a whole interval.
+    const auto until = Clock::now() + interval;
+    while (running_ && Clock::now() < until)
+      std::this_thread::sleep_for(
+          std::min<Clock::duration>(until - Clock::now(), std::chrono::milliseconds(20)));
+    if (!running_) break;
     std::unique_ptr<Transport> t;
     try {
       t = open_();
-    } catch (const std::exception&) {
-      continue;  // not back yet
+    } catch (...) {  // not back yet (whatever the factory throws)
+      continue;
     }
     if (!t) continue;
     std::lock_guard<std::mutex> wl(impl_->write_mutex);
@@ -293,7 +306,7 @@ void SerialDriver::tx_loop() {
   const auto period = std::chrono::duration_cast<Clock::duration>(
       std::chrono::duration<double>(1.0 / settings_.setpoint_hz));
   auto next = Clock::now();
-  while (running_) {
+  while (running_ && streaming_) {
     next += period;
     proto::Message msg{};
     msg.type = proto::kHeartbeat;
@@ -339,13 +352,19 @@ std::optional<std::vector<std::uint8_t>> SerialDriver::command(std::uint8_t cmd,
     const auto t0 = Clock::now();
     {
       std::lock_guard<std::mutex> wl(impl_->write_mutex);
-      if (!impl_->link || !impl_->link->write(frame, n)) {
-        set_error("serial: the link is gone");
+      bool lost = false;
+      {
+        // A link reopened since the check above is not used before its HELLO matched.
+        std::lock_guard<std::mutex> ml(impl_->m);
+        lost = impl_->link_lost;
+      }
+      if (lost || !impl_->link || !impl_->link->write(frame, n)) {
+        set_error(lost ? "serial: link lost" : "serial: the link is gone");
         return std::nullopt;
       }
-      ++impl_->stats.frames_sent;
     }
     lock.lock();
+    ++impl_->stats.frames_sent;
     const bool done =
         impl_->cv.wait_for(lock, std::chrono::duration<double>(settings_.ack_timeout_s),
                            [&] { return impl_->acked || impl_->nacked || impl_->link_lost; });
@@ -403,13 +422,24 @@ void SerialDriver::on_activate() {
     impl_->velocity.setZero();
     impl_->have_command = true;
   }
+  if (tx_.joinable()) tx_.join();  // a previous activate() that failed
+  streaming_ = true;
   tx_ = std::thread([this] { tx_loop(); });
-  if (!command(proto::kEnable, 0xFF)) throw Error(last_error());
+  if (!command(proto::kEnable, 0xFF)) {
+    streaming_ = false;  // inactive again: activate() may be retried
+    tx_.join();
+    {
+      std::lock_guard<std::mutex> lock(impl_->m);
+      impl_->have_command = false;
+    }
+    throw Error(last_error());
+  }
   impl_->started = impl_->next_tick = Clock::now();
 }
 
 void SerialDriver::on_deactivate() {
   command(proto::kDisable, 0xFF);
+  streaming_ = false;
   running_ = false;
   if (tx_.joinable()) tx_.join();
   if (rx_.joinable()) rx_.join();

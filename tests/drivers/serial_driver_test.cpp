@@ -30,7 +30,7 @@ struct FakeDevice {
   std::atomic<int> setpoints{0}, commands{0};
   std::atomic<std::uint8_t> protocol{proto::kProtocolVersion};
   std::atomic<std::uint8_t> mode{proto::kDisabled};
-  std::atomic<bool> nack_calsave{true};
+  std::atomic<bool> nack_calsave{true}, nack_enable{false};
   std::int32_t last_position[6] = {};
   std::thread thread;
 
@@ -76,7 +76,8 @@ struct FakeDevice {
           for (int j = 0; j < 6; ++j) last_position[j] = m.body.setpoint.position[j];
         } else if (m.type == proto::kCommand) {
           ++commands;
-          if (m.body.command.command == proto::kCalSave && nack_calsave) {
+          if ((m.body.command.command == proto::kCalSave && nack_calsave) ||
+              (m.body.command.command == proto::kEnable && nack_enable)) {
             r.type = proto::kNack;
             r.body.nack = {m.seq, m.body.command.command, proto::kEepromFailure};
           } else {
@@ -190,6 +191,27 @@ TEST(SerialDriver, ReconnectsAfterTheLinkIsLost) {
   for (int k = 0; k < 20; ++k) ASSERT_TRUE(dut.write(c, 0.005));
   EXPECT_GT(second.setpoints.load(), 0);
   EXPECT_EQ(second.last_position[3], -500000);
+}
+
+// A refused ENABLE leaves the driver inactive with its stream stopped, so that activate() can
+// simply be tried again (e.g. once the arm is back within its limits).
+TEST(SerialDriver, ActivateCanBeRetriedAfterARefusedEnable) {
+  FakeDevice dev;
+  ASSERT_FALSE(dev.path.empty()) << "skipped: no pty";
+  dev.nack_enable = true;
+  SerialDriverSettings s;
+  s.port = dev.path;
+  SerialDriver dut(kJoints, s);
+  dut.configure();
+  EXPECT_THROW(dut.activate(), Error);
+  EXPECT_EQ(dut.state(), control::HardwareState::kInactive);
+  const int before = dev.setpoints.load();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(dev.setpoints.load(), before);  // no stream while inactive
+  dev.nack_enable = false;
+  dut.activate();
+  control::JointState js;
+  EXPECT_TRUE(dut.read(js)) << dut.last_error();
 }
 
 TEST(SerialDriver, RefusesAnotherProtocolAndMissingPorts) {

@@ -84,7 +84,7 @@ struct SerialDriverSettings {
   /// anyway (read() fails: the firmware holds, then detaches); once `connected()` again,
   /// deactivate() and activate() resume from where the arm is.
   bool reconnect = true;
-  double reconnect_interval_s = 0.2;
+  double reconnect_interval_s = 0.2;  ///< (0, 60] s
 };
 
 /// The serial hardware interface. Joint names come from the plan/model; the firmware must report
@@ -133,6 +133,7 @@ class SerialDriver final : public control::HardwareInterface {
   TransportFactory open_;
   std::unique_ptr<Impl> impl_;
   std::atomic<bool> running_{false}, paused_{false};
+  std::atomic<bool> streaming_{false};  // the tx thread runs (between activate and deactivate)
   std::thread rx_, tx_;
   std::string firmware_;
 };
