@@ -168,16 +168,23 @@ void RestSplineWork::sensitivities(const double* h, int i, MatX& G, MatX& dM, Ma
   if (i == 0) dq1 += h[0] / 3.0 * M.col(1);
   VecX dqn = (h[N - 1] * h[N - 1] / 6.0) * dM.col(N - 1);
   if (i == N - 1) dqn += h[N - 1] / 3.0 * M.col(N - 1);
-  auto dQ = [&](int k) -> VecX {
-    if (k == 1) return dq1;
-    if (k == N - 1) return dqn;
-    return VecX::Zero(dof);
-  };
+  // V_k = (Q_{k+1} − Q_k)/h_k − h_k/6·(2M_k + M_{k+1}); no temporaries (one call per h_i and
+  // optimiser evaluation).
   for (int k = 0; k < N; ++k) {
-    VecX d = (dQ(k + 1) - dQ(k)) / h[k] - (h[k] / 6.0) * (2.0 * dM.col(k) + dM.col(k + 1));
+    const VecX* up = (k + 1 == 1) ? &dq1 : (k + 1 == N - 1) ? &dqn : nullptr;  // dQ_{k+1}
+    const VecX* at = (k == 1) ? &dq1 : (k == N - 1) ? &dqn : nullptr;          // dQ_k
+    auto out = dV.col(k);
+    const auto curvature = (h[k] / 6.0) * (2.0 * dM.col(k) + dM.col(k + 1));
+    if (up && at)
+      out = (*up - *at) / h[k] - curvature;
+    else if (up)
+      out = *up / h[k] - curvature;
+    else if (at)
+      out = -*at / h[k] - curvature;
+    else
+      out = -curvature;
     if (k == i)
-      d -= (Q.col(k + 1) - Q.col(k)) / (h[k] * h[k]) + (2.0 * M.col(k) + M.col(k + 1)) / 6.0;
-    dV.col(k) = d;
+      out -= (Q.col(k + 1) - Q.col(k)) / (h[k] * h[k]) + (2.0 * M.col(k) + M.col(k + 1)) / 6.0;
   }
   dV.col(N).setZero();
 }
