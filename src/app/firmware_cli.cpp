@@ -38,11 +38,6 @@ std::string quoted(const std::string& s) {
   return out + "'";
 }
 
-fs::path firmware_file(const std::string& given, const char* ext) {
-  if (!given.empty()) return given;
-  return fs::path(ARMKIT_BUILD_DIR) / "firmware" / (std::string("armkit_mega") + ext);
-}
-
 struct FirmwareOptions {
   std::string port, file;
   int baud = 115200;
@@ -60,10 +55,7 @@ int firmware_build() {
 int firmware_flash(const FirmwareOptions& o) {
   if (o.port.empty())
     throw InvalidArgument("firmware flash: give the board's port, --port /dev/ttyACM0");
-  const fs::path hex = firmware_file(o.file, ".hex");
-  std::error_code ec;
-  if (!fs::is_regular_file(hex, ec))
-    throw FileError(hex.string() + ": no firmware image; run `armkit firmware build` first");
+  const fs::path hex = built_firmware(o.file, ".hex");
   if (run_process("command -v avrdude >/dev/null") != 0)
     throw Error("firmware flash: avrdude is not installed (apt-get install avrdude)");
   // The Mega's stk500v2 bootloader ("wiring") at 115200 baud; -D keeps the bootloader.
@@ -162,6 +154,16 @@ int calibrate(const CalibrateOptions& o) {
 }
 
 }  // namespace
+
+fs::path built_firmware(const std::string& given, const char* ext) {
+  const fs::path f =
+      !given.empty() ? fs::path(given)
+                     : fs::path(ARMKIT_BUILD_DIR) / "firmware" / (std::string("armkit_mega") + ext);
+  std::error_code ec;
+  if (!fs::is_regular_file(f, ec))
+    throw FileError(f.string() + ": no firmware image; run `armkit firmware build` first");
+  return f;
+}
 
 void add_firmware_commands(CLI::App& app, std::function<int()>& run) {
   CLI::App* fw = app.add_subcommand("firmware", "build or flash the Arduino Mega firmware");

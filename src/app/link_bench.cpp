@@ -19,6 +19,7 @@
 #include "link_bench.hpp"
 
 #include "control_bench.hpp"
+#include "firmware_cli.hpp"
 
 #include <signal.h>
 #include <unistd.h>
@@ -48,20 +49,12 @@
 #include "robot_cli.hpp"
 #include "stats.hpp"
 
-#ifndef ARMKIT_BUILD_DIR
-#define ARMKIT_BUILD_DIR ""
-#endif
-
 namespace armkit::cli {
 namespace {
 
 namespace fs = std::filesystem;
 namespace proto = armkit::drivers::proto;
 using nlohmann::json;
-
-fs::path default_elf() {
-  return fs::path(ARMKIT_BUILD_DIR) / "firmware" / "armkit_mega.elf";
-}
 
 // The bytes to and from the firmware and the clock they are timed on: the emulator in lockstep
 // (MCU time) or a serial port (wall clock).
@@ -360,10 +353,7 @@ int link_bench(const LinkOptions& o) {
   std::unique_ptr<hil::HilRig> rig;
   std::unique_ptr<Wire> wire;
   if (o.hil) {
-    elf = o.elf.empty() ? default_elf() : fs::path(o.elf);
-    std::error_code ec;
-    if (!fs::is_regular_file(elf, ec))
-      throw FileError(elf.string() + ": no firmware ELF; run `armkit firmware build` first");
+    elf = built_firmware(o.elf, ".elf");
     m = std::make_unique<Mega6Rig>(load_mega6_rig());
     arm = std::make_unique<sim::SimArm>(m->model, m->servos, m->joints, "tool0");
     VecX q0 = VecX::Zero(6);
@@ -599,10 +589,8 @@ struct HilOptions {
 volatile sig_atomic_t g_stop = 0;
 
 int hil_command(const HilOptions& o) {
-  const fs::path elf = o.elf.empty() ? default_elf() : fs::path(o.elf);
+  const fs::path elf = built_firmware(o.elf, ".elf");
   std::error_code ec;
-  if (!fs::is_regular_file(elf, ec))
-    throw FileError(elf.string() + ": no firmware ELF; run `armkit firmware build` first");
   const Mega6Rig m = load_mega6_rig();
   sim::SimArm arm(m.model, m.servos, m.joints, "tool0");
   if (!o.plan.empty()) {
