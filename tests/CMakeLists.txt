@@ -322,7 +322,7 @@ add_subdirectory(trajectory)
 # Every public header compiles on its own: one translation unit per header, built as a library.
 set(ARMKIT_PUBLIC_HEADERS
   armkit/core/check.hpp armkit/core/error.hpp armkit/core/paths.hpp armkit/core/random.hpp
-  armkit/core/sincos.hpp armkit/core/types.hpp armkit/core/version.hpp armkit/ik/ik.hpp
+  armkit/core/sincos.hpp armkit/core/text.hpp armkit/core/types.hpp armkit/core/version.hpp armkit/ik/ik.hpp
   armkit/kinematics/chain.hpp armkit/kinematics/forward_kinematics.hpp armkit/kinematics/statics.hpp
   armkit/kinematics/torque_budget.hpp armkit/model/load.hpp armkit/model/robot_model.hpp
   armkit/model/moveit_scene.hpp armkit/model/servo.hpp armkit/model/srdf.hpp

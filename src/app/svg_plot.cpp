@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "armkit/core/error.hpp"
+#include "armkit/core/text.hpp"
 
 namespace armkit::app {
 namespace {
@@ -50,34 +51,6 @@ std::string fixed(double v, int decimals) {
 // A pixel coordinate: a hundredth of a pixel is invisible.
 std::string px(double v) {
   return fixed(v, 2);
-}
-
-std::string escape(std::string_view text) {
-  std::string out;
-  out.reserve(text.size());
-  for (const char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      case '\'':
-        out += "&apos;";
-        break;
-      default:
-        // XML 1.0 forbids these even as character references.
-        if (static_cast<unsigned char>(c) >= 0x20 || c == '\t' || c == '\n') out += c;
-    }
-  }
-  return out;
 }
 
 std::string in_quotes(std::string_view text) {
@@ -169,7 +142,7 @@ std::string circle(double cx, double cy, double r, std::string_view color) {
 std::string text(double x, double y, std::string_view cls, std::string_view attrs,
                  std::string_view content) {
   return "<text class=\"" + std::string(cls) + "\" x=\"" + px(x) + "\" y=\"" + px(y) + "\" " +
-         std::string(attrs) + ">" + escape(content) + "</text>\n";
+         std::string(attrs) + ">" + xml_escape(content) + "</text>\n";
 }
 
 std::string stroke(const Series& s, std::string_view color) {
@@ -252,7 +225,7 @@ std::string to_svg(const Plot& plot) {
       "version=\"1.1\" width=\"" +
       px(plot.width_px) + "\" height=\"" + px(plot.height_px) + "\" viewBox=\"0 0 " +
       px(plot.width_px) + " " + px(plot.height_px) +
-      "\" font-family=\"sans-serif\" font-size=\"12\">\n<title>" + escape(plot.title) +
+      "\" font-family=\"sans-serif\" font-size=\"12\">\n<title>" + xml_escape(plot.title) +
       "</title>\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
 
   out += "<g class=\"grid\" stroke=\"#e4e4e4\" stroke-width=\"1\">\n";
@@ -268,8 +241,8 @@ std::string to_svg(const Plot& plot) {
   for (std::size_t i = 0; i < plot.series.size(); ++i) {
     const Series& s = plot.series[i];
     const std::string color =
-        s.color.empty() ? std::string(kPalette[i % kPalette.size()]) : escape(s.color);
-    out += "<g class=\"series\" data-name=\"" + escape(s.name) + "\">\n";
+        s.color.empty() ? std::string(kPalette[i % kPalette.size()]) : xml_escape(s.color);
+    out += "<g class=\"series\" data-name=\"" + xml_escape(s.name) + "\">\n";
     std::string points;  // the current unbroken run of a line
     std::size_t run = 0;
     double last_x = 0.0;
@@ -317,7 +290,7 @@ std::string to_svg(const Plot& plot) {
       const Series& s = plot.series[i];
       if (s.name.empty()) continue;
       const std::string color =
-          s.color.empty() ? std::string(kPalette[i % kPalette.size()]) : escape(s.color);
+          s.color.empty() ? std::string(kPalette[i % kPalette.size()]) : xml_escape(s.color);
       const double x = right + 12;
       if (s.style == Series::Style::kPoints)
         out += circle(x + 11, y - 4, 3, color);

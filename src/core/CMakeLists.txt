@@ -1,5 +1,5 @@
 armkit_layer(core
-  SOURCES error.cpp paths.cpp types.cpp version.cpp
+  SOURCES error.cpp paths.cpp text.cpp types.cpp version.cpp
   PUBLIC Eigen3::Eigen)
 target_compile_definitions(armkit_core PRIVATE
   ARMKIT_VERSION_STRING="${PROJECT_VERSION}"

@@ -12,6 +12,7 @@
 
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
+#include "armkit/core/text.hpp"
 
 namespace armkit::sim {
 namespace {
@@ -33,28 +34,6 @@ std::string quat(const Mat3& R) {
 }
 std::string pose_attrs(const Pose& X) {
   return "pos=\"" + vec(X.translation()) + "\" quat=\"" + quat(X.linear()) + "\"";
-}
-std::string xml_escape(const std::string& s) {
-  std::string out;
-  for (char ch : s) {
-    switch (ch) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += ch;
-    }
-  }
-  return out;
 }
 
 // A normal variate from two uniforms (Box–Muller); the stream is platform-independent.
