@@ -7,6 +7,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <numbers>
 #include <set>
 
 #include "armkit/core/check.hpp"
@@ -86,7 +87,10 @@ bool exact_pair(const FclGeometry& a, const Pose& Xa, const FclGeometry& b, cons
 // ---------------------------------------------------------------------------------------------
 // Building.
 
-void WorldData::build_robot(const RobotModel& model) {
+void WorldData::build_robot(const RobotModelPtr& m, double pad) {
+  robot = m;
+  padding = pad;
+  const RobotModel& model = *m;
   const int nl = model.num_links();
   // Body of each link: walk up through fixed joints.
   link_body.assign(static_cast<size_t>(nl), -1);
@@ -98,23 +102,45 @@ void WorldData::build_robot(const RobotModel& model) {
     const int ref = model.rigid_root(l);
     if (body_of_ref[static_cast<size_t>(ref)] < 0) {
       body_of_ref[static_cast<size_t>(ref)] = static_cast<int>(bodies.size());
-      bodies.push_back(Body{ref, {}, {}});
+      bodies.push_back(Body{ref, {}, {}, {}});
     }
     link_body[static_cast<size_t>(l)] = body_of_ref[static_cast<size_t>(ref)];
     // Fixed joints only between ref and l: this pose does not depend on q.
     X_ref_link[static_cast<size_t>(l)] =
         ws.X_RL[static_cast<size_t>(ref)].inverse() * ws.X_RL[static_cast<size_t>(l)];
   }
+  // The moving joints above each body.
+  for (auto& body : bodies) {
+    int link = body.ref_link;
+    while (model.link(link).parent_joint >= 0) {
+      const Joint& j = model.joint(model.link(link).parent_joint);
+      if (j.is_movable()) {
+        AncestorJoint a;
+        a.joint = model.link(link).parent_joint;
+        a.child_link = link;
+        a.axis = j.axis;
+        a.revolute = j.type != JointType::kPrismatic;
+        a.position = j.is_mimic() ? model.joint(j.mimic.master).position_index : j.position_index;
+        a.multiplier = j.is_mimic() ? std::abs(j.mimic.multiplier) : 1.0;
+        body.chain.push_back(a);
+      }
+      link = j.parent_link;
+    }
+  }
   owners.clear();
   for (int l = 0; l < nl; ++l) owners.push_back(Owner{model.link(l).name, l, false, {}});
-  for (int l = 0; l < nl; ++l)
-    for (const auto& g : model.link(l).collisions) add_geom(l, l, g.X_LG, g);
+  for (int l = 0; l < nl; ++l) {
+    const auto& collisions = model.link(l).collisions;
+    for (size_t k = 0; k < collisions.size(); ++k)
+      add_geom(l, l, collisions[k].X_LG, collisions[k], static_cast<int>(k));
+  }
 }
 
-void WorldData::add_geom(int owner, int link, const Pose& X_LG, const Geometry& g) {
+void WorldData::add_geom(int owner, int link, const Pose& X_LG, const Geometry& g, int source) {
   RobotGeom rg;
   rg.owner = owner;
   rg.link = link;
+  rg.source = source;
   rg.body = link_body[static_cast<size_t>(link)];
   rg.X_LG = X_LG;
   rg.geom = make_fcl_geometry(g);
@@ -162,10 +188,11 @@ void WorldData::rebuild_pairs(const AllowedCollisionMatrix& acm) {
       auto it = index.find(key);
       if (it == index.end()) {
         it = index.emplace(key, body_pairs.size()).first;
-        body_pairs.push_back(BodyPair{key.first, key.second, {}});
+        body_pairs.push_back(BodyPair{key.first, key.second, {}, {}, {}});
       }
       body_pairs[it->second].pairs.emplace_back(i, j);
     }
+  for (auto& bp : body_pairs) attach_grids(bp);
   // Scene pairs: every geometry against every object it is not allowed to touch.
   for (auto& g : geoms) {
     g.scene_objects.clear();
@@ -175,6 +202,90 @@ void WorldData::rebuild_pairs(const AllowedCollisionMatrix& acm) {
         g.scene_objects.push_back(o);
   }
   ++generation;
+}
+
+namespace {
+
+/// The pair grids of every world, shared by the worlds of one model (plan-bench builds a world per
+/// problem): a geometry pair of a model, at one padding, has one grid.
+struct GridKey {
+  const RobotModel* model;
+  int link_a, source_a, link_b, source_b;
+  double padding;
+  auto operator<=>(const GridKey&) const = default;
+};
+struct GridEntry {
+  std::weak_ptr<const RobotModel> model;  // to tell a freed model from a new one at its address
+  std::shared_ptr<PairGrid> grid;
+};
+std::mutex grid_mutex;
+std::map<GridKey, GridEntry> grid_registry;
+
+}  // namespace
+
+void WorldData::attach_grids(BodyPair& bp) {
+  const Body& A = bodies[static_cast<size_t>(bp.a)];
+  const Body& B = bodies[static_cast<size_t>(bp.b)];
+  auto in_chain = [](const Body& body, int joint) {
+    return std::any_of(body.chain.begin(), body.chain.end(),
+                       [&](const AncestorJoint& a) { return a.joint == joint; });
+  };
+  bp.joints.clear();
+  for (size_t e = 0; e < A.chain.size(); ++e)
+    if (!in_chain(B, A.chain[e].joint)) bp.joints.emplace_back(0, static_cast<int>(e));
+  for (size_t e = 0; e < B.chain.size(); ++e)
+    if (!in_chain(A, B.chain[e].joint)) bp.joints.emplace_back(1, static_cast<int>(e));
+  bp.grids.assign(bp.pairs.size(), nullptr);
+  // Grids for pairs moved against each other by one or two revolute joints' entries, over
+  // finite ranges, at most kMaxJoints joints a side.
+  std::vector<int> positions;
+  int per_side[2] = {0, 0};
+  for (const auto& [side, e] : bp.joints) {
+    const auto& j = (side == 0 ? A : B).chain[static_cast<size_t>(e)];
+    if (!j.revolute || j.position < 0) return;
+    if (++per_side[side] > NodeMotion::kMaxJoints) return;
+    if (std::find(positions.begin(), positions.end(), j.position) == positions.end())
+      positions.push_back(j.position);
+  }
+  if (positions.empty() || positions.size() > 2) return;
+  const VecX lo = robot->lower_limits(), hi = robot->upper_limits();
+  for (int p : positions) {
+    const double range = hi[p] - lo[p];
+    if (!std::isfinite(range) || range > 8.0 * std::numbers::pi) return;
+  }
+  std::lock_guard<std::mutex> lock(grid_mutex);
+  for (auto it = grid_registry.begin(); it != grid_registry.end();)
+    it = it->second.model.expired() ? grid_registry.erase(it) : std::next(it);
+  for (size_t k = 0; k < bp.pairs.size(); ++k) {
+    const auto& ga = geoms[static_cast<size_t>(bp.pairs[k].first)];
+    const auto& gb = geoms[static_cast<size_t>(bp.pairs[k].second)];
+    if (ga.source < 0 || gb.source < 0) continue;  // a held object: it may change
+    GridKey key{robot.get(), ga.link, ga.source, gb.link, gb.source, padding};
+    auto& entry = grid_registry[key];
+    if (!entry.grid || entry.model.lock() != robot) {
+      auto grid = std::make_shared<PairGrid>();
+      grid->dims = static_cast<int>(positions.size());
+      for (size_t d = 0; d < positions.size(); ++d) {
+        grid->position[d] = positions[d];
+        grid->lo[d] = lo[positions[d]];
+      }
+      double cell = PairGrid::kCoarsestCell;
+      for (auto& level : grid->levels) {
+        level.cell = cell;
+        size_t n = 1;
+        for (size_t d = 0; d < positions.size(); ++d) {
+          const double range = hi[positions[d]] - lo[positions[d]];
+          level.cells[d] = std::max(1, static_cast<int>(std::ceil(range / cell)));
+          n *= static_cast<size_t>(level.cells[d]);
+        }
+        level.state.reset(new std::atomic<std::uint8_t>[n]);
+        for (size_t i = 0; i < n; ++i) level.state[i].store(PairGrid::kUnknown);
+        cell *= 0.5;
+      }
+      entry = GridEntry{robot, std::move(grid)};
+    }
+    bp.grids[k] = entry.grid;
+  }
 }
 
 SceneObject WorldData::make_object(const SceneObjectDescription& d) {
@@ -227,7 +338,7 @@ SceneObject WorldData::make_object(const SceneObjectDescription& d) {
 // Context.
 
 struct CollisionContext::Impl {
-  explicit Impl(const RobotModel& model) : tree(model) {}
+  explicit Impl(const RobotModel& model) : tree(model), cell_tree(model) {}
   TreeWorkspace tree;
   std::uint64_t generation = ~0ull;
   std::vector<Pose> X_WB;  // body reference frames
@@ -236,6 +347,9 @@ struct CollisionContext::Impl {
   std::uint32_t current = 0;
   std::uint64_t checks = 0;
   std::uint64_t exact = 0;
+  std::uint64_t grid_skips = 0;  // pair tests a proven grid cell made unnecessary
+  TreeWorkspace cell_tree;       // poses at a grid cell's centre
+  VecX q_cell;
 
   void sync(const collision_detail::WorldData& d) {
     if (generation == d.generation) return;
@@ -259,6 +373,9 @@ std::uint64_t CollisionContext::checks() const {
 }
 std::uint64_t CollisionContext::exact_tests() const {
   return impl_->exact;
+}
+std::uint64_t CollisionContext::grid_skips() const {
+  return impl_->grid_skips;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -285,7 +402,7 @@ CollisionWorld::CollisionWorld(RobotModelPtr model, AllowedCollisionMatrix acm,
           "robot (link " +
           std::to_string(l) + " is '" + acm_.link_names()[static_cast<size_t>(l)] + "', not '" +
           model_->link(l).name + "')");
-  data_->build_robot(*model_);
+  data_->build_robot(model_, options_.padding);
   data_->rebuild_pairs(acm_);
 }
 
@@ -465,6 +582,68 @@ bool may_touch_scene(const WorldData& d, const CollisionContext::Impl& c, int g,
   return collision_detail::tree_touches_shape(geom, X, shape, pad);
 }
 
+/// Tries to prove a grid cell free for the k-th pair of a body pair.
+bool prove_cell(const WorldData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
+                size_t k, const collision_detail::PairGrid& grid,
+                const collision_detail::PairGrid::Level& level, long cell,
+                const Eigen::Ref<const VecX>& q) {
+  // The cell's centre; the other entries do not move the pair against itself.
+  c.q_cell = q;
+  long rest = cell;
+  for (int dim = grid.dims - 1; dim >= 0; --dim) {
+    const auto u = static_cast<size_t>(dim);
+    const long i = rest % level.cells[u];
+    rest /= level.cells[u];
+    c.q_cell[grid.position[u]] = grid.lo[u] + (static_cast<double>(i) + 0.5) * level.cell;
+  }
+  forward_kinematics(*d.robot, c.cell_tree, c.q_cell);
+  const int bodies[2] = {bp.a, bp.b};
+  Pose X_WB[2];
+  for (int side = 0; side < 2; ++side)
+    X_WB[side] =
+        c.cell_tree.X_RL[static_cast<size_t>(d.bodies[static_cast<size_t>(bodies[side])].ref_link)];
+  collision_detail::NodeMotion motion[2];
+  double S = 0.0;
+  for (const auto& [side, e] : bp.joints) {
+    const auto& j = d.bodies[static_cast<size_t>(bodies[side])].chain[static_cast<size_t>(e)];
+    const Pose& X = c.cell_tree.X_RL[static_cast<size_t>(j.child_link)];
+    const Pose X_BW = X_WB[side].inverse(Eigen::Isometry);
+    const double turn = 0.5 * level.cell * j.multiplier;
+    motion[side].add(X_BW.linear() * (X.linear() * j.axis), X_BW * X.translation(), turn);
+    S += turn;
+  }
+  motion[0].factor = motion[1].factor = S < 1e-12 ? 1.0 : std::expm1(S) / S;
+  const auto& ga = d.geoms[static_cast<size_t>(bp.pairs[k].first)];
+  const auto& gb = d.geoms[static_cast<size_t>(bp.pairs[k].second)];
+  const int sa = ga.body == bp.a ? 0 : 1;
+  return !collision_detail::moving_trees_touch(ga, X_WB[sa], motion[sa], gb, X_WB[1 - sa],
+                                               motion[1 - sa], d.padding);
+}
+
+/// Is the k-th pair of a body pair proven free in a grid cell that holds q? Proves cells on
+/// their first use, coarse first.
+bool grid_free(const WorldData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
+               size_t k, const Eigen::Ref<const VecX>& q) {
+  using collision_detail::PairGrid;
+  const auto* grid = bp.grids[k].get();
+  if (!grid) return false;
+  for (const auto& level : grid->levels) {
+    const long cell = grid->cell_of(level, q.data());
+    if (cell < 0) return false;
+    auto& state = level.state[static_cast<size_t>(cell)];
+    std::uint8_t known = state.load(std::memory_order_relaxed);
+    if (known == PairGrid::kUnknown) {
+      known = prove_cell(d, c, bp, k, *grid, level, cell, q) ? PairGrid::kFree : PairGrid::kTest;
+      state.store(known, std::memory_order_relaxed);
+    }
+    if (known == PairGrid::kFree) {
+      ++c.grid_skips;
+      return true;
+    }
+  }
+  return false;
+}
+
 bool may_touch_self(const WorldData& d, const CollisionContext::Impl& c, int i, int j, double pad) {
   const auto& gi = d.geoms[static_cast<size_t>(i)];
   const auto& gj = d.geoms[static_cast<size_t>(j)];
@@ -507,8 +686,11 @@ bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const 
     if (!collision_detail::spheres_overlap(Xa * ba.bound.c, ba.bound.r + pad, Xb * bb.bound.c,
                                            bb.bound.r))
       continue;
-    for (const auto& [i, j] : bp.pairs)
+    for (size_t k = 0; k < bp.pairs.size(); ++k) {
+      const auto [i, j] = bp.pairs[k];
+      if (grid_free(d, c, bp, k, q)) continue;
       if (may_touch_self(d, c, i, j, pad) && exact_geom_geom(d, c, i, j, pad)) return true;
+    }
   }
   return false;
 }

@@ -3,6 +3,8 @@
 
 #include <fcl/geometry/collision_geometry.h>
 
+#include <array>
+#include <atomic>
 #include <map>
 #include <memory>
 #include <set>
@@ -52,6 +54,7 @@ struct Owner {
 struct RobotGeom {
   int owner = -1;
   int link = -1;
+  int source = -1;  // index in the link's collision elements; -1 for a held object
   int body = -1;
   Pose X_LG = Pose::Identity();
   FclGeometry geom;
@@ -60,19 +63,68 @@ struct RobotGeom {
   std::vector<int> scene_objects;       // objects to check against, ascending
 };
 
+/// A moving joint between the root and a body's reference link.
+struct AncestorJoint {
+  int joint = -1;             // index in the model's joints
+  int child_link = -1;        // its child link, whose frame holds the axis at its origin
+  Vec3 axis = Vec3::UnitZ();  // in that frame
+  int position = -1;          // the configuration entry that drives it (its master's, for a mimic)
+  double multiplier = 1.0;    // |dθ / dq| (a mimic's multiplier)
+  bool revolute = true;
+};
+
 /// Links joined by fixed joints move as one body, posed by its reference link.
 struct Body {
   int ref_link = -1;
   std::vector<int> geoms;
   Sphere bound;
+  std::vector<AncestorJoint> chain;  // the moving joints above the body, nearest first
+};
+
+/// Grids over the one or two configuration entries that move two robot geometries against each
+/// other, from coarse to fine cells. A cell is proven free for the pair, on its first use, when
+/// the pair's sphere trees, each node grown by how far it can move within the cell, do not
+/// touch; a configuration in a proven cell needs no test of the pair at all. Where a cell cannot
+/// be proven, its finer cells are tried. Shared by the worlds of one model (see attach_grids()).
+struct PairGrid {
+  static constexpr double kCoarsestCell = 0.32;  // rad
+  static constexpr int kLevels = 5;              // down to 0.02 rad
+  enum State : std::uint8_t { kUnknown = 0, kFree = 1, kTest = 2 };
+  struct Level {
+    double cell = 0.0;
+    std::array<int, 2> cells{1, 1};
+    std::unique_ptr<std::atomic<std::uint8_t>[]> state;
+  };
+  int dims = 0;
+  std::array<int, 2> position{-1, -1};
+  std::array<double, 2> lo{0.0, 0.0};
+  std::array<Level, kLevels> levels;
+
+  /// The cell of a configuration on a level, or -1 outside the grid.
+  [[nodiscard]] long cell_of(const Level& level, const double* q) const {
+    long index = 0;
+    for (int k = 0; k < dims; ++k) {
+      const auto u = static_cast<size_t>(k);
+      const double x = (q[position[u]] - lo[u]) / level.cell;
+      if (!(x >= 0.0) || x >= level.cells[u]) return -1;
+      index = index * level.cells[u] + static_cast<long>(x);
+    }
+    return index;
+  }
 };
 
 struct BodyPair {
   int a = -1, b = -1;
-  std::vector<std::pair<int, int>> pairs;  // geometry pairs to check
+  std::vector<std::pair<int, int>> pairs;        // geometry pairs to check
+  std::vector<std::shared_ptr<PairGrid>> grids;  // per pair; null where there is none
+  /// The joints that move one body against the other (those above only one of them), as
+  /// (0 for body a or 1 for body b, index in its chain).
+  std::vector<std::pair<int, int>> joints;
 };
 
 struct WorldData {
+  RobotModelPtr robot;
+  double padding = 0.0;
   std::vector<int> link_body;
   std::vector<Pose> X_ref_link;  // link frame in its body's reference frame
   std::vector<Body> bodies;
@@ -84,8 +136,9 @@ struct WorldData {
   std::map<int, SceneObjectDescription> attached_desc;
   std::uint64_t generation = 0;
 
-  void build_robot(const RobotModel& model);
-  void add_geom(int owner, int link, const Pose& X_LG, const Geometry& g);
+  void build_robot(const RobotModelPtr& m, double pad);
+  void add_geom(int owner, int link, const Pose& X_LG, const Geometry& g, int source = -1);
+  void attach_grids(BodyPair& bp);
   void rebuild_pairs(const AllowedCollisionMatrix& acm);
   SceneObject make_object(const SceneObjectDescription& d);
   void remove_owner(int owner);
@@ -160,6 +213,62 @@ inline bool trees_touch(const RobotGeom& a, const Pose& Xa, const RobotGeom& b, 
     const auto& na = a.nodes[static_cast<size_t>(i)];
     const auto& nb = b.nodes[static_cast<size_t>(j)];
     if (!spheres_overlap(na.s.c, na.s.r + pad, X_ab * nb.s.c, nb.s.r)) continue;
+    const bool leaf_a = na.left < 0, leaf_b = nb.left < 0;
+    if (leaf_a && leaf_b) return true;
+    if (!leaf_a && (leaf_b || na.s.r >= nb.s.r)) {
+      stack[top++] = {na.left, j};
+      stack[top++] = {na.right, j};
+    } else {
+      stack[top++] = {i, nb.left};
+      stack[top++] = {i, nb.right};
+    }
+  }
+  return false;
+}
+
+/// How far the points of a sphere-tree node can move: for each joint that moves the node's body
+/// (against the other body of a pair), its turn times the largest distance from the node to the
+/// joint's axis (centre to axis plus radius; axes in the body frame at the cell's centre), all
+/// times a Grönwall factor (a point's distance to an axis grows by at most the point's own
+/// displacement M, so M' <= Σ|θ'|(d + M) integrates to M <= A·(e^S − 1)/S with A = Σ|Δθ|·d and
+/// S = Σ|Δθ|).
+struct NodeMotion {
+  static constexpr int kMaxJoints = 4;
+  int count = 0;
+  std::array<Vec3, kMaxJoints> w{}, o{};  // axis direction and a point on it, body frame
+  std::array<double, kMaxJoints> turn{};  // rad
+  double factor = 1.0;
+
+  void add(const Vec3& axis, const Vec3& point, double t) {
+    w[static_cast<size_t>(count)] = axis;
+    o[static_cast<size_t>(count)] = point;
+    turn[static_cast<size_t>(count)] = t;
+    ++count;
+  }
+  [[nodiscard]] double of(const Sphere& s) const {
+    double m = 0.0;
+    for (int i = 0; i < count; ++i)
+      m += turn[static_cast<size_t>(i)] *
+           (w[static_cast<size_t>(i)].cross(s.c - o[static_cast<size_t>(i)]).norm() + s.r);
+    return factor * m;
+  }
+};
+
+/// trees_touch with each tree's nodes grown by how far they can move: false proves the two
+/// geometries apart by more than `pad` over the whole motion.
+inline bool moving_trees_touch(const RobotGeom& a, const Pose& Xa, const NodeMotion& ma,
+                               const RobotGeom& b, const Pose& Xb, const NodeMotion& mb,
+                               double pad) {
+  const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
+  std::pair<int, int> stack[128];
+  int top = 0;
+  stack[top++] = {0, 0};
+  while (top > 0) {
+    const auto [i, j] = stack[--top];
+    const auto& na = a.nodes[static_cast<size_t>(i)];
+    const auto& nb = b.nodes[static_cast<size_t>(j)];
+    const double r = na.s.r + nb.s.r + pad + ma.of(na.s) + mb.of(nb.s);
+    if ((na.s.c - X_ab * nb.s.c).squaredNorm() > r * r) continue;
     const bool leaf_a = na.left < 0, leaf_b = nb.left < 0;
     if (leaf_a && leaf_b) return true;
     if (!leaf_a && (leaf_b || na.s.r >= nb.s.r)) {

@@ -382,6 +382,59 @@ TEST(CollisionSelf, SmallLinkInsideAnotherLinkCollides) {
   EXPECT_EQ(pairs[0].second, "tip");
 }
 
+// Pairs moved against each other by one or two joints (base/link2: j1, j2; link1/link3: j2, j3;
+// link2/link4: j3, j4) get grids of proven cells. Skipping a pair in a proven cell must never
+// change an answer, from a cold grid, on two threads filling it at once.
+TEST(CollisionSelfGrid, SkippedPairsNeverChangeAnAnswer) {
+  const auto model = test::planar_arm(4, 0.3, 0.0, /*mesh_last_link=*/true);
+  CollisionWorld world(model, test::structural_acm(*model));
+  constexpr int kPerThread = 6000;
+  std::vector<VecX> qs(2 * kPerThread);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-3.1, 3.1);
+  for (auto& q : qs) q = (VecX(4) << u(rng), u(rng), u(rng), u(rng)).finished();
+  std::vector<int> disagree(2, 0), colliding(2, 0);
+  std::vector<std::uint64_t> skips(2, 0);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 2; ++t)
+    threads.emplace_back([&, t] {
+      CollisionContext ctx(world);
+      for (int k = 0; k < kPerThread; ++k) {
+        const VecX& q = qs[static_cast<size_t>(t * kPerThread + k)];
+        const bool fast = world.in_collision(ctx, q);
+        colliding[static_cast<size_t>(t)] += fast;
+        disagree[static_cast<size_t>(t)] += fast != world.in_collision_exact(ctx, q);
+      }
+      skips[static_cast<size_t>(t)] = ctx.grid_skips();
+    });
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(disagree[0] + disagree[1], 0);
+  EXPECT_GT(colliding[0] + colliding[1], 1000);
+  EXPECT_LT(colliding[0] + colliding[1], 2 * kPerThread - 1000);
+  EXPECT_GT(skips[0] + skips[1], static_cast<std::uint64_t>(kPerThread));
+}
+
+// Through a contact: link3 folds back onto link1 in 1e-4 rad steps; cells near the contact
+// cannot be proven, and every answer matches the exact check.
+TEST(CollisionSelfGrid, AContactSweptFinelyMatchesTheExactCheck) {
+  const auto model = test::planar_arm(3);
+  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionContext ctx(world);
+  int changes = 0, disagree = 0;
+  bool last = false;
+  for (int k = 0; k <= 20000; ++k) {
+    const double q3 = 2.2 + 1e-4 * k;  // link3 swings back past link1
+    const VecX q = (VecX(3) << 0.3, 1.3, q3).finished();
+    const bool fast = world.in_collision(ctx, q);
+    disagree += fast != world.in_collision_exact(ctx, q);
+    if (k > 0 && fast != last) ++changes;
+    last = fast;
+  }
+  EXPECT_EQ(disagree, 0);
+  EXPECT_GE(changes, 1) << "the sweep never reaches the contact";
+  EXPECT_GT(ctx.grid_skips(), 0u);
+}
+
 TEST(CollisionAcm, FromSrdfDisablesPairs) {
   const auto model = test::planar_arm(3);
   const std::string xml = R"(<?xml version="1.0"?>

@@ -13,6 +13,13 @@
 /// sphere set contains its geometry, so "no sphere touches" proves "no contact") and runs the exact
 /// FCL test only on the pairs whose spheres touch; `in_collision_exact` runs the exact test on
 /// every pair that is checked. Both give the same result; the tests hold them to it.
+///
+/// Self pairs that only one or two joint values move against each other (a UR5's base and upper
+/// arm: the shoulder pan and lift) also get grids over those values, 0.32 rad cells down to
+/// 0.02 rad. On its first use a cell is proven free for the pair when the sphere trees, every
+/// node grown by how far it can move within the cell (its distance to each joint axis times the
+/// half cell), do not touch; `in_collision` then skips the pair anywhere in that cell. The grids
+/// are shared by all worlds of one model, whichever thread fills them.
 
 #include <cstdint>
 #include <memory>
@@ -56,6 +63,9 @@ class CollisionContext {
   [[nodiscard]] std::uint64_t checks() const;
   /// Number of exact (FCL) pair tests they needed.
   [[nodiscard]] std::uint64_t exact_tests() const;
+  /// Number of self-pair tests skipped because a proven cell of the pair's grid held the
+  /// configuration (see CollisionWorld).
+  [[nodiscard]] std::uint64_t grid_skips() const;
 
   struct Impl;  ///< defined in the implementation
 
