@@ -37,6 +37,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <mutex>
 #include <numbers>
@@ -222,6 +223,7 @@ struct MotionPlanner::Impl {
   int repair_depth = 0;
   std::vector<double> scratch_q;
   std::vector<std::pair<int, int>> scratch_queue;
+  double search_step = 0.0;  // the armkit motion validator's step in the running search
 
   VecX to_full(const double* g) {
     for (size_t i = 0; i < positions.size(); ++i) full[positions[i]] = g[i];
@@ -264,13 +266,15 @@ namespace {
 /// armkit's motion validator: the straight segment checked at a fixed ∞-norm step.
 class StepMotionValidator : public ob::MotionValidator {
  public:
-  StepMotionValidator(const ob::SpaceInformationPtr& si, MotionPlanner::Impl& impl, double step)
-      : ob::MotionValidator(si), impl_(impl), step_(step) {}
+  /// `impl` names the planner whose search runs (the validator outlives one planner).
+  StepMotionValidator(const ob::SpaceInformationPtr& si, std::shared_ptr<MotionPlanner::Impl*> impl)
+      : ob::MotionValidator(si), impl_(std::move(impl)) {}
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
     const auto* a = s1->as<ob::RealVectorStateSpace::StateType>()->values;
     const auto* b = s2->as<ob::RealVectorStateSpace::StateType>()->values;
     const int dim = static_cast<int>(si_->getStateDimension());
-    const bool ok = impl_.valid_group(b) && impl_.segment_free(a, b, dim, step_);
+    auto& impl = **impl_;
+    const bool ok = impl.valid_group(b) && impl.segment_free(a, b, dim, impl.search_step);
     (ok ? valid_ : invalid_)++;
     return ok;
   }
@@ -281,12 +285,13 @@ class StepMotionValidator : public ob::MotionValidator {
     const int dim = static_cast<int>(si_->getStateDimension());
     double dmax = 0.0;
     for (int i = 0; i < dim; ++i) dmax = std::max(dmax, std::abs(b[i] - a[i]));
-    const int n = std::max(1, static_cast<int>(std::ceil(dmax / step_ - 1e-12)));
+    auto& impl = **impl_;
+    const int n = std::max(1, static_cast<int>(std::ceil(dmax / impl.search_step - 1e-12)));
     std::vector<double> q(static_cast<size_t>(dim));
     for (int k = 1; k <= n; ++k) {
       const double t = static_cast<double>(k) / n;
       for (int i = 0; i < dim; ++i) q[static_cast<size_t>(i)] = a[i] + t * (b[i] - a[i]);
-      if (!impl_.valid_group(q.data())) {
+      if (!impl.valid_group(q.data())) {
         const double tl = static_cast<double>(k - 1) / n;
         if (last_valid.first) {
           auto* s = last_valid.first->as<ob::RealVectorStateSpace::StateType>()->values;
@@ -302,9 +307,22 @@ class StepMotionValidator : public ob::MotionValidator {
   }
 
  private:
-  MotionPlanner::Impl& impl_;
-  double step_;
+  std::shared_ptr<MotionPlanner::Impl*> impl_;
 };
+
+/// OMPL's objects for one planner configuration on one space, kept between calls and between
+/// planners (plan-bench makes a planner per problem): setting up a space (its default
+/// projection samples it) and a planner costs 0.1–0.2 ms, as much as a whole search on easy
+/// problems. One pool per thread; a context serves the planner that last named itself in
+/// `owner`.
+struct OmplContext {
+  std::string key;  // configuration and bounds
+  std::shared_ptr<ob::RealVectorStateSpace> space;
+  ob::SpaceInformationPtr si;
+  ob::PlannerPtr planner;
+  std::shared_ptr<MotionPlanner::Impl*> owner;
+};
+thread_local std::vector<OmplContext> ompl_pool;
 
 ob::PlannerPtr make_planner(const std::string& name, const ob::SpaceInformationPtr& si) {
   if (name == "RRTConnect" || name == "armkit") return std::make_shared<og::RRTConnect>(si);
@@ -549,15 +567,76 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
       }
   }
 
-  auto space = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(dim));
-  ob::RealVectorBounds bounds(static_cast<unsigned>(dim));
+  Impl& impl = *impl_;
+  // OMPL's space, space information and planner for this configuration: made on first use.
   const VecX lo = m.lower_limits(), hi = m.upper_limits();
+  ob::RealVectorBounds bounds(static_cast<unsigned>(dim));
+  std::string key = settings.planner;
+  if (peer) key += " peer " + std::to_string(settings.ompl_segment_fraction);
+  for (const auto& [k, v] : settings.params) key += " " + k + "=" + v;
   for (int i = 0; i < dim; ++i) {
     const int p = pos[static_cast<size_t>(i)];
     bounds.setLow(static_cast<unsigned>(i), std::isfinite(lo[p]) ? lo[p] : -std::numbers::pi);
     bounds.setHigh(static_cast<unsigned>(i), std::isfinite(hi[p]) ? hi[p] : std::numbers::pi);
+    char text[64];
+    std::snprintf(text, sizeof text, " [%a %a]", bounds.low[static_cast<size_t>(i)],
+                  bounds.high[static_cast<size_t>(i)]);
+    key += text;
   }
-  space->setBounds(bounds);
+  auto ctx_it = std::find_if(ompl_pool.begin(), ompl_pool.end(),
+                             [&](const OmplContext& c) { return c.key == key; });
+  if (ctx_it == ompl_pool.end()) {
+    OmplContext c;
+    c.key = key;
+    c.owner = std::make_shared<Impl*>(&impl);
+    c.space = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(dim));
+    c.space->setBounds(bounds);
+    c.si = std::make_shared<ob::SpaceInformation>(c.space);
+    c.si->setStateValidityChecker([owner = c.owner](const ob::State* s) {
+      return (*owner)->valid_group(s->as<ob::RealVectorStateSpace::StateType>()->values);
+    });
+    if (peer)
+      c.si->setStateValidityCheckingResolution(settings.ompl_segment_fraction);
+    else
+      c.si->setMotionValidator(std::make_shared<StepMotionValidator>(c.si, c.owner));
+    c.si->setup();
+    if (dim <= 2) {
+      // OMPL 1.5.2's identity projection, the default for 1- and 2-dimensional spaces, maps a
+      // size in bytes as a size in entries and fails an Eigen assertion (KPIECE, SBL, STRIDE
+      // abort). An identity-matrix projection does the same job. Registered after setup, which
+      // would replace it.
+      const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(dim, dim);
+      auto projection =
+          std::make_shared<ob::RealVectorLinearProjectionEvaluator>(c.space, identity);
+      projection->setup();
+      c.space->registerDefaultProjection(projection);
+    }
+    c.planner = make_planner(settings.planner, c.si);
+    // The armkit configuration grows its trees in steps of at most 1 rad (OMPL's default, a
+    // fifth of the space's extent, is over 6 rad for a UR5: most long steps end in an obstacle).
+    if (armkit_config && !settings.params.count("range"))
+      c.planner->params().setParam(
+          "range", std::to_string(std::min(1.0, 0.2 * c.space->getMaximumExtent())));
+    for (const auto& [k, v] : settings.params) {
+      if (!c.planner->params().hasParam(k)) {
+        std::vector<std::string> names;
+        c.planner->params().getParamNames(names);
+        std::string list;
+        for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+        throw InvalidArgument("planner '" + settings.planner + "' has no parameter '" + k +
+                              "' (parameters: " + list + ")");
+      }
+      if (!c.planner->params().setParam(k, v))
+        throw InvalidArgument("planner '" + settings.planner + "': bad value '" + v +
+                              "' for parameter '" + k + "'");
+    }
+    ompl_pool.push_back(std::move(c));
+    ctx_it = ompl_pool.end() - 1;
+  }
+  *ctx_it->owner = &impl;
+  const auto space = ctx_it->space;
+  const auto si = ctx_it->si;
+  const ob::PlannerPtr planner = ctx_it->planner;
   // Each restart of the armkit configuration draws a new sample sequence.
   auto restart = std::make_shared<std::uint64_t>(0);
   if (settings.seed) {
@@ -566,26 +645,8 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
         [seed, restart](const ob::StateSpace* s) -> ob::StateSamplerPtr {
           return std::make_shared<SeededSampler>(s, seed + 0x9e3779b97f4a7c15ull * *restart);
         });
-  }
-  auto si = std::make_shared<ob::SpaceInformation>(space);
-  Impl& impl = *impl_;
-  si->setStateValidityChecker([&impl](const ob::State* s) {
-    return impl.valid_group(s->as<ob::RealVectorStateSpace::StateType>()->values);
-  });
-  if (peer)
-    si->setStateValidityCheckingResolution(settings.ompl_segment_fraction);
-  else
-    si->setMotionValidator(std::make_shared<StepMotionValidator>(si, impl, search_step));
-  si->setup();
-  if (dim <= 2) {
-    // OMPL 1.5.2's identity projection, the default for 1- and 2-dimensional spaces, maps a size
-    // in bytes as a size in entries and fails an Eigen assertion (KPIECE, SBL, STRIDE abort). An
-    // identity-matrix projection does the same job. Registered after setup, which would
-    // replace it.
-    const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(dim, dim);
-    auto projection = std::make_shared<ob::RealVectorLinearProjectionEvaluator>(space, identity);
-    projection->setup();
-    space->registerDefaultProjection(projection);
+  } else {
+    space->clearStateSamplerAllocator();
   }
 
   auto pdef = std::make_shared<ob::ProblemDefinition>(si);
@@ -601,27 +662,15 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     }
     pdef->setGoal(gs);
   }
-  ob::PlannerPtr planner = make_planner(settings.planner, si);
-  // The armkit configuration grows its trees in steps of at most 1 rad (OMPL's default, a fifth
-  // of the space's extent, is over 6 rad for a UR5: most long steps end in an obstacle).
-  if (armkit_config && !settings.params.count("range"))
-    planner->params().setParam("range",
-                               std::to_string(std::min(1.0, 0.2 * space->getMaximumExtent())));
-  for (const auto& [k, v] : settings.params) {
-    if (!planner->params().hasParam(k)) {
-      std::vector<std::string> names;
-      planner->params().getParamNames(names);
-      std::string list;
-      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-      throw InvalidArgument("planner '" + settings.planner + "' has no parameter '" + k +
-                            "' (parameters: " + list + ")");
-    }
-    if (!planner->params().setParam(k, v))
-      throw InvalidArgument("planner '" + settings.planner + "': bad value '" + v +
-                            "' for parameter '" + k + "'");
-  }
+  planner->clear();
   planner->setProblemDefinition(pdef);
-  planner->setup();
+  if (!planner->isSetup()) planner->setup();
+  // The trees are freed when this call returns, after its time is taken.
+  struct ClearOnReturn {
+    ob::PlannerPtr planner;
+    ~ClearOnReturn() { planner->clear(); }
+  } clear_on_return{planner};
+  impl.search_step = search_step;
 
   const double deadline = settings.time_limit_s;
   std::uint64_t iterations = 0;
