@@ -38,9 +38,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <functional>
 #include <mutex>
 #include <numbers>
+#include <unordered_map>
 
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
@@ -235,28 +237,85 @@ struct MotionPlanner::Impl {
   }
   bool valid_full(const VecX& q) { return !world->in_collision(ctx, q); }
 
-  /// Checks the interior of a→b (group vectors) at `step`, in bisection order (collisions found
-  /// early), ends excluded. Uses the fast check.
-  bool segment_free(const double* a, const double* b, int dim, double step) {
+  /// The fine re-check's step in the running call. Every segment check samples the points of
+  /// the fine grid, a + k/n·(b − a) with n = ⌈‖b − a‖∞ / fine_step⌉ (the points the benchmark's
+  /// re-check samples too): a coarser check takes every m-th of them.
+  double fine_step = 0.01;
+  /// Segments (group vectors a→b, this direction) found free in this call, with the stride m of
+  /// the fine points checked.
+  std::unordered_map<std::string, int> proven;
+
+  static std::string segment_key(const double* a, const double* b, int dim) {
+    std::string key(2 * static_cast<size_t>(dim) * sizeof(double), '\0');
+    std::memcpy(key.data(), a, static_cast<size_t>(dim) * sizeof(double));
+    std::memcpy(key.data() + static_cast<size_t>(dim) * sizeof(double), b,
+                static_cast<size_t>(dim) * sizeof(double));
+    return key;
+  }
+  [[nodiscard]] int fine_intervals(const double* a, const double* b, int dim) const {
     double dmax = 0.0;
     for (int i = 0; i < dim; ++i) dmax = std::max(dmax, std::abs(b[i] - a[i]));
-    const int n = std::max(1, static_cast<int>(std::ceil(dmax / step - 1e-12)));
-    if (n <= 1) return true;
-    // Breadth-first bisection over the interval indices (buffers kept between calls).
+    return std::max(1, static_cast<int>(std::ceil(dmax / fine_step - 1e-12)));
+  }
+  bool point_free(const double* a, const double* b, int dim, int k, int n) {
     auto& q = scratch_q;
     q.resize(static_cast<size_t>(dim));
+    const double t = static_cast<double>(k) / n;
+    for (int i = 0; i < dim; ++i) q[static_cast<size_t>(i)] = a[i] + t * (b[i] - a[i]);
+    return valid_group(q.data());
+  }
+
+  /// Checks the fine points k = m, 2m, … below n, in bisection order (collisions found early).
+  bool stride_free(const double* a, const double* b, int dim, int n, int m) {
+    const int last = (n + m - 1) / m;  // stride index of the end (fine index n)
+    auto& queue = scratch_queue;
+    queue.assign(1, {0, last});
+    for (size_t h = 0; h < queue.size(); ++h) {
+      const auto [lo, hi] = queue[h];
+      if (hi - lo < 2) continue;
+      const int mid = (lo + hi) / 2;
+      if (!point_free(a, b, dim, mid * m, n)) return false;
+      queue.emplace_back(lo, mid);
+      queue.emplace_back(mid, hi);
+    }
+    return true;
+  }
+  /// Checks the fine points below n that are not multiples of m, in bisection order.
+  bool rest_free(const double* a, const double* b, int dim, int n, int m) {
     auto& queue = scratch_queue;
     queue.assign(1, {0, n});
     for (size_t h = 0; h < queue.size(); ++h) {
       const auto [lo, hi] = queue[h];
       if (hi - lo < 2) continue;
       const int mid = (lo + hi) / 2;
-      const double t = static_cast<double>(mid) / n;
-      for (int i = 0; i < dim; ++i) q[static_cast<size_t>(i)] = a[i] + t * (b[i] - a[i]);
-      if (!valid_group(q.data())) return false;
+      if (mid % m != 0 && !point_free(a, b, dim, mid, n)) return false;
       queue.emplace_back(lo, mid);
       queue.emplace_back(mid, hi);
     }
+    return true;
+  }
+
+  /// Checks the interior of a→b (group vectors) at `step` or finer, ends excluded: every m-th
+  /// fine point, m = ⌊step / fine_step⌋. Remembers a free segment for the fine re-check.
+  bool segment_free(const double* a, const double* b, int dim, double step) {
+    const int n = fine_intervals(a, b, dim);
+    const int m = std::max(1, static_cast<int>(std::floor(step / fine_step + 1e-9)));
+    if (n <= 1) return true;
+    if (!stride_free(a, b, dim, n, m)) return false;
+    auto [it, added] = proven.try_emplace(segment_key(a, b, dim), m);
+    if (!added) it->second = std::min(it->second, m);
+    return true;
+  }
+
+  /// Every fine point of a→b, ends excluded; those an earlier check of this very segment covered
+  /// are not checked again.
+  bool fine_segment_free(const double* a, const double* b, int dim) {
+    const auto it = proven.find(segment_key(a, b, dim));
+    if (it == proven.end()) return segment_free(a, b, dim, fine_step);
+    const int m = it->second;
+    if (m == 1) return true;  // every fine point checked already
+    if (!rest_free(a, b, dim, fine_intervals(a, b, dim), m)) return false;
+    it->second = 1;
     return true;
   }
 };
@@ -482,6 +541,11 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     throw InvalidArgument("plan: time limit and resolutions must be > 0");
   validate_planner(settings, static_cast<unsigned>(group_.positions.size()));
   const std::uint64_t checks0 = impl_->ctx.checks();
+  // Segments proven in earlier calls may be blocked now (the world can change between calls).
+  if (impl_->repair_depth == 0) {
+    impl_->proven.clear();
+    impl_->fine_step = settings.resolution_rad;
+  }
   PlanResult r;
   auto finish = [&](PlanResult& res) -> PlanResult {
     res.total_s = seconds_since(t0);
@@ -547,7 +611,8 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     return impl_->segment_free(ga.data(), gb.data(), dim, step);
   };
   auto fine_ok = [&](const VecX& a, const VecX& b) {
-    return edge_ok(a, b, settings.resolution_rad);
+    const VecX ga = group_of(a), gb = group_of(b);
+    return impl_->fine_segment_free(ga.data(), gb.data(), dim);
   };
 
   // The armkit configuration tries the straight motion to each goal first, nearest first.
@@ -557,8 +622,10 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
       return (valid_goals[a] - start).norm() < (valid_goals[b] - start).norm();
     });
+    // The coarse step first: it finds most blocked motions with a fifth of the checks, and the
+    // fine check then skips the points it covered.
     for (size_t i : order)
-      if (fine_ok(start, valid_goals[i])) {
+      if (edge_ok(start, valid_goals[i], search_step) && fine_ok(start, valid_goals[i])) {
         r.status = PlanStatus::kSuccess;
         r.path = {start, valid_goals[i]};
         r.goal_index = goal_ids[i];
