@@ -102,7 +102,7 @@ void WorldData::build_robot(const RobotModelPtr& m, double pad) {
     const int ref = model.rigid_root(l);
     if (body_of_ref[static_cast<size_t>(ref)] < 0) {
       body_of_ref[static_cast<size_t>(ref)] = static_cast<int>(bodies.size());
-      bodies.push_back(Body{ref, {}, {}, {}});
+      bodies.push_back(Body{ref, {}, {}, {}, {}});
     }
     link_body[static_cast<size_t>(l)] = body_of_ref[static_cast<size_t>(ref)];
     // Fixed joints only between ref and l: this pose does not depend on q.
@@ -200,6 +200,12 @@ void WorldData::rebuild_pairs(const AllowedCollisionMatrix& acm) {
       if (!acm.names_allowed(owners[static_cast<size_t>(g.owner)].name,
                              objects[static_cast<size_t>(o)].id))
         g.scene_objects.push_back(o);
+  }
+  for (auto& b : bodies) {
+    b.object_geoms.assign(objects.size(), {});
+    for (int g : b.geoms)
+      for (int o : geoms[static_cast<size_t>(g)].scene_objects)
+        b.object_geoms[static_cast<size_t>(o)].push_back(g);
   }
   ++generation;
 }
@@ -658,22 +664,31 @@ bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const 
   auto& c = *ctx.impl_;
   prepare(*model_, d, c, q);
   const double pad = options_.padding;
-  // Scene: body sphere, then geometry sphere, then each cover sphere, then exact geometry.
+  // Scene: body sphere against the object's sphere, then against the shape itself, then each
+  // geometry's sphere, its tree, and exact geometry.
   for (size_t b = 0; b < d.bodies.size(); ++b) {
     const auto& body = d.bodies[b];
     if (body.geoms.empty()) continue;
     const Pose& X = c.X_WB[b];
     const Vec3 cb = X * body.bound.c;
-    for (const auto& obj : d.objects) {
-      if (!collision_detail::spheres_overlap(cb, body.bound.r + pad, obj.bound.c, obj.bound.r))
+    for (size_t o = 0; o < d.objects.size(); ++o) {
+      const auto& obj = d.objects[o];
+      const auto& gs = body.object_geoms[o];
+      if (gs.empty() ||
+          !collision_detail::spheres_overlap(cb, body.bound.r + pad, obj.bound.c, obj.bound.r))
         continue;
-      const int oi = static_cast<int>(&obj - d.objects.data());
-      for (int g : body.geoms) {
-        const auto& so = d.geoms[static_cast<size_t>(g)].scene_objects;
-        if (!std::binary_search(so.begin(), so.end(), oi)) continue;
-        for (const auto& shape : obj.shapes)
-          if (may_touch_scene(d, c, g, shape, pad) && exact_geom_shape(d, c, g, shape, pad))
+      for (const auto& shape : obj.shapes) {
+        if (!collision_detail::sphere_touches_shape(shape, cb, body.bound.r + pad)) continue;
+        const Pose X_SB = shape.X_SW * X;  // the body frame in the shape's
+        for (int g : gs) {
+          const auto& geom = d.geoms[static_cast<size_t>(g)];
+          if (gs.size() > 1 && !collision_detail::sphere_touches_shape_local(
+                                   shape, X_SB * geom.bound.c, geom.bound.r + pad))
+            continue;
+          if (collision_detail::tree_touches_shape_rel(geom, X_SB, shape, pad) &&
+              exact_geom_shape(d, c, g, shape, pad))
             return true;
+        }
       }
     }
   }
@@ -686,10 +701,22 @@ bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const 
     if (!collision_detail::spheres_overlap(Xa * ba.bound.c, ba.bound.r + pad, Xb * bb.bound.c,
                                            bb.bound.r))
       continue;
+    // b's frame in a's (and back), once for every geometry pair of the two bodies.
+    const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
+    Pose X_ba;
+    bool have_ba = false;
     for (size_t k = 0; k < bp.pairs.size(); ++k) {
       const auto [i, j] = bp.pairs[k];
       if (grid_free(d, c, bp, k, q)) continue;
-      if (may_touch_self(d, c, i, j, pad) && exact_geom_geom(d, c, i, j, pad)) return true;
+      const auto& gi = d.geoms[static_cast<size_t>(i)];
+      const auto& gj = d.geoms[static_cast<size_t>(j)];
+      if (gi.body != bp.a && !have_ba) {
+        X_ba = X_ab.inverse(Eigen::Isometry);
+        have_ba = true;
+      }
+      if (collision_detail::trees_touch_rel(gi, gj, gi.body == bp.a ? X_ab : X_ba, pad) &&
+          exact_geom_geom(d, c, i, j, pad))
+        return true;
     }
   }
   return false;

@@ -78,7 +78,8 @@ struct Body {
   int ref_link = -1;
   std::vector<int> geoms;
   Sphere bound;
-  std::vector<AncestorJoint> chain;  // the moving joints above the body, nearest first
+  std::vector<AncestorJoint> chain;            // the moving joints above the body, nearest first
+  std::vector<std::vector<int>> object_geoms;  // per scene object: the geometries checked with it
 };
 
 /// Grids over the one or two configuration entries that move two robot geometries against each
@@ -182,11 +183,11 @@ inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, doubl
   return sphere_touches_shape_local(s, s.X_SW * c_world, r);
 }
 
-/// Does any leaf of the geometry's tree touch the shape (within `pad`)?
-inline bool tree_touches_shape(const RobotGeom& g, const Pose& X_WB, const SceneShape& s,
-                               double pad) {
+/// Does any leaf of the geometry's tree touch the shape (within `pad`)? X_SB: the geometry's body
+/// frame in the shape's frame.
+inline bool tree_touches_shape_rel(const RobotGeom& g, const Pose& X_SB, const SceneShape& s,
+                                   double pad) {
   // Node centres straight into the shape's frame: one transform per visit.
-  const Pose X_SB = s.X_SW * X_WB;
   int stack[64];
   int top = 0;
   stack[top++] = 0;
@@ -200,11 +201,15 @@ inline bool tree_touches_shape(const RobotGeom& g, const Pose& X_WB, const Scene
   return false;
 }
 
-/// Do any two leaves of two geometries' trees touch (within `pad`)?
-inline bool trees_touch(const RobotGeom& a, const Pose& Xa, const RobotGeom& b, const Pose& Xb,
-                        double pad) {
+/// The same with the body frame in the world.
+inline bool tree_touches_shape(const RobotGeom& g, const Pose& X_WB, const SceneShape& s,
+                               double pad) {
+  return tree_touches_shape_rel(g, s.X_SW * X_WB, s, pad);
+}
+
+/// Do any two leaves of two geometries' trees touch (within `pad`)? X_ab: b's body frame in a's.
+inline bool trees_touch_rel(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad) {
   // b's centres into a's body frame: one transform per visit.
-  const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
   std::pair<int, int> stack[128];
   int top = 0;
   stack[top++] = {0, 0};
@@ -224,6 +229,12 @@ inline bool trees_touch(const RobotGeom& a, const Pose& Xa, const RobotGeom& b, 
     }
   }
   return false;
+}
+
+/// The same with both body frames in the world.
+inline bool trees_touch(const RobotGeom& a, const Pose& Xa, const RobotGeom& b, const Pose& Xb,
+                        double pad) {
+  return trees_touch_rel(a, b, Xa.inverse(Eigen::Isometry) * Xb, pad);
 }
 
 /// How far the points of a sphere-tree node can move: for each joint that moves the node's body
