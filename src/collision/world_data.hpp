@@ -156,7 +156,7 @@ inline bool spheres_overlap(const Vec3& a, double ra, const Vec3& b, double rb) 
 
 /// Leaf size of the robot's sphere trees (m): surfaces farther apart than about twice this are
 /// told apart without an exact test.
-inline constexpr double kLeafRadius = 0.005;
+inline constexpr double kLeafRadius = 0.003;
 
 /// May a sphere (centre p in the shape's frame, radius r) touch the shape? Conservative: true
 /// whenever the sphere meets the shape's bound.
