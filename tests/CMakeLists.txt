@@ -136,6 +136,8 @@ armkit_test(armkit_collision_tests
   SOURCES unit/collision_test.cpp unit/planning_test.cpp unit/timed_path_test.cpp
   LABELS unit
   LIBS armkit::planning)
+# The exact triangle tests (a private header) are compared with FCL.
+target_include_directories(armkit_collision_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/collision)
 
 armkit_test(armkit_shared_tests
   SOURCES shared/shared_robots_test.cpp shared/kdl_fk_test.cpp shared/moveit_io_shared_test.cpp

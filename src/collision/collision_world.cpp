@@ -145,10 +145,13 @@ void WorldData::add_geom(int owner, int link, const Pose& X_LG, const Geometry& 
   rg.X_LG = X_LG;
   rg.geom = make_fcl_geometry(g);
   const Pose X_BG = X_ref_link[static_cast<size_t>(link)] * X_LG;
-  for (auto n : collision_detail::sphere_tree(g, collision_detail::kLeafRadius).nodes) {
+  const auto& tree = collision_detail::sphere_tree(g, collision_detail::kLeafRadius);
+  for (auto n : tree.nodes) {
     n.s.c = X_BG * n.s.c;
     rg.nodes.push_back(n);
   }
+  if (!tree.triangles.empty()) rg.triangles = &tree.triangles;
+  rg.X_BG = X_BG;
   rg.bound = rg.nodes.front().s;
   geoms.push_back(std::move(rg));
 }
@@ -311,6 +314,8 @@ SceneObject WorldData::make_object(const SceneObjectDescription& d) {
       case GeometryType::kBox:
         s.kind = SceneShape::Kind::kBox;
         s.half = 0.5 * g.size;
+        s.solid = true;
+        s.exact_half = s.half;
         break;
       case GeometryType::kCylinder:
         s.kind = SceneShape::Kind::kCylinder;
@@ -319,6 +324,8 @@ SceneObject WorldData::make_object(const SceneObjectDescription& d) {
       case GeometryType::kSphere:
         s.kind = SceneShape::Kind::kSphere;
         s.half = Vec3::Constant(g.size.x());
+        s.solid = true;
+        s.exact_half = s.half;
         break;
       case GeometryType::kMesh: {
         const auto [lo, hi] = collision_detail::local_bounds(g);
@@ -577,6 +584,10 @@ bool exact_geom_geom(const WorldData& d, CollisionContext::Impl& c, int a, int b
                     d.geoms[static_cast<size_t>(b)].geom, geom_pose(d, c, b), pad);
 }
 
+/// Up to this many touching leaves, a mesh against a box or a ball is decided by the leaves'
+/// triangles; beyond, by FCL.
+constexpr int kMaxExactLeaves = 16;
+
 // Conservative sphere tests: false proves the pair is apart by more than the padding.
 bool may_touch_scene(const WorldData& d, const CollisionContext::Impl& c, int g,
                      const collision_detail::SceneShape& shape, double pad) {
@@ -685,9 +696,18 @@ bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const 
           if (gs.size() > 1 && !collision_detail::sphere_touches_shape_local(
                                    shape, X_SB * geom.bound.c, geom.bound.r + pad))
             continue;
-          if (collision_detail::tree_touches_shape_rel(geom, X_SB, shape, pad) &&
-              exact_geom_shape(d, c, g, shape, pad))
+          if (pad == 0.0 && shape.solid && geom.triangles) {
+            // A mesh against a box or a ball: the touching leaves' triangles are the exact test,
+            // unless there are many of them.
+            const auto contact =
+                collision_detail::mesh_meets_solid(geom, X_SB, shape, kMaxExactLeaves, c.exact);
+            if (contact == collision_detail::LeafContact::kContact) return true;
+            if (contact == collision_detail::LeafContact::kNone) continue;
+            if (exact_geom_shape(d, c, g, shape, pad)) return true;
+          } else if (collision_detail::tree_touches_shape_rel(geom, X_SB, shape, pad) &&
+                     exact_geom_shape(d, c, g, shape, pad)) {
             return true;
+          }
         }
       }
     }

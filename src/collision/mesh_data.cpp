@@ -99,8 +99,21 @@ int build_node(const TriangleMesh& mesh, std::vector<int>& tris, double leaf_r, 
     for (int i : mesh.triangles[static_cast<size_t>(t)])
       pts.push_back(mesh.vertices[static_cast<size_t>(i)]);
   const int id = static_cast<int>(tree.nodes.size());
-  tree.nodes.push_back({bound(pts), -1, -1});
-  if (tree.nodes[static_cast<size_t>(id)].s.r <= leaf_r || depth == 0 || tris.size() < 2) return id;
+  tree.nodes.push_back({bound(pts), -1, -1, 0, 0});
+  auto leaf = [&] {
+    auto& n = tree.nodes[static_cast<size_t>(id)];
+    n.first = static_cast<int>(tree.triangles.size());
+    n.count = static_cast<int>(tris.size());
+    for (int t : tris) {
+      const auto& v = mesh.triangles[static_cast<size_t>(t)];
+      tree.triangles.push_back({mesh.vertices[static_cast<size_t>(v[0])],
+                                mesh.vertices[static_cast<size_t>(v[1])],
+                                mesh.vertices[static_cast<size_t>(v[2])]});
+    }
+    return id;
+  };
+  if (tree.nodes[static_cast<size_t>(id)].s.r <= leaf_r || depth == 0 || tris.size() < 2)
+    return leaf();
   Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
   std::vector<Vec3> centroids(tris.size());
   for (size_t k = 0; k < tris.size(); ++k) {
@@ -118,7 +131,7 @@ int build_node(const TriangleMesh& mesh, std::vector<int>& tris, double leaf_r, 
   std::vector<int> left, right;
   for (size_t k = 0; k < tris.size(); ++k)
     (centroids[k][axis] < mid ? left : right).push_back(tris[k]);
-  if (left.empty() || right.empty()) return id;
+  if (left.empty() || right.empty()) return leaf();
   std::vector<int>().swap(tris);
   const int l = build_node(mesh, left, leaf_r, depth - 1, tree);
   const int r = build_node(mesh, right, leaf_r, depth - 1, tree);
@@ -131,7 +144,7 @@ int build_node(const TriangleMesh& mesh, std::vector<int>& tris, double leaf_r, 
 int build_volume_node(const Vec3& lo, const Vec3& hi, double leaf_r, int depth, SphereTree& tree) {
   const int id = static_cast<int>(tree.nodes.size());
   const Sphere s{0.5 * (lo + hi), 0.5 * (hi - lo).norm() * (1.0 + 1e-9) + 1e-9};
-  tree.nodes.push_back({s, -1, -1});
+  tree.nodes.push_back({s, -1, -1, 0, 0});
   if (s.r <= leaf_r || depth == 0) return id;
   int axis = 0;
   (hi - lo).maxCoeff(&axis);
@@ -147,7 +160,7 @@ int build_volume_node(const Vec3& lo, const Vec3& hi, double leaf_r, int depth, 
 SphereTree compute_tree(const Geometry& g, double leaf_r) {
   SphereTree tree;
   if (g.type == GeometryType::kSphere) {
-    tree.nodes.push_back({Sphere{Vec3::Zero(), g.size.x() * (1.0 + 1e-12)}, -1, -1});
+    tree.nodes.push_back({Sphere{Vec3::Zero(), g.size.x() * (1.0 + 1e-12)}, -1, -1, 0, 0});
     return tree;
   }
   if (g.type != GeometryType::kMesh) {

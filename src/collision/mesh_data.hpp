@@ -34,8 +34,11 @@ struct SphereTree {
   struct Node {
     Sphere s;
     int left = -1, right = -1;
+    int first = 0, count = 0;  // a mesh leaf's triangles in `triangles`
   };
   std::vector<Node> nodes;
+  /// A mesh tree's triangles (the mesh's, split), leaf by leaf; empty for a primitive.
+  std::vector<std::array<Vec3, 3>> triangles;
 };
 
 /// The sphere tree of a geometry (meshes cached per file and scale for the process): triangles are

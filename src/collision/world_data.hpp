@@ -13,6 +13,7 @@
 
 #include "armkit/collision/collision_world.hpp"
 #include "mesh_data.hpp"
+#include "triangle_tests.hpp"
 
 namespace armkit::collision_detail {
 
@@ -33,6 +34,10 @@ struct SceneShape {
   Vec3 half = Vec3::Zero();  // box: half extents; cylinder: (r, r, half length); sphere: (r, r, r)
   Vec3 offset = Vec3::Zero();  // centre of the bound in the shape frame
   Sphere bound;                // in the world
+  /// A box or a sphere primitive (not a mesh bounded by a box), with its exact half extents (a
+  /// sphere's radius in x), for the exact tests against triangles.
+  bool solid = false;
+  Vec3 exact_half = Vec3::Zero();
 };
 
 struct SceneObject {
@@ -59,8 +64,12 @@ struct RobotGeom {
   Pose X_LG = Pose::Identity();
   FclGeometry geom;
   std::vector<SphereTree::Node> nodes;  // the geometry's sphere tree, centres in the body frame
-  Sphere bound;                         // the root
-  std::vector<int> scene_objects;       // objects to check against, ascending
+  /// A mesh's triangles, leaf by leaf, in the geometry's frame (the cached tree's); null for a
+  /// primitive. X_BG: the geometry's frame in its body's.
+  const std::vector<Triangle>* triangles = nullptr;
+  Pose X_BG = Pose::Identity();
+  Sphere bound;                    // the root
+  std::vector<int> scene_objects;  // objects to check against, ascending
 };
 
 /// A moving joint between the root and a body's reference link.
@@ -199,6 +208,48 @@ inline bool tree_touches_shape_rel(const RobotGeom& g, const Pose& X_SB, const S
     stack[top++] = n.right;
   }
   return false;
+}
+
+/// What the leaves' exact test of a mesh against a solid box or ball found.
+enum class LeafContact { kNone, kContact, kTooMany };
+
+/// Exact contact of a mesh's surface with a solid box or ball, through the tree: the triangles of
+/// the leaves that touch the shape. With more than `max_leaves` such leaves (a surface lying along
+/// a face) it gives up (kTooMany) before testing any: FCL's oriented boxes do that case better.
+/// X_SB: the body frame in the shape's. `tests` counts the leaves whose triangles were tested.
+inline LeafContact mesh_meets_solid(const RobotGeom& g, const Pose& X_SB, const SceneShape& s,
+                                    int max_leaves, std::uint64_t& tests) {
+  int stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  int leaves[64];
+  int n_leaves = 0;
+  while (top > 0) {
+    const int id = stack[--top];
+    const auto& n = g.nodes[static_cast<size_t>(id)];
+    if (!sphere_touches_shape_local(s, X_SB * n.s.c, n.s.r)) continue;
+    if (n.left < 0) {
+      if (n_leaves == max_leaves) return LeafContact::kTooMany;
+      leaves[n_leaves++] = id;
+      continue;
+    }
+    stack[top++] = n.left;
+    stack[top++] = n.right;
+  }
+  if (n_leaves == 0) return LeafContact::kNone;
+  const Pose X_SG = X_SB * g.X_BG;
+  for (int k = 0; k < n_leaves; ++k) {
+    const auto& n = g.nodes[static_cast<size_t>(leaves[k])];
+    ++tests;
+    for (int v = n.first; v < n.first + n.count; ++v) {
+      const auto& tv = (*g.triangles)[static_cast<size_t>(v)];
+      const Triangle t{X_SG * tv[0] - s.offset, X_SG * tv[1] - s.offset, X_SG * tv[2] - s.offset};
+      if (s.kind == SceneShape::Kind::kBox ? triangle_meets_box(t, s.exact_half)
+                                           : triangle_meets_ball(t, s.exact_half.x()))
+        return LeafContact::kContact;
+    }
+  }
+  return LeafContact::kNone;
 }
 
 /// The same with the body frame in the world.

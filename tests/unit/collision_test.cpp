@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iomanip>
 #include <numbers>
 #include <random>
 #include <string>
@@ -19,6 +20,7 @@
 #include "armkit/collision/fcl_baseline.hpp"
 #include "armkit/model/srdf.hpp"
 #include "collision_test_support.hpp"
+#include "triangle_tests.hpp"
 
 namespace armkit {
 namespace {
@@ -433,6 +435,73 @@ TEST(CollisionSelfGrid, AContactSweptFinelyMatchesTheExactCheck) {
   EXPECT_EQ(disagree, 0);
   EXPECT_GE(changes, 1) << "the sweep never reaches the contact";
   EXPECT_GT(ctx.grid_skips(), 0u);
+}
+
+// The leaves' exact test of a mesh against a solid box or ball gives FCL's answer: random
+// triangles (one-triangle STL files) around a box and a ball, both answers common.
+TEST(CollisionExactLeaves, TriangleAgainstBoxAndBallMatchesFcl) {
+  const auto dir = test::temp_dir("triangles");
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-0.12, 0.12);
+  const Vec3 half(0.05, 0.04, 0.03);
+  const double radius = 0.05;
+  int disagree = 0, box_hits = 0, ball_hits = 0;
+  constexpr int kTriangles = 400;
+  for (int k = 0; k < kTriangles; ++k) {
+    collision_detail::Triangle t{Vec3(u(rng), u(rng), u(rng)), Vec3(u(rng), u(rng), u(rng)),
+                                 Vec3(u(rng), u(rng), u(rng))};
+    // Small triangles too, so that some lie wholly inside.
+    if (k % 2 == 1)
+      for (size_t i = 1; i < 3; ++i) t[i] = t[0] + 0.2 * (t[i] - t[0]);
+    const auto file = dir / ("t" + std::to_string(k) + ".stl");
+    {
+      std::ofstream out(file);
+      out << std::setprecision(17) << "solid t\n  facet normal 0 0 1\n    outer loop\n";
+      for (const auto& v : t)
+        out << "      vertex " << v.x() << " " << v.y() << " " << v.z() << "\n";
+      out << "    endloop\n  endfacet\nendsolid t\n";
+    }
+    const Geometry m = mesh(file);
+    const bool box_fcl = shapes_touch(m, Pose::Identity(), box(2.0 * half), Pose::Identity());
+    const bool ball_fcl = shapes_touch(m, Pose::Identity(), sphere(radius), Pose::Identity());
+    disagree += box_fcl != collision_detail::triangle_meets_box(t, half);
+    disagree += ball_fcl != collision_detail::triangle_meets_ball(t, radius);
+    box_hits += box_fcl;
+    ball_hits += ball_fcl;
+  }
+  EXPECT_EQ(disagree, 0);
+  EXPECT_GT(box_hits, kTriangles / 10);
+  EXPECT_LT(box_hits, kTriangles - kTriangles / 10);
+  EXPECT_GT(ball_hits, kTriangles / 10);
+  EXPECT_LT(ball_hits, kTriangles - kTriangles / 10);
+}
+
+// A mesh link (the cube mesh, 12 triangles) against scene boxes and balls on random
+// configurations: the leaves' exact test, and FCL where many leaves touch, agree with FCL on
+// every pair.
+TEST(CollisionExactLeaves, MeshLinkAgainstBoxesAndBallsMatchesTheExactCheck) {
+  const auto model = test::planar_arm(3, 0.3, 0.0, /*mesh_last_link=*/true);
+  CollisionWorld world(model, test::structural_acm(*model));
+  // Small objects, so that few leaves touch them and the leaves decide (a large one goes to FCL).
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-3.1, 3.1), radius(0.3, 0.85);
+  for (int k = 0; k < 24; ++k) {
+    const double a = u(rng), r = radius(rng);
+    const Vec3 at(r * std::cos(a), r * std::sin(a), 0.0);
+    world.add_object(object("o" + std::to_string(k), at,
+                            {k % 2 == 0 ? box(Vec3(0.012, 0.008, 0.01)) : sphere(0.006)}));
+  }
+  CollisionContext ctx(world);
+  int disagree = 0, colliding = 0;
+  for (int k = 0; k < 5000; ++k) {
+    const VecX q = (VecX(3) << u(rng), u(rng), u(rng)).finished();
+    const bool fast = world.in_collision(ctx, q);
+    colliding += fast;
+    disagree += fast != world.in_collision_exact(ctx, q);
+  }
+  EXPECT_EQ(disagree, 0);
+  EXPECT_GT(colliding, 250);
+  EXPECT_LT(colliding, 4750);
 }
 
 TEST(CollisionAcm, FromSrdfDisablesPairs) {
