@@ -258,8 +258,11 @@ inline bool tree_touches_shape(const RobotGeom& g, const Pose& X_WB, const Scene
   return tree_touches_shape_rel(g, s.X_SW * X_WB, s, pad);
 }
 
-/// Do any two leaves of two geometries' trees touch (within `pad`)? X_ab: b's body frame in a's.
-inline bool trees_touch_rel(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad) {
+/// Do any two leaves of two geometries' trees touch (within `pad`, each node pair's spheres grown
+/// by `grow(node_a, node_b)` more)? X_ab: b's body frame in a's.
+template <class Grow>
+inline bool grown_trees_touch(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad,
+                              const Grow& grow) {
   // b's centres into a's body frame: one transform per visit.
   std::pair<int, int> stack[128];
   int top = 0;
@@ -268,7 +271,8 @@ inline bool trees_touch_rel(const RobotGeom& a, const RobotGeom& b, const Pose& 
     const auto [i, j] = stack[--top];
     const auto& na = a.nodes[static_cast<size_t>(i)];
     const auto& nb = b.nodes[static_cast<size_t>(j)];
-    if (!spheres_overlap(na.s.c, na.s.r + pad, X_ab * nb.s.c, nb.s.r)) continue;
+    const double r = na.s.r + nb.s.r + pad + grow(na.s, nb.s);
+    if ((na.s.c - X_ab * nb.s.c).squaredNorm() > r * r) continue;
     const bool leaf_a = na.left < 0, leaf_b = nb.left < 0;
     if (leaf_a && leaf_b) return true;
     if (!leaf_a && (leaf_b || na.s.r >= nb.s.r)) {
@@ -280,6 +284,11 @@ inline bool trees_touch_rel(const RobotGeom& a, const RobotGeom& b, const Pose& 
     }
   }
   return false;
+}
+
+/// Do any two leaves of two geometries' trees touch (within `pad`)? X_ab: b's body frame in a's.
+inline bool trees_touch_rel(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad) {
+  return grown_trees_touch(a, b, X_ab, pad, [](const Sphere&, const Sphere&) { return 0.0; });
 }
 
 /// The same with both body frames in the world.
@@ -321,27 +330,9 @@ struct NodeMotion {
 inline bool moving_trees_touch(const RobotGeom& a, const Pose& Xa, const NodeMotion& ma,
                                const RobotGeom& b, const Pose& Xb, const NodeMotion& mb,
                                double pad) {
-  const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
-  std::pair<int, int> stack[128];
-  int top = 0;
-  stack[top++] = {0, 0};
-  while (top > 0) {
-    const auto [i, j] = stack[--top];
-    const auto& na = a.nodes[static_cast<size_t>(i)];
-    const auto& nb = b.nodes[static_cast<size_t>(j)];
-    const double r = na.s.r + nb.s.r + pad + ma.of(na.s) + mb.of(nb.s);
-    if ((na.s.c - X_ab * nb.s.c).squaredNorm() > r * r) continue;
-    const bool leaf_a = na.left < 0, leaf_b = nb.left < 0;
-    if (leaf_a && leaf_b) return true;
-    if (!leaf_a && (leaf_b || na.s.r >= nb.s.r)) {
-      stack[top++] = {na.left, j};
-      stack[top++] = {na.right, j};
-    } else {
-      stack[top++] = {i, nb.left};
-      stack[top++] = {i, nb.right};
-    }
-  }
-  return false;
+  return grown_trees_touch(
+      a, b, Xa.inverse(Eigen::Isometry) * Xb, pad,
+      [&](const Sphere& sa, const Sphere& sb) { return ma.of(sa) + mb.of(sb); });
 }
 
 }  // namespace armkit::collision_detail

@@ -265,34 +265,30 @@ struct MotionPlanner::Impl {
     return valid_group(q.data());
   }
 
-  /// Checks the fine points k = m, 2m, … below n, in bisection order (collisions found early).
-  bool stride_free(const double* a, const double* b, int dim, int n, int m) {
-    const int last = (n + m - 1) / m;  // stride index of the end (fine index n)
-    auto& queue = scratch_queue;
-    queue.assign(1, {0, last});
-    for (size_t h = 0; h < queue.size(); ++h) {
-      const auto [lo, hi] = queue[h];
-      if (hi - lo < 2) continue;
-      const int mid = (lo + hi) / 2;
-      if (!point_free(a, b, dim, mid * m, n)) return false;
-      queue.emplace_back(lo, mid);
-      queue.emplace_back(mid, hi);
-    }
-    return true;
-  }
-  /// Checks the fine points below n that are not multiples of m, in bisection order.
-  bool rest_free(const double* a, const double* b, int dim, int n, int m) {
+  /// Visits the indices 0 < k < n in bisection order (breadth first, so that a collision is
+  /// found early) until `visit(k)` is false; true if it never is.
+  template <class Visit>
+  bool bisect(int n, const Visit& visit) {
     auto& queue = scratch_queue;
     queue.assign(1, {0, n});
     for (size_t h = 0; h < queue.size(); ++h) {
       const auto [lo, hi] = queue[h];
       if (hi - lo < 2) continue;
       const int mid = (lo + hi) / 2;
-      if (mid % m != 0 && !point_free(a, b, dim, mid, n)) return false;
+      if (!visit(mid)) return false;
       queue.emplace_back(lo, mid);
       queue.emplace_back(mid, hi);
     }
     return true;
+  }
+  /// Checks the fine points k = m, 2m, … below n.
+  bool stride_free(const double* a, const double* b, int dim, int n, int m) {
+    const int last = (n + m - 1) / m;  // stride index of the end (fine index n)
+    return bisect(last, [&](int j) { return point_free(a, b, dim, j * m, n); });
+  }
+  /// Checks the fine points below n that are not multiples of m.
+  bool rest_free(const double* a, const double* b, int dim, int n, int m) {
+    return bisect(n, [&](int k) { return k % m == 0 || point_free(a, b, dim, k, n); });
   }
 
   /// Checks the interior of a→b (group vectors) at `step` or finer, ends excluded: every m-th
