@@ -61,7 +61,8 @@ class CollisionContext {
 
   /// Number of state checks made with this context.
   [[nodiscard]] std::uint64_t checks() const;
-  /// Number of exact (FCL) pair tests they needed.
+  /// Number of exact tests they needed: FCL pair tests, and the leaves whose triangles were
+  /// tested against a box or a ball.
   [[nodiscard]] std::uint64_t exact_tests() const;
   /// Number of self-pair tests skipped because a proven cell of the pair's grid held the
   /// configuration (see CollisionWorld).
