@@ -39,6 +39,9 @@ using Clock = std::chrono::steady_clock;
 /// checks at 0.005 of the space's extent, OMPL's path simplifier) on armkit's collision checker.
 constexpr const char* kPeerName = "ompl_rrtconnect_moveit";
 constexpr double kMoveItSegmentFraction = 0.005;
+/// With --fcl-peer, the same peer on a plain FCL checker set up as MoveIt's FCL plugin is
+/// (FclBaselineChecker): the whole MoveIt-like stack, as BENCHMARKS.md's anchor measured it.
+constexpr const char* kFclPeerName = "ompl_rrtconnect_moveit_fcl";
 
 struct Robot {
   RobotModelPtr model;
@@ -161,6 +164,7 @@ struct PlanBenchOptions {
   std::string planners = "armkit";
   int max_per_dir = 0;
   bool no_peer = false;
+  bool fcl_peer = false;
   bool quiet = false;
 };
 
@@ -299,6 +303,7 @@ int plan_bench(const PlanBenchOptions& o) {
   std::vector<PlannerStats> stats;
   for (const auto& p : planner_list) stats.push_back({p, {}});
   if (!o.no_peer) stats.push_back({kPeerName, {}});
+  if (o.fcl_peer) stats.push_back({kFclPeerName, {}});
 
   json invalid = json::array();
   std::map<std::string, int> family_valid;
@@ -333,12 +338,14 @@ int plan_bench(const PlanBenchOptions& o) {
     }
     ++n_valid;
     ++family_valid[pb.family];
+    std::unique_ptr<FclBaselineChecker> fcl;
+    if (o.fcl_peer) fcl = std::make_unique<FclBaselineChecker>(*world);
     for (int s = 0; s < o.seeds; ++s) {
       for (auto& st : stats) {
         PlannerSettings ps;
         ps.time_limit_s = o.time_limit;
         ps.resolution_rad = o.resolution;
-        if (st.name == kPeerName) {
+        if (st.name == kPeerName || st.name == kFclPeerName) {
           ps.planner = "RRTConnect";
           ps.ompl_segment_fraction = kMoveItSegmentFraction;
         } else {
@@ -347,7 +354,10 @@ int plan_bench(const PlanBenchOptions& o) {
           ps.max_iterations = ~0ull >> 1;  // the time limit ends benchmark runs
         }
         const std::uint64_t exact0 = planner.exact_tests();
+        if (st.name == kFclPeerName)
+          planner.set_state_checker([&fcl](const VecX& q) { return !fcl->in_collision(q); });
         const PlanResult r = planner.plan(start, {goal}, ps);
+        planner.set_state_checker({});
         Run run;
         run.exact_tests = planner.exact_tests() - exact0;
         run.problem = pb.name;
@@ -386,6 +396,10 @@ int plan_bench(const PlanBenchOptions& o) {
                           : std::string(kPeerName) +
                                 ": OMPL RRTConnect, default range, discrete checks at 0.005 "
                                 "of the extent, OMPL PathSimplifier, same collision checker";
+  if (o.fcl_peer)
+    out["fcl_peer"] = std::string(kFclPeerName) +
+                      ": the same planner on a plain FCL checker (one object per geometry, "
+                      "dynamic AABB trees, the ACM in the callback), as MoveIt's FCL plugin";
   json results = json::array();
   for (const auto& st : stats) results.push_back(stats_json(st, o.resolution));
   // Per family, for the default configuration and the peer.
@@ -556,6 +570,8 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
   b->add_option("--planners", o->planners, "comma-separated planner names (default armkit)");
   b->add_option("--max-problems", o->max_per_dir, "at most this many problems per folder");
   b->add_flag("--no-peer", o->no_peer, "skip the OMPL RRTConnect peer");
+  b->add_flag("--fcl-peer", o->fcl_peer,
+              "also run the peer on a plain FCL checker set up as MoveIt's (slow)");
   b->add_option("--json", o->json_out, "write results as JSON");
   b->add_option("--ompl-log", o->ompl_log, "write OMPL's benchmark .log (Planner Arena)");
   b->add_flag("--quiet", o->quiet, "no progress or table");

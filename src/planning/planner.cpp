@@ -231,11 +231,20 @@ struct MotionPlanner::Impl {
     for (size_t i = 0; i < positions.size(); ++i) full[positions[i]] = g[i];
     return full;
   }
+  std::function<bool(const VecX&)> custom;  // replaces the world's check (baselines)
+  std::uint64_t custom_checks = 0;
   bool valid_group(const double* g) {
     for (size_t i = 0; i < positions.size(); ++i) full[positions[i]] = g[i];
-    return !world->in_collision(ctx, full);
+    return valid_full(full);
   }
-  bool valid_full(const VecX& q) { return !world->in_collision(ctx, q); }
+  bool valid_full(const VecX& q) {
+    if (custom) {
+      ++custom_checks;
+      return custom(q);
+    }
+    return !world->in_collision(ctx, q);
+  }
+  [[nodiscard]] std::uint64_t checks() const { return ctx.checks() + custom_checks; }
 
   /// The fine re-check's step in the running call. Every segment check samples the points of
   /// the fine grid, a + k/n·(b − a) with n = ⌈‖b − a‖∞ / fine_step⌉ (the points the benchmark's
@@ -465,7 +474,11 @@ MotionPlanner::MotionPlanner(std::shared_ptr<const CollisionWorld> world, Planni
 MotionPlanner::~MotionPlanner() = default;
 
 std::uint64_t MotionPlanner::checks() const {
-  return impl_->ctx.checks();
+  return impl_->checks();
+}
+
+void MotionPlanner::set_state_checker(std::function<bool(const VecX&)> valid) {
+  impl_->custom = std::move(valid);
 }
 std::uint64_t MotionPlanner::exact_tests() const {
   return impl_->ctx.exact_tests();
@@ -536,7 +549,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
       !(settings.coarse_resolution_rad > 0.0))
     throw InvalidArgument("plan: time limit and resolutions must be > 0");
   validate_planner(settings, static_cast<unsigned>(group_.positions.size()));
-  const std::uint64_t checks0 = impl_->ctx.checks();
+  const std::uint64_t checks0 = impl_->checks();
   // Segments proven in earlier calls may be blocked now (the world can change between calls).
   if (impl_->repair_depth == 0) {
     impl_->proven.clear();
@@ -545,7 +558,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
   PlanResult r;
   auto finish = [&](PlanResult& res) -> PlanResult {
     res.total_s = seconds_since(t0);
-    res.checks = impl_->ctx.checks() - checks0;
+    res.checks = impl_->checks() - checks0;
     if (res.success()) res.length = path_length(res.path);
     return std::move(res);
   };
@@ -558,7 +571,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     r.message = "start out of limits: " + why;
     return finish(r);
   }
-  if (world_->in_collision(impl_->ctx, start)) {
+  if (!impl_->valid_full(start)) {
     r.status = PlanStatus::kInvalidStart;
     r.collisions = world_->colliding_pairs(impl_->ctx, start);
     r.message = "start in collision: " + pairs_text(r.collisions);
@@ -574,7 +587,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
       goal_why = "goal out of limits: " + why;
       continue;
     }
-    if (world_->in_collision(impl_->ctx, g)) {
+    if (!impl_->valid_full(g)) {
       if (r.collisions.empty()) r.collisions = world_->colliding_pairs(impl_->ctx, g);
       goal_why = "goal in collision: " + pairs_text(r.collisions);
       continue;
@@ -987,7 +1000,7 @@ CartesianResult MotionPlanner::plan_cartesian(const VecX& start, const Kinematic
       full[m.joint(vj[static_cast<size_t>(i)]).position_index] = q[i];
     return full;
   };
-  if (world_->in_collision(impl_->ctx, start)) {
+  if (!impl_->valid_full(start)) {
     r.status = PlanStatus::kInvalidStart;
     r.message = "start in collision: " + pairs_text(world_->colliding_pairs(impl_->ctx, start));
     return r;

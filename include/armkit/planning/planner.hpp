@@ -9,6 +9,7 @@
 /// share one world.
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -156,6 +157,11 @@ class MotionPlanner {
 
   [[nodiscard]] const CollisionWorld& world() const { return *world_; }
   [[nodiscard]] const PlanningGroup& group() const { return group_; }
+  /// Replaces the world's `in_collision` in the state and motion checks of `plan` (start, goals,
+  /// search, simplification, re-check) by `valid` (true = free), for baselines that measure the
+  /// planner on another checker; an empty function puts the world's back. `path_valid_exact`
+  /// keeps the world's exact check.
+  void set_state_checker(std::function<bool(const VecX&)> valid);
   /// Validity checks made by this planner so far.
   [[nodiscard]] std::uint64_t checks() const;
   /// Exact (FCL) pair tests those checks needed.
