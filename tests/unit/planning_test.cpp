@@ -113,6 +113,32 @@ TEST(PlanningWall, DirectMotionWhenNothingIsInTheWay) {
   EXPECT_TRUE(planner.path_valid_exact(r.path, 0.01));
 }
 
+// A replaced state checker decides every check of plan(): the direct motion that the world
+// allows is refused, the path goes around the region it forbids, and the world's check is back
+// once it is cleared.
+TEST(PlanningWall, AStateCheckerReplacesTheWorldsCheck) {
+  const auto world = wall_world();
+  MotionPlanner planner(world);
+  const VecX a = q2(1.2, 0.0), b = q2(1.5, 0.3);  // free in the world, and the straight line too
+  std::uint64_t calls = 0;
+  // Forbidden: the middle of the straight motion a-b.
+  planner.set_state_checker([&](const VecX& q) {
+    ++calls;
+    return (q - 0.5 * (a + b)).norm() > 0.05;
+  });
+  PlannerSettings s;
+  s.seed = 3;
+  const PlanResult r = planner.plan(a, {b}, s);
+  ASSERT_TRUE(r.success()) << r.message;
+  EXPECT_GE(r.path.size(), 3u) << "the direct motion crosses the forbidden region";
+  EXPECT_EQ(r.checks, calls);
+  for (const auto& q : interpolate_path(r.path, 0.01)) EXPECT_GT((q - 0.5 * (a + b)).norm(), 0.05);
+  planner.set_state_checker({});
+  const PlanResult back = planner.plan(a, {b}, s);
+  ASSERT_TRUE(back.success()) << back.message;
+  EXPECT_EQ(back.path.size(), 2u);
+}
+
 TEST(PlanningWall, SeededRunsAreIdentical) {
   const auto world = wall_world();
   MotionPlanner a(world), b(world);
