@@ -117,9 +117,6 @@ void WorldData::build_robot(const RobotModelPtr& m, double pad) {
       if (j.is_movable()) {
         AncestorJoint a;
         a.joint = model.link(link).parent_joint;
-        a.child_link = link;
-        a.axis = j.axis;
-        a.revolute = j.type != JointType::kPrismatic;
         a.position = j.is_mimic() ? model.joint(j.mimic.master).position_index : j.position_index;
         a.multiplier = j.is_mimic() ? std::abs(j.mimic.multiplier) : 1.0;
         body.chain.push_back(a);
@@ -251,7 +248,7 @@ void WorldData::attach_grids(BodyPair& bp) {
   int per_side[2] = {0, 0};
   for (const auto& [side, e] : bp.joints) {
     const auto& j = (side == 0 ? A : B).chain[static_cast<size_t>(e)];
-    if (!j.revolute || j.position < 0) return;
+    if (robot->joint(j.joint).type == JointType::kPrismatic || j.position < 0) return;
     if (++per_side[side] > NodeMotion::kMaxJoints) return;
     if (std::find(positions.begin(), positions.end(), j.position) == positions.end())
       positions.push_back(j.position);
@@ -619,14 +616,17 @@ bool prove_cell(const WorldData& d, CollisionContext::Impl& c, const collision_d
   for (int side = 0; side < 2; ++side)
     X_WB[side] =
         c.cell_tree.X_RL[static_cast<size_t>(d.bodies[static_cast<size_t>(bodies[side])].ref_link)];
+  const Pose X_BW[2] = {X_WB[0].inverse(Eigen::Isometry), X_WB[1].inverse(Eigen::Isometry)};
   collision_detail::NodeMotion motion[2];
   double S = 0.0;
   for (const auto& [side, e] : bp.joints) {
-    const auto& j = d.bodies[static_cast<size_t>(bodies[side])].chain[static_cast<size_t>(e)];
+    const auto& a = d.bodies[static_cast<size_t>(bodies[side])].chain[static_cast<size_t>(e)];
+    const Joint& j = d.robot->joint(a.joint);
+    // The axis passes through the child frame's origin.
     const Pose& X = c.cell_tree.X_RL[static_cast<size_t>(j.child_link)];
-    const Pose X_BW = X_WB[side].inverse(Eigen::Isometry);
-    const double turn = 0.5 * level.cell * j.multiplier;
-    motion[side].add(X_BW.linear() * (X.linear() * j.axis), X_BW * X.translation(), turn);
+    const double turn = 0.5 * level.cell * a.multiplier;
+    motion[side].add(X_BW[side].linear() * (X.linear() * j.axis), X_BW[side] * X.translation(),
+                     turn);
     S += turn;
   }
   motion[0].factor = motion[1].factor = S < 1e-12 ? 1.0 : std::expm1(S) / S;

@@ -74,12 +74,9 @@ struct RobotGeom {
 
 /// A moving joint between the root and a body's reference link.
 struct AncestorJoint {
-  int joint = -1;             // index in the model's joints
-  int child_link = -1;        // its child link, whose frame holds the axis at its origin
-  Vec3 axis = Vec3::UnitZ();  // in that frame
-  int position = -1;          // the configuration entry that drives it (its master's, for a mimic)
-  double multiplier = 1.0;    // |dθ / dq| (a mimic's multiplier)
-  bool revolute = true;
+  int joint = -1;           // index in the model's joints
+  int position = -1;        // the configuration entry that drives it (its master's, for a mimic)
+  double multiplier = 1.0;  // |dθ / dq| (a mimic's multiplier)
 };
 
 /// Links joined by fixed joints move as one body, posed by its reference link.

@@ -226,13 +226,13 @@ struct MotionPlanner::Impl {
   std::vector<double> scratch_q;
   std::vector<std::pair<int, int>> scratch_queue;
   double search_step = 0.0;  // the armkit motion validator's step in the running search
+  std::function<bool(const VecX&)> custom;  // replaces the world's check (baselines)
+  std::uint64_t custom_checks = 0;
 
   VecX to_full(const double* g) {
     for (size_t i = 0; i < positions.size(); ++i) full[positions[i]] = g[i];
     return full;
   }
-  std::function<bool(const VecX&)> custom;  // replaces the world's check (baselines)
-  std::uint64_t custom_checks = 0;
   bool valid_group(const double* g) {
     for (size_t i = 0; i < positions.size(); ++i) full[positions[i]] = g[i];
     return valid_full(full);
