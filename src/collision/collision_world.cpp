@@ -312,7 +312,6 @@ SceneObject WorldData::make_object(const SceneObjectDescription& d) {
         s.kind = SceneShape::Kind::kBox;
         s.half = 0.5 * g.size;
         s.solid = true;
-        s.exact_half = s.half;
         break;
       case GeometryType::kCylinder:
         s.kind = SceneShape::Kind::kCylinder;
@@ -322,7 +321,6 @@ SceneObject WorldData::make_object(const SceneObjectDescription& d) {
         s.kind = SceneShape::Kind::kSphere;
         s.half = Vec3::Constant(g.size.x());
         s.solid = true;
-        s.exact_half = s.half;
         break;
       case GeometryType::kMesh: {
         const auto [lo, hi] = collision_detail::local_bounds(g);
@@ -332,6 +330,8 @@ SceneObject WorldData::make_object(const SceneObjectDescription& d) {
         break;
       }
     }
+    s.primitive = g.type != GeometryType::kMesh;
+    if (s.primitive) s.exact_half = s.half;
     // A small margin keeps the sphere tests conservative under rounding.
     s.half = s.half * (1.0 + 1e-9) + Vec3::Constant(1e-9);
     s.bound = Sphere{s.X_WS * s.offset, s.half.norm()};
@@ -582,7 +582,7 @@ bool exact_geom_geom(const WorldData& d, CollisionContext::Impl& c, int a, int b
 }
 
 /// Up to this many touching leaves, a mesh against a box or a ball is decided by the leaves'
-/// triangles; beyond, by FCL.
+/// triangles; beyond, by FCL (unless a part of the surface lies inside the shape).
 constexpr int kMaxExactLeaves = 16;
 
 // Conservative sphere tests: false proves the pair is apart by more than the padding.
@@ -696,11 +696,11 @@ bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const 
           if (gs.size() > 1 && !collision_detail::sphere_touches_shape_local(
                                    shape, X_SB * geom.bound.c, geom.bound.r + pad))
             continue;
-          if (pad == 0.0 && shape.solid && geom.triangles) {
-            // A mesh against a box or a ball: the touching leaves' triangles are the exact test,
-            // unless there are many of them.
-            const auto contact =
-                collision_detail::mesh_meets_solid(geom, X_SB, shape, kMaxExactLeaves, c.exact);
+          if (shape.primitive && geom.triangles) {
+            // A mesh against a primitive: a part of the surface inside it, or the touching
+            // leaves' triangles, decide; FCL where they cannot.
+            const auto contact = collision_detail::mesh_meets_primitive(geom, X_SB, shape, pad,
+                                                                        kMaxExactLeaves, c.exact);
             if (contact == collision_detail::LeafContact::kContact) return true;
             if (contact == collision_detail::LeafContact::kNone) continue;
             if (exact_geom_shape(d, c, g, shape, pad)) return true;

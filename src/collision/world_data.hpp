@@ -34,8 +34,10 @@ struct SceneShape {
   Vec3 half = Vec3::Zero();  // box: half extents; cylinder: (r, r, half length); sphere: (r, r, r)
   Vec3 offset = Vec3::Zero();  // centre of the bound in the shape frame
   Sphere bound;                // in the world
-  /// A box or a sphere primitive (not a mesh bounded by a box), with its exact half extents (a
-  /// sphere's radius in x), for the exact tests against triangles.
+  /// A box, cylinder or sphere primitive (not a mesh bounded by a box), with its exact half
+  /// extents (a cylinder's (r, r, half length), a sphere's radius in x): a robot surface inside it
+  /// is a contact. `solid`: a box or a sphere, which the triangle tests also take.
+  bool primitive = false;
   bool solid = false;
   Vec3 exact_half = Vec3::Zero();
 };
@@ -207,33 +209,60 @@ inline bool tree_touches_shape_rel(const RobotGeom& g, const Pose& X_SB, const S
   return false;
 }
 
-/// What the leaves' exact test of a mesh against a solid box or ball found.
-enum class LeafContact { kNone, kContact, kTooMany };
+/// Is a sphere (centre p in the shape's frame, radius r) wholly inside a primitive? Exact
+/// dimensions, less a margin for rounding.
+inline bool sphere_inside_primitive_local(const SceneShape& s, const Vec3& p, double r) {
+  constexpr double kMargin = 1e-9;
+  const double rr = r + kMargin;
+  switch (s.kind) {
+    case SceneShape::Kind::kBox:
+      return (p.cwiseAbs().array() + rr <= s.exact_half.array()).all();
+    case SceneShape::Kind::kCylinder:
+      return std::hypot(p.x(), p.y()) + rr <= s.exact_half.x() &&
+             std::abs(p.z()) + rr <= s.exact_half.z();
+    case SceneShape::Kind::kSphere:
+      return p.norm() + rr <= s.exact_half.x();
+  }
+  return false;
+}
 
-/// Exact contact of a mesh's surface with a solid box or ball, through the tree: the triangles of
-/// the leaves that touch the shape. With more than `max_leaves` such leaves (a surface lying along
-/// a face) it gives up (kTooMany) before testing any: FCL's oriented boxes do that case better.
+/// What a mesh's sphere tree decided against a scene primitive.
+enum class LeafContact { kNone, kContact, kUndecided };
+
+/// Contact of a mesh's surface with a scene primitive (padded by `pad`), through the tree:
+/// - a node wholly inside the primitive holds triangles inside it: contact;
+/// - no leaf touching the padded primitive: none;
+/// - otherwise, with a box or a ball and no padding, the triangles of up to `max_leaves` touching
+///   leaves decide; more leaves than that (a surface lying along a face), a cylinder, or padding
+///   leave it undecided, for FCL.
 /// X_SB: the body frame in the shape's. `tests` counts the leaves whose triangles were tested.
-inline LeafContact mesh_meets_solid(const RobotGeom& g, const Pose& X_SB, const SceneShape& s,
-                                    int max_leaves, std::uint64_t& tests) {
+inline LeafContact mesh_meets_primitive(const RobotGeom& g, const Pose& X_SB, const SceneShape& s,
+                                        double pad, int max_leaves, std::uint64_t& tests) {
   int stack[64];
   int top = 0;
   stack[top++] = 0;
   int leaves[64];
   int n_leaves = 0;
+  const bool triangles = s.solid && pad == 0.0;
+  if (!triangles) max_leaves = 0;
+  bool undecided = false;
   while (top > 0) {
     const int id = stack[--top];
     const auto& n = g.nodes[static_cast<size_t>(id)];
-    if (!sphere_touches_shape_local(s, X_SB * n.s.c, n.s.r)) continue;
+    const Vec3 p = X_SB * n.s.c;
+    if (!sphere_touches_shape_local(s, p, n.s.r + pad)) continue;
+    if (sphere_inside_primitive_local(s, p - s.offset, n.s.r)) return LeafContact::kContact;
     if (n.left < 0) {
-      if (n_leaves == max_leaves) return LeafContact::kTooMany;
-      leaves[n_leaves++] = id;
+      if (n_leaves < max_leaves)
+        leaves[n_leaves++] = id;
+      else
+        undecided = true;
       continue;
     }
     stack[top++] = n.left;
     stack[top++] = n.right;
   }
-  if (n_leaves == 0) return LeafContact::kNone;
+  if (n_leaves == 0) return undecided ? LeafContact::kUndecided : LeafContact::kNone;
   const Pose X_SG = X_SB * g.X_BG;
   for (int k = 0; k < n_leaves; ++k) {
     const auto& n = g.nodes[static_cast<size_t>(leaves[k])];
@@ -246,7 +275,7 @@ inline LeafContact mesh_meets_solid(const RobotGeom& g, const Pose& X_SB, const 
         return LeafContact::kContact;
     }
   }
-  return LeafContact::kNone;
+  return undecided ? LeafContact::kUndecided : LeafContact::kNone;
 }
 
 /// The same with the body frame in the world.

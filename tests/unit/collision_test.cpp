@@ -504,6 +504,34 @@ TEST(CollisionExactLeaves, MeshLinkAgainstBoxesAndBallsMatchesTheExactCheck) {
   EXPECT_LT(colliding, 4750);
 }
 
+TEST(CollisionExactLeaves, MeshLinkDeepInsidePrimitivesMatchesTheExactCheck) {
+  // Boxes, cylinders and balls larger than the link's leaves, often wholly around parts of the
+  // mesh: a tree node inside a primitive decides the contact without FCL.
+  const auto model = test::planar_arm(3, 0.3, 0.0, /*mesh_last_link=*/true);
+  CollisionWorld world(model, test::structural_acm(*model));
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-3.1, 3.1), radius(0.3, 0.85), size(0.03, 0.12);
+  for (int k = 0; k < 12; ++k) {
+    const double a = u(rng), r = radius(rng), d = size(rng);
+    const Vec3 at(r * std::cos(a), r * std::sin(a), 0.0);
+    const Geometry g = k % 3 == 0   ? box(Vec3(d, 0.7 * d, 0.2))
+                       : k % 3 == 1 ? cylinder(0.5 * d, 0.2)
+                                    : sphere(0.5 * d);
+    world.add_object(object("o" + std::to_string(k), at, {g}));
+  }
+  CollisionContext ctx(world);
+  int disagree = 0, colliding = 0;
+  for (int k = 0; k < 5000; ++k) {
+    const VecX q = (VecX(3) << u(rng), u(rng), u(rng)).finished();
+    const bool fast = world.in_collision(ctx, q);
+    colliding += fast;
+    disagree += fast != world.in_collision_exact(ctx, q);
+  }
+  EXPECT_EQ(disagree, 0);
+  EXPECT_GT(colliding, 500);
+  EXPECT_LT(colliding, 4500);
+}
+
 TEST(CollisionAcm, FromSrdfDisablesPairs) {
   const auto model = test::planar_arm(3);
   const std::string xml = R"(<?xml version="1.0"?>
