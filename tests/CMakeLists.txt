@@ -134,10 +134,12 @@ armkit_test(armkit_svg_plot_tests
 target_include_directories(armkit_svg_plot_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/app)
 armkit_test(armkit_collision_tests
   SOURCES unit/collision_test.cpp unit/planning_test.cpp unit/timed_path_test.cpp
+          unit/connect_search_test.cpp
   LABELS unit
   LIBS armkit::planning)
-# The exact triangle tests (a private header) are compared with FCL.
-target_include_directories(armkit_collision_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/collision)
+# The exact triangle tests (a private header) are compared with FCL; the search is private too.
+target_include_directories(armkit_collision_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/collision
+                                                          ${PROJECT_SOURCE_DIR}/src/planning)
 
 armkit_test(armkit_shared_tests
   SOURCES shared/shared_robots_test.cpp shared/kdl_fk_test.cpp shared/moveit_io_shared_test.cpp

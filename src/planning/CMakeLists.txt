@@ -2,7 +2,7 @@
 # which libompl-dev does not install; libompl itself carries its Boost runtime dependencies.
 list(GET OMPL_LIBRARIES 0 ARMKIT_OMPL_LIBRARY)
 armkit_layer(planning
-  SOURCES planner.cpp timed_path.cpp
+  SOURCES planner.cpp timed_path.cpp connect_search.cpp
   PUBLIC armkit::collision armkit::ik armkit::trajectory
   PRIVATE ${ARMKIT_OMPL_LIBRARY}
   SYSTEM_INCLUDES ${OMPL_INCLUDE_DIR})

@@ -42,12 +42,14 @@
 #include <functional>
 #include <mutex>
 #include <numbers>
+#include <random>
 #include <unordered_map>
 
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 #include "armkit/ik/ik.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
+#include "connect_search.hpp"
 
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
@@ -418,6 +420,34 @@ ob::PlannerPtr make_planner(const std::string& name, const ob::SpaceInformationP
 
 }  // namespace
 
+namespace {
+
+/// The dynamic domain (rad) of a node whose extension towards a sample failed (see
+/// connect_search.hpp). Measured in docs/planning.md: 3–4 rad is best on cage-like pockets and
+/// no worse elsewhere; 6 rad rarely rejects a sample, 1–2 rad starves the trees.
+constexpr double kDomainRadius = 4.0;
+
+/// A numeric parameter of the armkit configuration, or its default.
+double param_or(const PlannerSettings& settings, const std::string& name, double fallback) {
+  const auto it = settings.params.find(name);
+  if (it == settings.params.end()) return fallback;
+  char* end = nullptr;
+  const double v = std::strtod(it->second.c_str(), &end);
+  if (end == it->second.c_str() || *end != '\0' || !std::isfinite(v) || v < 0.0)
+    throw InvalidArgument("planner 'armkit': bad value '" + it->second + "' for parameter '" +
+                          name + "' (expected a number >= 0)");
+  return v;
+}
+
+/// A seed for an unseeded run: a per-thread sequence started from the system's entropy.
+std::uint64_t fresh_seed() {
+  thread_local SplitMix64 seeds{(std::uint64_t{std::random_device{}()} << 32) ^
+                                std::random_device{}()};
+  return seeds.next();
+}
+
+}  // namespace
+
 /// The names of a planner's parameters (built once per planner and dimension, on a dummy space).
 std::vector<std::string> planner_parameters(const std::string& name, unsigned dim) {
   static std::mutex mutex;
@@ -444,7 +474,9 @@ void validate_planner(const PlannerSettings& settings, unsigned dim) {
     throw InvalidArgument("unknown planner '" + settings.planner + "' (known: " + list + ")");
   }
   if (settings.params.empty()) return;
-  const auto names = planner_parameters(settings.planner, std::max(dim, 1u));
+  const auto names = settings.planner == "armkit"
+                         ? std::vector<std::string>{"domain_radius", "range"}
+                         : planner_parameters(settings.planner, std::max(dim, 1u));
   for (const auto& [k, v] : settings.params)
     if (std::find(names.begin(), names.end(), k) == names.end()) {
       std::string list;
@@ -452,6 +484,11 @@ void validate_planner(const PlannerSettings& settings, unsigned dim) {
       throw InvalidArgument("planner '" + settings.planner + "' has no parameter '" + k +
                             "' (parameters: " + list + ")");
     }
+  if (settings.planner == "armkit") {
+    for (const auto& [k, v] : settings.params) (void)param_or(settings, k, 0.0);  // values too
+    if (settings.params.count("range") && !(param_or(settings, "range", 1.0) > 0.0))
+      throw InvalidArgument("planner 'armkit': parameter 'range' must be > 0");
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -644,163 +681,194 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
   }
 
   Impl& impl = *impl_;
-  // OMPL's space, space information and planner for this configuration: made on first use.
-  const VecX lo = m.lower_limits(), hi = m.upper_limits();
-  ob::RealVectorBounds bounds(static_cast<unsigned>(dim));
-  std::string key = settings.planner;
-  if (peer) key += " peer " + std::to_string(settings.ompl_segment_fraction);
-  for (const auto& [k, v] : settings.params) key += " " + k + "=" + v;
-  for (int i = 0; i < dim; ++i) {
-    const int p = pos[static_cast<size_t>(i)];
-    bounds.setLow(static_cast<unsigned>(i), std::isfinite(lo[p]) ? lo[p] : -std::numbers::pi);
-    bounds.setHigh(static_cast<unsigned>(i), std::isfinite(hi[p]) ? hi[p] : std::numbers::pi);
-    char text[64];
-    std::snprintf(text, sizeof text, " [%a %a]", bounds.low[static_cast<size_t>(i)],
-                  bounds.high[static_cast<size_t>(i)]);
-    key += text;
-  }
-  auto ctx_it = std::find_if(ompl_pool.begin(), ompl_pool.end(),
-                             [&](const OmplContext& c) { return c.key == key; });
-  if (ctx_it == ompl_pool.end()) {
-    OmplContext c;
-    c.key = key;
-    c.owner = std::make_shared<Impl*>(&impl);
-    c.space = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(dim));
-    c.space->setBounds(bounds);
-    c.si = std::make_shared<ob::SpaceInformation>(c.space);
-    c.si->setStateValidityChecker([owner = c.owner](const ob::State* s) {
-      return (*owner)->valid_group(s->as<ob::RealVectorStateSpace::StateType>()->values);
-    });
-    if (peer)
-      c.si->setStateValidityCheckingResolution(settings.ompl_segment_fraction);
-    else
-      c.si->setMotionValidator(std::make_shared<StepMotionValidator>(c.si, c.owner));
-    c.si->setup();
-    if (dim <= 2) {
-      // OMPL 1.5.2's identity projection, the default for 1- and 2-dimensional spaces, maps a
-      // size in bytes as a size in entries and fails an Eigen assertion (KPIECE, SBL, STRIDE
-      // abort). An identity-matrix projection does the same job. Registered after setup, which
-      // would replace it.
-      const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(dim, dim);
-      auto projection =
-          std::make_shared<ob::RealVectorLinearProjectionEvaluator>(c.space, identity);
-      projection->setup();
-      c.space->registerDefaultProjection(projection);
-    }
-    c.planner = make_planner(settings.planner, c.si);
-    // The armkit configuration grows its trees in steps of at most 1 rad (OMPL's default, a
-    // fifth of the space's extent, is over 6 rad for a UR5: most long steps end in an obstacle).
-    if (armkit_config && !settings.params.count("range"))
-      c.planner->params().setParam(
-          "range", std::to_string(std::min(1.0, 0.2 * c.space->getMaximumExtent())));
-    for (const auto& [k, v] : settings.params) {
-      if (!c.planner->params().hasParam(k)) {
-        std::vector<std::string> names;
-        c.planner->params().getParamNames(names);
-        std::string list;
-        for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-        throw InvalidArgument("planner '" + settings.planner + "' has no parameter '" + k +
-                              "' (parameters: " + list + ")");
-      }
-      if (!c.planner->params().setParam(k, v))
-        throw InvalidArgument("planner '" + settings.planner + "': bad value '" + v +
-                              "' for parameter '" + k + "'");
-    }
-    ompl_pool.push_back(std::move(c));
-    ctx_it = ompl_pool.end() - 1;
-  }
-  *ctx_it->owner = &impl;
-  const auto space = ctx_it->space;
-  const auto si = ctx_it->si;
-  const ob::PlannerPtr planner = ctx_it->planner;
-  // Each restart of the armkit configuration draws a new sample sequence.
-  auto restart = std::make_shared<std::uint64_t>(0);
-  if (settings.seed) {
-    const std::uint64_t seed = *settings.seed;
-    space->setStateSamplerAllocator(
-        [seed, restart](const ob::StateSpace* s) -> ob::StateSamplerPtr {
-          return std::make_shared<SeededSampler>(s, seed + 0x9e3779b97f4a7c15ull * *restart);
-        });
-  } else {
-    space->clearStateSamplerAllocator();
-  }
-
-  auto pdef = std::make_shared<ob::ProblemDefinition>(si);
-  {
-    ob::ScopedState<> s(space);
-    for (int i = 0; i < dim; ++i) s[static_cast<unsigned>(i)] = start[pos[static_cast<size_t>(i)]];
-    pdef->addStartState(s);
-    auto gs = std::make_shared<ob::GoalStates>(si);
-    for (const auto& g : valid_goals) {
-      ob::ScopedState<> st(space);
-      for (int i = 0; i < dim; ++i) st[static_cast<unsigned>(i)] = g[pos[static_cast<size_t>(i)]];
-      gs->addState(st);
-    }
-    pdef->setGoal(gs);
-  }
-  planner->clear();
-  planner->setProblemDefinition(pdef);
-  if (!planner->isSetup()) planner->setup();
-  // The trees are freed when this call returns, after its time is taken.
-  struct ClearOnReturn {
-    ob::PlannerPtr planner;
-    ~ClearOnReturn() { planner->clear(); }
-  } clear_on_return{planner};
   impl.search_step = search_step;
-
   const double deadline = settings.time_limit_s;
   std::uint64_t iterations = 0;
   const std::uint64_t max_it = settings.seed ? settings.max_iterations : ~0ull;
-  ob::PlannerTerminationCondition ptc([&] {
-    ++iterations;
-    return iterations > max_it || seconds_since(t0) > deadline;
-  });
-  const auto ts = Clock::now();
-  ob::PlannerStatus st;
+  std::vector<VecX> path;
+  Clock::time_point t_simplify;
   if (armkit_config) {
+    // armkit's own RRT-Connect with dynamic domains, on the coarse step (see connect_search.hpp).
     // Restarts: RRT-Connect's run time is heavy-tailed (a tree that grew into a pocket rarely gets
-    // out), so a run that is not done after a budget of iterations starts afresh, with budgets
-    // doubling. Iteration budgets keep seeded runs deterministic.
+    // out), so a run that is not done after a budget of iterations starts afresh with new
+    // samples, with budgets doubling. Iteration budgets keep seeded runs deterministic.
+    const VecX lo = m.lower_limits(), hi = m.upper_limits();
+    std::vector<double> lower(static_cast<size_t>(dim)), upper(static_cast<size_t>(dim));
+    for (int i = 0; i < dim; ++i) {
+      const int p = pos[static_cast<size_t>(i)];
+      lower[static_cast<size_t>(i)] = std::isfinite(lo[p]) ? lo[p] : -std::numbers::pi;
+      upper[static_cast<size_t>(i)] = std::isfinite(hi[p]) ? hi[p] : std::numbers::pi;
+    }
+    planning_detail::ConnectSearchSettings cs;
+    cs.range = param_or(settings, "range", 1.0);
+    cs.domain_radius = param_or(settings, "domain_radius", kDomainRadius);
+    const std::uint64_t base_seed = settings.seed ? *settings.seed : fresh_seed();
+    planning_detail::ConnectSearch search(
+        dim, lower, upper, [&](const double* q) { return impl.valid_group(q); },
+        [&](const double* a, const double* b) {
+          return impl.segment_free(a, b, dim, search_step);
+        });
+    std::vector<double> gstart(static_cast<size_t>(dim));
+    for (int i = 0; i < dim; ++i)
+      gstart[static_cast<size_t>(i)] = start[pos[static_cast<size_t>(i)]];
+    std::vector<std::vector<double>> ggoals;
+    for (const auto& g : valid_goals) {
+      std::vector<double> v(static_cast<size_t>(dim));
+      for (int i = 0; i < dim; ++i) v[static_cast<size_t>(i)] = g[pos[static_cast<size_t>(i)]];
+      ggoals.push_back(std::move(v));
+    }
+    const auto ts = Clock::now();
+    std::vector<std::vector<double>> gpath;
     std::uint64_t budget = 1500;
-    while (true) {
+    for (int restart = 0;; ++restart) {
       const std::uint64_t stop_at = iterations + budget;
-      ob::PlannerTerminationCondition slice([&] {
-        ++iterations;
-        return iterations > max_it || iterations > stop_at || seconds_since(t0) > deadline;
-      });
-      st = planner->solve(slice);
-      if (st == ob::PlannerStatus::EXACT_SOLUTION || iterations > max_it ||
-          seconds_since(t0) > deadline)
-        break;
-      planner->clear();
-      pdef->clearSolutionPaths();
-      ++*restart;
+      cs.seed = base_seed + 0x9e3779b97f4a7c15ull * static_cast<std::uint64_t>(restart);
+      gpath = search.solve(
+          gstart, ggoals, cs,
+          [&] {
+            return iterations >= max_it || iterations >= stop_at || seconds_since(t0) > deadline;
+          },
+          iterations);
+      if (!gpath.empty() || iterations >= max_it || seconds_since(t0) > deadline) break;
       ++r.restarts;
       budget *= 2;
     }
+    r.solve_s = seconds_since(ts);
+    r.iterations = iterations;
+    if (gpath.empty()) {
+      r.status = PlanStatus::kTimeout;
+      r.message = "no path found within the " +
+                  std::string(settings.seed ? "iteration or time limit" : "time limit") + " (" +
+                  std::to_string(iterations) + " iterations, " + std::to_string(r.restarts) +
+                  " restarts)";
+      return finish(r);
+    }
+    t_simplify = Clock::now();
+    for (const auto& v : gpath) path.push_back(impl.to_full(v.data()));
   } else {
-    st = planner->solve(ptc);
-  }
-  r.solve_s = seconds_since(ts);
-  r.iterations = iterations;
-  if (st != ob::PlannerStatus::EXACT_SOLUTION || !pdef->getSolutionPath()) {
-    r.status = st == ob::PlannerStatus::INVALID_GOAL || st == ob::PlannerStatus::INVALID_START
-                   ? PlanStatus::kInfeasible
-                   : PlanStatus::kTimeout;
-    r.message = std::string("planner ") + settings.planner + ": " + st.asString();
-    return finish(r);
-  }
-  auto& gpath = *pdef->getSolutionPath()->as<og::PathGeometric>();
-  const auto t_simplify = Clock::now();
-  if (peer && settings.simplify) {
-    og::PathSimplifier simplifier(si);
-    const double left = std::max(0.0, deadline - seconds_since(t0));
-    simplifier.simplify(gpath, left);
-  }
-  std::vector<VecX> path;
-  for (auto* s : gpath.getStates()) {
-    const auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
-    path.push_back(impl.to_full(v));
+    // OMPL's space, space information and planner for this configuration: made on first use.
+    const VecX lo = m.lower_limits(), hi = m.upper_limits();
+    ob::RealVectorBounds bounds(static_cast<unsigned>(dim));
+    std::string key = settings.planner;
+    if (peer) key += " peer " + std::to_string(settings.ompl_segment_fraction);
+    for (const auto& [k, v] : settings.params) key += " " + k + "=" + v;
+    for (int i = 0; i < dim; ++i) {
+      const int p = pos[static_cast<size_t>(i)];
+      bounds.setLow(static_cast<unsigned>(i), std::isfinite(lo[p]) ? lo[p] : -std::numbers::pi);
+      bounds.setHigh(static_cast<unsigned>(i), std::isfinite(hi[p]) ? hi[p] : std::numbers::pi);
+      char text[64];
+      std::snprintf(text, sizeof text, " [%a %a]", bounds.low[static_cast<size_t>(i)],
+                    bounds.high[static_cast<size_t>(i)]);
+      key += text;
+    }
+    auto ctx_it = std::find_if(ompl_pool.begin(), ompl_pool.end(),
+                               [&](const OmplContext& c) { return c.key == key; });
+    if (ctx_it == ompl_pool.end()) {
+      OmplContext c;
+      c.key = key;
+      c.owner = std::make_shared<Impl*>(&impl);
+      c.space = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(dim));
+      c.space->setBounds(bounds);
+      c.si = std::make_shared<ob::SpaceInformation>(c.space);
+      c.si->setStateValidityChecker([owner = c.owner](const ob::State* s) {
+        return (*owner)->valid_group(s->as<ob::RealVectorStateSpace::StateType>()->values);
+      });
+      if (peer)
+        c.si->setStateValidityCheckingResolution(settings.ompl_segment_fraction);
+      else
+        c.si->setMotionValidator(std::make_shared<StepMotionValidator>(c.si, c.owner));
+      c.si->setup();
+      if (dim <= 2) {
+        // OMPL 1.5.2's identity projection, the default for 1- and 2-dimensional spaces, maps a
+        // size in bytes as a size in entries and fails an Eigen assertion (KPIECE, SBL, STRIDE
+        // abort). An identity-matrix projection does the same job. Registered after setup, which
+        // would replace it.
+        const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(dim, dim);
+        auto projection =
+            std::make_shared<ob::RealVectorLinearProjectionEvaluator>(c.space, identity);
+        projection->setup();
+        c.space->registerDefaultProjection(projection);
+      }
+      c.planner = make_planner(settings.planner, c.si);
+      for (const auto& [k, v] : settings.params) {
+        if (!c.planner->params().hasParam(k)) {
+          std::vector<std::string> names;
+          c.planner->params().getParamNames(names);
+          std::string list;
+          for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+          throw InvalidArgument("planner '" + settings.planner + "' has no parameter '" + k +
+                                "' (parameters: " + list + ")");
+        }
+        if (!c.planner->params().setParam(k, v))
+          throw InvalidArgument("planner '" + settings.planner + "': bad value '" + v +
+                                "' for parameter '" + k + "'");
+      }
+      ompl_pool.push_back(std::move(c));
+      ctx_it = ompl_pool.end() - 1;
+    }
+    *ctx_it->owner = &impl;
+    const auto space = ctx_it->space;
+    const auto si = ctx_it->si;
+    const ob::PlannerPtr planner = ctx_it->planner;
+    if (settings.seed) {
+      const std::uint64_t seed = *settings.seed;
+      space->setStateSamplerAllocator([seed](const ob::StateSpace* s) -> ob::StateSamplerPtr {
+        return std::make_shared<SeededSampler>(s, seed);
+      });
+    } else {
+      space->clearStateSamplerAllocator();
+    }
+
+    auto pdef = std::make_shared<ob::ProblemDefinition>(si);
+    {
+      ob::ScopedState<> s(space);
+      for (int i = 0; i < dim; ++i)
+        s[static_cast<unsigned>(i)] = start[pos[static_cast<size_t>(i)]];
+      pdef->addStartState(s);
+      auto gs = std::make_shared<ob::GoalStates>(si);
+      for (const auto& g : valid_goals) {
+        ob::ScopedState<> st(space);
+        for (int i = 0; i < dim; ++i) st[static_cast<unsigned>(i)] = g[pos[static_cast<size_t>(i)]];
+        gs->addState(st);
+      }
+      pdef->setGoal(gs);
+    }
+    planner->clear();
+    planner->setProblemDefinition(pdef);
+    if (!planner->isSetup()) planner->setup();
+    // The trees are freed when this call returns, after its time is taken.
+    struct ClearOnReturn {
+      ob::PlannerPtr planner;
+      ~ClearOnReturn() { planner->clear(); }
+    } clear_on_return{planner};
+    impl.search_step = search_step;
+
+    ob::PlannerTerminationCondition ptc([&] {
+      ++iterations;
+      return iterations > max_it || seconds_since(t0) > deadline;
+    });
+    const auto ts = Clock::now();
+    const ob::PlannerStatus st = planner->solve(ptc);
+    r.solve_s = seconds_since(ts);
+    r.iterations = iterations;
+    if (st != ob::PlannerStatus::EXACT_SOLUTION || !pdef->getSolutionPath()) {
+      r.status = st == ob::PlannerStatus::INVALID_GOAL || st == ob::PlannerStatus::INVALID_START
+                     ? PlanStatus::kInfeasible
+                     : PlanStatus::kTimeout;
+      r.message = std::string("planner ") + settings.planner + ": " + st.asString();
+      return finish(r);
+    }
+    auto& gpath = *pdef->getSolutionPath()->as<og::PathGeometric>();
+    t_simplify = Clock::now();
+    if (peer && settings.simplify) {
+      og::PathSimplifier simplifier(si);
+      const double left = std::max(0.0, deadline - seconds_since(t0));
+      simplifier.simplify(gpath, left);
+    }
+    for (auto* s : gpath.getStates()) {
+      const auto* v = s->as<ob::RealVectorStateSpace::StateType>()->values;
+      path.push_back(impl.to_full(v));
+    }
   }
   path.front() = start;  // exact start, not OMPL's copy
   {

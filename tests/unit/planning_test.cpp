@@ -304,6 +304,16 @@ TEST(PlanningErrors, BadArguments) {
   PlannerSettings bad_armkit_param;
   bad_armkit_param.params["no_such_parameter"] = "1";
   EXPECT_THROW((void)planner.plan(kStart, {kGoal}, bad_armkit_param), InvalidArgument);
+  for (const auto& [name, value] : std::vector<std::pair<std::string, std::string>>{
+           {"domain_radius", "wide"}, {"domain_radius", "-1"}, {"range", "0"}, {"range", "1x"}}) {
+    PlannerSettings bad_value;
+    bad_value.params[name] = value;
+    EXPECT_THROW((void)planner.plan(kStart, {kGoal}, bad_value), InvalidArgument)
+        << name << " = " << value;
+  }
+  PlannerSettings armkit_params;
+  armkit_params.params = {{"range", "0.5"}, {"domain_radius", "0"}};
+  EXPECT_TRUE(planner.plan(kStart, {kGoal}, armkit_params).success());
   EXPECT_THROW((void)planner.plan(VecX::Zero(3), {kGoal}), InvalidArgument);
   EXPECT_THROW((void)planner.plan(kStart, {VecX::Zero(1)}), InvalidArgument);
   EXPECT_THROW((void)planner.plan(q2(std::nan(""), 0.0), {kGoal}), InvalidArgument);

@@ -50,11 +50,14 @@ struct PlanningGroup {
 
 /// How to plan.
 struct PlannerSettings {
-  /// "armkit" (the default configuration: a direct connection first, then bidirectional RRT with
-  /// lazy coarse edge checks, shortcutting, and a fine re-check), or an OMPL planner by name: see
-  /// `planner_names()`.
+  /// "armkit" (the default configuration: a direct connection first, then armkit's own
+  /// RRT-Connect, which extends its smaller tree and gives dynamic domains to nodes at obstacles,
+  /// with coarse edge checks and restarts; shortcutting; a fine re-check), or an OMPL planner by
+  /// name: see `planner_names()`.
   std::string planner = "armkit";
-  /// OMPL planner parameters by name ("range", "goal_bias", ...). Unknown names are an error.
+  /// Planner parameters by name: OMPL's ("range", "goal_bias", ...), or for "armkit" "range"
+  /// (longest tree step, rad; default 1) and "domain_radius" (rad; default 4, 0 for none).
+  /// Unknown names are an error.
   std::map<std::string, std::string> params;
   double time_limit_s = 1.0;     ///< wall-clock budget for planning and simplification (s)
   double resolution_rad = 0.01;  ///< largest joint step between checked states (∞-norm)
