@@ -34,11 +34,14 @@
 #include <ompl/geometric/planners/stride/STRIDE.h>
 #include <ompl/util/Console.h>
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <exception>
 #include <functional>
 #include <mutex>
 #include <numbers>
@@ -437,6 +440,38 @@ double param_or(const PlannerSettings& settings, const std::string& name, double
     throw InvalidArgument("planner 'armkit': bad value '" + it->second + "' for parameter '" +
                           name + "' (expected a number >= 0)");
   return v;
+}
+
+/// Runs `f` on a thread with a 1 GiB stack (reserved, committed only as used) and waits for it;
+/// its exception, if any, is rethrown here. OMPL 1.5.2's LBKPIECE1, LazyRRT and SBL remove a
+/// subtree recursively, which overflows the default 8 MB stack once a tree has grown for a while
+/// (measured: LBKPIECE1 in a cage-like UR5 scene crashed after about 20 s). Where no such thread
+/// can be made, `f` runs here.
+void run_with_large_stack(const std::function<void()>& f) {
+  struct Job {
+    const std::function<void()>* f;
+    std::exception_ptr error;
+  } job{&f, nullptr};
+  pthread_attr_t attr;
+  if (pthread_attr_init(&attr) != 0) return f();
+  pthread_t thread;
+  const bool made = pthread_attr_setstacksize(&attr, std::size_t{1} << 30) == 0 &&
+                    pthread_create(
+                        &thread, &attr,
+                        [](void* p) -> void* {
+                          auto* j = static_cast<Job*>(p);
+                          try {
+                            (*j->f)();
+                          } catch (...) {
+                            j->error = std::current_exception();
+                          }
+                          return nullptr;
+                        },
+                        &job) == 0;
+  pthread_attr_destroy(&attr);
+  if (!made) return f();
+  pthread_join(thread, nullptr);
+  if (job.error) std::rethrow_exception(job.error);
 }
 
 /// A seed for an unseeded run: a per-thread sequence started from the system's entropy.
@@ -848,7 +883,13 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
       return iterations > max_it || seconds_since(t0) > deadline;
     });
     const auto ts = Clock::now();
-    const ob::PlannerStatus st = planner->solve(ptc);
+    ob::PlannerStatus st;
+    // The peer is timed as MoveIt runs it, on the calling thread (RRTConnect removes nothing).
+    auto solve = [&] { st = planner->solve(ptc); };
+    if (peer)
+      solve();
+    else
+      run_with_large_stack(solve);
     r.solve_s = seconds_since(ts);
     r.iterations = iterations;
     if (st != ob::PlannerStatus::EXACT_SOLUTION || !pdef->getSolutionPath()) {

@@ -139,6 +139,26 @@ TEST(PlanningWall, AStateCheckerReplacesTheWorldsCheck) {
   EXPECT_EQ(back.path.size(), 2u);
 }
 
+TEST(PlanningWall, AnErrorInsideAnOmplSearchReachesTheCaller) {
+  // OMPL's planners search on a thread of their own (a large stack for OMPL's recursive tree
+  // removal): an exception thrown by a check there still comes out of plan().
+  const auto world = wall_world();
+  MotionPlanner planner(world);
+  std::uint64_t calls = 0;
+  for (const char* name : {"RRT", "LBKPIECE1", "armkit"}) {
+    calls = 0;
+    PlannerSettings s;
+    s.planner = name;
+    s.seed = 1;
+    // A wall in the checker's place: the direct motion is not free.
+    planner.set_state_checker([&](const VecX& q) {
+      if (++calls > 10) throw InvalidArgument("checker gave up");
+      return std::abs(q[0]) > 0.2 || std::abs(q[1]) > 0.5;
+    });
+    EXPECT_THROW((void)planner.plan(kStart, {kGoal}, s), InvalidArgument) << name;
+  }
+}
+
 TEST(PlanningWall, SeededRunsAreIdentical) {
   const auto world = wall_world();
   MotionPlanner a(world), b(world);
