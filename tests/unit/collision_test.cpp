@@ -479,6 +479,21 @@ TEST(CollisionExactLeaves, TriangleAgainstBoxAndBallMatchesFcl) {
 // A mesh link (the cube mesh, 12 triangles) against scene boxes and balls on random
 // configurations: the leaves' exact test, and FCL where many leaves touch, agree with FCL on
 // every pair.
+// On random configurations of a 3-link arm (joints in ±3.1 rad): how many answers of
+// in_collision differ from in_collision_exact, and how many configurations collide.
+std::pair<int, int> compare_with_exact(const CollisionWorld& world, std::mt19937_64& rng, int n) {
+  std::uniform_real_distribution<double> u(-3.1, 3.1);
+  CollisionContext ctx(world);
+  int disagree = 0, colliding = 0;
+  for (int k = 0; k < n; ++k) {
+    const VecX q = (VecX(3) << u(rng), u(rng), u(rng)).finished();
+    const bool fast = world.in_collision(ctx, q);
+    colliding += fast;
+    disagree += fast != world.in_collision_exact(ctx, q);
+  }
+  return {disagree, colliding};
+}
+
 TEST(CollisionExactLeaves, MeshLinkAgainstBoxesAndBallsMatchesTheExactCheck) {
   const auto model = test::planar_arm(3, 0.3, 0.0, /*mesh_last_link=*/true);
   CollisionWorld world(model, test::structural_acm(*model));
@@ -491,14 +506,7 @@ TEST(CollisionExactLeaves, MeshLinkAgainstBoxesAndBallsMatchesTheExactCheck) {
     world.add_object(object("o" + std::to_string(k), at,
                             {k % 2 == 0 ? box(Vec3(0.012, 0.008, 0.01)) : sphere(0.006)}));
   }
-  CollisionContext ctx(world);
-  int disagree = 0, colliding = 0;
-  for (int k = 0; k < 5000; ++k) {
-    const VecX q = (VecX(3) << u(rng), u(rng), u(rng)).finished();
-    const bool fast = world.in_collision(ctx, q);
-    colliding += fast;
-    disagree += fast != world.in_collision_exact(ctx, q);
-  }
+  const auto [disagree, colliding] = compare_with_exact(world, rng, 5000);
   EXPECT_EQ(disagree, 0);
   EXPECT_GT(colliding, 250);
   EXPECT_LT(colliding, 4750);
@@ -519,14 +527,7 @@ TEST(CollisionExactLeaves, MeshLinkDeepInsidePrimitivesMatchesTheExactCheck) {
                                     : sphere(0.5 * d);
     world.add_object(object("o" + std::to_string(k), at, {g}));
   }
-  CollisionContext ctx(world);
-  int disagree = 0, colliding = 0;
-  for (int k = 0; k < 5000; ++k) {
-    const VecX q = (VecX(3) << u(rng), u(rng), u(rng)).finished();
-    const bool fast = world.in_collision(ctx, q);
-    colliding += fast;
-    disagree += fast != world.in_collision_exact(ctx, q);
-  }
+  const auto [disagree, colliding] = compare_with_exact(world, rng, 5000);
   EXPECT_EQ(disagree, 0);
   EXPECT_GT(colliding, 500);
   EXPECT_LT(colliding, 4500);
