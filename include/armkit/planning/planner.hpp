@@ -64,9 +64,9 @@ struct PlannerSettings {
   /// The "armkit" configuration's edge step while searching (∞-norm); every returned path is
   /// re-checked at `resolution_rad`.
   double coarse_resolution_rad = 0.05;
-  /// With a seed the run is deterministic: OMPL samples from armkit's seeded generator and the run
-  /// ends after `max_iterations` planner iterations instead of on wall-clock time (the time limit
-  /// still applies as a safety net).
+  /// With a seed the run is deterministic: the search (armkit's, or OMPL's) samples from armkit's
+  /// seeded generator and the run ends after `max_iterations` planner iterations instead of on
+  /// wall-clock time (the time limit still applies as a safety net).
   std::optional<std::uint64_t> seed;
   std::uint64_t max_iterations = 200000;
   bool simplify = true;
