@@ -938,12 +938,15 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
       }
       path = std::move(reduced);
       // Random shortcuts between points on the path (not only waypoints).
-      // A few attempts per waypoint; a run of failures means the path is nearly as short as the
-      // obstacles allow.
+      // A few attempts per waypoint; a run of 4 failures means the path is nearly as short as the
+      // obstacles allow. Measured against 8 (UR5 and Panda MotionBenchMaker sets and the generated
+      // families, docs/planning.md): paths 2 % longer, UR5 median 1.66 -> 1.13 ms; 6 was no better
+      // than 8.
+      constexpr int kFailuresInARow = 4;
       const int attempts = std::min(2 * static_cast<int>(path.size()) + 10, 40);
       int failures_in_a_row = 0;
-      for (int a = 0;
-           a < attempts && failures_in_a_row < 8 && path.size() > 2 && seconds_since(t0) < deadline;
+      for (int a = 0; a < attempts && failures_in_a_row < kFailuresInARow && path.size() > 2 &&
+                      seconds_since(t0) < deadline;
            ++a) {
         ++failures_in_a_row;
         const int n = static_cast<int>(path.size());
