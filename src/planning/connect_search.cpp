@@ -18,7 +18,7 @@ struct ConnectSearch::Tree {
   std::vector<int> parent;     // -1 for a root
   std::vector<double> domain;  // a node extends towards samples this close
   ompl::NearestNeighborsGNATNoThreadSafety<int> nn;
-  const double* query = nullptr;  // the state node index -1 stands for in `nn`
+  mutable const double* query = nullptr;  // the state node index -1 stands for in `nn`
 
   [[nodiscard]] const double* at(int i, int dim) const {
     return i < 0 ? query : q.data() + static_cast<std::size_t>(i) * static_cast<std::size_t>(dim);
@@ -52,12 +52,8 @@ double ConnectSearch::distance(const double* a, const double* b) const {
 }
 
 int ConnectSearch::nearest(const Tree& tree, const double* q) const {
-  const_cast<Tree&>(tree).query = q;
+  tree.query = q;
   return tree.nn.nearest(-1);
-}
-
-std::size_t ConnectSearch::tree_nodes() const {
-  return trees_[0]->parent.size() + trees_[1]->parent.size();
 }
 
 ConnectSearch::Step ConnectSearch::extend(Tree& tree, bool start_tree, const double* target,

@@ -45,9 +45,6 @@ class ConnectSearch {
                                          const std::function<bool()>& stop,
                                          std::uint64_t& iterations);
 
-  /// Nodes in both trees after the last solve (for tests and statistics).
-  [[nodiscard]] std::size_t tree_nodes() const;
-
  private:
   struct Tree;
   enum class Step { kTrapped, kAdvanced, kReached, kRejected };

@@ -394,7 +394,7 @@ struct OmplContext {
 thread_local std::vector<OmplContext> ompl_pool;
 
 ob::PlannerPtr make_planner(const std::string& name, const ob::SpaceInformationPtr& si) {
-  if (name == "RRTConnect" || name == "armkit") return std::make_shared<og::RRTConnect>(si);
+  if (name == "RRTConnect") return std::make_shared<og::RRTConnect>(si);
   if (name == "RRT") return std::make_shared<og::RRT>(si);
   if (name == "RRTstar") return std::make_shared<og::RRTstar>(si);
   if (name == "InformedRRTstar") return std::make_shared<og::InformedRRTstar>(si);
@@ -722,18 +722,21 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
   const std::uint64_t max_it = settings.seed ? settings.max_iterations : ~0ull;
   std::vector<VecX> path;
   Clock::time_point t_simplify;
-  if (armkit_config) {
-    // armkit's own RRT-Connect with dynamic domains, on the coarse step (see connect_search.hpp).
-    // Restarts: RRT-Connect's run time is heavy-tailed (a tree that grew into a pocket rarely gets
-    // out), so a run that is not done after a budget of iterations starts afresh with new
-    // samples, with budgets doubling. Iteration budgets keep seeded runs deterministic.
+  // The search's bounds: the joint limits, ±π where a joint has none.
+  std::vector<double> lower(static_cast<size_t>(dim)), upper(static_cast<size_t>(dim));
+  {
     const VecX lo = m.lower_limits(), hi = m.upper_limits();
-    std::vector<double> lower(static_cast<size_t>(dim)), upper(static_cast<size_t>(dim));
     for (int i = 0; i < dim; ++i) {
       const int p = pos[static_cast<size_t>(i)];
       lower[static_cast<size_t>(i)] = std::isfinite(lo[p]) ? lo[p] : -std::numbers::pi;
       upper[static_cast<size_t>(i)] = std::isfinite(hi[p]) ? hi[p] : std::numbers::pi;
     }
+  }
+  if (armkit_config) {
+    // armkit's own RRT-Connect with dynamic domains, on the coarse step (see connect_search.hpp).
+    // Restarts: RRT-Connect's run time is heavy-tailed (a tree that grew into a pocket rarely gets
+    // out), so a run that is not done after a budget of iterations starts afresh with new
+    // samples, with budgets doubling. Iteration budgets keep seeded runs deterministic.
     planning_detail::ConnectSearchSettings cs;
     cs.range = param_or(settings, "range", 1.0);
     cs.domain_radius = param_or(settings, "domain_radius", kDomainRadius);
@@ -743,15 +746,13 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
         [&](const double* a, const double* b) {
           return impl.segment_free(a, b, dim, search_step);
         });
-    std::vector<double> gstart(static_cast<size_t>(dim));
-    for (int i = 0; i < dim; ++i)
-      gstart[static_cast<size_t>(i)] = start[pos[static_cast<size_t>(i)]];
+    auto group_vector = [&](const VecX& q) {
+      const VecX g = group_of(q);
+      return std::vector<double>(g.data(), g.data() + dim);
+    };
+    const std::vector<double> gstart = group_vector(start);
     std::vector<std::vector<double>> ggoals;
-    for (const auto& g : valid_goals) {
-      std::vector<double> v(static_cast<size_t>(dim));
-      for (int i = 0; i < dim; ++i) v[static_cast<size_t>(i)] = g[pos[static_cast<size_t>(i)]];
-      ggoals.push_back(std::move(v));
-    }
+    for (const auto& g : valid_goals) ggoals.push_back(group_vector(g));
     const auto ts = Clock::now();
     std::vector<std::vector<double>> gpath;
     std::uint64_t budget = 1500;
@@ -782,15 +783,13 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     for (const auto& v : gpath) path.push_back(impl.to_full(v.data()));
   } else {
     // OMPL's space, space information and planner for this configuration: made on first use.
-    const VecX lo = m.lower_limits(), hi = m.upper_limits();
     ob::RealVectorBounds bounds(static_cast<unsigned>(dim));
     std::string key = settings.planner;
     if (peer) key += " peer " + std::to_string(settings.ompl_segment_fraction);
     for (const auto& [k, v] : settings.params) key += " " + k + "=" + v;
     for (int i = 0; i < dim; ++i) {
-      const int p = pos[static_cast<size_t>(i)];
-      bounds.setLow(static_cast<unsigned>(i), std::isfinite(lo[p]) ? lo[p] : -std::numbers::pi);
-      bounds.setHigh(static_cast<unsigned>(i), std::isfinite(hi[p]) ? hi[p] : std::numbers::pi);
+      bounds.setLow(static_cast<unsigned>(i), lower[static_cast<size_t>(i)]);
+      bounds.setHigh(static_cast<unsigned>(i), upper[static_cast<size_t>(i)]);
       char text[64];
       std::snprintf(text, sizeof text, " [%a %a]", bounds.low[static_cast<size_t>(i)],
                     bounds.high[static_cast<size_t>(i)]);
@@ -876,7 +875,6 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
       ob::PlannerPtr planner;
       ~ClearOnReturn() { planner->clear(); }
     } clear_on_return{planner};
-    impl.search_step = search_step;
 
     ob::PlannerTerminationCondition ptc([&] {
       ++iterations;
