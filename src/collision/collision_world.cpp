@@ -358,7 +358,9 @@ struct CollisionContext::Impl {
   std::uint64_t checks = 0;
   std::uint64_t exact = 0;
   std::uint64_t grid_skips = 0;  // pair tests a proven grid cell made unnecessary
-  TreeWorkspace cell_tree;       // poses at a grid cell's centre
+  std::array<Vec3, 32> ball_c;   // a run's bounding spheres (in_collision)
+  std::array<double, 32> ball_r{};
+  TreeWorkspace cell_tree;  // poses at a grid cell's centre
   VecX q_cell;
 
   void sync(const collision_detail::WorldData& d) {
@@ -725,18 +727,45 @@ bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const 
     const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
     Pose X_ba;
     bool have_ba = false;
-    for (size_t k = 0; k < bp.pairs.size(); ++k) {
-      const auto [i, j] = bp.pairs[k];
-      if (grid_free(d, c, bp, k, q)) continue;
+    for (size_t k = 0; k < bp.pairs.size();) {
+      // A run of pairs of one geometry with several of the other body's (a link against a
+      // gripper's parts): one descent of its tree finds the parts whose bounding spheres it may
+      // touch; only those pairs go on to the pair test.
+      const int i = bp.pairs[k].first;
       const auto& gi = d.geoms[static_cast<size_t>(i)];
-      const auto& gj = d.geoms[static_cast<size_t>(j)];
       if (gi.body != bp.a && !have_ba) {
         X_ba = X_ab.inverse(Eigen::Isometry);
         have_ba = true;
       }
-      if (collision_detail::trees_touch_rel(gi, gj, gi.body == bp.a ? X_ab : X_ba, pad) &&
-          exact_geom_geom(d, c, i, j, pad))
-        return true;
+      const Pose& X_ij = gi.body == bp.a ? X_ab : X_ba;  // the other body's frame in gi's
+      const size_t first = k;
+      size_t end = k + 1;
+      while (end < bp.pairs.size() && end - first < 32 && bp.pairs[end].first == i) ++end;
+      // Only for three or more parts, each at most a quarter the geometry's size (a UR5 forearm
+      // against a Robotiq gripper's parts, 10-13 % off the planning median): with parts as large
+      // as the link (a Panda link against its hand and fingers) the descent reaches far down
+      // before it rules a part out, and the Panda's median was 40-60 % slower.
+      std::uint32_t near = ~0u;
+      bool small = end - first > 2;
+      for (size_t r = first; r < end && small; ++r)
+        small = d.geoms[static_cast<size_t>(bp.pairs[r].second)].bound.r <= 0.25 * gi.bound.r;
+      if (small) {
+        for (size_t r = first; r < end; ++r) {
+          const auto& gj = d.geoms[static_cast<size_t>(bp.pairs[r].second)];
+          c.ball_c[r - first] = X_ij * gj.bound.c;
+          c.ball_r[r - first] = gj.bound.r;
+        }
+        near = collision_detail::tree_meets_balls(gi, c.ball_c.data(), c.ball_r.data(),
+                                                  static_cast<int>(end - first), pad);
+      }
+      for (; k < end; ++k) {
+        if (!(near & (1u << (k - first))) || grid_free(d, c, bp, k, q)) continue;
+        const int j = bp.pairs[k].second;
+        const auto& gj = d.geoms[static_cast<size_t>(j)];
+        if (collision_detail::trees_touch_rel(gi, gj, X_ij, pad) &&
+            exact_geom_geom(d, c, i, j, pad))
+          return true;
+      }
     }
   }
   return false;

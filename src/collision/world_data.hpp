@@ -5,6 +5,8 @@
 
 #include <array>
 #include <atomic>
+#include <bit>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <set>
@@ -189,6 +191,37 @@ inline bool sphere_touches_shape_local(const SceneShape& s, const Vec3& p_shape,
 /// The same with the centre in the world.
 inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, double r) {
   return sphere_touches_shape_local(s, s.X_SW * c_world, r);
+}
+
+/// Which of up to 32 balls (centres in the geometry's body frame) may a leaf of the geometry's
+/// tree touch, within `pad`? Bit i of the result for ball i. One descent of the tree serves all
+/// the balls: a link against the parts of a gripper.
+inline std::uint32_t tree_meets_balls(const RobotGeom& g, const Vec3* centres, const double* radii,
+                                      int count, double pad) {
+  std::pair<int, std::uint32_t> stack[64];
+  int top = 0;
+  const std::uint32_t all = count >= 32 ? ~0u : (1u << count) - 1u;
+  stack[top++] = {0, all};
+  std::uint32_t met = 0;
+  while (top > 0) {
+    const auto [i, mask] = stack[--top];
+    const auto& n = g.nodes[static_cast<size_t>(i)];
+    std::uint32_t near = 0;
+    for (std::uint32_t rest = mask & ~met; rest != 0; rest &= rest - 1) {
+      const int b = std::countr_zero(rest);
+      const double r = n.s.r + radii[b] + pad;
+      if ((n.s.c - centres[b]).squaredNorm() <= r * r) near |= 1u << b;
+    }
+    if (near == 0) continue;
+    if (n.left < 0) {
+      met |= near;
+      if (met == all) break;
+      continue;
+    }
+    stack[top++] = {n.left, near};
+    stack[top++] = {n.right, near};
+  }
+  return met;
 }
 
 /// Does any leaf of the geometry's tree touch the shape (within `pad`)? X_SB: the geometry's body
