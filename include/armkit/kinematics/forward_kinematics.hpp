@@ -4,6 +4,7 @@
 /// allocate nothing after the workspace is built.
 
 #include <array>
+#include <cstdint>
 #include <vector>
 
 #include "armkit/kinematics/chain.hpp"
@@ -45,8 +46,9 @@ void jacobian_from_last_fk(const KinematicChain& chain, ChainWorkspace& ws,
 /// Per-thread scratch space for forward kinematics of every link of a model.
 struct TreeWorkspace {
   explicit TreeWorkspace(const RobotModel& model);
-  std::vector<Pose> X_RL;       ///< pose of every link in the root link's frame R
-  std::vector<double> joint_q;  ///< value of every joint (mimics resolved; 0 for fixed)
+  std::vector<Pose> X_RL;                  ///< pose of every link in the root link's frame R
+  std::vector<double> joint_q;             ///< value of every joint (mimics resolved; 0 for fixed)
+  std::vector<std::uint8_t> plain_origin;  ///< per joint: its origin has no rotation
 };
 
 /// Poses of all links for a model configuration q (size model.num_positions()), into ws.X_RL.
