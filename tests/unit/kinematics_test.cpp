@@ -110,6 +110,49 @@ INSTANTIATE_TEST_SUITE_P(Paths, ChainTest,
                                   param_info.param.tip;
                          });
 
+// The tree FK turns two columns for an axis along ±x, ±y or ±z, skips the rotation at zero
+// angle and the origin's rotation product where it has none: a chain with every such axis, a
+// generic one, rotated and plain origins, against the oracle, zero angles included.
+TEST(TreeFk, EveryAxisKindMatchesTheOracle) {
+  RobotModelBuilder b("axes", "code");
+  Link root;
+  root.name = "l0";
+  b.add_link(root);
+  const Vec3 axes[] = {Vec3::UnitX(),
+                       -Vec3::UnitX(),
+                       Vec3::UnitY(),
+                       -Vec3::UnitY(),
+                       Vec3::UnitZ(),
+                       -Vec3::UnitZ(),
+                       Vec3(0.3, -0.5, 0.8).normalized()};
+  for (int i = 0; i < 7; ++i) {
+    Link l;
+    l.name = "l" + std::to_string(i + 1);
+    b.add_link(l);
+    Joint j;
+    j.name = "j" + std::to_string(i + 1);
+    j.type = i == 6 ? JointType::kContinuous : JointType::kRevolute;
+    j.axis = axes[i];
+    j.X_PJ = i % 2 == 0 ? pose_from_xyz_rpy(Vec3(0.1, 0.02 * i, 0.05), Vec3(0.0, 0.0, 0.0))
+                        : pose_from_xyz_rpy(Vec3(0.0, 0.1, 0.03 * i), Vec3(0.4, -0.2, 0.7));
+    j.limits.lower = -3.0;
+    j.limits.upper = 3.0;
+    j.limits.velocity = 1.0;
+    b.add_joint(j, "l" + std::to_string(i), l.name);
+  }
+  const auto model = b.build();
+  TreeWorkspace ws(*model);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-3.0, 3.0);
+  for (int k = 0; k < 300; ++k) {
+    VecX q(model->num_positions());
+    for (int i = 0; i < q.size(); ++i) q[i] = (k + i) % 4 == 0 ? 0.0 : u(rng);
+    forward_kinematics(*model, ws, q);
+    for (int l = 0; l < model->num_links(); ++l)
+      expect_pose_near(ws.X_RL[static_cast<size_t>(l)], oracle_link_pose(*model, l, q), 1e-12);
+  }
+}
+
 TEST(KinematicChain, VariablesAreTheIndependentJointsOnThePath) {
   const auto model = test::branchy();
   const auto dut = KinematicChain::extract(model, "base", "finger_b");
