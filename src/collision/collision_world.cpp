@@ -188,11 +188,31 @@ void WorldData::rebuild_pairs(const AllowedCollisionMatrix& acm) {
       auto it = index.find(key);
       if (it == index.end()) {
         it = index.emplace(key, body_pairs.size()).first;
-        body_pairs.push_back(BodyPair{key.first, key.second, {}, {}, {}});
+        body_pairs.push_back(BodyPair{key.first, key.second, {}, {}, {}, {}});
       }
       body_pairs[it->second].pairs.emplace_back(i, j);
     }
-  for (auto& bp : body_pairs) attach_grids(bp);
+  for (auto& bp : body_pairs) {
+    attach_grids(bp);
+    // Runs of pairs sharing their first geometry. The shared descent only for three or more
+    // parts, each at most a quarter the geometry's size (a UR5 forearm against a Robotiq
+    // gripper's parts, 10-13 % off the planning median): with parts as large as the link (a Panda
+    // link against its hand and fingers) the descent reaches far down before it rules a part
+    // out, and the Panda's median was 40-60 % slower. At most 32 parts a run (one bit each).
+    bp.runs.clear();
+    for (size_t k = 0; k < bp.pairs.size();) {
+      PairRun run{k, k + 1, false};
+      while (run.end < bp.pairs.size() && run.end - run.first < 32 &&
+             bp.pairs[run.end].first == bp.pairs[k].first)
+        ++run.end;
+      const double r = geoms[static_cast<size_t>(bp.pairs[k].first)].bound.r;
+      run.shared_descent = run.end - run.first > 2;
+      for (size_t q = run.first; q < run.end && run.shared_descent; ++q)
+        run.shared_descent = geoms[static_cast<size_t>(bp.pairs[q].second)].bound.r <= 0.25 * r;
+      bp.runs.push_back(run);
+      k = run.end;
+    }
+  }
   // Scene pairs: every geometry against every object it is not allowed to touch.
   for (auto& g : geoms) {
     g.scene_objects.clear();
@@ -727,39 +747,29 @@ bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const 
     const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
     Pose X_ba;
     bool have_ba = false;
-    for (size_t k = 0; k < bp.pairs.size();) {
+    for (const auto& run : bp.runs) {
       // A run of pairs of one geometry with several of the other body's (a link against a
       // gripper's parts): one descent of its tree finds the parts whose bounding spheres it may
       // touch; only those pairs go on to the pair test.
-      const int i = bp.pairs[k].first;
+      const int i = bp.pairs[run.first].first;
       const auto& gi = d.geoms[static_cast<size_t>(i)];
       if (gi.body != bp.a && !have_ba) {
         X_ba = X_ab.inverse(Eigen::Isometry);
         have_ba = true;
       }
       const Pose& X_ij = gi.body == bp.a ? X_ab : X_ba;  // the other body's frame in gi's
-      const size_t first = k;
-      size_t end = k + 1;
-      while (end < bp.pairs.size() && end - first < 32 && bp.pairs[end].first == i) ++end;
-      // Only for three or more parts, each at most a quarter the geometry's size (a UR5 forearm
-      // against a Robotiq gripper's parts, 10-13 % off the planning median): with parts as large
-      // as the link (a Panda link against its hand and fingers) the descent reaches far down
-      // before it rules a part out, and the Panda's median was 40-60 % slower.
       std::uint32_t near = ~0u;
-      bool small = end - first > 2;
-      for (size_t r = first; r < end && small; ++r)
-        small = d.geoms[static_cast<size_t>(bp.pairs[r].second)].bound.r <= 0.25 * gi.bound.r;
-      if (small) {
-        for (size_t r = first; r < end; ++r) {
+      if (run.shared_descent) {
+        for (size_t r = run.first; r < run.end; ++r) {
           const auto& gj = d.geoms[static_cast<size_t>(bp.pairs[r].second)];
-          c.ball_c[r - first] = X_ij * gj.bound.c;
-          c.ball_r[r - first] = gj.bound.r;
+          c.ball_c[r - run.first] = X_ij * gj.bound.c;
+          c.ball_r[r - run.first] = gj.bound.r;
         }
         near = collision_detail::tree_meets_balls(gi, c.ball_c.data(), c.ball_r.data(),
-                                                  static_cast<int>(end - first), pad);
+                                                  static_cast<int>(run.end - run.first), pad);
       }
-      for (; k < end; ++k) {
-        if (!(near & (1u << (k - first))) || grid_free(d, c, bp, k, q)) continue;
+      for (size_t k = run.first; k < run.end; ++k) {
+        if (!(near & (1u << (k - run.first))) || grid_free(d, c, bp, k, q)) continue;
         const int j = bp.pairs[k].second;
         const auto& gj = d.geoms[static_cast<size_t>(j)];
         if (collision_detail::trees_touch_rel(gi, gj, X_ij, pad) &&

@@ -124,9 +124,18 @@ struct PairGrid {
   }
 };
 
+/// Consecutive pairs of a body pair that share their first geometry (a link against a gripper's
+/// parts), [first, end) in `pairs`. `shared_descent`: checked with one descent of the first
+/// geometry's tree against all the others' bounding spheres (see in_collision).
+struct PairRun {
+  size_t first = 0, end = 0;
+  bool shared_descent = false;
+};
+
 struct BodyPair {
   int a = -1, b = -1;
   std::vector<std::pair<int, int>> pairs;        // geometry pairs to check
+  std::vector<PairRun> runs;                     // the pairs, run by run
   std::vector<std::shared_ptr<PairGrid>> grids;  // per pair; null where there is none
   /// The joints that move one body against the other (those above only one of them), as
   /// (0 for body a or 1 for body b, index in its chain).

@@ -115,36 +115,37 @@ void jacobian_from_last_fk(const KinematicChain& chain, ChainWorkspace& ws, Jaco
 TreeWorkspace::TreeWorkspace(const RobotModel& model)
     : X_RL(static_cast<size_t>(model.num_links()), Pose::Identity()),
       joint_q(static_cast<size_t>(model.num_joints()), 0.0),
-      plain_origin(static_cast<size_t>(model.num_joints()), 0) {
-  for (int i = 0; i < model.num_joints(); ++i)
-    plain_origin[static_cast<size_t>(i)] = model.joint(i).X_PJ.linear().isIdentity(0.0);
+      steps(static_cast<size_t>(model.num_joints())) {
+  for (int n = 0; n < model.num_joints(); ++n) {
+    const Joint& j = model.joint(n);
+    auto& st = steps[static_cast<size_t>(n)];
+    st.plain_origin = j.X_PJ.linear().isIdentity(0.0);
+    const double ax = j.axis.x(), ay = j.axis.y(), az = j.axis.z();
+    if (ax == 0.0 && ay == 0.0 && std::abs(az) == 1.0) {
+      st.i = 0, st.k = 1, st.sign = az;
+    } else if (ay == 0.0 && az == 0.0 && std::abs(ax) == 1.0) {
+      st.i = 1, st.k = 2, st.sign = ax;
+    } else if (az == 0.0 && ax == 0.0 && std::abs(ay) == 1.0) {
+      st.i = 2, st.k = 0, st.sign = ay;
+    }
+  }
 }
 
 namespace {
 
 /// X.linear() ← X.linear() · R(axis, angle). An axis along x, y or z (most URDF joints) turns two
 /// columns in place, with 12 products instead of a 3×3 matrix product and Rodrigues' formula.
-void rotate_about(Pose& X, const Vec3& axis, double angle) {
+void rotate_about(Pose& X, const TreeWorkspace::JointStep& st, const Vec3& axis, double angle) {
   auto L = X.linear();
-  const double ax = axis.x(), ay = axis.y(), az = axis.z();
-  int i = -1, k = -1;  // the rotated columns: i turns towards k
-  double sign = 1.0;
-  if (ax == 0.0 && ay == 0.0 && std::abs(az) == 1.0) {
-    i = 0, k = 1, sign = az;
-  } else if (ay == 0.0 && az == 0.0 && std::abs(ax) == 1.0) {
-    i = 1, k = 2, sign = ax;
-  } else if (az == 0.0 && ax == 0.0 && std::abs(ay) == 1.0) {
-    i = 2, k = 0, sign = ay;
-  }
-  if (i < 0) {
+  if (st.i < 0) {
     L = L * Eigen::AngleAxisd(angle, axis).toRotationMatrix();
     return;
   }
   double s = 0.0, c = 1.0;
-  sin_cos(sign * angle, s, c);
-  const Vec3 ci = L.col(i), ck = L.col(k);
-  L.col(i) = c * ci + s * ck;
-  L.col(k) = c * ck - s * ci;
+  sin_cos(st.sign * angle, s, c);
+  const Vec3 ci = L.col(st.i), ck = L.col(st.k);
+  L.col(st.i) = c * ci + s * ck;
+  L.col(st.k) = c * ck - s * ci;
 }
 
 }  // namespace
@@ -171,7 +172,8 @@ void forward_kinematics(const RobotModel& model, TreeWorkspace& ws,
     Pose& X_RC = ws.X_RL[static_cast<size_t>(j.child_link)];
     const double v = ws.joint_q[static_cast<size_t>(ji)];
     // The product of the two isometries by parts (Eigen multiplies the 4×4 matrices).
-    if (ws.plain_origin[static_cast<size_t>(ji)])
+    const auto& st = ws.steps[static_cast<size_t>(ji)];
+    if (st.plain_origin)
       X_RC.linear() = X_RP.linear();
     else
       X_RC.linear().noalias() = X_RP.linear() * j.X_PJ.linear();
@@ -180,7 +182,7 @@ void forward_kinematics(const RobotModel& model, TreeWorkspace& ws,
     switch (j.type) {
       case JointType::kRevolute:
       case JointType::kContinuous:
-        if (v != 0.0) rotate_about(X_RC, j.axis, v);
+        if (v != 0.0) rotate_about(X_RC, st, j.axis, v);
         break;
       case JointType::kPrismatic:
         X_RC.translation() += X_RC.linear() * (v * j.axis);

@@ -46,9 +46,17 @@ void jacobian_from_last_fk(const KinematicChain& chain, ChainWorkspace& ws,
 /// Per-thread scratch space for forward kinematics of every link of a model.
 struct TreeWorkspace {
   explicit TreeWorkspace(const RobotModel& model);
-  std::vector<Pose> X_RL;                  ///< pose of every link in the root link's frame R
-  std::vector<double> joint_q;             ///< value of every joint (mimics resolved; 0 for fixed)
-  std::vector<std::uint8_t> plain_origin;  ///< per joint: its origin has no rotation
+  std::vector<Pose> X_RL;       ///< pose of every link in the root link's frame R
+  std::vector<double> joint_q;  ///< value of every joint (mimics resolved; 0 for fixed)
+  /// Per joint, worked out once from the model: how the tree FK composes its pose.
+  struct JointStep {
+    bool plain_origin = false;  ///< the origin has no rotation
+    /// For a revolute axis along ±x, ±y or ±z: the two columns it turns (i towards k) and the
+    /// axis' sign; i < 0 for any other axis.
+    std::int8_t i = -1, k = -1;
+    double sign = 1.0;
+  };
+  std::vector<JointStep> steps;
 };
 
 /// Poses of all links for a model configuration q (size model.num_positions()), into ws.X_RL.
