@@ -420,40 +420,7 @@ TEST(CollisionSelfGrid, SkippedPairsNeverChangeAnAnswer) {
 // to link3): in_collision finds the parts near link1 with one descent of link1's tree and tests
 // only those pairs. Its answers must be the exact check's, and the hand must be in the contacts.
 TEST(CollisionSelf, ALinkAgainstManySmallGripperPartsMatchesTheExactCheck) {
-  RobotModelBuilder b("gripper_arm", "code");
-  Link base;
-  base.name = "base";
-  base.collisions.push_back(box(Vec3(0.06, 0.06, 0.06)));
-  b.add_link(base);
-  std::string parent = "base";
-  for (int i = 1; i <= 3; ++i) {
-    Link l;
-    l.name = "link" + std::to_string(i);
-    l.collisions.push_back(box(Vec3(0.3, 0.04, 0.04), test::translation(Vec3(0.15, 0.0, 0.0))));
-    b.add_link(l);
-    Joint j;
-    j.name = "j" + std::to_string(i);
-    j.type = JointType::kRevolute;
-    j.axis = Vec3::UnitZ();
-    j.X_PJ = test::translation(Vec3(i == 1 ? 0.0 : 0.3, 0.0, 0.0));
-    j.limits.lower = -std::numbers::pi;
-    j.limits.upper = std::numbers::pi;
-    j.limits.velocity = 1.0;
-    b.add_joint(j, parent, l.name);
-    parent = l.name;
-  }
-  Link hand;
-  hand.name = "hand";
-  for (int k = 0; k < 5; ++k)
-    hand.collisions.push_back(box(Vec3(0.03, 0.03, 0.03),
-                                  test::translation(Vec3(0.02 + 0.035 * k, 0.03 * (k % 2), 0.0))));
-  b.add_link(hand);
-  Joint fixed;
-  fixed.name = "hand_joint";
-  fixed.type = JointType::kFixed;
-  fixed.X_PJ = test::translation(Vec3(0.3, 0.0, 0.0));
-  b.add_joint(fixed, "link3", "hand");
-  const auto model = b.build();
+  const auto model = test::planar_arm(3, 0.3, 0.0, false, /*hand_boxes=*/5);
   auto acm = test::structural_acm(*model);
   acm.set(model->link_index("link1"), model->link_index("link3"), AllowedReason::kUser);
   CollisionWorld world(model, acm);

@@ -106,9 +106,10 @@ inline std::filesystem::path cube_stl() {
 /// by revolute z joints j1..jN in [-π, π], each link a `length` × 0.04 × 0.04 box from its joint
 /// along x, the next joint at its end. With `tip_sphere` > 0 a link `tip` with a sphere of that
 /// radius is fixed at the end of the last link; with `mesh_last_link` the last link's box is the
-/// cube mesh scaled to the same size.
+/// cube mesh scaled to the same size; with `hand_boxes` > 0 a link `hand` with that many 3 cm
+/// boxes is fixed there.
 inline RobotModelPtr planar_arm(int n, double length = 0.3, double tip_sphere = 0.0,
-                                bool mesh_last_link = false) {
+                                bool mesh_last_link = false, int hand_boxes = 0) {
   RobotModelBuilder b("planar" + std::to_string(n), "code");
   Link base;
   base.name = "base";
@@ -145,6 +146,20 @@ inline RobotModelPtr planar_arm(int n, double length = 0.3, double tip_sphere = 
     j.type = JointType::kFixed;
     j.X_PJ = translation(Vec3(length, 0.0, 0.0));
     b.add_joint(j, parent, "tip");
+  }
+  if (hand_boxes > 0) {
+    // A "gripper": small boxes on a hand fixed at the last link's end.
+    Link hand;
+    hand.name = "hand";
+    for (int k = 0; k < hand_boxes; ++k)
+      hand.collisions.push_back(
+          box(Vec3(0.03, 0.03, 0.03), translation(Vec3(0.02 + 0.035 * k, 0.03 * (k % 2), 0.0))));
+    b.add_link(hand);
+    Joint j;
+    j.name = "hand_joint";
+    j.type = JointType::kFixed;
+    j.X_PJ = translation(Vec3(length, 0.0, 0.0));
+    b.add_joint(j, parent, "hand");
   }
   return b.build();
 }
