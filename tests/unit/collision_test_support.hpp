@@ -136,30 +136,29 @@ inline RobotModelPtr planar_arm(int n, double length = 0.3, double tip_sphere = 
     b.add_joint(j, parent, l.name);
     parent = l.name;
   }
+  // A link fixed at the end of the last one.
+  auto fix_at_end = [&](const Link& l) {
+    b.add_link(l);
+    Joint j;
+    j.name = l.name + "_joint";
+    j.type = JointType::kFixed;
+    j.X_PJ = translation(Vec3(length, 0.0, 0.0));
+    b.add_joint(j, parent, l.name);
+  };
   if (tip_sphere > 0.0) {
     Link tip;
     tip.name = "tip";
     tip.collisions.push_back(sphere(tip_sphere));
-    b.add_link(tip);
-    Joint j;
-    j.name = "tip_joint";
-    j.type = JointType::kFixed;
-    j.X_PJ = translation(Vec3(length, 0.0, 0.0));
-    b.add_joint(j, parent, "tip");
+    fix_at_end(tip);
   }
   if (hand_boxes > 0) {
-    // A "gripper": small boxes on a hand fixed at the last link's end.
+    // A "gripper": small boxes on a hand.
     Link hand;
     hand.name = "hand";
     for (int k = 0; k < hand_boxes; ++k)
       hand.collisions.push_back(
           box(Vec3(0.03, 0.03, 0.03), translation(Vec3(0.02 + 0.035 * k, 0.03 * (k % 2), 0.0))));
-    b.add_link(hand);
-    Joint j;
-    j.name = "hand_joint";
-    j.type = JointType::kFixed;
-    j.X_PJ = translation(Vec3(length, 0.0, 0.0));
-    b.add_joint(j, parent, "hand");
+    fix_at_end(hand);
   }
   return b.build();
 }
