@@ -756,9 +756,12 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     const auto ts = Clock::now();
     std::vector<std::vector<double>> gpath;
     std::uint64_t budget = 1500;
+    SplitMix64 restart_seeds{base_seed ^ 0x94d049bb133111ebull};
     for (int restart = 0;; ++restart) {
       const std::uint64_t stop_at = iterations + budget;
-      cs.seed = base_seed + 0x9e3779b97f4a7c15ull * static_cast<std::uint64_t>(restart);
+      // A restart's samples from a stream of its own (a seed that differs by SplitMix64's
+      // increment would replay the last run's samples, shifted by one).
+      cs.seed = restart == 0 ? base_seed : restart_seeds.next();
       gpath = search.solve(
           gstart, ggoals, cs,
           [&] {
@@ -935,23 +938,27 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
         i = j;
       }
       path = std::move(reduced);
-      // Random shortcuts between points on the path (not only waypoints).
-      // A few attempts per waypoint; a run of 4 failures means the path is nearly as short as the
-      // obstacles allow. Measured against 8 (UR5 and Panda MotionBenchMaker sets and the generated
-      // families, docs/planning.md): paths 2 % longer, UR5 median 1.66 -> 1.13 ms; 6 was no better
-      // than 8.
-      constexpr int kFailuresInARow = 4;
+      // Random shortcuts between points on two different segments (not only waypoints).
+      // A shortcut must buy at least kMinGain of the path's length: one that buys less is not
+      // checked and counts as a failure; 3 failures in a row end it. Before, any gain reset the
+      // count, and most shortcuts that passed bought less than 0.3 % each while adding two
+      // waypoints; and two picks on one segment (half of them on a two-segment path) counted as
+      // cheap failures, so the stop depended on the seed's first draws, the same for every
+      // problem (UR5 medians 0.9-1.7 ms over seeds 1-8). Measured in docs/planning.md.
+      constexpr int kFailuresInARow = 3;
+      constexpr double kMinGain = 0.01;
       const int attempts = std::min(2 * static_cast<int>(path.size()) + 10, 40);
       int failures_in_a_row = 0;
+      double length = 0.0;
+      for (size_t k = 1; k < path.size(); ++k) length += (path[k] - path[k - 1]).norm();
       for (int a = 0; a < attempts && failures_in_a_row < kFailuresInARow && path.size() > 2 &&
                       seconds_since(t0) < deadline;
            ++a) {
         ++failures_in_a_row;
         const int n = static_cast<int>(path.size());
-        int s1 = static_cast<int>(rng.uniform() * (n - 1)),
-            s2 = static_cast<int>(rng.uniform() * (n - 1));
-        if (s1 > s2) std::swap(s1, s2);
-        if (s2 - s1 < 1) continue;
+        // Segments s1 < s2 of the n - 1.
+        const int s1 = static_cast<int>(rng.uniform() * (n - 2));
+        const int s2 = s1 + 1 + static_cast<int>(rng.uniform() * (n - 2 - s1));
         const double u1 = rng.uniform(), u2 = rng.uniform();
         const VecX p1 = path[static_cast<size_t>(s1)] +
                         u1 * (path[static_cast<size_t>(s1) + 1] - path[static_cast<size_t>(s1)]);
@@ -962,16 +969,21 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
                          (p2 - path[static_cast<size_t>(s2)]).norm();
         for (int k = s1 + 1; k < s2; ++k)
           old_len += (path[static_cast<size_t>(k) + 1] - path[static_cast<size_t>(k)]).norm();
-        if ((p2 - p1).norm() >= old_len - 1e-9) continue;
+        const double gain = old_len - (p2 - p1).norm();
+        if (gain < kMinGain * length) continue;
         if (!impl.valid_group(group_of(p1).data()) || !impl.valid_group(group_of(p2).data()))
           continue;
         if (!edge_ok(p1, p2, search_step)) continue;
         failures_in_a_row = 0;
+        length -= gain;
         std::vector<VecX> np(path.begin(), path.begin() + s1 + 1);
         if ((p1 - np.back()).norm() > 1e-12) np.push_back(p1);
         np.push_back(p2);
-        if ((path[static_cast<size_t>(s2) + 1] - p2).norm() > 1e-12 || s2 + 1 == n - 1)
-          for (int k = s2 + 1; k < n; ++k) np.push_back(path[static_cast<size_t>(k)]);
+        // The rest of the path from the end of s2's segment, not twice the same point.
+        int rest = s2 + 1;
+        if ((path[static_cast<size_t>(rest)] - p2).norm() <= 1e-12)
+          np.back() = path[static_cast<size_t>(rest++)];
+        for (int k = rest; k < n; ++k) np.push_back(path[static_cast<size_t>(k)]);
         path = std::move(np);
       }
     }
