@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <memory>
 #include <random>
@@ -176,6 +177,33 @@ TEST(PlanningWall, SeededRunsAreIdentical) {
   const PlanResult rc = a.plan(kStart, {kGoal}, s);
   ASSERT_EQ(rc.path.size(), ra.path.size());
   for (size_t i = 0; i < ra.path.size(); ++i) EXPECT_EQ(rc.path[i], ra.path[i]) << "waypoint " << i;
+}
+
+// Simplification (vertex reduction, then shortcuts that must each buy 1 % of the length) over
+// many seeds on the three-link wall: the path keeps its exact ends, never holds one point twice,
+// is never longer than the same seed's unsimplified path, and passes the strict check.
+TEST(PlanningWall, SimplifiedPathsKeepTheirEndsAndAreNoLonger) {
+  const auto world = wall_world3();
+  const VecX start = q3(-1.2, 0.0, 0.0), goal = q3(1.2, 0.0, 0.0);
+  MotionPlanner planner(world);
+  int shorter = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    PlannerSettings s;
+    s.seed = seed;
+    s.time_limit_s = 5.0;
+    const PlanResult r = planner.plan(start, {goal}, s);
+    s.simplify = false;
+    const PlanResult raw = planner.plan(start, {goal}, s);
+    ASSERT_TRUE(r.success() && raw.success()) << "seed " << seed << ": " << r.message;
+    EXPECT_EQ(r.path.front(), start) << "seed " << seed;
+    EXPECT_EQ(r.path.back(), goal) << "seed " << seed;
+    for (size_t i = 1; i < r.path.size(); ++i)
+      EXPECT_GT((r.path[i] - r.path[i - 1]).norm(), 1e-12) << "seed " << seed << ", point " << i;
+    EXPECT_LE(r.length, raw.length + 1e-9) << "seed " << seed;
+    shorter += r.length < raw.length - 1e-6;
+    EXPECT_TRUE(planner.path_valid_exact(r.path, 0.01)) << "seed " << seed;
+  }
+  EXPECT_GT(shorter, 20) << "simplification shortened few of the paths";
 }
 
 TEST(PlanningWall, OmplPlanners) {
