@@ -109,13 +109,9 @@ void WorldData::build_robot(const RobotModelPtr& m, double pad) {
     X_ref_link[static_cast<size_t>(l)] =
         ws.X_RL[static_cast<size_t>(ref)].inverse() * ws.X_RL[static_cast<size_t>(l)];
   }
-  // The moving joints above each body, with their levers: the axis point of a joint is its child
-  // frame's origin, and the axis points of two successive moving joints stay as far apart as in
-  // the neutral configuration (plus the travel of a prismatic joint between them).
+  // The moving joints above each body.
   for (auto& body : bodies) {
     int link = body.ref_link;
-    double lever = 0.0;
-    Vec3 last = ws.X_RL[static_cast<size_t>(body.ref_link)].translation();
     while (model.link(link).parent_joint >= 0) {
       const Joint& j = model.joint(model.link(link).parent_joint);
       if (j.is_movable()) {
@@ -123,21 +119,6 @@ void WorldData::build_robot(const RobotModelPtr& m, double pad) {
         a.joint = model.link(link).parent_joint;
         a.position = j.is_mimic() ? model.joint(j.mimic.master).position_index : j.position_index;
         a.multiplier = j.is_mimic() ? std::abs(j.mimic.multiplier) : 1.0;
-        a.prismatic = j.type == JointType::kPrismatic;
-        const Vec3 o = ws.X_RL[static_cast<size_t>(j.child_link)].translation();
-        lever += (o - last).norm();
-        a.lever = lever;
-        last = o;
-        if (a.prismatic) {
-          // The child origin slides along the axis: by the joint's range, or its master's times
-          // the multiplier for a mimic.
-          double travel = j.limits.upper - j.limits.lower;
-          if (j.is_mimic()) {
-            const auto& master = model.joint(j.mimic.master).limits;
-            travel = std::max(travel, a.multiplier * (master.upper - master.lower));
-          }
-          lever += std::isfinite(travel) ? travel : std::numeric_limits<double>::infinity();
-        }
         body.chain.push_back(a);
       }
       link = j.parent_link;
@@ -396,14 +377,8 @@ struct CollisionContext::Impl {
   std::uint32_t current = 0;
   std::uint64_t checks = 0;
   std::uint64_t exact = 0;
-  std::uint64_t grid_skips = 0;    // pair tests a proven grid cell made unnecessary
-  std::uint64_t motion_skips = 0;  // pair tests first_contact skipped
-  // first_contact: the step at which each body-object pair and body pair is next due, and how far
-  // each body (pair) can move per step.
-  std::vector<int> due_scene, due_self;
-  std::vector<double> reach_body, reach_pair;
-  VecX q_motion;
-  std::array<Vec3, 32> ball_c;  // a run's bounding spheres (in_collision)
+  std::uint64_t grid_skips = 0;  // pair tests a proven grid cell made unnecessary
+  std::array<Vec3, 32> ball_c;   // a run's bounding spheres (in_collision)
   std::array<double, 32> ball_r{};
   TreeWorkspace cell_tree;  // poses at a grid cell's centre
   VecX q_cell;
@@ -430,9 +405,6 @@ std::uint64_t CollisionContext::checks() const {
 }
 std::uint64_t CollisionContext::exact_tests() const {
   return impl_->exact;
-}
-std::uint64_t CollisionContext::motion_skips() const {
-  return impl_->motion_skips;
 }
 std::uint64_t CollisionContext::grid_skips() const {
   return impl_->grid_skips;
@@ -718,123 +690,6 @@ bool may_touch_self(const WorldData& d, const CollisionContext::Impl& c, int i, 
                                        c.X_WB[static_cast<size_t>(gj.body)], pad);
 }
 
-/// Does a body touch a scene object (or come closer than the padding)? The body's sphere against
-/// the object's, against each shape, then each geometry's sphere, its tree and exact geometry.
-/// `cb`: the body's bounding-sphere centre in the world. `gap` learns the clearance when the
-/// body's sphere is apart from the object's or from every shape's bound.
-template <class Gap>
-bool body_meets_object(const WorldData& d, CollisionContext::Impl& c, size_t b, const Vec3& cb,
-                       size_t o, double pad, Gap& gap) {
-  const auto& body = d.bodies[b];
-  const auto& obj = d.objects[o];
-  const auto& gs = body.object_geoms[o];
-  const double rb = body.bound.r + pad;
-  const double r = rb + obj.bound.r;
-  const double d2 = (cb - obj.bound.c).squaredNorm();
-  if (d2 > r * r) {
-    gap.apart(d2, r);
-    return false;
-  }
-  const Pose& X = c.X_WB[b];
-  for (const auto& shape : obj.shapes) {
-    if (!collision_detail::sphere_touches_shape(shape, cb, rb, gap)) continue;
-    gap.apart(0.0, 0.0);               // the body's sphere meets the shape: no clearance to tell
-    const Pose X_SB = shape.X_SW * X;  // the body frame in the shape's
-    for (int g : gs) {
-      const auto& geom = d.geoms[static_cast<size_t>(g)];
-      if (gs.size() > 1 && !collision_detail::sphere_touches_shape_local(shape, X_SB * geom.bound.c,
-                                                                         geom.bound.r + pad))
-        continue;
-      if (shape.primitive && geom.triangles) {
-        // A mesh against a primitive: a part of the surface inside it, or the touching leaves'
-        // triangles, decide; FCL where they cannot.
-        const auto contact = collision_detail::mesh_meets_primitive(geom, X_SB, shape, pad,
-                                                                    kMaxExactLeaves, c.exact);
-        if (contact == collision_detail::LeafContact::kContact) return true;
-        if (contact == collision_detail::LeafContact::kNone) continue;
-        if (exact_geom_shape(d, c, g, shape, pad)) return true;
-      } else if (collision_detail::tree_touches_shape_rel(geom, X_SB, shape, pad) &&
-                 exact_geom_shape(d, c, g, shape, pad)) {
-        return true;
-      }
-    }
-  }
-  return false;
-}
-
-/// Do two bodies of the robot (and what they hold) touch? Body spheres, geometry spheres, sphere
-/// trees, then exact geometry. `gap` learns the clearance when the body spheres are apart.
-template <class Gap>
-bool body_pair_meets(const WorldData& d, CollisionContext::Impl& c,
-                     const collision_detail::BodyPair& bp, const Eigen::Ref<const VecX>& q,
-                     double pad, Gap& gap) {
-  const Pose& Xa = c.X_WB[static_cast<size_t>(bp.a)];
-  const Pose& Xb = c.X_WB[static_cast<size_t>(bp.b)];
-  const auto& ba = d.bodies[static_cast<size_t>(bp.a)];
-  const auto& bb = d.bodies[static_cast<size_t>(bp.b)];
-  {
-    const double r = ba.bound.r + pad + bb.bound.r;
-    const double d2 = (Xa * ba.bound.c - Xb * bb.bound.c).squaredNorm();
-    if (d2 > r * r) {
-      gap.apart(d2, r);
-      return false;
-    }
-  }
-  gap.apart(0.0, 0.0);
-  // b's frame in a's (and back), once for every geometry pair of the two bodies.
-  const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
-  Pose X_ba;
-  bool have_ba = false;
-  for (const auto& run : bp.runs) {
-    // A run of pairs of one geometry with several of the other body's (a link against a
-    // gripper's parts): one descent of its tree finds the parts whose bounding spheres it may
-    // touch; only those pairs go on to the pair test.
-    const int i = bp.pairs[run.first].first;
-    const auto& gi = d.geoms[static_cast<size_t>(i)];
-    if (gi.body != bp.a && !have_ba) {
-      X_ba = X_ab.inverse(Eigen::Isometry);
-      have_ba = true;
-    }
-    const Pose& X_ij = gi.body == bp.a ? X_ab : X_ba;  // the other body's frame in gi's
-    std::uint32_t near = ~0u;
-    if (run.shared_descent) {
-      for (size_t r = run.first; r < run.end; ++r) {
-        const auto& gj = d.geoms[static_cast<size_t>(bp.pairs[r].second)];
-        c.ball_c[r - run.first] = X_ij * gj.bound.c;
-        c.ball_r[r - run.first] = gj.bound.r;
-      }
-      near = collision_detail::tree_meets_balls(gi, c.ball_c.data(), c.ball_r.data(),
-                                                static_cast<int>(run.end - run.first), pad);
-    }
-    for (size_t k = run.first; k < run.end; ++k) {
-      if (!(near & (1u << (k - run.first))) || grid_free(d, c, bp, k, q)) continue;
-      const int j = bp.pairs[k].second;
-      const auto& gj = d.geoms[static_cast<size_t>(j)];
-      if (collision_detail::trees_touch_rel(gi, gj, X_ij, pad) && exact_geom_geom(d, c, i, j, pad))
-        return true;
-    }
-  }
-  return false;
-}
-
-/// How far a joint's step moves the points of a body at most (m): the turn times the lever plus
-/// the distance of the body's bound from its reference origin, or the slide of a prismatic joint.
-double joint_reach(const collision_detail::AncestorJoint& aj, const collision_detail::Body& body,
-                   const VecX& step) {
-  if (aj.position < 0) return 0.0;  // driven by no configuration entry
-  const double t = std::abs(step[aj.position]) * aj.multiplier;
-  if (t == 0.0) return 0.0;
-  return aj.prismatic ? t : t * (aj.lever + body.bound.c.norm() + body.bound.r);
-}
-
-/// The steps after this one that a pair's answer (free) covers: as many as the clearance `gap`
-/// allows, its points moving at most `reach` a step; all when nothing moves the pair.
-int steps_covered(double gap, double reach, int limit) {
-  if (reach == 0.0) return limit;
-  if (!(gap > 0.0)) return 0;
-  return static_cast<int>(std::min<double>(limit, std::floor(gap * (1.0 - 1e-9) / reach)));
-}
-
 }  // namespace
 
 bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const VecX>& q) const {
@@ -842,104 +697,88 @@ bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const 
   auto& c = *ctx.impl_;
   prepare(*model_, d, c, q);
   const double pad = options_.padding;
-  collision_detail::NoGap none;
+  // Scene: body sphere against the object's sphere, then against the shape itself, then each
+  // geometry's sphere, its tree, and exact geometry.
   for (size_t b = 0; b < d.bodies.size(); ++b) {
     const auto& body = d.bodies[b];
     if (body.geoms.empty()) continue;
-    const Vec3 cb = c.X_WB[b] * body.bound.c;
-    for (size_t o = 0; o < d.objects.size(); ++o)
-      if (!body.object_geoms[o].empty() && body_meets_object(d, c, b, cb, o, pad, none))
-        return true;
-  }
-  for (const auto& bp : d.body_pairs)
-    if (body_pair_meets(d, c, bp, q, pad, none)) return true;
-  return false;
-}
-
-int CollisionWorld::first_contact(CollisionContext& ctx, const Eigen::Ref<const VecX>& a,
-                                  const Eigen::Ref<const VecX>& b, int n,
-                                  int known_free_stride) const {
-  const int np = model_->num_positions();
-  if (a.size() != np || b.size() != np)
-    throw InvalidArgument("first_contact: expected " + std::to_string(np) + " joint values, got " +
-                          std::to_string(a.size()) + " and " + std::to_string(b.size()));
-  if (n < 1) throw InvalidArgument("first_contact: the motion needs at least one step");
-  const WorldData& d = *data_;
-  auto& c = *ctx.impl_;
-  c.sync(d);
-  const double pad = options_.padding;
-  const size_t nb = d.bodies.size(), no = d.objects.size();
-  const VecX step = (b - a) / n;
-  // How far each body, and each body against the other of a pair, moves per step at most.
-  c.reach_body.assign(nb, 0.0);
-  for (size_t bi = 0; bi < nb; ++bi)
-    for (const auto& aj : d.bodies[bi].chain)
-      c.reach_body[bi] += joint_reach(aj, d.bodies[bi], step);
-  c.reach_pair.assign(d.body_pairs.size(), 0.0);
-  for (size_t p = 0; p < d.body_pairs.size(); ++p) {
-    const auto& bp = d.body_pairs[p];
-    for (const auto& [side, e] : bp.joints) {
-      const auto& body = d.bodies[static_cast<size_t>(side == 0 ? bp.a : bp.b)];
-      c.reach_pair[p] += joint_reach(body.chain[static_cast<size_t>(e)], body, step);
-    }
-  }
-  constexpr int kNever = std::numeric_limits<int>::max();
-  c.due_scene.assign(nb * no, kNever);
-  for (size_t bi = 0; bi < nb; ++bi)
-    for (size_t o = 0; o < no; ++o)
-      if (!d.bodies[bi].object_geoms[o].empty()) c.due_scene[bi * no + o] = 1;
-  c.due_self.assign(d.body_pairs.size(), 1);
-  const auto pairs = static_cast<std::uint64_t>(
-      d.body_pairs.size() +
-      static_cast<size_t>(std::count_if(c.due_scene.begin(), c.due_scene.end(), [](int t) {
-        return t != std::numeric_limits<int>::max();
-      })));
-  auto& q = c.q_motion;
-  q.resize(np);
-  int next = 1;  // the earliest step a pair is due
-  for (int k = 1; k < n; ++k) {
-    if (known_free_stride > 0 && k % known_free_stride == 0) continue;
-    if (next > k) {
-      c.motion_skips += pairs;
-      continue;
-    }
-    // The very point the plain check would take: a + (k/n)·(b − a).
-    const double t = static_cast<double>(k) / n;
-    for (int i = 0; i < np; ++i) q[i] = a[i] + t * (b[i] - a[i]);
-    prepare(*model_, d, c, q);
-    next = kNever;
-    for (size_t bi = 0; bi < nb; ++bi) {
-      int* due = c.due_scene.data() + bi * no;
-      bool have_cb = false;
-      Vec3 cb;
-      for (size_t o = 0; o < no; ++o) {
-        if (due[o] <= k) {
-          if (!have_cb) {
-            cb = c.X_WB[bi] * d.bodies[bi].bound.c;
-            have_cb = true;
+    const Pose& X = c.X_WB[b];
+    const Vec3 cb = X * body.bound.c;
+    for (size_t o = 0; o < d.objects.size(); ++o) {
+      const auto& obj = d.objects[o];
+      const auto& gs = body.object_geoms[o];
+      if (gs.empty() ||
+          !collision_detail::spheres_overlap(cb, body.bound.r + pad, obj.bound.c, obj.bound.r))
+        continue;
+      for (const auto& shape : obj.shapes) {
+        if (!collision_detail::sphere_touches_shape(shape, cb, body.bound.r + pad)) continue;
+        const Pose X_SB = shape.X_SW * X;  // the body frame in the shape's
+        for (int g : gs) {
+          const auto& geom = d.geoms[static_cast<size_t>(g)];
+          if (gs.size() > 1 && !collision_detail::sphere_touches_shape_local(
+                                   shape, X_SB * geom.bound.c, geom.bound.r + pad))
+            continue;
+          if (shape.primitive && geom.triangles) {
+            // A mesh against a primitive: a part of the surface inside it, or the touching
+            // leaves' triangles, decide; FCL where they cannot.
+            const auto contact = collision_detail::mesh_meets_primitive(geom, X_SB, shape, pad,
+                                                                        kMaxExactLeaves, c.exact);
+            if (contact == collision_detail::LeafContact::kContact) return true;
+            if (contact == collision_detail::LeafContact::kNone) continue;
+            if (exact_geom_shape(d, c, g, shape, pad)) return true;
+          } else if (collision_detail::tree_touches_shape_rel(geom, X_SB, shape, pad) &&
+                     exact_geom_shape(d, c, g, shape, pad)) {
+            return true;
           }
-          collision_detail::MinGap gap;
-          if (body_meets_object(d, c, bi, cb, o, pad, gap)) return k;
-          due[o] = k + 1 + steps_covered(gap.gap, c.reach_body[bi], n);
-        } else if (due[o] != kNever) {
-          ++c.motion_skips;
         }
-        next = std::min(next, due[o]);
       }
-    }
-    for (size_t p = 0; p < d.body_pairs.size(); ++p) {
-      int& due = c.due_self[p];
-      if (due <= k) {
-        collision_detail::MinGap gap;
-        if (body_pair_meets(d, c, d.body_pairs[p], q, pad, gap)) return k;
-        due = k + 1 + steps_covered(gap.gap, c.reach_pair[p], n);
-      } else {
-        ++c.motion_skips;
-      }
-      next = std::min(next, due);
     }
   }
-  return -1;
+  // Self: body spheres, geometry spheres, cover-sphere pairs, then exact geometry.
+  for (const auto& bp : d.body_pairs) {
+    const Pose& Xa = c.X_WB[static_cast<size_t>(bp.a)];
+    const Pose& Xb = c.X_WB[static_cast<size_t>(bp.b)];
+    const auto& ba = d.bodies[static_cast<size_t>(bp.a)];
+    const auto& bb = d.bodies[static_cast<size_t>(bp.b)];
+    if (!collision_detail::spheres_overlap(Xa * ba.bound.c, ba.bound.r + pad, Xb * bb.bound.c,
+                                           bb.bound.r))
+      continue;
+    // b's frame in a's (and back), once for every geometry pair of the two bodies.
+    const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
+    Pose X_ba;
+    bool have_ba = false;
+    for (const auto& run : bp.runs) {
+      // A run of pairs of one geometry with several of the other body's (a link against a
+      // gripper's parts): one descent of its tree finds the parts whose bounding spheres it may
+      // touch; only those pairs go on to the pair test.
+      const int i = bp.pairs[run.first].first;
+      const auto& gi = d.geoms[static_cast<size_t>(i)];
+      if (gi.body != bp.a && !have_ba) {
+        X_ba = X_ab.inverse(Eigen::Isometry);
+        have_ba = true;
+      }
+      const Pose& X_ij = gi.body == bp.a ? X_ab : X_ba;  // the other body's frame in gi's
+      std::uint32_t near = ~0u;
+      if (run.shared_descent) {
+        for (size_t r = run.first; r < run.end; ++r) {
+          const auto& gj = d.geoms[static_cast<size_t>(bp.pairs[r].second)];
+          c.ball_c[r - run.first] = X_ij * gj.bound.c;
+          c.ball_r[r - run.first] = gj.bound.r;
+        }
+        near = collision_detail::tree_meets_balls(gi, c.ball_c.data(), c.ball_r.data(),
+                                                  static_cast<int>(run.end - run.first), pad);
+      }
+      for (size_t k = run.first; k < run.end; ++k) {
+        if (!(near & (1u << (k - run.first))) || grid_free(d, c, bp, k, q)) continue;
+        const int j = bp.pairs[k].second;
+        const auto& gj = d.geoms[static_cast<size_t>(j)];
+        if (collision_detail::trees_touch_rel(gi, gj, X_ij, pad) &&
+            exact_geom_geom(d, c, i, j, pad))
+          return true;
+      }
+    }
+  }
+  return false;
 }
 
 bool CollisionWorld::in_collision_exact(CollisionContext& ctx,

@@ -6,9 +6,7 @@
 #include <array>
 #include <atomic>
 #include <bit>
-#include <cmath>
 #include <cstdint>
-#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -83,10 +81,6 @@ struct AncestorJoint {
   int joint = -1;           // index in the model's joints
   int position = -1;        // the configuration entry that drives it (its master's, for a mimic)
   double multiplier = 1.0;  // |dθ / dq| (a mimic's multiplier)
-  bool prismatic = false;
-  /// A bound on the distance from the joint's axis point (its child frame's origin) to the
-  /// body's reference frame origin, over all configurations (m); +inf when there is none.
-  double lever = 0.0;
 };
 
 /// Links joined by fixed joints move as one body, posed by its reference link.
@@ -179,56 +173,33 @@ inline bool spheres_overlap(const Vec3& a, double ra, const Vec3& b, double rb) 
   return (a - b).squaredNorm() <= r * r;
 }
 
-/// The clearance a sphere test proves (see CollisionWorld::first_contact): `NoGap` for the plain
-/// check, which costs nothing; `MinGap` keeps the smallest gap (m, beyond the padding) between
-/// spheres found apart.
-struct NoGap {
-  void apart(double /*dist2*/, double /*r*/) {}
-};
-struct MinGap {
-  double gap = std::numeric_limits<double>::infinity();
-  /// Spheres (or a sphere and a bound) sqrt(dist2) apart, radii with the padding summing to r.
-  void apart(double dist2, double r) { gap = std::min(gap, std::sqrt(dist2) - r); }
-};
-
 /// Leaf size of the robot's sphere trees (m): surfaces farther apart than about twice this are
 /// told apart without an exact test.
 inline constexpr double kLeafRadius = 0.003;
 
 /// May a sphere (centre p in the shape's frame, radius r) touch the shape? Conservative: true
 /// whenever the sphere meets the shape's bound.
-/// `gap` learns the clearance when they do not touch.
-template <class Gap = NoGap>
-inline bool sphere_touches_shape_local(const SceneShape& s, const Vec3& p_shape, double r,
-                                       Gap&& gap = {}) {
+inline bool sphere_touches_shape_local(const SceneShape& s, const Vec3& p_shape, double r) {
   const Vec3 p = p_shape - s.offset;
-  double d2 = 0.0;  // squared distance from the centre to the bound
   switch (s.kind) {
-    case SceneShape::Kind::kBox:
-      d2 = (p.cwiseAbs() - s.half).cwiseMax(0.0).squaredNorm();
-      break;
+    case SceneShape::Kind::kBox: {
+      const Vec3 d = (p.cwiseAbs() - s.half).cwiseMax(0.0);
+      return d.squaredNorm() <= r * r;
+    }
     case SceneShape::Kind::kCylinder: {
       const double dr = std::max(std::hypot(p.x(), p.y()) - s.half.x(), 0.0);
       const double dz = std::max(std::abs(p.z()) - s.half.z(), 0.0);
-      d2 = dr * dr + dz * dz;
-      break;
+      return dr * dr + dz * dz <= r * r;
     }
-    case SceneShape::Kind::kSphere: {
-      const double dc = std::max(p.norm() - s.half.x(), 0.0);
-      d2 = dc * dc;
-      break;
-    }
+    case SceneShape::Kind::kSphere:
+      return p.norm() <= r + s.half.x();
   }
-  if (d2 <= r * r) return true;
-  gap.apart(d2, r);
-  return false;
+  return true;
 }
 
 /// The same with the centre in the world.
-template <class Gap = NoGap>
-inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, double r,
-                                 Gap&& gap = {}) {
-  return sphere_touches_shape_local(s, s.X_SW * c_world, r, gap);
+inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, double r) {
+  return sphere_touches_shape_local(s, s.X_SW * c_world, r);
 }
 
 /// Which of up to 32 balls (centres in the geometry's body frame) may a leaf of the geometry's

@@ -40,7 +40,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <functional>
@@ -320,21 +319,13 @@ struct MotionPlanner::Impl {
 
   /// Every fine point of a→b, ends excluded; those an earlier check of this very segment covered
   /// are not checked again.
-  /// The world's check runs along the segment (CollisionWorld::first_contact), where a body
-  /// found far from an object or another body is not tested against it at the next points.
   bool fine_segment_free(const double* a, const double* b, int dim) {
     const auto it = proven.find(segment_key(a, b, dim));
-    const int m = it == proven.end() ? 0 : it->second;  // 0: no point checked yet
-    if (m == 1) return true;                            // every fine point checked already
-    const int n = fine_intervals(a, b, dim);
-    if (custom) {
-      if (m == 0) return segment_free(a, b, dim, fine_step);
-      if (!rest_free(a, b, dim, n, m)) return false;
-    } else if (n > 1) {
-      const VecX fa = to_full(a), fb = to_full(b);
-      if (world->first_contact(ctx, fa, fb, n, m) >= 0) return false;
-    }
-    proven[segment_key(a, b, dim)] = 1;
+    if (it == proven.end()) return segment_free(a, b, dim, fine_step);
+    const int m = it->second;
+    if (m == 1) return true;  // every fine point checked already
+    if (!rest_free(a, b, dim, fine_intervals(a, b, dim), m)) return false;
+    it->second = 1;
     return true;
   }
 };

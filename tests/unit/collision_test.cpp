@@ -4,7 +4,6 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
@@ -441,104 +440,6 @@ TEST(CollisionSelf, ALinkAgainstManySmallGripperPartsMatchesTheExactCheck) {
   EXPECT_EQ(disagree, 0);
   EXPECT_GT(with_hand, 100) << "too few contacts with the hand to test it";
   EXPECT_LT(colliding, 5500);
-}
-
-// ---------------------------------------------------------------------------------------------
-// first_contact: the check along a motion.
-
-// A spatial arm: a prismatic lift, then revolute joints about z, y, x and y, with a four-box hand
-// and a held box; links 1 and 4 may meet.
-RobotModelPtr lift_arm() {
-  RobotModelBuilder b("lift_arm", "code");
-  Link base;
-  base.name = "base";
-  base.collisions.push_back(box(Vec3(0.1, 0.1, 0.1)));
-  b.add_link(base);
-  const Vec3 axes[] = {Vec3::UnitZ(), Vec3::UnitZ(), Vec3::UnitY(), Vec3::UnitX(), Vec3::UnitY()};
-  std::string parent = "base";
-  for (int i = 0; i < 5; ++i) {
-    Link l;
-    l.name = "l" + std::to_string(i);
-    l.collisions.push_back(box(Vec3(0.25, 0.05, 0.05), test::translation(Vec3(0.125, 0, 0))));
-    b.add_link(l);
-    Joint j;
-    j.name = "j" + std::to_string(i);
-    j.type = i == 0 ? JointType::kPrismatic : JointType::kRevolute;
-    j.axis = axes[i];
-    j.X_PJ = test::translation(i == 0 ? Vec3(0, 0, 0.1) : Vec3(0.25, 0, 0));
-    j.limits.lower = i == 0 ? 0.0 : -3.0;
-    j.limits.upper = i == 0 ? 0.4 : 3.0;
-    j.limits.velocity = 1.0;
-    b.add_joint(j, parent, l.name);
-    parent = l.name;
-  }
-  Link hand;
-  hand.name = "hand";
-  for (int k = 0; k < 4; ++k)
-    hand.collisions.push_back(
-        box(Vec3(0.03, 0.03, 0.03), test::translation(Vec3(0.26 + 0.035 * k, 0.02 * (k % 2), 0))));
-  b.add_link(hand);
-  Joint fixed;
-  fixed.name = "hand_joint";
-  fixed.type = JointType::kFixed;
-  b.add_joint(fixed, parent, "hand");
-  return b.build();
-}
-
-// Random motions among boxes, a cylinder and a ball: first_contact gives the first point at which
-// in_collision is true, checked point by point, on every motion; with a stride, the first such
-// point off the stride. A quarter of the motions move the prismatic lift alone. Many motions
-// hit something, and the check along them skips pair tests.
-TEST(CollisionMotion, FirstContactIsThePointByPointAnswer) {
-  const auto model = lift_arm();
-  auto acm = test::structural_acm(*model);
-  CollisionWorld world(model, acm);
-  world.add_object(object("table", Vec3(0.5, 0, -0.1), {box(Vec3(1.0, 1.0, 0.05))}));
-  world.add_object(object("post", Vec3(0.45, 0.45, 0.3), {cylinder(0.05, 0.6)}));
-  world.add_object(object("ball", Vec3(-0.3, 0.5, 0.5), {sphere(0.1)}));
-  world.add_object(object(
-      "shelf", Vec3(0.7, -0.3, 0.4),
-      {box(Vec3(0.3, 0.3, 0.02)), box(Vec3(0.3, 0.3, 0.02), test::translation(Vec3(0, 0, 0.3)))}));
-  Pose X_LO = Pose::Identity();
-  X_LO.translation() = Vec3(0.4, 0, 0);
-  world.attach_object(object("held", Vec3::Zero(), {box(Vec3(0.06, 0.06, 0.06))}), "hand", X_LO);
-  CollisionContext ctx(world), plain(world);
-  std::mt19937_64 rng(21);
-  const VecX lo = model->lower_limits(), hi = model->upper_limits();
-  auto random_q = [&] {
-    VecX q(model->num_positions());
-    for (int i = 0; i < q.size(); ++i)
-      q[i] = std::uniform_real_distribution<double>(lo[i], hi[i])(rng);
-    return q;
-  };
-  int hits = 0, motions = 0;
-  for (int m = 0; m < 400; ++m) {
-    const VecX a = random_q();
-    VecX b = a + 0.3 * (random_q() - a);  // shorter motions too: some are free
-    if (m % 2) b = random_q();
-    if (m % 4 == 2) {  // the lift alone
-      b = a;
-      b[0] = random_q()[0];
-    }
-    const int n = std::max(2, static_cast<int>(std::ceil((b - a).cwiseAbs().maxCoeff() / 0.01)));
-    for (int stride : {0, 5}) {
-      int expected = -1;
-      for (int k = 1; k < n && expected < 0; ++k) {
-        if (stride > 0 && k % stride == 0) continue;
-        const VecX q = a + (static_cast<double>(k) / n) * (b - a);
-        if (world.in_collision(plain, q)) expected = k;
-      }
-      EXPECT_EQ(world.first_contact(ctx, a, b, n, stride), expected)
-          << "motion " << m << ", stride " << stride << ", " << n << " steps";
-      hits += expected >= 0;
-      ++motions;
-    }
-  }
-  EXPECT_GT(hits, motions / 4);
-  EXPECT_LT(hits, motions * 9 / 10);
-  EXPECT_GT(ctx.motion_skips(), 1000u) << "no point was decided by the clearance";
-  EXPECT_THROW((void)world.first_contact(ctx, VecX::Zero(2), VecX::Zero(5), 3), InvalidArgument);
-  EXPECT_THROW((void)world.first_contact(ctx, VecX::Zero(5), VecX::Zero(5), 0), InvalidArgument);
 }
 
 // Through a contact: link3 folds back onto link1 in 1e-4 rad steps; cells near the contact

@@ -67,10 +67,6 @@ class CollisionContext {
   /// Number of self-pair tests skipped because a proven cell of the pair's grid held the
   /// configuration (see CollisionWorld).
   [[nodiscard]] std::uint64_t grid_skips() const;
-  /// Number of pair tests (a body against a scene object or another body) that
-  /// CollisionWorld::first_contact did not make: a clearance found at an earlier point of the
-  /// motion covered them.
-  [[nodiscard]] std::uint64_t motion_skips() const;
 
   struct Impl;  ///< defined in the implementation
 
@@ -124,17 +120,6 @@ class CollisionWorld {
   /// True if the robot at q (size model().num_positions()) touches itself, the scene or a held
   /// object closer than the padding. Fast path: bounding spheres first.
   [[nodiscard]] bool in_collision(CollisionContext& ctx, const Eigen::Ref<const VecX>& q) const;
-  /// The first point of the straight motion a→b, among a + (k/n)·(b − a) for 0 < k < n (the ends
-  /// are not checked), at which in_collision is true; -1 if there is none. The same answer as
-  /// in_collision at each point in turn, with fewer tests: a body found apart from an object, or
-  /// from another body, by more than the padding is not tested against it again while the
-  /// joint steps cannot close the gap (each joint's turn times a bound on its distance to the
-  /// body's points, over all configurations). Points with k a multiple of `known_free_stride`
-  /// (> 0) are taken as free without a test (checked before).
-  /// @throws InvalidArgument if a or b is not of size model().num_positions(), or n < 1.
-  [[nodiscard]] int first_contact(CollisionContext& ctx, const Eigen::Ref<const VecX>& a,
-                                  const Eigen::Ref<const VecX>& b, int n,
-                                  int known_free_stride = 0) const;
   /// Same answer, every checked pair tested with exact geometry (the strict check).
   [[nodiscard]] bool in_collision_exact(CollisionContext& ctx,
                                         const Eigen::Ref<const VecX>& q) const;
