@@ -938,19 +938,15 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
         i = j;
       }
       path = std::move(reduced);
-      // Random shortcuts between points on two different segments (not only waypoints).
-      // A shortcut must buy at least kMinGain of the path's length: one that buys less is not
-      // checked and counts as a failure; 3 failures in a row end it. Before, any gain reset the
-      // count, and most shortcuts that passed bought less than 0.3 % each while adding two
-      // waypoints; and two picks on one segment (half of them on a two-segment path) counted as
-      // cheap failures, so the stop depended on the seed's first draws, the same for every
-      // problem (UR5 medians 0.9-1.7 ms over seeds 1-8). Measured in docs/planning.md.
+      // Random shortcuts between points on two different segments (not only waypoints). One
+      // that buys less than kMinGain of the path's length is not checked and counts as a
+      // failure; 3 failures in a row end shortcutting (measured in docs/planning.md, "Shortcut
+      // stop").
       constexpr int kFailuresInARow = 3;
       constexpr double kMinGain = 0.01;
       const int attempts = std::min(2 * static_cast<int>(path.size()) + 10, 40);
       int failures_in_a_row = 0;
-      double length = 0.0;
-      for (size_t k = 1; k < path.size(); ++k) length += (path[k] - path[k - 1]).norm();
+      double length = path_length(path);
       for (int a = 0; a < attempts && failures_in_a_row < kFailuresInARow && path.size() > 2 &&
                       seconds_since(t0) < deadline;
            ++a) {
