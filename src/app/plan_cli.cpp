@@ -67,6 +67,16 @@ struct Problem {
   fs::path scene, request;
 };
 
+/// The planner's seed for run `seed` of a problem: SplitMix64 of the seed and the problem's name
+/// (FNV-1a), so that every problem of a seed draws from a stream of its own (with one seed for
+/// all, a seed's median is one stream's luck, not a sample of independent runs).
+std::uint64_t problem_seed(int seed, const std::string& name) {
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  for (const unsigned char ch : name) h = (h ^ ch) * 0x100000001b3ull;
+  SplitMix64 mix{h ^ static_cast<std::uint64_t>(seed)};
+  return mix.next();
+}
+
 std::vector<Problem> find_problems(const std::vector<std::string>& dirs, int max_per_dir) {
   std::vector<Problem> out;
   for (const auto& d : dirs) {
@@ -350,7 +360,7 @@ int plan_bench(const PlanBenchOptions& o) {
           ps.ompl_segment_fraction = kMoveItSegmentFraction;
         } else {
           ps.planner = st.name;
-          ps.seed = static_cast<std::uint64_t>(s + 1);
+          ps.seed = problem_seed(s + 1, pb.name);
           ps.max_iterations = ~0ull >> 1;  // the time limit ends benchmark runs
         }
         const std::uint64_t exact0 = planner.exact_tests();
@@ -563,7 +573,10 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
       ->check(CLI::ExistingFile);
   b->add_option("--problems", o->problems, "folders of sceneNNNN.yaml + requestNNNN.yaml")
       ->required();
-  b->add_option("--seeds", o->seeds, "runs per problem and planner")->check(CLI::PositiveNumber);
+  b->add_option("--seeds", o->seeds,
+                "runs per problem and planner (run k of a problem is seeded from k and the "
+                "problem's name)")
+      ->check(CLI::PositiveNumber);
   b->add_option("--time-limit", o->time_limit, "seconds per run")->check(CLI::PositiveNumber);
   b->add_option("--resolution", o->resolution, "joint step of the strict re-check (rad)")
       ->check(CLI::PositiveNumber);
