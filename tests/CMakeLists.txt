@@ -237,6 +237,34 @@ add_test(NAME cli.plan_request_bad_scene_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKI
   -DEXPECT_RC=2 -DEXPECT_TEXT=bad_scene.yaml:6:29 -DREQUIRE=${ARMKIT_SHARED_DIR}/problems/mbm/ur5
   -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
 set_tests_properties(cli.plan_request_bad_scene_exit_2 PROPERTIES LABELS "cli;shared" SKIP_REGULAR_EXPRESSION "skipped:")
+# MoveIt problems for mega6 (tests/data/moveit_mega6): a benchmark run, and bad input that must be
+# refused before any planning: a goal beyond a limit, an unknown goal joint, a resolution under
+# kMinResolution, an output file that cannot be written.
+set(MEGA6_URDF ${PROJECT_SOURCE_DIR}/robots/mega6/mega6.urdf)
+set(MEGA6_MOVEIT ${PROJECT_SOURCE_DIR}/tests/data/moveit_mega6)
+foreach(case
+    "plan_bench_mega6|0|valid 1, seeds 2|plan-bench;--robot;${MEGA6_URDF};--problems;${MEGA6_MOVEIT}/ok;--seeds;2"
+    "plan_bench_goal_out_of_limits_exit_2|2|goal out of limits: joint 'base_yaw' at 3|plan-bench;--robot;${MEGA6_URDF};--problems;${MEGA6_MOVEIT}/goal_out;--seeds;1"
+    "plan_request_unknown_joint_exit_2|2|request_unknown_joint.yaml:11:22: goal_constraints: joint 'elbw'|plan-request;--robot;${MEGA6_URDF};--scene;${MEGA6_MOVEIT}/ok/scene0001.yaml;--request;${MEGA6_MOVEIT}/request_unknown_joint.yaml"
+    "plan_bench_tiny_resolution_exit_2|2|--resolution: must be [0.0001, 0.01]|plan-bench;--robot;${MEGA6_URDF};--problems;${MEGA6_MOVEIT}/ok;--resolution;1e-9"
+    "plan_bench_json_no_directory_exit_2|2|cannot write (no directory|plan-bench;--robot;${MEGA6_URDF};--problems;${MEGA6_MOVEIT}/ok;--seeds;1;--json;${CMAKE_CURRENT_BINARY_DIR}/no_such_dir/out.json")
+  string(REPLACE "|" ";" parts "${case}")
+  list(GET parts 0 name)
+  list(GET parts 1 rc)
+  list(GET parts 2 text)
+  list(SUBLIST parts 3 -1 args)
+  string(REPLACE ";" "\\;" args "${args}")
+  add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit> -DARGS=${args}
+    -DEXPECT_RC=${rc} "-DEXPECT_TEXT=${text}" -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+  set_tests_properties(cli.${name} PROPERTIES LABELS "cli;files")
+endforeach()
+# A full disk (Linux's /dev/full): the write error is reported with its reason.
+add_test(NAME cli.plan_bench_full_disk_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=plan-bench\;--robot\;${MEGA6_URDF}\;--problems\;${MEGA6_MOVEIT}/ok\;--seeds\;1\;--json\;/dev/full
+  -DEXPECT_RC=2 "-DEXPECT_TEXT=/dev/full: cannot write (No space left on device)" -DREQUIRE=/dev/full
+  -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+set_tests_properties(cli.plan_bench_full_disk_exit_2 PROPERTIES LABELS "cli;files"
+  SKIP_REGULAR_EXPRESSION "skipped:")
 # Scenarios: every shipped one plans through the CLI; the shared-robot ones skip without ../shared.
 # Control (issue 7): plan then execute on the simulated arm; a bad plan file; the control bench.
 add_test(NAME cli.run_mega6_pick_place COMMAND armkit run ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml

@@ -31,6 +31,7 @@
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
 #include "armkit/trajectory/spline_timing.hpp"
+#include "output_file.hpp"
 #include "robot_cli.hpp"
 #include "svg_plot.hpp"
 
@@ -523,9 +524,7 @@ int bench(const BenchOptions& o) {
                 o.plots.c_str());
   }
   if (!o.json.empty()) {
-    std::ofstream f(o.json);
-    if (!f) throw FileError(o.json + ": cannot write");
-    f << out.dump(2) << "\n";
+    write_file(o.json, out.dump(2) + "\n");
   }
   return kOk;
 }

@@ -18,6 +18,7 @@
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
 #include "control_bench.hpp"
+#include "output_file.hpp"
 #include "robot_cli.hpp"
 
 namespace armkit::cli {
@@ -79,6 +80,7 @@ void print_report(const control::ExecutionReport& r) {
 }
 
 int execute(const control::ExecutionPlan& plan, const ExecuteOptions& o) {
+  check_writable(o.json);
   if (o.driver != "sim" && o.driver != "serial")
     throw InvalidArgument("execute: driver '" + o.driver + "': expected sim or serial");
   if (o.driver == "serial" && o.port.empty())
@@ -141,9 +143,11 @@ int execute(const control::ExecutionPlan& plan, const ExecuteOptions& o) {
       control::execute_plan(plan, *chain, arm, controller, &monitor, es);
   if (live) std::fprintf(stderr, "\n");
   if (!o.json.empty()) {
-    std::ofstream f(o.json);
-    if (!f) throw FileError(o.json + ": cannot write");
-    f << control::report_to_json(r);
+    write_file(o.json, control::report_to_json(r));
+  }
+  if (log.is_open()) {
+    log.close();  // flushes: a full disk shows here
+    if (log.fail()) throw FileError(o.log + ": cannot write the log (a write failed)");
   }
   if (!o.quiet) {
     std::printf("%s with the %s controller on the %s%s\n", plan.source.c_str(),
@@ -155,15 +159,16 @@ int execute(const control::ExecutionPlan& plan, const ExecuteOptions& o) {
 }
 
 int run_command(const ExecuteOptions& o) {
+  check_writable(o.plan_out);
+  check_writable(o.json);
+  check_writable(o.log);
   const Scenario s = load_scenario(o.scenario);
   ScenarioPlanOptions po;
   if (o.seed >= 0) po.seed = static_cast<std::uint64_t>(o.seed);
   const ScenarioPlan plan = plan_scenario(s, po);
   const std::string text = plan_to_json(s, plan);
   if (!o.plan_out.empty()) {
-    std::ofstream f(o.plan_out);
-    if (!f) throw FileError(o.plan_out + ": cannot write");
-    f << text;
+    write_file(o.plan_out, text);
   }
   std::printf("%s: %s, %zu segments, %.1f ms planning, %.2f s of motion\n", o.scenario.c_str(),
               plan.success ? "planned" : "FAILED", plan.segments.size(), plan.planning_s * 1e3,

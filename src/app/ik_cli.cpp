@@ -17,6 +17,7 @@
 #include "armkit/ik/ik.hpp"
 #include "armkit/model/load.hpp"
 #include "kdl_ik_peer.hpp"
+#include "output_file.hpp"
 #include "robot_cli.hpp"
 #include "stats.hpp"
 
@@ -124,6 +125,8 @@ void progress(const std::string& what, int done, int total, bool quiet) {
 }
 
 int ik_bench(const BenchArgs& a) {
+  check_writable(a.json);
+  check_writable(a.csv);
   auto path = resolve_robot_argument(a.urdf);
   if (!path) throw FileError(a.urdf + ": no such file or shipped robot");
   LoadOptions opts;
@@ -364,15 +367,15 @@ int ik_bench(const BenchArgs& a) {
     std::printf(" (machine has %u cores)\n", std::thread::hardware_concurrency());
   }
   if (!a.json.empty()) {
-    std::ofstream o(a.json);
-    if (!(o << out.dump(2) << "\n")) throw FileError(a.json + ": cannot write");
+    write_file(a.json, out.dump(2) + "\n");
   }
   if (!a.csv.empty()) {
-    std::ofstream o(a.csv);
+    std::ostringstream o;
     o << "solver,solve_rate,mean_ms,median_ms,p99_ms,wrong\n";
     for (const auto& r : out["results"])
       o << r["solver"].get<std::string>() << "," << r["solve_rate"] << "," << r["mean_ms"] << ","
         << r["median_ms"] << "," << r["p99_ms"] << "," << r["wrong"] << "\n";
+    write_file(a.csv, o.str());
   }
   return kOk;
 }

@@ -46,6 +46,7 @@
 #include "armkit/sim/sim_arm.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
+#include "output_file.hpp"
 #include "robot_cli.hpp"
 #include "stats.hpp"
 
@@ -574,9 +575,7 @@ int link_bench(const LinkOptions& o) {
          {"port", o.hil ? json(nullptr) : json(o.port)},
          {"wall_s", wall}};
   if (!o.json.empty()) {
-    std::ofstream f(o.json);
-    if (!f) throw FileError(o.json + ": cannot write");
-    f << out.dump(2) << "\n";
+    write_file(o.json, out.dump(2) + "\n");
   }
   return kOk;
 }

@@ -6,12 +6,12 @@
 
 #include "armkit/core/error.hpp"
 #include "armkit/core/version.hpp"
+#include "control_cli.hpp"
+#include "firmware_cli.hpp"
 #include "ik_cli.hpp"
 #include "plan_cli.hpp"
 #include "robot_cli.hpp"
 #include "task_cli.hpp"
-#include "control_cli.hpp"
-#include "firmware_cli.hpp"
 #ifdef ARMKIT_WITH_HIL
 #include "link_bench.hpp"
 #endif

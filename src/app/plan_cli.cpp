@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -24,7 +25,9 @@
 #include "armkit/model/moveit_scene.hpp"
 #include "armkit/model/srdf.hpp"
 #include "armkit/planning/planner.hpp"
+#include "cli_checks.hpp"
 #include "ompl_log.hpp"
+#include "output_file.hpp"
 #include "robot_cli.hpp"
 #include "stats.hpp"
 
@@ -107,15 +110,69 @@ std::vector<Problem> find_problems(const std::vector<std::string>& dirs, int max
   return out;
 }
 
-/// Joint values by name into a full configuration; names the model lacks (or that are not
-/// configuration entries, e.g. fixed gripper joints) are skipped.
-void apply_joints(const RobotModel& m, const std::map<std::string, double>& values, VecX& q) {
+/// Joint values by name into a full configuration. Every name must be a joint of the model (a
+/// fixed or mimic joint, such as a gripper's, is accepted and left alone); `what` and `where`
+/// name the field and its place in the file for the error.
+void apply_joints(const RobotModel& m, const std::map<std::string, double>& values,
+                  const std::map<std::string, SourceLocation>& where, const std::string& what,
+                  VecX& q) {
   for (const auto& [name, v] : values) {
     const auto j = m.find_joint(name);
-    if (!j) continue;
+    if (!j) {
+      const auto it = where.find(name);
+      throw ParseError(it != where.end() ? it->second : SourceLocation{},
+                       what + ": joint '" + name + "' is not a joint of robot '" + m.name() + "'");
+    }
     const int pi = m.joint(*j).position_index;
     if (pi >= 0) q[pi] = v;
   }
+}
+
+/// The request's goal must constrain exactly the group's joints: no joint outside the group (it
+/// could not be reached), none of the group's left out (it would be left at its start value).
+void check_goal_joints(const RobotModel& m, const PlanningGroup& group,
+                       const MotionPlanRequestDescription& request) {
+  std::vector<std::string> missing;
+  for (int p : group.positions)
+    for (int j = 0; j < m.num_joints(); ++j)
+      if (m.joint(j).position_index == p && !request.goal.count(m.joint(j).name))
+        missing.push_back(m.joint(j).name);
+  for (const auto& [name, v] : request.goal) {
+    const auto j = m.find_joint(name);
+    const int pi = j ? m.joint(*j).position_index : -1;
+    if (!j ||
+        std::find(group.positions.begin(), group.positions.end(), pi) == group.positions.end()) {
+      const auto it = request.goal_where.find(name);
+      throw ParseError(
+          it != request.goal_where.end() ? it->second : SourceLocation{request.source_file},
+          "goal_constraints: joint '" + name + "' is not " +
+              (!j       ? "a joint of robot '" + m.name() + "'"
+               : pi < 0 ? "a moving joint (fixed or mimic)"
+                        : "in group '" + group.name + "'"));
+    }
+  }
+  if (!missing.empty()) {
+    std::string list;
+    for (const auto& n : missing) list += (list.empty() ? "" : ", ") + n;
+    throw ParseError(SourceLocation{request.source_file},
+                     "goal_constraints: the goal leaves out " + std::to_string(missing.size()) +
+                         " of the " + std::to_string(group.positions.size()) +
+                         " joints of group '" + group.name + "': " + list);
+  }
+}
+
+/// "out of limits: joint 'x' at v, limits [lo, hi]" for the first position of q outside its
+/// joint's limits; empty when all are within.
+std::string limits_violation(const RobotModel& m, const VecX& q) {
+  const VecX lo = m.lower_limits(), hi = m.upper_limits();
+  for (int j = 0; j < m.num_joints(); ++j) {
+    const int p = m.joint(j).position_index;
+    if (p < 0 || (q[p] >= lo[p] - 1e-9 && q[p] <= hi[p] + 1e-9)) continue;
+    char text[128];
+    std::snprintf(text, sizeof text, " at %.6g, limits [%.6g, %.6g]", q[p], lo[p], hi[p]);
+    return "out of limits: joint '" + m.joint(j).name + "'" + text;
+  }
+  return {};
 }
 
 struct LoadedProblem {
@@ -133,7 +190,12 @@ LoadedProblem load_problem(const Robot& robot, const fs::path& scene_file,
   const auto request = load_motion_plan_request(request_file);
   auto world = std::make_shared<CollisionWorld>(robot.model, robot.acm);
   world->add_scene(scene);
-  PlanningGroup group = PlanningGroup::all(m);
+  // Without an SRDF group, the joints the goal constrains (the others keep their start values).
+  PlanningGroup group{"goal joints", {}};
+  for (const auto& [name, v] : request.goal)
+    if (const auto j = m.find_joint(name); j && m.joint(*j).position_index >= 0)
+      group.positions.push_back(m.joint(*j).position_index);
+  std::sort(group.positions.begin(), group.positions.end());
   if (robot.srdf && !request.group_name.empty()) {
     if (!robot.srdf->find_group(request.group_name))
       throw InvalidArgument(request_file.string() + ": group '" + request.group_name +
@@ -141,12 +203,13 @@ LoadedProblem load_problem(const Robot& robot, const fs::path& scene_file,
     group = PlanningGroup::from_srdf(m, *robot.srdf, request.group_name);
   }
   VecX start = m.neutral_configuration();
-  apply_joints(m, scene.joint_positions, start);
-  apply_joints(m, request.start, start);
-  VecX goal = start;
-  apply_joints(m, request.goal, goal);
+  apply_joints(m, scene.joint_positions, scene.joint_where, "robot_state.joint_state", start);
+  apply_joints(m, request.start, request.start_where, "start_state.joint_state", start);
   if (request.goal.empty())
     throw InvalidArgument(request_file.string() + ": the request has no joint goal");
+  check_goal_joints(m, group, request);
+  VecX goal = start;
+  apply_joints(m, request.goal, request.goal_where, "goal_constraints", goal);
   return {world, group, start, goal};
 }
 
@@ -289,13 +352,15 @@ void write_plan_log(const PlanBenchOptions& o, const RobotModel& m,
     }
     e.planners.push_back(std::move(p));
   }
-  std::ofstream f(o.ompl_log);
-  if (!f) throw FileError(o.ompl_log + ": cannot write");
-  app::write_ompl_log(f, e);
+  std::ostringstream text;
+  app::write_ompl_log(text, e);
+  write_file(o.ompl_log, text.str());
 }
 
 int plan_bench(const PlanBenchOptions& o) {
   const auto t_start = Clock::now();
+  check_writable(o.json_out);  // before the run, not after it
+  check_writable(o.ompl_log);
   const Robot robot = load_robot_for_planning(o.robot, o.srdf);
   const RobotModel& m = *robot.model;
   const auto problems = find_problems(o.problems, o.max_per_dir);
@@ -323,12 +388,16 @@ int plan_bench(const PlanBenchOptions& o) {
     const Problem& pb = problems[pi];
     auto [world, group, start, goal] = load_problem(robot, pb.scene, pb.request);
     MotionPlanner planner(world, group);
-    // Validity under the exact model (meshes, scene primitives).
+    // Within the joint limits, then valid under the exact model (meshes, scene primitives).
     {
       CollisionContext ctx(*world);
-      std::string which;
+      std::string which, reason;
       std::vector<CollisionPair> pairs;
-      if (world->in_collision_exact(ctx, start)) {
+      if (reason = limits_violation(m, start); !reason.empty()) {
+        which = "start";
+      } else if (reason = limits_violation(m, goal); !reason.empty()) {
+        which = "goal";
+      } else if (world->in_collision_exact(ctx, start)) {
         which = "start";
         pairs = world->colliding_pairs(ctx, start);
       } else if (world->in_collision_exact(ctx, goal)) {
@@ -338,11 +407,13 @@ int plan_bench(const PlanBenchOptions& o) {
       if (!which.empty()) {
         json pj = json::array();
         for (const auto& p : pairs) pj.push_back({p.first, p.second});
-        invalid.push_back({{"problem", pb.name}, {"invalid", which}, {"pairs", pj}});
-        if (!o.quiet)
-          std::cerr << pb.name << ": " << which << " in collision ("
-                    << (pairs.empty() ? std::string("?") : pairs[0].first + " / " + pairs[0].second)
-                    << "), left out\n";
+        if (reason.empty())
+          reason = "in collision (" +
+                   (pairs.empty() ? std::string("?") : pairs[0].first + " / " + pairs[0].second) +
+                   ")";
+        invalid.push_back(
+            {{"problem", pb.name}, {"invalid", which}, {"reason", reason}, {"pairs", pj}});
+        if (!o.quiet) std::cerr << pb.name << ": " << which << " " << reason << ", left out\n";
         continue;
       }
     }
@@ -426,13 +497,19 @@ int plan_bench(const PlanBenchOptions& o) {
   out["results"] = results;
   out["per_family"] = fam;
   out["wall_s"] = std::chrono::duration<double>(Clock::now() - t_start).count();
-  if (!o.json_out.empty()) {
-    std::ofstream f(o.json_out);
-    if (!f) throw FileError(o.json_out + ": cannot write");
-    f << out.dump(2) << "\n";
+  // Both files are written, and the table printed, before any error is reported.
+  std::string write_error;
+  try {
+    if (!o.json_out.empty()) write_file(o.json_out, out.dump(2) + "\n");
+  } catch (const FileError& e) {
+    write_error = e.what();
   }
-  if (!o.ompl_log.empty()) write_plan_log(o, m, stats, out, t_start);
-  if (!o.quiet) {
+  try {
+    if (!o.ompl_log.empty()) write_plan_log(o, m, stats, out, t_start);
+  } catch (const FileError& e) {
+    write_error += (write_error.empty() ? "" : "; ") + std::string(e.what());
+  }
+  if (!o.quiet && n_valid > 0) {
     std::printf("%-26s %8s %10s %10s %10s %12s %8s\n", "planner", "success", "median_ms", "p95_ms",
                 "p99_ms", "checks/s", "recheck");
     for (const auto& r : results)
@@ -444,6 +521,14 @@ int plan_bench(const PlanBenchOptions& o) {
     std::printf("problems %zu, valid %d, seeds %d, time limit %.3g s, resolution %.3g rad\n",
                 problems.size(), n_valid, o.seeds, o.time_limit, o.resolution);
   }
+  if (!write_error.empty()) throw FileError(write_error);
+  if (n_valid == 0) {
+    std::fprintf(stderr,
+                 "plan-bench: none of the %zu problems is valid (each start or goal is out of "
+                 "limits or in collision; see \"invalid\" in the JSON), nothing was planned\n",
+                 problems.size());
+    return kBadInput;
+  }
   return kOk;
 }
 
@@ -454,6 +539,7 @@ struct PlanRequestOptions {
 };
 
 int plan_request(const PlanRequestOptions& o) {
+  check_writable(o.json_out);
   const Robot robot = load_robot_for_planning(o.robot, o.srdf);
   auto [world, group, start, goal] = load_problem(robot, o.scene, o.request);
   MotionPlanner planner(world, group);
@@ -480,9 +566,7 @@ int plan_request(const PlanRequestOptions& o) {
   out["path"] = path;
   out["length_rad"] = r.length;
   if (!o.json_out.empty()) {
-    std::ofstream f(o.json_out);
-    if (!f) throw FileError(o.json_out + ": cannot write");
-    f << out.dump(2) << "\n";
+    write_file(o.json_out, out.dump(2) + "\n");
   }
   std::printf("%s: %s in %.3f ms, %zu waypoints, length %.3f rad%s%s\n", o.request.c_str(),
               to_string(r.status), r.total_s * 1e3, r.path.size(), r.length,
@@ -499,6 +583,7 @@ struct CollisionBenchOptions {
 };
 
 int collision_bench(const CollisionBenchOptions& o) {
+  check_writable(o.json_out);
   const Robot robot = load_robot_for_planning(o.robot, o.srdf);
   const RobotModel& m = *robot.model;
   const auto problems = find_problems(o.problems, o.max_per_dir);
@@ -554,9 +639,7 @@ int collision_bench(const CollisionBenchOptions& o) {
       "fcl_broadphase: MoveIt-style FCL (one object per geometry, dynamic AABB trees, ACM in the "
       "callback); fcl_all_pairs: FCL on every checked pair, armkit's strict check";
   if (!o.json_out.empty()) {
-    std::ofstream f(o.json_out);
-    if (!f) throw FileError(o.json_out + ": cannot write");
-    f << out.dump(2) << "\n";
+    write_file(o.json_out, out.dump(2) + "\n");
   }
   if (!o.quiet) std::cout << out.dump(2) << "\n";
   return disagreements == 0 ? kOk : kJobFailed;
@@ -576,12 +659,14 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
   b->add_option("--seeds", o->seeds,
                 "runs per problem and planner (run k of a problem is seeded from k and the "
                 "problem's name)")
-      ->check(CLI::PositiveNumber);
-  b->add_option("--time-limit", o->time_limit, "seconds per run")->check(CLI::PositiveNumber);
+      ->check(whole_in(1, 100000));
+  b->add_option("--time-limit", o->time_limit, "seconds per run")
+      ->check(number_in(0.0, 3600.0, true));
   b->add_option("--resolution", o->resolution, "joint step of the strict re-check (rad)")
-      ->check(CLI::PositiveNumber);
+      ->check(number_in(kMinResolution, 0.01));
   b->add_option("--planners", o->planners, "comma-separated planner names (default armkit)");
-  b->add_option("--max-problems", o->max_per_dir, "at most this many problems per folder");
+  b->add_option("--max-problems", o->max_per_dir, "at most this many problems per folder (0: all)")
+      ->check(whole_in(0, 1000000));
   b->add_flag("--no-peer", o->no_peer, "skip the OMPL RRTConnect peer");
   b->add_flag("--fcl-peer", o->fcl_peer,
               "also run the peer on a plain FCL checker set up as MoveIt's (slow)");
@@ -601,10 +686,11 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
       ->required()
       ->check(CLI::ExistingFile);
   pr->add_option("--planner", q->planner, "planner name (default armkit)");
-  pr->add_option("--time-limit", q->time_limit, "seconds")->check(CLI::PositiveNumber);
+  pr->add_option("--time-limit", q->time_limit, "seconds")->check(number_in(0.0, 3600.0, true));
   pr->add_option("--resolution", q->resolution, "joint step of the re-check (rad)")
-      ->check(CLI::PositiveNumber);
-  pr->add_option("--seed", q->seed, "deterministic run with this seed");
+      ->check(number_in(kMinResolution, 0.01));
+  pr->add_option("--seed", q->seed, "deterministic run with this seed")
+      ->check(whole_in(0, std::numeric_limits<std::int64_t>::max()));
   pr->add_option("--json", q->json_out, "write the status and path as JSON");
   pr->callback([q, &run] { run = [q] { return plan_request(*q); }; });
 
@@ -615,8 +701,9 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
   cb->add_option("--srdf", c->srdf, "SRDF (disabled collision pairs)")->check(CLI::ExistingFile);
   cb->add_option("--problems", c->problems, "folders of sceneNNNN.yaml files")->required();
   cb->add_option("--samples", c->samples, "random configurations per scene")
-      ->check(CLI::PositiveNumber);
-  cb->add_option("--max-problems", c->max_per_dir, "scenes per folder (default 10)");
+      ->check(whole_in(1, 10000000));
+  cb->add_option("--max-problems", c->max_per_dir, "scenes per folder (default 10; 0: all)")
+      ->check(whole_in(0, 1000000));
   cb->add_option("--json", c->json_out, "write results as JSON");
   cb->add_flag("--quiet", c->quiet, "no output");
   cb->callback([c, &run] { run = [c] { return collision_bench(*c); }; });

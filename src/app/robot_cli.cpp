@@ -14,6 +14,7 @@
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "armkit/kinematics/torque_budget.hpp"
 #include "armkit/model/load.hpp"
+#include "output_file.hpp"
 
 namespace armkit::cli {
 namespace fs = std::filesystem;
@@ -213,8 +214,7 @@ int model_export(const RobotArgs& a, const std::string& out_file) {
     std::cout << text;
     return kOk;
   }
-  std::ofstream o(out_file);
-  if (!(o << text)) throw FileError(out_file + ": cannot write");
+  write_file(out_file, text);
   return kOk;
 }
 

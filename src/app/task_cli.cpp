@@ -5,12 +5,15 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 
 #include "armkit/core/error.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
+#include "cli_checks.hpp"
+#include "output_file.hpp"
 #include "robot_cli.hpp"
 
 namespace armkit::cli {
@@ -24,6 +27,7 @@ struct PlanOptions {
 };
 
 int plan_command(const PlanOptions& o) {
+  if (!o.check) check_writable(o.out);
   if (o.check) {
     const auto errors = check_scenario(o.scenario);
     for (const auto& e : errors) std::cerr << e << "\n";
@@ -36,11 +40,7 @@ int plan_command(const PlanOptions& o) {
   if (o.seed >= 0) po.seed = static_cast<std::uint64_t>(o.seed);
   if (!o.planner.empty()) po.planner = o.planner;
   const ScenarioPlan plan = plan_scenario(s, po);
-  {
-    std::ofstream f(o.out);
-    if (!f) throw FileError(o.out + ": cannot write");
-    f << plan_to_json(s, plan);
-  }
+  write_file(o.out, plan_to_json(s, plan));
   std::printf(
       "%s: %s, %zu segments, %.1f ms planning (%.1f ms set-up, %.1f ms check), %.2f s of "
       "motion -> %s\n",
@@ -61,7 +61,8 @@ void add_task_commands(CLI::App& app, std::function<int()>& run) {
   CLI::App* p = app.add_subcommand("plan", "plan a pick-and-place scenario (scenarios/README.md)");
   p->add_option("scenario", o->scenario, "scenario YAML")->required()->check(CLI::ExistingFile);
   p->add_option("-o,--output", o->out, "plan file (JSON)");
-  p->add_option("--seed", o->seed, "RNG seed (overrides the scenario's)");
+  p->add_option("--seed", o->seed, "RNG seed (overrides the scenario's)")
+      ->check(whole_in(0, std::numeric_limits<std::int64_t>::max()));
   p->add_option("--planner", o->planner, "planner name (overrides the scenario's)");
   p->add_flag("--check", o->check, "report every problem of the file without planning");
   p->callback([o, &run] { run = [o] { return plan_command(*o); }; });

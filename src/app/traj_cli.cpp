@@ -24,6 +24,7 @@
 #include "armkit/trajectory/spline_timing.hpp"
 #include "armkit/trajectory/time_optimal.hpp"
 #include "armkit/trajectory/trajectory_io.hpp"
+#include "output_file.hpp"
 #include "robot_cli.hpp"
 #include "stats.hpp"
 
@@ -563,12 +564,8 @@ int traj_time(const TimeOptions& o) {
   used.velocity *= ts.velocity_scaling;
   used.acceleration *= ts.acceleration_scaling;
   if (!o.out.empty()) write_trajectory_json(o.out, r.trajectory, used);
-  auto write = [](const std::string& file, const std::string& text) {
-    std::ofstream fo(file);
-    if (!fo || !(fo << text)) throw FileError(file + ": cannot write");
-  };
-  if (!o.yaml.empty()) write(o.yaml, to_joint_trajectory_yaml(r.trajectory));
-  if (!o.csv.empty()) write(o.csv, to_trajectory_csv(r.trajectory, o.rate));
+  if (!o.yaml.empty()) write_file(o.yaml, to_joint_trajectory_yaml(r.trajectory));
+  if (!o.csv.empty()) write_file(o.csv, to_trajectory_csv(r.trajectory, o.rate));
   return kOk;
 }
 

@@ -81,7 +81,8 @@ Pose pose(const std::string& file, const YAML::Node& n, const std::string& field
 
 /// Names and positions of a sensor_msgs/JointState, paired.
 std::map<std::string, double> joint_state(const std::string& file, const YAML::Node& js,
-                                          const std::string& field) {
+                                          const std::string& field,
+                                          std::map<std::string, SourceLocation>& where) {
   std::map<std::string, double> out;
   if (!js || js.IsNull()) return out;
   if (!js.IsMap()) throw ParseError(yaml::where(file, js), field + ": expected a mapping");
@@ -97,6 +98,7 @@ std::map<std::string, double> joint_state(const std::string& file, const YAML::N
     if (!out.emplace(name, yaml::number(file, pos[i], field + ".position" + idx)).second)
       throw ParseError(yaml::where(file, names[i]),
                        field + ".name" + idx + ": joint '" + name + "' appears twice");
+    where[name] = yaml::where(file, names[i]);
   }
   return out;
 }
@@ -300,7 +302,8 @@ PlanningSceneDescription load_moveit_scene_string(const std::string& text,
   if (const YAML::Node n = root["robot_model_name"]; n && !n.IsNull())
     scene.robot_model_name = yaml::string(file, n, "robot_model_name");
   if (const YAML::Node rs = mapping(file, root, "robot_state", "robot_state"); rs && rs.IsMap())
-    scene.joint_positions = joint_state(file, rs["joint_state"], "robot_state.joint_state");
+    scene.joint_positions =
+        joint_state(file, rs["joint_state"], "robot_state.joint_state", scene.joint_where);
   if (const YAML::Node world = mapping(file, root, "world", "world"); world && world.IsMap()) {
     const YAML::Node objs = sequence(file, world, "collision_objects", "world.collision_objects");
     std::set<std::string> ids;
@@ -347,7 +350,7 @@ MotionPlanRequestDescription load_motion_plan_request_string(const std::string& 
     req.num_planning_attempts = static_cast<int>(v);
   }
   if (const YAML::Node ss = mapping(file, root, "start_state", "start_state"); ss && ss.IsMap())
-    req.start = joint_state(file, ss["joint_state"], "start_state.joint_state");
+    req.start = joint_state(file, ss["joint_state"], "start_state.joint_state", req.start_where);
 
   const YAML::Node goals = sequence(file, root, "goal_constraints", "goal_constraints");
   if (goals.size() == 0)
@@ -381,6 +384,7 @@ MotionPlanRequestDescription load_motion_plan_request_string(const std::string& 
     const double below = yaml::number_or(file, jc, "tolerance_below", f, 0.0);
     if (above < 0.0 || below < 0.0)
       throw ParseError(yaml::where(file, jc), f + ": tolerances must be >= 0");
+    req.goal_where[name] = yaml::where(file, jc["joint_name"]);
     req.goal_tolerance_above[name] = above;
     req.goal_tolerance_below[name] = below;
   }

@@ -150,14 +150,28 @@ double path_length(const std::vector<VecX>& path) {
   return L;
 }
 
+namespace {
+/// More checks than this on one straight motion is an input error (a joint value of 1e6 rad).
+constexpr double kMaxStepsPerMotion = 1e8;
+}  // namespace
+
 std::vector<VecX> interpolate_path(const std::vector<VecX>& path, double step) {
-  if (!(step > 0.0)) throw InvalidArgument("interpolate_path: step must be > 0");
+  if (!(step >= kMinResolution) || !std::isfinite(step))
+    throw InvalidArgument("interpolate_path: step " + std::to_string(step) +
+                          " must be finite and at least " + std::to_string(kMinResolution));
   std::vector<VecX> out;
   if (path.empty()) return out;
   out.push_back(path.front());
   for (size_t i = 1; i < path.size(); ++i) {
     const VecX d = path[i] - path[i - 1];
-    const int n = std::max(1, static_cast<int>(std::ceil(d.cwiseAbs().maxCoeff() / step - 1e-12)));
+    const double steps = std::ceil(d.cwiseAbs().maxCoeff() / step - 1e-12);
+    if (!(steps <= kMaxStepsPerMotion))
+      throw InvalidArgument("interpolate_path: waypoints " + std::to_string(i - 1) + " and " +
+                            std::to_string(i) + " are " + std::to_string(d.cwiseAbs().maxCoeff()) +
+                            " apart, more than " +
+                            std::to_string(static_cast<long>(kMaxStepsPerMotion)) + " steps of " +
+                            std::to_string(step));
+    const int n = std::max(1, static_cast<int>(steps));
     for (int k = 1; k < n; ++k) out.push_back(path[i - 1] + (static_cast<double>(k) / n) * d);
     out.push_back(path[i]);  // the waypoint itself, not a rounded copy
   }
@@ -269,7 +283,12 @@ struct MotionPlanner::Impl {
   [[nodiscard]] int fine_intervals(const double* a, const double* b, int dim) const {
     double dmax = 0.0;
     for (int i = 0; i < dim; ++i) dmax = std::max(dmax, std::abs(b[i] - a[i]));
-    return std::max(1, static_cast<int>(std::ceil(dmax / fine_step - 1e-12)));
+    const double n = std::ceil(dmax / fine_step - 1e-12);
+    if (!(n <= kMaxStepsPerMotion))
+      throw InvalidArgument("plan: a motion of " + std::to_string(dmax) + " at a step of " +
+                            std::to_string(fine_step) + " needs more than " +
+                            std::to_string(static_cast<long>(kMaxStepsPerMotion)) + " checks");
+    return std::max(1, static_cast<int>(n));
   }
   bool point_free(const double* a, const double* b, int dim, int k, int n) {
     auto& q = scratch_q;
@@ -617,9 +636,15 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
   const RobotModel& m = world_->model();
   check_config(m, start, "start");
   for (const auto& g : goals) check_config(m, g, "goal");
-  if (!(settings.time_limit_s > 0.0) || !(settings.resolution_rad > 0.0) ||
-      !(settings.coarse_resolution_rad > 0.0))
-    throw InvalidArgument("plan: time limit and resolutions must be > 0");
+  if (!(settings.time_limit_s > 0.0) || !std::isfinite(settings.time_limit_s))
+    throw InvalidArgument("plan: the time limit must be a finite number > 0 s");
+  if (!(settings.resolution_rad >= kMinResolution) || !std::isfinite(settings.resolution_rad) ||
+      !(settings.coarse_resolution_rad >= kMinResolution) ||
+      !std::isfinite(settings.coarse_resolution_rad))
+    throw InvalidArgument("plan: resolution " + std::to_string(settings.resolution_rad) +
+                          " and coarse resolution " +
+                          std::to_string(settings.coarse_resolution_rad) +
+                          " rad must be finite and at least " + std::to_string(kMinResolution));
   validate_planner(settings, static_cast<unsigned>(group_.positions.size()));
   const std::uint64_t checks0 = impl_->checks();
   // Segments proven in earlier calls may be blocked now (the world can change between calls).

@@ -7,6 +7,7 @@
 
 #include "../model/yaml_util.hpp"
 #include "armkit/core/paths.hpp"
+#include "armkit/planning/planner.hpp"
 
 namespace armkit {
 namespace task_detail {
@@ -337,9 +338,9 @@ class ScenarioReader {
     s.resolution_rad = yaml::number_or(file_, n, "resolution", "planner", s.resolution_rad);
     if (!(s.time_limit_s > 0))
       throw ParseError(where(file_, n["time_limit"]), "planner.time_limit: must be > 0 s");
-    if (!(s.resolution_rad > 0) || s.resolution_rad > 0.01)
+    if (!(s.resolution_rad >= kMinResolution) || s.resolution_rad > 0.01)
       throw ParseError(where(file_, n["resolution"]),
-                       "planner.resolution: must be in (0, 0.01] rad");
+                       "planner.resolution: must be in [0.0001, 0.01] rad");
   }
 
   void read_limits(const YAML::Node& n, Scenario& s) {

@@ -368,6 +368,23 @@ TEST(PlanningErrors, BadArguments) {
   PlannerSettings zero_time;
   zero_time.time_limit_s = 0.0;
   EXPECT_THROW((void)planner.plan(kStart, {kGoal}, zero_time), InvalidArgument);
+  // A step under kMinResolution is refused: at 1e-9 rad the step count of a 4 rad motion once
+  // overflowed an int and the motion went unchecked.
+  for (const double step : {1e-9, kMinResolution / 2, std::nan(""), HUGE_VAL}) {
+    PlannerSettings fine;
+    fine.resolution_rad = step;
+    EXPECT_THROW((void)planner.plan(kStart, {kGoal}, fine), InvalidArgument) << step;
+    PlannerSettings coarse;
+    coarse.coarse_resolution_rad = step;
+    EXPECT_THROW((void)planner.plan(kStart, {kGoal}, coarse), InvalidArgument) << step;
+    EXPECT_THROW((void)interpolate_path({kStart, kGoal}, step), InvalidArgument) << step;
+    EXPECT_THROW((void)planner.motion_valid(kStart, kGoal, step), InvalidArgument) << step;
+  }
+  PlannerSettings finest;
+  finest.resolution_rad = kMinResolution;
+  EXPECT_TRUE(planner.plan(kStart, {kGoal}, finest).success());
+  // A motion of more than 1e8 steps is an input error, not an overflow.
+  EXPECT_THROW((void)interpolate_path({kStart, q2(1e6, 0.0)}, kMinResolution), InvalidArgument);
   EXPECT_THROW((void)planner.motion_valid(VecX::Zero(3), kGoal, 0.01), InvalidArgument);
   EXPECT_THROW(MotionPlanner(nullptr), InvalidArgument);
   EXPECT_THROW(MotionPlanner(world, PlanningGroup{"bad", {0, 2}}), InvalidArgument);

@@ -33,6 +33,8 @@ struct PlanningSceneDescription {
   std::vector<SceneObjectDescription> objects;
   /// Robot state of the scene, by joint name (rad or m).
   std::map<std::string, double> joint_positions;
+  /// Where each of them is named in the file.
+  std::map<std::string, SourceLocation> joint_where;
   /// Pairs the scene's `allowed_collision_matrix` marks as allowed (value true), names sorted
   /// within a pair, each pair once.
   std::vector<std::pair<std::string, std::string>> allowed_pairs;
@@ -66,11 +68,13 @@ struct MotionPlanRequestDescription {
   int num_planning_attempts = 0;       ///< 0 when absent
   /// `start_state.joint_state`, by joint name (rad or m).
   std::map<std::string, double> start;
+  std::map<std::string, SourceLocation> start_where;  ///< where each name is
   /// The first `goal_constraints` entry's `joint_constraints`, by joint name (rad or m), with
   /// their tolerances (`tolerance_above`/`tolerance_below`, 0 when absent).
   std::map<std::string, double> goal;
   std::map<std::string, double> goal_tolerance_above;
   std::map<std::string, double> goal_tolerance_below;
+  std::map<std::string, SourceLocation> goal_where;  ///< where each joint_name is
 };
 
 /// Reads a motion-plan-request YAML file.

@@ -48,6 +48,10 @@ struct PlanningGroup {
                                  const std::string& name);
 };
 
+/// The finest joint step the planner's checks accept (rad or m); a smaller one is an error. At
+/// this step a 2π motion already takes 62 832 checks.
+inline constexpr double kMinResolution = 1e-4;
+
 /// How to plan.
 struct PlannerSettings {
   /// "armkit" (the default configuration: a direct connection first, then armkit's own
@@ -59,8 +63,9 @@ struct PlannerSettings {
   /// (longest tree step, rad; default 1) and "domain_radius" (rad; default 4, 0 for none).
   /// Unknown names are an error.
   std::map<std::string, std::string> params;
-  double time_limit_s = 1.0;     ///< wall-clock budget for planning and simplification (s)
-  double resolution_rad = 0.01;  ///< largest joint step between checked states (∞-norm)
+  double time_limit_s = 1.0;  ///< wall-clock budget for planning and simplification (s)
+  /// Largest joint step between checked states (∞-norm), at least `kMinResolution`.
+  double resolution_rad = 0.01;
   /// The "armkit" configuration's edge step while searching (∞-norm); every returned path is
   /// re-checked at `resolution_rad`.
   double coarse_resolution_rad = 0.05;

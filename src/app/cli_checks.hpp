@@ -1,0 +1,63 @@
+#pragma once
+/// @file
+/// Option checks for the command line with short messages (CLI11's own number checks print the
+/// range up to DBL_MAX in full and let NaN through).
+
+#include <CLI/CLI.hpp>
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <string>
+
+namespace armkit::cli {
+
+/// A finite number in [lo, hi] (either end open when `open_lo` / `open_hi`).
+inline CLI::Validator number_in(double lo, double hi, bool open_lo = false, bool open_hi = false) {
+  auto text = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return std::string(buf);
+  };
+  std::string range = std::isinf(hi) ? (open_lo ? "> " : ">= ") + text(lo)
+                                     : std::string(open_lo ? "(" : "[") + text(lo) + ", " +
+                                           text(hi) + (open_hi ? ")" : "]");
+  return CLI::Validator(
+      [=](std::string& s) -> std::string {
+        double v = 0.0;
+        const auto* end = s.data() + s.size();
+        const auto [p, ec] = std::from_chars(s.data(), end, v);
+        if (ec != std::errc() || p != end || !std::isfinite(v))
+          return "expected a finite number " + range + ", got '" + s + "'";
+        if (v < lo || v > hi || (open_lo && v == lo) || (open_hi && v == hi))
+          return "must be " + range + ", got " + s;
+        return {};
+      },
+      "NUMBER " + range);
+}
+
+/// A finite number > 0.
+inline CLI::Validator positive() {
+  return number_in(0.0, HUGE_VAL, true);
+}
+/// A finite number >= 0.
+inline CLI::Validator non_negative() {
+  return number_in(0.0, HUGE_VAL);
+}
+
+/// A whole number in [lo, hi].
+inline CLI::Validator whole_in(std::int64_t lo, std::int64_t hi) {
+  const std::string range = "in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  return CLI::Validator(
+      [=](std::string& s) -> std::string {
+        std::int64_t v = 0;
+        const auto* end = s.data() + s.size();
+        const auto [p, ec] = std::from_chars(s.data(), end, v);
+        if (ec != std::errc() || p != end)
+          return "expected a whole number " + range + ", got '" + s + "'";
+        if (v < lo || v > hi) return "must be " + range + ", got " + s;
+        return {};
+      },
+      "INT " + range);
+}
+
+}  // namespace armkit::cli

@@ -1,0 +1,14 @@
+# A goal on a joint mega6 does not have (tests).
+group_name: arm
+start_state:
+  joint_state:
+    name: [base_yaw, shoulder, elbow, wrist_roll, wrist_pitch, tool_roll]
+    position: [0, 0, 0, 0, 0, 0]
+goal_constraints:
+  - joint_constraints:
+      - {joint_name: base_yaw, position: 0.5}
+      - {joint_name: shoulder, position: 0.2}
+      - {joint_name: elbw, position: 0.3}
+      - {joint_name: wrist_roll, position: 0}
+      - {joint_name: wrist_pitch, position: 0.1}
+      - {joint_name: tool_roll, position: 0}
