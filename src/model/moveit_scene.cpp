@@ -17,6 +17,48 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// The fields of the ROS messages these files hold (moveit_msgs, sensor_msgs): any other key is a
+// typo, and a typo in "world" would drop every obstacle without a word.
+const std::set<std::string> kPlanningSceneKeys = {"name",
+                                                  "robot_state",
+                                                  "robot_model_name",
+                                                  "fixed_frame_transforms",
+                                                  "allowed_collision_matrix",
+                                                  "link_padding",
+                                                  "link_scale",
+                                                  "object_colors",
+                                                  "world",
+                                                  "is_diff"};
+const std::set<std::string> kRobotStateKeys = {"joint_state", "multi_dof_joint_state",
+                                               "attached_collision_objects", "is_diff"};
+const std::set<std::string> kJointStateKeys = {"header", "name", "position", "velocity", "effort"};
+const std::set<std::string> kWorldKeys = {"collision_objects", "octomap"};
+const std::set<std::string> kCollisionObjectKeys = {
+    "header",          "pose",           "id",         "type",   "primitives",
+    "primitive_poses", "meshes",         "mesh_poses", "planes", "plane_poses",
+    "subframe_names",  "subframe_poses", "operation"};
+const std::set<std::string> kRequestKeys = {"workspace_parameters",
+                                            "start_state",
+                                            "goal_constraints",
+                                            "path_constraints",
+                                            "trajectory_constraints",
+                                            "reference_trajectories",
+                                            "pipeline_id",
+                                            "planner_id",
+                                            "group_name",
+                                            "num_planning_attempts",
+                                            "allowed_planning_time",
+                                            "max_velocity_scaling_factor",
+                                            "max_acceleration_scaling_factor",
+                                            "cartesian_speed_end_effector_link",
+                                            "cartesian_speed_limited_link",
+                                            "max_cartesian_speed"};
+const std::set<std::string> kConstraintsKeys = {"name", "joint_constraints", "position_constraints",
+                                                "orientation_constraints",
+                                                "visibility_constraints"};
+const std::set<std::string> kJointConstraintKeys = {"joint_name", "position", "tolerance_above",
+                                                    "tolerance_below", "weight"};
+
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -86,6 +128,7 @@ std::map<std::string, double> joint_state(const std::string& file, const YAML::N
   std::map<std::string, double> out;
   if (!js || js.IsNull()) return out;
   if (!js.IsMap()) throw ParseError(yaml::where(file, js), field + ": expected a mapping");
+  yaml::check_keys(file, js, field, kJointStateKeys);
   const YAML::Node names = sequence(file, js, "name", field + ".name");
   const YAML::Node pos = sequence(file, js, "position", field + ".position");
   if (names.size() != pos.size())
@@ -224,7 +267,7 @@ void shapes(const std::string& file, const YAML::Node& obj, const char* shapes_k
 
 SceneObjectDescription collision_object(const std::string& file, const YAML::Node& n,
                                         const std::string& field, const fs::path& base_dir) {
-  if (!n.IsMap()) throw ParseError(yaml::where(file, n), field + ": expected a mapping");
+  yaml::check_keys(file, n, field, kCollisionObjectKeys);
   SceneObjectDescription o;
   o.where = yaml::where(file, n);
   if (!n["id"]) throw ParseError(o.where, field + ": missing field 'id'");
@@ -295,16 +338,20 @@ PlanningSceneDescription load_moveit_scene_string(const std::string& text,
                                                   const fs::path& base_dir) {
   const std::string& file = source_name;
   const YAML::Node root = root_mapping(text, file, "planning scene");
+  yaml::check_keys(file, root, "planning scene", kPlanningSceneKeys);
   PlanningSceneDescription scene;
   scene.source_file = file;
   if (const YAML::Node n = root["name"]; n && !n.IsNull())
     scene.name = yaml::string(file, n, "name");
   if (const YAML::Node n = root["robot_model_name"]; n && !n.IsNull())
     scene.robot_model_name = yaml::string(file, n, "robot_model_name");
-  if (const YAML::Node rs = mapping(file, root, "robot_state", "robot_state"); rs && rs.IsMap())
+  if (const YAML::Node rs = mapping(file, root, "robot_state", "robot_state"); rs && rs.IsMap()) {
+    yaml::check_keys(file, rs, "robot_state", kRobotStateKeys);
     scene.joint_positions =
         joint_state(file, rs["joint_state"], "robot_state.joint_state", scene.joint_where);
+  }
   if (const YAML::Node world = mapping(file, root, "world", "world"); world && world.IsMap()) {
+    yaml::check_keys(file, world, "world", kWorldKeys);
     const YAML::Node objs = sequence(file, world, "collision_objects", "world.collision_objects");
     std::set<std::string> ids;
     for (size_t i = 0; i < objs.size(); ++i) {
@@ -331,6 +378,7 @@ MotionPlanRequestDescription load_motion_plan_request_string(const std::string& 
                                                              const std::string& source_name) {
   const std::string& file = source_name;
   const YAML::Node root = root_mapping(text, file, "motion plan request");
+  yaml::check_keys(file, root, "motion plan request", kRequestKeys);
   MotionPlanRequestDescription req;
   req.source_file = file;
   if (const YAML::Node n = root["group_name"]; n && !n.IsNull())
@@ -349,8 +397,10 @@ MotionPlanRequestDescription load_motion_plan_request_string(const std::string& 
                        "num_planning_attempts: expected a whole number >= 0, found " + n.Scalar());
     req.num_planning_attempts = static_cast<int>(v);
   }
-  if (const YAML::Node ss = mapping(file, root, "start_state", "start_state"); ss && ss.IsMap())
+  if (const YAML::Node ss = mapping(file, root, "start_state", "start_state"); ss && ss.IsMap()) {
+    yaml::check_keys(file, ss, "start_state", kRobotStateKeys);
     req.start = joint_state(file, ss["joint_state"], "start_state.joint_state", req.start_where);
+  }
 
   const YAML::Node goals = sequence(file, root, "goal_constraints", "goal_constraints");
   if (goals.size() == 0)
@@ -359,6 +409,7 @@ MotionPlanRequestDescription load_motion_plan_request_string(const std::string& 
   const YAML::Node goal = goals[0];
   const std::string gf = "goal_constraints[0]";
   if (!goal.IsMap()) throw ParseError(yaml::where(file, goal), gf + ": expected a mapping");
+  yaml::check_keys(file, goal, gf, kConstraintsKeys);
   for (const char* other :
        {"position_constraints", "orientation_constraints", "visibility_constraints"})
     if (const YAML::Node c = goal[other]; c && c.IsSequence() && c.size() > 0)
@@ -374,6 +425,7 @@ MotionPlanRequestDescription load_motion_plan_request_string(const std::string& 
     const std::string f = gf + ".joint_constraints[" + std::to_string(i) + "]";
     const YAML::Node jc = jcs[i];
     if (!jc.IsMap()) throw ParseError(yaml::where(file, jc), f + ": expected a mapping");
+    yaml::check_keys(file, jc, f, kJointConstraintKeys);
     if (!jc["joint_name"]) throw ParseError(yaml::where(file, jc), f + ": missing 'joint_name'");
     const std::string name = yaml::string(file, jc["joint_name"], f + ".joint_name");
     const double q = yaml::required_number(file, jc, "position", f);

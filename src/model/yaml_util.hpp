@@ -26,12 +26,16 @@ inline YAML::Node load_text(const std::string& text, const std::string& file) {
   }
 }
 
-/// Fails on keys not in `allowed` (typos are the commonest scenario error).
+/// Fails on keys not in `allowed` (typos are the commonest scenario error) and on a key given
+/// twice (YAML's reader would keep the first silently).
 inline void check_keys(const std::string& file, const YAML::Node& map, const std::string& context,
                        const std::set<std::string>& allowed) {
   if (!map.IsMap()) throw ParseError(where(file, map), context + ": expected a mapping");
+  std::set<std::string> seen;
   for (const auto& kv : map) {
     const auto key = kv.first.as<std::string>();
+    if (!seen.insert(key).second)
+      throw ParseError(where(file, kv.first), context + ": key '" + key + "' appears twice");
     if (!allowed.count(key)) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;

@@ -218,6 +218,10 @@ struct ErrorCase {
 TEST(MoveitScene, MalformedScenesNameFileLineColumnAndField) {
   const std::string head = "world:\n  collision_objects:\n    - id: obj\n";
   const std::vector<ErrorCase> cases = {
+      // A misspelt key is an error: "wrld" would drop every obstacle without a word.
+      {"misspelt world", "wrld:  # here\n  collision_objects: []\n", "unknown key 'wrld'"},
+      {"a key twice", "name: a\nname: b  # here\n", "key 'name' appears twice"},
+      {"misspelt object key", head + "      primitivs: []  # here\n", "unknown key 'primitivs'"},
       {"box with two dimensions",
        head + "      primitives:\n        - type: box\n          dimensions: [1, 2]  # here\n"
               "      primitive_poses: [{position: [0, 0, 0], orientation: [0, 0, 0, 1]}]\n",
@@ -371,6 +375,13 @@ TEST(MotionPlanRequest, MalformedRequestsNameFileLineColumnAndField) {
   const std::string goal =
       "goal_constraints:\n  - joint_constraints: [{joint_name: a, position: 1}]\n";
   const std::vector<ErrorCase> cases = {
+      {"misspelt start_state",
+       goal + "start_stat:  # here\n  joint_state: {name: [a], position: [0]}\n",
+       "unknown key 'start_stat'"},
+      {"unknown joint constraint key",
+       "goal_constraints:\n  - joint_constraints:\n      - joint_name: a\n        position: 1\n"
+       "        tolerance: 0.1  # here\n",
+       "unknown key 'tolerance'"},
       {"start names and positions differ",
        goal + "start_state:\n  joint_state:\n    name: [a, b, c]\n    position: [0, 0]  # here\n",
        "start_state.joint_state: 3 names but 2 positions"},
