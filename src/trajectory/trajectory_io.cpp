@@ -1,5 +1,6 @@
 #include "armkit/trajectory/trajectory_io.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -124,6 +125,48 @@ TrajectoryFile trajectory_from_json(const std::string& text, const std::string& 
         for (int p = 0; p < 4; ++p)
           c(r, 4 * static_cast<Eigen::Index>(k) + p) = a[static_cast<std::size_t>(p)];
       }
+    }
+    if (!c.allFinite()) throw fail("the segments' coefficients must be finite numbers");
+    // The knots and durations repeat what the coefficients say; a file where they disagree has
+    // been edited or damaged, and which of the two to trust cannot be known.
+    const std::size_t nseg = segs.size();
+    auto num = [](double v) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.9g", v);
+      return std::string(buf);
+    };
+    for (std::size_t k = 0; k < knots.size(); ++k) {
+      const std::string what = "knot " + std::to_string(k);
+      const VecX p = to_vec(knots[k].at("positions"), what + " positions");
+      if (!p.allFinite()) throw fail(what + " positions: expected finite numbers");
+      auto agree = [&](const VecX& from_coefficients, const char* end) {
+        for (int r = 0; r < dof; ++r)
+          if (std::abs(p[r] - from_coefficients[r]) > 1e-6 * std::max(1.0, std::abs(p[r])))
+            throw fail(what + " positions: joint '" + names[static_cast<std::size_t>(r)] +
+                       "' is at " + num(p[r]) + ", the " + end + " " + num(from_coefficients[r]));
+      };
+      const auto kk = static_cast<Eigen::Index>(k);
+      if (k < nseg) agree(c.col(4 * kk), "coefficients of the segment starting there put it at");
+      if (k >= 1) {
+        const double d = times[kk] - times[kk - 1];
+        const VecX end = c.col(4 * (kk - 1)) + d * c.col(4 * (kk - 1) + 1) +
+                         d * d * c.col(4 * (kk - 1) + 2) + d * d * d * c.col(4 * (kk - 1) + 3);
+        agree(end, "coefficients of the segment ending there put it at");
+      }
+    }
+    for (std::size_t k = 0; k < nseg; ++k)
+      if (segs[k].contains("duration")) {
+        const auto kk = static_cast<Eigen::Index>(k);
+        const double d = segs[k].at("duration").get<double>(), span = times[kk + 1] - times[kk];
+        if (!(std::abs(d - span) <= 1e-9 * std::max(1.0, std::abs(span))))
+          throw fail("segment " + std::to_string(k) + ": duration " + num(d) +
+                     " s, but its knots are " + num(span) + " s apart");
+      }
+    if (j.contains("duration") && !knots.empty()) {
+      const double d = j.at("duration").get<double>();
+      const double span = times[times.size() - 1] - times[0];
+      if (!(std::abs(d - span) <= 1e-9 * std::max(1.0, std::abs(span))))
+        throw fail("duration " + num(d) + " s, but the knots span " + num(span) + " s");
     }
     VecX hold = to_vec(knots[0].at("positions"), "knot 0 positions");
     out.trajectory = CubicTrajectory(names, times, c, segs.empty() ? hold : VecX());

@@ -2,7 +2,7 @@
 armkit_test(armkit_trajectory_tests
   SOURCES trajectory_test.cpp
   LABELS unit
-  LIBS armkit::trajectory)
+  LIBS armkit::trajectory nlohmann_json::nlohmann_json)
 target_include_directories(armkit_trajectory_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/trajectory)
 
 # Smoke run of the benchmark: exits 0 and writes JSON with an "armkit" row.

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <limits>
+#include <nlohmann/json.hpp>
 
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
@@ -488,6 +489,41 @@ TEST(Files, BadJsonNamesFileAndLine) {
     EXPECT_NE(std::string(e.what()).find("bad.json:3"), std::string::npos) << e.what();
   }
   EXPECT_THROW((void)trajectory_from_json("{\"format\": \"other\"}", "x.json"), ParseError);
+}
+
+TEST(Files, KnotsAndDurationsThatDisagreeWithTheCoefficientsAreRefused) {
+  Rng rng{23};
+  const TrajectoryLimits L = mega6_limits();
+  const TimingResult r = make_time_parameterizer("armkit")->compute(random_path(rng, 4), L);
+  ASSERT_TRUE(r.ok());
+  const nlohmann::json good = nlohmann::json::parse(to_trajectory_json(r.trajectory, L));
+  EXPECT_NO_THROW((void)trajectory_from_json(good.dump(), "good.json"));
+  auto refused = [&](const char* what, auto&& edit, const std::string& expected) {
+    nlohmann::json j = good;
+    edit(j);
+    try {
+      (void)trajectory_from_json(j.dump(), "edited.json");
+      ADD_FAILURE() << what << ": accepted";
+    } catch (const ParseError& e) {
+      EXPECT_NE(std::string(e.what()).find(expected), std::string::npos)
+          << what << ": " << e.what();
+    }
+  };
+  refused(
+      "a moved knot", [](nlohmann::json& j) { j["knots"][2]["positions"][1] = 0.9; },
+      "knot 2 positions: joint 'shoulder'");
+  refused(
+      "a short knot", [](nlohmann::json& j) { j["knots"][1]["positions"] = {0.0}; },
+      "knot 1 positions: expected 6 values, found 1");
+  refused(
+      "a huge coefficient",
+      [](nlohmann::json& j) { j["segments"][0]["coefficients"][0][3] = 1e300; },
+      "knot 1 positions: joint 'base_yaw'");
+  refused(
+      "a negative segment duration", [](nlohmann::json& j) { j["segments"][1]["duration"] = -1.0; },
+      "segment 1: duration -1 s");
+  refused(
+      "a wrong total duration", [](nlohmann::json& j) { j["duration"] = 99.0; }, "duration 99 s");
 }
 
 TEST(Files, RosYamlAndCsvCarrySplineKnots) {
