@@ -42,18 +42,38 @@ struct Scan {
 struct NumericAttr {
   const char* element;
   const char* attribute;
-  int count;  // numbers expected
+  int count;             // numbers expected
+  double max_abs = 0.0;  // largest magnitude accepted; 0: any finite number
 };
 
+/// Lengths beyond this (m) are input errors: no arm is a kilometre long, and sizes near the
+/// largest double overflow the collision checker's bounds.
+constexpr double kMaxLength = 1e3;
+
 constexpr NumericAttr kNumericAttrs[] = {
-    {"origin", "xyz", 3},       {"origin", "rpy", 3},        {"axis", "xyz", 3},
-    {"limit", "lower", 1},      {"limit", "upper", 1},       {"limit", "effort", 1},
-    {"limit", "velocity", 1},   {"mass", "value", 1},        {"inertia", "ixx", 1},
-    {"inertia", "ixy", 1},      {"inertia", "ixz", 1},       {"inertia", "iyy", 1},
-    {"inertia", "iyz", 1},      {"inertia", "izz", 1},       {"box", "size", 3},
-    {"cylinder", "radius", 1},  {"cylinder", "length", 1},   {"sphere", "radius", 1},
-    {"mesh", "scale", 3},       {"mimic", "multiplier", 1},  {"mimic", "offset", 1},
-    {"dynamics", "damping", 1}, {"dynamics", "friction", 1},
+    {"origin", "xyz", 3, kMaxLength},
+    {"origin", "rpy", 3},
+    {"axis", "xyz", 3},
+    {"limit", "lower", 1},
+    {"limit", "upper", 1},
+    {"limit", "effort", 1},
+    {"limit", "velocity", 1},
+    {"mass", "value", 1},
+    {"inertia", "ixx", 1},
+    {"inertia", "ixy", 1},
+    {"inertia", "ixz", 1},
+    {"inertia", "iyy", 1},
+    {"inertia", "iyz", 1},
+    {"inertia", "izz", 1},
+    {"box", "size", 3, kMaxLength},
+    {"cylinder", "radius", 1, kMaxLength},
+    {"cylinder", "length", 1, kMaxLength},
+    {"sphere", "radius", 1, kMaxLength},
+    {"mesh", "scale", 3, kMaxLength},
+    {"mimic", "multiplier", 1},
+    {"mimic", "offset", 1},
+    {"dynamics", "damping", 1},
+    {"dynamics", "friction", 1},
 };
 
 int line_of(const tinyxml2::XMLElement* e) {
@@ -80,6 +100,11 @@ void check_numbers(const std::string& file, const tinyxml2::XMLElement* e,
         throw ParseError({file, line_of(e)},
                          owner + ": <" + spec.element + " " + spec.attribute + "=\"" + text +
                              "\">: expected finite numbers, found '" + token + "'");
+      if (spec.max_abs > 0.0 && std::abs(v) > spec.max_abs)
+        throw ParseError({file, line_of(e)}, owner + ": <" + spec.element + " " + spec.attribute +
+                                                 "=\"" + text + "\">: '" + token + "' is beyond " +
+                                                 std::to_string(static_cast<int>(spec.max_abs)) +
+                                                 " in magnitude");
       ++n;
     }
     if (n != spec.count)

@@ -284,6 +284,17 @@ TEST(UrdfDiagnostics, NanInOriginXyz) {
                     {"joint 'j1'", "<origin xyz=", "expected finite numbers", "'nan'"});
 }
 
+TEST(UrdfDiagnostics, HugeOriginXyz) {
+  // Lengths beyond 1000 m are errors: sizes near the largest double overflow the checker.
+  const std::string xml = one_joint(R"(  <joint name="j1" type="fixed">
+    <parent link="base"/>
+    <child link="link1"/>
+    <origin xyz="0 1e308 0" rpy="0 0 0"/>
+  </joint>
+)");
+  expect_urdf_error(xml, "<origin", {"joint 'j1'", "<origin xyz=", "'1e308' is beyond 1000"});
+}
+
 TEST(UrdfDiagnostics, InfInLimit) {
   const std::string xml = one_joint(R"(  <joint name="j1" type="revolute">
     <parent link="base"/>
