@@ -24,6 +24,7 @@
 #include "armkit/trajectory/spline_timing.hpp"
 #include "armkit/trajectory/time_optimal.hpp"
 #include "armkit/trajectory/trajectory_io.hpp"
+#include "cli_checks.hpp"
 #include "output_file.hpp"
 #include "robot_cli.hpp"
 #include "stats.hpp"
@@ -601,8 +602,10 @@ void add_trajectory_commands(CLI::App& app, std::function<int()>& run) {
   t->add_option("--csv", topt->csv, "CSV file (knots, or samples with --rate)");
   t->add_option("--rate", topt->rate, "CSV sample rate (Hz); 0 = knots")
       ->check(CLI::NonNegativeNumber);
-  t->add_option("--velocity-scaling", topt->velocity_scaling, "factor in (0, 1]");
-  t->add_option("--acceleration-scaling", topt->acceleration_scaling, "factor in (0, 1]");
+  t->add_option("--velocity-scaling", topt->velocity_scaling, "factor in [0.001, 1]")
+      ->check(number_in(1e-3, 1.0));
+  t->add_option("--acceleration-scaling", topt->acceleration_scaling, "factor in [0.001, 1]")
+      ->check(number_in(1e-3, 1.0));
   t->callback([topt, &run] { run = [topt] { return traj_time(*topt); }; });
 }
 

@@ -39,10 +39,15 @@ std::vector<std::string> check_scenario(const std::filesystem::path& file) {
     errors.push_back(e.what());
     return errors;
   }
-  if (s.robot_file.empty()) return errors;
+  // Checks that build on the file's values are not run on values the reader refused (they would
+  // report follow-on errors, e.g. an object wider than a gripper of negative width).
+  if (s.robot_file.empty() || !errors.empty()) return errors;
   Setup st;
   try {
     st = make_setup(s);
+  } catch (const ParseError& e) {
+    errors.push_back(e.what());  // it names its own place
+    return errors;
   } catch (const Error& e) {
     errors.push_back(at(s.robot_where, std::string("robot: ") + e.what()));
     return errors;

@@ -1,5 +1,6 @@
 #include "armkit/task/scenario.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <functional>
 #include <set>
@@ -17,6 +18,10 @@ using yaml::check_keys;
 using yaml::number;
 using yaml::vec3;
 using yaml::where;
+
+/// The slowest motion a scenario asks for: below a thousandth of the limits, durations overflow
+/// the timing (a scaling of 1e-300 once gave infinite coefficients).
+constexpr double kMinScaling = 1e-3;
 
 /// Reads a scenario, either stopping at the first error (errors == nullptr) or collecting them.
 class ScenarioReader {
@@ -201,6 +206,7 @@ class ScenarioReader {
     s.where = where(file_, n);
     if (!n["id"]) throw ParseError(where(file_, n), ctx + ": missing field 'id'");
     s.id = yaml::string(file_, n["id"], ctx + ".id");
+    if (s.id.empty()) throw ParseError(where(file_, n["id"]), ctx + ".id: must not be empty");
     const std::string c = ctx + " '" + s.id + "'";
     int kinds = 0;
     Geometry& g = s.geometry;
@@ -333,7 +339,16 @@ class ScenarioReader {
 
   void read_planner(const YAML::Node& n, Scenario& s) {
     check_keys(file_, n, "planner", {"name", "time_limit", "resolution"});
-    if (n["name"]) s.planner = yaml::string(file_, n["name"], "planner.name");
+    if (n["name"]) {
+      s.planner = yaml::string(file_, n["name"], "planner.name");
+      const auto known = planner_names();
+      if (std::find(known.begin(), known.end(), s.planner) == known.end()) {
+        std::string list;
+        for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+        throw ParseError(where(file_, n["name"]),
+                         "planner.name: unknown planner '" + s.planner + "' (known: " + list + ")");
+      }
+    }
     s.time_limit_s = yaml::number_or(file_, n, "time_limit", "planner", s.time_limit_s);
     s.resolution_rad = yaml::number_or(file_, n, "resolution", "planner", s.resolution_rad);
     if (!(s.time_limit_s > 0))
@@ -349,9 +364,9 @@ class ScenarioReader {
     s.acceleration_scaling = yaml::number_or(file_, n, "acceleration_scaling", "limits", 1.0);
     for (auto [key, v] : {std::pair<const char*, double>{"velocity_scaling", s.velocity_scaling},
                           {"acceleration_scaling", s.acceleration_scaling}})
-      if (!(v > 0 && v <= 1))
+      if (!(v >= kMinScaling && v <= 1))
         throw ParseError(where(file_, n[key]),
-                         std::string("limits.") + key + ": must be in (0, 1]");
+                         std::string("limits.") + key + ": must be in [0.001, 1]");
   }
 
   std::string file_;

@@ -151,8 +151,18 @@ inline Setup make_setup(const Scenario& s) {
                                    ? compute_acm(st.model)
                                    : AllowedCollisionMatrix::from_srdf(m, load_srdf(s.srdf_file));
   st.world = std::make_shared<CollisionWorld>(st.model, acm);
-  for (const auto& sh : s.scene) st.world->add_object(as_object(sh));
-  for (const auto& o : s.objects) st.world->add_object(as_object(o));
+  // A shape's own problems (a mesh that cannot be read) carry the scenario line of the shape.
+  auto add = [&](const ScenarioShape& sh, const char* what) {
+    try {
+      st.world->add_object(as_object(sh));
+    } catch (const ParseError&) {
+      throw;
+    } catch (const Error& e) {
+      throw ParseError(sh.where, std::string(what) + " '" + sh.id + "': " + e.what());
+    }
+  };
+  for (const auto& sh : s.scene) add(sh, "scene");
+  for (const auto& o : s.objects) add(o, "object");
   st.gripper = s.gripper;
   st.set_gap(s.gripper.open_width);
   return st;

@@ -164,6 +164,9 @@ TEST(ScenarioErrors, EachProblemNamesFileLineColumnAndField) {
       {"seed: 9", "seed: 9\ngrasp: {strategy: sideways}", "expected top_down or side"},
       {"id: block", "id: table", "used twice"},
       {"robot: mega6", "robot: no_such_robot.urdf", "neither a file"},
+      {"id: part", "id: \"\"", "id: must not be empty"},
+      {"seed: 9", "seed: 9\nplanner: {name: nosuch}", "unknown planner 'nosuch'"},
+      {"seed: 9", "seed: 9\nlimits: {velocity_scaling: 1e-300}", "must be in [0.001, 1]"},
   };
   for (const auto& c : cases) {
     std::string text = kGood;
@@ -195,6 +198,28 @@ TEST(ScenarioErrors, CheckReportsEveryProblemWithItsLine) {
       << all;
   EXPECT_NE(all.find("gear"), std::string::npos) << all;
   EXPECT_NE(all.find("missing field 'mass'"), std::string::npos) << all;
+}
+
+TEST(ScenarioErrors, CheckStopsAtTheFileErrorsAndNamesTheShapeOfABadMesh) {
+  // A gripper of negative width: its own error, not follow-on ones about objects it cannot hold.
+  std::string text = kGood;
+  text.replace(text.find("open_width: 0.045"), 17, "open_width: -0.045");
+  std::string all;
+  for (const auto& e : check_scenario(write_scenario("negative.yaml", text))) all += e + "\n";
+  EXPECT_NE(all.find("open_width: must be > 0"), std::string::npos) << all;
+  EXPECT_EQ(all.find("wider than the open gripper"), std::string::npos) << all;
+  // A mesh that cannot be read: the error carries the line of the shape that names it.
+  const fs::path junk = write_scenario("junk.stl", "not a mesh");
+  text = kGood;
+  const std::string box = "{id: block, box: [0.04, 0.04, 0.05]";
+  text.replace(text.find(box), box.size(), "{id: block, mesh: " + junk.string());
+  const auto file = write_scenario("junk_mesh.yaml", text);
+  all.clear();
+  for (const auto& e : check_scenario(file)) all += e + "\n";
+  EXPECT_NE(all.find(file.string() + ":" + std::to_string(line_of(text, "{id: block")) + ":"),
+            std::string::npos)
+      << all;
+  EXPECT_NE(all.find("scene 'block'"), std::string::npos) << all;
 }
 
 TEST(ScenarioErrors, CheckFindsObjectsInsideObstaclesAndStartsInCollision) {
