@@ -82,9 +82,15 @@ std::uint64_t problem_seed(int seed, const std::string& name) {
 
 std::vector<Problem> find_problems(const std::vector<std::string>& dirs, int max_per_dir) {
   std::vector<Problem> out;
+  std::vector<fs::path> seen;
   for (const auto& d : dirs) {
     const fs::path dir(d);
     if (!fs::is_directory(dir)) throw FileError(d + ": not a directory of planning problems");
+    std::error_code ec;
+    const fs::path canonical = fs::weakly_canonical(dir, ec);
+    if (std::find(seen.begin(), seen.end(), canonical) != seen.end())
+      throw InvalidArgument("--problems: " + d + " is given twice");
+    seen.push_back(canonical);
     std::vector<fs::path> requests;
     for (const auto& e : fs::directory_iterator(dir)) {
       const auto n = e.path().filename().string();
@@ -371,9 +377,16 @@ int plan_bench(const PlanBenchOptions& o) {
     while (std::getline(ss, item, ','))
       if (!item.empty()) planner_list.push_back(item);
     const auto known = planner_names();
-    for (const auto& p : planner_list)
+    if (planner_list.empty())
+      throw InvalidArgument("--planners '" + o.planners + "': no planner named");
+    for (size_t i = 0; i < planner_list.size(); ++i) {
+      const auto& p = planner_list[i];
       if (std::find(known.begin(), known.end(), p) == known.end())
         throw InvalidArgument("--planners: unknown planner '" + p + "'");
+      if (std::find(planner_list.begin(), planner_list.begin() + static_cast<long>(i), p) !=
+          planner_list.begin() + static_cast<long>(i))
+        throw InvalidArgument("--planners: '" + p + "' is named twice");
+    }
   }
   std::vector<PlannerStats> stats;
   for (const auto& p : planner_list) stats.push_back({p, {}});
