@@ -57,6 +57,8 @@ Robot load_robot_for_planning(const std::string& urdf, const std::string& srdf_f
   r.model = load_urdf(urdf);
   if (!srdf_file.empty()) {
     r.srdf = load_srdf(srdf_file);
+    for (const auto& w : validate_srdf(*r.model, *r.srdf))
+      std::fprintf(stderr, "armkit: warning: %s\n", w.c_str());
     r.acm = AllowedCollisionMatrix::from_srdf(*r.model, *r.srdf);
   } else {
     r.acm = compute_acm(r.model);

@@ -6,9 +6,11 @@
 
 #include <tinyxml2.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
+#include "armkit/model/robot_model.hpp"
 #include "load_util.hpp"
 
 namespace armkit {
@@ -47,18 +49,28 @@ SrdfGroup read_group(const std::string& file, const XMLElement* g, std::vector<s
   const std::string owner = "group '" + group.name + "'";
   for (const XMLElement* c = g->FirstChildElement(); c; c = c->NextSiblingElement()) {
     const std::string tag = c->Name();
-    if (tag == "chain")
+    const SourceLocation at{file, line_of(c), 0};
+    if (tag == "chain") {
       group.chains.push_back(
-          {required(file, c, "base_link", owner), required(file, c, "tip_link", owner)});
-    else if (tag == "joint")
+          {required(file, c, "base_link", owner), required(file, c, "tip_link", owner), at});
+    } else if (tag == "joint") {
       group.joints.push_back(required(file, c, "name", owner));
-    else if (tag == "link")
+      group.joints_where.push_back(at);
+    } else if (tag == "link") {
       group.links.push_back(required(file, c, "name", owner));
-    else if (tag == "group")
+      group.links_where.push_back(at);
+    } else if (tag == "group") {
       group.subgroups.push_back(required(file, c, "name", owner));
-    else
+      group.subgroups_where.push_back(at);
+    } else {
       ign.push_back(ignored(file, c, owner));
+    }
   }
+  if (group.chains.empty() && group.joints.empty() && group.links.empty() &&
+      group.subgroups.empty())
+    throw ParseError(group.where, owner +
+                                      " is empty: expected at least one <chain>, <joint>, <link> "
+                                      "or <group> inside it");
   return group;
 }
 
@@ -84,8 +96,85 @@ SrdfGroupState read_group_state(const std::string& file, const XMLElement* s,
           {file, line_of(c)},
           owner + ", joint '" + joint + "': value: expected a finite number, found '" + text + "'");
     state.values[joint] = v;
+    state.values_where[joint] = {file, line_of(c), 0};
   }
   return state;
+}
+
+/// `where[i]`, or `fallback` for an SRDF built in code without element locations.
+const SourceLocation& location(const std::vector<SourceLocation>& where, size_t i,
+                               const SourceLocation& fallback) {
+  return i < where.size() ? where[i] : fallback;
+}
+
+std::string group_list(const Srdf& srdf) {
+  std::string list;
+  for (const auto& g : srdf.groups) list += (list.empty() ? "" : ", ") + g.name;
+  return list.empty() ? "none" : list;
+}
+
+/// Checks that need all groups: unique names, subgroups and group_state groups that exist.
+void check_group_names(const Srdf& srdf) {
+  for (size_t i = 0; i < srdf.groups.size(); ++i)
+    for (size_t k = 0; k < i; ++k)
+      if (srdf.groups[k].name == srdf.groups[i].name)
+        throw ParseError(srdf.groups[i].where,
+                         "group '" + srdf.groups[i].name + "' is defined twice (first at " +
+                             srdf.groups[k].where.str() + "): expected unique group names");
+  for (const auto& g : srdf.groups)
+    for (size_t i = 0; i < g.subgroups.size(); ++i)
+      if (!srdf.find_group(g.subgroups[i]))
+        throw ParseError(location(g.subgroups_where, i, g.where),
+                         "group '" + g.name + "' includes group '" + g.subgroups[i] +
+                             "', which the SRDF does not define (groups: " + group_list(srdf) +
+                             ")");
+  for (const auto& st : srdf.group_states)
+    if (!srdf.find_group(st.group))
+      throw ParseError(st.where,
+                       "group_state '" + st.name + "' is for group '" + st.group +
+                           "', which the SRDF does not define (groups: " + group_list(srdf) + ")");
+}
+
+/// The links from `link` up to the root, `link` first.
+std::vector<int> ancestry(const RobotModel& model, int link) {
+  std::vector<int> up{link};
+  while (model.link(link).parent_joint >= 0) {
+    link = model.joint(model.link(link).parent_joint).parent_link;
+    up.push_back(link);
+  }
+  return up;
+}
+
+void check_chain(const RobotModel& model, const std::string& owner, const SrdfChain& c) {
+  const std::string chain =
+      "<chain base_link=\"" + c.base_link + "\" tip_link=\"" + c.tip_link + "\">";
+  for (const std::string* l : {&c.base_link, &c.tip_link})
+    if (!model.find_link(*l))
+      throw ParseError(c.where, owner + ": " + chain + " names link '" + *l + "', which robot '" +
+                                    model.name() + "' does not have");
+  const int base = *model.find_link(c.base_link), tip = *model.find_link(c.tip_link);
+  if (base == tip)
+    throw ParseError(c.where, owner + ": " + chain +
+                                  " has the same base_link and tip_link: expected a chain of at "
+                                  "least one joint");
+  const std::vector<int> above_tip = ancestry(model, tip);
+  if (std::find(above_tip.begin(), above_tip.end(), base) != above_tip.end()) return;
+  const std::vector<int> above_base = ancestry(model, base);
+  if (std::find(above_base.begin(), above_base.end(), tip) != above_base.end())
+    throw ParseError(c.where, owner + ": " + chain + " runs from the tip up to the base ('" +
+                                  c.tip_link + "' is an ancestor of '" + c.base_link +
+                                  "'): expected it base to tip, base_link=\"" + c.tip_link +
+                                  "\" tip_link=\"" + c.base_link + "\"");
+  int common = above_tip.back();
+  for (int l : above_tip)
+    if (std::find(above_base.begin(), above_base.end(), l) != above_base.end()) {
+      common = l;
+      break;
+    }
+  throw ParseError(c.where, owner + ": " + chain + ": '" + c.base_link + "' and '" + c.tip_link +
+                                "' are not on one branch (they meet at '" +
+                                model.link(common).name +
+                                "'): expected base_link to be an ancestor of tip_link");
 }
 
 }  // namespace
@@ -107,6 +196,7 @@ Srdf load_srdf_string(const std::string& xml, const std::string& source_name) {
                                                  ">");
   Srdf srdf;
   srdf.source_file = file;
+  srdf.where = {file, line_of(robot), 0};
   if (const char* name = robot->Attribute("name")) srdf.robot_name = name;
   for (const XMLElement* e = robot->FirstChildElement(); e; e = e->NextSiblingElement()) {
     const std::string tag = e->Name();
@@ -125,7 +215,41 @@ Srdf load_srdf_string(const std::string& xml, const std::string& source_name) {
       srdf.ignored.push_back(ignored(file, e));
     }
   }
+  check_group_names(srdf);
   return srdf;
+}
+
+std::vector<std::string> validate_srdf(const RobotModel& model, const Srdf& srdf) {
+  std::vector<std::string> warnings;
+  if (!srdf.robot_name.empty() && srdf.robot_name != model.name()) {
+    const std::string& urdf = model.provenance().source_file;
+    warnings.push_back(srdf.where.str() + ": the SRDF is for robot '" + srdf.robot_name +
+                       "', the URDF" + (urdf.empty() ? "" : " (" + urdf + ")") + " is robot '" +
+                       model.name() + "'");
+  }
+  const auto unknown = [&](const std::string& owner, const char* what, const std::string& name) {
+    return owner + " names " + what + " '" + name + "', which robot '" + model.name() +
+           "' does not have";
+  };
+  for (const auto& g : srdf.groups) {
+    const std::string owner = "group '" + g.name + "'";
+    for (const auto& c : g.chains) check_chain(model, owner, c);
+    for (size_t i = 0; i < g.joints.size(); ++i)
+      if (!model.find_joint(g.joints[i]))
+        throw ParseError(location(g.joints_where, i, g.where),
+                         unknown(owner, "joint", g.joints[i]));
+    for (size_t i = 0; i < g.links.size(); ++i)
+      if (!model.find_link(g.links[i]))
+        throw ParseError(location(g.links_where, i, g.where), unknown(owner, "link", g.links[i]));
+  }
+  for (const auto& st : srdf.group_states)
+    for (const auto& [joint, value] : st.values)
+      if (!model.find_joint(joint)) {
+        const auto at = st.values_where.find(joint);
+        throw ParseError(at == st.values_where.end() ? st.where : at->second,
+                         unknown("group_state '" + st.name + "'", "joint", joint));
+      }
+  return warnings;
 }
 
 Srdf load_srdf(const std::filesystem::path& file) {

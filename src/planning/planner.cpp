@@ -100,6 +100,9 @@ PlanningGroup PlanningGroup::from_chain(const RobotModel& model, const std::stri
 
 PlanningGroup PlanningGroup::from_srdf(const RobotModel& model, const Srdf& srdf,
                                        const std::string& name) {
+  // The whole SRDF against the model: a bad group or state is an error even when another group is
+  // planned. Its warnings are the caller's to show (validate_srdf returns them).
+  (void)validate_srdf(model, srdf);
   std::vector<int> positions;
   std::function<void(const std::string&, int)> expand = [&](const std::string& gname, int depth) {
     const SrdfGroup* g = srdf.find_group(gname);
@@ -113,27 +116,24 @@ PlanningGroup PlanningGroup::from_srdf(const RobotModel& model, const Srdf& srdf
       const int pi = model.joint(j).position_index;
       if (pi >= 0) positions.push_back(pi);
     };
-    for (const auto& c : g->chains) {
-      if (!model.find_link(c.base_link) || !model.find_link(c.tip_link))
-        throw ParseError(g->where, "chain " + c.base_link + " -> " + c.tip_link +
-                                       ": the robot has no such link");
+    // validate_srdf has checked every name and chain.
+    for (const auto& c : g->chains)
       for (int p : from_chain(model, c.base_link, c.tip_link).positions) positions.push_back(p);
-    }
-    for (const auto& j : g->joints) {
-      const auto ji = model.find_joint(j);
-      if (!ji) throw ParseError(g->where, "group '" + gname + "' names unknown joint '" + j + "'");
-      add_joint(*ji);
-    }
+    for (const auto& j : g->joints) add_joint(model.joint_index(j));
     for (const auto& l : g->links) {
-      const auto li = model.find_link(l);
-      if (!li) throw ParseError(g->where, "group '" + gname + "' names unknown link '" + l + "'");
-      if (model.link(*li).parent_joint >= 0) add_joint(model.link(*li).parent_joint);
+      const int li = model.link_index(l);
+      if (model.link(li).parent_joint >= 0) add_joint(model.link(li).parent_joint);
     }
     for (const auto& s : g->subgroups) expand(s, depth + 1);
   };
   expand(name, 0);
   std::sort(positions.begin(), positions.end());
   positions.erase(std::unique(positions.begin(), positions.end()), positions.end());
+  // An empty group would mean every joint to the planner.
+  if (positions.empty())
+    throw ParseError(
+        srdf.find_group(name)->where,
+        "group '" + name + "' has no joint to plan: its joints are fixed or mimic joints");
   return PlanningGroup{name, positions};
 }
 

@@ -147,9 +147,12 @@ inline Setup make_setup(const Scenario& s) {
                        "tool.gripper.touch_links: '" + l + "' is not a link of '" + m.name() + "'");
     st.tip_body.push_back(l);
   }
-  AllowedCollisionMatrix acm = s.srdf_file.empty()
-                                   ? compute_acm(st.model)
-                                   : AllowedCollisionMatrix::from_srdf(m, load_srdf(s.srdf_file));
+  AllowedCollisionMatrix acm = [&] {
+    if (s.srdf_file.empty()) return compute_acm(st.model);
+    const Srdf srdf = load_srdf(s.srdf_file);
+    (void)validate_srdf(m, srdf);  // its errors; a robot name that differs is no error here
+    return AllowedCollisionMatrix::from_srdf(m, srdf);
+  }();
   st.world = std::make_shared<CollisionWorld>(st.model, acm);
   // A shape's own problems (a mesh that cannot be read) carry the scenario line of the shape.
   auto add = [&](const ScenarioShape& sh, const char* what) {

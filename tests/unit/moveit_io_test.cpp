@@ -527,5 +527,189 @@ TEST(Srdf, MalformedFilesNameFileLineAndAttribute) {
   }
 }
 
+// ---- SRDF against the robot model (test::branchy: base-l1-l2-l3-l4-l5, then tool, finger_a and
+// finger_b on three branches of l5) -----------------------------------------------------------
+
+/// The message of the ParseError from loading `xml` and validating it against test::branchy.
+std::string srdf_error(const std::string& xml) {
+  const RobotModelPtr model = test::branchy();
+  return parse_error_of([&] { (void)validate_srdf(*model, load_srdf_string(xml, "robot.srdf")); });
+}
+
+/// The error is at the line marked "<!-- here -->" and contains every one of `parts`.
+void expect_srdf_error(const std::string& xml, const std::vector<std::string>& parts) {
+  const std::string msg = srdf_error(xml);
+  const std::string at = "robot.srdf:" + std::to_string(line_of(xml, "<!-- here -->")) + ": ";
+  EXPECT_EQ(msg.rfind(at, 0), 0u) << "expected '" << at << "...', got: " << msg;
+  for (const auto& p : parts)
+    EXPECT_NE(msg.find(p), std::string::npos) << "expected '" << p << "' in: " << msg;
+}
+
+TEST(Srdf, ValidSrdfPassesTheModelChecksWithoutWarnings) {
+  const std::string xml = R"(<robot name="branchy">
+  <group name="arm"><chain base_link="base" tip_link="tool"/></group>
+  <group name="wrist"><chain base_link="l3" tip_link="l5"/></group>
+  <group name="hand"><joint name="finger_a_joint"/><link name="finger_b"/></group>
+  <group name="arm_hand"><group name="arm"/><group name="hand"/></group>
+  <group_state name="home" group="arm"><joint name="j1" value="0"/></group_state>
+</robot>
+)";
+  const Srdf s = load_srdf_string(xml, "robot.srdf");
+  EXPECT_EQ(s.where.line, 1);
+  EXPECT_EQ(s.find_group("arm")->chains[0].where.line, 2);
+  EXPECT_EQ(s.find_group("hand")->joints_where.at(0).line, 4);
+  EXPECT_EQ(s.find_group("hand")->links_where.at(0).line, 4);
+  EXPECT_EQ(s.find_group("arm_hand")->subgroups_where.at(1).line, 5);
+  EXPECT_EQ(s.group_states[0].values_where.at("j1").line, 6);
+  std::vector<std::string> warnings;
+  EXPECT_NO_THROW(warnings = validate_srdf(*test::branchy(), s));
+  EXPECT_TRUE(warnings.empty()) << warnings.front();
+}
+
+TEST(Srdf, ReversedChainIsAnErrorAskingForBaseToTip) {
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="arm">
+    <chain base_link="tool" tip_link="base"/>  <!-- here -->
+  </group>
+</robot>
+)",
+                    {"group 'arm'", R"(<chain base_link="tool" tip_link="base">)",
+                     "runs from the tip up to the base", "'base' is an ancestor of 'tool'",
+                     R"(base_link="base" tip_link="tool")"});
+}
+
+TEST(Srdf, ChainBetweenTwoBranchesIsAnError) {
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="arm">
+    <chain base_link="tool" tip_link="finger_a"/>  <!-- here -->
+  </group>
+</robot>
+)",
+                    {"group 'arm'", "'tool' and 'finger_a' are not on one branch",
+                     "they meet at 'l5'", "expected base_link to be an ancestor of tip_link"});
+}
+
+TEST(Srdf, ChainFromALinkToItselfIsAnError) {
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="arm">
+    <chain base_link="l2" tip_link="l2"/>  <!-- here -->
+  </group>
+</robot>
+)",
+                    {"group 'arm'", "same base_link and tip_link"});
+}
+
+TEST(Srdf, ChainLinkTheRobotLacksIsAnErrorAtTheChain) {
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="arm">
+    <joint name="j1"/>
+    <chain base_link="base" tip_link="no_link"/>  <!-- here -->
+  </group>
+</robot>
+)",
+                    {"group 'arm'", "link 'no_link', which robot 'branchy' does not have"});
+}
+
+TEST(Srdf, EmptyGroupIsAnError) {
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="arm"><chain base_link="base" tip_link="tool"/></group>
+  <group name="manipulator"/>  <!-- here -->
+</robot>
+)",
+                    {"group 'manipulator' is empty", "<chain>, <joint>, <link> or <group>"});
+  // Only elements armkit ignores: still empty.
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="manipulator">  <!-- here -->
+    <passive_joint name="j1"/>
+  </group>
+</robot>
+)",
+                    {"group 'manipulator' is empty"});
+}
+
+TEST(Srdf, DuplicateGroupIsAnErrorAtTheSecond) {
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="arm"><chain base_link="base" tip_link="tool"/></group>
+  <group name="hand"><joint name="finger_a_joint"/></group>
+  <group name="arm"><joint name="j1"/></group>  <!-- here -->
+</robot>
+)",
+                    {"group 'arm' is defined twice", "first at robot.srdf:2"});
+}
+
+TEST(Srdf, UnknownSubgroupOrStateGroupIsAnError) {
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="arm"><chain base_link="base" tip_link="tool"/></group>
+  <group name="both">
+    <group name="arm"/>
+    <group name="hand"/>  <!-- here -->
+  </group>
+</robot>
+)",
+                    {"group 'both' includes group 'hand', which the SRDF does not define",
+                     "(groups: arm, both)"});
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="arm"><chain base_link="base" tip_link="tool"/></group>
+  <group_state name="home" group="manipulator">  <!-- here -->
+    <joint name="j1" value="0"/>
+  </group_state>
+</robot>
+)",
+                    {"group_state 'home' is for group 'manipulator'", "(groups: arm)"});
+}
+
+TEST(Srdf, GroupOrStateJointTheRobotLacksIsAnError) {
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="arm"><chain base_link="base" tip_link="tool"/></group>
+  <group name="hand">
+    <joint name="finger_a_joint"/>
+    <joint name="nojoint"/>  <!-- here -->
+  </group>
+</robot>
+)",
+                    {"group 'hand' names joint 'nojoint', which robot 'branchy' does not have"});
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="arm"><chain base_link="base" tip_link="tool"/></group>
+  <group_state name="home" group="arm">
+    <joint name="j1" value="0"/>
+    <joint name="nojoint" value="0"/>  <!-- here -->
+    <joint name="j2" value="0"/>
+  </group_state>
+</robot>
+)",
+                    {"group_state 'home' names joint 'nojoint', which robot 'branchy' does not "
+                     "have"});
+}
+
+TEST(Srdf, GroupLinkTheRobotLacksIsAnError) {
+  expect_srdf_error(R"(<robot name="branchy">
+  <group name="hand">
+    <link name="finger_a"/>
+    <link name="finger_c"/>  <!-- here -->
+  </group>
+</robot>
+)",
+                    {"group 'hand' names link 'finger_c', which robot 'branchy' does not have"});
+}
+
+TEST(Srdf, OtherRobotNameIsAWarningNotAnError) {
+  const std::string xml = R"(<?xml version="1.0" ?>
+<robot name="panda">
+  <group name="arm"><chain base_link="base" tip_link="tool"/></group>
+</robot>
+)";
+  std::vector<std::string> warnings;
+  ASSERT_NO_THROW(warnings = validate_srdf(*test::branchy(), load_srdf_string(xml, "robot.srdf")));
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0].rfind("robot.srdf:2: ", 0), 0u) << warnings[0];
+  EXPECT_NE(warnings[0].find("robot 'panda'"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("(branchy.urdf) is robot 'branchy'"), std::string::npos)
+      << warnings[0];
+  // No name: nothing to compare.
+  const Srdf unnamed = load_srdf_string(
+      "<robot>\n  <group name=\"arm\"><joint name=\"j1\"/></group>\n</robot>\n", "robot.srdf");
+  EXPECT_TRUE(validate_srdf(*test::branchy(), unnamed).empty());
+}
+
 }  // namespace
 }  // namespace armkit

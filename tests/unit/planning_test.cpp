@@ -15,6 +15,7 @@
 
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "armkit/model/load.hpp"
+#include "armkit/model/srdf.hpp"
 #include "armkit/planning/planner.hpp"
 #include "collision_test_support.hpp"
 #include "test_support.hpp"
@@ -337,6 +338,25 @@ TEST(PlanningInvalid, EnclosedGoalTimesOut) {
   EXPECT_LT(elapsed, 1.0);
   EXPECT_GE(r.total_s, 0.15);
   EXPECT_LT(r.total_s, 1.0);
+}
+
+TEST(PlanningErrors, AnSrdfGroupWithoutAJointToPlanIsAnError) {
+  // An empty group would mean every joint to the planner; tool_joint is fixed.
+  const auto model = test::branchy();
+  const Srdf srdf = load_srdf_string(R"(<robot name="branchy">
+  <group name="hand"><link name="tool"/></group>
+  <group name="arm"><chain base_link="base" tip_link="l3"/></group>
+</robot>)",
+                                     "hand.srdf");
+  EXPECT_EQ(PlanningGroup::from_srdf(*model, srdf, "arm").positions.size(), 3u);
+  try {
+    (void)PlanningGroup::from_srdf(*model, srdf, "hand");
+    ADD_FAILURE() << "accepted";
+  } catch (const ParseError& e) {
+    EXPECT_NE(std::string(e.what()).find("hand.srdf:2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("group 'hand' has no joint to plan"), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(PlanningErrors, BadArguments) {

@@ -16,6 +16,7 @@ namespace armkit {
 struct SrdfChain {
   std::string base_link;
   std::string tip_link;
+  SourceLocation where;  ///< the `<chain>` element
 };
 
 /// A planning group: what it lists, as written (subgroups are not expanded).
@@ -26,6 +27,8 @@ struct SrdfGroup {
   std::vector<std::string> links;
   std::vector<std::string> subgroups;
   SourceLocation where;
+  /// Where each entry of `joints`, `links` and `subgroups` is written (same order).
+  std::vector<SourceLocation> joints_where, links_where, subgroups_where;
 };
 
 /// A `<group_state>`: joint values (rad or m) of a group.
@@ -34,6 +37,7 @@ struct SrdfGroupState {
   std::string group;
   std::map<std::string, double> values;
   SourceLocation where;
+  std::map<std::string, SourceLocation> values_where;  ///< the `<joint>` element of each value
 };
 
 /// A `<disable_collisions link1 link2 reason>`.
@@ -48,6 +52,7 @@ struct SrdfDisabledPair {
 struct Srdf {
   std::string robot_name;
   std::string source_file;
+  SourceLocation where;  ///< the `<robot>` element
   std::vector<SrdfGroup> groups;
   std::vector<SrdfGroupState> group_states;
   std::vector<SrdfDisabledPair> disabled_collisions;
@@ -59,14 +64,26 @@ struct Srdf {
   [[nodiscard]] const SrdfGroup* find_group(const std::string& name) const;
 };
 
-/// Reads an SRDF file.
+class RobotModel;
+
+/// Reads an SRDF file. What needs the robot model is checked by `validate_srdf`.
 /// @throws FileError if unreadable; ParseError (file:line) for malformed XML, a root element other
-/// than `<robot>`, or a required attribute that is missing or empty (`group@name`,
+/// than `<robot>`, a required attribute that is missing or empty (`group@name`,
 /// `chain@base_link`/`tip_link`, `disable_collisions@link1`/`link2`, `group_state@name`/`group`,
-/// `joint@name`/`value` inside a group_state, a `value` that is not a finite number).
+/// `joint@name`/`value` inside a group_state, a `value` that is not a finite number), two groups
+/// with the same name (at the second), an empty group (no chain, joint, link or subgroup), or a
+/// subgroup or a group_state's group that the SRDF does not define.
 Srdf load_srdf(const std::filesystem::path& file);
 
 /// Reads SRDF text; `source_name` is used in messages.
 Srdf load_srdf_string(const std::string& xml, const std::string& source_name);
+
+/// Checks an SRDF against the robot it describes (the checks that need the URDF).
+/// @returns warnings, "file:line: ...": the SRDF's robot name differs from the model's (MoveIt
+/// warns and goes on, as real files sometimes differ). Callers print them.
+/// @throws ParseError (file:line of the element) for a group joint, group link, chain link or
+/// group_state joint that the model does not have, and for a chain that does not run from
+/// `base_link` down to `tip_link` (reversed, on two branches, or base_link == tip_link).
+[[nodiscard]] std::vector<std::string> validate_srdf(const RobotModel& model, const Srdf& srdf);
 
 }  // namespace armkit
