@@ -235,6 +235,11 @@ TEST(MoveitScene, MalformedScenesNameFileLineColumnAndField) {
        head + "      primitives:\n        - type: box\n          dimensions: [1, -2, 3]  # here\n"
               "      primitive_poses: [{position: [0, 0, 0], orientation: [0, 0, 0, 1]}]\n",
        "dimensions[1]: must be > 0"},
+      {"size beyond 1000 m",
+       head +
+           "      primitives:\n        - type: box\n          dimensions: [1, 1e308, 1]  # here\n"
+           "      primitive_poses: [{position: [0, 0, 0], orientation: [0, 0, 0, 1]}]\n",
+       "dimensions[1]: must be at most 1000 m"},
       {"zero radius",
        head + "      primitives:\n        - type: sphere\n          dimensions: [0]  # here\n"
               "      primitive_poses: [{position: [0, 0, 0], orientation: [0, 0, 0, 1]}]\n",
