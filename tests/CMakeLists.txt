@@ -200,6 +200,10 @@ set_tests_properties(cli.fk_mega6 PROPERTIES LABELS "cli;files" PASS_REGULAR_EXP
 add_test(NAME cli.bad_file_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DARGS=model\;check\;${PROJECT_SOURCE_DIR}/tests/data/bad_parent.urdf -DEXPECT_RC=2
   -DEXPECT_TEXT=bad_parent.urdf:9 -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+add_test(NAME cli.model_check_reads_meshes_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=model\;check\;${PROJECT_SOURCE_DIR}/tests/data/junk_mesh.urdf -DEXPECT_RC=2
+  "-DEXPECT_TEXT=junk_mesh.stl: cannot read mesh" -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+set_tests_properties(cli.model_check_reads_meshes_exit_2 PROPERTIES LABELS "cli;files")
 add_test(NAME cli.fk_wrong_count_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DARGS=fk\;mega6\;--joints\;1,2 -DEXPECT_RC=2 -DEXPECT_TEXT=expected\ 6\ values
   -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)

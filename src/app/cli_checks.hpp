@@ -60,4 +60,11 @@ inline CLI::Validator whole_in(std::int64_t lo, std::int64_t hi) {
       "INT " + range);
 }
 
+/// A file name that is not empty (`--json ""` would otherwise write nothing and say nothing).
+inline CLI::Validator file_name() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string { return s.empty() ? "expected a file name" : ""; },
+      "FILE");
+}
+
 }  // namespace armkit::cli

@@ -685,8 +685,9 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
   b->add_flag("--no-peer", o->no_peer, "skip the OMPL RRTConnect peer");
   b->add_flag("--fcl-peer", o->fcl_peer,
               "also run the peer on a plain FCL checker set up as MoveIt's (slow)");
-  b->add_option("--json", o->json_out, "write results as JSON");
-  b->add_option("--ompl-log", o->ompl_log, "write OMPL's benchmark .log (Planner Arena)");
+  b->add_option("--json", o->json_out, "write results as JSON")->check(file_name());
+  b->add_option("--ompl-log", o->ompl_log, "write OMPL's benchmark .log (Planner Arena)")
+      ->check(file_name());
   b->add_flag("--quiet", o->quiet, "no progress or table");
   b->callback([o, &run] { run = [o] { return plan_bench(*o); }; });
 
@@ -706,7 +707,7 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
       ->check(number_in(kMinResolution, 0.01));
   pr->add_option("--seed", q->seed, "deterministic run with this seed")
       ->check(whole_in(0, std::numeric_limits<std::int64_t>::max()));
-  pr->add_option("--json", q->json_out, "write the status and path as JSON");
+  pr->add_option("--json", q->json_out, "write the status and path as JSON")->check(file_name());
   pr->callback([q, &run] { run = [q] { return plan_request(*q); }; });
 
   auto c = std::make_shared<CollisionBenchOptions>();
@@ -719,7 +720,7 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
       ->check(whole_in(1, 10000000));
   cb->add_option("--max-problems", c->max_per_dir, "scenes per folder (default 10; 0: all)")
       ->check(whole_in(0, 1000000));
-  cb->add_option("--json", c->json_out, "write results as JSON");
+  cb->add_option("--json", c->json_out, "write results as JSON")->check(file_name());
   cb->add_flag("--quiet", c->quiet, "no output");
   cb->callback([c, &run] { run = [c] { return collision_bench(*c); }; });
 }

@@ -9,11 +9,15 @@
 #include <numbers>
 #include <sstream>
 
+#include "armkit/collision/acm.hpp"
+#include "armkit/collision/collision_world.hpp"
+#include "armkit/core/error.hpp"
 #include "armkit/core/paths.hpp"
 #include "armkit/core/random.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "armkit/kinematics/torque_budget.hpp"
 #include "armkit/model/load.hpp"
+#include "armkit/model/srdf.hpp"
 #include "output_file.hpp"
 
 namespace armkit::cli {
@@ -200,6 +204,13 @@ int model_info(const RobotArgs& a, bool budget, double payload, const std::strin
 
 int model_check(const RobotArgs& a) {
   const RobotModelPtr m = load(a);
+  // The collision geometry too: a mesh that cannot be read would otherwise pass here and fail
+  // only when planning.
+  try {
+    const CollisionWorld world(m, AllowedCollisionMatrix::from_srdf(*m, Srdf{}));
+  } catch (const Error& e) {
+    throw FileError(m->provenance().source_file + ": collision geometry: " + e.what());
+  }
   for (const auto& w : m->provenance().warnings) std::cout << "warning: " << w << "\n";
   std::cout << m->provenance().source_file << ": ok (" << m->num_links() << " links, "
             << m->num_joints() << " joints, " << m->num_positions() << " positions, "
