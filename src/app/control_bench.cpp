@@ -31,6 +31,7 @@
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
 #include "armkit/trajectory/spline_timing.hpp"
+#include "cli_checks.hpp"
 #include "output_file.hpp"
 #include "robot_cli.hpp"
 #include "svg_plot.hpp"
@@ -535,7 +536,7 @@ void add_control_bench_command(CLI::App& app, std::function<int()>& run) {
   auto o = std::make_shared<BenchOptions>();
   CLI::App* c = app.add_subcommand("control-bench",
                                    "the seed paper's control experiments on the simulated mega6");
-  c->add_option("--json", o->json, "results (JSON)");
+  c->add_option("--json", o->json, "results (JSON)")->check(file_name());
   c->add_option("--plots", o->plots, "folder for SVG plots");
   c->add_option("--payload", o->payload, "payload at the tool (kg), default 0.85");
   c->add_option("--trials", o->trials, "pick-and-place trials for repeatability (default 20)");

@@ -17,6 +17,7 @@
 #include "armkit/sim/sim_arm.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
+#include "cli_checks.hpp"
 #include "control_bench.hpp"
 #include "output_file.hpp"
 #include "robot_cli.hpp"
@@ -189,8 +190,8 @@ void add_execute_options(CLI::App* c, ExecuteOptions& o) {
   c->add_option("--baud", o.baud, "serial: baud rate (default 1000000)");
   c->add_option("--controller", o.controller, "open-loop, pid or hybrid (default)");
   c->add_option("--payload", o.payload, "mass of every held object (kg), overriding the plan's");
-  c->add_option("--log", o.log, "CSV of every control period");
-  c->add_option("--json", o.json, "execution report (JSON)");
+  c->add_option("--log", o.log, "CSV of every control period")->check(file_name());
+  c->add_option("--json", o.json, "execution report (JSON)")->check(file_name());
   c->add_option("--seed", o.seed, "sensor-noise seed");
   c->add_flag("--quiet", o.quiet, "no progress line and no summary");
 }
@@ -210,7 +211,7 @@ void add_control_commands(CLI::App& app, std::function<int()>& run) {
   auto r = std::make_shared<ExecuteOptions>();
   CLI::App* rn = app.add_subcommand("run", "plan a scenario, then execute it on the simulated arm");
   rn->add_option("scenario", r->scenario, "scenario YAML")->required()->check(CLI::ExistingFile);
-  rn->add_option("-o,--plan-output", r->plan_out, "also write the plan file");
+  rn->add_option("-o,--plan-output", r->plan_out, "also write the plan file")->check(file_name());
   add_execute_options(rn, *r);
   rn->callback([r, &run] { run = [r] { return run_command(*r); }; });
 

@@ -16,6 +16,7 @@
 #include "armkit/core/paths.hpp"
 #include "armkit/ik/ik.hpp"
 #include "armkit/model/load.hpp"
+#include "cli_checks.hpp"
 #include "kdl_ik_peer.hpp"
 #include "output_file.hpp"
 #include "robot_cli.hpp"
@@ -474,8 +475,8 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
                   "extension: thread scaling with 1, 2, 4 ... up to N threads");
   cmd->add_option("--rng-seed", b->seed,
                   "seed of the sample set and the solvers' restarts (default 42)");
-  cmd->add_option("--json", b->json, "write results as JSON");
-  cmd->add_option("--csv", b->csv, "write results as CSV");
+  cmd->add_option("--json", b->json, "write results as JSON")->check(file_name());
+  cmd->add_option("--csv", b->csv, "write results as CSV")->check(file_name());
   cmd->add_option("--samples-in", b->samples_in,
                   "read the configurations from a file (one per line)");
   cmd->add_option("--samples-out", b->samples_out, "write the configurations to a file");

@@ -46,6 +46,7 @@
 #include "armkit/sim/sim_arm.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
+#include "cli_checks.hpp"
 #include "output_file.hpp"
 #include "robot_cli.hpp"
 #include "stats.hpp"
@@ -637,7 +638,7 @@ void add_link_commands(CLI::App& app, std::function<int()>& run) {
   b->add_option("--frames", l->frames, "frames for the corruption test (default 100000)");
   b->add_option("--corrupt", l->corrupt, "fraction of bytes corrupted (default 0.01)");
   b->add_option("--elf", l->elf, "firmware ELF (default: the built one)");
-  b->add_option("--json", l->json, "results (JSON)");
+  b->add_option("--json", l->json, "results (JSON)")->check(file_name());
   b->add_flag("--quick", l->quick, "smoke mode: short runs");
   b->callback([l, &run] { run = [l] { return link_bench(*l); }; });
 

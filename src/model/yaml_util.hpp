@@ -20,6 +20,9 @@ inline SourceLocation where(const std::string& file, const YAML::Node& node) {
 
 inline YAML::Node load_text(const std::string& text, const std::string& file) {
   try {
+    // A file written on Windows may end in a bare CR, which yaml-cpp takes for part of the last
+    // value ("end of map not found"); it is a line end like any other.
+    if (!text.empty() && text.back() == '\r') return YAML::Load(text.substr(0, text.size() - 1));
     return YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ParseError({file, e.mark.line + 1, e.mark.column + 1}, "invalid YAML: " + e.msg);

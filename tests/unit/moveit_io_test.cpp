@@ -365,6 +365,15 @@ workspace_parameters:
   EXPECT_DOUBLE_EQ(r.goal_tolerance_below.at("j2"), 0.02);
 }
 
+TEST(MotionPlanRequest, WindowsLineEndsUpToABareCrAtTheEnd) {
+  // CRLF line ends, and a last line ended by a CR alone.
+  const auto req = load_motion_plan_request_string(
+      "goal_constraints:\r\n  - joint_constraints: [{joint_name: a, position: 1}]\r\n"
+      "workspace_parameters:\r\n  min_corner: [-1, -1, -1]\r",
+      "crlf.yaml");
+  EXPECT_EQ(req.goal.at("a"), 1.0);
+}
+
 TEST(MotionPlanRequest, DefaultsWhenSettingsAbsent) {
   const auto r = load_motion_plan_request_string(
       "goal_constraints:\n  - joint_constraints: [{joint_name: a, position: 1}]\n", "request.yaml");
