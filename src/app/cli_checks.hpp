@@ -7,20 +7,19 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <string>
 
 namespace armkit::cli {
 
-/// A finite number in [lo, hi] (either end open when `open_lo` / `open_hi`).
-inline CLI::Validator number_in(double lo, double hi, bool open_lo = false, bool open_hi = false) {
+/// A finite number in [lo, hi], or in (lo, hi] when `open_lo`.
+inline CLI::Validator number_in(double lo, double hi, bool open_lo = false) {
   auto text = [](double v) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%g", v);
     return std::string(buf);
   };
-  std::string range = std::isinf(hi) ? (open_lo ? "> " : ">= ") + text(lo)
-                                     : std::string(open_lo ? "(" : "[") + text(lo) + ", " +
-                                           text(hi) + (open_hi ? ")" : "]");
+  const std::string range = (open_lo ? "(" : "[") + text(lo) + ", " + text(hi) + "]";
   return CLI::Validator(
       [=](std::string& s) -> std::string {
         double v = 0.0;
@@ -28,20 +27,10 @@ inline CLI::Validator number_in(double lo, double hi, bool open_lo = false, bool
         const auto [p, ec] = std::from_chars(s.data(), end, v);
         if (ec != std::errc() || p != end || !std::isfinite(v))
           return "expected a finite number " + range + ", got '" + s + "'";
-        if (v < lo || v > hi || (open_lo && v == lo) || (open_hi && v == hi))
-          return "must be " + range + ", got " + s;
+        if (v < lo || v > hi || (open_lo && v == lo)) return "must be " + range + ", got " + s;
         return {};
       },
       "NUMBER " + range);
-}
-
-/// A finite number > 0.
-inline CLI::Validator positive() {
-  return number_in(0.0, HUGE_VAL, true);
-}
-/// A finite number >= 0.
-inline CLI::Validator non_negative() {
-  return number_in(0.0, HUGE_VAL);
 }
 
 /// A whole number in [lo, hi].

@@ -169,20 +169,6 @@ void check_goal_joints(const RobotModel& m, const PlanningGroup& group,
   }
 }
 
-/// "out of limits: joint 'x' at v, limits [lo, hi]" for the first position of q outside its
-/// joint's limits; empty when all are within.
-std::string limits_violation(const RobotModel& m, const VecX& q) {
-  const VecX lo = m.lower_limits(), hi = m.upper_limits();
-  for (int j = 0; j < m.num_joints(); ++j) {
-    const int p = m.joint(j).position_index;
-    if (p < 0 || (q[p] >= lo[p] - 1e-9 && q[p] <= hi[p] + 1e-9)) continue;
-    char text[128];
-    std::snprintf(text, sizeof text, " at %.6g, limits [%.6g, %.6g]", q[p], lo[p], hi[p]);
-    return "out of limits: joint '" + m.joint(j).name + "'" + text;
-  }
-  return {};
-}
-
 struct LoadedProblem {
   std::shared_ptr<CollisionWorld> world;
   PlanningGroup group;
@@ -378,13 +364,15 @@ int plan_bench(const PlanBenchOptions& o) {
     std::string item;
     while (std::getline(ss, item, ','))
       if (!item.empty()) planner_list.push_back(item);
-    const auto known = planner_names();
     if (planner_list.empty())
       throw InvalidArgument("--planners '" + o.planners + "': no planner named");
     for (size_t i = 0; i < planner_list.size(); ++i) {
       const auto& p = planner_list[i];
-      if (std::find(known.begin(), known.end(), p) == known.end())
-        throw InvalidArgument("--planners: unknown planner '" + p + "'");
+      try {
+        check_planner_name(p);
+      } catch (const InvalidArgument& e) {
+        throw InvalidArgument(std::string("--planners: ") + e.what());
+      }
       if (std::find(planner_list.begin(), planner_list.begin() + static_cast<long>(i), p) !=
           planner_list.begin() + static_cast<long>(i))
         throw InvalidArgument("--planners: '" + p + "' is named twice");
@@ -395,6 +383,8 @@ int plan_bench(const PlanBenchOptions& o) {
   if (!o.no_peer) stats.push_back({kPeerName, {}});
   if (o.fcl_peer) stats.push_back({kFclPeerName, {}});
 
+  std::vector<int> all_positions(static_cast<size_t>(m.num_positions()));
+  std::iota(all_positions.begin(), all_positions.end(), 0);
   json invalid = json::array();
   std::map<std::string, int> family_valid;
   int n_valid = 0;
@@ -408,10 +398,13 @@ int plan_bench(const PlanBenchOptions& o) {
       CollisionContext ctx(*world);
       std::string which, reason;
       std::vector<CollisionPair> pairs;
-      if (reason = limits_violation(m, start); !reason.empty()) {
+      if (const auto why = limits_violation(m, start, all_positions); !why.empty()) {
         which = "start";
-      } else if (reason = limits_violation(m, goal); !reason.empty()) {
+        reason = "out of limits: " + why;
+      } else if (const auto why_goal = limits_violation(m, goal, all_positions);
+                 !why_goal.empty()) {
         which = "goal";
+        reason = "out of limits: " + why_goal;
       } else if (world->in_collision_exact(ctx, start)) {
         which = "start";
         pairs = world->colliding_pairs(ctx, start);

@@ -27,7 +27,6 @@ struct PlanOptions {
 };
 
 int plan_command(const PlanOptions& o) {
-  if (!o.check) check_writable(o.out);
   if (o.check) {
     const auto errors = check_scenario(o.scenario);
     for (const auto& e : errors) std::cerr << e << "\n";
@@ -35,6 +34,7 @@ int plan_command(const PlanOptions& o) {
     return errors.empty() ? kOk : kBadInput;
   }
   if (o.out.empty()) throw InvalidArgument("plan: give the plan file with -o PLAN.json");
+  check_writable(o.out);
   const Scenario s = load_scenario(o.scenario);
   ScenarioPlanOptions po;
   if (o.seed >= 0) po.seed = static_cast<std::uint64_t>(o.seed);

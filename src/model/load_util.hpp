@@ -11,6 +11,10 @@
 
 namespace armkit::detail {
 
+/// Lengths beyond this (m) in robot and scene files are input errors: no arm is a kilometre long,
+/// and sizes near the largest double overflow the collision checker's bounds.
+inline constexpr double kMaxLength = 1e3;
+
 /// The file a mesh URI names, or nullopt when no candidate exists.
 std::optional<std::filesystem::path> resolve_mesh_uri(
     const std::string& uri, const std::filesystem::path& base_dir,

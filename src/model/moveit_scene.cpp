@@ -146,16 +146,12 @@ std::map<std::string, double> joint_state(const std::string& file, const YAML::N
   return out;
 }
 
-/// Sizes beyond this (m) are input errors (near the largest double they overflow the checker's
-/// bounds).
-constexpr double kMaxSize = 1e3;
-
-/// A positive number, at most kMaxSize.
+/// A positive number, at most detail::kMaxLength.
 double size(const std::string& file, const YAML::Node& n, const std::string& field) {
   const double v = yaml::number(file, n, field);
   if (v <= 0.0)
     throw ParseError(yaml::where(file, n), field + ": must be > 0, found " + n.Scalar());
-  if (v > kMaxSize)
+  if (v > detail::kMaxLength)
     throw ParseError(yaml::where(file, n), field + ": must be at most 1000 m, found " + n.Scalar());
   return v;
 }

@@ -46,9 +46,7 @@ struct NumericAttr {
   double max_abs = 0.0;  // largest magnitude accepted; 0: any finite number
 };
 
-/// Lengths beyond this (m) are input errors: no arm is a kilometre long, and sizes near the
-/// largest double overflow the collision checker's bounds.
-constexpr double kMaxLength = 1e3;
+using detail::kMaxLength;
 
 constexpr NumericAttr kNumericAttrs[] = {
     {"origin", "xyz", 3, kMaxLength},

@@ -144,6 +144,24 @@ std::vector<std::string> planner_names() {
           "FMT",     "BFMT"};
 }
 
+void check_planner_name(const std::string& name) {
+  const auto known = planner_names();
+  if (std::find(known.begin(), known.end(), name) != known.end()) return;
+  std::string list;
+  for (const auto& n : known) list += (list.empty() ? "" : ", ") + n;
+  throw InvalidArgument("unknown planner '" + name + "' (known: " + list + ")");
+}
+
+std::string limits_violation(const RobotModel& m, const VecX& q, const std::vector<int>& pos) {
+  const VecX lo = m.lower_limits(), hi = m.upper_limits();
+  for (int p : pos)
+    if (q[p] < lo[p] - 1e-9 || q[p] > hi[p] + 1e-9)
+      return "joint '" + m.joint(m.position_joints()[static_cast<size_t>(p)]).name + "' at " +
+             std::to_string(q[p]) + " is outside [" + std::to_string(lo[p]) + ", " +
+             std::to_string(hi[p]) + "]";
+  return {};
+}
+
 double path_length(const std::vector<VecX>& path) {
   double L = 0.0;
   for (size_t i = 1; i < path.size(); ++i) L += (path[i] - path[i - 1]).norm();
@@ -153,6 +171,17 @@ double path_length(const std::vector<VecX>& path) {
 namespace {
 /// More checks than this on one straight motion is an input error (a joint value of 1e6 rad).
 constexpr double kMaxStepsPerMotion = 1e8;
+
+/// ⌈dmax / step⌉ (at least 1): the intervals of a motion whose largest joint change is dmax.
+/// @throws InvalidArgument (prefixed with `who`) beyond kMaxStepsPerMotion.
+int motion_intervals(double dmax, double step, const char* who) {
+  const double n = std::ceil(dmax / step - 1e-12);
+  if (!(n <= kMaxStepsPerMotion))
+    throw InvalidArgument(std::string(who) + ": a motion of " + std::to_string(dmax) +
+                          " at a step of " + std::to_string(step) + " needs more than " +
+                          std::to_string(static_cast<long>(kMaxStepsPerMotion)) + " checks");
+  return std::max(1, static_cast<int>(n));
+}
 }  // namespace
 
 std::vector<VecX> interpolate_path(const std::vector<VecX>& path, double step) {
@@ -164,14 +193,7 @@ std::vector<VecX> interpolate_path(const std::vector<VecX>& path, double step) {
   out.push_back(path.front());
   for (size_t i = 1; i < path.size(); ++i) {
     const VecX d = path[i] - path[i - 1];
-    const double steps = std::ceil(d.cwiseAbs().maxCoeff() / step - 1e-12);
-    if (!(steps <= kMaxStepsPerMotion))
-      throw InvalidArgument("interpolate_path: waypoints " + std::to_string(i - 1) + " and " +
-                            std::to_string(i) + " are " + std::to_string(d.cwiseAbs().maxCoeff()) +
-                            " apart, more than " +
-                            std::to_string(static_cast<long>(kMaxStepsPerMotion)) + " steps of " +
-                            std::to_string(step));
-    const int n = std::max(1, static_cast<int>(steps));
+    const int n = motion_intervals(d.cwiseAbs().maxCoeff(), step, "interpolate_path");
     for (int k = 1; k < n; ++k) out.push_back(path[i - 1] + (static_cast<double>(k) / n) * d);
     out.push_back(path[i]);  // the waypoint itself, not a rounded copy
   }
@@ -283,12 +305,7 @@ struct MotionPlanner::Impl {
   [[nodiscard]] int fine_intervals(const double* a, const double* b, int dim) const {
     double dmax = 0.0;
     for (int i = 0; i < dim; ++i) dmax = std::max(dmax, std::abs(b[i] - a[i]));
-    const double n = std::ceil(dmax / fine_step - 1e-12);
-    if (!(n <= kMaxStepsPerMotion))
-      throw InvalidArgument("plan: a motion of " + std::to_string(dmax) + " at a step of " +
-                            std::to_string(fine_step) + " needs more than " +
-                            std::to_string(static_cast<long>(kMaxStepsPerMotion)) + " checks");
-    return std::max(1, static_cast<int>(n));
+    return motion_intervals(dmax, fine_step, "plan");
   }
   bool point_free(const double* a, const double* b, int dim, int k, int n) {
     auto& q = scratch_q;
@@ -435,9 +452,8 @@ ob::PlannerPtr make_planner(const std::string& name, const ob::SpaceInformationP
   if (name == "STRIDE") return std::make_shared<og::STRIDE>(si);
   if (name == "FMT") return std::make_shared<og::FMT>(si);
   if (name == "BFMT") return std::make_shared<og::BFMT>(si);
-  std::string list;
-  for (const auto& n : planner_names()) list += (list.empty() ? "" : ", ") + n;
-  throw InvalidArgument("unknown planner '" + name + "' (known: " + list + ")");
+  check_planner_name(name);
+  throw InvalidArgument("planner '" + name + "' has no OMPL class");
 }
 
 }  // namespace
@@ -521,12 +537,7 @@ std::vector<std::string> planner_parameters(const std::string& name, unsigned di
 
 /// Unknown planner names and parameters are errors before anything is planned.
 void validate_planner(const PlannerSettings& settings, unsigned dim) {
-  const auto known = planner_names();
-  if (std::find(known.begin(), known.end(), settings.planner) == known.end()) {
-    std::string list;
-    for (const auto& n : known) list += (list.empty() ? "" : ", ") + n;
-    throw InvalidArgument("unknown planner '" + settings.planner + "' (known: " + list + ")");
-  }
+  check_planner_name(settings.planner);
   if (settings.params.empty()) return;
   const auto names = settings.planner == "armkit"
                          ? std::vector<std::string>{"domain_radius", "range"}
@@ -608,16 +619,6 @@ void check_config(const RobotModel& m, const VecX& q, const char* what) {
                           " values, the robot '" + m.name() + "' has " +
                           std::to_string(m.num_positions()) + " positions");
   if (!q.allFinite()) throw InvalidArgument(std::string("plan: ") + what + " has NaN or inf");
-}
-
-std::string limits_violation(const RobotModel& m, const VecX& q, const std::vector<int>& pos) {
-  const VecX lo = m.lower_limits(), hi = m.upper_limits();
-  for (int p : pos)
-    if (q[p] < lo[p] - 1e-9 || q[p] > hi[p] + 1e-9)
-      return "joint '" + m.joint(m.position_joints()[static_cast<size_t>(p)]).name + "' at " +
-             std::to_string(q[p]) + " is outside [" + std::to_string(lo[p]) + ", " +
-             std::to_string(hi[p]) + "]";
-  return {};
 }
 
 std::string pairs_text(const std::vector<CollisionPair>& pairs) {

@@ -1,6 +1,5 @@
 #include "armkit/task/scenario.hpp"
 
-#include <algorithm>
 #include <fstream>
 #include <functional>
 #include <set>
@@ -341,12 +340,10 @@ class ScenarioReader {
     check_keys(file_, n, "planner", {"name", "time_limit", "resolution"});
     if (n["name"]) {
       s.planner = yaml::string(file_, n["name"], "planner.name");
-      const auto known = planner_names();
-      if (std::find(known.begin(), known.end(), s.planner) == known.end()) {
-        std::string list;
-        for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-        throw ParseError(where(file_, n["name"]),
-                         "planner.name: unknown planner '" + s.planner + "' (known: " + list + ")");
+      try {
+        check_planner_name(s.planner);
+      } catch (const InvalidArgument& e) {
+        throw ParseError(where(file_, n["name"]), std::string("planner.name: ") + e.what());
       }
     }
     s.time_limit_s = yaml::number_or(file_, n, "time_limit", "planner", s.time_limit_s);

@@ -135,10 +135,15 @@ TrajectoryFile trajectory_from_json(const std::string& text, const std::string& 
       std::snprintf(buf, sizeof buf, "%.9g", v);
       return std::string(buf);
     };
+    auto same_span = [](double d, double span) {
+      return std::abs(d - span) <= 1e-9 * std::max(1.0, std::abs(span));
+    };
+    VecX hold;
     for (std::size_t k = 0; k < knots.size(); ++k) {
       const std::string what = "knot " + std::to_string(k);
       const VecX p = to_vec(knots[k].at("positions"), what + " positions");
       if (!p.allFinite()) throw fail(what + " positions: expected finite numbers");
+      if (k == 0) hold = p;
       auto agree = [&](const VecX& from_coefficients, const char* end) {
         for (int r = 0; r < dof; ++r)
           if (std::abs(p[r] - from_coefficients[r]) > 1e-6 * std::max(1.0, std::abs(p[r])))
@@ -158,17 +163,16 @@ TrajectoryFile trajectory_from_json(const std::string& text, const std::string& 
       if (segs[k].contains("duration")) {
         const auto kk = static_cast<Eigen::Index>(k);
         const double d = segs[k].at("duration").get<double>(), span = times[kk + 1] - times[kk];
-        if (!(std::abs(d - span) <= 1e-9 * std::max(1.0, std::abs(span))))
+        if (!same_span(d, span))
           throw fail("segment " + std::to_string(k) + ": duration " + num(d) +
                      " s, but its knots are " + num(span) + " s apart");
       }
-    if (j.contains("duration") && !knots.empty()) {
+    if (j.contains("duration")) {
       const double d = j.at("duration").get<double>();
       const double span = times[times.size() - 1] - times[0];
-      if (!(std::abs(d - span) <= 1e-9 * std::max(1.0, std::abs(span))))
+      if (!same_span(d, span))
         throw fail("duration " + num(d) + " s, but the knots span " + num(span) + " s");
     }
-    VecX hold = to_vec(knots[0].at("positions"), "knot 0 positions");
     out.trajectory = CubicTrajectory(names, times, c, segs.empty() ? hold : VecX());
     return out;
   } catch (const json::exception& e) {

@@ -186,6 +186,15 @@ class MotionPlanner {
 /// Planner names accepted by `PlannerSettings::planner`.
 std::vector<std::string> planner_names();
 
+/// @throws InvalidArgument "unknown planner 'NAME' (known: ...)" unless `name` is one of
+/// `planner_names()`.
+void check_planner_name(const std::string& name);
+
+/// "joint 'NAME' at V is outside [LO, HI]" for the first of `positions` (indices into q) outside
+/// its joint's limits (1e-9 of slack); empty when all are within.
+std::string limits_violation(const RobotModel& model, const VecX& q,
+                             const std::vector<int>& positions);
+
 /// Sum of Euclidean lengths of a path's segments (rad or m).
 double path_length(const std::vector<VecX>& path);
 
