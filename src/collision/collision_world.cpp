@@ -572,7 +572,7 @@ void prepare(const RobotModel& model, const WorldData& d, CollisionContext::Impl
     throw InvalidArgument("collision check: expected " + std::to_string(model.num_positions()) +
                           " joint values, got " + std::to_string(q.size()));
   c.sync(d);
-  forward_kinematics(model, c.tree, q);
+  forward_kinematics_rigid(model, c.tree, q);
   for (size_t b = 0; b < d.bodies.size(); ++b)
     c.X_WB[b] = c.tree.X_RL[static_cast<size_t>(d.bodies[b].ref_link)];
   if (++c.current == 0) {
@@ -585,7 +585,7 @@ void prepare(const RobotModel& model, const WorldData& d, CollisionContext::Impl
 const Pose& geom_pose(const WorldData& d, CollisionContext::Impl& c, int g) {
   const auto i = static_cast<size_t>(g);
   if (c.stamp[i] != c.current) {
-    c.X_WG[i] = c.tree.X_RL[static_cast<size_t>(d.geoms[i].link)] * d.geoms[i].X_LG;
+    c.X_WG[i] = c.X_WB[static_cast<size_t>(d.geoms[i].body)] * d.geoms[i].X_BG;
     c.stamp[i] = c.current;
   }
   return c.X_WG[i];
@@ -632,7 +632,7 @@ bool prove_cell(const WorldData& d, CollisionContext::Impl& c, const collision_d
     rest /= level.cells[u];
     c.q_cell[grid.position[u]] = grid.lo[u] + (static_cast<double>(i) + 0.5) * level.cell;
   }
-  forward_kinematics(*d.robot, c.cell_tree, c.q_cell);
+  forward_kinematics_rigid(*d.robot, c.cell_tree, c.q_cell);
   const int bodies[2] = {bp.a, bp.b};
   Pose X_WB[2];
   for (int side = 0; side < 2; ++side)

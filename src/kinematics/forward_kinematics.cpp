@@ -129,6 +129,26 @@ TreeWorkspace::TreeWorkspace(const RobotModel& model)
       st.i = 2, st.k = 0, st.sign = ay;
     }
   }
+  // The rigid steps: each movable joint's origin in its parent's rigid root, through the fixed
+  // joints between them.
+  for (int ji : model.topological_joints()) {
+    const Joint& j = model.joint(ji);
+    if (!j.is_movable()) continue;
+    RigidStep rs;
+    rs.joint = ji;
+    Pose X = j.X_PJ;
+    int link = j.parent_link;
+    while (model.link(link).parent_joint >= 0) {
+      const Joint& up = model.joint(model.link(link).parent_joint);
+      if (up.is_movable()) break;
+      X = up.X_PJ * X;
+      link = up.parent_link;
+    }
+    rs.parent_ref = link;
+    rs.X_FJ = X;
+    rs.plain_origin = X.linear().isIdentity(0.0);
+    rigid_steps.push_back(rs);
+  }
 }
 
 namespace {
@@ -146,6 +166,29 @@ void rotate_about(Pose& X, const TreeWorkspace::JointStep& st, const Vec3& axis,
   const Vec3 ci = L.col(st.i), ck = L.col(st.k);
   L.col(st.i) = c * ci + s * ck;
   L.col(st.k) = c * ck - s * ci;
+}
+
+/// X_RC ← X_RP · X_PJ · motion(j, v), the product of the isometries by parts (Eigen would
+/// multiply the 4×4 matrices). `plain`: X_PJ has no rotation.
+void compose_joint(const Pose& X_RP, const Pose& X_PJ, bool plain, const Joint& j,
+                   const TreeWorkspace::JointStep& st, double v, Pose& X_RC) {
+  if (plain)
+    X_RC.linear() = X_RP.linear();
+  else
+    X_RC.linear().noalias() = X_RP.linear() * X_PJ.linear();
+  X_RC.translation().noalias() = X_RP.linear() * X_PJ.translation();
+  X_RC.translation() += X_RP.translation();
+  switch (j.type) {
+    case JointType::kRevolute:
+    case JointType::kContinuous:
+      if (v != 0.0) rotate_about(X_RC, st, j.axis, v);
+      break;
+    case JointType::kPrismatic:
+      X_RC.translation() += X_RC.linear() * (v * j.axis);
+      break;
+    case JointType::kFixed:
+      break;
+  }
 }
 
 }  // namespace
@@ -168,28 +211,28 @@ void forward_kinematics(const RobotModel& model, TreeWorkspace& ws,
   ws.X_RL[static_cast<size_t>(model.root_link())].setIdentity();
   for (int ji : model.topological_joints()) {
     const Joint& j = joints[static_cast<size_t>(ji)];
-    const Pose& X_RP = ws.X_RL[static_cast<size_t>(j.parent_link)];
-    Pose& X_RC = ws.X_RL[static_cast<size_t>(j.child_link)];
-    const double v = ws.joint_q[static_cast<size_t>(ji)];
-    // The product of the two isometries by parts (Eigen multiplies the 4×4 matrices).
     const auto& st = ws.steps[static_cast<size_t>(ji)];
-    if (st.plain_origin)
-      X_RC.linear() = X_RP.linear();
-    else
-      X_RC.linear().noalias() = X_RP.linear() * j.X_PJ.linear();
-    X_RC.translation().noalias() = X_RP.linear() * j.X_PJ.translation();
-    X_RC.translation() += X_RP.translation();
-    switch (j.type) {
-      case JointType::kRevolute:
-      case JointType::kContinuous:
-        if (v != 0.0) rotate_about(X_RC, st, j.axis, v);
-        break;
-      case JointType::kPrismatic:
-        X_RC.translation() += X_RC.linear() * (v * j.axis);
-        break;
-      case JointType::kFixed:
-        break;
-    }
+    compose_joint(ws.X_RL[static_cast<size_t>(j.parent_link)], j.X_PJ, st.plain_origin, j, st,
+                  ws.joint_q[static_cast<size_t>(ji)], ws.X_RL[static_cast<size_t>(j.child_link)]);
+  }
+}
+
+void forward_kinematics_rigid(const RobotModel& model, TreeWorkspace& ws,
+                              const Eigen::Ref<const VecX>& q) {
+  ARMKIT_CHECK(q.size() == model.num_positions(), "forward_kinematics_rigid: q has the wrong size");
+  const auto& joints = model.joints();
+  ws.X_RL[static_cast<size_t>(model.root_link())].setIdentity();
+  for (const auto& rs : ws.rigid_steps) {
+    const Joint& j = joints[static_cast<size_t>(rs.joint)];
+    double v = 0.0;
+    if (j.position_index >= 0)
+      v = q[j.position_index];
+    else if (j.is_mimic())
+      v = j.mimic.multiplier * q[joints[static_cast<size_t>(j.mimic.master)].position_index] +
+          j.mimic.offset;
+    compose_joint(ws.X_RL[static_cast<size_t>(rs.parent_ref)], rs.X_FJ, rs.plain_origin, j,
+                  ws.steps[static_cast<size_t>(rs.joint)], v,
+                  ws.X_RL[static_cast<size_t>(j.child_link)]);
   }
 }
 

@@ -153,6 +153,58 @@ TEST(TreeFk, EveryAxisKindMatchesTheOracle) {
   }
 }
 
+// The rigid FK poses the rigid roots only, with the fixed joints between two movable ones folded
+// into one origin: runs of rotated fixed joints, a fixed branch off the root, prismatic and mimic
+// joints, against the oracle.
+TEST(TreeFk, RigidRootsMatchTheOracle) {
+  RobotModelBuilder b("rigid", "code");
+  auto link = [&](const std::string& name) {
+    Link l;
+    l.name = name;
+    b.add_link(l);
+  };
+  auto joint = [&](const std::string& name, JointType type, const std::string& parent,
+                   const std::string& child, const Vec3& xyz, const Vec3& rpy,
+                   const std::string& master = {}) {
+    Joint j;
+    j.name = name;
+    j.type = type;
+    j.axis = type == JointType::kPrismatic ? Vec3(0.6, 0.0, 0.8) : Vec3::UnitZ();
+    j.X_PJ = pose_from_xyz_rpy(xyz, rpy);
+    j.limits.lower = -2.0;
+    j.limits.upper = 2.0;
+    j.limits.velocity = 1.0;
+    if (!master.empty()) j.mimic.multiplier = -0.5, j.mimic.offset = 0.1;
+    b.add_joint(j, parent, child, master);
+  };
+  for (const char* n :
+       {"base", "plate", "arm", "arm_cover", "arm_tip", "slider", "finger", "camera"})
+    link(n);
+  joint("mount", JointType::kFixed, "base", "plate", Vec3(0, 0, 0.1), Vec3(0.3, 0, 0));
+  joint("shoulder", JointType::kRevolute, "plate", "arm", Vec3(0.05, 0, 0.2), Vec3(0, 0.4, 0));
+  joint("cover", JointType::kFixed, "arm", "arm_cover", Vec3(0.3, 0.1, 0), Vec3(0.1, 0.2, 0.3));
+  joint("tip", JointType::kFixed, "arm_cover", "arm_tip", Vec3(0, 0.2, 0.1), Vec3(-0.5, 0, 0.9));
+  joint("slide", JointType::kPrismatic, "arm_tip", "slider", Vec3(0.1, 0, 0), Vec3(0, 0, 0));
+  joint("finger_joint", JointType::kRevolute, "slider", "finger", Vec3(0, 0.02, 0),
+        Vec3(0.2, 0.2, 0.2), "shoulder");
+  joint("camera_mount", JointType::kFixed, "base", "camera", Vec3(1, 0, 1), Vec3(0, 1, 0));
+  const auto model = b.build();
+  TreeWorkspace ws(*model);
+  EXPECT_EQ(ws.rigid_steps.size(), 3u);  // shoulder, slide, finger_joint
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  for (int k = 0; k < 200; ++k) {
+    VecX q(model->num_positions());
+    for (int i = 0; i < q.size(); ++i) q[i] = k % 5 == 0 ? 0.0 : u(rng);
+    forward_kinematics_rigid(*model, ws, q);
+    for (int l = 0; l < model->num_links(); ++l) {
+      const int r = model->rigid_root(l);
+      if (r != l) continue;
+      expect_pose_near(ws.X_RL[static_cast<size_t>(r)], oracle_link_pose(*model, r, q), 1e-12);
+    }
+  }
+}
+
 TEST(KinematicChain, VariablesAreTheIndependentJointsOnThePath) {
   const auto model = test::branchy();
   const auto dut = KinematicChain::extract(model, "base", "finger_b");

@@ -57,11 +57,27 @@ struct TreeWorkspace {
     double sign = 1.0;
   };
   std::vector<JointStep> steps;
+  /// Per movable joint, in topological order: a step of `forward_kinematics_rigid`.
+  struct RigidStep {
+    int joint = -1;
+    int parent_ref = -1;  ///< the rigid root of the joint's parent link
+    /// The joint's origin in that rigid root's frame, the fixed joints between folded in.
+    Pose X_FJ = Pose::Identity();
+    bool plain_origin = false;  ///< X_FJ has no rotation
+  };
+  std::vector<RigidStep> rigid_steps;
 };
 
 /// Poses of all links for a model configuration q (size model.num_positions()), into ws.X_RL.
 /// Precondition (checked, aborts): q.size() == model.num_positions().
 void forward_kinematics(const RobotModel& model, TreeWorkspace& ws,
                         const Eigen::Ref<const VecX>& q);
+
+/// Poses of the rigid roots only (`RobotModel::rigid_root`: the links that carry the others through
+/// fixed joints) into ws.X_RL, with one composition per movable joint instead of one per joint. A
+/// link below a fixed joint keeps whatever pose ws.X_RL held; its pose is its rigid root's times a
+/// constant. Precondition (checked, aborts): q.size() == model.num_positions().
+void forward_kinematics_rigid(const RobotModel& model, TreeWorkspace& ws,
+                              const Eigen::Ref<const VecX>& q);
 
 }  // namespace armkit
