@@ -103,6 +103,10 @@ void RobotModelBuilder::set_acceleration_note(std::string note) {
   acceleration_note_ = std::move(note);
 }
 
+void RobotModelBuilder::add_warning(std::string warning) {
+  loader_warnings_.push_back(std::move(warning));
+}
+
 namespace {
 
 bool finite_pose(const Pose& X) {
@@ -171,7 +175,7 @@ RobotModelPtr RobotModelBuilder::build() {
   model->name_ = name_;
   model->provenance_.source_file = source_file_;
   model->provenance_.acceleration_note = acceleration_note_;
-  warnings_.clear();
+  warnings_ = loader_warnings_;
 
   if (links_.empty()) throw ParseError({source_file_}, "robot '" + name_ + "' has no links");
 

@@ -407,6 +407,12 @@ RobotModelPtr load_urdf_string(const std::string& xml, const std::string& source
   builder.set_acceleration_note(detail::apply_acceleration_limits(joints, options));
   for (size_t i = 0; i < joints.size(); ++i) {
     const auto& sj = scan.joints[i];
+    // A written velocity="0" that no limits file replaced: the model takes 0 as "not given".
+    if (joints[i].is_movable() && sj.mimic.empty() && joints[i].limits.velocity == 0.0 &&
+        um->getJoint(sj.name)->limits)
+      builder.add_warning(source_name + ":" + std::to_string(sj.line) + ": joint '" + sj.name +
+                          "': velocity limit 0 taken as not given (timing a path through this "
+                          "joint needs one: give it in a joint_limits.yaml)");
     builder.add_joint(std::move(joints[i]), sj.parent, sj.child, sj.mimic, {source_name, sj.line});
   }
   return builder.build();

@@ -178,6 +178,39 @@ TEST(UrdfDiagnostics, MalformedXmlNamesTheLineOfTheUnclosedTag) {
   expect_urdf_error(xml, "<visual>", {"malformed XML", "visual"});
 }
 
+// Empty, blank and binary files, and faults tinyxml2 reports by code, are put in words; no
+// "ErrorID" or "XML_ERROR" reaches the user.
+TEST(UrdfDiagnostics, EmptyBinaryAndMalformedFilesAreSaidInWords) {
+  struct Case {
+    std::string xml;
+    std::string prefix;
+    std::vector<std::string> words;
+  };
+  const std::vector<Case> cases{
+      {"", "arm.urdf: ", {"the file is empty"}},
+      {"  \n\t\n", "arm.urdf: ", {"the file is empty"}},
+      {std::string("<robot name=\"r\">\n\x7f\x45\x4c\x46\x00\x01</robot>", 31),
+       "arm.urdf:2: ",
+       {"binary data", "not an XML text file"}},
+      {"<robot name=\"r\">\n  <link name=\"a\">\n  <joint",
+       "arm.urdf:3: ",
+       {"not closed", "<joint>"}},
+      {"<robot name=\"r\">\n  <link name=a/>\n</robot>\n", "arm.urdf:2: ", {"attribute", "<link>"}},
+      {"<robot name=\"r\">\n  <link name=\"a\"></lnk>\n</robot>\n",
+       "arm.urdf:2: ",
+       {"closing tag", "<link>"}},
+      {"<robot name=\"r\">\n<!-- open\n</robot>\n", "arm.urdf:2: ", {"comment", "-->"}},
+  };
+  for (const auto& c : cases) {
+    const std::string message =
+        parse_error_of([&] { (void)load_urdf_string(c.xml, "arm.urdf", {}, {}); });
+    EXPECT_EQ(message.rfind(c.prefix, 0), 0u) << message;
+    for (const auto& w : c.words) EXPECT_NE(message.find(w), std::string::npos) << message;
+    EXPECT_EQ(message.find("ErrorID"), std::string::npos) << message;
+    EXPECT_EQ(message.find("XML_ERROR"), std::string::npos) << message;
+  }
+}
+
 TEST(UrdfDiagnostics, RootElementMustBeRobot) {
   const std::string xml = R"(<?xml version="1.0"?>
 <!-- not a robot -->
@@ -688,6 +721,34 @@ TEST(UrdfWarnings, NegativeEffortIsTakenAsNotGiven) {
   EXPECT_TRUE(has_warning(*dut, "arm.urdf:" + std::to_string(line_of(xml, "<joint")) + ": ",
                           "joint 'j1': negative effort limit taken as not given"))
       << warnings_of(*dut);
+}
+
+// velocity="0" is written, not missing: said at the joint's line, unless a limits file gives the
+// velocity.
+TEST(UrdfWarnings, ZeroVelocityIsTakenAsNotGiven) {
+  const std::string xml = one_joint(R"(  <joint name="j1" type="revolute">
+    <parent link="base"/>
+    <child link="link1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="0"/>
+  </joint>
+)");
+  const auto dut = load_urdf_string(xml, "arm.urdf");
+  EXPECT_EQ(dut->joint(0).limits.velocity, 0.0);
+  ASSERT_EQ(dut->provenance().warnings.size(), 1u) << warnings_of(*dut);
+  EXPECT_TRUE(has_warning(*dut, "arm.urdf:" + std::to_string(line_of(xml, "<joint")) + ": ",
+                          "joint 'j1': velocity limit 0 taken as not given"))
+      << warnings_of(*dut);
+
+  TempDir dir;
+  LoadOptions options;
+  options.limits_file = dir.write("arm.joint_limits.yaml", R"(joint_limits:
+  j1:
+    has_velocity_limits: true
+    max_velocity: 0.5
+)");
+  const auto given = load_urdf_string(xml, "arm.urdf", {}, options);
+  EXPECT_EQ(given->joint(0).limits.velocity, 0.5);
+  EXPECT_TRUE(given->provenance().warnings.empty()) << warnings_of(*given);
 }
 
 TEST(UrdfWarnings, PointMassWithoutRotationalInertia) {

@@ -173,6 +173,8 @@ class RobotModelBuilder {
   void add_joint(Joint joint, const std::string& parent, const std::string& child,
                  const std::string& mimic_master = {}, SourceLocation where = {});
   void set_acceleration_note(std::string note);
+  /// A warning of the loader's, kept in `ModelProvenance::warnings` beside the builder's own.
+  void add_warning(std::string warning);
 
   /// Checks everything and returns the model.
   /// @throws ParseError (with the element's location) for: duplicate names, unknown parent or child
@@ -195,6 +197,7 @@ class RobotModelBuilder {
   std::vector<SourceLocation> link_where_;
   std::vector<PendingJoint> joints_;
   std::vector<std::string> warnings_;
+  std::vector<std::string> loader_warnings_;  // add_warning's, before the build's own
 };
 
 /// Name of a joint type as in URDF ("revolute", ...).
