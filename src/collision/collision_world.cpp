@@ -693,6 +693,16 @@ bool may_touch_self(const WorldData& d, const CollisionContext::Impl& c, int i, 
 }  // namespace
 
 bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const VecX>& q) const {
+  return sphere_check(ctx, q, false);
+}
+
+bool CollisionWorld::in_collision_conservative(CollisionContext& ctx,
+                                               const Eigen::Ref<const VecX>& q) const {
+  return sphere_check(ctx, q, true);
+}
+
+bool CollisionWorld::sphere_check(CollisionContext& ctx, const Eigen::Ref<const VecX>& q,
+                                  bool conservative) const {
   const WorldData& d = *data_;
   auto& c = *ctx.impl_;
   prepare(*model_, d, c, q);
@@ -725,9 +735,9 @@ bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const 
                                                                         kMaxExactLeaves, c.exact);
             if (contact == collision_detail::LeafContact::kContact) return true;
             if (contact == collision_detail::LeafContact::kNone) continue;
-            if (exact_geom_shape(d, c, g, shape, pad)) return true;
+            if (conservative || exact_geom_shape(d, c, g, shape, pad)) return true;
           } else if (collision_detail::tree_touches_shape_rel(geom, X_SB, shape, pad) &&
-                     exact_geom_shape(d, c, g, shape, pad)) {
+                     (conservative || exact_geom_shape(d, c, g, shape, pad))) {
             return true;
           }
         }
@@ -773,7 +783,7 @@ bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const 
         const int j = bp.pairs[k].second;
         const auto& gj = d.geoms[static_cast<size_t>(j)];
         if (collision_detail::trees_touch_rel(gi, gj, X_ij, pad) &&
-            exact_geom_geom(d, c, i, j, pad))
+            (conservative || exact_geom_geom(d, c, i, j, pad)))
           return true;
       }
     }

@@ -283,8 +283,23 @@ struct MotionPlanner::Impl {
       ++custom_checks;
       return custom(q);
     }
-    return !world->in_collision(ctx, q);
+    return conservative ? !world->in_collision_conservative(ctx, q) : !world->in_collision(ctx, q);
   }
+  /// Checks with the sphere trees alone (see PlannerSettings::conservative_search).
+  bool conservative = false;
+  /// Sets `conservative` for a scope and puts back what it was.
+  struct Conservative {
+    Conservative(Impl& impl, bool on) : impl_(impl), before_(impl.conservative) {
+      impl.conservative = on;
+    }
+    ~Conservative() { impl_.conservative = before_; }
+    Conservative(const Conservative&) = delete;
+    Conservative& operator=(const Conservative&) = delete;
+
+   private:
+    Impl& impl_;
+    bool before_;
+  };
   [[nodiscard]] std::uint64_t checks() const { return ctx.checks() + custom_checks; }
 
   /// The fine re-check's step in the running call. Every segment check samples the points of
@@ -783,7 +798,16 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     std::vector<std::vector<double>> gpath;
     std::uint64_t budget = 1500;
     SplitMix64 restart_seeds{base_seed ^ 0x94d049bb133111ebull};
+    // The first search checks conservatively unless a root is one only the exact test calls
+    // free (a grasp a few mm from its object): then its tree could not grow.
+    bool conservative = settings.conservative_search && !impl.custom;
+    if (conservative) {
+      const Impl::Conservative on(impl, true);
+      conservative = impl.valid_group(gstart.data());
+      for (const auto& g : ggoals) conservative = conservative && impl.valid_group(g.data());
+    }
     for (int restart = 0;; ++restart) {
+      const Impl::Conservative mode(impl, conservative && restart == 0);
       const std::uint64_t stop_at = iterations + budget;
       // A restart's samples from a stream of its own (a seed that differs by SplitMix64's
       // increment would replay the last run's samples, shifted by one).
@@ -954,6 +978,8 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
   if (!peer) {
     SplitMix64 rng{settings.seed.value_or(0x5eedull) ^ 0xa5a5a5a5ull};
     if (settings.simplify) {
+      const Impl::Conservative mode(impl,
+                                    armkit_config && settings.conservative_search && !impl.custom);
       // Vertex reduction: connect each waypoint to the farthest later one it sees.
       std::vector<VecX> reduced{path.front()};
       size_t i = 0;

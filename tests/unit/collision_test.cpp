@@ -106,7 +106,26 @@ bool checked(const CollisionWorld& world, CollisionContext& ctx, const VecX& q,
   const bool fast = world.in_collision(ctx, q);
   const bool exact = world.in_collision_exact(ctx, q);
   EXPECT_EQ(fast, exact) << what << ": in_collision and in_collision_exact disagree";
+  if (exact) {
+    EXPECT_TRUE(world.in_collision_conservative(ctx, q))
+        << what << ": the conservative check calls a collision free";
+  }
   return exact;
+}
+
+// The conservative check: a contact is always one, and so is a mesh face lying 1 mm from a box
+// face (hundreds of 3 mm leaves touch the box, too many for their triangles), which the exact
+// check calls free; 5 cm apart it proves the state free like the others.
+TEST(CollisionConservative, ANearMissMayCountAsContactAFarOneNever) {
+  const auto model = slider(probe_mesh());
+  CollisionWorld world(model, AllowedCollisionMatrix(*model));
+  world.add_object(object("obstacle", Vec3(0.5, 0.0, 0.0), {box(Vec3(0.2, 0.2, 0.2))}));
+  CollisionContext ctx(world);
+  EXPECT_TRUE(world.in_collision_conservative(ctx, q1(0.36)));
+  EXPECT_FALSE(checked(world, ctx, q1(0.349), "1 mm apart"));
+  EXPECT_TRUE(world.in_collision_conservative(ctx, q1(0.349)));
+  EXPECT_FALSE(checked(world, ctx, q1(0.30), "5 cm apart"));
+  EXPECT_FALSE(world.in_collision_conservative(ctx, q1(0.30)));
 }
 
 TEST(CollisionTruthTable, PrimitiveAndMeshLinksAgainstSceneBoxCylinderSphere) {
@@ -516,6 +535,8 @@ std::pair<int, int> compare_with_exact(const CollisionWorld& world, std::mt19937
     const bool fast = world.in_collision(ctx, q);
     colliding += fast;
     disagree += fast != world.in_collision_exact(ctx, q);
+    // The conservative check may call a free state colliding, never the other way round.
+    disagree += fast && !world.in_collision_conservative(ctx, q);
   }
   return {disagree, colliding};
 }

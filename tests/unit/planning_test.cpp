@@ -161,6 +161,32 @@ TEST(PlanningWall, AnErrorInsideAnOmplSearchReachesTheCaller) {
   }
 }
 
+// A goal 2 mm from the wall, where the conservative check of the search sees a contact (the
+// cube mesh's face leaves touch the wall) and only the exact check sees it free: the search
+// checks exactly from the start and reaches it, with and without the conservative search.
+TEST(PlanningWall, AGoalOnlyTheExactCheckCallsFreeIsReached) {
+  const auto model = test::planar_arm(2, 0.3, 0.0, /*mesh_last_link=*/true);
+  auto world = std::make_shared<CollisionWorld>(model, test::structural_acm(*model));
+  // Stretched along x, the last link's end face (x = 0.6) is 2 mm short of the wall's (0.602).
+  world->add_object(object("wall", Vec3(0.702, 0.0, 0.0), {box(Vec3(0.2, 1.0, 0.2))}));
+  world->add_object(object("post", Vec3(0.0, -0.45, 0.0), {box(Vec3(0.1, 0.1, 0.2))}));
+  const VecX goal = q2(0.0, 0.0), start = q2(-2.2, 0.0);
+  CollisionContext ctx(*world);
+  ASSERT_FALSE(world->in_collision_exact(ctx, goal));
+  ASSERT_TRUE(world->in_collision_conservative(ctx, goal)) << "the goal must be a near miss";
+  ASSERT_FALSE(world->in_collision_exact(ctx, start));
+  MotionPlanner planner(world);
+  for (bool conservative : {true, false}) {
+    PlannerSettings s;
+    s.seed = 3;
+    s.conservative_search = conservative;
+    const PlanResult r = planner.plan(start, {goal}, s);
+    ASSERT_TRUE(r.success()) << conservative << ": " << r.message;
+    EXPECT_GE(r.path.size(), 3u) << "the post blocks the straight motion";
+    EXPECT_TRUE(planner.path_valid_exact(r.path, 0.01));
+  }
+}
+
 TEST(PlanningWall, SeededRunsAreIdentical) {
   const auto world = wall_world();
   MotionPlanner a(world), b(world);

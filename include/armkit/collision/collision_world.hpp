@@ -120,7 +120,14 @@ class CollisionWorld {
   /// True if the robot at q (size model().num_positions()) touches itself, the scene or a held
   /// object closer than the padding. Fast path: bounding spheres first.
   [[nodiscard]] bool in_collision(CollisionContext& ctx, const Eigen::Ref<const VecX>& q) const;
-  /// Same answer, every checked pair tested with exact geometry (the strict check).
+  /// The sphere trees' answer alone: false proves q free (as `in_collision` would say); true
+  /// where q collides and also where a pair's leaves (3 mm) touch without contact, or a contact
+  /// would need FCL to decide. For a search, which may pass up a free state but must not accept
+  /// a colliding one: it skips the exact tests, which take most of the time of a colliding check.
+  [[nodiscard]] bool in_collision_conservative(CollisionContext& ctx,
+                                               const Eigen::Ref<const VecX>& q) const;
+  /// Same answer as `in_collision`, every checked pair tested with exact geometry (the strict
+  /// check).
   [[nodiscard]] bool in_collision_exact(CollisionContext& ctx,
                                         const Eigen::Ref<const VecX>& q) const;
   /// Every colliding pair at q (exact geometry), for messages.
@@ -136,6 +143,10 @@ class CollisionWorld {
   [[nodiscard]] const Data& data() const { return *data_; }
 
  private:
+  /// in_collision, or with `conservative` in_collision_conservative.
+  bool sphere_check(CollisionContext& ctx, const Eigen::Ref<const VecX>& q,
+                    bool conservative) const;
+
   RobotModelPtr model_;
   AllowedCollisionMatrix acm_;
   CollisionOptions options_;

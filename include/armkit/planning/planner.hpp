@@ -75,6 +75,12 @@ struct PlannerSettings {
   std::optional<std::uint64_t> seed;
   std::uint64_t max_iterations = 200000;
   bool simplify = true;
+  /// The "armkit" configuration's first search and its simplification check states with the
+  /// sphere trees alone (`CollisionWorld::in_collision_conservative`): a state whose leaves touch
+  /// something is passed up without the exact test, which costs most of a colliding check. A
+  /// start or goal that only the exact test calls free, and every restart of the search, use the
+  /// exact check; the fine re-check always does.
+  bool conservative_search = true;
   /// Peer mode: OMPL's own discrete motion validator at this fraction of the space's extent
   /// (MoveIt's `longest_valid_segment_fraction`, 0.005) and OMPL's path simplifier, for baselines.
   /// 0: armkit's validator at the resolutions above.
