@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cctype>
 #include <string>
+#include <utility>
 
 #include "armkit/core/error.hpp"
 
@@ -30,36 +31,24 @@ inline void parse(tinyxml2::XMLDocument& doc, const std::string& xml, const std:
   detail = colon == std::string::npos ? std::string() : detail.substr(colon + 2);
   if (const std::string element = "XMLElement name="; detail.rfind(element, 0) == 0)
     detail = "in <" + detail.substr(element.size()) + ">";
-  std::string what;
-  switch (doc.ErrorID()) {
-    case tinyxml2::XML_ERROR_EMPTY_DOCUMENT:
-      what = "no XML element in the file";
-      break;
-    case tinyxml2::XML_ERROR_PARSING_TEXT:
-      what = "text that is not XML (outside any element, or not a text file)";
-      break;
-    case tinyxml2::XML_ERROR_PARSING_ELEMENT:
-      what = "an element that is not closed or not well formed";
-      break;
-    case tinyxml2::XML_ERROR_PARSING_ATTRIBUTE:
-      what = "an attribute that is not well formed (name=\"value\")";
-      break;
-    case tinyxml2::XML_ERROR_MISMATCHED_ELEMENT:
-      what = "a closing tag that does not match the open element";
-      break;
-    case tinyxml2::XML_ERROR_PARSING_COMMENT:
-      what = "a comment that is not closed (-->)";
-      break;
-    case tinyxml2::XML_ERROR_PARSING_DECLARATION:
-      what = "a declaration that is not well formed (<?xml ... ?>)";
-      break;
-    case tinyxml2::XML_ERROR_PARSING_CDATA:
-      what = "a CDATA section that is not closed";
-      break;
-    default:
-      what = "not well formed";
-      break;
-  }
+  // tinyxml2's codes in words; any other code is "not well formed".
+  static constexpr std::pair<tinyxml2::XMLError, const char*> kWords[] = {
+      {tinyxml2::XML_ERROR_EMPTY_DOCUMENT, "no XML element in the file"},
+      {tinyxml2::XML_ERROR_PARSING_TEXT,
+       "text that is not XML (outside any element, or not a text file)"},
+      {tinyxml2::XML_ERROR_PARSING_ELEMENT, "an element that is not closed or not well formed"},
+      {tinyxml2::XML_ERROR_PARSING_ATTRIBUTE,
+       "an attribute that is not well formed (name=\"value\")"},
+      {tinyxml2::XML_ERROR_MISMATCHED_ELEMENT,
+       "a closing tag that does not match the open element"},
+      {tinyxml2::XML_ERROR_PARSING_COMMENT, "a comment that is not closed (-->)"},
+      {tinyxml2::XML_ERROR_PARSING_DECLARATION,
+       "a declaration that is not well formed (<?xml ... ?>)"},
+      {tinyxml2::XML_ERROR_PARSING_CDATA, "a CDATA section that is not closed"},
+  };
+  std::string what = "not well formed";
+  for (const auto& [code, words] : kWords)
+    if (doc.ErrorID() == code) what = words;
   throw ParseError({file, doc.ErrorLineNum()},
                    "malformed XML: " + what + (detail.empty() ? "" : " (" + detail + ")"));
 }

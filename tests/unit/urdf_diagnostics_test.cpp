@@ -707,37 +707,39 @@ std::string warnings_of(const RobotModel& model) {
   return all;
 }
 
-TEST(UrdfWarnings, NegativeEffortIsTakenAsNotGiven) {
-  const std::string xml = one_joint(R"(  <joint name="j1" type="revolute">
+// A revolute joint j1 with these <limit> effort and velocity attributes.
+std::string joint_with_limit(const std::string& effort, const std::string& velocity) {
+  return one_joint(R"(  <joint name="j1" type="revolute">
     <parent link="base"/>
     <child link="link1"/>
-    <limit lower="-1" upper="1" effort="-1" velocity="1"/>
+    <limit lower="-1" upper="1" effort=")" +
+                   effort + "\" velocity=\"" + velocity + R"("/>
   </joint>
 )");
-  const auto dut = load_urdf_string(xml, "arm.urdf");
+}
+
+// Loads `xml` as arm.urdf and expects one warning, at the joint's line, holding `words`.
+RobotModelPtr expect_joint_warning(const std::string& xml, const std::string& words) {
+  auto dut = load_urdf_string(xml, "arm.urdf");
+  EXPECT_EQ(dut->provenance().warnings.size(), 1u) << warnings_of(*dut);
+  EXPECT_TRUE(has_warning(*dut, "arm.urdf:" + std::to_string(line_of(xml, "<joint")) + ": ", words))
+      << warnings_of(*dut);
+  return dut;
+}
+
+TEST(UrdfWarnings, NegativeEffortIsTakenAsNotGiven) {
+  const auto dut = expect_joint_warning(joint_with_limit("-1", "1"),
+                                        "joint 'j1': negative effort limit taken as not given");
   EXPECT_EQ(dut->joint(0).limits.effort, 0.0);
   EXPECT_EQ(dut->joint(0).limits.velocity, 1.0);
-  ASSERT_EQ(dut->provenance().warnings.size(), 1u) << warnings_of(*dut);
-  EXPECT_TRUE(has_warning(*dut, "arm.urdf:" + std::to_string(line_of(xml, "<joint")) + ": ",
-                          "joint 'j1': negative effort limit taken as not given"))
-      << warnings_of(*dut);
 }
 
 // velocity="0" is written, not missing: said at the joint's line, unless a limits file gives the
 // velocity.
 TEST(UrdfWarnings, ZeroVelocityIsTakenAsNotGiven) {
-  const std::string xml = one_joint(R"(  <joint name="j1" type="revolute">
-    <parent link="base"/>
-    <child link="link1"/>
-    <limit lower="-1" upper="1" effort="1" velocity="0"/>
-  </joint>
-)");
-  const auto dut = load_urdf_string(xml, "arm.urdf");
+  const std::string xml = joint_with_limit("1", "0");
+  const auto dut = expect_joint_warning(xml, "joint 'j1': velocity limit 0 taken as not given");
   EXPECT_EQ(dut->joint(0).limits.velocity, 0.0);
-  ASSERT_EQ(dut->provenance().warnings.size(), 1u) << warnings_of(*dut);
-  EXPECT_TRUE(has_warning(*dut, "arm.urdf:" + std::to_string(line_of(xml, "<joint")) + ": ",
-                          "joint 'j1': velocity limit 0 taken as not given"))
-      << warnings_of(*dut);
 
   TempDir dir;
   LoadOptions options;
