@@ -168,6 +168,16 @@ void rotate_about(Pose& X, const TreeWorkspace::JointStep& st, const Vec3& axis,
   L.col(st.k) = c * ck - s * ci;
 }
 
+/// A joint's value in configuration q: its entry, its master's through the mimic, or 0 (fixed).
+double joint_value(const std::vector<Joint>& joints, const Joint& j,
+                   const Eigen::Ref<const VecX>& q) {
+  if (j.position_index >= 0) return q[j.position_index];
+  if (j.is_mimic())
+    return j.mimic.multiplier * q[joints[static_cast<size_t>(j.mimic.master)].position_index] +
+           j.mimic.offset;
+  return 0.0;
+}
+
 /// X_RC ← X_RP · X_PJ · motion(j, v), the product of the isometries by parts (Eigen would
 /// multiply the 4×4 matrices). `plain`: X_PJ has no rotation.
 void compose_joint(const Pose& X_RP, const Pose& X_PJ, bool plain, const Joint& j,
@@ -197,17 +207,7 @@ void forward_kinematics(const RobotModel& model, TreeWorkspace& ws,
                         const Eigen::Ref<const VecX>& q) {
   ARMKIT_CHECK(q.size() == model.num_positions(), "forward_kinematics: q has the wrong size");
   const auto& joints = model.joints();
-  for (size_t i = 0; i < joints.size(); ++i) {
-    const Joint& j = joints[i];
-    if (j.position_index >= 0) {
-      ws.joint_q[i] = q[j.position_index];
-    } else if (j.is_mimic()) {
-      const Joint& m = joints[static_cast<size_t>(j.mimic.master)];
-      ws.joint_q[i] = j.mimic.multiplier * q[m.position_index] + j.mimic.offset;
-    } else {
-      ws.joint_q[i] = 0.0;
-    }
-  }
+  for (size_t i = 0; i < joints.size(); ++i) ws.joint_q[i] = joint_value(joints, joints[i], q);
   ws.X_RL[static_cast<size_t>(model.root_link())].setIdentity();
   for (int ji : model.topological_joints()) {
     const Joint& j = joints[static_cast<size_t>(ji)];
@@ -224,14 +224,8 @@ void forward_kinematics_rigid(const RobotModel& model, TreeWorkspace& ws,
   ws.X_RL[static_cast<size_t>(model.root_link())].setIdentity();
   for (const auto& rs : ws.rigid_steps) {
     const Joint& j = joints[static_cast<size_t>(rs.joint)];
-    double v = 0.0;
-    if (j.position_index >= 0)
-      v = q[j.position_index];
-    else if (j.is_mimic())
-      v = j.mimic.multiplier * q[joints[static_cast<size_t>(j.mimic.master)].position_index] +
-          j.mimic.offset;
     compose_joint(ws.X_RL[static_cast<size_t>(rs.parent_ref)], rs.X_FJ, rs.plain_origin, j,
-                  ws.steps[static_cast<size_t>(rs.joint)], v,
+                  ws.steps[static_cast<size_t>(rs.joint)], joint_value(joints, j, q),
                   ws.X_RL[static_cast<size_t>(j.child_link)]);
   }
 }

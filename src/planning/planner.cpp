@@ -718,6 +718,9 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
   impl_->full = start;
 
   const bool armkit_config = settings.planner == "armkit";
+  // The armkit configuration's search and simplification check conservatively (a replaced
+  // state checker decides alone).
+  const bool conservative_checks = armkit_config && settings.conservative_search && !impl_->custom;
   const bool peer = settings.ompl_segment_fraction > 0.0;
   const double search_step = armkit_config
                                  ? std::max(settings.coarse_resolution_rad, settings.resolution_rad)
@@ -800,7 +803,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
     SplitMix64 restart_seeds{base_seed ^ 0x94d049bb133111ebull};
     // The first search checks conservatively unless a root is one only the exact test calls
     // free (a grasp a few mm from its object): then its tree could not grow.
-    bool conservative = settings.conservative_search && !impl.custom;
+    bool conservative = conservative_checks;
     if (conservative) {
       const Impl::Conservative on(impl, true);
       conservative = impl.valid_group(gstart.data());
@@ -978,8 +981,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
   if (!peer) {
     SplitMix64 rng{settings.seed.value_or(0x5eedull) ^ 0xa5a5a5a5ull};
     if (settings.simplify) {
-      const Impl::Conservative mode(impl,
-                                    armkit_config && settings.conservative_search && !impl.custom);
+      const Impl::Conservative mode(impl, conservative_checks);
       // Vertex reduction: connect each waypoint to the farthest later one it sees.
       std::vector<VecX> reduced{path.front()};
       size_t i = 0;
