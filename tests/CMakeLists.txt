@@ -112,6 +112,11 @@ armkit_test(armkit_protocol_tests
   LABELS unit
   LIBS armkit::drivers)
 
+armkit_test(armkit_device_clock_tests
+  SOURCES drivers/device_clock_test.cpp
+  LABELS unit
+  LIBS armkit::drivers)
+
 armkit_test(armkit_ik_tests
   SOURCES unit/ik_test.cpp
   LABELS unit
@@ -369,7 +374,7 @@ set(ARMKIT_PUBLIC_HEADERS
   armkit/task/pick_place.hpp armkit/control/fixed_point.hpp armkit/control/pid.hpp armkit/control/constant_pid.hpp
   armkit/control/safety.hpp armkit/control/hardware_interface.hpp armkit/control/servo_calibration.hpp
   armkit/control/servo_model.hpp armkit/control/controller.hpp armkit/control/executor.hpp
-  armkit/sim/sim_arm.hpp armkit/drivers/protocol.hpp armkit/drivers/serial_driver.hpp)
+  armkit/sim/sim_arm.hpp armkit/drivers/device_clock.hpp armkit/drivers/protocol.hpp armkit/drivers/serial_driver.hpp)
 if(TARGET armkit_hil)
   list(APPEND ARMKIT_PUBLIC_HEADERS armkit/hil/avr_hil.hpp)
 endif()

@@ -152,6 +152,14 @@ const VecX& JointController::update(const Eigen::Ref<const VecX>& q_ref,
                                     const Eigen::Ref<const VecX>& qd_ref,
                                     const Eigen::Ref<const VecX>& qdd_ref,
                                     const Eigen::Ref<const VecX>& q_meas) {
+  return update(q_ref, qd_ref, qdd_ref, q_meas, q_ref);
+}
+
+const VecX& JointController::update(const Eigen::Ref<const VecX>& q_ref,
+                                    const Eigen::Ref<const VecX>& qd_ref,
+                                    const Eigen::Ref<const VecX>& qdd_ref,
+                                    const Eigen::Ref<const VecX>& q_meas,
+                                    const Eigen::Ref<const VecX>& q_ref_at_reading) {
   model_torque_into(q_ref, qd_ref, qdd_ref, torque_);
   for (int i = 0; i < dof(); ++i) {
     const auto k = static_cast<size_t>(i);
@@ -171,7 +179,7 @@ const VecX& JointController::update(const Eigen::Ref<const VecX>& q_ref,
       const double a = 1.0 / (1.0 + settings_.measurement_filter_s * settings_.rate_hz);
       filtered_[i] += a * (q_meas[i] - filtered_[i]);
       const double dz = error_deadband_[k];
-      double e = q_ref[i] - (filtered_[i] + settings_.measurement_filter_s * qd_ref[i]);
+      double e = q_ref_at_reading[i] - (filtered_[i] + settings_.measurement_filter_s * qd_ref[i]);
       e = e > dz ? e - dz : (e < -dz ? e + dz : 0.0);
       cmd += ff + pid_[k].step(q_ref[i], q_ref[i] - e, kd_[k] * qd_ref[i]);
     }

@@ -1,5 +1,6 @@
 #include "armkit/control/executor.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -16,6 +17,38 @@ namespace {
 
 using nlohmann::json;
 
+// The reference of the latest periods, so that a reading taken some time before the period is
+// compared with the reference of its moment.
+class ReferenceHistory {
+ public:
+  ReferenceHistory(int n, double dt_s, double span_s)
+      : dt_(dt_s), ring_(n, static_cast<Eigen::Index>(std::ceil(span_s / dt_s)) + 2) {}
+
+  void push(const VecX& q) {
+    newest_ = (newest_ + 1) % ring_.cols();
+    ring_.col(newest_) = q;
+    count_ = std::min<Eigen::Index>(count_ + 1, ring_.cols());
+  }
+  /// The reference `age_s` before the newest, linear between periods; the oldest kept for an
+  /// older age.
+  const VecX& at_age(double age_s) {
+    const double x = std::clamp(age_s / dt_, 0.0, static_cast<double>(count_ - 1));
+    const auto k = static_cast<Eigen::Index>(std::floor(x));
+    const double f = x - static_cast<double>(k);
+    const auto col = [&](Eigen::Index back) {
+      return ring_.col((newest_ - back + ring_.cols()) % ring_.cols());
+    };
+    out_ = col(k);
+    if (f > 0.0) out_ += f * (col(k + 1) - out_);
+    return out_;
+  }
+
+ private:
+  double dt_;
+  Eigen::MatrixXd ring_;
+  Eigen::Index newest_ = -1, count_ = 0;
+  VecX out_;
+};
 
 Vec3 vec3_of(const json& j, const std::string& what) {
   if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
@@ -216,6 +249,11 @@ ExecutionReport execute_plan(const ExecutionPlan& plan, const KinematicChain& ch
   const double velocity_filter_s = 0.02;
   const double alpha = dt / (velocity_filter_s + dt);
   const double tol_floor = settings.settle_floor_rad;
+  // Readings older than this are compared with the oldest reference kept (s).
+  constexpr double kReadingAgeSpan = 0.25;
+  ReferenceHistory history(n, dt, kReadingAgeSpan);
+  double age_sum = 0.0;
+  long ages = 0;
 
   auto wall0 = std::chrono::steady_clock::now();
   double t = 0.0, next_progress = 0.0, ee_sq = 0.0;
@@ -252,11 +290,17 @@ ExecutionReport execute_plan(const ExecutionPlan& plan, const KinematicChain& ch
       }
       qd_meas += alpha * ((js.position - q_prev) / dt - qd_meas);
       q_prev = js.position;
-      const VecX& c = controller.update(q, qd, qdd, js.position);
+      history.push(q);
+      const double age = std::isfinite(js.age_s) ? std::max(0.0, js.age_s) : 0.0;
+      const VecX& q_at_reading = history.at_age(age);
+      rep.reading_age_max_s = std::max(rep.reading_age_max_s, age);
+      age_sum += age;
+      ++ages;
+      const VecX& c = controller.update(q, qd, qdd, js.position, q_at_reading);
       cmd.position = c;
       if (monitor) {
         const SafetyStatus st =
-            monitor->update(q, js.position, qd_meas, controller.model_torque(), dt);
+            monitor->update(q, q_at_reading, js.position, qd_meas, controller.model_torque(), dt);
         for (int i = 0; i < n; ++i)
           rep.max_temperature_c[i] = std::isnan(rep.max_temperature_c[i])
                                          ? st.temperature_c(i)
@@ -273,8 +317,9 @@ ExecutionReport execute_plan(const ExecutionPlan& plan, const KinematicChain& ch
       const TruthState truth = hw.truth();
       rep.truth = truth.valid;
       const VecX& actual = truth.valid ? truth.position : js.position;
-      err = actual - q;
-      const Vec3 p_ref = tcp_pose(chain, ws_ref, q).translation();
+      const VecX& q_actual = truth.valid ? q : q_at_reading;  // the reference of that moment
+      err = actual - q_actual;
+      const Vec3 p_ref = tcp_pose(chain, ws_ref, q_actual).translation();
       const Vec3 p_act = tcp_pose(chain, ws_act, actual).translation();
       const double ee = (p_act - p_ref).norm();
       if (ph.trajectory) {
@@ -378,6 +423,7 @@ ExecutionReport execute_plan(const ExecutionPlan& plan, const KinematicChain& ch
   rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   rep.duration_s = t;
   rep.realtime_factor = rep.wall_s > 0 ? t / rep.wall_s : 0.0;
+  if (ages > 0) rep.reading_age_mean_s = age_sum / static_cast<double>(ages);
   if (motion_ticks > 0) {
     rep.rms_error_rad = (rep.rms_error_rad / static_cast<double>(motion_ticks)).cwiseSqrt();
     rep.ee_rms_mm = 1e3 * std::sqrt(ee_sq / static_cast<double>(motion_ticks));
@@ -393,7 +439,10 @@ std::string report_to_json(const ExecutionReport& r) {
   j["version"] = 1;
   j["completed"] = r.completed;
   j["fault"] = r.fault;
-  j["errors_measured_on"] = r.truth ? "simulated shaft angles" : "potentiometer readings";
+  j["errors_measured_on"] =
+      r.truth ? "simulated shaft angles"
+              : "potentiometer readings, each against the reference of the moment it was taken";
+  j["reading_age_ms"] = {{"mean", 1e3 * r.reading_age_mean_s}, {"max", 1e3 * r.reading_age_max_s}};
   j["duration_s"] = r.duration_s;
   j["wall_s"] = r.wall_s;
   j["realtime_factor"] = r.realtime_factor;

@@ -379,6 +379,14 @@ SafetyStatus SafetyMonitor::update(const Eigen::Ref<const VecX>& q_ref,
                                    const Eigen::Ref<const VecX>& q_meas,
                                    const Eigen::Ref<const VecX>& qd_meas,
                                    const Eigen::Ref<const VecX>& torque, double dt_s) {
+  return update(q_ref, q_ref, q_meas, qd_meas, torque, dt_s);
+}
+
+SafetyStatus SafetyMonitor::update(const Eigen::Ref<const VecX>& q_ref,
+                                   const Eigen::Ref<const VecX>& q_ref_at_reading,
+                                   const Eigen::Ref<const VecX>& q_meas,
+                                   const Eigen::Ref<const VecX>& qd_meas,
+                                   const Eigen::Ref<const VecX>& torque, double dt_s) {
   const int n = num_joints();
   const auto check_size = [n](const Eigen::Ref<const VecX>& v, const char* what) {
     if (v.size() != n)
@@ -387,6 +395,7 @@ SafetyStatus SafetyMonitor::update(const Eigen::Ref<const VecX>& q_ref,
                             " (one per joint)");
   };
   check_size(q_ref, "q_ref");
+  check_size(q_ref_at_reading, "q_ref_at_reading");
   check_size(q_meas, "q_meas");
   check_size(qd_meas, "qd_meas");
   check_size(torque, "torque");
@@ -402,11 +411,16 @@ SafetyStatus SafetyMonitor::update(const Eigen::Ref<const VecX>& q_ref,
   for (int i = 0; i < n; ++i) {
     const auto k = static_cast<size_t>(i);
     const SafetyLimits& l = config_.joints[k];
-    const double qr = q_ref[i], qm = q_meas[i], qd = qd_meas[i], tau = torque[i];
+    const double qr = q_ref[i], qa = q_ref_at_reading[i], qm = q_meas[i], qd = qd_meas[i],
+                 tau = torque[i];
     if (!(std::isfinite(qr) && std::isfinite(qm) && std::isfinite(qd) && std::isfinite(tau))) {
       trip(Fault::kNonFiniteInput, i,
            "non-finite input: q_ref = %g rad, q_meas = %g rad, qd_meas = %g rad/s, torque = %g N·m",
            qr, qm, qd, tau);
+      continue;
+    }
+    if (!std::isfinite(qa)) {
+      trip(Fault::kNonFiniteInput, i, "non-finite input: q_ref at the reading = %g rad", qa);
       continue;
     }
     ThermalModel& thermal = thermal_[k];
@@ -434,7 +448,7 @@ SafetyStatus SafetyMonitor::update(const Eigen::Ref<const VecX>& q_ref,
       trip(Fault::kVelocityLimit, i, "measured speed %g rad/s is above velocity_max %g rad/s",
            std::abs(qd), l.velocity_max);
 
-    const double error = std::abs(qr - qm);
+    const double error = std::abs(qa - qm);
     if (error > l.following_error_max) {
       if (following_seen_[k])
         following_time_s_[k] += dt_s;

@@ -5,12 +5,14 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 
 #include "armkit/core/error.hpp"
+#include "armkit/drivers/device_clock.hpp"
 #include "armkit/drivers/protocol.hpp"
 
 namespace armkit::drivers {
@@ -18,6 +20,10 @@ namespace {
 
 namespace proto = armkit::drivers::proto;
 using Clock = std::chrono::steady_clock;
+
+double seconds_of(Clock::time_point t) {
+  return std::chrono::duration<double>(t.time_since_epoch()).count();
+}
 
 speed_t baud_constant(int baud) {
   switch (baud) {
@@ -120,6 +126,7 @@ struct SerialDriver::Impl {
   bool have_state = false;
   proto::State state{};
   Clock::time_point state_time{};
+  DeviceClock device_clock;  // the STATE stamps on the host's clock
   // The command being acknowledged.
   int waiting_seq = -1;
   bool acked = false, nacked = false;
@@ -238,6 +245,7 @@ void SerialDriver::rx_loop() {
         impl_->link_lost = true;
         impl_->have_command = false;  // no setpoints on the new link until activate()
         impl_->have_state = false;    // nor the old link's telemetry
+        impl_->device_clock.reset();
         impl_->cv.notify_all();
       }
       if (!settings_.reconnect || !reopen()) return;
@@ -276,6 +284,7 @@ void SerialDriver::rx_loop() {
           break;
         case proto::kState:
           impl_->state = msg.body.state;
+          impl_->device_clock.observe(1e-3 * impl_->state.time_ms, seconds_of(now));
           if (!impl_->have_state) impl_->first_state = now;
           impl_->have_state = true;
           impl_->state_time = now;
@@ -472,6 +481,8 @@ bool SerialDriver::on_read(control::JointState& state) {
     return false;
   }
   state.time_s = 1e-3 * impl_->state.time_ms;
+  state.age_s =
+      std::max(0.0, seconds_of(Clock::now()) - impl_->device_clock.host_time(state.time_s));
   state.position.resize(dof());
   for (int i = 0; i < dof(); ++i) state.position[i] = 1e-6 * impl_->state.joints[i].position;
   return true;

@@ -474,6 +474,34 @@ TEST(SafetyMonitor, IntermittentFollowingErrorDoesNotTrip) {
   EXPECT_EQ(tick(instant, in, dt).faults, bit(Fault::kFollowingError));
 }
 
+TEST(SafetyMonitor, ALateReadingIsComparedWithTheReferenceOfItsMoment) {
+  SafetyConfig config = three_joints();
+  config.following_error_time_s = 0.0;
+  SafetyMonitor dut(config);
+  Inputs in;
+  // The reference has moved 8° since the reading was taken, where the arm was on it.
+  in.q_ref[0] = 8.0 * kDeg;
+  const VecX at_reading = VecX::Zero(3);
+  EXPECT_EQ(dut.update(in.q_ref, at_reading, in.q_meas, in.qd_meas, in.torque, 0.01).faults, 0u);
+  EXPECT_EQ(tick(dut, in, 0.01).faults, bit(Fault::kFollowingError))
+      << "taken as current, it trips";
+  // The reference's limits are checked on the current reference.
+  SafetyMonitor limits(config);
+  in.q_ref[0] = 1.6;
+  in.q_meas[0] = 1.4;
+  const SafetyStatus s = limits.update(in.q_ref, in.q_meas, in.q_meas, in.qd_meas, in.torque, 0.01);
+  EXPECT_EQ(s.faults, bit(Fault::kPositionLimit)) << s.reason;
+  EXPECT_NE(std::string(s.reason).find("reference position 1.6 rad"), std::string::npos)
+      << s.reason;
+  VecX late = in.q_meas;
+  late[0] = std::nan("");
+  SafetyMonitor bad(config);
+  const SafetyStatus b = bad.update(in.q_meas, late, in.q_meas, in.qd_meas, in.torque, 0.01);
+  EXPECT_EQ(b.faults, bit(Fault::kNonFiniteInput));
+  EXPECT_NE(std::string(b.reason).find("q_ref at the reading = nan"), std::string::npos)
+      << b.reason;
+}
+
 TEST(SafetyMonitor, PositionLimitTripsBeyondTheTolerance) {
   const double tol = SafetyConfig{}.position_tolerance;
   {

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <deque>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -267,6 +268,79 @@ TEST(Executor, FollowingErrorTripsTheMonitor) {
   const auto r = run(control::ControllerKind::kOpenLoop, 0.85, &monitor);
   EXPECT_FALSE(r.completed);
   EXPECT_NE(r.fault.find("following"), std::string::npos) << r.fault;
+}
+
+// The simulated arm behind a link that delivers each reading `delay` periods late, as telemetry
+// does, saying how late (age_s) or not; no ground truth, so the errors are taken on the readings.
+class LateReadings : public control::HardwareInterface {
+ public:
+  LateReadings(sim::SimArm& arm, int delay, bool say_age)
+      : arm_(arm), delay_(delay), say_(say_age) {}
+  const std::vector<std::string>& joint_names() const override { return arm_.joint_names(); }
+
+ protected:
+  void on_configure() override {
+    if (arm_.state() == control::HardwareState::kUnconfigured) arm_.configure();
+  }
+  void on_activate() override {
+    if (arm_.state() == control::HardwareState::kInactive) arm_.activate();
+  }
+  void on_deactivate() override { arm_.deactivate(); }
+  bool on_read(control::JointState& state) override {
+    control::JointState now;
+    if (!arm_.read(now)) return false;
+    readings_.push_back(now);
+    if (static_cast<int>(readings_.size()) > delay_ + 1) readings_.pop_front();
+    state = readings_.front();
+    state.age_s = say_ ? (static_cast<double>(readings_.size()) - 1.0) * 1e-3 : 0.0;
+    return true;
+  }
+  bool on_write(const control::JointCommand& command, double period_s) override {
+    return arm_.write(command, period_s);
+  }
+  bool on_set_gripper(bool closed, double mass_kg, const Vec3& p_tip_com) override {
+    return arm_.set_gripper(closed, mass_kg, p_tip_com);
+  }
+
+ private:
+  sim::SimArm& arm_;
+  int delay_;
+  bool say_;
+  std::deque<control::JointState> readings_;
+};
+
+control::ExecutionReport run_late(int delay_ms, bool say_age) {
+  const auto& m = mega6();
+  const auto& plan = pick_place();
+  const auto chain =
+      KinematicChain::extract(m.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
+  sim::SimArm arm(m.model, m.servos, plan.joints, plan.tip_link);
+  arm.set_positions(plan.steps.front().trajectory.knot_position(0));
+  LateReadings late(arm, delay_ms, say_age);
+  control::JointController ctl(chain, m.servos, {});
+  control::ExecutorSettings es;
+  es.payload_kg = 0.85;
+  return control::execute_plan(plan, *chain, late, ctl, nullptr, es);
+}
+
+TEST(Executor, ALateReadingIsComparedWithTheReferenceOfItsMoment) {
+  const auto fresh = run_late(0, true);
+  const auto said = run_late(20, true);
+  const auto unsaid = run_late(20, false);
+  for (const auto* r : {&fresh, &said, &unsaid}) {
+    ASSERT_TRUE(r->completed) << r->fault;
+    EXPECT_FALSE(r->truth);
+  }
+  EXPECT_EQ(fresh.reading_age_max_s, 0.0);
+  EXPECT_NEAR(said.reading_age_max_s, 0.020, 1e-12);
+  EXPECT_NEAR(said.reading_age_mean_s, 0.020, 1e-4);
+  // Said, the late readings measure about what the fresh ones do (measured: 1.0° fresh, 0.85°
+  // 20 ms late); unsaid, the lateness counts as error, and the PID, taking it for lag, drives the
+  // arm ahead of the reference (2.3°).
+  const double f = fresh.max_error_rad.maxCoeff(), s = said.max_error_rad.maxCoeff(),
+               u = unsaid.max_error_rad.maxCoeff();
+  EXPECT_LT(s, f + 1.0 * kDeg) << f / kDeg << "° " << s / kDeg << "°";
+  EXPECT_GT(u, s + 1.0 * kDeg) << s / kDeg << "° " << u / kDeg << "°";
 }
 
 TEST(PlanFile, BadFilesGiveClearErrors) {

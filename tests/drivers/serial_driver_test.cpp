@@ -6,6 +6,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <memory>
@@ -118,7 +119,16 @@ TEST(SerialDriver, HandshakeStreamsAndCommands) {
   EXPECT_NEAR(js.position[2], 3000e-6, 1e-12);
   control::JointCommand c;
   c.position = VecX::Constant(6, 0.25);
-  for (int k = 0; k < 100; ++k) ASSERT_TRUE(dut.write(c, 0.005));  // 0.5 s in real time
+  double age_max = 0.0, age_sum = 0.0;
+  for (int k = 0; k < 100; ++k) {  // 0.5 s in real time
+    ASSERT_TRUE(dut.write(c, 0.005));
+    ASSERT_TRUE(dut.read(js)) << dut.last_error();
+    age_max = std::max(age_max, js.age_s);
+    age_sum += js.age_s;
+  }
+  // STATE every 10 ms: a reading is 0 to 10 ms old when read, plus the link's jitter.
+  EXPECT_GT(age_sum / 100, 0.001);
+  EXPECT_LT(age_max, 0.1);
   EXPECT_EQ(dev.last_position[0], 250000);
   const LinkStats st = dut.stats();
   EXPECT_GT(st.setpoint_hz, 150.0);

@@ -76,6 +76,12 @@ class JointController {
   /// measured angle (rad) → the servo angles to command (rad).
   const VecX& update(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& qd_ref,
                      const Eigen::Ref<const VecX>& qdd_ref, const Eigen::Ref<const VecX>& q_meas);
+  /// The same for a reading taken before the period (telemetry): the error is taken against
+  /// `q_ref_at_reading`, the reference of the moment it was taken, so that a late reading is
+  /// not mistaken for a lagging arm (which the PID would drive ahead of the reference).
+  const VecX& update(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& qd_ref,
+                     const Eigen::Ref<const VecX>& qdd_ref, const Eigen::Ref<const VecX>& q_meas,
+                     const Eigen::Ref<const VecX>& q_ref_at_reading);
 
   /// Model torque τ = I·θ̈ + b·θ̇ + τ_g of the last update (N·m per joint); computed for every
   /// controller kind (the safety monitor's thermal model uses it).
@@ -97,7 +103,7 @@ class JointController {
   std::vector<int> position_index_;               // model position of each joint
   std::vector<std::vector<int>> outboard_links_;  // links moved by each joint
   std::vector<double> kd_;                        // derivative gain per joint (s)
-  std::vector<double> error_deadband_;  // rad, per joint
+  std::vector<double> error_deadband_;            // rad, per joint
   std::vector<double> damping_;     // joint viscous damping from the model (N·m·s/rad)
   std::vector<PointMass> payload_;  // 0 or 1 entries
   TreeWorkspace ws_;

@@ -70,9 +70,9 @@ struct ExecutorSettings {
   double final_dwell_s = 0.5;        ///< hold after the last segment (s)
   std::optional<double> payload_kg;  ///< overrides every held object's mass (kg)
   double start_tolerance_rad = 0.035;  ///< the arm must start this close to the plan (rad, 2°)
-  double settle_fraction = 0.02;     ///< settling band: this fraction of the move …
-  double settle_floor_rad = 0.0035;  ///< … but never narrower than this (rad, 0.2°)
-  double progress_interval_s = 0.1;  ///< hardware time between progress calls (s)
+  double settle_fraction = 0.02;       ///< settling band: this fraction of the move …
+  double settle_floor_rad = 0.0035;    ///< … but never narrower than this (rad, 0.2°)
+  double progress_interval_s = 0.1;    ///< hardware time between progress calls (s)
   std::function<void(const ExecutionProgress&)> progress;  ///< optional
   std::ostream* log = nullptr;  ///< CSV of every control period, optional
   /// Called every control period with the time (s), the reference, the measured and the actual
@@ -102,11 +102,15 @@ struct PlaceMetrics {
 /// The outcome of an execution.
 struct ExecutionReport {
   bool completed = false;
-  std::string fault;             ///< "" or why execution stopped
-  bool truth = false;            ///< errors measured on simulated ground truth
-  double duration_s = 0.0;       ///< hardware time (s)
-  double wall_s = 0.0;           ///< wall-clock time (s)
-  double realtime_factor = 0.0;  ///< duration / wall time
+  std::string fault;  ///< "" or why execution stopped
+  /// Errors measured on simulated ground truth; otherwise on the readings, each against the
+  /// reference of the moment it was taken (`JointState::age_s` before the period).
+  bool truth = false;
+  double reading_age_mean_s = 0.0;  ///< how old the readings were when read, on average (s)
+  double reading_age_max_s = 0.0;   ///< and at most (s)
+  double duration_s = 0.0;          ///< hardware time (s)
+  double wall_s = 0.0;              ///< wall-clock time (s)
+  double realtime_factor = 0.0;     ///< duration / wall time
   int periods = 0;
   VecX rms_error_rad, max_error_rad;        ///< per joint, over the motion
   double ee_rms_mm = 0.0, ee_max_mm = 0.0;  ///< TCP position error over the motion (mm)

@@ -19,7 +19,11 @@ const char* to_string(HardwareState state);
 /// What the hardware measures, per joint (rows in the order of `joint_names()`).
 struct JointState {
   double time_s = 0.0;  ///< hardware time of the reading (s)
-  VecX position;        ///< measured joint angle (rad), e.g. from the potentiometer's ADC
+  /// How long before the read() that returned it the reading was taken (s), as far as the driver
+  /// can tell: 0 for a driver that reads the joints when asked; for telemetry, the time the frame
+  /// waited and travelled. A reference compared with the reading is the one of that moment.
+  double age_s = 0.0;
+  VecX position;  ///< measured joint angle (rad), e.g. from the potentiometer's ADC
 };
 
 /// What the controller sends, per joint.

@@ -247,6 +247,13 @@ class SafetyMonitor {
   SafetyStatus update(const Eigen::Ref<const VecX>& q_ref, const Eigen::Ref<const VecX>& q_meas,
                       const Eigen::Ref<const VecX>& qd_meas, const Eigen::Ref<const VecX>& torque,
                       double dt_s);
+  /// The same for a reading taken before the tick (telemetry that waited and travelled): the
+  /// following error compares q_meas with `q_ref_at_reading`, the reference of the moment the
+  /// reading was taken; the reference's limits are checked on `q_ref`, the one of this tick.
+  SafetyStatus update(const Eigen::Ref<const VecX>& q_ref,
+                      const Eigen::Ref<const VecX>& q_ref_at_reading,
+                      const Eigen::Ref<const VecX>& q_meas, const Eigen::Ref<const VecX>& qd_meas,
+                      const Eigen::Ref<const VecX>& torque, double dt_s);
 
   /// The status of the last update (or of construction or `clear`).
   [[nodiscard]] SafetyStatus status() const;
