@@ -246,6 +246,8 @@ struct GridEntry {
 };
 std::mutex grid_mutex;
 std::map<GridKey, GridEntry> grid_registry;
+/// Grids are made for pairs moved against each other by at most this many joints a side.
+constexpr int kMaxGridJoints = 4;
 
 }  // namespace
 
@@ -263,13 +265,13 @@ void WorldData::attach_grids(BodyPair& bp) {
     if (!in_chain(A, B.chain[e].joint)) bp.joints.emplace_back(1, static_cast<int>(e));
   bp.grids.assign(bp.pairs.size(), nullptr);
   // Grids for pairs moved against each other by one or two revolute joints' entries, over
-  // finite ranges, at most kMaxJoints joints a side.
+  // finite ranges, at most kMaxGridJoints joints a side.
   std::vector<int> positions;
   int per_side[2] = {0, 0};
   for (const auto& [side, e] : bp.joints) {
     const auto& j = (side == 0 ? A : B).chain[static_cast<size_t>(e)];
     if (robot->joint(j.joint).type == JointType::kPrismatic || j.position < 0) return;
-    if (++per_side[side] > NodeMotion::kMaxJoints) return;
+    if (++per_side[side] > kMaxGridJoints) return;
     if (std::find(positions.begin(), positions.end(), j.position) == positions.end())
       positions.push_back(j.position);
   }
@@ -378,7 +380,14 @@ struct CollisionContext::Impl {
   std::uint64_t checks = 0;
   std::uint64_t exact = 0;
   std::uint64_t grid_skips = 0;  // pair tests a proven grid cell made unnecessary
-  std::array<Vec3, 32> ball_c;   // a run's bounding spheres (in_collision)
+  std::uint64_t motions = 0;     // motion_free queries (each also counted in checks)
+  // motion_free: per joint its half change and axis at the middle (world); per body the world's
+  // pose in it and how far its bounding sphere can move in the world.
+  std::vector<double> joint_delta;
+  std::vector<Vec3> joint_w, joint_o;
+  std::vector<Pose> X_BW;
+  std::vector<double> body_growth;
+  std::array<Vec3, 32> ball_c;  // a run's bounding spheres (in_collision)
   std::array<double, 32> ball_r{};
   TreeWorkspace cell_tree;  // poses at a grid cell's centre
   VecX q_cell;
@@ -405,6 +414,9 @@ std::uint64_t CollisionContext::checks() const {
 }
 std::uint64_t CollisionContext::exact_tests() const {
   return impl_->exact;
+}
+std::uint64_t CollisionContext::motion_checks() const {
+  return impl_->motions;
 }
 std::uint64_t CollisionContext::grid_skips() const {
   return impl_->grid_skips;
@@ -683,6 +695,52 @@ bool grid_free(const WorldData& d, CollisionContext::Impl& c, const collision_de
   return false;
 }
 
+/// Is the k-th pair of a body pair proven free in every grid cell the box between q_a and q_b
+/// meets (at most kMaxRangeCells of them, on one level)? Proves cells on their first use, coarse
+/// first; a level with an unprovable cell passes on to the finer one.
+bool grid_range_free(const WorldData& d, CollisionContext::Impl& c,
+                     const collision_detail::BodyPair& bp, size_t k,
+                     const Eigen::Ref<const VecX>& q_a, const Eigen::Ref<const VecX>& q_b) {
+  using collision_detail::PairGrid;
+  constexpr long kMaxRangeCells = 8;
+  const auto* grid = bp.grids[k].get();
+  if (!grid) return false;
+  for (const auto& level : grid->levels) {
+    std::array<long, 2> first{0, 0}, count{1, 1};
+    long total = 1;
+    for (int u = 0; u < grid->dims; ++u) {
+      const auto du = static_cast<size_t>(u);
+      const int p = grid->position[du];
+      const double x0 = (std::min(q_a[p], q_b[p]) - grid->lo[du]) / level.cell;
+      const double x1 = (std::max(q_a[p], q_b[p]) - grid->lo[du]) / level.cell;
+      if (!(x0 >= 0.0) || !(x1 < level.cells[du])) return false;
+      first[du] = static_cast<long>(x0);
+      count[du] = static_cast<long>(x1) - first[du] + 1;
+      total *= count[du];
+    }
+    if (total > kMaxRangeCells) return false;  // and more on the finer levels
+    bool all_free = true;
+    for (long i = 0; i < count[0] && all_free; ++i)
+      for (long j = 0; j < count[1] && all_free; ++j) {
+        const long cell =
+            grid->dims == 1 ? first[0] + i : (first[0] + i) * level.cells[1] + first[1] + j;
+        auto& state = level.state[static_cast<size_t>(cell)];
+        std::uint8_t known = state.load(std::memory_order_relaxed);
+        if (known == PairGrid::kUnknown) {
+          known =
+              prove_cell(d, c, bp, k, *grid, level, cell, q_a) ? PairGrid::kFree : PairGrid::kTest;
+          state.store(known, std::memory_order_relaxed);
+        }
+        all_free = known == PairGrid::kFree;
+      }
+    if (all_free) {
+      ++c.grid_skips;
+      return true;
+    }
+  }
+  return false;
+}
+
 bool may_touch_self(const WorldData& d, const CollisionContext::Impl& c, int i, int j, double pad) {
   const auto& gi = d.geoms[static_cast<size_t>(i)];
   const auto& gj = d.geoms[static_cast<size_t>(j)];
@@ -789,6 +847,120 @@ bool CollisionWorld::sphere_check(CollisionContext& ctx, const Eigen::Ref<const 
     }
   }
   return false;
+}
+
+bool CollisionWorld::motion_free(CollisionContext& ctx, const Eigen::Ref<const VecX>& q_a,
+                                 const Eigen::Ref<const VecX>& q_b) const {
+  const WorldData& d = *data_;
+  auto& c = *ctx.impl_;
+  const RobotModel& model = *model_;
+  if (q_a.size() != model.num_positions() || q_b.size() != model.num_positions())
+    throw InvalidArgument("motion check: expected " + std::to_string(model.num_positions()) +
+                          " joint values at each end, got " + std::to_string(q_a.size()) + " and " +
+                          std::to_string(q_b.size()));
+  if (!q_a.allFinite() || !q_b.allFinite()) return false;
+  // Poses at the segment's middle; every configuration of the segment is within half of each
+  // entry's change from it.
+  c.q_cell = 0.5 * (q_a + q_b);
+  prepare(model, d, c, c.q_cell);
+  ++c.motions;
+  const double pad = options_.padding;
+  using collision_detail::ChainMotion;
+  // Each moving joint's half change and axis (world frame, at the middle). The bound is for
+  // turning joints: a prismatic joint that moves leaves the motion unproven.
+  const int nj = model.num_joints();
+  c.joint_delta.assign(static_cast<size_t>(nj), 0.0);
+  c.joint_w.resize(static_cast<size_t>(nj));
+  c.joint_o.resize(static_cast<size_t>(nj));
+  for (int ji = 0; ji < nj; ++ji) {
+    const Joint& j = model.joint(ji);
+    const int p = j.is_mimic() ? model.joint(j.mimic.master).position_index : j.position_index;
+    if (j.type == JointType::kFixed || p < 0) continue;
+    const double multiplier = j.is_mimic() ? j.mimic.multiplier : 1.0;
+    const double delta = 0.5 * (q_b[p] - q_a[p]) * multiplier;
+    if (delta == 0.0) continue;
+    if (j.type == JointType::kPrismatic) return false;
+    const auto u = static_cast<size_t>(ji);
+    const Pose& X = c.tree.X_RL[static_cast<size_t>(j.child_link)];
+    c.joint_delta[u] = delta;
+    c.joint_w[u] = X.linear() * j.axis;
+    c.joint_o[u] = X.translation();
+  }
+  auto add = [&](ChainMotion& m, const collision_detail::AncestorJoint& a) {
+    const auto u = static_cast<size_t>(a.joint);
+    if (c.joint_delta[u] != 0.0) m.add(c.joint_w[u], c.joint_o[u], c.joint_delta[u]);
+  };
+  // Scene: each body moved by its whole chain.
+  const size_t nb = d.bodies.size();
+  c.X_BW.resize(nb);
+  c.body_growth.assign(nb, 0.0);
+  for (size_t b = 0; b < nb; ++b) {
+    const auto& body = d.bodies[b];
+    const Pose& X = c.X_WB[b];
+    c.X_BW[b] = X.inverse(Eigen::Isometry);
+    if (body.geoms.empty()) continue;
+    ChainMotion world_motion;
+    for (const auto& a : body.chain) add(world_motion, a);
+    world_motion.finish();
+    world_motion.cap_for(X * body.bound.c, body.bound.r);
+    const ChainMotion m = world_motion.in_frame(c.X_BW[b], X.translation());
+    c.body_growth[b] = m.of(body.bound);
+    const Vec3 cb = X * body.bound.c;
+    const double rb = body.bound.r + pad + c.body_growth[b];
+    for (size_t o = 0; o < d.objects.size(); ++o) {
+      const auto& obj = d.objects[o];
+      const auto& gs = body.object_geoms[o];
+      if (gs.empty() || !collision_detail::spheres_overlap(cb, rb, obj.bound.c, obj.bound.r))
+        continue;
+      for (const auto& shape : obj.shapes) {
+        if (!collision_detail::sphere_touches_shape(shape, cb, rb)) continue;
+        const Pose X_SB = shape.X_SW * X;
+        for (int g : gs)
+          if (collision_detail::moving_tree_touches_shape_rel(d.geoms[static_cast<size_t>(g)], X_SB,
+                                                              shape, pad, m))
+            return false;
+      }
+    }
+  }
+  // Self: each body of a pair moved against their common ancestor by the joints above it alone,
+  // which is less than each moves in the world: pairs apart by more than both bodies' motion in
+  // the world are done with a sphere test.
+  for (const auto& bp : d.body_pairs) {
+    const auto ia = static_cast<size_t>(bp.a), ib = static_cast<size_t>(bp.b);
+    const auto& ba = d.bodies[ia];
+    const auto& bb = d.bodies[ib];
+    const Pose& Xa = c.X_WB[ia];
+    const Pose& Xb = c.X_WB[ib];
+    if (!collision_detail::spheres_overlap(Xa * ba.bound.c, ba.bound.r + pad + c.body_growth[ia],
+                                           Xb * bb.bound.c, bb.bound.r + c.body_growth[ib]))
+      continue;
+    ChainMotion side[2];
+    for (const auto& [s, e] : bp.joints)
+      add(side[s], d.bodies[s == 0 ? ia : ib].chain[static_cast<size_t>(e)]);
+    side[0].finish();
+    side[1].finish();
+    side[0].cap_for(Xa * ba.bound.c, ba.bound.r);
+    side[1].cap_for(Xb * bb.bound.c, bb.bound.r);
+    const ChainMotion ma = side[0].in_frame(c.X_BW[ia], Xa.translation());
+    const ChainMotion mb = side[1].in_frame(c.X_BW[ib], Xb.translation());
+    const Pose X_ab = c.X_BW[ia] * Xb;
+    for (size_t k = 0; k < bp.pairs.size(); ++k) {
+      const auto [i, j] = bp.pairs[k];
+      // The geometry on body a, then the one on body b.
+      const bool swap = d.geoms[static_cast<size_t>(i)].body != bp.a;
+      const auto& ga = d.geoms[static_cast<size_t>(swap ? j : i)];
+      const auto& gb = d.geoms[static_cast<size_t>(swap ? i : j)];
+      if (!collision_detail::spheres_overlap(ga.bound.c, ga.bound.r + pad + ma.of(ga.bound),
+                                             X_ab * gb.bound.c, gb.bound.r + mb.of(gb.bound)))
+        continue;
+      if (grid_range_free(d, c, bp, k, q_a, q_b)) continue;
+      if (collision_detail::grown_trees_touch(
+              ga, gb, X_ab, pad,
+              [&](const Sphere& sa, const Sphere& sb) { return ma.of(sa) + mb.of(sb); }))
+        return false;
+    }
+  }
+  return true;
 }
 
 bool CollisionWorld::in_collision_exact(CollisionContext& ctx,

@@ -3,10 +3,13 @@
 
 #include <fcl/geometry/collision_geometry.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <bit>
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <memory>
 #include <set>
@@ -392,6 +395,96 @@ struct NodeMotion {
     return factor * m;
   }
 };
+
+/// How far a point can move while revolute joints turn together from the middle of a straight
+/// joint-space segment to either end, joint i by δ_i (signed, S = Σ|δ_i|), each joint's axis
+/// (direction w_i through o_i) taken at the middle. With the point's velocity along the segment
+/// v = Σ δ_i w_i × (p − o_i) and R the largest distance from the point to an o_i: the axes turn
+/// at most S and the o_i move at most S·R per unit of the segment, so the acceleration is at most
+/// 2·S²·R, R grows at most by the factor e^S, and the point moves at most
+///   |v(middle)| + S²·e^S·R(middle).
+/// A ball moves as its centre does. All vectors in one frame fixed to the link above the joints.
+
+struct ChainMotion {
+  Vec3 omega = Vec3::Zero();  // Σ δ_i w_i
+  Vec3 k = Vec3::Zero();      // Σ δ_i w_i × o_i, so that v = omega × p − k
+  Vec3 o_ref = Vec3::Zero();  // the first o_i; every o_i is within rho of it
+  double rho = 0.0;
+  double S = 0.0;
+  double quad = 0.0;  // S²·e^S, set by finish()
+  bool any = false;
+  /// A second-order term for every point of one ball (see cap_for); +inf until it is set.
+  double cap = std::numeric_limits<double>::infinity();
+  static constexpr int kMaxJoints = 16;
+  int count = 0;
+  std::array<double, kMaxJoints> turn{};  // |δ_i|, in the order added
+  std::array<Vec3, kMaxJoints> o{};
+
+  void add(const Vec3& w, const Vec3& point, double delta) {
+    omega += delta * w;
+    k += delta * w.cross(point);
+    if (!any) o_ref = point;
+    rho = std::max(rho, (point - o_ref).norm());
+    S += std::abs(delta);
+    any = true;
+    if (count < kMaxJoints) {
+      turn[static_cast<size_t>(count)] = std::abs(delta);
+      o[static_cast<size_t>(count)] = point;
+    }
+    ++count;
+  }
+  void finish() { quad = S * S * std::exp(S); }
+  /// The second-order term joint by joint, for the points within r of c (same frame as the
+  /// axes), the joints added nearest the body first. With R_i the distance to o_i, A_i the turn
+  /// of the joints above joint i and B_i = Σ |δ_j|·R_j over joint i and those below it, the
+  /// acceleration is at most Σ |δ_i|·(2·A_i·R_i + B_i) (the axis turns by A_i, o_i moves by
+  /// A_i·R_i, the point by B_i more); each R_j grows by at most (e^S − 1)·max R. Tighter than
+  /// S²·e^S·R where most of the turn is near the body.
+  void cap_for(const Vec3& c, double r) {
+    if (count > kMaxJoints || count == 0) return;
+    double above = S, below = 0.0, sum = 0.0, r_max = 0.0;
+    for (int t = 0; t < count; ++t) {
+      const auto u = static_cast<size_t>(t);
+      const double R = (c - o[u]).norm() + r;
+      r_max = std::max(r_max, R);
+      above -= turn[u];
+      below += turn[u] * R;
+      sum += turn[u] * (2.0 * std::max(above, 0.0) * R + below);
+    }
+    cap = 0.5 * sum + std::expm1(S) * S * S * r_max;
+  }
+  /// The same motion with its vectors in a frame B, X_BW the world's pose in B (v is a
+  /// velocity: v_B = R·v_W, and omega × p − k at p_W = X_WB·p_B gives k_B = R·(k − omega × t_WB)).
+  [[nodiscard]] ChainMotion in_frame(const Pose& X_BW, const Vec3& t_WB) const {
+    ChainMotion m = *this;
+    m.omega = X_BW.linear() * omega;
+    m.k = X_BW.linear() * (k - omega.cross(t_WB));
+    m.o_ref = X_BW * o_ref;
+    return m;
+  }
+  [[nodiscard]] double of(const Sphere& s) const {
+    if (!any) return 0.0;
+    return (omega.cross(s.c) - k).norm() + std::min(cap, quad * ((s.c - o_ref).norm() + rho));
+  }
+};
+
+/// tree_touches_shape_rel with each node grown by how far it can move (`motion.of(node)`): false
+/// proves the geometry apart from the shape by more than `pad` over the whole motion.
+template <class Motion>
+inline bool moving_tree_touches_shape_rel(const RobotGeom& g, const Pose& X_SB, const SceneShape& s,
+                                          double pad, const Motion& motion) {
+  int stack[64];
+  int top = 0;
+  stack[top++] = 0;
+  while (top > 0) {
+    const auto& n = g.nodes[static_cast<size_t>(stack[--top])];
+    if (!sphere_touches_shape_local(s, X_SB * n.s.c, n.s.r + pad + motion.of(n.s))) continue;
+    if (n.left < 0) return true;
+    stack[top++] = n.left;
+    stack[top++] = n.right;
+  }
+  return false;
+}
 
 /// trees_touch with each tree's nodes grown by how far they can move: false proves the two
 /// geometries apart by more than `pad` over the whole motion.

@@ -372,13 +372,63 @@ struct MotionPlanner::Impl {
   /// are not checked again.
   bool fine_segment_free(const double* a, const double* b, int dim) {
     const auto it = proven.find(segment_key(a, b, dim));
-    if (it == proven.end()) return segment_free(a, b, dim, fine_step);
-    const int m = it->second;
+    const int m = it == proven.end() ? 0 : it->second;
     if (m == 1) return true;  // every fine point checked already
-    if (!rest_free(a, b, dim, fine_intervals(a, b, dim), m)) return false;
-    it->second = 1;
+    const int n = fine_intervals(a, b, dim);
+    if (n <= 1) return true;
+    const bool ok = custom ? (m == 0 ? stride_free(a, b, dim, n, 1) : rest_free(a, b, dim, n, m))
+                           : chunks_free(a, b, dim, n, m);
+    if (!ok) return false;
+    proven.insert_or_assign(segment_key(a, b, dim), 1);
     return true;
   }
+
+  /// The fine points 0 < k < n of a→b, stretch by stretch: a stretch over which the joints turn
+  /// kStretchTurn together, or 4 fine points where they turn more (measured in docs/planning.md,
+  /// "Motion checks in the re-check").
+  static constexpr double kStretchTurn = 0.35;  // rad, Σ|Δq|
+  bool chunks_free(const double* a, const double* b, int dim, int n, int m) {
+    double turn = 0.0;
+    for (int i = 0; i < dim; ++i) turn += std::abs(b[i] - a[i]);
+    const int stretch = std::max(
+        4, static_cast<int>(std::min<double>(n, kStretchTurn * n / std::max(turn, 1e-12))));
+    for (int lo = 1; lo < n; lo += stretch)
+      if (!stretch_free(a, b, dim, n, m, lo, std::min(n, lo + stretch))) return false;
+    return true;
+  }
+  /// A stretch with at most this many fine points left to check is checked point by point;
+  /// a longer one is first tried with one motion check (measured in docs/planning.md, "Motion
+  /// checks in the re-check").
+  static constexpr int kPointsPerStretch = 2;
+  /// The fine points lo <= k < hi of a→b (n fine intervals) but those known free (multiples of
+  /// m > 0): the straight motion from point lo to point hi − 1 proven free by one motion check
+  /// where it can be, else its halves.
+  bool stretch_free(const double* a, const double* b, int dim, int n, int m, int lo, int hi) {
+    int left = 0;
+    for (int k = lo; k < hi && left <= kPointsPerStretch; ++k) left += m == 0 || k % m != 0;
+    if (left == 0) return true;
+    if (left <= kPointsPerStretch) {
+      for (int k = lo; k < hi; ++k)
+        if ((m == 0 || k % m != 0) && !point_free(a, b, dim, k, n)) return false;
+      return true;
+    }
+    if (motion_free(a, b, dim, static_cast<double>(lo) / n, static_cast<double>(hi - 1) / n))
+      return true;
+    const int mid = lo + (hi - lo) / 2;
+    return stretch_free(a, b, dim, n, m, lo, mid) && stretch_free(a, b, dim, n, m, mid, hi);
+  }
+  /// Is the straight motion between a + t0·(b − a) and a + t1·(b − a) proven free?
+  bool motion_free(const double* a, const double* b, int dim, double t0, double t1) {
+    motion_lo = full;
+    motion_hi = full;
+    for (int i = 0; i < dim; ++i) {
+      const auto p = positions[static_cast<size_t>(i)];
+      motion_lo[p] = a[i] + t0 * (b[i] - a[i]);
+      motion_hi[p] = a[i] + t1 * (b[i] - a[i]);
+    }
+    return world->motion_free(ctx, motion_lo, motion_hi);
+  }
+  VecX motion_lo, motion_hi;
 };
 
 namespace {

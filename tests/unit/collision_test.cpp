@@ -484,6 +484,152 @@ TEST(CollisionSelfGrid, AContactSweptFinelyMatchesTheExactCheck) {
 
 // The leaves' exact test of a mesh against a solid box or ball gives FCL's answer: random
 // triangles (one-triangle STL files) around a box and a ball, both answers common.
+// A spatial arm: five revolute joints on different axes (one oblique), a prismatic finger,
+// boxes, cylinders, a ball and a mesh, so that a segment moves links in three dimensions
+// against each other and against the scene.
+RobotModelPtr spatial_arm() {
+  RobotModelBuilder b("spatial", "code");
+  const auto at = [](double x, double y, double z) { return test::translation(Vec3(x, y, z)); };
+  const auto add_link = [&](const std::string& name, Geometry g) {
+    Link l;
+    l.name = name;
+    l.collisions.push_back(std::move(g));
+    b.add_link(l);
+  };
+  add_link("base", box(Vec3(0.1, 0.1, 0.1)));
+  add_link("l1", cylinder(0.03, 0.2, at(0, 0, 0.1)));
+  add_link("l2", box(Vec3(0.3, 0.04, 0.04), at(0.15, 0, 0)));
+  add_link("l3", box(Vec3(0.25, 0.035, 0.035), at(0.125, 0, 0)));
+  add_link("l4", sphere(0.03));
+  add_link("l5", mesh(test::cube_stl(), Vec3(0.5, 0.3, 0.3), at(0.05, 0, 0)));
+  add_link("finger", box(Vec3(0.02, 0.02, 0.06), at(0, 0, 0.03)));
+  struct J {
+    const char* name;
+    const char* parent;
+    const char* child;
+    Vec3 axis;
+    Pose X;
+    JointType type;
+  };
+  const J joints[] = {
+      {"j1", "base", "l1", Vec3::UnitZ(), at(0, 0, 0.05), JointType::kRevolute},
+      {"j2", "l1", "l2", Vec3::UnitY(), at(0, 0, 0.2), JointType::kRevolute},
+      {"j3", "l2", "l3", Vec3(0.3, 1.0, 0.2).normalized(), at(0.3, 0, 0), JointType::kRevolute},
+      {"j4", "l3", "l4", Vec3::UnitX(), at(0.25, 0, 0), JointType::kRevolute},
+      {"j5", "l4", "l5", Vec3::UnitZ(), at(0.03, 0, 0), JointType::kRevolute},
+      {"slide", "l5", "finger", Vec3::UnitY(), at(0.08, 0, 0.02), JointType::kPrismatic},
+  };
+  for (const auto& d : joints) {
+    Joint j;
+    j.name = d.name;
+    j.type = d.type;
+    j.axis = d.axis;
+    j.X_PJ = d.X;
+    j.limits.lower = d.type == JointType::kPrismatic ? -0.03 : -std::numbers::pi;
+    j.limits.upper = d.type == JointType::kPrismatic ? 0.03 : std::numbers::pi;
+    j.limits.velocity = 1.0;
+    b.add_joint(j, d.parent, d.child);
+  }
+  return b.build();
+}
+
+TEST(CollisionMotion, AProvenSegmentIsFreeAtEveryPoint) {
+  const auto model = spatial_arm();
+  CollisionWorld world(model, test::structural_acm(*model));
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 16; ++k) {
+    const Vec3 p(0.7 * u(rng), 0.7 * u(rng), 0.35 + 0.35 * u(rng));
+    world.add_object(object("o" + std::to_string(k), p,
+                            {k % 3 == 0   ? box(Vec3(0.08, 0.05, 0.12))
+                             : k % 3 == 1 ? sphere(0.04)
+                                          : cylinder(0.03, 0.15)}));
+  }
+  Pose X_LO = Pose::Identity();
+  X_LO.translation() = Vec3(0.12, 0.0, 0.0);
+  world.attach_object(object("held", Vec3::Zero(), {box(Vec3(0.04, 0.04, 0.04))}), "l5", X_LO);
+  CollisionContext ctx(world);
+  const int n = model->num_positions();
+  int proven = 0, short_ones = 0, short_proven = 0, wrong = 0, slides_proven = 0;
+  for (int trial = 0; trial < 3000; ++trial) {
+    // The finger (the last entry) slides in one trial of four: the bound is for turning joints,
+    // so those segments are never proven.
+    const bool slide = trial % 4 == 0;
+    VecX a(n), dir(n);
+    for (int i = 0; i < n; ++i) {
+      a[i] = i == n - 1 ? 0.03 * u(rng) : 3.0 * u(rng);
+      dir[i] = i == n - 1 ? (slide ? 0.1 * u(rng) : 0.0) : u(rng);
+    }
+    // Lengths from 0.005 rad to 0.5 rad (∞-norm), most of them short.
+    const double length = 0.005 * std::pow(100.0, 0.5 * (u(rng) + 1.0));
+    const VecX b = a + length * dir / dir.cwiseAbs().maxCoeff();
+    const bool is_short = length < 0.05;
+    short_ones += is_short && !slide;
+    if (!world.motion_free(ctx, a, b)) continue;
+    slides_proven += slide;
+    ++proven;
+    short_proven += is_short;
+    for (int s = 0; s <= 200; ++s) wrong += world.in_collision(ctx, a + (s / 200.0) * (b - a));
+  }
+  // Segments that end in a contact, the other end up to 0.3 rad away: the middle is free of it,
+  // so only the growth of the trees can tell (measured: with the growth a fifth of the bound,
+  // 411 of these 500 are wrongly proven).
+  int contacts = 0;
+  while (contacts < 500) {
+    VecX c(n), dir(n);
+    for (int i = 0; i < n; ++i) {
+      c[i] = i == n - 1 ? 0.03 * u(rng) : 3.0 * u(rng);
+      dir[i] = i == n - 1 ? 0.1 * u(rng) : u(rng);
+    }
+    if (!world.in_collision(ctx, c)) continue;
+    ++contacts;
+    const double length = 0.005 * std::pow(60.0, 0.5 * (u(rng) + 1.0));
+    dir[n - 1] = 0.0;
+    wrong += world.motion_free(ctx, c, c + length * dir / dir.cwiseAbs().maxCoeff());
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_EQ(slides_proven, 0);
+  // Not vacuous: a good part of the segments, most of the short ones, are proven.
+  EXPECT_GT(proven, 600) << short_proven << " of " << short_ones << " short";
+  EXPECT_GT(short_proven, short_ones / 3) << proven;
+  // Bad input: a wrong size is a wiring bug; a non-finite end proves nothing.
+  EXPECT_THROW((void)world.motion_free(ctx, VecX::Zero(n), VecX::Zero(n + 1)), InvalidArgument);
+  VecX bad = VecX::Zero(n);
+  bad[0] = std::nan("");
+  EXPECT_FALSE(world.motion_free(ctx, VecX::Zero(n), bad));
+}
+
+TEST(CollisionMotion, ASegmentThroughAnObstacleIsNeverProven) {
+  const auto model = test::planar_arm(2);
+  CollisionWorld world(model, test::structural_acm(*model));
+  // A post at x = 0.45 on the arm's straight line: j1 from -0.5 to 0.5 sweeps the arm through it.
+  world.add_object(object("post", Vec3(0.45, 0.0, 0.0), {cylinder(0.02, 0.2)}));
+  CollisionContext ctx(world);
+  const VecX a = (VecX(2) << -0.5, 0.0).finished(), b = (VecX(2) << 0.5, 0.0).finished();
+  EXPECT_FALSE(world.in_collision(ctx, a));
+  EXPECT_FALSE(world.in_collision(ctx, b));
+  EXPECT_FALSE(world.motion_free(ctx, a, b));
+  // Away from the post, the same sweep is proven.
+  const VecX c = (VecX(2) << 0.6, 0.0).finished(), d = (VecX(2) << 0.7, 0.0).finished();
+  EXPECT_TRUE(world.motion_free(ctx, c, d));
+  const auto motions = ctx.motion_checks();
+  EXPECT_EQ(motions, 2u);
+  // A third link folded back onto the first: every segment over a self contact is unproven.
+  const auto arm3 = test::planar_arm(3);
+  CollisionWorld bare(arm3, test::structural_acm(*arm3));
+  CollisionContext bctx(bare);
+  int contacts = 0;
+  for (double t = -3.0; t <= 3.0; t += 0.05) {
+    const VecX q = (VecX(3) << 0.0, 2.6, t).finished();
+    if (!bare.in_collision(bctx, q)) continue;
+    ++contacts;
+    const VecX lo = (VecX(3) << 0.0, 2.6, t - 0.1).finished();
+    const VecX hi = (VecX(3) << 0.0, 2.6, t + 0.1).finished();
+    EXPECT_FALSE(bare.motion_free(bctx, lo, hi)) << t;
+  }
+  EXPECT_GT(contacts, 0);
+}
+
 TEST(CollisionExactLeaves, TriangleAgainstBoxAndBallMatchesFcl) {
   const auto dir = test::temp_dir("triangles");
   std::mt19937_64 rng(11);

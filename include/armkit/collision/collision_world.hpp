@@ -67,6 +67,8 @@ class CollisionContext {
   /// Number of self-pair tests skipped because a proven cell of the pair's grid held the
   /// configuration (see CollisionWorld).
   [[nodiscard]] std::uint64_t grid_skips() const;
+  /// Number of `motion_free` queries among the checks.
+  [[nodiscard]] std::uint64_t motion_checks() const;
 
   struct Impl;  ///< defined in the implementation
 
@@ -126,6 +128,13 @@ class CollisionWorld {
   /// a colliding one: it skips the exact tests, which take most of the time of a colliding check.
   [[nodiscard]] bool in_collision_conservative(CollisionContext& ctx,
                                                const Eigen::Ref<const VecX>& q) const;
+  /// True proves every configuration of the straight segment q_a → q_b free (as `in_collision`
+  /// would find each): the sphere trees at the segment's middle, each node grown by how far the
+  /// joints can move it within the segment, touch nothing. False proves nothing: the segment may
+  /// still be free (it is too long, or passes close to something). Costs about one check, and
+  /// counts as one.
+  [[nodiscard]] bool motion_free(CollisionContext& ctx, const Eigen::Ref<const VecX>& q_a,
+                                 const Eigen::Ref<const VecX>& q_b) const;
   /// Same answer as `in_collision`, every checked pair tested with exact geometry (the strict
   /// check).
   [[nodiscard]] bool in_collision_exact(CollisionContext& ctx,
