@@ -903,7 +903,7 @@ bool CollisionWorld::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
     for (const auto& a : body.chain) add(world_motion, a);
     world_motion.finish();
     world_motion.cap_for(X * body.bound.c, body.bound.r);
-    const ChainMotion m = world_motion.in_frame(c.X_BW[b], X.translation());
+    const auto m = world_motion.in_frame(c.X_BW[b], X.translation());
     c.body_growth[b] = m.of(body.bound);
     const Vec3 cb = X * body.bound.c;
     const double rb = body.bound.r + pad + c.body_growth[b];
@@ -941,8 +941,8 @@ bool CollisionWorld::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
     side[1].finish();
     side[0].cap_for(Xa * ba.bound.c, ba.bound.r);
     side[1].cap_for(Xb * bb.bound.c, bb.bound.r);
-    const ChainMotion ma = side[0].in_frame(c.X_BW[ia], Xa.translation());
-    const ChainMotion mb = side[1].in_frame(c.X_BW[ib], Xb.translation());
+    const auto ma = side[0].in_frame(c.X_BW[ia], Xa.translation());
+    const auto mb = side[1].in_frame(c.X_BW[ib], Xb.translation());
     const Pose X_ab = c.X_BW[ia] * Xb;
     for (size_t k = 0; k < bp.pairs.size(); ++k) {
       const auto [i, j] = bp.pairs[k];

@@ -453,18 +453,26 @@ struct ChainMotion {
     }
     cap = 0.5 * sum + std::expm1(S) * S * S * r_max;
   }
-  /// The same motion with its vectors in a frame B, X_BW the world's pose in B (v is a
-  /// velocity: v_B = R·v_W, and omega × p − k at p_W = X_WB·p_B gives k_B = R·(k − omega × t_WB)).
-  [[nodiscard]] ChainMotion in_frame(const Pose& X_BW, const Vec3& t_WB) const {
-    ChainMotion m = *this;
-    m.omega = X_BW.linear() * omega;
-    m.k = X_BW.linear() * (k - omega.cross(t_WB));
-    m.o_ref = X_BW * o_ref;
-    return m;
-  }
-  [[nodiscard]] double of(const Sphere& s) const {
-    if (!any) return 0.0;
-    return (omega.cross(s.c) - k).norm() + std::min(cap, quad * ((s.c - o_ref).norm() + rho));
+  /// How far a ball can move, with the vectors in a frame B (X_BW: the world's pose in B; v is
+  /// a velocity: v_B = R·v_W, and omega × p − k at p_W = X_WB·p_B gives k_B = R·(k − omega ×
+  /// t_WB)).
+  struct InFrame {
+    Vec3 omega, k, o_ref;
+    double rho, quad, cap;
+    bool any;
+    [[nodiscard]] double of(const Sphere& s) const {
+      if (!any) return 0.0;
+      return (omega.cross(s.c) - k).norm() + std::min(cap, quad * ((s.c - o_ref).norm() + rho));
+    }
+  };
+  [[nodiscard]] InFrame in_frame(const Pose& X_BW, const Vec3& t_WB) const {
+    return {X_BW.linear() * omega,
+            X_BW.linear() * (k - omega.cross(t_WB)),
+            X_BW * o_ref,
+            rho,
+            quad,
+            cap,
+            any};
   }
 };
 
