@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <deque>
 #include <fstream>
@@ -221,55 +222,6 @@ const control::ExecutionPlan& pick_place() {
   return p;
 }
 
-control::ExecutionReport run(control::ControllerKind kind, double payload,
-                             control::SafetyMonitor* monitor = nullptr) {
-  const auto& m = mega6();
-  const auto& plan = pick_place();
-  const auto chain =
-      KinematicChain::extract(m.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
-  sim::SimArm arm(m.model, m.servos, plan.joints, plan.tip_link);
-  arm.set_positions(plan.steps.front().trajectory.knot_position(0));
-  control::ControllerSettings cs;
-  cs.kind = kind;
-  control::JointController ctl(chain, m.servos, cs);
-  control::ExecutorSettings es;
-  es.payload_kg = payload;
-  return control::execute_plan(plan, *chain, arm, ctl, monitor, es);
-}
-
-TEST(Executor, PickAndPlaceOnTheSimulatedArm) {
-  const auto& plan = pick_place();
-  const auto hybrid = run(control::ControllerKind::kHybrid, 0.85);
-  ASSERT_TRUE(hybrid.completed) << hybrid.fault;
-  EXPECT_TRUE(hybrid.truth);
-  EXPECT_EQ(hybrid.places.size(), 2u);
-  EXPECT_EQ(hybrid.stops.size(), plan.steps.size());
-  double planned = 0.5 + 0.5;  // preroll + final dwell at least
-  for (const auto& s : plan.steps) planned += s.trajectory.duration();
-  EXPECT_GT(hybrid.duration_s, planned);
-  for (const auto& p : hybrid.places) EXPECT_LT(p.error_m.norm(), 0.005) << p.object;
-  EXPECT_LT(hybrid.max_error_rad.maxCoeff(), 3 * kDeg);
-  const auto open = run(control::ControllerKind::kOpenLoop, 0.85);
-  ASSERT_TRUE(open.completed);
-  EXPECT_LT(hybrid.ee_rms_mm, open.ee_rms_mm);
-  EXPECT_LT(hybrid.rms_error_rad.norm(), open.rms_error_rad.norm());
-  const std::string json = control::report_to_json(hybrid);
-  const auto j = nlohmann::json::parse(json);
-  EXPECT_EQ(j["format"], "armkit_execution");
-  EXPECT_EQ(j["places"].size(), 2u);
-}
-
-TEST(Executor, FollowingErrorTripsTheMonitor) {
-  const auto& m = mega6();
-  control::SafetyConfig sc =
-      control::safety_config_for(*m.model, m.servos, pick_place().joints, 0.1 * kDeg);
-  for (auto& j : sc.joints) j.velocity_max *= 1.25;
-  control::SafetyMonitor monitor(sc);
-  const auto r = run(control::ControllerKind::kOpenLoop, 0.85, &monitor);
-  EXPECT_FALSE(r.completed);
-  EXPECT_NE(r.fault.find("following"), std::string::npos) << r.fault;
-}
-
 // The simulated arm behind a link that delivers each reading `delay` periods late, as telemetry
 // does, saying how late (age_s) or not; no ground truth, so the errors are taken on the readings.
 class LateReadings : public control::HardwareInterface {
@@ -309,24 +261,65 @@ class LateReadings : public control::HardwareInterface {
   std::deque<control::JointState> readings_;
 };
 
-control::ExecutionReport run_late(int delay_ms, bool say_age) {
+// The shipped plan on the simulated arm; with late_ms >= 0, behind LateReadings.
+control::ExecutionReport run(control::ControllerKind kind, double payload,
+                             control::SafetyMonitor* monitor = nullptr, int late_ms = -1,
+                             bool say_age = true) {
   const auto& m = mega6();
   const auto& plan = pick_place();
   const auto chain =
       KinematicChain::extract(m.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
   sim::SimArm arm(m.model, m.servos, plan.joints, plan.tip_link);
   arm.set_positions(plan.steps.front().trajectory.knot_position(0));
-  LateReadings late(arm, delay_ms, say_age);
-  control::JointController ctl(chain, m.servos, {});
+  LateReadings late(arm, std::max(late_ms, 0), say_age);
+  control::ControllerSettings cs;
+  cs.kind = kind;
+  control::JointController ctl(chain, m.servos, cs);
   control::ExecutorSettings es;
-  es.payload_kg = 0.85;
-  return control::execute_plan(plan, *chain, late, ctl, nullptr, es);
+  es.payload_kg = payload;
+  control::HardwareInterface& hw =
+      late_ms >= 0 ? static_cast<control::HardwareInterface&>(late) : arm;
+  return control::execute_plan(plan, *chain, hw, ctl, monitor, es);
+}
+
+TEST(Executor, PickAndPlaceOnTheSimulatedArm) {
+  const auto& plan = pick_place();
+  const auto hybrid = run(control::ControllerKind::kHybrid, 0.85);
+  ASSERT_TRUE(hybrid.completed) << hybrid.fault;
+  EXPECT_TRUE(hybrid.truth);
+  EXPECT_EQ(hybrid.places.size(), 2u);
+  EXPECT_EQ(hybrid.stops.size(), plan.steps.size());
+  double planned = 0.5 + 0.5;  // preroll + final dwell at least
+  for (const auto& s : plan.steps) planned += s.trajectory.duration();
+  EXPECT_GT(hybrid.duration_s, planned);
+  for (const auto& p : hybrid.places) EXPECT_LT(p.error_m.norm(), 0.005) << p.object;
+  EXPECT_LT(hybrid.max_error_rad.maxCoeff(), 3 * kDeg);
+  const auto open = run(control::ControllerKind::kOpenLoop, 0.85);
+  ASSERT_TRUE(open.completed);
+  EXPECT_LT(hybrid.ee_rms_mm, open.ee_rms_mm);
+  EXPECT_LT(hybrid.rms_error_rad.norm(), open.rms_error_rad.norm());
+  const std::string json = control::report_to_json(hybrid);
+  const auto j = nlohmann::json::parse(json);
+  EXPECT_EQ(j["format"], "armkit_execution");
+  EXPECT_EQ(j["places"].size(), 2u);
+}
+
+TEST(Executor, FollowingErrorTripsTheMonitor) {
+  const auto& m = mega6();
+  control::SafetyConfig sc =
+      control::safety_config_for(*m.model, m.servos, pick_place().joints, 0.1 * kDeg);
+  for (auto& j : sc.joints) j.velocity_max *= 1.25;
+  control::SafetyMonitor monitor(sc);
+  const auto r = run(control::ControllerKind::kOpenLoop, 0.85, &monitor);
+  EXPECT_FALSE(r.completed);
+  EXPECT_NE(r.fault.find("following"), std::string::npos) << r.fault;
 }
 
 TEST(Executor, ALateReadingIsComparedWithTheReferenceOfItsMoment) {
-  const auto fresh = run_late(0, true);
-  const auto said = run_late(20, true);
-  const auto unsaid = run_late(20, false);
+  const auto kind = control::ControllerKind::kHybrid;
+  const auto fresh = run(kind, 0.85, nullptr, 0, true);
+  const auto said = run(kind, 0.85, nullptr, 20, true);
+  const auto unsaid = run(kind, 0.85, nullptr, 20, false);
   for (const auto* r : {&fresh, &said, &unsaid}) {
     ASSERT_TRUE(r->completed) << r->fault;
     EXPECT_FALSE(r->truth);
