@@ -302,15 +302,15 @@ if(TARGET armkit_hil)
     -DSCENARIO=${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml -DWORK=${CMAKE_CURRENT_BINARY_DIR}/hil_exec
     -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_execute.cmake)
   set_tests_properties(hil.execute_pick_place PROPERTIES LABELS "firmware;hil" TIMEOUT 120 RUN_SERIAL TRUE
-    PASS_REGULAR_EXPRESSION "executed in")
+    PASS_REGULAR_EXPRESSION "executed in" FAIL_REGULAR_EXPRESSION "CMake Error")
   add_test(NAME hil.calibrate COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/hil_calibrate -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_calibrate.cmake)
   set_tests_properties(hil.calibrate PROPERTIES LABELS "firmware;hil" TIMEOUT 90 RUN_SERIAL TRUE
-    PASS_REGULAR_EXPRESSION "fits within tolerance")
+    PASS_REGULAR_EXPRESSION "fits within tolerance" FAIL_REGULAR_EXPRESSION "CMake Error")
   add_test(NAME hil.link_bench_port COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/hil_link_port -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_link_bench.cmake)
   set_tests_properties(hil.link_bench_port PROPERTIES LABELS "bench;firmware;hil" TIMEOUT 90 RUN_SERIAL TRUE
-    PASS_REGULAR_EXPRESSION "link-bench on the pty")
+    PASS_REGULAR_EXPRESSION "link-bench on the pty" FAIL_REGULAR_EXPRESSION "CMake Error")
 endif()
 add_test(NAME cli.execute_serial_missing_port_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DARGS=run\;${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml\;--driver\;serial\;--port\;/nonexistent/ttyACM7
