@@ -246,8 +246,6 @@ struct GridEntry {
 };
 std::mutex grid_mutex;
 std::map<GridKey, GridEntry> grid_registry;
-/// Grids are made for pairs moved against each other by at most this many joints a side.
-constexpr int kMaxGridJoints = 4;
 
 }  // namespace
 
@@ -265,13 +263,13 @@ void WorldData::attach_grids(BodyPair& bp) {
     if (!in_chain(A, B.chain[e].joint)) bp.joints.emplace_back(1, static_cast<int>(e));
   bp.grids.assign(bp.pairs.size(), nullptr);
   // Grids for pairs moved against each other by one or two revolute joints' entries, over
-  // finite ranges, at most kMaxGridJoints joints a side.
+  // finite ranges, at most kMaxJoints joints a side.
   std::vector<int> positions;
   int per_side[2] = {0, 0};
   for (const auto& [side, e] : bp.joints) {
     const auto& j = (side == 0 ? A : B).chain[static_cast<size_t>(e)];
     if (robot->joint(j.joint).type == JointType::kPrismatic || j.position < 0) return;
-    if (++per_side[side] > kMaxGridJoints) return;
+    if (++per_side[side] > NodeMotion::kMaxJoints) return;
     if (std::find(positions.begin(), positions.end(), j.position) == positions.end())
       positions.push_back(j.position);
   }

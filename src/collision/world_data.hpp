@@ -412,7 +412,6 @@ struct ChainMotion {
   double rho = 0.0;
   double S = 0.0;
   double quad = 0.0;  // S²·e^S, set by finish()
-  bool any = false;
   /// A second-order term for every point of one ball (see cap_for); +inf until it is set.
   double cap = std::numeric_limits<double>::infinity();
   static constexpr int kMaxJoints = 16;
@@ -423,10 +422,9 @@ struct ChainMotion {
   void add(const Vec3& w, const Vec3& point, double delta) {
     omega += delta * w;
     k += delta * w.cross(point);
-    if (!any) o_ref = point;
+    if (count == 0) o_ref = point;
     rho = std::max(rho, (point - o_ref).norm());
     S += std::abs(delta);
-    any = true;
     if (count < kMaxJoints) {
       turn[static_cast<size_t>(count)] = std::abs(delta);
       o[static_cast<size_t>(count)] = point;
@@ -459,7 +457,7 @@ struct ChainMotion {
   struct InFrame {
     Vec3 omega, k, o_ref;
     double rho, quad, cap;
-    bool any;
+    bool any;  // a joint moves
     [[nodiscard]] double of(const Sphere& s) const {
       if (!any) return 0.0;
       return (omega.cross(s.c) - k).norm() + std::min(cap, quad * ((s.c - o_ref).norm() + rho));
@@ -472,7 +470,7 @@ struct ChainMotion {
             rho,
             quad,
             cap,
-            any};
+            count > 0};
   }
 };
 

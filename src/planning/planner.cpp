@@ -351,10 +351,6 @@ struct MotionPlanner::Impl {
     const int last = (n + m - 1) / m;  // stride index of the end (fine index n)
     return bisect(last, [&](int j) { return point_free(a, b, dim, j * m, n); });
   }
-  /// Checks the fine points below n that are not multiples of m.
-  bool rest_free(const double* a, const double* b, int dim, int n, int m) {
-    return bisect(n, [&](int k) { return k % m == 0 || point_free(a, b, dim, k, n); });
-  }
 
   /// Checks the interior of a→b (group vectors) at `step` or finer, ends excluded: every m-th
   /// fine point, m = ⌊step / fine_step⌋. Remembers a free segment for the fine re-check.
@@ -376,9 +372,7 @@ struct MotionPlanner::Impl {
     if (m == 1) return true;  // every fine point checked already
     const int n = fine_intervals(a, b, dim);
     if (n <= 1) return true;
-    const bool ok = custom ? (m == 0 ? stride_free(a, b, dim, n, 1) : rest_free(a, b, dim, n, m))
-                           : chunks_free(a, b, dim, n, m);
-    if (!ok) return false;
+    if (!chunks_free(a, b, dim, n, m)) return false;
     proven.insert_or_assign(segment_key(a, b, dim), 1);
     return true;
   }
@@ -417,8 +411,10 @@ struct MotionPlanner::Impl {
     const int mid = lo + (hi - lo) / 2;
     return stretch_free(a, b, dim, n, m, lo, mid) && stretch_free(a, b, dim, n, m, mid, hi);
   }
-  /// Is the straight motion between a + t0·(b − a) and a + t1·(b − a) proven free?
+  /// Is the straight motion between a + t0·(b − a) and a + t1·(b − a) proven free? Never with
+  /// a replaced state checker: it alone decides, point by point.
   bool motion_free(const double* a, const double* b, int dim, double t0, double t1) {
+    if (custom) return false;
     motion_lo = full;
     motion_hi = full;
     for (int i = 0; i < dim; ++i) {
