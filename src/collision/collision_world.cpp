@@ -765,9 +765,9 @@ bool CollisionWorld::sphere_check(CollisionContext& ctx, const Eigen::Ref<const 
   const double pad = options_.padding;
   // Scene: body sphere against the object's sphere, then against the shape itself, then each
   // geometry's sphere, its tree, and exact geometry.
-  for (size_t b = 0; b < d.bodies.size(); ++b) {
+  auto scene_contact = [&](size_t b) {
     const auto& body = d.bodies[b];
-    if (body.geoms.empty()) continue;
+    if (body.geoms.empty()) return false;
     const Pose& X = c.X_WB[b];
     const Vec3 cb = X * body.bound.c;
     for (size_t o = 0; o < d.objects.size(); ++o) {
@@ -799,7 +799,12 @@ bool CollisionWorld::sphere_check(CollisionContext& ctx, const Eigen::Ref<const 
         }
       }
     }
-  }
+    return false;
+  };
+  // Bodies from the tool back to the base: a contact ends the check, and the far bodies, which
+  // move the most, meet the scene most often (docs/planning.md, "Body order").
+  for (size_t b = d.bodies.size(); b-- > 0;)
+    if (scene_contact(b)) return true;
   // Self: body spheres, geometry spheres, cover-sphere pairs, then exact geometry.
   for (const auto& bp : d.body_pairs) {
     const Pose& Xa = c.X_WB[static_cast<size_t>(bp.a)];
@@ -892,7 +897,7 @@ bool CollisionWorld::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
   const size_t nb = d.bodies.size();
   c.X_BW.resize(nb);
   c.body_growth.assign(nb, 0.0);
-  for (size_t b = 0; b < nb; ++b) {
+  for (size_t b = nb; b-- > 0;) {  // from the tool back, as in sphere_check
     const auto& body = d.bodies[b];
     const Pose& X = c.X_WB[b];
     c.X_BW[b] = X.inverse(Eigen::Isometry);

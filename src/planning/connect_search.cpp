@@ -17,7 +17,7 @@ struct ConnectSearch::Tree {
   std::vector<double> q;       // dim values per node
   std::vector<int> parent;     // -1 for a root
   std::vector<double> domain;  // a node extends towards samples this close
-  ompl::NearestNeighborsGNATNoThreadSafety<int> nn;
+  std::unique_ptr<ompl::NearestNeighborsGNATNoThreadSafety<int>> nn;  // null while scanned
   mutable const double* query = nullptr;  // the state node index -1 stands for in `nn`
 
   [[nodiscard]] const double* at(int i, int dim) const {
@@ -34,13 +34,7 @@ ConnectSearch::ConnectSearch(int dim, std::vector<double> lower, std::vector<dou
       valid_(std::move(valid)),
       segment_(std::move(segment)),
       step_(static_cast<std::size_t>(dim)) {
-  for (auto& t : trees_) {
-    t = std::make_unique<Tree>();
-    Tree* tree = t.get();
-    tree->nn.setDistanceFunction([this, tree](const int& a, const int& b) {
-      return distance(tree->at(a, dim_), tree->at(b, dim_));
-    });
-  }
+  for (auto& t : trees_) t = std::make_unique<Tree>();
 }
 
 ConnectSearch::~ConnectSearch() = default;
@@ -52,8 +46,40 @@ double ConnectSearch::distance(const double* a, const double* b) const {
 }
 
 int ConnectSearch::nearest(const Tree& tree, const double* q) const {
-  tree.query = q;
-  return tree.nn.nearest(-1);
+  if (tree.nn) {
+    tree.query = q;
+    return tree.nn->nearest(-1);
+  }
+  int best = 0;
+  double best_d2 = std::numeric_limits<double>::infinity();
+  const double* p = tree.q.data();
+  for (int k = 0; k < tree.size(); ++k, p += dim_) {
+    double d2 = 0.0;
+    for (int i = 0; i < dim_ && d2 < best_d2; ++i) d2 += (p[i] - q[i]) * (p[i] - q[i]);
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = k;
+    }
+  }
+  return best;
+}
+
+void ConnectSearch::add_node(Tree& tree, const double* q, int parent) {
+  const int id = tree.size();
+  tree.q.insert(tree.q.end(), q, q + dim_);
+  tree.parent.push_back(parent);
+  tree.domain.push_back(std::numeric_limits<double>::infinity());
+  if (tree.nn) {
+    tree.nn->add(id);
+  } else if (tree.size() > settings_.scanned_nodes) {
+    tree.nn = std::make_unique<ompl::NearestNeighborsGNATNoThreadSafety<int>>();
+    Tree* t = &tree;
+    tree.nn->setDistanceFunction(
+        [this, t](const int& a, const int& b) { return distance(t->at(a, dim_), t->at(b, dim_)); });
+    std::vector<int> ids(static_cast<std::size_t>(tree.size()));
+    for (int k = 0; k < tree.size(); ++k) ids[static_cast<std::size_t>(k)] = k;
+    tree.nn->add(ids);
+  }
 }
 
 ConnectSearch::Step ConnectSearch::extend(Tree& tree, bool start_tree, const double* target,
@@ -75,11 +101,7 @@ ConnectSearch::Step ConnectSearch::extend(Tree& tree, bool start_tree, const dou
           std::min(tree.domain[static_cast<std::size_t>(n)], settings_.domain_radius);
     return Step::kTrapped;
   }
-  const int id = tree.size();
-  tree.q.insert(tree.q.end(), step_.begin(), step_.end());
-  tree.parent.push_back(n);
-  tree.domain.push_back(std::numeric_limits<double>::infinity());
-  tree.nn.add(id);
+  add_node(tree, step_.data(), n);
   return reaches ? Step::kReached : Step::kAdvanced;
 }
 
@@ -90,20 +112,13 @@ std::vector<std::vector<double>> ConnectSearch::solve(const std::vector<double>&
                                                       std::uint64_t& iterations) {
   settings_ = settings;
   for (auto& t : trees_) {
-    t->nn.clear();
+    t->nn.reset();
     t->q.clear();
     t->parent.clear();
     t->domain.clear();
   }
-  auto add_root = [&](Tree& tree, const std::vector<double>& q) {
-    const int id = tree.size();
-    tree.q.insert(tree.q.end(), q.begin(), q.end());
-    tree.parent.push_back(-1);
-    tree.domain.push_back(std::numeric_limits<double>::infinity());
-    tree.nn.add(id);
-  };
-  add_root(*trees_[0], start);
-  for (const auto& g : goals) add_root(*trees_[1], g);
+  add_node(*trees_[0], start.data(), -1);
+  for (const auto& g : goals) add_node(*trees_[1], g.data(), -1);
   if (goals.empty()) return {};
 
   SplitMix64 rng{settings.seed};

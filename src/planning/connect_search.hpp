@@ -18,6 +18,10 @@ struct ConnectSearchSettings {
   /// samples of the whole space outside it, most of which it cannot reach.
   double domain_radius = 0.0;
   std::uint64_t seed = 0;
+  /// Up to this many nodes, a tree's nearest node is found by a scan; beyond, by OMPL's GNAT,
+  /// made then. Most searches end with smaller trees, and a GNAT costs more to make than the
+  /// scans it saves there (measured in docs/planning.md, "Nearest node").
+  int scanned_nodes = 128;
 };
 
 /// Grows a tree from the start and one from the goals (every goal a root) until they meet.
@@ -51,6 +55,7 @@ class ConnectSearch {
   Step extend(Tree& tree, bool start_tree, const double* target, bool target_free,
               bool random_target);
   int nearest(const Tree& tree, const double* q) const;
+  void add_node(Tree& tree, const double* q, int parent);
   [[nodiscard]] double distance(const double* a, const double* b) const;
 
   int dim_;

@@ -122,6 +122,29 @@ TEST(ConnectSearch, StopsWhenTheConditionSaysAndReturnsNoPath) {
   EXPECT_EQ(r.iterations, 3000u);
 }
 
+TEST(ConnectSearch, ScannedAndGnatNearestNodesGiveTheSameSearch) {
+  // A narrow slit keeps the trees growing past the scan's limit: the scan, the GNAT from the
+  // first node on, and a switch to it in the middle must pick the same nodes all along.
+  Pocket pocket;
+  pocket.slit = 0.01;
+  ConnectSearchSettings s;
+  s.range = 0.05;
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    s.seed = seed;
+    s.scanned_nodes = 1 << 30;
+    const SearchRun scan = run(pocket, s, 200000);
+    ASSERT_FALSE(scan.path.empty());
+    ASSERT_GT(scan.iterations, 1000u) << "the trees stayed small: no switch to the GNAT was tested";
+    for (int limit : {0, 40}) {
+      s.scanned_nodes = limit;
+      const SearchRun other = run(pocket, s, 200000);
+      EXPECT_EQ(other.path, scan.path) << "seed " << seed << ", limit " << limit;
+      EXPECT_EQ(other.iterations, scan.iterations) << "seed " << seed << ", limit " << limit;
+      EXPECT_EQ(other.checks, scan.checks) << "seed " << seed << ", limit " << limit;
+    }
+  }
+}
+
 TEST(ConnectSearch, DynamicDomainsNeedFewerChecksInAPocket) {
   // Summed over seeds, so that one lucky run does not decide.
   const Pocket pocket;
