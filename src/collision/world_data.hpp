@@ -205,6 +205,13 @@ inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, doubl
   return sphere_touches_shape_local(s, s.X_SW * c_world, r);
 }
 
+/// A scene descent visits a node's left child next (stored right after it, so mostly in a cache
+/// line already loaded) and asks for the right one to be loaded meanwhile (measured in
+/// docs/planning.md, "Descent order").
+inline void prefetch_node(const RobotGeom& g, int i) {
+  __builtin_prefetch(g.nodes.data() + i);
+}
+
 /// Which of up to 32 balls (centres in the geometry's body frame) may a leaf of the geometry's
 /// tree touch, within `pad`? Bit i of the result for ball i. One descent of the tree serves all
 /// the balls: a link against the parts of a gripper.
@@ -248,8 +255,9 @@ inline bool tree_touches_shape_rel(const RobotGeom& g, const Pose& X_SB, const S
     const auto& n = g.nodes[static_cast<size_t>(stack[--top])];
     if (!sphere_touches_shape_local(s, X_SB * n.s.c, n.s.r + pad)) continue;
     if (n.left < 0) return true;
-    stack[top++] = n.left;
+    prefetch_node(g, n.right);
     stack[top++] = n.right;
+    stack[top++] = n.left;
   }
   return false;
 }
@@ -304,8 +312,9 @@ inline LeafContact mesh_meets_primitive(const RobotGeom& g, const Pose& X_SB, co
         undecided = true;
       continue;
     }
-    stack[top++] = n.left;
+    prefetch_node(g, n.right);
     stack[top++] = n.right;
+    stack[top++] = n.left;
   }
   if (n_leaves == 0) return undecided ? LeafContact::kUndecided : LeafContact::kNone;
   const Pose X_SG = X_SB * g.X_BG;
@@ -486,8 +495,9 @@ inline bool moving_tree_touches_shape_rel(const RobotGeom& g, const Pose& X_SB, 
     const auto& n = g.nodes[static_cast<size_t>(stack[--top])];
     if (!sphere_touches_shape_local(s, X_SB * n.s.c, n.s.r + pad + motion.of(n.s))) continue;
     if (n.left < 0) return true;
-    stack[top++] = n.left;
+    prefetch_node(g, n.right);
     stack[top++] = n.right;
+    stack[top++] = n.left;
   }
   return false;
 }
