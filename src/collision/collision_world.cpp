@@ -784,16 +784,20 @@ bool CollisionWorld::sphere_check(CollisionContext& ctx, const Eigen::Ref<const 
           if (gs.size() > 1 && !collision_detail::sphere_touches_shape_local(
                                    shape, X_SB * geom.bound.c, geom.bound.r + pad))
             continue;
-          if (shape.primitive && geom.triangles) {
+          if (conservative) {
+            // The trees alone: the first touching leaf answers (docs/planning.md, "Conservative
+            // checks").
+            if (collision_detail::tree_touches_shape_rel(geom, X_SB, shape, pad)) return true;
+          } else if (shape.primitive && geom.triangles) {
             // A mesh against a primitive: a part of the surface inside it, or the touching
             // leaves' triangles, decide; FCL where they cannot.
             const auto contact = collision_detail::mesh_meets_primitive(geom, X_SB, shape, pad,
                                                                         kMaxExactLeaves, c.exact);
             if (contact == collision_detail::LeafContact::kContact) return true;
             if (contact == collision_detail::LeafContact::kNone) continue;
-            if (conservative || exact_geom_shape(d, c, g, shape, pad)) return true;
+            if (exact_geom_shape(d, c, g, shape, pad)) return true;
           } else if (collision_detail::tree_touches_shape_rel(geom, X_SB, shape, pad) &&
-                     (conservative || exact_geom_shape(d, c, g, shape, pad))) {
+                     exact_geom_shape(d, c, g, shape, pad)) {
             return true;
           }
         }

@@ -123,9 +123,10 @@ class CollisionWorld {
   /// object closer than the padding. Fast path: bounding spheres first.
   [[nodiscard]] bool in_collision(CollisionContext& ctx, const Eigen::Ref<const VecX>& q) const;
   /// The sphere trees' answer alone: false proves q free (as `in_collision` would say); true
-  /// where q collides and also where a pair's leaves (3 mm) touch without contact, or a contact
-  /// would need FCL to decide. For a search, which may pass up a free state but must not accept
-  /// a colliding one: it skips the exact tests, which take most of the time of a colliding check.
+  /// where q collides and also wherever a leaf (a ball of at most 3 mm) touches a scene shape or
+  /// another geometry's leaf, without contact: the first touching leaf answers. For a search,
+  /// which may pass up a free state but must not accept a colliding one: it skips the leaves'
+  /// triangle tests and FCL, and stops a descent at its first touching leaf.
   [[nodiscard]] bool in_collision_conservative(CollisionContext& ctx,
                                                const Eigen::Ref<const VecX>& q) const;
   /// True proves every configuration of the straight segment q_a → q_b free (as `in_collision`
