@@ -669,23 +669,32 @@ bool prove_cell(const WorldData& d, CollisionContext::Impl& c, const collision_d
                                                motion[1 - sa], d.padding);
 }
 
+/// Is a grid cell proven free for the k-th pair of a body pair? Proves it on its first use (q:
+/// a configuration whose other entries pose the pair).
+bool cell_free(const WorldData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
+               size_t k, const collision_detail::PairGrid& grid,
+               const collision_detail::PairGrid::Level& level, long cell,
+               const Eigen::Ref<const VecX>& q) {
+  using collision_detail::PairGrid;
+  auto& state = level.state[static_cast<size_t>(cell)];
+  std::uint8_t known = state.load(std::memory_order_relaxed);
+  if (known == PairGrid::kUnknown) {
+    known = prove_cell(d, c, bp, k, grid, level, cell, q) ? PairGrid::kFree : PairGrid::kTest;
+    state.store(known, std::memory_order_relaxed);
+  }
+  return known == PairGrid::kFree;
+}
+
 /// Is the k-th pair of a body pair proven free in a grid cell that holds q? Proves cells on
 /// their first use, coarse first.
 bool grid_free(const WorldData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
                size_t k, const Eigen::Ref<const VecX>& q) {
-  using collision_detail::PairGrid;
   const auto* grid = bp.grids[k].get();
   if (!grid) return false;
   for (const auto& level : grid->levels) {
     const long cell = grid->cell_of(level, q.data());
     if (cell < 0) return false;
-    auto& state = level.state[static_cast<size_t>(cell)];
-    std::uint8_t known = state.load(std::memory_order_relaxed);
-    if (known == PairGrid::kUnknown) {
-      known = prove_cell(d, c, bp, k, *grid, level, cell, q) ? PairGrid::kFree : PairGrid::kTest;
-      state.store(known, std::memory_order_relaxed);
-    }
-    if (known == PairGrid::kFree) {
+    if (cell_free(d, c, bp, k, *grid, level, cell, q)) {
       ++c.grid_skips;
       return true;
     }
@@ -699,7 +708,6 @@ bool grid_free(const WorldData& d, CollisionContext::Impl& c, const collision_de
 bool grid_range_free(const WorldData& d, CollisionContext::Impl& c,
                      const collision_detail::BodyPair& bp, size_t k,
                      const Eigen::Ref<const VecX>& q_a, const Eigen::Ref<const VecX>& q_b) {
-  using collision_detail::PairGrid;
   constexpr long kMaxRangeCells = 8;
   const auto* grid = bp.grids[k].get();
   if (!grid) return false;
@@ -722,14 +730,7 @@ bool grid_range_free(const WorldData& d, CollisionContext::Impl& c,
       for (long j = 0; j < count[1] && all_free; ++j) {
         const long cell =
             grid->dims == 1 ? first[0] + i : (first[0] + i) * level.cells[1] + first[1] + j;
-        auto& state = level.state[static_cast<size_t>(cell)];
-        std::uint8_t known = state.load(std::memory_order_relaxed);
-        if (known == PairGrid::kUnknown) {
-          known =
-              prove_cell(d, c, bp, k, *grid, level, cell, q_a) ? PairGrid::kFree : PairGrid::kTest;
-          state.store(known, std::memory_order_relaxed);
-        }
-        all_free = known == PairGrid::kFree;
+        all_free = cell_free(d, c, bp, k, *grid, level, cell, q_a);
       }
     if (all_free) {
       ++c.grid_skips;
@@ -923,8 +924,9 @@ bool CollisionWorld::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
         if (!collision_detail::sphere_touches_shape(shape, cb, rb)) continue;
         const Pose X_SB = shape.X_SW * X;
         for (int g : gs)
-          if (collision_detail::moving_tree_touches_shape_rel(d.geoms[static_cast<size_t>(g)], X_SB,
-                                                              shape, pad, m))
+          if (collision_detail::grown_tree_touches_shape_rel(
+                  d.geoms[static_cast<size_t>(g)], X_SB, shape, pad,
+                  [&](const Sphere& n) { return m.of(n); }))
             return false;
       }
     }

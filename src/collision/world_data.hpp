@@ -243,23 +243,33 @@ inline std::uint32_t tree_meets_balls(const RobotGeom& g, const Vec3* centres, c
   return met;
 }
 
-/// Does any leaf of the geometry's tree touch the shape (within `pad`)? X_SB: the geometry's body
-/// frame in the shape's frame.
-inline bool tree_touches_shape_rel(const RobotGeom& g, const Pose& X_SB, const SceneShape& s,
-                                   double pad) {
+/// Does any leaf of the geometry's tree touch the shape (within `pad`, each node's sphere grown by
+/// `grow(node)` more)? X_SB: the geometry's body frame in the shape's frame. With the growth of a
+/// motion (how far each node can move), false proves the geometry apart from the shape by more
+/// than `pad` over the whole motion.
+template <class Grow>
+inline bool grown_tree_touches_shape_rel(const RobotGeom& g, const Pose& X_SB, const SceneShape& s,
+                                         double pad, const Grow& grow) {
   // Node centres straight into the shape's frame: one transform per visit.
   int stack[64];
   int top = 0;
   stack[top++] = 0;
   while (top > 0) {
     const auto& n = g.nodes[static_cast<size_t>(stack[--top])];
-    if (!sphere_touches_shape_local(s, X_SB * n.s.c, n.s.r + pad)) continue;
+    if (!sphere_touches_shape_local(s, X_SB * n.s.c, n.s.r + pad + grow(n.s))) continue;
     if (n.left < 0) return true;
     prefetch_node(g, n.right);
     stack[top++] = n.right;
     stack[top++] = n.left;
   }
   return false;
+}
+
+/// Does any leaf of the geometry's tree touch the shape (within `pad`)? X_SB: the geometry's body
+/// frame in the shape's frame.
+inline bool tree_touches_shape_rel(const RobotGeom& g, const Pose& X_SB, const SceneShape& s,
+                                   double pad) {
+  return grown_tree_touches_shape_rel(g, X_SB, s, pad, [](const Sphere&) { return 0.0; });
 }
 
 /// Is a sphere (centre p in the shape's frame, radius r) wholly inside a primitive? Exact
@@ -482,25 +492,6 @@ struct ChainMotion {
             count > 0};
   }
 };
-
-/// tree_touches_shape_rel with each node grown by how far it can move (`motion.of(node)`): false
-/// proves the geometry apart from the shape by more than `pad` over the whole motion.
-template <class Motion>
-inline bool moving_tree_touches_shape_rel(const RobotGeom& g, const Pose& X_SB, const SceneShape& s,
-                                          double pad, const Motion& motion) {
-  int stack[64];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const auto& n = g.nodes[static_cast<size_t>(stack[--top])];
-    if (!sphere_touches_shape_local(s, X_SB * n.s.c, n.s.r + pad + motion.of(n.s))) continue;
-    if (n.left < 0) return true;
-    prefetch_node(g, n.right);
-    stack[top++] = n.right;
-    stack[top++] = n.left;
-  }
-  return false;
-}
 
 /// trees_touch with each tree's nodes grown by how far they can move: false proves the two
 /// geometries apart by more than `pad` over the whole motion.
