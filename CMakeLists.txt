@@ -62,8 +62,10 @@ if(ARMKIT_WITH_SIMAVR)
     message(STATUS "armkit: simavr not found (pkg-config simavr needs libelf-dev): no armkit::hil")
   endif()
 endif()
-# Peers (KDL) are baselines in `armkit ik-bench` and the tests, so the CLI needs them too.
+# The benchmark library (bench/lib, armkit_bench) runs the CLI's benchmark commands; it alone links
+# the peers (KDL), which are baselines in the benchmarks and the tests.
 add_subdirectory(bench/peers)
+add_subdirectory(bench/lib)
 add_subdirectory(src/app)
 add_subdirectory(tools/mega6gen)
 

@@ -124,22 +124,20 @@ armkit_test(armkit_ik_tests
 
 # The OMPL benchmark-log writer; its read-back test runs python3 (stdlib only) when found.
 armkit_test(armkit_ompl_log_tests
-  SOURCES unit/ompl_log_test.cpp ${PROJECT_SOURCE_DIR}/src/app/ompl_log.cpp
+  SOURCES unit/ompl_log_test.cpp
   LABELS unit
-  LIBS armkit::core)
-target_include_directories(armkit_ompl_log_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/app)
+  LIBS armkit_bench)
 find_package(Python3 COMPONENTS Interpreter QUIET)
 target_compile_definitions(armkit_ompl_log_tests PRIVATE
   ARMKIT_TEST_PYTHON="$<$<BOOL:${Python3_Interpreter_FOUND}>:${Python3_EXECUTABLE}>")
 # The SVG plot writer of the benchmark commands; its tests parse the output with tinyxml2.
 armkit_test(armkit_svg_plot_tests
-  SOURCES unit/svg_plot_test.cpp ${PROJECT_SOURCE_DIR}/src/app/svg_plot.cpp
+  SOURCES unit/svg_plot_test.cpp
   LABELS unit
-  LIBS armkit::core tinyxml2::tinyxml2)
-target_include_directories(armkit_svg_plot_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/app)
+  LIBS armkit_bench tinyxml2::tinyxml2)
 armkit_test(armkit_collision_tests
   SOURCES unit/collision_test.cpp unit/planning_test.cpp unit/timed_path_test.cpp
-          unit/connect_search_test.cpp
+          unit/connect_search_test.cpp unit/moveit_request_test.cpp
   LABELS unit
   LIBS armkit::planning)
 # The exact triangle tests (a private header) are compared with FCL; the search is private too.
@@ -149,7 +147,7 @@ target_include_directories(armkit_collision_tests PRIVATE ${PROJECT_SOURCE_DIR}/
 armkit_test(armkit_shared_tests
   SOURCES shared/shared_robots_test.cpp shared/kdl_fk_test.cpp shared/moveit_io_shared_test.cpp
   LABELS shared
-  LIBS armkit::kinematics armkit_kdl_peer)
+  LIBS armkit::planning armkit_kdl_peer)
 
 armkit_test(armkit_task_tests
   SOURCES task/task_test.cpp
@@ -370,7 +368,8 @@ set(ARMKIT_PUBLIC_HEADERS
   armkit/trajectory/cubic_trajectory.hpp armkit/trajectory/spline_timing.hpp
   armkit/trajectory/time_optimal.hpp armkit/trajectory/time_parameterization.hpp
   armkit/trajectory/trajectory_io.hpp armkit/collision/acm.hpp armkit/collision/collision_world.hpp armkit/collision/fcl_baseline.hpp
-  armkit/planning/planner.hpp armkit/planning/timed_path.hpp armkit/task/scenario.hpp
+  armkit/planning/planner.hpp armkit/planning/timed_path.hpp armkit/planning/moveit_request.hpp
+  armkit/task/scenario.hpp
   armkit/task/pick_place.hpp armkit/control/fixed_point.hpp armkit/control/pid.hpp armkit/control/constant_pid.hpp
   armkit/control/safety.hpp armkit/control/hardware_interface.hpp armkit/control/servo_calibration.hpp
   armkit/control/servo_model.hpp armkit/control/controller.hpp armkit/control/executor.hpp

@@ -1,12 +1,13 @@
-add_executable(armkit main.cpp robot_cli.cpp traj_cli.cpp ik_cli.cpp plan_cli.cpp ompl_log.cpp task_cli.cpp
-  control_cli.cpp control_bench.cpp svg_plot.cpp firmware_cli.cpp)
+# The CLI parses options, calls the libraries and prints; the benchmark commands run armkit_bench.
+add_executable(armkit main.cpp robot_cli.cpp traj_cli.cpp ik_cli.cpp plan_cli.cpp task_cli.cpp
+  control_cli.cpp control_bench_cli.cpp firmware_cli.cpp)
 find_package(Threads REQUIRED)
-target_link_libraries(armkit PRIVATE Threads::Threads armkit::kinematics armkit::ik armkit::trajectory armkit::planning armkit::task armkit::sim armkit::drivers armkit_kdl_peer CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(armkit PRIVATE Threads::Threads armkit::kinematics armkit::ik armkit::trajectory armkit::planning armkit::task armkit::sim armkit::drivers armkit_bench CLI11::CLI11 nlohmann_json::nlohmann_json)
 armkit_warnings(armkit)
 install(TARGETS armkit RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 target_compile_definitions(armkit PRIVATE ARMKIT_BUILD_DIR="${CMAKE_BINARY_DIR}")
 if(TARGET armkit_hil)
-  target_sources(armkit PRIVATE link_bench.cpp)
+  target_sources(armkit PRIVATE link_cli.cpp)
   target_link_libraries(armkit PRIVATE armkit::hil)
   target_compile_definitions(armkit PRIVATE ARMKIT_WITH_HIL)
 endif()

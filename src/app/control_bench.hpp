@@ -1,32 +1,11 @@
 #pragma once
-// `armkit control-bench`: the seed paper's control experiments (Table 1, Figures 2–4, payload,
-// thermal soak) rerun on the simulated mega6, each printed beside the paper's figure.
+// `armkit control-bench`: the seed paper's control experiments on the simulated mega6 (the
+// benchmark itself is armkit::bench::run_control_bench).
 
 #include <CLI/CLI.hpp>
 #include <functional>
-#include <memory>
-#include <string>
-#include <vector>
-
-#include "armkit/control/executor.hpp"
-#include "armkit/model/servo.hpp"
 
 namespace armkit::cli {
-
-/// The shipped mega6 with its servo data and its base → tool0 chain, for the benchmarks.
-struct Mega6Rig {
-  RobotModelPtr model;
-  ServoTable servos;
-  std::shared_ptr<const KinematicChain> chain;
-  std::vector<std::string> joints;
-  std::string tip = "tool0";
-  Vec3 p_tip_payload = Vec3::Zero();  ///< payload centre of mass in the tip frame (m)
-};
-/// Loads it from the data folder. @throws what loading throws.
-Mega6Rig load_mega6_rig();
-/// The shipped scenario `scenarios/mega6/pick_place.yaml`, planned (its own seed) and read back as
-/// an execution plan. @throws Error if it does not plan.
-control::ExecutionPlan shipped_pick_place_plan();
 
 /// Registers `control-bench`; it sets `run` to its action.
 void add_control_bench_command(CLI::App& app, std::function<int()>& run);

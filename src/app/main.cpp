@@ -13,7 +13,7 @@
 #include "robot_cli.hpp"
 #include "task_cli.hpp"
 #ifdef ARMKIT_WITH_HIL
-#include "link_bench.hpp"
+#include "link_cli.hpp"
 #endif
 #include "traj_cli.hpp"
 

@@ -1,5 +1,5 @@
 #pragma once
-// Planning commands of the armkit CLI: plan-bench, collision-bench.
+// Planning commands of the armkit CLI: plan-bench, plan-request, collision-bench.
 
 #include <CLI/CLI.hpp>
 #include <functional>

@@ -1,6 +1,6 @@
-// MoveIt planning scenes and motion-plan requests (YAML, as written by MoveIt and
-// MotionBenchMaker). Only what armkit uses is read; keys of unknown purpose are ignored, while a
-// malformed value of a key that is read is a ParseError naming file:line:column and the field.
+// MoveIt planning scenes (YAML, as written by MoveIt and MotionBenchMaker). Only what armkit uses
+// is read; keys of unknown purpose are ignored, while a malformed value of a key that is read is a
+// ParseError naming file:line:column and the field.
 
 #include "armkit/model/moveit_scene.hpp"
 
@@ -10,12 +10,19 @@
 #include <set>
 
 #include "load_util.hpp"
+#include "moveit_yaml.hpp"
 #include "yaml_util.hpp"
 
 namespace armkit {
 namespace fs = std::filesystem;
 
 namespace {
+
+using detail::joint_state;
+using detail::kRobotStateKeys;
+using detail::mapping;
+using detail::root_mapping;
+using detail::sequence;
 
 // The fields of the ROS messages these files hold (moveit_msgs, sensor_msgs): any other key is a
 // typo, and a typo in "world" would drop every obstacle without a word.
@@ -29,58 +36,16 @@ const std::set<std::string> kPlanningSceneKeys = {"name",
                                                   "object_colors",
                                                   "world",
                                                   "is_diff"};
-const std::set<std::string> kRobotStateKeys = {"joint_state", "multi_dof_joint_state",
-                                               "attached_collision_objects", "is_diff"};
-const std::set<std::string> kJointStateKeys = {"header", "name", "position", "velocity", "effort"};
 const std::set<std::string> kWorldKeys = {"collision_objects", "octomap"};
 const std::set<std::string> kCollisionObjectKeys = {
     "header",          "pose",           "id",         "type",   "primitives",
     "primitive_poses", "meshes",         "mesh_poses", "planes", "plane_poses",
     "subframe_names",  "subframe_poses", "operation"};
-const std::set<std::string> kRequestKeys = {"workspace_parameters",
-                                            "start_state",
-                                            "goal_constraints",
-                                            "path_constraints",
-                                            "trajectory_constraints",
-                                            "reference_trajectories",
-                                            "pipeline_id",
-                                            "planner_id",
-                                            "group_name",
-                                            "num_planning_attempts",
-                                            "allowed_planning_time",
-                                            "max_velocity_scaling_factor",
-                                            "max_acceleration_scaling_factor",
-                                            "cartesian_speed_end_effector_link",
-                                            "cartesian_speed_limited_link",
-                                            "max_cartesian_speed"};
-const std::set<std::string> kConstraintsKeys = {"name", "joint_constraints", "position_constraints",
-                                                "orientation_constraints",
-                                                "visibility_constraints"};
-const std::set<std::string> kJointConstraintKeys = {"joint_name", "position", "tolerance_above",
-                                                    "tolerance_below", "weight"};
 
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return s;
-}
-
-/// `map[key]` must be a sequence (a missing or null value is an empty one).
-YAML::Node sequence(const std::string& file, const YAML::Node& map, const char* key,
-                    const std::string& field) {
-  const YAML::Node n = map[key];
-  if (!n || n.IsNull()) return YAML::Node(YAML::NodeType::Sequence);
-  if (!n.IsSequence()) throw ParseError(yaml::where(file, n), field + ": expected a list");
-  return n;
-}
-
-/// `map[key]`, which must be a mapping when present.
-YAML::Node mapping(const std::string& file, const YAML::Node& map, const char* key,
-                   const std::string& field) {
-  const YAML::Node n = map[key];
-  if (n && !n.IsNull() && !n.IsMap())
-    throw ParseError(yaml::where(file, n), field + ": expected a mapping");
-  return n;
 }
 
 /// [x, y, z] or {x, y, z}.
@@ -119,31 +84,6 @@ Pose pose(const std::string& file, const YAML::Node& n, const std::string& field
   if (const YAML::Node o = n["orientation"])
     X.linear() = orientation(file, o, field + ".orientation").toRotationMatrix();
   return X;
-}
-
-/// Names and positions of a sensor_msgs/JointState, paired.
-std::map<std::string, double> joint_state(const std::string& file, const YAML::Node& js,
-                                          const std::string& field,
-                                          std::map<std::string, SourceLocation>& where) {
-  std::map<std::string, double> out;
-  if (!js || js.IsNull()) return out;
-  if (!js.IsMap()) throw ParseError(yaml::where(file, js), field + ": expected a mapping");
-  yaml::check_keys(file, js, field, kJointStateKeys);
-  const YAML::Node names = sequence(file, js, "name", field + ".name");
-  const YAML::Node pos = sequence(file, js, "position", field + ".position");
-  if (names.size() != pos.size())
-    throw ParseError(yaml::where(file, js["position"] ? js["position"] : js),
-                     field + ": " + std::to_string(names.size()) + " names but " +
-                         std::to_string(pos.size()) + " positions");
-  for (size_t i = 0; i < names.size(); ++i) {
-    const std::string idx = "[" + std::to_string(i) + "]";
-    const std::string name = yaml::string(file, names[i], field + ".name" + idx);
-    if (!out.emplace(name, yaml::number(file, pos[i], field + ".position" + idx)).second)
-      throw ParseError(yaml::where(file, names[i]),
-                       field + ".name" + idx + ": joint '" + name + "' appears twice");
-    where[name] = yaml::where(file, names[i]);
-  }
-  return out;
 }
 
 /// A positive number, at most detail::kMaxLength.
@@ -326,13 +266,6 @@ std::vector<std::pair<std::string, std::string>> allowed_pairs(const std::string
   return {pairs.begin(), pairs.end()};
 }
 
-YAML::Node root_mapping(const std::string& text, const std::string& file, const char* what) {
-  const YAML::Node root = yaml::load_text(text, file);
-  if (!root || !root.IsMap())
-    throw ParseError({file, 1, 0}, std::string("expected a ") + what + " (a YAML mapping)");
-  return root;
-}
-
 }  // namespace
 
 PlanningSceneDescription load_moveit_scene_string(const std::string& text,
@@ -374,79 +307,6 @@ PlanningSceneDescription load_moveit_scene_string(const std::string& text,
 
 PlanningSceneDescription load_moveit_scene(const fs::path& file) {
   return load_moveit_scene_string(detail::read_file(file), file.string(), file.parent_path());
-}
-
-MotionPlanRequestDescription load_motion_plan_request_string(const std::string& text,
-                                                             const std::string& source_name) {
-  const std::string& file = source_name;
-  const YAML::Node root = root_mapping(text, file, "motion plan request");
-  yaml::check_keys(file, root, "motion plan request", kRequestKeys);
-  MotionPlanRequestDescription req;
-  req.source_file = file;
-  if (const YAML::Node n = root["group_name"]; n && !n.IsNull())
-    req.group_name = yaml::string(file, n, "group_name");
-  if (const YAML::Node n = root["planner_id"]; n && !n.IsNull())
-    req.planner_id = yaml::string(file, n, "planner_id");
-  if (const YAML::Node n = root["allowed_planning_time"]) {
-    req.allowed_planning_time = yaml::number(file, n, "allowed_planning_time");
-    if (req.allowed_planning_time < 0.0)
-      throw ParseError(yaml::where(file, n), "allowed_planning_time: must be >= 0");
-  }
-  if (const YAML::Node n = root["num_planning_attempts"]) {
-    const double v = yaml::number(file, n, "num_planning_attempts");
-    if (v < 0.0 || v != std::floor(v) || v > 1e9)
-      throw ParseError(yaml::where(file, n),
-                       "num_planning_attempts: expected a whole number >= 0, found " + n.Scalar());
-    req.num_planning_attempts = static_cast<int>(v);
-  }
-  if (const YAML::Node ss = mapping(file, root, "start_state", "start_state"); ss && ss.IsMap()) {
-    yaml::check_keys(file, ss, "start_state", kRobotStateKeys);
-    req.start = joint_state(file, ss["joint_state"], "start_state.joint_state", req.start_where);
-  }
-
-  const YAML::Node goals = sequence(file, root, "goal_constraints", "goal_constraints");
-  if (goals.size() == 0)
-    throw ParseError(yaml::where(file, root["goal_constraints"] ? root["goal_constraints"] : root),
-                     "goal_constraints: expected at least one goal with joint_constraints");
-  const YAML::Node goal = goals[0];
-  const std::string gf = "goal_constraints[0]";
-  if (!goal.IsMap()) throw ParseError(yaml::where(file, goal), gf + ": expected a mapping");
-  yaml::check_keys(file, goal, gf, kConstraintsKeys);
-  for (const char* other :
-       {"position_constraints", "orientation_constraints", "visibility_constraints"})
-    if (const YAML::Node c = goal[other]; c && c.IsSequence() && c.size() > 0)
-      throw ParseError(yaml::where(file, c), gf + "." + other +
-                                                 ": only joint-space goals (joint_constraints) "
-                                                 "are supported");
-  const YAML::Node jcs = sequence(file, goal, "joint_constraints", gf + ".joint_constraints");
-  if (jcs.size() == 0)
-    throw ParseError(
-        yaml::where(file, goal["joint_constraints"] ? goal["joint_constraints"] : goal),
-        gf + ": no joint_constraints (only joint-space goals are supported)");
-  for (size_t i = 0; i < jcs.size(); ++i) {
-    const std::string f = gf + ".joint_constraints[" + std::to_string(i) + "]";
-    const YAML::Node jc = jcs[i];
-    if (!jc.IsMap()) throw ParseError(yaml::where(file, jc), f + ": expected a mapping");
-    yaml::check_keys(file, jc, f, kJointConstraintKeys);
-    if (!jc["joint_name"]) throw ParseError(yaml::where(file, jc), f + ": missing 'joint_name'");
-    const std::string name = yaml::string(file, jc["joint_name"], f + ".joint_name");
-    const double q = yaml::required_number(file, jc, "position", f);
-    if (!req.goal.emplace(name, q).second)
-      throw ParseError(yaml::where(file, jc["joint_name"]),
-                       f + ".joint_name: joint '" + name + "' is constrained twice");
-    const double above = yaml::number_or(file, jc, "tolerance_above", f, 0.0);
-    const double below = yaml::number_or(file, jc, "tolerance_below", f, 0.0);
-    if (above < 0.0 || below < 0.0)
-      throw ParseError(yaml::where(file, jc), f + ": tolerances must be >= 0");
-    req.goal_where[name] = yaml::where(file, jc["joint_name"]);
-    req.goal_tolerance_above[name] = above;
-    req.goal_tolerance_below[name] = below;
-  }
-  return req;
-}
-
-MotionPlanRequestDescription load_motion_plan_request(const fs::path& file) {
-  return load_motion_plan_request_string(detail::read_file(file), file.string());
 }
 
 }  // namespace armkit

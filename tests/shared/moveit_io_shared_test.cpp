@@ -9,6 +9,7 @@
 
 #include "armkit/model/moveit_scene.hpp"
 #include "armkit/model/srdf.hpp"
+#include "armkit/planning/moveit_request.hpp"
 #include "test_support.hpp"
 
 namespace armkit {

@@ -1,7 +1,7 @@
 // Tests of the OMPL benchmark-log writer: exact text, missing values, every validation error,
 // and (when python3 was found) a read-back with a stdlib re-implementation of OMPL's log reader.
 
-#include "ompl_log.hpp"
+#include "armkit/bench/ompl_log.hpp"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 
 #include "armkit/core/error.hpp"
 
-namespace armkit::app {
+namespace armkit::bench {
 namespace {
 
 // Two planners, two runs each; the second run of RRTConnect failed (no solution length) and
@@ -323,4 +323,4 @@ TEST(OmplLog, ReadsBackWithPythonReader) {
 }
 
 }  // namespace
-}  // namespace armkit::app
+}  // namespace armkit::bench

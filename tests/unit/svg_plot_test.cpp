@@ -2,7 +2,7 @@
 // promise, ticks are 1/2/5 steps covering the data, text is escaped, NaN breaks lines, equal axes
 // keep one scale, and bad input is rejected with a message naming what is wrong.
 
-#include "svg_plot.hpp"
+#include "armkit/bench/svg_plot.hpp"
 
 #include <gtest/gtest.h>
 #include <tinyxml2.h>
@@ -21,7 +21,7 @@
 
 #include "armkit/core/error.hpp"
 
-namespace armkit::app {
+namespace armkit::bench {
 namespace {
 
 using tinyxml2::XMLElement;
@@ -461,4 +461,4 @@ TEST(SvgPlot, WriteSvgWritesTheFileOrNamesIt) {
 }
 
 }  // namespace
-}  // namespace armkit::app
+}  // namespace armkit::bench

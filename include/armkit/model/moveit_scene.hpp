@@ -1,8 +1,9 @@
 #pragma once
 /// @file
-/// MoveIt planning-scene YAML and motion-plan-request YAML, as written by MoveIt and by
-/// MotionBenchMaker (`moveit_msgs/PlanningScene` and `moveit_msgs/MotionPlanRequest` serialised to
-/// YAML). Only the parts armkit uses are read; every error names the file, line and column.
+/// MoveIt planning-scene YAML, as written by MoveIt and by MotionBenchMaker
+/// (`moveit_msgs/PlanningScene` serialised to YAML). Only the parts armkit uses are read; every
+/// error names the file, line and column. Motion-plan requests are the planning layer's
+/// (armkit/planning/moveit_request.hpp).
 
 #include <filesystem>
 #include <map>
@@ -58,34 +59,5 @@ PlanningSceneDescription load_moveit_scene(const std::filesystem::path& file);
 PlanningSceneDescription load_moveit_scene_string(const std::string& yaml,
                                                   const std::string& source_name,
                                                   const std::filesystem::path& base_dir = {});
-
-/// A motion-plan request (joint-space start and goal).
-struct MotionPlanRequestDescription {
-  std::string source_file;
-  std::string group_name;
-  std::string planner_id;
-  double allowed_planning_time = 0.0;  ///< s; 0 when absent
-  int num_planning_attempts = 0;       ///< 0 when absent
-  /// `start_state.joint_state`, by joint name (rad or m).
-  std::map<std::string, double> start;
-  std::map<std::string, SourceLocation> start_where;  ///< where each name is
-  /// The first `goal_constraints` entry's `joint_constraints`, by joint name (rad or m), with
-  /// their tolerances (`tolerance_above`/`tolerance_below`, 0 when absent).
-  std::map<std::string, double> goal;
-  std::map<std::string, double> goal_tolerance_above;
-  std::map<std::string, double> goal_tolerance_below;
-  std::map<std::string, SourceLocation> goal_where;  ///< where each joint_name is
-};
-
-/// Reads a motion-plan-request YAML file.
-/// @throws FileError if unreadable; ParseError (file:line:column) when `start_state.joint_state`
-/// names and positions differ in length, a goal has no joint constraints (position and
-/// orientation constraints are not supported: error saying so), or a value is not a finite
-/// number.
-MotionPlanRequestDescription load_motion_plan_request(const std::filesystem::path& file);
-
-/// Reads motion-plan-request YAML text.
-MotionPlanRequestDescription load_motion_plan_request_string(const std::string& yaml,
-                                                             const std::string& source_name);
 
 }  // namespace armkit

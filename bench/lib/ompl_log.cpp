@@ -1,4 +1,4 @@
-#include "ompl_log.hpp"
+#include "armkit/bench/ompl_log.hpp"
 
 #include <array>
 #include <charconv>
@@ -10,7 +10,7 @@
 
 #include "armkit/core/error.hpp"
 
-namespace armkit::app {
+namespace armkit::bench {
 namespace {
 
 [[noreturn]] void fail(const std::string& what) {
@@ -324,4 +324,4 @@ void write_ompl_log(std::ostream& out, const OmplLogExperiment& e) {
   if (!out) throw FileError("write_ompl_log: writing to the output stream failed");
 }
 
-}  // namespace armkit::app
+}  // namespace armkit::bench

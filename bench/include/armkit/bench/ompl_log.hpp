@@ -41,7 +41,7 @@
 #include <string>
 #include <vector>
 
-namespace armkit::app {
+namespace armkit::bench {
 
 /// A named value without a type: a planner setting ("range = 0.5").
 struct OmplLogSetting {
@@ -129,4 +129,4 @@ struct OmplLogExperiment {
 /// armkit::FileError if the stream fails.
 void write_ompl_log(std::ostream& out, const OmplLogExperiment& experiment);
 
-}  // namespace armkit::app
+}  // namespace armkit::bench

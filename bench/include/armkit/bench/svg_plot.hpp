@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-namespace armkit::app {
+namespace armkit::bench {
 
 /// One data series: the points (x[i], y[i]) in the plot's data units.
 struct Series {
@@ -67,4 +67,4 @@ struct Plot {
 /// @throws armkit::FileError naming `path` when the file cannot be opened or written.
 void write_svg(const std::filesystem::path& path, const Plot& plot);
 
-}  // namespace armkit::app
+}  // namespace armkit::bench

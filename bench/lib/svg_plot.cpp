@@ -1,4 +1,4 @@
-#include "svg_plot.hpp"
+#include "armkit/bench/svg_plot.hpp"
 
 #include <algorithm>
 #include <array>
@@ -14,7 +14,7 @@
 #include "armkit/core/error.hpp"
 #include "armkit/core/text.hpp"
 
-namespace armkit::app {
+namespace armkit::bench {
 namespace {
 
 // Tableau 10: distinct hues that stay apart for the 6 joints of an arm.
@@ -152,6 +152,64 @@ std::string stroke(const Series& s, std::string_view color) {
   return attrs;
 }
 
+/// The colour of series number `i`: its own, or the palette's.
+std::string series_color(const Series& s, std::size_t i) {
+  return s.color.empty() ? std::string(kPalette[i % kPalette.size()]) : xml_escape(s.color);
+}
+
+/// One series: a polyline through each unbroken run of finite points (a lone point as a dot),
+/// or one dot per point.
+template <class ToX, class ToY>
+void append_series(std::string& out, const Series& s, std::size_t i, const ToX& to_x,
+                   const ToY& to_y) {
+  const std::string color = series_color(s, i);
+  out += "<g class=\"series\" data-name=\"" + xml_escape(s.name) + "\">\n";
+  std::string points;  // the current unbroken run of a line
+  std::size_t run = 0;
+  double last_x = 0.0;
+  double last_y = 0.0;
+  const auto flush = [&] {
+    if (run == 1) out += circle(last_x, last_y, 1.5, color);  // a lone point would not show
+    if (run > 1) out += "<polyline points=\"" + points + "\" " + stroke(s, color) + "/>\n";
+    points.clear();
+    run = 0;
+  };
+  for (std::size_t k = 0; k < s.x.size(); ++k) {
+    if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k])) {
+      flush();
+      continue;
+    }
+    last_x = to_x(s.x[k]);
+    last_y = to_y(s.y[k]);
+    if (s.style == Series::Style::kPoints) {
+      out += circle(last_x, last_y, 3, color);
+      continue;
+    }
+    points += (run++ == 0 ? "" : " ") + px(last_x) + "," + px(last_y);
+  }
+  flush();
+  out += "</g>\n";
+}
+
+/// The legend right of the frame: every series that has a name.
+void append_legend(std::string& out, const Plot& plot, double right, double top) {
+  out += "<g class=\"legend\">\n";
+  double y = top + 12;
+  for (std::size_t i = 0; i < plot.series.size(); ++i) {
+    const Series& s = plot.series[i];
+    if (s.name.empty()) continue;
+    const std::string color = series_color(s, i);
+    const double x = right + 12;
+    if (s.style == Series::Style::kPoints)
+      out += circle(x + 11, y - 4, 3, color);
+    else
+      out += line(x, y - 4, x + 22, y - 4, stroke(s, color));
+    out += text(x + 28, y, "legend-entry", "", s.name);
+    y += 18;
+  }
+  out += "</g>\n";
+}
+
 }  // namespace
 
 std::string to_svg(const Plot& plot) {
@@ -238,37 +296,8 @@ std::string to_svg(const Plot& plot) {
     if (std::isfinite(v)) out += line(to_x(v), top, to_x(v), bottom, "class=\"v-line\"");
   out += "</g>\n";
 
-  for (std::size_t i = 0; i < plot.series.size(); ++i) {
-    const Series& s = plot.series[i];
-    const std::string color =
-        s.color.empty() ? std::string(kPalette[i % kPalette.size()]) : xml_escape(s.color);
-    out += "<g class=\"series\" data-name=\"" + xml_escape(s.name) + "\">\n";
-    std::string points;  // the current unbroken run of a line
-    std::size_t run = 0;
-    double last_x = 0.0;
-    double last_y = 0.0;
-    const auto flush = [&] {
-      if (run == 1) out += circle(last_x, last_y, 1.5, color);  // a lone point would not show
-      if (run > 1) out += "<polyline points=\"" + points + "\" " + stroke(s, color) + "/>\n";
-      points.clear();
-      run = 0;
-    };
-    for (std::size_t k = 0; k < s.x.size(); ++k) {
-      if (!std::isfinite(s.x[k]) || !std::isfinite(s.y[k])) {
-        flush();
-        continue;
-      }
-      last_x = to_x(s.x[k]);
-      last_y = to_y(s.y[k]);
-      if (s.style == Series::Style::kPoints) {
-        out += circle(last_x, last_y, 3, color);
-        continue;
-      }
-      points += (run++ == 0 ? "" : " ") + px(last_x) + "," + px(last_y);
-    }
-    flush();
-    out += "</g>\n";
-  }
+  for (std::size_t i = 0; i < plot.series.size(); ++i)
+    append_series(out, plot.series[i], i, to_x, to_y);
 
   out += "<rect class=\"frame\" x=\"" + px(left) + "\" y=\"" + px(top) + "\" width=\"" +
          px(frame_w) + "\" height=\"" + px(frame_h) + "\" fill=\"none\" stroke=\"#333333\"/>\n";
@@ -283,24 +312,7 @@ std::string to_svg(const Plot& plot) {
         text(left - 7, to_y(t), "y-tick", "text-anchor=\"end\" dy=\"0.35em\"", tick_label(ay, t));
   out += "</g>\n";
 
-  if (legend_rows > 0) {
-    out += "<g class=\"legend\">\n";
-    double y = top + 12;
-    for (std::size_t i = 0; i < plot.series.size(); ++i) {
-      const Series& s = plot.series[i];
-      if (s.name.empty()) continue;
-      const std::string color =
-          s.color.empty() ? std::string(kPalette[i % kPalette.size()]) : xml_escape(s.color);
-      const double x = right + 12;
-      if (s.style == Series::Style::kPoints)
-        out += circle(x + 11, y - 4, 3, color);
-      else
-        out += line(x, y - 4, x + 22, y - 4, stroke(s, color));
-      out += text(x + 28, y, "legend-entry", "", s.name);
-      y += 18;
-    }
-    out += "</g>\n";
-  }
+  if (legend_rows > 0) append_legend(out, plot, right, top);
   const double middle_x = left + 0.5 * frame_w;
   if (!plot.title.empty())
     out += text(middle_x, 24, "title",
@@ -334,4 +346,4 @@ void write_svg(const std::filesystem::path& path, const Plot& plot) {
   if (!file) fail("write_svg: cannot write " + name);
 }
 
-}  // namespace armkit::app
+}  // namespace armkit::bench

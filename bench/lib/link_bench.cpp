@@ -1,7 +1,5 @@
-// `armkit hil --port-link PATH`: the real firmware in simavr driving the simulated mega6, its
-// UART0 on a pty, in real time, for `armkit execute --driver serial --port PATH`.
-// `armkit link-bench --hil`: the link and the firmware measured in the emulator, in lockstep (MCU
-// time), through the real protocol bytes:
+// `link-bench`: the link and the firmware measured in the emulator, in lockstep (MCU time),
+// through the real protocol bytes:
 //  - clean stream: 200 Hz SETPOINTs for 2 s; STATE rate, frame errors on both sides;
 //  - command → ACK latency over 50 CAL_GET commands;
 //  - loop timing from STATE (the firmware measures its 1 kHz loop);
@@ -13,45 +11,30 @@
 //  - e-stop: the input pressed while enabled; time until every servo output is off;
 //  - the shipped pick-and-place plan through the HIL (the firmware's PID) against the pure
 //    simulation with the host PID: ratio of the worst joint tracking errors.
-// `armkit link-bench --port PATH`: steps 1–4 in real time on a board, or on `armkit hil`'s pty
-// (the e-stop and the tracking need the emulator's pins and truth).
+// On a port: steps 1–4 in real time on a board, or on `armkit hil`'s pty (the e-stop and the
+// tracking need the emulator's pins and truth).
 
-#include "link_bench.hpp"
-
-#include "control_bench.hpp"
-#include "firmware_cli.hpp"
-
-#include <signal.h>
-#include <unistd.h>
+#include "armkit/bench/link_bench.hpp"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <deque>
-#include <filesystem>
-#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "armkit/bench/control_bench.hpp"
+#include "armkit/bench/stats.hpp"
 #include "armkit/control/executor.hpp"
 #include "armkit/core/error.hpp"
-#include "armkit/core/paths.hpp"
 #include "armkit/core/random.hpp"
 #include "armkit/drivers/protocol.hpp"
 #include "armkit/drivers/serial_driver.hpp"
 #include "armkit/hil/avr_hil.hpp"
-#include "armkit/model/load.hpp"
 #include "armkit/sim/sim_arm.hpp"
-#include "armkit/task/pick_place.hpp"
-#include "armkit/task/scenario.hpp"
-#include "cli_checks.hpp"
-#include "output_file.hpp"
-#include "robot_cli.hpp"
-#include "stats.hpp"
 
-namespace armkit::cli {
+namespace armkit::bench {
 namespace {
 
 namespace fs = std::filesystem;
@@ -291,15 +274,6 @@ class HilLockstepDriver final : public control::HardwareInterface {
   VecX q_, qd_;
 };
 
-struct LinkOptions {
-  bool hil = false;
-  std::string port, elf, json;
-  int baud = 1000000;
-  long frames = 100000;
-  double corrupt = 0.01;
-  bool quick = false;
-};
-
 // The shipped plan through the firmware in the emulator (the firmware's PID) and in the pure
 // simulation (the host's PID): each run's worst joint tracking error (rad), or the HIL's fault.
 void track_plan_hil_vs_sim(const Mega6Rig& m, const fs::path& elf, double& hil_err, double& sim_err,
@@ -336,40 +310,35 @@ void track_plan_hil_vs_sim(const Mega6Rig& m, const fs::path& elf, double& hil_e
   }
 }
 
-int link_bench(const LinkOptions& o) {
-  if (o.hil == !o.port.empty())
-    throw InvalidArgument(
-        "link-bench: give either --hil (the firmware in the emulator, lockstep) or --port PATH (a "
-        "board, or the pty of `armkit hil`, in real time)");
-  if (o.frames < 100 || o.frames > 10000000)
-    throw InvalidArgument("link-bench: --frames in 100..1e7");
-  if (!(o.corrupt >= 0 && o.corrupt <= 0.2))
-    throw InvalidArgument("link-bench: --corrupt in 0..0.2");
-  auto wall0 = std::chrono::steady_clock::now();
-  json out;
-  // In the emulator: the simulated mega6 driven by the firmware, in lockstep. On a port: the
-  // wall clock, and no access to the pins (no e-stop test, no tracking truth).
-  fs::path elf;
+/// What a run holds: the emulated arm and firmware (or none, on a port) and the link to them.
+struct LinkSession {
   std::unique_ptr<Mega6Rig> m;
   std::unique_ptr<sim::SimArm> arm;
   std::unique_ptr<hil::HilRig> rig;
   std::unique_ptr<Wire> wire;
+  std::unique_ptr<BenchLink> link;
+};
+
+// In the emulator: the simulated mega6 driven by the firmware, in lockstep. On a port: the
+// wall clock, and no access to the pins (no e-stop test, no tracking truth). The firmware is
+// booted, answers HELLO and is enabled.
+void open_session(const LinkBenchSettings& o, LinkSession& s) {
   if (o.hil) {
-    elf = built_firmware(o.elf, ".elf");
-    m = std::make_unique<Mega6Rig>(load_mega6_rig());
-    arm = std::make_unique<sim::SimArm>(m->model, m->servos, m->joints, "tool0");
+    s.m = std::make_unique<Mega6Rig>(load_mega6_rig());
+    s.arm = std::make_unique<sim::SimArm>(s.m->model, s.m->servos, s.m->joints, "tool0");
     VecX q0 = VecX::Zero(6);
     q0[1] = -0.5;
     q0[2] = 0.8;
-    arm->set_positions(q0);
-    arm->configure();
-    arm->activate();
-    rig = std::make_unique<hil::HilRig>(elf, *arm);
-    wire = std::make_unique<HilWire>(*rig);
+    s.arm->set_positions(q0);
+    s.arm->configure();
+    s.arm->activate();
+    s.rig = std::make_unique<hil::HilRig>(o.elf, *s.arm);
+    s.wire = std::make_unique<HilWire>(*s.rig);
   } else {
-    wire = std::make_unique<PortWire>(o.port, o.baud);
+    s.wire = std::make_unique<PortWire>(o.port, o.baud);
   }
-  BenchLink link(*wire);
+  s.link = std::make_unique<BenchLink>(*s.wire);
+  BenchLink& link = *s.link;
   link.run(0.3);  // boot
   for (int k = 0; k < 50 && !link.hello_; ++k) {
     proto::Message h{};
@@ -380,12 +349,12 @@ int link_bench(const LinkOptions& o) {
   if (!link.hello_) throw Error("link-bench: the firmware does not answer HELLO_REQUEST");
   const double t_enable = link.command(proto::kEnable);
   if (std::isnan(t_enable)) throw Error("link-bench: ENABLE not acknowledged");
-  const VecX zero = VecX::Zero(6);
-  VecX hold(6);
-  for (int i = 0; i < 6; ++i) hold[i] = 1e-6 * link.state_.joints[i].position;
+}
 
-  // 1. Clean stream: 200 Hz setpoints for 2 s.
-  const double clean_s = o.quick ? 0.5 : 2.0;
+// 1. Clean stream: 200 Hz setpoints for 2 s; then the loop timing the firmware reports.
+void clean_stream(BenchLink& link, const VecX& hold, bool quick, LinkBenchResult& res) {
+  const VecX zero = VecX::Zero(6);
+  const double clean_s = quick ? 0.5 : 2.0;
   const std::uint64_t err0 = link.rx_errors_total_, host_err0 = link.host_errors_;
   const std::size_t states0 = link.state_times_.size();
   const double t_clean0 = link.now();
@@ -405,7 +374,7 @@ int link_bench(const LinkOptions& o) {
   }
   // Rates from the first to the last event of each stream, to 0.01 Hz: the send times are known
   // to the emulator's instruction (< 1 µs) or the host's clock, over a 2 s span.
-  const double setpoint_hz =
+  res.setpoint_hz =
       sp_sent > 1 ? std::round(100.0 * (sp_sent - 1) / (last_send - first_send)) / 100.0 : 0.0;
   const std::size_t states = link.state_times_.size() - states0;
   // Telemetry: STATE frames per second of the firmware's clock (its stamps), so that when a
@@ -413,25 +382,21 @@ int link_bench(const LinkOptions& o) {
   const double stamp_span = states > 1 ? 1e-3 * static_cast<double>(link.state_stamps_ms_.back() -
                                                                     link.state_stamps_ms_[states0])
                                        : 0.0;
-  const double telemetry_hz = stamp_span > 0 ? (states - 1) / stamp_span : 0.0;
-  const std::uint64_t clean_errors =
-      (link.rx_errors_total_ - err0) + (link.host_errors_ - host_err0);
-  const double loop_max_us = link.state_.loop_max_us, loop_avg_us = link.state_.loop_avg_us;
+  res.telemetry_hz = stamp_span > 0 ? (states - 1) / stamp_span : 0.0;
+  res.clean_errors = (link.rx_errors_total_ - err0) + (link.host_errors_ - host_err0);
+  res.loop_max_us = link.state_.loop_max_us;
+  res.loop_avg_us = link.state_.loop_avg_us;
+}
 
-  // 2. Command → acknowledge latency.
-  std::vector<double> acks;
-  for (int k = 0; k < (o.quick ? 10 : 50); ++k) {
-    link.setpoint(hold, zero);
-    const double dt = link.command(proto::kCalGet, static_cast<std::uint8_t>(k % 6));
-    if (!std::isnan(dt)) acks.push_back(1e3 * dt);
-  }
-
-  // 3. Corruption.
-  const long frames = o.quick ? std::min(o.frames, 5000L) : o.frames;
+// 3. Corruption: frames at 1000 frames/s with bytes corrupted on the wire.
+void corruption(BenchLink& link, const VecX& hold, const LinkBenchSettings& o,
+                LinkBenchResult& res) {
+  const VecX zero = VecX::Zero(6);
+  res.frames = o.quick ? std::min(o.frames, 5000L) : o.frames;
   link.run(0.02);
   const std::uint64_t acc0 = link.rx_frames_total_, rej0 = link.rx_errors_total_;
   std::uint64_t intact = 0;
-  for (long k = 0; k < frames; ++k) {
+  for (long k = 0; k < res.frames; ++k) {
     bool ok = true;
     if (k % 5 == 0) {  // the 200 Hz SETPOINT stream, with HEARTBEATs in between: 1000 frames/s
       VecX q = hold;
@@ -447,12 +412,16 @@ int link_bench(const LinkOptions& o) {
   }
   link.setpoint(hold, zero);
   link.run(0.05);
-  const std::uint64_t accepted = link.rx_frames_total_ - acc0 - 1;  // minus the final clean one
-  const std::uint64_t rejected = link.rx_errors_total_ - rej0;
-  const long long corrupted_accepted =
-      std::max<long long>(0, static_cast<long long>(accepted) - static_cast<long long>(intact));
+  res.accepted = link.rx_frames_total_ - acc0 - 1;  // minus the final clean one
+  res.rejected = link.rx_errors_total_ - rej0;
+  res.intact = intact;
+  res.corrupted_accepted =
+      std::max<long long>(0, static_cast<long long>(res.accepted) - static_cast<long long>(intact));
+}
 
-  // 4. Stream loss → hold (from enabled, with the stream running).
+// 4. Stream loss → hold (from enabled, with the stream running); then back to enabled.
+double stream_loss_hold_ms(BenchLink& link, const VecX& hold) {
+  const VecX zero = VecX::Zero(6);
   link.command(proto::kClearFault);
   link.command(proto::kEnable);
   for (int k = 0; k < 20; ++k) {
@@ -468,188 +437,167 @@ int link_bench(const LinkOptions& o) {
       break;
     }
   }
-  // Back to enabled.
   link.command(proto::kClearFault);
   link.command(proto::kEnable);
   for (int k = 0; k < 40; ++k) {
     link.setpoint(hold, zero);
     link.run(0.005);
   }
+  return hold_ms;
+}
 
-  // 5. E-stop → outputs off (the emulator's input pin and timer outputs).
-  double estop_ms = std::nan("");
-  hil::HilStats hs;
-  if (rig) {
-    const double t_stop = link.now();
-    rig->set_estop(true);
-    while (link.now() - t_stop < 0.1) {
-      link.run(2e-5, 2e-5);
-      const auto p = rig->read_pulses_now();
-      if (std::none_of(p.attached.begin(), p.attached.end(), [](bool a) { return a; })) {
-        estop_ms = 1e3 * (link.now() - t_stop);
-        break;
-      }
+// 5. E-stop → outputs off (the emulator's input pin and timer outputs).
+double estop_ms(BenchLink& link, hil::HilRig& rig) {
+  double ms = std::nan("");
+  const double t_stop = link.now();
+  rig.set_estop(true);
+  while (link.now() - t_stop < 0.1) {
+    link.run(2e-5, 2e-5);
+    const auto p = rig.read_pulses_now();
+    if (std::none_of(p.attached.begin(), p.attached.end(), [](bool a) { return a; })) {
+      ms = 1e3 * (link.now() - t_stop);
+      break;
     }
-    rig->set_estop(false);
-    hs = rig->stats();
+  }
+  rig.set_estop(false);
+  return ms;
+}
+
+json nan_null(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
+
+}  // namespace
+
+void check_link_bench_settings(const LinkBenchSettings& o) {
+  if (o.hil == !o.port.empty())
+    throw InvalidArgument(
+        "link-bench: give either --hil (the firmware in the emulator, lockstep) or --port PATH (a "
+        "board, or the pty of `armkit hil`, in real time)");
+  if (o.frames < 100 || o.frames > 10000000)
+    throw InvalidArgument("link-bench: --frames in 100..1e7");
+  if (!(o.corrupt >= 0 && o.corrupt <= 0.2))
+    throw InvalidArgument("link-bench: --corrupt in 0..0.2");
+}
+
+LinkBenchResult run_link_bench(const LinkBenchSettings& o) {
+  check_link_bench_settings(o);
+  auto wall0 = std::chrono::steady_clock::now();
+  LinkSession s;
+  open_session(o, s);
+  BenchLink& link = *s.link;
+  LinkBenchResult res;
+  res.emulator = s.rig != nullptr;
+  VecX hold(6);
+  for (int i = 0; i < 6; ++i) hold[i] = 1e-6 * link.state_.joints[i].position;
+  clean_stream(link, hold, o.quick, res);
+  // 2. Command → acknowledge latency.
+  for (int k = 0; k < (o.quick ? 10 : 50); ++k) {
+    link.setpoint(hold, VecX::Zero(6));
+    const double dt = link.command(proto::kCalGet, static_cast<std::uint8_t>(k % 6));
+    if (!std::isnan(dt)) res.acks_ms.push_back(1e3 * dt);
+  }
+  corruption(link, hold, o, res);
+  res.hold_ms = stream_loss_hold_ms(link, hold);
+  res.estop_ms = std::nan("");
+  hil::HilStats hs;
+  if (s.rig) {
+    res.estop_ms = estop_ms(link, *s.rig);
+    hs = s.rig->stats();
   }
   link.command(proto::kDisable);  // servos released, as they were found
-
   // 6. HIL tracking of the shipped plan against the pure simulation (both: joint PID).
-  double hil_err = std::nan(""), sim_err = std::nan("");
-  std::string hil_fault;
-  if (rig) track_plan_hil_vs_sim(*m, elf, hil_err, sim_err, hil_fault);
-  const double ratio = hil_err / sim_err;
-  const double wall =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  res.hil_err = std::nan("");
+  res.sim_err = std::nan("");
+  if (s.rig) track_plan_hil_vs_sim(*s.m, o.elf, res.hil_err, res.sim_err, res.hil_fault);
+  res.mcu_time_s = hs.mcu_time_s;
+  res.mcu_resets = hs.mcu_resets;
+  res.cpu_load_pct = res.loop_avg_us / 1000.0 * 100.0;
+  res.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return res;
+}
 
-  const double cpu = loop_avg_us / 1000.0 * 100.0;
-  if (rig)
+void print_link_bench(const LinkBenchSettings& o, const LinkBenchResult& r) {
+  const auto& acks = r.acks_ms;
+  if (r.emulator)
     std::printf(
         "link-bench in the emulator (firmware %s, lockstep, %.1f s MCU time, %.1f s wall)\n",
-        elf.filename().c_str(), hs.mcu_time_s, wall);
+        o.elf.filename().c_str(), r.mcu_time_s, r.wall_s);
   else
-    std::printf("link-bench on %s at %d baud (real time, %.1f s)\n", o.port.c_str(), o.baud, wall);
+    std::printf("link-bench on %s at %d baud (real time, %.1f s)\n", o.port.c_str(), o.baud,
+                r.wall_s);
   std::printf(
       "  control loop       worst %.0f µs, average %.0f µs per 1 ms period → %.1f %% of the "
       "MCU (target ≤ 50 %%)\n",
-      loop_max_us, loop_avg_us, cpu);
+      r.loop_max_us, r.loop_avg_us, r.cpu_load_pct);
   std::printf(
       "  clean stream       setpoints %.1f Hz, telemetry %.1f Hz, frame errors %llu "
       "(targets ≥ 200, ≥ 100, 0)\n",
-      setpoint_hz, telemetry_hz, static_cast<unsigned long long>(clean_errors));
+      r.setpoint_hz, r.telemetry_hz, static_cast<unsigned long long>(r.clean_errors));
   std::printf("  command → ack      median %.2f ms, max %.2f ms over %zu (target median ≤ 5 ms)\n",
               acks.empty() ? NAN : percentile(acks, 0.5),
               acks.empty() ? NAN : *std::max_element(acks.begin(), acks.end()), acks.size());
   std::printf(
       "  corruption         %ld frames, %.1f %% of bytes corrupted: %llu accepted, %llu "
       "arrived intact, %llu rejected, corrupted accepted %lld (target 0)\n",
-      frames, 100 * o.corrupt, static_cast<unsigned long long>(accepted),
-      static_cast<unsigned long long>(intact), static_cast<unsigned long long>(rejected),
-      corrupted_accepted);
-  std::printf("  stream loss        hold after %.1f ms (target ≤ 150 ms)\n", hold_ms);
-  if (rig) {
+      r.frames, 100 * o.corrupt, static_cast<unsigned long long>(r.accepted),
+      static_cast<unsigned long long>(r.intact), static_cast<unsigned long long>(r.rejected),
+      r.corrupted_accepted);
+  std::printf("  stream loss        hold after %.1f ms (target ≤ 150 ms)\n", r.hold_ms);
+  if (r.emulator) {
     std::printf("  e-stop             servo outputs off after %.3f ms (target ≤ one 1 ms period)\n",
-                estop_ms);
+                r.estop_ms);
     std::printf(
         "  HIL tracking       worst joint error %.3f° through the firmware vs %.3f° in the "
         "pure simulation (host PID): ratio %.2f (target ≤ 1.5)%s\n",
-        hil_err * 57.29577951308232, sim_err * 57.29577951308232, ratio,
-        hil_fault.empty() ? "" : (" — " + hil_fault).c_str());
+        r.hil_err * 57.29577951308232, r.sim_err * 57.29577951308232, r.hil_err / r.sim_err,
+        r.hil_fault.empty() ? "" : (" — " + r.hil_fault).c_str());
   } else {
     std::printf(
         "  e-stop, tracking   not measured on a port (they need the board's pins: press the "
         "e-stop during `armkit execute`, and compare with --hil)\n");
   }
-  if (hs.mcu_resets > 0)
+  if (r.mcu_resets > 0)
     std::printf(
         "  WARNING: the MCU reset %llu times during the run (watchdog): counters above "
         "are not trustworthy\n",
-        static_cast<unsigned long long>(hs.mcu_resets));
+        static_cast<unsigned long long>(r.mcu_resets));
   std::printf(
       "  anchors: AR4 60 Hz ASCII without CRC or watchdog; LeRobot SO-100 60 Hz; PAROL6 "
       "250 Hz host loop, constant-byte \"CRC\"; Firmata ~19 ms sampling\n");
-  out = {{"loop_max_us", loop_max_us},
-         {"loop_avg_us", loop_avg_us},
-         {"cpu_load_pct", cpu},
-         {"setpoint_hz", setpoint_hz},
-         {"telemetry_hz", telemetry_hz},
-         {"clean_frame_errors", clean_errors},
-         {"ack_median_ms", acks.empty() ? json(nullptr) : json(percentile(acks, 0.5))},
-         {"ack_max_ms",
-          acks.empty() ? json(nullptr) : json(*std::max_element(acks.begin(), acks.end()))},
-         {"frames", frames},
-         {"corrupt_fraction", o.corrupt},
-         {"frames_accepted", accepted},
-         {"frames_intact", intact},
-         {"corrupted_accepted", corrupted_accepted},
-         {"frames_rejected", rejected},
-         {"hold_after_loss_ms", std::isnan(hold_ms) ? json(nullptr) : json(hold_ms)},
-         {"estop_stop_ms", std::isnan(estop_ms) ? json(nullptr) : json(estop_ms)},
-         {"hil_tracking_ratio", std::isfinite(ratio) ? json(ratio) : json(nullptr)},
-         {"hil_max_error_deg",
-          std::isfinite(hil_err) ? json(hil_err * 57.29577951308232) : json(nullptr)},
-         {"sim_max_error_deg",
-          std::isfinite(sim_err) ? json(sim_err * 57.29577951308232) : json(nullptr)},
-         {"mcu_time_s", rig ? json(hs.mcu_time_s) : json(nullptr)},
-         {"mcu_resets", rig ? json(hs.mcu_resets) : json(nullptr)},
-         {"port", o.hil ? json(nullptr) : json(o.port)},
-         {"wall_s", wall}};
-  if (!o.json.empty()) {
-    write_file(o.json, out.dump(2) + "\n");
-  }
-  return kOk;
 }
 
-struct HilOptions {
-  std::string link, elf, plan;
-  double seconds = 0;
-};
-
-volatile sig_atomic_t g_stop = 0;
-
-int hil_command(const HilOptions& o) {
-  const fs::path elf = built_firmware(o.elf, ".elf");
-  std::error_code ec;
-  const Mega6Rig m = load_mega6_rig();
-  sim::SimArm arm(m.model, m.servos, m.joints, "tool0");
-  if (!o.plan.empty()) {
-    // Start the simulated arm where the plan starts, as one would put the real arm there.
-    const control::ExecutionPlan plan = control::read_plan_file(o.plan);
-    if (plan.joints != m.joints) throw InvalidArgument(o.plan + ": not a plan for mega6's joints");
-    arm.set_positions(plan.steps.front().trajectory.knot_position(0));
-  }
-  arm.configure();
-  arm.activate();
-  hil::HilRig rig(elf, arm);
-  const std::string pty = rig.start_realtime();
-  if (!o.link.empty()) {
-    fs::remove(o.link, ec);
-    fs::create_symlink(pty, o.link, ec);
-    if (ec) throw FileError(o.link + ": cannot create the link to " + pty + ": " + ec.message());
-  }
-  std::printf("%s\n", o.link.empty() ? pty.c_str() : o.link.c_str());
-  std::fflush(stdout);
-  std::fprintf(stderr,
-               "armkit hil: firmware %s on the simulated mega6, UART0 at %s%s%s; Ctrl-C stops\n",
-               elf.filename().c_str(), pty.c_str(), o.link.empty() ? "" : " → ", o.link.c_str());
-  ::signal(SIGINT, [](int) { g_stop = 1; });
-  ::signal(SIGTERM, [](int) { g_stop = 1; });
-  const auto t0 = std::chrono::steady_clock::now();
-  while (!g_stop) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    if (o.seconds > 0 &&
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > o.seconds)
-      break;
-  }
-  if (!o.link.empty()) fs::remove(o.link, ec);
-  std::fflush(nullptr);
-  ::_exit(0);  // uart_pty cannot be stopped cleanly (simavr 1.6): leave with the process
+std::string link_bench_json(const LinkBenchSettings& o, const LinkBenchResult& r) {
+  const auto& acks = r.acks_ms;
+  const double ratio = r.hil_err / r.sim_err;
+  const json out = {
+      {"loop_max_us", r.loop_max_us},
+      {"loop_avg_us", r.loop_avg_us},
+      {"cpu_load_pct", r.cpu_load_pct},
+      {"setpoint_hz", r.setpoint_hz},
+      {"telemetry_hz", r.telemetry_hz},
+      {"clean_frame_errors", r.clean_errors},
+      {"ack_median_ms", acks.empty() ? json(nullptr) : json(percentile(acks, 0.5))},
+      {"ack_max_ms",
+       acks.empty() ? json(nullptr) : json(*std::max_element(acks.begin(), acks.end()))},
+      {"frames", r.frames},
+      {"corrupt_fraction", o.corrupt},
+      {"frames_accepted", r.accepted},
+      {"frames_intact", r.intact},
+      {"corrupted_accepted", r.corrupted_accepted},
+      {"frames_rejected", r.rejected},
+      {"hold_after_loss_ms", std::isnan(r.hold_ms) ? json(nullptr) : json(r.hold_ms)},
+      {"estop_stop_ms", std::isnan(r.estop_ms) ? json(nullptr) : json(r.estop_ms)},
+      {"hil_tracking_ratio", nan_null(ratio)},
+      {"hil_max_error_deg",
+       std::isfinite(r.hil_err) ? json(r.hil_err * 57.29577951308232) : json(nullptr)},
+      {"sim_max_error_deg",
+       std::isfinite(r.sim_err) ? json(r.sim_err * 57.29577951308232) : json(nullptr)},
+      {"mcu_time_s", r.emulator ? json(r.mcu_time_s) : json(nullptr)},
+      {"mcu_resets", r.emulator ? json(r.mcu_resets) : json(nullptr)},
+      {"port", o.hil ? json(nullptr) : json(o.port)},
+      {"wall_s", r.wall_s}};
+  return out.dump(2) + "\n";
 }
 
-}  // namespace
-
-void add_link_commands(CLI::App& app, std::function<int()>& run) {
-  auto l = std::make_shared<LinkOptions>();
-  CLI::App* b = app.add_subcommand("link-bench", "measure the serial link and the firmware");
-  b->add_flag("--hil", l->hil, "in the emulator (simavr), in lockstep");
-  b->add_option("--port", l->port, "a board (or the pty of `armkit hil`), in real time");
-  b->add_option("--baud", l->baud, "baud rate with --port (1000000)");
-  b->add_option("--frames", l->frames, "frames for the corruption test (default 100000)");
-  b->add_option("--corrupt", l->corrupt, "fraction of bytes corrupted (default 0.01)");
-  b->add_option("--elf", l->elf, "firmware ELF (default: the built one)");
-  b->add_option("--json", l->json, "results (JSON)")->check(file_name());
-  b->add_flag("--quick", l->quick, "smoke mode: short runs");
-  b->callback([l, &run] { run = [l] { return link_bench(*l); }; });
-
-  auto h = std::make_shared<HilOptions>();
-  CLI::App* c =
-      app.add_subcommand("hil", "run the firmware in the emulator behind a pty, in real time");
-  c->add_option("--port-link", h->link, "symlink to create to the pty (e.g. /tmp/armkit-hil)");
-  c->add_option("--elf", h->elf, "firmware ELF (default: the built one)");
-  c->add_option("--plan", h->plan, "start the simulated arm where this plan starts");
-  c->add_option("--seconds", h->seconds, "stop after this long (default: until Ctrl-C)");
-  c->callback([h, &run] { run = [h] { return hil_command(*h); }; });
-}
-
-}  // namespace armkit::cli
+}  // namespace armkit::bench

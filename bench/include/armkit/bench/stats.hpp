@@ -1,11 +1,12 @@
 #pragma once
-// Summary statistics shared by the benchmark commands.
+/// @file
+/// Summary statistics shared by the benchmarks.
 
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
-namespace armkit::cli {
+namespace armkit::bench {
 
 /// The p-quantile (0–1) of v by linear interpolation between order statistics; `if_empty` for
 /// an empty v.
@@ -17,4 +18,4 @@ inline double percentile(std::vector<double> v, double p, double if_empty = std:
   return v[lo] + (idx - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
 
-}  // namespace armkit::cli
+}  // namespace armkit::bench

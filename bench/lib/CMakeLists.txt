@@ -1,0 +1,16 @@
+# armkit_bench: the benchmarks as functions (settings in, results out) and their JSON, CSV, log,
+# table and plot writers, for the `armkit` CLI's benchmark commands and the bench executables.
+find_package(Threads REQUIRED)
+add_library(armkit_bench STATIC plan_bench.cpp ik_bench.cpp traj_bench.cpp control_bench.cpp
+  ompl_log.cpp svg_plot.cpp)
+target_include_directories(armkit_bench PUBLIC ${PROJECT_SOURCE_DIR}/bench/include)
+target_link_libraries(armkit_bench
+  PUBLIC armkit::planning armkit::trajectory armkit::task armkit::control armkit::sim
+  PRIVATE armkit::ik armkit_kdl_peer nlohmann_json::nlohmann_json Threads::Threads)
+set_target_properties(armkit_bench PROPERTIES POSITION_INDEPENDENT_CODE ON)
+armkit_warnings(armkit_bench)
+# link-bench needs the firmware in the emulator (armkit::hil).
+if(TARGET armkit_hil)
+  target_sources(armkit_bench PRIVATE link_bench.cpp)
+  target_link_libraries(armkit_bench PUBLIC armkit::hil PRIVATE armkit::drivers)
+endif()

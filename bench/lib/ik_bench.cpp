@@ -1,0 +1,417 @@
+// `ik-bench` (protocol A of BENCHMARKS.md), beside KDL.
+
+#include "armkit/bench/ik_bench.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "armkit/bench/stats.hpp"
+#include "armkit/core/error.hpp"
+#include "armkit/core/paths.hpp"
+#include "armkit/ik/ik.hpp"
+#include "armkit/model/load.hpp"
+#include "kdl_ik_peer.hpp"
+
+namespace armkit::bench {
+namespace {
+
+// An FK independent of the solvers' (the model's tree FK), for the success check.
+class Checker {
+ public:
+  explicit Checker(const KinematicChain& chain)
+      : chain_(chain),
+        ws_(chain.model()),
+        base_(chain.model().link_index(chain.base_link())),
+        tip_(chain.model().link_index(chain.tip_link())),
+        qm_(chain.model().neutral_configuration()) {}
+  Pose fk(const VecX& q) {
+    for (int i = 0; i < chain_.dof(); ++i)
+      qm_[chain_.model().joint(chain_.variable_joints()[static_cast<size_t>(i)]).position_index] =
+          q[i];
+    forward_kinematics(chain_.model(), ws_, qm_);
+    return ws_.X_RL[static_cast<size_t>(base_)].inverse() * ws_.X_RL[static_cast<size_t>(tip_)] *
+           chain_.X_tip_tcp();
+  }
+  bool ok(const Pose& target, const VecX& q, const Vec6& tol) {
+    if (q.size() != chain_.dof() || !chain_.within_limits(q)) return false;
+    return within_tolerance(pose_error(target, fk(q)), tol);
+  }
+
+ private:
+  const KinematicChain& chain_;
+  TreeWorkspace ws_;
+  int base_, tip_;
+  VecX qm_;
+};
+
+std::vector<VecX> make_samples(const KinematicChain& chain, int n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<VecX> out;
+  out.reserve(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    VecX q(chain.dof());
+    for (int i = 0; i < chain.dof(); ++i) {
+      const double lo = chain.is_continuous(i) ? -std::numbers::pi : chain.lower()[i];
+      const double hi = chain.is_continuous(i) ? std::numbers::pi : chain.upper()[i];
+      q[i] = lo + static_cast<double>(rng() >> 11) * 0x1.0p-53 * (hi - lo);
+    }
+    out.push_back(q);
+  }
+  return out;
+}
+
+std::vector<VecX> read_samples(const std::string& file, int dof) {
+  std::ifstream in(file);
+  if (!in) throw FileError(file + ": cannot open samples file");
+  std::vector<VecX> out;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.empty() || line[0] == '#') continue;
+    std::replace(line.begin(), line.end(), ',', ' ');
+    std::istringstream ss(line);
+    VecX q(dof);
+    for (int i = 0; i < dof; ++i)
+      if (!(ss >> q[i]) || !std::isfinite(q[i]))
+        throw ParseError({file, lineno},
+                         "expected " + std::to_string(dof) + " finite joint values");
+    out.push_back(q);
+  }
+  return out;
+}
+
+void write_samples(const std::string& file, const KinematicChain& chain,
+                   const std::vector<VecX>& samples) {
+  std::ofstream o(file);
+  o << "# armkit ik-bench samples: " << chain.base_link() << " -> " << chain.tip_link() << "\n";
+  o.precision(17);
+  for (const auto& q : samples) {
+    for (int i = 0; i < q.size(); ++i) o << (i ? "," : "") << q[i];
+    o << "\n";
+  }
+}
+
+void progress(const std::string& what, int done, int total, bool quiet) {
+  if (quiet || total <= 0) return;
+  if (done % std::max(1, total / 50) != 0 && done != total) return;
+  const int width = 30, filled = width * done / total;
+  std::fprintf(stderr, "\r  %-12s [%.*s%*s] %d/%d", what.c_str(), filled,
+               "##############################", width - filled, "", done, total);
+  if (done == total) std::fprintf(stderr, "\n");
+}
+
+/// The queries of a run: the sampled configurations, their poses and the seeds per protocol.
+struct Queries {
+  KinematicChainPtr chain;
+  std::vector<VecX> samples, seeds;
+  std::vector<Pose> targets;
+  IkSettings settings;
+  Vec6 tol;
+};
+
+Queries make_queries(const IkBenchSettings& a, KinematicChainPtr chain) {
+  Queries w;
+  w.chain = std::move(chain);
+  const KinematicChain& c = *w.chain;
+  w.samples = a.samples_in.empty() ? make_samples(c, a.samples, a.seed)
+                                   : read_samples(a.samples_in, c.dof());
+  if (!a.samples_out.empty()) write_samples(a.samples_out, c, w.samples);
+  Checker checker(c);
+  for (const auto& q : w.samples) w.targets.push_back(checker.fk(q));
+  // Seeds per protocol: the middle of the limits; or random; or the truth plus 0.05 rad noise.
+  std::mt19937_64 rng(a.seed + 1);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  const std::vector<VecX> random = make_samples(c, static_cast<int>(w.samples.size()), a.seed + 2);
+  for (size_t k = 0; k < w.samples.size(); ++k) {
+    if (a.seed_mode == "nominal")
+      w.seeds.push_back(c.neutral());
+    else if (a.seed_mode == "random")
+      w.seeds.push_back(random[k]);
+    else {
+      VecX s = w.samples[k];
+      for (int i = 0; i < s.size(); ++i) s[i] += noise(rng);
+      w.seeds.push_back(s.cwiseMax(c.lower()).cwiseMin(c.upper()));
+    }
+  }
+  w.settings.budget_s = a.budget_ms * 1e-3;
+  w.tol = Vec6::Constant(a.tolerance);
+  if (a.rot_tolerance > 0) w.tol.tail<3>().setConstant(a.rot_tolerance);
+  w.settings.tolerance = w.tol;
+  w.settings.seed = a.seed;
+  return w;
+}
+
+/// Every query to one solver (an armkit solver or a KDL peer), then the first ones again to
+/// check determinism.
+IkSolverRow measure_solver(const IkBenchSettings& a, const Queries& w, const std::string& name,
+                           IkSolver* solver, peers::KdlIkPeer* peer) {
+  IkSolverRow row;
+  row.solver = name;
+  Checker checker(*w.chain);
+  const size_t det_n = std::min<size_t>(w.samples.size(), 200);
+  std::mt19937_64 peer_rng(a.seed);
+  std::vector<VecX> first_answers;
+  for (size_t k = 0; k < w.samples.size(); ++k) {
+    const auto t0 = std::chrono::steady_clock::now();
+    VecX q;
+    bool claimed = false;
+    if (solver) {
+      const IkResult r = solver->solve(w.targets[k], w.seeds[k], w.settings);
+      claimed = r.solved();
+      q = r.q;
+      row.attempts += r.attempts;
+      row.iterations += r.iterations;
+    } else {
+      q = peer->solve(w.targets[k], w.seeds[k], w.settings.budget_s,
+                      std::min(w.tol.head<3>().minCoeff(), w.tol.tail<3>().minCoeff()), peer_rng);
+      claimed = true;  // the peer's claim is the check below
+    }
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    row.ms.push_back(ms);
+    ++row.n;
+    if (claimed && checker.ok(w.targets[k], q, w.tol)) {
+      ++row.solved;
+      row.joint_jump_sum += (q - w.seeds[k]).cwiseAbs().maxCoeff();
+    } else if (claimed && solver) {
+      ++row.wrong;
+    }
+    if (solver && k < det_n) first_answers.push_back(q);
+    progress(name, static_cast<int>(k + 1), static_cast<int>(w.samples.size()), a.quiet);
+  }
+  // Determinism: the same queries again give bit-identical answers.
+  if (solver) {
+    for (size_t k = 0; k < det_n; ++k) {
+      const IkResult r = solver->solve(w.targets[k], w.seeds[k], w.settings);
+      const VecX& prev = first_answers[k];
+      if (r.q.size() != prev.size() || (r.q.size() && r.q != prev)) row.deterministic = false;
+    }
+  }
+  return row;
+}
+
+std::vector<IkBudgetPoint> budget_sweep(const Queries& w) {
+  auto solver = make_ik_solver("armkit", w.chain);
+  Checker checker(*w.chain);
+  std::vector<IkBudgetPoint> out;
+  for (double b : {0.5, 1.0, 2.0, 5.0, 10.0, 50.0}) {
+    IkSettings s = w.settings;
+    s.budget_s = b * 1e-3;
+    int ok = 0;
+    for (size_t k = 0; k < w.samples.size(); ++k)
+      ok += checker.ok(w.targets[k], solver->solve(w.targets[k], w.seeds[k], s).q, w.tol);
+    out.push_back({b, static_cast<double>(ok) / static_cast<double>(w.samples.size())});
+  }
+  return out;
+}
+
+IkAllBranches all_branches(const Queries& w) {
+  auto solver = make_ik_solver("analytic", w.chain);
+  IkSettings s = w.settings;
+  s.mode = IkMode::kAll;
+  int covered = 0;
+  double branches = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t k = 0; k < w.samples.size(); ++k) {
+    const IkResult r = solver->solve(w.targets[k], w.seeds[k], s);
+    branches += static_cast<double>(r.solutions.size());
+    for (const auto& q : r.solutions)
+      if ((q - w.samples[k]).cwiseAbs().maxCoeff() < 1e-6) {
+        ++covered;
+        break;
+      }
+  }
+  const auto n = static_cast<double>(w.samples.size());
+  const double us =
+      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / n;
+  return {static_cast<double>(covered) / n, branches / n, us};
+}
+
+// Thread scaling: the same queries split over T threads, one solver per thread.
+std::vector<IkThreadPoint> thread_scaling(const Queries& w, int threads) {
+  std::vector<IkThreadPoint> out;
+  for (int T = 1; T <= threads; T *= 2) {
+    std::vector<std::thread> pool;
+    std::vector<int> solved(static_cast<size_t>(T), 0);
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int t = 0; t < T; ++t) {
+      pool.emplace_back([&, t] {
+        auto solver = make_ik_solver("armkit", w.chain);
+        Checker check(*w.chain);
+        for (size_t k = static_cast<size_t>(t); k < w.samples.size(); k += static_cast<size_t>(T))
+          solved[static_cast<size_t>(t)] +=
+              check.ok(w.targets[k], solver->solve(w.targets[k], w.seeds[k], w.settings).q, w.tol);
+      });
+    }
+    for (auto& th : pool) th.join();
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    int total = 0;
+    for (int v : solved) total += v;
+    out.push_back({T, static_cast<double>(w.samples.size()) / s,
+                   static_cast<double>(total) / static_cast<double>(w.samples.size())});
+    if (T * 2 > threads && T != threads) T = threads / 2;  // end on `threads`
+  }
+  return out;
+}
+
+nlohmann::json row_json(const IkSolverRow& r) {
+  double sum = 0;
+  for (double m : r.ms) sum += m;
+  const double rate = r.n ? static_cast<double>(r.solved) / r.n : 0.0;
+  const double mean = r.n ? sum / r.n : 0.0;
+  const double jump = r.solved ? r.joint_jump_sum / r.solved : 0.0;
+  nlohmann::json j = {{"solver", r.solver},
+                      {"solve_rate", rate},
+                      {"mean_ms", mean},
+                      {"median_ms", percentile(r.ms, 0.5, 0.0)},
+                      {"p99_ms", percentile(r.ms, 0.99, 0.0)},
+                      {"max_ms", percentile(r.ms, 1.0, 0.0)},
+                      {"wrong", r.wrong},
+                      {"mean_joint_jump_rad", jump},
+                      {"mean_attempts", r.n ? r.attempts / r.n : 0.0},
+                      {"mean_iterations", r.n ? r.iterations / r.n : 0.0}};
+  if (r.solver.rfind("kdl", 0) != 0) j["deterministic"] = r.deterministic;
+  return j;
+}
+
+}  // namespace
+
+IkBenchResult run_ik_bench(const IkBenchSettings& a) {
+  auto path = resolve_robot_argument(a.urdf);
+  if (!path) throw FileError(a.urdf + ": no such file or shipped robot");
+  LoadOptions opts;
+  opts.require_meshes = false;  // kinematics only
+  const RobotModelPtr model = load_robot(*path, opts);
+  const std::string base = a.base.empty() ? model->link(model->root_link()).name : a.base;
+  const std::string tip = a.tip.empty() ? std::string("tool0") : a.tip;
+  KinematicChainPtr chain = KinematicChain::extract(model, base, tip);
+  if (a.samples <= 0 || !(a.budget_ms > 0) || !(a.tolerance > 0))
+    throw InvalidArgument("ik-bench: --samples, --budget-ms and --tolerance must be > 0");
+  if (a.seed_mode != "nominal" && a.seed_mode != "random" && a.seed_mode != "tracking")
+    throw InvalidArgument("ik-bench: --seed-mode must be nominal, random or tracking");
+  const Queries w = make_queries(a, chain);
+
+  IkBenchResult res;
+  res.robot = model->name();
+  res.file = path->string();
+  res.base = chain->base_link();
+  res.tip = chain->tip_link();
+  res.dof = chain->dof();
+  res.samples = w.samples.size();
+  res.rotation_tolerance = w.tol[3];
+  res.analytic_applies = analytic_ik_applies(*chain);
+  std::vector<std::string> names = a.solvers;
+  if (names.empty()) {
+    names = {"armkit", "lm", "lm_free", "slsqp"};
+    if (res.analytic_applies) names.push_back("analytic");
+    names.insert(names.end(), {"pinv", "jt", "kdl_nr_jl", "kdl_lma"});
+  }
+  for (const auto& name : names) {
+    std::unique_ptr<IkSolver> solver;
+    std::unique_ptr<peers::KdlIkPeer> peer;
+    try {
+      if (name == "kdl_nr_jl" || name == "kdl_lma")
+        peer = std::make_unique<peers::KdlIkPeer>(*chain, name == "kdl_nr_jl"
+                                                              ? peers::KdlIkPeer::Kind::kNrJl
+                                                              : peers::KdlIkPeer::Kind::kLma);
+      else
+        solver = make_ik_solver(name, chain);
+    } catch (const InvalidArgument& e) {
+      if (!a.solvers.empty()) throw;
+      res.skipped.push_back(name + ": " + e.what());
+      continue;
+    }
+    res.rows.push_back(measure_solver(a, w, name, solver.get(), peer.get()));
+  }
+  if (a.budget_sweep) res.budget_sweep = budget_sweep(w);
+  if (a.all_branches && res.analytic_applies) res.all_branches = all_branches(w);
+  if (a.threads > 0) res.thread_scaling = thread_scaling(w, a.threads);
+  return res;
+}
+
+std::string ik_bench_json(const IkBenchSettings& a, const IkBenchResult& r) {
+  nlohmann::json out;
+  out["robot"] = r.robot;
+  out["file"] = r.file;
+  out["base"] = r.base;
+  out["tip"] = r.tip;
+  out["dof"] = r.dof;
+  out["samples"] = r.samples;
+  out["budget_ms"] = a.budget_ms;
+  out["tolerance"] = a.tolerance;
+  out["rotation_tolerance"] = r.rotation_tolerance;
+  out["seed_mode"] = a.seed_mode;
+  out["rng_seed"] = a.seed;
+  out["analytic_applies"] = r.analytic_applies;
+  out["skipped"] = r.skipped;
+  for (const auto& row : r.rows) out["results"].push_back(row_json(row));
+  for (const auto& b : r.budget_sweep)
+    out["budget_sweep"].push_back({{"budget_ms", b.budget_ms}, {"solve_rate", b.solve_rate}});
+  if (r.all_branches)
+    out["all_branches"] = {{"truth_found", r.all_branches->truth_found},
+                           {"mean_solutions", r.all_branches->mean_solutions},
+                           {"mean_us", r.all_branches->mean_us}};
+  for (const auto& t : r.thread_scaling)
+    out["thread_scaling"].push_back(
+        {{"threads", t.threads}, {"queries_per_s", t.queries_per_s}, {"solve_rate", t.solve_rate}});
+  return out.dump(2) + "\n";
+}
+
+std::string ik_bench_csv(const IkBenchSettings&, const IkBenchResult& res) {
+  std::ostringstream o;
+  o << "solver,solve_rate,mean_ms,median_ms,p99_ms,wrong\n";
+  for (const auto& row : res.rows) {
+    const nlohmann::json r = row_json(row);
+    o << r["solver"].get<std::string>() << "," << r["solve_rate"] << "," << r["mean_ms"] << ","
+      << r["median_ms"] << "," << r["p99_ms"] << "," << r["wrong"] << "\n";
+  }
+  return o.str();
+}
+
+void print_ik_bench_table(const IkBenchSettings& a, const IkBenchResult& res) {
+  std::printf(
+      "ik-bench %s: %s -> %s, %d DOF, %zu samples, budget %.3g ms, tolerance %.0e, seeds %s\n",
+      res.robot.c_str(), res.base.c_str(), res.tip.c_str(), res.dof, res.samples, a.budget_ms,
+      a.tolerance, a.seed_mode.c_str());
+  std::printf("  %-10s %9s %9s %9s %9s %6s %6s %-13s %8s %8s\n", "solver", "solve", "mean_ms",
+              "median", "p99", "wrong", "jump", "deterministic", "attempts", "iters");
+  for (const auto& r : res.rows) {
+    const nlohmann::json j = row_json(r);
+    std::printf("  %-10s %8.2f%% %9.4f %9.4f %9.4f %6d %6.3f %-13s %8.2f %8.1f\n", r.solver.c_str(),
+                100 * j["solve_rate"].get<double>(), j["mean_ms"].get<double>(),
+                percentile(r.ms, 0.5, 0.0), percentile(r.ms, 0.99, 0.0), r.wrong,
+                j["mean_joint_jump_rad"].get<double>(),
+                r.solver.rfind("kdl", 0) == 0 ? "-" : (r.deterministic ? "yes" : "NO"),
+                r.n ? r.attempts / r.n : 0.0, r.n ? r.iterations / r.n : 0.0);
+  }
+  for (const auto& s : res.skipped) std::printf("  skipped %s\n", s.c_str());
+  if (a.budget_sweep) {
+    std::printf("  success vs budget (armkit):");
+    for (const auto& b : res.budget_sweep)
+      std::printf(" %.1fms %.2f%%", b.budget_ms, 100 * b.solve_rate);
+    std::printf("\n");
+  }
+  if (res.all_branches)
+    std::printf(
+        "  all branches (analytic): truth among the solutions %.2f%%, %.2f solutions per pose, "
+        "%.2f us per pose\n",
+        100 * res.all_branches->truth_found, res.all_branches->mean_solutions,
+        res.all_branches->mean_us);
+  if (a.threads > 0) {
+    std::printf("  thread scaling (armkit):");
+    for (const auto& t : res.thread_scaling) std::printf(" %d: %.0f/s", t.threads, t.queries_per_s);
+    std::printf(" (machine has %u cores)\n", std::thread::hardware_concurrency());
+  }
+}
+
+}  // namespace armkit::bench
