@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 namespace armkit {
 
@@ -152,6 +153,7 @@ std::shared_ptr<const KinematicChain> KinematicChain::extract(RobotModelPtr mode
   chain->prismatic_.assign(static_cast<size_t>(n), 0);
   for (int i = 0; i < n; ++i) {
     const Joint& j = model->joint(chain->variables_[static_cast<size_t>(i)]);
+    chain->positions_.push_back(j.position_index);
     chain->lower_[i] = j.limits.lower;
     chain->upper_[i] = j.limits.upper;
     chain->velocity_[i] = j.limits.velocity;
@@ -166,6 +168,47 @@ std::vector<std::string> KinematicChain::variable_names() const {
   std::vector<std::string> names;
   for (int j : variables_) names.push_back(model_->joint(j).name);
   return names;
+}
+
+namespace {
+
+void check_sizes(const KinematicChain& c, const char* fn, Eigen::Index chain_size,
+                 Eigen::Index model_size) {
+  if (chain_size != c.dof())
+    throw InvalidArgument(std::string("KinematicChain::") + fn + ": the chain " + c.base_link() +
+                          " -> " + c.tip_link() + " has " + std::to_string(c.dof()) +
+                          " variables, q_chain has " + std::to_string(chain_size) + " values");
+  if (model_size != c.model().num_positions())
+    throw InvalidArgument(std::string("KinematicChain::") + fn + ": the model '" +
+                          c.model().name() + "' has " + std::to_string(c.model().num_positions()) +
+                          " positions, q_model has " + std::to_string(model_size) + " values");
+}
+
+}  // namespace
+
+VecX KinematicChain::to_model(const Eigen::Ref<const VecX>& q_chain, VecX q_model) const {
+  check_sizes(*this, "to_model", q_chain.size(), q_model.size());
+  write_into_model(q_chain, q_model);
+  return q_model;
+}
+
+VecX KinematicChain::from_model(const Eigen::Ref<const VecX>& q_model) const {
+  check_sizes(*this, "from_model", dof(), q_model.size());
+  VecX q_chain(dof());
+  read_from_model(q_model, q_chain);
+  return q_chain;
+}
+
+void KinematicChain::write_into_model(const Eigen::Ref<const VecX>& q_chain,
+                                      Eigen::Ref<VecX> q_model) const {
+  check_sizes(*this, "write_into_model", q_chain.size(), q_model.size());
+  for (int i = 0; i < dof(); ++i) q_model[positions_[static_cast<size_t>(i)]] = q_chain[i];
+}
+
+void KinematicChain::read_from_model(const Eigen::Ref<const VecX>& q_model,
+                                     Eigen::Ref<VecX> q_chain) const {
+  check_sizes(*this, "read_from_model", q_chain.size(), q_model.size());
+  for (int i = 0; i < dof(); ++i) q_chain[i] = q_model[positions_[static_cast<size_t>(i)]];
 }
 
 VecX KinematicChain::neutral() const {

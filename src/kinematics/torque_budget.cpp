@@ -21,11 +21,9 @@ std::vector<TorqueBudgetRow> torque_budget(const KinematicChain& chain, const Se
     if (chain.is_continuous(i)) lo[i] = -std::numbers::pi, hi[i] = std::numbers::pi;
   VecX q_model = model.neutral_configuration();
   auto torque_of = [&](const VecX& q, int i) {
-    for (int k = 0; k < n; ++k)
-      q_model[model.joint(chain.variable_joints()[static_cast<size_t>(k)]).position_index] = q[k];
+    chain.write_into_model(q, q_model);
     const VecX tau = gravity_torques(model, ws, q_model, payload);
-    return std::abs(
-        tau[model.joint(chain.variable_joints()[static_cast<size_t>(i)]).position_index]);
+    return std::abs(tau[chain.model_positions()[static_cast<size_t>(i)]]);
   };
   std::mt19937_64 rng(settings.seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);

@@ -49,10 +49,7 @@ KinematicChainPtr chain_of(const char* dh) {
 // An FK the solvers do not use: the model's tree FK.
 Pose tree_fk(const KinematicChain& c, const VecX& q) {
   TreeWorkspace ws(c.model());
-  VecX qm = c.model().neutral_configuration();
-  for (int i = 0; i < c.dof(); ++i)
-    qm[c.model().joint(c.variable_joints()[static_cast<size_t>(i)]).position_index] = q[i];
-  forward_kinematics(c.model(), ws, qm);
+  forward_kinematics(c.model(), ws, c.to_model(q, c.model().neutral_configuration()));
   return ws.X_RL[static_cast<size_t>(c.model().link_index(c.tip_link()))] * c.X_tip_tcp();
 }
 

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "armkit/kinematics/forward_kinematics.hpp"
@@ -30,12 +31,6 @@ Pose oracle_link_pose(const RobotModel& m, int link, const VecX& q_model) {
   return X;
 }
 
-VecX to_model_q(const KinematicChain& c, const VecX& q, VecX q_model) {
-  for (int i = 0; i < c.dof(); ++i)
-    q_model[c.model().joint(c.variable_joints()[static_cast<size_t>(i)]).position_index] = q[i];
-  return q_model;
-}
-
 void expect_pose_near(const Pose& a, const Pose& b, double tol) {
   EXPECT_LE((a.translation() - b.translation()).cwiseAbs().maxCoeff(), tol);
   EXPECT_LE((a.linear() - b.linear()).cwiseAbs().maxCoeff(), tol);
@@ -58,7 +53,7 @@ TEST_P(ChainTest, FkMatchesOracleOnRandomConfigurations) {
   const int b = model->link_index(GetParam().base), t = model->link_index(GetParam().tip);
   for (int k = 0; k < 200; ++k) {
     const VecX q = test::random_configuration(*dut, rng);
-    const VecX qm = to_model_q(*dut, q, model->neutral_configuration());
+    const VecX qm = dut->to_model(q, model->neutral_configuration());
     const Pose expected =
         oracle_link_pose(*model, b, qm).inverse() * oracle_link_pose(*model, t, qm) * X_tcp;
     expect_pose_near(tcp_pose(*dut, ws, q), expected, 1e-12);
@@ -228,6 +223,78 @@ TEST(KinematicChain, MimicFollowsItsMaster) {
   q << 0.03;
   EXPECT_NEAR(tcp_pose(*a, wa, q).translation().y(), 0.03, 1e-15);
   EXPECT_NEAR(tcp_pose(*b, wb, q).translation().y(), -0.03, 1e-15);
+}
+
+TEST(KinematicChain, MapsChainVariablesToModelPositionsByJoint) {
+  const auto model = test::branchy();
+  const auto dut = KinematicChain::extract(model, "l2", "finger_b");
+  const std::vector<std::string> names{"j3", "slide", "spin", "finger_a_joint"};
+  ASSERT_EQ(dut->variable_names(), names);
+  // Every model position holds a distinct value, so a wrong index shows.
+  const int n = model->num_positions();
+  VecX q_model(n);
+  for (int p = 0; p < n; ++p) q_model[p] = 10.0 + p;
+  auto position_of = [&](const std::string& joint) {
+    const auto& pj = model->position_joints();
+    for (int p = 0; p < n; ++p)
+      if (model->joint(pj[static_cast<size_t>(p)]).name == joint) return p;
+    ADD_FAILURE() << joint << " has no position";
+    return -1;
+  };
+  const VecX q = dut->from_model(q_model);
+  ASSERT_EQ(q.size(), 4);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_EQ(q[i], q_model[position_of(names[static_cast<size_t>(i)])])
+        << names[static_cast<size_t>(i)];
+    EXPECT_EQ(dut->model_positions()[static_cast<size_t>(i)],
+              position_of(names[static_cast<size_t>(i)]));
+  }
+  const VecX q_chain = (VecX(4) << -1.0, -2.0, -3.0, -4.0).finished();
+  const VecX full = dut->to_model(q_chain, q_model);
+  for (int p = 0; p < n; ++p) {
+    const std::string joint = model->joint(model->position_joints()[static_cast<size_t>(p)]).name;
+    const auto it = std::find(names.begin(), names.end(), joint);
+    const double expected = it == names.end() ? q_model[p] : q_chain[it - names.begin()];
+    EXPECT_EQ(full[p], expected) << joint;
+  }
+  EXPECT_EQ(dut->from_model(full), q_chain);
+  // The in-place forms give the same answers.
+  VecX in_place = q_model;
+  dut->write_into_model(q_chain, in_place);
+  EXPECT_EQ(in_place, full);
+  VecX read(4);
+  dut->read_from_model(full, read);
+  EXPECT_EQ(read, q_chain);
+}
+
+TEST(KinematicChain, WrongSizedConfigurationsAreClearErrors) {
+  const auto model = test::branchy();
+  const auto dut = KinematicChain::extract(model, "l2", "finger_b");
+  auto message_of = [](auto&& f) {
+    try {
+      f();
+    } catch (const InvalidArgument& e) {
+      return std::string(e.what());
+    }
+    ADD_FAILURE() << "expected InvalidArgument";
+    return std::string();
+  };
+  const VecX q_model = model->neutral_configuration();
+  EXPECT_EQ(message_of([&] { (void)dut->to_model(VecX::Zero(3), q_model); }),
+            "KinematicChain::to_model: the chain l2 -> finger_b has 4 variables, q_chain has 3 "
+            "values");
+  EXPECT_EQ(message_of([&] { (void)dut->to_model(VecX::Zero(4), VecX::Zero(5)); }),
+            "KinematicChain::to_model: the model 'branchy' has 6 positions, q_model has 5 values");
+  EXPECT_EQ(
+      message_of([&] { (void)dut->from_model(VecX::Zero(7)); }),
+      "KinematicChain::from_model: the model 'branchy' has 6 positions, q_model has 7 values");
+  VecX small(2), full = q_model;
+  EXPECT_EQ(message_of([&] { dut->read_from_model(full, small); }),
+            "KinematicChain::read_from_model: the chain l2 -> finger_b has 4 variables, q_chain "
+            "has 2 values");
+  EXPECT_EQ(message_of([&] { dut->write_into_model(VecX::Zero(4), small); }),
+            "KinematicChain::write_into_model: the model 'branchy' has 6 positions, q_model has 2 "
+            "values");
 }
 
 TEST(KinematicChain, BadLinksAreClearErrors) {

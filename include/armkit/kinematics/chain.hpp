@@ -47,6 +47,24 @@ class KinematicChain {
   [[nodiscard]] const std::vector<int>& variable_joints() const { return variables_; }
   /// Names of the chain variables' joints.
   [[nodiscard]] std::vector<std::string> variable_names() const;
+  /// Index of each chain variable in a model configuration (size model().num_positions()): the
+  /// `Joint::position_index` of its joint.
+  [[nodiscard]] const std::vector<int>& model_positions() const { return positions_; }
+
+  /// A model configuration (size model().num_positions()) with the chain's variables set from
+  /// `q_chain` (size dof(), rad or m) and every other position kept from `q_model`. IK answers
+  /// in chain variables; collision checks and planners take model configurations.
+  /// @throws InvalidArgument naming both sizes when a vector has the wrong size.
+  [[nodiscard]] VecX to_model(const Eigen::Ref<const VecX>& q_chain, VecX q_model) const;
+  /// The chain's variables (size dof()) read out of a model configuration.
+  /// @throws InvalidArgument naming both sizes when q_model.size() != model().num_positions().
+  [[nodiscard]] VecX from_model(const Eigen::Ref<const VecX>& q_model) const;
+  /// `to_model` in place, allocating nothing: writes q_chain's entries into q_model.
+  /// @throws InvalidArgument naming both sizes when a vector has the wrong size.
+  void write_into_model(const Eigen::Ref<const VecX>& q_chain, Eigen::Ref<VecX> q_model) const;
+  /// `from_model` into a caller's vector of size dof(), allocating nothing.
+  /// @throws InvalidArgument naming both sizes when a vector has the wrong size.
+  void read_from_model(const Eigen::Ref<const VecX>& q_model, Eigen::Ref<VecX> q_chain) const;
   /// Limits per variable (rad or m; ±inf for continuous joints), velocity (rad/s or m/s),
   /// acceleration (rad/s² or m/s²).
   [[nodiscard]] const VecX& lower() const { return lower_; }
@@ -74,6 +92,7 @@ class KinematicChain {
   RobotModelPtr model_;
   std::string base_, tip_;
   std::vector<int> variables_;
+  std::vector<int> positions_;  // model position index of each variable
   std::vector<Element> elements_;
   Mat3 R_end_ = Mat3::Identity();
   Vec3 p_end_ = Vec3::Zero();
