@@ -3,9 +3,85 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <unordered_map>
 
+#include "load_util.hpp"
+
 namespace armkit {
+
+namespace {
+
+std::string num_text(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+std::string vec_text(const Vec3& v) {
+  return "(" + num_text(v.x()) + ", " + num_text(v.y()) + ", " + num_text(v.z()) + ")";
+}
+
+bool is_length(double v) {
+  return std::isfinite(v) && v > 0.0 && v <= detail::kMaxLength;
+}
+
+Geometry posed(const char* fn, GeometryType type, const Pose& X_LG) {
+  if (!X_LG.matrix().allFinite())
+    throw InvalidArgument(std::string("Geometry::") + fn + ": X_LG is not finite (NaN or inf)");
+  Geometry g;
+  g.type = type;
+  g.X_LG = X_LG;
+  return g;
+}
+
+}  // namespace
+
+Geometry Geometry::box(const Vec3& size, const Pose& X_LG) {
+  if (!is_length(size.x()) || !is_length(size.y()) || !is_length(size.z()))
+    throw InvalidArgument(
+        "Geometry::box: edge lengths must be positive, finite and at most 1000 m, found " +
+        vec_text(size));
+  Geometry g = posed("box", GeometryType::kBox, X_LG);
+  g.size = size;
+  return g;
+}
+
+Geometry Geometry::cylinder(double radius, double length, const Pose& X_LG) {
+  if (!is_length(radius) || !is_length(length))
+    throw InvalidArgument(
+        "Geometry::cylinder: radius and length must be positive, finite and at most 1000 m, "
+        "found radius " +
+        num_text(radius) + ", length " + num_text(length));
+  Geometry g = posed("cylinder", GeometryType::kCylinder, X_LG);
+  g.size = Vec3(radius, length, 0.0);
+  return g;
+}
+
+Geometry Geometry::sphere(double radius, const Pose& X_LG) {
+  if (!is_length(radius))
+    throw InvalidArgument(
+        "Geometry::sphere: radius must be positive, finite and at most 1000 m, found " +
+        num_text(radius));
+  Geometry g = posed("sphere", GeometryType::kSphere, X_LG);
+  g.size = Vec3(radius, 0.0, 0.0);
+  return g;
+}
+
+Geometry Geometry::mesh(const std::filesystem::path& file, const Vec3& scale, const Pose& X_LG) {
+  if (file.empty()) throw InvalidArgument("Geometry::mesh: empty file name");
+  if (!scale.allFinite() || (scale.array() <= 0.0).any())
+    throw InvalidArgument("Geometry::mesh: scale must be positive and finite, found " +
+                          vec_text(scale));
+  Geometry g = posed("mesh", GeometryType::kMesh, X_LG);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw FileError("Geometry::mesh: " + file.string() + ": no such mesh file");
+  g.mesh_uri = file.string();
+  g.mesh_path = std::filesystem::absolute(file).lexically_normal().string();
+  g.mesh_scale = scale;
+  return g;
+}
 
 const char* to_string(JointType type) {
   switch (type) {

@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <limits>
 #include <string>
 #include <vector>
 
+#include "armkit/model/moveit_scene.hpp"
 #include "armkit/model/robot_model.hpp"
 
 namespace armkit {
@@ -169,6 +171,103 @@ TEST(RobotModel, TotalMassSumsTheLinks) {
   RobotModelBuilder massless("massless");
   massless.add_link(make_link("only"));
   EXPECT_EQ(massless.build()->total_mass(), 0.0);
+}
+
+// The message of the exception of type E that `f` throws ("" and a failure otherwise).
+template <typename E, typename F>
+std::string message_of(F&& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "unexpected exception type: " << e.what();
+    return {};
+  }
+  ADD_FAILURE() << "nothing was thrown";
+  return {};
+}
+
+TEST(GeometryFactories, FillTheFieldsTheLoadersFill) {
+  const Pose X = pose_from_xyz_rpy(Vec3(0.1, -0.2, 0.3), Vec3(0.0, 0.5, 0.0));
+  const Geometry box = Geometry::box(Vec3(0.3, 0.2, 0.1), X);
+  EXPECT_EQ(box.type, GeometryType::kBox);
+  EXPECT_EQ(box.size, Vec3(0.3, 0.2, 0.1));
+  EXPECT_TRUE(box.X_LG.isApprox(X));
+  const Geometry cyl = Geometry::cylinder(0.05, 0.4);
+  EXPECT_EQ(cyl.type, GeometryType::kCylinder);
+  EXPECT_EQ(cyl.size, Vec3(0.05, 0.4, 0.0));  // (radius, length, 0), as the URDF loader writes it
+  EXPECT_TRUE(cyl.X_LG.isApprox(Pose::Identity()));
+  const Geometry ball = Geometry::sphere(0.07);
+  EXPECT_EQ(ball.type, GeometryType::kSphere);
+  EXPECT_EQ(ball.size, Vec3(0.07, 0.0, 0.0));
+  const std::filesystem::path stl =
+      std::filesystem::path(ARMKIT_TEST_SOURCE_DIR) / "tests" / "data" / "junk_mesh.stl";
+  const Geometry mesh = Geometry::mesh(stl, Vec3(0.001, 0.001, 0.002), X);
+  EXPECT_EQ(mesh.type, GeometryType::kMesh);
+  EXPECT_EQ(mesh.mesh_uri, stl.string());
+  EXPECT_EQ(mesh.mesh_path, std::filesystem::absolute(stl).lexically_normal().string());
+  EXPECT_EQ(mesh.mesh_scale, Vec3(0.001, 0.001, 0.002));
+  EXPECT_TRUE(mesh.X_LG.isApprox(X));
+  // What the factories build passes the model builder's own checks.
+  RobotModelBuilder b("r");
+  Link l = make_link("base");
+  l.collisions = {box, cyl, ball, mesh};
+  b.add_link(l);
+  EXPECT_EQ(b.build()->link(0).collisions.size(), 4u);
+}
+
+TEST(GeometryFactories, BadSizesAreClearErrors) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(message_of<InvalidArgument>([] { (void)Geometry::box(Vec3(0.3, 0.0, 0.1)); }),
+            "Geometry::box: edge lengths must be positive, finite and at most 1000 m, found (0.3, "
+            "0, 0.1)");
+  EXPECT_EQ(message_of<InvalidArgument>([&] { (void)Geometry::box(Vec3(nan, 1, 1)); }),
+            "Geometry::box: edge lengths must be positive, finite and at most 1000 m, found (nan, "
+            "1, 1)");
+  EXPECT_EQ(message_of<InvalidArgument>([] { (void)Geometry::box(Vec3(1, 1, 2000)); }),
+            "Geometry::box: edge lengths must be positive, finite and at most 1000 m, found (1, 1, "
+            "2000)");
+  EXPECT_EQ(message_of<InvalidArgument>([] { (void)Geometry::cylinder(-0.1, 0.5); }),
+            "Geometry::cylinder: radius and length must be positive, finite and at most 1000 m, "
+            "found radius -0.1, length 0.5");
+  EXPECT_EQ(message_of<InvalidArgument>([] { (void)Geometry::cylinder(0.1, kInf); }),
+            "Geometry::cylinder: radius and length must be positive, finite and at most 1000 m, "
+            "found radius 0.1, length inf");
+  EXPECT_EQ(message_of<InvalidArgument>([] { (void)Geometry::sphere(0.0); }),
+            "Geometry::sphere: radius must be positive, finite and at most 1000 m, found 0");
+  Pose bad = Pose::Identity();
+  bad.translation().x() = nan;
+  EXPECT_EQ(message_of<InvalidArgument>([&] { (void)Geometry::sphere(0.1, bad); }),
+            "Geometry::sphere: X_LG is not finite (NaN or inf)");
+  EXPECT_EQ(message_of<InvalidArgument>([] { (void)Geometry::mesh(""); }),
+            "Geometry::mesh: empty file name");
+  EXPECT_EQ(message_of<InvalidArgument>([] { (void)Geometry::mesh("arm.stl", Vec3(1, -1, 1)); }),
+            "Geometry::mesh: scale must be positive and finite, found (1, -1, 1)");
+  EXPECT_EQ(message_of<FileError>([] { (void)Geometry::mesh("no_such_dir/arm.stl"); }),
+            "Geometry::mesh: no_such_dir/arm.stl: no such mesh file");
+}
+
+TEST(SceneObjectDescription, SingleHoldsOneShapeOnTheObjectFrame) {
+  const Pose X_WO = pose_from_xyz_rpy(Vec3(0.5, 0.0, 0.2), Vec3(0.0, 0.0, 0.3));
+  const Pose X_OG = pose_from_xyz_rpy(Vec3(0.0, 0.0, 0.05), Vec3::Zero());
+  const auto dut =
+      SceneObjectDescription::single("table", Geometry::box(Vec3(1.0, 0.6, 0.02), X_OG), X_WO);
+  EXPECT_EQ(dut.id, "table");
+  EXPECT_TRUE(dut.X_WO.isApprox(X_WO));
+  ASSERT_EQ(dut.shapes.size(), 1u);
+  EXPECT_EQ(dut.shapes[0].type, GeometryType::kBox);
+  EXPECT_TRUE(dut.shapes[0].X_LG.isApprox(X_OG));
+  EXPECT_TRUE(SceneObjectDescription::single("ball", Geometry::sphere(0.1))
+                  .X_WO.isApprox(Pose::Identity()));
+  EXPECT_EQ(message_of<InvalidArgument>(
+                [] { (void)SceneObjectDescription::single("", Geometry::sphere(0.1)); }),
+            "SceneObjectDescription::single: empty object id");
+  Pose bad = Pose::Identity();
+  bad.linear()(0, 0) = kInf;
+  EXPECT_EQ(message_of<InvalidArgument>(
+                [&] { (void)SceneObjectDescription::single("ball", Geometry::sphere(0.1), bad); }),
+            "SceneObjectDescription::single: object 'ball': X_WO is not finite (NaN or inf)");
 }
 
 }  // namespace

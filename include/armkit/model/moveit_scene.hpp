@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "armkit/core/error.hpp"
@@ -23,6 +24,23 @@ struct SceneObjectDescription {
   Pose X_WO = Pose::Identity();  ///< object frame in the world (identity when the file has none)
   std::vector<Geometry> shapes;
   SourceLocation where;
+
+  /// An object of one shape, for scenes built in code: `geometry` (posed in the object frame by
+  /// its X_LG) on the object frame X_WO in the world, e.g.
+  /// `SceneObjectDescription::single("table", Geometry::box({1.0, 0.6, 0.02}), X_WT)`.
+  /// @throws InvalidArgument for an empty id or a non-finite X_WO.
+  [[nodiscard]] static SceneObjectDescription single(std::string id, Geometry geometry,
+                                                     const Pose& X_WO = Pose::Identity()) {
+    if (id.empty()) throw InvalidArgument("SceneObjectDescription::single: empty object id");
+    if (!X_WO.matrix().allFinite())
+      throw InvalidArgument("SceneObjectDescription::single: object '" + id +
+                            "': X_WO is not finite (NaN or inf)");
+    SceneObjectDescription o;
+    o.id = std::move(id);
+    o.X_WO = X_WO;
+    o.shapes.push_back(std::move(geometry));
+    return o;
+  }
 };
 
 /// A MoveIt planning scene.

@@ -5,6 +5,7 @@
 /// read-only as `std::shared_ptr<const RobotModel>`. Everything that changes during a computation
 /// lives in a per-thread workspace of the layer that computes.
 
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -42,8 +43,31 @@ struct Mimic {
 /// Shape of a piece of link geometry.
 enum class GeometryType { kBox, kCylinder, kSphere, kMesh };
 
-/// One visual or collision element, posed in its link's frame.
+/// One visual or collision element, posed in its link's frame (or, in a scene, in its object's
+/// frame). Build one with the factories, which check their arguments; loaders fill the fields.
 struct Geometry {
+  /// A box of full edge lengths `size` (m) centred on the origin of its pose `X_LG`.
+  /// @throws InvalidArgument unless every edge is positive, finite and at most 1000 m, and X_LG is
+  /// finite.
+  [[nodiscard]] static Geometry box(const Vec3& size, const Pose& X_LG = Pose::Identity());
+  /// A cylinder of `radius` and `length` (m) along the z axis of `X_LG`, centred on its origin.
+  /// @throws InvalidArgument unless both are positive, finite and at most 1000 m, and X_LG is
+  /// finite.
+  [[nodiscard]] static Geometry cylinder(double radius, double length,
+                                         const Pose& X_LG = Pose::Identity());
+  /// A sphere of `radius` (m) centred on the origin of `X_LG`.
+  /// @throws InvalidArgument unless the radius is positive, finite and at most 1000 m, and X_LG is
+  /// finite.
+  [[nodiscard]] static Geometry sphere(double radius, const Pose& X_LG = Pose::Identity());
+  /// The triangle mesh in `file` (STL, OBJ, DAE: what the collision layer reads), its vertices
+  /// multiplied by `scale` per axis, posed at `X_LG`. A relative path is taken from the current
+  /// folder; `mesh_path` holds it made absolute.
+  /// @throws InvalidArgument for an empty path, a scale entry that is not positive and finite, or
+  /// a non-finite X_LG; FileError when `file` is not an existing regular file.
+  [[nodiscard]] static Geometry mesh(const std::filesystem::path& file,
+                                     const Vec3& scale = Vec3::Ones(),
+                                     const Pose& X_LG = Pose::Identity());
+
   GeometryType type = GeometryType::kBox;
   Pose X_LG = Pose::Identity();  ///< pose of the geometry in the link frame
   /// Box: full edge lengths x, y, z (m). Cylinder: (radius, length, 0) (m), axis along z.
