@@ -39,6 +39,7 @@ list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(ArmkitLayer)
 
 add_subdirectory(src/core)
+add_subdirectory(src/io)
 add_subdirectory(src/model)
 add_subdirectory(src/kinematics)
 add_subdirectory(src/ik)

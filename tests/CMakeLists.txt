@@ -117,6 +117,12 @@ armkit_test(armkit_device_clock_tests
   LABELS unit
   LIBS armkit::drivers)
 
+# armkit_io, the internal YAML/JSON/file wrapper every layer links privately.
+armkit_test(armkit_io_tests
+  SOURCES unit/io_test.cpp
+  LABELS unit
+  LIBS armkit_io)
+
 armkit_test(armkit_ik_tests
   SOURCES unit/ik_test.cpp
   LABELS unit

@@ -1,4 +1,4 @@
 armkit_layer(collision
   SOURCES collision_world.cpp mesh_data.cpp acm.cpp fcl_baseline.cpp
   PUBLIC armkit::kinematics
-  PRIVATE fcl assimp::assimp yaml-cpp)
+  PRIVATE fcl assimp::assimp armkit_io)

@@ -1,7 +1,5 @@
 #include "armkit/collision/acm.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <unistd.h>
 #include <algorithm>
 #include <cstdlib>
@@ -12,6 +10,7 @@
 #include "armkit/collision/collision_world.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
+#include "yaml.hpp"
 
 namespace armkit {
 

@@ -10,10 +10,11 @@
 
 #include "armkit/model/load.hpp"
 #include "load_util.hpp"
-#include "yaml_util.hpp"
+#include "yaml.hpp"
 
 namespace armkit {
 namespace fs = std::filesystem;
+namespace yaml = detail::yaml;
 
 namespace {
 

@@ -4,7 +4,7 @@
 #include <sstream>
 
 #include "armkit/core/error.hpp"
-#include "yaml_util.hpp"
+#include "yaml.hpp"
 
 namespace armkit::detail {
 namespace fs = std::filesystem;

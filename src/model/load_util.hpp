@@ -1,6 +1,6 @@
 #pragma once
 // Private helpers of the loaders: mesh URIs (package://, file://, relative, absolute), the
-// joint_limits.yaml sidecar, reading files.
+// joint_limits.yaml sidecar. Reading files (`detail::read_file`) comes from armkit_io.
 
 #include <filesystem>
 #include <optional>
@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "armkit/model/load.hpp"
+#include "file.hpp"
 
 namespace armkit::detail {
 
@@ -36,8 +37,5 @@ std::optional<std::filesystem::path> find_limits_sidecar(const std::filesystem::
 /// default. Returns a one-line note saying where the numbers came from.
 /// @throws ParseError if the limits file names a joint that does not exist.
 std::string apply_acceleration_limits(std::vector<Joint>& joints, const LoadOptions& options);
-
-/// Whole file as a string. @throws FileError.
-std::string read_file(const std::filesystem::path& file);
 
 }  // namespace armkit::detail

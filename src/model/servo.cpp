@@ -3,9 +3,11 @@
 #include <numbers>
 
 #include "load_util.hpp"
-#include "yaml_util.hpp"
+#include "yaml.hpp"
 
 namespace armkit {
+
+namespace yaml = detail::yaml;
 
 double ServoJoint::pot_resolution() const {
   const int span = std::abs(adc_at_max - adc_at_min);

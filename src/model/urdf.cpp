@@ -335,17 +335,6 @@ void resolve_meshes(std::vector<Geometry>& geoms, const std::vector<int>& lines,
 
 }  // namespace
 
-namespace detail {
-std::string read_file(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw FileError(file.string() + ": cannot open file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw FileError(file.string() + ": read error");
-  return ss.str();
-}
-}  // namespace detail
-
 RobotModelPtr load_urdf_string(const std::string& xml, const std::string& source_name,
                                const fs::path& base_dir, const LoadOptions& options) {
   const Scan scan = prescan(xml, source_name);

@@ -5,14 +5,15 @@
 #include <set>
 #include <sstream>
 
-#include "../model/yaml_util.hpp"
 #include "armkit/core/paths.hpp"
 #include "armkit/planning/planner.hpp"
+#include "yaml.hpp"
 
 namespace armkit {
 namespace task_detail {
 
 namespace fs = std::filesystem;
+namespace yaml = ::armkit::detail::yaml;
 using yaml::check_keys;
 using yaml::number;
 using yaml::vec3;

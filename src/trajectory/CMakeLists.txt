@@ -4,4 +4,4 @@ armkit_layer(trajectory
   SOURCES cubic_trajectory.cpp knot_optimizer.cpp spline_core.cpp spline_timing.cpp time_optimal.cpp
           time_parameterization.cpp trajectory_io.cpp
   PUBLIC armkit::kinematics
-  PRIVATE NLopt::nlopt nlohmann_json::nlohmann_json)
+  PRIVATE NLopt::nlopt armkit_io)

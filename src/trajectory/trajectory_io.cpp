@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "armkit/core/error.hpp"
+#include "file.hpp"
+#include "json.hpp"
 
 namespace armkit {
 
@@ -70,12 +70,7 @@ std::string to_trajectory_json(const CubicTrajectory& t, const TrajectoryLimits&
 }
 
 TrajectoryFile trajectory_from_json(const std::string& text, const std::string& source_name) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw ParseError({source_name, line_at(text, e.byte), 0}, e.what());
-  }
+  const json j = detail::parse_json(text, source_name);
   auto fail = [&](const std::string& what) -> ParseError {
     return ParseError({source_name, 0, 0}, what);
   };
@@ -184,18 +179,11 @@ TrajectoryFile trajectory_from_json(const std::string& text, const std::string& 
 
 void write_trajectory_json(const std::filesystem::path& file, const CubicTrajectory& trajectory,
                            const TrajectoryLimits& limits) {
-  std::ofstream f(file);
-  if (!f) throw FileError(file.string() + ": cannot open for writing");
-  f << to_trajectory_json(trajectory, limits);
-  if (!f) throw FileError(file.string() + ": write failed");
+  detail::write_file(file, to_trajectory_json(trajectory, limits));
 }
 
 TrajectoryFile read_trajectory_json(const std::filesystem::path& file) {
-  std::ifstream f(file);
-  if (!f) throw FileError(file.string() + ": cannot open for reading");
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return trajectory_from_json(ss.str(), file.string());
+  return trajectory_from_json(detail::read_file(file), file.string());
 }
 
 std::string to_joint_trajectory_yaml(const CubicTrajectory& t) {

@@ -28,7 +28,9 @@ std::string to_trajectory_json(const CubicTrajectory& trajectory, const Trajecto
 /// @throws ParseError with file:line for malformed JSON or content that is not a valid trajectory.
 TrajectoryFile trajectory_from_json(const std::string& text, const std::string& source_name);
 
-/// Writes `to_trajectory_json` to a file. @throws FileError when the file cannot be written.
+/// Writes `to_trajectory_json` to a file through a temporary beside it, so that a failed write
+/// leaves the old file (or none), never a truncated one.
+/// @throws FileError "FILE: cannot write (reason)" when the file cannot be written.
 void write_trajectory_json(const std::filesystem::path& file, const CubicTrajectory& trajectory,
                            const TrajectoryLimits& limits);
 

@@ -1,23 +1,28 @@
 #pragma once
-// Private helpers for reading YAML with file:line:column diagnostics.
+// Private to armkit's layers (target armkit_io): the one place that includes yaml-cpp, and YAML
+// reading with file:line:column diagnostics and typed getters whose errors say where and what.
 
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <filesystem>
 #include <set>
 #include <string>
 
 #include "armkit/core/error.hpp"
 #include "armkit/core/types.hpp"
+#include "file.hpp"
 
-namespace armkit::yaml {
-
+namespace armkit::detail::yaml {
+/// Where `node` is in `file` (1-based line and column; 0 when the node has no mark).
 inline SourceLocation where(const std::string& file, const YAML::Node& node) {
   const YAML::Mark m = node.Mark();
   if (m.line < 0) return {file, 0, 0};
   return {file, m.line + 1, m.column + 1};
 }
 
+/// Parses YAML text; `file` names it in messages.
+/// @throws ParseError "FILE:LINE:COLUMN: invalid YAML: <the parser's message>".
 inline YAML::Node load_text(const std::string& text, const std::string& file) {
   try {
     // A file written on Windows may end in a bare CR, which yaml-cpp takes for part of the last
@@ -27,6 +32,11 @@ inline YAML::Node load_text(const std::string& text, const std::string& file) {
   } catch (const YAML::Exception& e) {
     throw ParseError({file, e.mark.line + 1, e.mark.column + 1}, "invalid YAML: " + e.msg);
   }
+}
+
+/// Reads and parses a YAML file. @throws FileError if unreadable; ParseError as `load_text`.
+inline YAML::Node load_file(const std::filesystem::path& file) {
+  return load_text(read_file(file), file.string());
 }
 
 /// Fails on keys not in `allowed` (typos are the commonest scenario error) and on a key given
@@ -92,4 +102,4 @@ inline Vec3 vec3(const std::string& file, const YAML::Node& n, const std::string
           number(file, n[2], field + "[2]")};
 }
 
-}  // namespace armkit::yaml
+}  // namespace armkit::detail::yaml
