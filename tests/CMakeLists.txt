@@ -366,32 +366,5 @@ set_tests_properties(export.find_package PROPERTIES LABELS export TIMEOUT 300)
 
 add_subdirectory(trajectory)
 
-# Every public header compiles on its own: one translation unit per header, built as a library.
-set(ARMKIT_PUBLIC_HEADERS
-  armkit/core/check.hpp armkit/core/error.hpp armkit/core/paths.hpp armkit/core/random.hpp
-  armkit/core/sincos.hpp armkit/core/text.hpp armkit/core/types.hpp armkit/core/version.hpp armkit/ik/ik.hpp
-  armkit/kinematics/chain.hpp armkit/kinematics/forward_kinematics.hpp armkit/kinematics/statics.hpp
-  armkit/kinematics/torque_budget.hpp armkit/model/load.hpp armkit/model/robot_model.hpp
-  armkit/model/moveit_scene.hpp armkit/model/servo.hpp armkit/model/srdf.hpp
-  armkit/trajectory/cubic_trajectory.hpp armkit/trajectory/spline_timing.hpp
-  armkit/trajectory/time_optimal.hpp armkit/trajectory/time_parameterization.hpp
-  armkit/trajectory/trajectory_io.hpp armkit/collision/acm.hpp armkit/collision/collision_world.hpp armkit/collision/fcl_baseline.hpp
-  armkit/planning/planner.hpp armkit/planning/timed_path.hpp armkit/task/scenario.hpp
-  armkit/task/pick_place.hpp armkit/control/fixed_point.hpp armkit/control/pid.hpp armkit/control/constant_pid.hpp
-  armkit/control/safety.hpp armkit/control/hardware_interface.hpp armkit/control/servo_calibration.hpp
-  armkit/control/servo_model.hpp armkit/control/controller.hpp armkit/control/executor.hpp
-  armkit/sim/sim_arm.hpp armkit/drivers/device_clock.hpp armkit/drivers/protocol.hpp armkit/drivers/serial_driver.hpp)
-if(TARGET armkit_hil)
-  list(APPEND ARMKIT_PUBLIC_HEADERS armkit/hil/avr_hil.hpp)
-endif()
-set(header_tus "")
-foreach(h IN LISTS ARMKIT_PUBLIC_HEADERS)
-  string(MAKE_C_IDENTIFIER "${h}" id)
-  set(tu "${CMAKE_CURRENT_BINARY_DIR}/headers/${id}.cpp")
-  file(CONFIGURE OUTPUT "${tu}" CONTENT "#include \"${h}\"\n#include \"${h}\"  // and twice: #pragma once\n")
-  list(APPEND header_tus "${tu}")
-endforeach()
-add_library(armkit_header_check OBJECT ${header_tus})
-target_link_libraries(armkit_header_check PRIVATE armkit::ik armkit::trajectory armkit::planning armkit::task
-  armkit::control armkit::sim armkit::drivers $<TARGET_NAME_IF_EXISTS:armkit::hil>)
-armkit_warnings(armkit_header_check)
+# Every public header compiles alone, and twice in a row (label unit).
+add_subdirectory(headers)
