@@ -11,10 +11,11 @@
 
 #include "load_util.hpp"
 #include "moveit_yaml.hpp"
-#include "yaml_util.hpp"
+#include "yaml.hpp"
 
 namespace armkit {
 namespace fs = std::filesystem;
+namespace yaml = detail::yaml;
 
 namespace {
 

@@ -9,11 +9,13 @@
 #include <cmath>
 #include <set>
 
-#include "../model/load_util.hpp"
-#include "../model/moveit_yaml.hpp"
+#include "file.hpp"
+#include "moveit_yaml.hpp"
+#include "yaml.hpp"
 
 namespace armkit {
 namespace fs = std::filesystem;
+namespace yaml = detail::yaml;
 
 namespace {
 

@@ -7,7 +7,7 @@
 #include <set>
 #include <string>
 
-#include "yaml_util.hpp"
+#include "yaml.hpp"
 
 namespace armkit::detail {
 
