@@ -6,7 +6,7 @@ add_library(armkit_bench STATIC plan_bench.cpp ik_bench.cpp traj_bench.cpp contr
 target_include_directories(armkit_bench PUBLIC ${PROJECT_SOURCE_DIR}/bench/include)
 target_link_libraries(armkit_bench
   PUBLIC armkit::planning armkit::trajectory armkit::task armkit::control armkit::sim
-  PRIVATE armkit::ik armkit_kdl_peer nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE armkit::ik armkit_kdl_peer armkit_io Threads::Threads)
 set_target_properties(armkit_bench PROPERTIES POSITION_INDEPENDENT_CODE ON)
 armkit_warnings(armkit_bench)
 # link-bench needs the firmware in the emulator (armkit::hil).

@@ -22,7 +22,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <nlohmann/json.hpp>
+#include "json.hpp"
 
 #include "armkit/bench/svg_plot.hpp"
 #include "armkit/control/executor.hpp"

@@ -8,11 +8,11 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <numbers>
 #include <random>
 #include <sstream>
 #include <thread>
+#include "json.hpp"
 
 #include "armkit/bench/stats.hpp"
 #include "armkit/core/error.hpp"

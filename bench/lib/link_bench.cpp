@@ -21,8 +21,8 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <thread>
+#include "json.hpp"
 
 #include "armkit/bench/control_bench.hpp"
 #include "armkit/bench/stats.hpp"

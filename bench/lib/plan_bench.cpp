@@ -11,10 +11,10 @@
 #include <ctime>
 #include <iostream>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <numeric>
 #include <optional>
 #include <sstream>
+#include "json.hpp"
 
 #include "armkit/bench/ompl_log.hpp"
 #include "armkit/bench/stats.hpp"

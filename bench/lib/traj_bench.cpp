@@ -9,9 +9,9 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
+#include "json.hpp"
 
 #include "armkit/bench/stats.hpp"
 #include "armkit/core/error.hpp"

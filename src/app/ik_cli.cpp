@@ -3,8 +3,8 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <numbers>
+#include "json.hpp"
 
 #include "armkit/bench/ik_bench.hpp"
 #include "armkit/core/paths.hpp"

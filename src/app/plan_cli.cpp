@@ -6,7 +6,7 @@
 #include <iostream>
 #include <limits>
 #include <memory>
-#include <nlohmann/json.hpp>
+#include "json.hpp"
 
 #include "armkit/bench/plan_bench.hpp"
 #include "armkit/core/error.hpp"

@@ -5,9 +5,9 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
+#include "json.hpp"
 
 #include "armkit/collision/acm.hpp"
 #include "armkit/collision/collision_world.hpp"
