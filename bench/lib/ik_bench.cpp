@@ -333,6 +333,13 @@ IkBenchResult run_ik_bench(const IkBenchSettings& a) {
     }
     res.rows.push_back(measure_solver(a, w, name, solver.get(), peer.get()));
   }
+  for (const auto& entry : a.extra_solvers) {
+    if (entry.name.empty() || !entry.make)
+      throw InvalidArgument("ik-bench: a caller's solver needs a name and a factory");
+    const std::unique_ptr<IkSolver> solver = entry.make(chain);
+    if (!solver) throw InvalidArgument("ik-bench: the factory of '" + entry.name + "' made none");
+    res.rows.push_back(measure_solver(a, w, entry.name, solver.get(), nullptr));
+  }
   if (a.budget_sweep) res.budget_sweep = budget_sweep(w);
   if (a.all_branches && res.analytic_applies) res.all_branches = all_branches(w);
   if (a.threads > 0) res.thread_scaling = thread_scaling(w, a.threads);

@@ -54,24 +54,10 @@ RobotModelPtr load(const RobotArgs& a) {
   return load_robot(*path, opts);
 }
 
-// Default tip: a link named tool0/tcp, else the leaf with most movable joints above it.
-std::string default_tip(const RobotModel& m) {
-  for (const char* name : {"tool0", "tcp", "tool_frame"})
-    if (m.find_link(name)) return name;
-  int best = m.root_link(), best_n = -1;
-  for (int l = 0; l < m.num_links(); ++l) {
-    if (!m.link(l).child_joints.empty()) continue;
-    int n = 0;
-    for (int k = l; m.link(k).parent_joint >= 0; k = m.joint(m.link(k).parent_joint).parent_link)
-      n += m.joint(m.link(k).parent_joint).is_movable() ? 1 : 0;
-    if (n > best_n) best_n = n, best = l;
-  }
-  return m.link(best).name;
-}
-
 KinematicChainPtr chain_of(const RobotModelPtr& m, const RobotArgs& a) {
+  if (a.base.empty() && a.tip.empty()) return KinematicChain::extract_default(m);
   const std::string base = a.base.empty() ? m->link(m->root_link()).name : a.base;
-  const std::string tip = a.tip.empty() ? default_tip(*m) : a.tip;
+  const std::string tip = a.tip.empty() ? default_tip_link(*m) : a.tip;
   return KinematicChain::extract(m, base, tip);
 }
 

@@ -227,4 +227,25 @@ bool KinematicChain::within_limits(const Eigen::Ref<const VecX>& q, double toler
   return true;
 }
 
+std::shared_ptr<const KinematicChain> KinematicChain::extract_default(RobotModelPtr model) {
+  if (!model) throw InvalidArgument("KinematicChain::extract_default: no model");
+  const std::string base = model->link(model->root_link()).name;
+  const std::string tip = default_tip_link(*model);
+  return extract(std::move(model), base, tip);
+}
+
+std::string default_tip_link(const RobotModel& m) {
+  for (const char* name : {"tool0", "tcp", "tool_frame"})
+    if (m.find_link(name)) return name;
+  int best = m.root_link(), best_n = -1;
+  for (int l = 0; l < m.num_links(); ++l) {
+    if (!m.link(l).child_joints.empty()) continue;
+    int n = 0;
+    for (int k = l; m.link(k).parent_joint >= 0; k = m.joint(m.link(k).parent_joint).parent_link)
+      n += m.joint(m.link(k).parent_joint).is_movable() ? 1 : 0;
+    if (n > best_n) best_n = n, best = l;
+  }
+  return m.link(best).name;
+}
+
 }  // namespace armkit

@@ -7,7 +7,9 @@
 
 #include <cmath>
 #include <numbers>
+#include <system_error>
 
+#include "armkit/core/paths.hpp"
 #include "armkit/model/load.hpp"
 #include "load_util.hpp"
 #include "yaml.hpp"
@@ -184,6 +186,12 @@ RobotModelPtr load_dh_yaml(const fs::path& file, const LoadOptions& options) {
 }
 
 RobotModelPtr load_robot(const fs::path& file, const LoadOptions& options) {
+  if (!file.has_parent_path() && !file.has_extension()) {
+    std::error_code ec;
+    if (!fs::exists(file, ec))
+      if (const auto shipped = resolve_robot_argument(file.string()))
+        return load_robot(*shipped, options);
+  }
   const std::string f = file.filename().string();
   auto ends_with = [&](const std::string& e) {
     return f.size() >= e.size() && f.compare(f.size() - e.size(), e.size(), e) == 0;

@@ -38,6 +38,9 @@ class KinematicChain {
                                                        const std::string& tip,
                                                        const Pose& X_tip_tcp = Pose::Identity());
 
+  /// The chain from the root link to `default_tip_link(*model)`.
+  static std::shared_ptr<const KinematicChain> extract_default(RobotModelPtr model);
+
   [[nodiscard]] int dof() const { return static_cast<int>(variables_.size()); }
   [[nodiscard]] const RobotModel& model() const { return *model_; }
   [[nodiscard]] const RobotModelPtr& model_ptr() const { return model_; }
@@ -102,5 +105,9 @@ class KinematicChain {
 };
 
 using KinematicChainPtr = std::shared_ptr<const KinematicChain>;
+
+/// The tool link an arm's chain ends at when none is named: a link called `tool0`, `tcp` or
+/// `tool_frame`, else the leaf link with the most movable joints above it (the first such).
+std::string default_tip_link(const RobotModel& model);
 
 }  // namespace armkit

@@ -50,7 +50,8 @@ RobotModelPtr load_dh_yaml_string(const std::string& yaml, const std::string& so
                                   const std::filesystem::path& base_dir = {},
                                   const LoadOptions& options = {});
 
-/// Loads by extension: `.urdf`/`.xml` as URDF, `.yaml`/`.yml` as a DH table.
+/// Loads by extension: `.urdf`/`.xml` as URDF, `.yaml`/`.yml` as a DH table; a bare name that is
+/// no file (`mega6`) is a robot shipped with armkit (`resolve_robot_argument`).
 /// @throws InvalidArgument for another extension, and whatever the loader throws.
 RobotModelPtr load_robot(const std::filesystem::path& file, const LoadOptions& options = {});
 

@@ -5,11 +5,23 @@
 /// by an FK independent of the solvers; KDL's solvers measured beside armkit's in the same run.
 
 #include <cstdint>
+#include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "armkit/ik/ik.hpp"
+
 namespace armkit::bench {
+
+/// A solver of the caller's, measured under the same protocol, on the same queries and in the
+/// same run as armkit's solvers and the KDL peers.
+struct IkSolverEntry {
+  std::string name;  ///< its row in the table and the JSON
+  /// Makes the solver for the benchmark's chain (called once per run).
+  std::function<std::unique_ptr<IkSolver>(KinematicChainPtr)> make;
+};
 
 /// What `run_ik_bench` runs.
 struct IkBenchSettings {
@@ -19,15 +31,16 @@ struct IkBenchSettings {
   double budget_ms = 5.0;             ///< wall-clock budget per query (ms)
   std::string seed_mode = "nominal";  ///< nominal (mid-limits), random or tracking
   std::vector<std::string> solvers;   ///< empty: every solver that applies
-  std::string samples_in;             ///< read the configurations from this file (one a line)
-  std::string samples_out;            ///< write the configurations to this file
-  std::uint64_t seed = 42;            ///< seed of the samples and the solvers' restarts
-  double tolerance = 1e-5;            ///< per-component pose tolerance (m and rad)
-  double rot_tolerance = -1.0;        ///< rad; <= 0: same as tolerance
-  int threads = 0;                    ///< > 0: thread scaling with 1, 2, 4 ... threads
-  bool budget_sweep = false;          ///< armkit's success rate against the budget
-  bool all_branches = false;          ///< the analytic solver's all-branch coverage
-  bool quiet = false;                 ///< no progress bar on stderr
+  std::vector<IkSolverEntry> extra_solvers;  ///< the caller's own, measured after `solvers`
+  std::string samples_in;       ///< read the configurations from this file (one a line)
+  std::string samples_out;      ///< write the configurations to this file
+  std::uint64_t seed = 42;      ///< seed of the samples and the solvers' restarts
+  double tolerance = 1e-5;      ///< per-component pose tolerance (m and rad)
+  double rot_tolerance = -1.0;  ///< rad; <= 0: same as tolerance
+  int threads = 0;              ///< > 0: thread scaling with 1, 2, 4 ... threads
+  bool budget_sweep = false;    ///< armkit's success rate against the budget
+  bool all_branches = false;    ///< the analytic solver's all-branch coverage
+  bool quiet = false;           ///< no progress bar on stderr
 };
 
 /// One solver's answers.
