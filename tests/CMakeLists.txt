@@ -33,7 +33,7 @@ armkit_test(armkit_unit_tests
           unit/kinematics_test.cpp unit/statics_test.cpp unit/no_alloc_test.cpp
           unit/sincos_test.cpp unit/moveit_io_test.cpp
   LABELS unit
-  LIBS armkit::kinematics)
+  LIBS armkit::kinematics armkit::control)
 
 # The control layer's header-only core (PID, fixed point): no layer library needed.
 armkit_test(armkit_control_core_tests
@@ -160,7 +160,7 @@ armkit_test(armkit_task_tests
 armkit_test(armkit_sim_control_tests
   SOURCES control/sim_control_test.cpp
   LABELS files
-  LIBS armkit::sim armkit::task nlohmann_json::nlohmann_json)
+  LIBS armkit::sim armkit::task armkit::execution nlohmann_json::nlohmann_json)
 
 # Hardware in the loop (armkit::hil, only with simavr): the harness against a small test program
 # built here with avr-gcc (tests/hil/test_firmware), and against the real firmware's ELF when it
@@ -371,7 +371,7 @@ set(ARMKIT_PUBLIC_HEADERS
   armkit/trajectory/time_optimal.hpp armkit/trajectory/time_parameterization.hpp
   armkit/trajectory/trajectory_io.hpp armkit/collision/acm.hpp armkit/collision/collision_world.hpp armkit/collision/fcl_baseline.hpp
   armkit/planning/planner.hpp armkit/planning/timed_path.hpp armkit/task/scenario.hpp
-  armkit/task/pick_place.hpp armkit/control/fixed_point.hpp armkit/control/pid.hpp armkit/control/constant_pid.hpp
+  armkit/task/pick_place.hpp armkit/plan/plan.hpp armkit/plan/plan_io.hpp armkit/execution/rig.hpp armkit/control/fixed_point.hpp armkit/control/pid.hpp armkit/control/constant_pid.hpp
   armkit/control/safety.hpp armkit/control/hardware_interface.hpp armkit/control/servo_calibration.hpp
   armkit/control/servo_model.hpp armkit/control/controller.hpp armkit/control/executor.hpp
   armkit/sim/sim_arm.hpp armkit/drivers/device_clock.hpp armkit/drivers/protocol.hpp armkit/drivers/serial_driver.hpp)
@@ -387,5 +387,5 @@ foreach(h IN LISTS ARMKIT_PUBLIC_HEADERS)
 endforeach()
 add_library(armkit_header_check OBJECT ${header_tus})
 target_link_libraries(armkit_header_check PRIVATE armkit::ik armkit::trajectory armkit::planning armkit::task
-  armkit::control armkit::sim armkit::drivers $<TARGET_NAME_IF_EXISTS:armkit::hil>)
+  armkit::plan armkit::execution armkit::control armkit::sim armkit::drivers $<TARGET_NAME_IF_EXISTS:armkit::hil>)
 armkit_warnings(armkit_header_check)

@@ -48,12 +48,13 @@ Mega6Rig load_mega6_rig() {
   return r;
 }
 
-control::ExecutionPlan shipped_pick_place_plan() {
+Plan shipped_pick_place_plan() {
   const std::filesystem::path file = data_dir() / "scenarios" / "mega6" / "pick_place.yaml";
   const Scenario s = load_scenario(file);
-  const ScenarioPlan plan = plan_scenario(s, {});
+  Plan plan = plan_scenario(s, {});
   if (!plan.success) throw Error(file.string() + " did not plan");
-  return control::plan_from_json(plan_to_json(s, plan), file.string());
+  plan.source = file.string();
+  return plan;
 }
 
 namespace {
@@ -186,7 +187,7 @@ StepResult step_experiment(const Mega6Rig& rig, control::ControllerKind kind, do
 }
 
 // Executes a plan on a fresh simulated arm.
-control::ExecutionReport execute_on_sim(const Mega6Rig& rig, const control::ExecutionPlan& plan,
+control::ExecutionReport execute_on_sim(const Mega6Rig& rig, const Plan& plan,
                                         control::ControllerKind kind, std::optional<double> payload,
                                         std::uint64_t seed, control::SafetyMonitor* monitor,
                                         const control::ExecutorSettings& base = {}) {
@@ -194,8 +195,8 @@ control::ExecutionReport execute_on_sim(const Mega6Rig& rig, const control::Exec
       KinematicChain::extract(rig.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
   sim::SimSettings ss;
   ss.noise_seed = seed;
-  sim::SimArm arm(rig.model, rig.servos, plan.joints, plan.tip_link, ss);
-  arm.set_positions(plan.steps.front().trajectory.knot_position(0));
+  sim::SimArm arm(rig.model, rig.servos, plan.joint_names, plan.tip_link, ss);
+  arm.set_positions(plan.segments.front().trajectory.knot_position(0));
   control::JointController ctl(chain, rig.servos, controller_settings(kind));
   control::ExecutorSettings es = base;
   es.payload_kg = payload;
@@ -203,12 +204,12 @@ control::ExecutionReport execute_on_sim(const Mega6Rig& rig, const control::Exec
 }
 
 // Executes `path` on a fresh simulated arm that holds `payload` (kg) at the tool from the start.
-control::ExecutionReport execute_holding(const Mega6Rig& rig, const control::ExecutionPlan& path,
+control::ExecutionReport execute_holding(const Mega6Rig& rig, const Plan& path,
                                          control::ControllerKind kind, double payload,
                                          const control::ExecutorSettings& es) {
   const auto chain = KinematicChain::extract(rig.model, path.base_link, path.tip_link);
-  sim::SimArm arm(rig.model, rig.servos, path.joints, path.tip_link, {});
-  arm.set_positions(path.steps.front().trajectory.knot_position(0));
+  sim::SimArm arm(rig.model, rig.servos, path.joint_names, path.tip_link, {});
+  arm.set_positions(path.segments.front().trajectory.knot_position(0));
   arm.configure();
   arm.activate();
   arm.set_gripper(true, payload, rig.p_tip_payload);
@@ -218,7 +219,7 @@ control::ExecutionReport execute_holding(const Mega6Rig& rig, const control::Exe
 }
 
 // Figure 4's path: six joint-space waypoints across the workspace, timed at half the limits.
-control::ExecutionPlan tracking_plan(const Mega6Rig& rig) {
+Plan tracking_plan(const Mega6Rig& rig) {
   const int n = static_cast<int>(rig.joints.size());
   MatX w(n, 6);
   w.col(0) << 0.0, 0.3, 0.6, 0.0, 0.5, 0.0;
@@ -234,16 +235,17 @@ control::ExecutionPlan tracking_plan(const Mega6Rig& rig) {
   TrajectoryLimits lim = limits_from_chain(*rig.chain);
   const TimingResult tr = timing.compute(w, lim, ts);
   if (!tr.ok()) throw Error("control-bench: the tracking path could not be timed");
-  control::ExecutionPlan p;
+  Plan p;
   p.source = "control-bench tracking path";
   p.base_link = "base_link";
   p.tip_link = rig.tip;
-  p.joints = rig.joints;
-  control::PlanStep s;
-  s.kind = "path";
+  p.joint_names = rig.joints;
+  p.success = true;
+  PlanSegment s;
+  s.kind = SegmentKind::kPath;
   s.trajectory =
       CubicTrajectory(rig.joints, tr.trajectory.knot_times(), tr.trajectory.coefficients());
-  p.steps.push_back(std::move(s));
+  p.segments.push_back(std::move(s));
   return p;
 }
 
@@ -297,7 +299,7 @@ int bench(const BenchOptions& o) {
                  {"paper", {{"overshoot_pct", 4.8}, {"settling_s", 1.6}}}};
 
   // Figure 4: tracking on the multi-point path, every controller.
-  const control::ExecutionPlan path = tracking_plan(rig);
+  const Plan path = tracking_plan(rig);
   std::map<control::ControllerKind, control::ExecutionReport> track;
   std::vector<double> tt;
   std::vector<std::vector<double>> terr(rig.joints.size());
@@ -318,7 +320,7 @@ int bench(const BenchOptions& o) {
   std::printf(
       "\nFigure 4 — multi-point path (6 waypoints, %.2f s, half the joint limits), "
       "worst tracking error per joint (deg):\n  %-10s",
-      path.steps[0].trajectory.duration(), "controller");
+      path.segments[0].trajectory.duration(), "controller");
   for (const auto& j : rig.joints) std::printf(" %11s", j.c_str());
   std::printf("\n");
   for (auto k : kKinds) {
@@ -335,7 +337,7 @@ int bench(const BenchOptions& o) {
   out["tracking_per_joint_deg"] = tj;
 
   // Figure 2: repeatability over pick-and-place trials; Table 1's error column.
-  const control::ExecutionPlan pp = shipped_pick_place_plan();
+  const Plan pp = shipped_pick_place_plan();
   std::map<control::ControllerKind, std::vector<double>> place_err;
   std::vector<double> ex, ey, ez;
   for (auto k : kKinds) {

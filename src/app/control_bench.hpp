@@ -24,9 +24,9 @@ struct Mega6Rig {
 };
 /// Loads it from the data folder. @throws what loading throws.
 Mega6Rig load_mega6_rig();
-/// The shipped scenario `scenarios/mega6/pick_place.yaml`, planned (its own seed) and read back as
-/// an execution plan. @throws Error if it does not plan.
-control::ExecutionPlan shipped_pick_place_plan();
+/// The shipped scenario `scenarios/mega6/pick_place.yaml`, planned (its own seed).
+/// @throws Error if it does not plan.
+Plan shipped_pick_place_plan();
 
 /// Registers `control-bench`; it sets `run` to its action.
 void add_control_bench_command(CLI::App& app, std::function<int()>& run);

@@ -11,10 +11,8 @@
 
 #include "armkit/control/executor.hpp"
 #include "armkit/core/error.hpp"
-#include "armkit/core/paths.hpp"
-#include "armkit/drivers/serial_driver.hpp"
-#include "armkit/model/load.hpp"
-#include "armkit/sim/sim_arm.hpp"
+#include "armkit/execution/rig.hpp"
+#include "armkit/plan/plan_io.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
 #include "cli_checks.hpp"
@@ -24,8 +22,6 @@
 
 namespace armkit::cli {
 namespace {
-
-namespace fs = std::filesystem;
 
 struct ExecuteOptions {
   std::string plan, scenario, plan_out;
@@ -38,17 +34,6 @@ struct ExecuteOptions {
   std::int64_t seed = -1;
   bool quiet = false;
 };
-
-fs::path resolve_robot_file(const std::string& file, const std::string& plan_source) {
-  fs::path p(file);
-  std::error_code ec;
-  if (p.is_relative() && !fs::exists(p, ec)) {
-    const fs::path beside = fs::path(plan_source).parent_path() / p;
-    if (fs::exists(beside, ec)) return beside;
-  }
-  if (!fs::exists(p, ec)) throw FileError(plan_source + ": robot file '" + file + "' not found");
-  return p;
-}
 
 void print_report(const control::ExecutionReport& r) {
   constexpr double kDeg = 57.29577951308232;
@@ -80,51 +65,20 @@ void print_report(const control::ExecutionReport& r) {
     std::printf("  thermal derating slowed the motion to %.0f %%\n", 100 * r.min_speed_scale);
 }
 
-int execute(const control::ExecutionPlan& plan, const ExecuteOptions& o) {
+int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) {
   check_writable(o.json);
-  if (o.driver != "sim" && o.driver != "serial")
-    throw InvalidArgument("execute: driver '" + o.driver + "': expected sim or serial");
-  if (o.driver == "serial" && o.port.empty())
-    throw InvalidArgument("execute --driver serial: give the port, e.g. --port /dev/ttyACM0");
+  RigSettings rs;
+  rs.driver = rig_driver_from_string(o.driver);
+  rs.port = o.port;
+  rs.baud = o.baud;
+  rs.controller = control::controller_kind_from_string(o.controller);
+  if (o.seed >= 0) rs.noise_seed = static_cast<std::uint64_t>(o.seed);
   if (o.payload && !(*o.payload >= 0 && *o.payload <= 10))
     throw InvalidArgument("execute: --payload must be within 0..10 kg");
-  const fs::path robot_file = resolve_robot_file(plan.robot_file, plan.source);
-  const RobotModelPtr model = load_robot(robot_file);
-  const fs::path servo_file = robot_file.parent_path() / "servos.yaml";
-  std::error_code ec;
-  if (!fs::is_regular_file(servo_file, ec))
-    throw FileError(robot_file.string() +
-                    ": no servos.yaml beside it; the simulated arm needs "
-                    "the servo data");
-  const ServoTable servos = load_servo_table(servo_file);
-  const auto chain = KinematicChain::extract(model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
-  if (chain->variable_names() != plan.joints)
-    throw InvalidArgument(plan.source + ": the plan's joints are not the chain " + plan.base_link +
-                          " → " + plan.tip_link + " of " + robot_file.string());
-  control::ControllerSettings cs;
-  cs.kind = control::controller_kind_from_string(o.controller);
-  std::unique_ptr<control::HardwareInterface> hw;
-  if (o.driver == "sim") {
-    sim::SimSettings ss;
-    if (o.seed >= 0) ss.noise_seed = static_cast<std::uint64_t>(o.seed);
-    auto arm = std::make_unique<sim::SimArm>(model, servos, plan.joints, plan.tip_link, ss);
-    arm->set_positions(plan.steps.front().trajectory.knot_position(0));
-    hw = std::move(arm);
-  } else {
-    // The firmware closes the loop (its PID on the pots at 1 kHz): the host streams the reference.
-    if (cs.kind != control::ControllerKind::kOpenLoop && !o.quiet)
-      std::printf("serial: the firmware runs the joint PID; the host streams the reference\n");
-    cs.kind = control::ControllerKind::kOpenLoop;
-    drivers::SerialDriverSettings ds;
-    ds.port = o.port;
-    ds.baud = o.baud;
-    hw = std::make_unique<drivers::SerialDriver>(plan.joints, ds);
-  }
-  control::JointController controller(chain, servos, cs);
-  control::HardwareInterface& arm = *hw;
-  control::SafetyConfig sc = control::safety_config_for(*model, servos, plan.joints);
-  for (auto& j : sc.joints) j.velocity_max *= 1.25;  // trip 25 % above the planned limit
-  control::SafetyMonitor monitor(sc);
+  ExecutionRig rig = make_rig(plan, rs);
+  if (rs.driver == RigDriver::kSerial && rs.controller != control::ControllerKind::kOpenLoop &&
+      !o.quiet)
+    std::printf("serial: the firmware runs the joint PID; the host streams the reference\n");
   control::ExecutorSettings es;
   es.payload_kg = o.payload;
   std::ofstream log;
@@ -140,19 +94,17 @@ int execute(const control::ExecutionPlan& plan, const ExecuteOptions& o) {
       std::fprintf(stderr, "\r[%5.1f/%5.1f s] step %2d/%d %-9s max error %5.2f deg ", p.time_s,
                    p.duration_s, p.step, p.steps, p.kind, p.max_error_rad * 57.29577951308232);
     };
-  const control::ExecutionReport r =
-      control::execute_plan(plan, *chain, arm, controller, &monitor, es);
+  const control::ExecutionReport r = armkit::execute(plan, rig, es);
   if (live) std::fprintf(stderr, "\n");
-  if (!o.json.empty()) {
-    write_file(o.json, control::report_to_json(r));
-  }
+  if (!o.json.empty()) write_file(o.json, control::report_to_json(r));
   if (log.is_open()) {
     log.close();  // flushes: a full disk shows here
     if (log.fail()) throw FileError(o.log + ": cannot write the log (a write failed)");
   }
   if (!o.quiet) {
-    std::printf("%s with the %s controller on the %s%s\n", plan.source.c_str(),
-                control::to_string(cs.kind), o.driver == "sim" ? "simulated arm" : o.port.c_str(),
+    std::printf("%s with the %s controller on the %s%s\n", name.c_str(),
+                control::to_string(rig.controller_kind),
+                rs.driver == RigDriver::kSim ? "simulated arm" : o.port.c_str(),
                 o.payload ? (", payload " + std::to_string(*o.payload) + " kg").c_str() : "");
     print_report(r);
   }
@@ -166,11 +118,8 @@ int run_command(const ExecuteOptions& o) {
   const Scenario s = load_scenario(o.scenario);
   ScenarioPlanOptions po;
   if (o.seed >= 0) po.seed = static_cast<std::uint64_t>(o.seed);
-  const ScenarioPlan plan = plan_scenario(s, po);
-  const std::string text = plan_to_json(s, plan);
-  if (!o.plan_out.empty()) {
-    write_file(o.plan_out, text);
-  }
+  const Plan plan = plan_scenario(s, po);
+  if (!o.plan_out.empty()) write_plan_file(o.plan_out, plan);
   std::printf("%s: %s, %zu segments, %.1f ms planning, %.2f s of motion\n", o.scenario.c_str(),
               plan.success ? "planned" : "FAILED", plan.segments.size(), plan.planning_s * 1e3,
               plan.motion_s);
@@ -181,7 +130,7 @@ int run_command(const ExecuteOptions& o) {
                    plan.failure->reason.c_str());
     return kJobFailed;
   }
-  return execute(control::plan_from_json(text, o.scenario), o);
+  return execute(plan, o.scenario, o);
 }
 
 void add_execute_options(CLI::App* c, ExecuteOptions& o) {
@@ -206,7 +155,7 @@ void add_control_commands(CLI::App& app, std::function<int()>& run) {
       ->required()
       ->check(CLI::ExistingFile);
   add_execute_options(ex, *e);
-  ex->callback([e, &run] { run = [e] { return execute(control::read_plan_file(e->plan), *e); }; });
+  ex->callback([e, &run] { run = [e] { return execute(read_plan_file(e->plan), e->plan, *e); }; });
 
   auto r = std::make_shared<ExecuteOptions>();
   CLI::App* rn = app.add_subcommand("run", "plan a scenario, then execute it on the simulated arm");

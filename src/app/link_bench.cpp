@@ -43,6 +43,7 @@
 #include "armkit/drivers/serial_driver.hpp"
 #include "armkit/hil/avr_hil.hpp"
 #include "armkit/model/load.hpp"
+#include "armkit/plan/plan_io.hpp"
 #include "armkit/sim/sim_arm.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
@@ -304,17 +305,17 @@ struct LinkOptions {
 // simulation (the host's PID): each run's worst joint tracking error (rad), or the HIL's fault.
 void track_plan_hil_vs_sim(const Mega6Rig& m, const fs::path& elf, double& hil_err, double& sim_err,
                            std::string& hil_fault) {
-  const control::ExecutionPlan plan = shipped_pick_place_plan();
+  const Plan plan = shipped_pick_place_plan();
   const auto chain =
       KinematicChain::extract(m.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
   {
-    sim::SimArm a2(m.model, m.servos, plan.joints, plan.tip_link);
-    a2.set_positions(plan.steps.front().trajectory.knot_position(0));
+    sim::SimArm a2(m.model, m.servos, plan.joint_names, plan.tip_link);
+    a2.set_positions(plan.segments.front().trajectory.knot_position(0));
     a2.configure();
     a2.activate();
     hil::HilRig r2(elf, a2);
     r2.run_for(0.3);
-    HilLockstepDriver drv(r2, a2, plan.joints, 200.0);
+    HilLockstepDriver drv(r2, a2, plan.joint_names, 200.0);
     control::ControllerSettings cs;
     cs.kind = control::ControllerKind::kOpenLoop;  // the firmware closes the loop
     control::JointController ctl(chain, m.servos, cs);
@@ -326,8 +327,8 @@ void track_plan_hil_vs_sim(const Mega6Rig& m, const fs::path& elf, double& hil_e
       hil_fault = rep.fault;
   }
   {
-    sim::SimArm a3(m.model, m.servos, plan.joints, plan.tip_link);
-    a3.set_positions(plan.steps.front().trajectory.knot_position(0));
+    sim::SimArm a3(m.model, m.servos, plan.joint_names, plan.tip_link);
+    a3.set_positions(plan.segments.front().trajectory.knot_position(0));
     control::ControllerSettings cs;
     cs.kind = control::ControllerKind::kPid;
     control::JointController ctl(chain, m.servos, cs);
@@ -595,9 +596,10 @@ int hil_command(const HilOptions& o) {
   sim::SimArm arm(m.model, m.servos, m.joints, "tool0");
   if (!o.plan.empty()) {
     // Start the simulated arm where the plan starts, as one would put the real arm there.
-    const control::ExecutionPlan plan = control::read_plan_file(o.plan);
-    if (plan.joints != m.joints) throw InvalidArgument(o.plan + ": not a plan for mega6's joints");
-    arm.set_positions(plan.steps.front().trajectory.knot_position(0));
+    const Plan plan = read_plan_file(o.plan);
+    if (plan.joint_names != m.joints)
+      throw InvalidArgument(o.plan + ": not a plan for mega6's joints");
+    arm.set_positions(plan.segments.front().trajectory.knot_position(0));
   }
   arm.configure();
   arm.activate();

@@ -10,6 +10,7 @@
 #include <optional>
 
 #include "armkit/core/error.hpp"
+#include "armkit/plan/plan_io.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
 #include "cli_checks.hpp"
@@ -39,8 +40,8 @@ int plan_command(const PlanOptions& o) {
   ScenarioPlanOptions po;
   if (o.seed >= 0) po.seed = static_cast<std::uint64_t>(o.seed);
   if (!o.planner.empty()) po.planner = o.planner;
-  const ScenarioPlan plan = plan_scenario(s, po);
-  write_file(o.out, plan_to_json(s, plan));
+  const Plan plan = plan_scenario(s, po);
+  write_plan_file(o.out, plan);
   std::printf(
       "%s: %s, %zu segments, %.1f ms planning (%.1f ms set-up, %.1f ms check), %.2f s of "
       "motion -> %s\n",

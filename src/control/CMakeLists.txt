@@ -2,5 +2,5 @@
 # model and safety monitor, and the hardware interface every driver implements.
 armkit_layer(control
   SOURCES hardware_interface.cpp servo_model.cpp controller.cpp executor.cpp safety.cpp
-  PUBLIC armkit::trajectory
+  PUBLIC armkit::plan
   PRIVATE nlohmann_json::nlohmann_json)

@@ -3,14 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <ostream>
-#include <sstream>
 
 #include "armkit/core/error.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
-#include "armkit/trajectory/trajectory_io.hpp"
 
 namespace armkit::control {
 namespace {
@@ -22,7 +19,7 @@ using nlohmann::json;
 class ReferenceHistory {
  public:
   ReferenceHistory(int n, double dt_s, double span_s)
-      : dt_(dt_s), ring_(n, static_cast<Eigen::Index>(std::ceil(span_s / dt_s)) + 2) {}
+      : dt_(dt_s), ring_(n, static_cast<Eigen::Index>(std::ceil(span_s / dt_s)) + 2), out_(n) {}
 
   void push(const VecX& q) {
     newest_ = (newest_ + 1) % ring_.cols();
@@ -50,136 +47,456 @@ class ReferenceHistory {
   VecX out_;
 };
 
-Vec3 vec3_of(const json& j, const std::string& what) {
-  if (!j.is_array() || j.size() != 3 || !j[0].is_number() || !j[1].is_number() || !j[2].is_number())
-    throw InvalidArgument(what + ": expected an array of 3 numbers");
-  return Vec3(j[0].get<double>(), j[1].get<double>(), j[2].get<double>());
-}
-
-}  // namespace
-
-ExecutionPlan plan_from_json(const std::string& text, const std::string& source) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw ParseError({source, line_at(text, e.byte), 0}, e.what());
-  }
-  auto fail = [&](const std::string& msg) -> ParseError { return ParseError({source, 0, 0}, msg); };
-  if (!j.is_object() || j.value("format", "") != "armkit_plan")
-    throw fail("not an armkit plan (expected \"format\": \"armkit_plan\")");
-  if (j.value("version", 0) != 1)
-    throw fail("plan version " + j.value("version", json(0)).dump() + " is not supported (1)");
-  ExecutionPlan plan;
-  plan.source = source;
-  try {
-    if (!j.value("success", false))
-      throw InvalidArgument("the plan did not succeed (\"success\": false); nothing to execute");
-    const json& robot = j.at("robot");
-    plan.robot_file = robot.at("file").get<std::string>();
-    plan.base_link = robot.at("base_link").get<std::string>();
-    plan.tip_link = robot.at("tip_link").get<std::string>();
-    plan.joints = robot.at("joint_names").get<std::vector<std::string>>();
-    if (plan.joints.empty()) throw InvalidArgument("robot.joint_names: empty");
-    if (j.contains("tool")) {
-      const Vec3 xyz = vec3_of(j["tool"].at("tcp_xyz"), "tool.tcp_xyz");
-      const Vec3 rpy = vec3_of(j["tool"].at("tcp_rpy"), "tool.tcp_rpy");
-      plan.X_tip_tcp = Pose::Identity();
-      plan.X_tip_tcp.linear() =
-          (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
-           Eigen::AngleAxisd(rpy.x(), Vec3::UnitX()))
-              .toRotationMatrix();
-      plan.X_tip_tcp.translation() = xyz;
-    }
-    const json& segs = j.at("segments");
-    if (!segs.is_array() || segs.empty())
-      throw InvalidArgument("segments: expected a non-empty array");
-    for (std::size_t k = 0; k < segs.size(); ++k) {
-      const std::string where = "segment " + std::to_string(k);
-      const json& s = segs[k];
-      PlanStep step;
-      step.kind = s.value("kind", "");
-      step.task = s.value("task", -1);
-      try {
-        step.trajectory = trajectory_from_json(s.at("trajectory").dump(), source).trajectory;
-      } catch (const ParseError& e) {
-        throw InvalidArgument(where + ": trajectory: " + e.detail());
-      }
-      if (step.trajectory.joint_names() != plan.joints)
-        throw InvalidArgument(where + ": trajectory joints differ from robot.joint_names");
-      if (k > 0) {
-        const auto& prev = plan.steps.back().trajectory;
-        const VecX gap =
-            step.trajectory.knot_position(0) - prev.knot_position(prev.num_knots() - 1);
-        if (gap.cwiseAbs().maxCoeff() > 1e-6)
-          throw InvalidArgument(where + ": starts " + std::to_string(gap.cwiseAbs().maxCoeff()) +
-                                " rad away from where segment " + std::to_string(k - 1) + " ends");
-      }
-      if (s.contains("gripper_event")) {
-        const json& ev = s["gripper_event"];
-        const std::string type = ev.at("type").get<std::string>();
-        if (type == "close") {
-          step.event.type = PlanEvent::Type::kClose;
-          step.event.link = ev.at("link").get<std::string>();
-          step.event.mass = ev.at("mass_kg").get<double>();
-          if (!(step.event.mass >= 0) || !std::isfinite(step.event.mass))
-            throw InvalidArgument(where + ": gripper_event.mass_kg must be ≥ 0");
-          step.event.p_link_com = vec3_of(ev.at("xyz"), where + ": gripper_event.xyz");
-        } else if (type == "open") {
-          step.event.type = PlanEvent::Type::kOpen;
-        } else {
-          throw InvalidArgument(where + ": gripper_event.type '" + type +
-                                "': expected close or open");
-        }
-        step.event.object = ev.value("object", "");
-      }
-      plan.steps.push_back(std::move(step));
-    }
-  } catch (const json::exception& e) {
-    throw fail(std::string("unexpected content: ") + e.what());
-  } catch (const InvalidArgument& e) {
-    throw fail(e.what());
-  }
-  return plan;
-}
-
-ExecutionPlan read_plan_file(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw FileError(file.string() + ": cannot open the plan file");
-  std::ostringstream os;
-  os << in.rdbuf();
-  return plan_from_json(os.str(), file.string());
-}
-
-namespace {
-
 // A piece of the reference: a timed segment, or a hold at a configuration.
 struct Phase {
   const CubicTrajectory* trajectory = nullptr;  // null: hold
   VecX hold;
   double duration = 0.0;
-  int step = -1;         // plan step of a motion, or the step a dwell follows (-1: preroll)
+  int step = -1;         // plan segment of a motion, or the segment a dwell follows (-1: preroll)
   bool is_stop = false;  // a dwell after a motion: measure overshoot and settling
-  const PlanEvent* event = nullptr;  // gripper action at the middle of a dwell
+  const GripperEvent* event = nullptr;  // gripper action at the middle of a dwell
   const char* kind = "hold";
 };
 
-// Overshoot and settling being measured during one dwell.
-struct StopTracker {
-  VecX target, move, peak;  // peak excursion past the target, along the move (rad)
-  VecX last_out;            // last time each joint was outside its band (s), −1: never
-  double t_stop = 0.0;
+std::vector<Phase> build_phases(const Plan& plan, const ExecutorSettings& settings) {
+  std::vector<Phase> phases;
+  const VecX q_start = plan.segments.front().trajectory.knot_position(0);
+  phases.push_back({nullptr, q_start, settings.preroll_s, -1, false, nullptr, "hold"});
+  for (std::size_t k = 0; k < plan.segments.size(); ++k) {
+    const PlanSegment& s = plan.segments[k];
+    const int sk = static_cast<int>(k);
+    phases.push_back(
+        {&s.trajectory, VecX(), s.trajectory.duration(), sk, false, nullptr, to_string(s.kind)});
+    const bool last = k + 1 == plan.segments.size();
+    const bool acts = s.event.type != GripperEvent::Type::kNone;
+    double dwell =
+        acts ? std::max(settings.gripper_s, settings.stop_dwell_s) : settings.stop_dwell_s;
+    if (last) dwell = std::max(dwell, settings.final_dwell_s);
+    phases.push_back({nullptr, s.trajectory.knot_position(s.trajectory.num_knots() - 1), dwell, sk,
+                      true, acts ? &s.event : nullptr, "dwell"});
+  }
+  return phases;
+}
+
+// Per-joint and end-effector tracking over the motion; overshoot and settling at every stop.
+class TrackingObserver final : public ExecutionObserver {
+ public:
+  TrackingObserver(double settle_fraction, double settle_floor_rad)
+      : settle_fraction_(settle_fraction), settle_floor_(settle_floor_rad) {}
+
+  void on_start(const Plan& plan, const KinematicChain& chain) override {
+    plan_ = &plan;
+    chain_ = &chain;
+    ws_ref_.emplace(chain);
+    ws_act_.emplace(chain);
+    const auto n = static_cast<Eigen::Index>(plan.joint_names.size());
+    sum_sq_ = VecX::Zero(n);
+    max_ = VecX::Zero(n);
+    err_ = VecX::Zero(n);
+    target_ = move_ = peak_ = last_out_ = VecX::Zero(n);
+    stops_.reserve(plan.segments.size());
+  }
+  void on_period(const PeriodSample& s, PeriodControl&) override {
+    err_ = s.actual - s.compared;
+    const double ee = (s.p_actual - s.p_reference).norm();
+    if (s.moving) {
+      sum_sq_ += err_.cwiseAbs2();
+      max_ = max_.cwiseMax(err_.cwiseAbs());
+      ee_sq_ += ee * ee;
+      ee_max_mm_ = std::max(ee_max_mm_, 1e3 * ee);
+      ++ticks_;
+    }
+    if (s.at_stop) {
+      for (Eigen::Index i = 0; i < err_.size(); ++i) {
+        const double mv = move_[i];
+        const double past = mv >= 0 ? s.actual[i] - target_[i] : target_[i] - s.actual[i];
+        peak_[i] = std::max(peak_[i], past);
+        const double band = std::max(settle_fraction_ * std::abs(mv), settle_floor_);
+        if (std::abs(s.actual[i] - target_[i]) > band)
+          last_out_[i] = s.time_s + s.period_s - t_stop_;
+      }
+    }
+  }
+  void on_stop_begin(const StopSample& stop) override {
+    target_ = stop.target;
+    move_ = stop.target -
+            plan_->segments[static_cast<std::size_t>(stop.segment)].trajectory.knot_position(0);
+    peak_.setZero();
+    last_out_.setConstant(-1.0);
+    t_stop_ = stop.time_s;
+  }
+  void on_stop_end(const StopSample& stop) override {
+    const auto n = target_.size();
+    StopMetrics sm;
+    sm.step = stop.segment;
+    sm.kind = to_string(plan_->segments[static_cast<std::size_t>(stop.segment)].kind);
+    sm.time_s = t_stop_;
+    sm.move_rad = move_;
+    sm.overshoot_pct = VecX::Zero(n);
+    sm.settling_s = VecX::Zero(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const double mv = std::abs(move_[i]);
+      sm.overshoot_pct[i] = mv >= 0.0174533 ? 100.0 * std::max(0.0, peak_[i]) / mv : 0.0;
+      sm.settling_s[i] = std::max(0.0, last_out_[i]);
+    }
+    sm.ee_error_mm = 1e3 * (tcp_pose(*chain_, *ws_act_, stop.actual).translation() -
+                            tcp_pose(*chain_, *ws_ref_, target_).translation())
+                               .norm();
+    stops_.push_back(std::move(sm));
+  }
+  void on_finish(ExecutionReport& rep) override {
+    rep.rms_error_rad = sum_sq_;
+    rep.max_error_rad = max_;
+    rep.ee_max_mm = ee_max_mm_;
+    if (ticks_ > 0) {
+      rep.rms_error_rad = (sum_sq_ / static_cast<double>(ticks_)).cwiseSqrt();
+      rep.ee_rms_mm = 1e3 * std::sqrt(ee_sq_ / static_cast<double>(ticks_));
+    }
+    rep.stops = std::move(stops_);
+  }
+  /// The worst joint error so far (rad).
+  [[nodiscard]] double max_error() const { return max_.size() ? max_.maxCoeff() : 0.0; }
+
+ private:
+  double settle_fraction_, settle_floor_;
+  const Plan* plan_ = nullptr;
+  const KinematicChain* chain_ = nullptr;
+  std::optional<ChainWorkspace> ws_ref_, ws_act_;
+  VecX sum_sq_, max_, err_;
+  double ee_sq_ = 0.0, ee_max_mm_ = 0.0;
+  long ticks_ = 0;
+  VecX target_, move_, peak_;  // peak excursion past the target, along the move (rad)
+  VecX last_out_;              // last time each joint was outside its band (s), −1: never
+  double t_stop_ = 0.0;
+  std::vector<StopMetrics> stops_;
 };
 
-}  // namespace
+// The TCP error where an object is released, taken as the gripper opens.
+class PlaceObserver final : public ExecutionObserver {
+ public:
+  void on_start(const Plan& plan, const KinematicChain&) override {
+    places_.reserve(plan.segments.size());
+  }
+  void on_gripper(const PeriodSample& s, const GripperEvent& event) override {
+    if (event.type != GripperEvent::Type::kOpen) return;
+    PlaceMetrics pm;
+    pm.step = s.segment;
+    pm.object = event.object;
+    pm.time_s = s.time_s;
+    pm.error_m = s.p_actual - s.p_reference;
+    places_.push_back(std::move(pm));
+  }
+  void on_finish(ExecutionReport& rep) override { rep.places = std::move(places_); }
 
-ExecutionReport execute_plan(const ExecutionPlan& plan, const KinematicChain& chain,
-                             HardwareInterface& hw, JointController& controller,
-                             SafetyMonitor* monitor, const ExecutorSettings& settings) {
-  const int n = static_cast<int>(plan.joints.size());
-  if (hw.joint_names() != plan.joints)
+ private:
+  std::vector<PlaceMetrics> places_;
+};
+
+// The safety monitor: stops on a fault, derates the speed, records the servo temperatures.
+class SafetyObserver final : public ExecutionObserver {
+ public:
+  explicit SafetyObserver(SafetyMonitor& monitor) : monitor_(monitor) {}
+  void on_start(const Plan& plan, const KinematicChain&) override {
+    max_temperature_ =
+        VecX::Constant(static_cast<Eigen::Index>(plan.joint_names.size()), std::nan(""));
+  }
+  void on_period(const PeriodSample& s, PeriodControl& control) override {
+    const SafetyStatus st = monitor_.update(s.reference, s.reference_at_reading, s.measured,
+                                            s.velocity, s.model_torque, s.period_s);
+    for (Eigen::Index i = 0; i < max_temperature_.size(); ++i) {
+      const int j = static_cast<int>(i);
+      max_temperature_[i] = std::isnan(max_temperature_[i])
+                                ? st.temperature_c(j)
+                                : std::max(max_temperature_[i], st.temperature_c(j));
+    }
+    if (st.state == SafetyState::kStopped) {
+      control.stop = true;
+      control.fault = std::string("safety: ") + st.reason;
+      return;
+    }
+    control.speed_scale = st.speed_scale;
+    min_speed_scale_ = std::min(min_speed_scale_, st.speed_scale);
+  }
+  void on_finish(ExecutionReport& rep) override {
+    rep.max_temperature_c = max_temperature_;
+    rep.min_speed_scale = min_speed_scale_;
+  }
+
+ private:
+  SafetyMonitor& monitor_;
+  VecX max_temperature_;
+  double min_speed_scale_ = 1.0;
+};
+
+// One CSV row per control period.
+class LogObserver final : public ExecutionObserver {
+ public:
+  explicit LogObserver(std::ostream& out) : out_(out) {}
+  void on_start(const Plan& plan, const KinematicChain&) override { plan_ = &plan; }
+  void on_period(const PeriodSample& s, PeriodControl&) override {
+    if (plan_) {  // the header, with the first row
+      out_ << "t,phase";
+      for (const auto& name : plan_->joint_names)
+        out_ << ",ref_" << name << ",meas_" << name << ",actual_" << name << ",cmd_" << name;
+      out_ << ",ee_error_mm\n";
+      plan_ = nullptr;
+    }
+    out_ << s.time_s << ',' << s.phase;
+    for (Eigen::Index i = 0; i < s.reference.size(); ++i)
+      out_ << ',' << s.reference[i] << ',' << s.measured[i] << ',' << s.actual[i] << ','
+           << s.command[i];
+    out_ << ',' << 1e3 * (s.p_actual - s.p_reference).norm() << '\n';
+  }
+
+ private:
+  std::ostream& out_;
+  const Plan* plan_ = nullptr;
+};
+
+// ExecutorSettings::on_period.
+class CallbackObserver final : public ExecutionObserver {
+ public:
+  explicit CallbackObserver(const ExecutorSettings& settings) : settings_(settings) {}
+  void on_period(const PeriodSample& s, PeriodControl&) override {
+    settings_.on_period(s.time_s, s.reference, s.measured, s.actual);
+  }
+
+ private:
+  const ExecutorSettings& settings_;
+};
+
+// ExecutorSettings::progress, every progress_interval_s of hardware time.
+class ProgressObserver final : public ExecutionObserver {
+ public:
+  ProgressObserver(const ExecutorSettings& settings, const TrackingObserver& tracking,
+                   double planned_s, int steps)
+      : settings_(settings), tracking_(tracking), planned_(planned_s), steps_(steps) {}
+  void on_period(const PeriodSample& s, PeriodControl&) override {
+    const double t = s.time_s + s.period_s;
+    if (t < next_) return;
+    next_ = t + settings_.progress_interval_s;
+    settings_.progress(
+        {t, planned_, std::max(s.segment, 0) + 1, steps_, s.phase, tracking_.max_error()});
+  }
+
+ private:
+  const ExecutorSettings& settings_;
+  const TrackingObserver& tracking_;
+  double planned_;
+  int steps_;
+  double next_ = 0.0;
+};
+
+// The stepping loop: per period it samples the reference, reads the arm, runs the controller,
+// shows the period to the observers, operates the gripper in the middle of a dwell that has an
+// event, and writes the command. Every buffer is made here, so a period allocates nothing.
+class Stepper {
+ public:
+  Stepper(const Plan& plan, const KinematicChain& chain, HardwareInterface& hw,
+          JointController& controller, const ExecutorSettings& settings,
+          const std::vector<ExecutionObserver*>& observers)
+      : plan_(plan),
+        hw_(hw),
+        controller_(controller),
+        settings_(settings),
+        observers_(observers),
+        n_(static_cast<Eigen::Index>(plan.joint_names.size())),
+        dt_(1.0 / controller.settings().rate_hz),
+        alpha_(dt_ / (kVelocityFilter + dt_)),
+        history_(static_cast<int>(n_), dt_, kReadingAgeSpan),
+        chain_(chain),
+        ws_ref_(chain),
+        ws_act_(chain),
+        q_(n_),
+        qd_(n_),
+        qdd_(n_),
+        q_prev_(n_),
+        qd_meas_(VecX::Zero(n_)),
+        at_reading_(n_),
+        actual_(n_),
+        compared_(n_),
+        sample_{0.0,
+                dt_,
+                -1,
+                "",
+                false,
+                false,
+                q_,
+                js_.position,
+                at_reading_,
+                actual_,
+                compared_,
+                qd_meas_,
+                cmd_.position,
+                controller.model_torque(),
+                p_ref_,
+                p_act_,
+                0.0} {
+    cmd_.position = VecX::Zero(n_);
+  }
+
+  /// Reads the arm and checks that it stands at `q_start`; false with `fault()` set if not.
+  bool start(const VecX& q_start) {
+    if (!hw_.read(js_)) return fail("hardware: " + hw_.last_error());
+    if (js_.position.size() != n_ || !js_.position.allFinite())
+      return fail("hardware: no valid joint reading");
+    const double off = (js_.position - q_start).cwiseAbs().maxCoeff();
+    if (off > settings_.start_tolerance_rad) {
+      Eigen::Index j = 0;
+      (js_.position - q_start).cwiseAbs().maxCoeff(&j);
+      return fail("the arm is " + std::to_string(off * 180.0 / 3.14159265358979323846) +
+                  "° from the plan's start at joint '" + plan_.joint_names[static_cast<size_t>(j)] +
+                  "'; move it to the start first");
+    }
+    controller_.reset(js_.position);
+    controller_.set_payload(0.0, Vec3::Zero());
+    q_prev_ = js_.position;
+    return true;
+  }
+
+  /// Runs the phases; false with `fault()` set when the hardware or an observer stopped it.
+  bool run(const std::vector<Phase>& phases) {
+    for (const Phase& ph : phases) {
+      if (ph.is_stop) {
+        t_stop_ = t_;
+        for (auto* o : observers_) o->on_stop_begin({ph.step, t_stop_, ph.hold, actual_});
+      }
+      bool event_done = ph.event == nullptr;
+      double tau = 0.0;  // phase-local time, slowed by derating
+      double scale = 1.0;
+      while (tau < ph.duration - 1e-12)
+        if (!period(ph, tau, scale, event_done)) return false;
+      if (ph.is_stop) {
+        const TruthState truth = hw_.truth();
+        actual_ = truth.valid ? truth.position : js_.position;
+        for (auto* o : observers_) o->on_stop_end({ph.step, t_stop_, ph.hold, actual_});
+      }
+    }
+    return true;
+  }
+
+  [[nodiscard]] const std::string& fault() const { return fault_; }
+  [[nodiscard]] double time() const { return t_; }
+  [[nodiscard]] int periods() const { return periods_; }
+  [[nodiscard]] bool truth() const { return truth_; }
+  [[nodiscard]] double age_max() const { return age_max_; }
+  [[nodiscard]] double age_mean() const {
+    return ages_ > 0 ? age_sum_ / static_cast<double>(ages_) : 0.0;
+  }
+
+ private:
+  static constexpr double kVelocityFilter = 0.02;  // measured-velocity low-pass (s)
+  // Readings older than this are compared with the oldest reference kept (s).
+  static constexpr double kReadingAgeSpan = 0.25;
+
+  bool fail(std::string why) {
+    fault_ = std::move(why);
+    return false;
+  }
+
+  bool period(const Phase& ph, double& tau, double& scale, bool& event_done) {
+    if (ph.trajectory) {
+      ph.trajectory->evaluate(tau, q_, qd_, qdd_);
+      qd_ *= scale;
+      qdd_ *= scale * scale;
+    } else {
+      q_ = ph.hold;
+      qd_.setZero();
+      qdd_.setZero();
+    }
+    if (!hw_.read(js_)) return fail("hardware: " + hw_.last_error());
+    qd_meas_ += alpha_ * ((js_.position - q_prev_) / dt_ - qd_meas_);
+    q_prev_ = js_.position;
+    history_.push(q_);
+    const double age = std::isfinite(js_.age_s) ? std::max(0.0, js_.age_s) : 0.0;
+    at_reading_ = history_.at_age(age);
+    age_max_ = std::max(age_max_, age);
+    age_sum_ += age;
+    ++ages_;
+    cmd_.position = controller_.update(q_, qd_, qdd_, js_.position, at_reading_);
+    // Errors: on ground truth when the hardware has it.
+    const TruthState truth = hw_.truth();
+    actual_ = truth.valid ? truth.position : js_.position;
+    compared_ = truth.valid ? q_ : at_reading_;  // the reference of that moment
+    p_ref_ = tcp_pose(chain_, ws_ref_, compared_).translation();
+    p_act_ = tcp_pose(chain_, ws_act_, actual_).translation();
+    sample_.time_s = t_;
+    sample_.segment = ph.step;
+    sample_.phase = ph.kind;
+    sample_.moving = ph.trajectory != nullptr;
+    sample_.at_stop = ph.is_stop;
+    sample_.reading_age_s = age;
+    control_.stop = false;
+    control_.speed_scale = scale;
+    for (auto* o : observers_) {
+      o->on_period(sample_, control_);
+      if (control_.stop) return fail(control_.fault);
+    }
+    scale = control_.speed_scale;
+    truth_ = truth.valid;
+    if (!event_done && tau >= 0.5 * ph.duration) {
+      gripper(*ph.event);
+      event_done = true;
+    }
+    if (!hw_.write(cmd_, dt_)) return fail("hardware: " + hw_.last_error());
+    ++periods_;
+    t_ += dt_;
+    tau += dt_ * scale;
+    return true;
+  }
+
+  // The gripper acts in the middle of the dwell; observers see the period it acts in.
+  void gripper(const GripperEvent& ev) {
+    if (ev.type == GripperEvent::Type::kClose) {
+      const double mass = settings_.payload_kg ? *settings_.payload_kg : ev.mass;
+      // The planner's object frame in the tip link (check_plan: close events are on the tip).
+      const Vec3 p_tip = ev.X_LO.translation();
+      hw_.set_gripper(true, mass, p_tip);
+      controller_.set_payload(mass, p_tip);
+      for (auto* o : observers_) o->on_gripper(sample_, ev);
+    } else {
+      for (auto* o : observers_) o->on_gripper(sample_, ev);
+      hw_.set_gripper(false, 0.0, Vec3::Zero());
+      controller_.set_payload(0.0, Vec3::Zero());
+    }
+  }
+
+  const Plan& plan_;
+  HardwareInterface& hw_;
+  JointController& controller_;
+  const ExecutorSettings& settings_;
+  const std::vector<ExecutionObserver*>& observers_;
+  Eigen::Index n_;
+  double dt_, alpha_;
+  ReferenceHistory history_;
+  const KinematicChain& chain_;
+  ChainWorkspace ws_ref_, ws_act_;
+  JointState js_;
+  JointCommand cmd_;
+  VecX q_, qd_, qdd_, q_prev_, qd_meas_, at_reading_, actual_, compared_;
+  Vec3 p_ref_ = Vec3::Zero(), p_act_ = Vec3::Zero();
+  PeriodSample sample_;
+  PeriodControl control_;
+  double t_ = 0.0, t_stop_ = 0.0;
+  int periods_ = 0;
+  bool truth_ = false;
+  double age_max_ = 0.0, age_sum_ = 0.0;
+  long ages_ = 0;
+  std::string fault_;
+};
+
+void check_inputs(const Plan& plan, const KinematicChain& chain, const HardwareInterface& hw,
+                  const JointController& controller, const SafetyMonitor* monitor,
+                  const ExecutorSettings& settings) {
+  try {
+    check_plan(plan);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument("execute_plan: " + std::string(e.what()));
+  }
+  const int n = static_cast<int>(plan.joint_names.size());
+  if (hw.joint_names() != plan.joint_names)
     throw InvalidArgument("execute_plan: the hardware's joints differ from the plan's");
-  if (chain.variable_names() != plan.joints || controller.dof() != n)
+  if (chain.variable_names() != plan.joint_names || controller.dof() != n)
     throw InvalidArgument("execute_plan: the chain or controller joints differ from the plan's");
   if (monitor && monitor->num_joints() != n)
     throw InvalidArgument("execute_plan: the safety monitor has the wrong number of joints");
@@ -189,246 +506,64 @@ ExecutionReport execute_plan(const ExecutionPlan& plan, const KinematicChain& ch
     throw InvalidArgument("execute_plan: durations must be ≥ 0 and the settle band > 0");
   if (settings.payload_kg && !(*settings.payload_kg >= 0))
     throw InvalidArgument("execute_plan: payload must be ≥ 0 kg");
+  for (const auto* o : settings.observers)
+    if (!o) throw InvalidArgument("execute_plan: an observer is null");
+}
 
-  // The reference timeline.
-  std::vector<Phase> phases;
-  const VecX q_start = plan.steps.front().trajectory.knot_position(0);
-  phases.push_back({nullptr, q_start, settings.preroll_s, -1, false, nullptr, "hold"});
-  for (std::size_t k = 0; k < plan.steps.size(); ++k) {
-    const PlanStep& s = plan.steps[k];
-    const int sk = static_cast<int>(k);
-    phases.push_back(
-        {&s.trajectory, VecX(), s.trajectory.duration(), sk, false, nullptr, s.kind.c_str()});
-    const bool last = k + 1 == plan.steps.size();
-    double dwell = s.event.type != PlanEvent::Type::kNone
-                       ? std::max(settings.gripper_s, settings.stop_dwell_s)
-                       : settings.stop_dwell_s;
-    if (last) dwell = std::max(dwell, settings.final_dwell_s);
-    phases.push_back({nullptr, s.trajectory.knot_position(s.trajectory.num_knots() - 1), dwell, sk,
-                      true, s.event.type != PlanEvent::Type::kNone ? &s.event : nullptr, "dwell"});
-  }
+}  // namespace
+
+ExecutionReport execute_plan(const Plan& plan, const KinematicChain& chain, HardwareInterface& hw,
+                             JointController& controller, SafetyMonitor* monitor,
+                             const ExecutorSettings& settings) {
+  check_inputs(plan, chain, hw, controller, monitor, settings);
+  const auto n = static_cast<Eigen::Index>(plan.joint_names.size());
+  const std::vector<Phase> phases = build_phases(plan, settings);
   double planned = 0.0;
   for (const auto& p : phases) planned += p.duration;
 
-  const double dt = 1.0 / controller.settings().rate_hz;
   ExecutionReport rep;
-  rep.joints = plan.joints;
+  rep.joints = plan.joint_names;
   rep.rms_error_rad = VecX::Zero(n);
   rep.max_error_rad = VecX::Zero(n);
   rep.max_temperature_c = VecX::Constant(n, std::nan(""));
   if (hw.state() == HardwareState::kUnconfigured) hw.configure();
   if (hw.state() == HardwareState::kInactive) hw.activate();
 
-  JointState js;
-  JointCommand cmd;
-  cmd.position = VecX::Zero(n);
-  VecX q(n), qd(n), qdd(n), q_prev(n), qd_meas = VecX::Zero(n), err(n);
-  ChainWorkspace ws_ref(chain), ws_act(chain);
-  if (!hw.read(js)) {
-    rep.fault = "hardware: " + hw.last_error();
-    return rep;
-  }
-  if (js.position.size() != n || !js.position.allFinite()) {
-    rep.fault = "hardware: no valid joint reading";
-    return rep;
-  }
-  {
-    const double off = (js.position - q_start).cwiseAbs().maxCoeff();
-    if (off > settings.start_tolerance_rad) {
-      Eigen::Index j = 0;
-      (js.position - q_start).cwiseAbs().maxCoeff(&j);
-      rep.fault = "the arm is " + std::to_string(off * 180.0 / 3.14159265358979323846) +
-                  "° from the plan's start at joint '" + plan.joints[static_cast<size_t>(j)] +
-                  "'; move it to the start first";
-      return rep;
-    }
-  }
-  controller.reset(js.position);
-  controller.set_payload(0.0, Vec3::Zero());
-  q_prev = js.position;
-  const double velocity_filter_s = 0.02;
-  const double alpha = dt / (velocity_filter_s + dt);
-  const double tol_floor = settings.settle_floor_rad;
-  // Readings older than this are compared with the oldest reference kept (s).
-  constexpr double kReadingAgeSpan = 0.25;
-  ReferenceHistory history(n, dt, kReadingAgeSpan);
-  double age_sum = 0.0;
-  long ages = 0;
+  // The built-in observers, then the caller's; progress last, when the period is accounted.
+  TrackingObserver tracking(settings.settle_fraction, settings.settle_floor_rad);
+  PlaceObserver places;
+  std::optional<SafetyObserver> safety;
+  std::optional<LogObserver> log;
+  std::optional<CallbackObserver> callback;
+  std::optional<ProgressObserver> progress;
+  std::vector<ExecutionObserver*> observers;
+  if (monitor) observers.push_back(&safety.emplace(*monitor));
+  observers.push_back(&tracking);
+  observers.push_back(&places);
+  if (settings.on_period) observers.push_back(&callback.emplace(settings));
+  if (settings.log) observers.push_back(&log.emplace(*settings.log));
+  observers.insert(observers.end(), settings.observers.begin(), settings.observers.end());
+  if (settings.progress)
+    observers.push_back(
+        &progress.emplace(settings, tracking, planned, static_cast<int>(plan.segments.size())));
 
-  auto wall0 = std::chrono::steady_clock::now();
-  double t = 0.0, next_progress = 0.0, ee_sq = 0.0;
-  long motion_ticks = 0;
-  bool failed = false;
-  StopTracker stop;
-  for (std::size_t pi = 0; pi < phases.size() && !failed; ++pi) {
-    const Phase& ph = phases[pi];
-    if (ph.is_stop) {
-      stop.target = ph.hold;
-      const auto& tr = plan.steps[static_cast<size_t>(ph.step)].trajectory;
-      stop.move = ph.hold - tr.knot_position(0);
-      stop.peak = VecX::Zero(n);
-      stop.last_out = VecX::Constant(n, -1.0);
-      stop.t_stop = t;
-    }
-    bool event_done = ph.event == nullptr;
-    double tau = 0.0;  // phase-local time, slowed by thermal derating
-    double scale = 1.0;
-    while (tau < ph.duration - 1e-12) {
-      if (ph.trajectory) {
-        ph.trajectory->evaluate(tau, q, qd, qdd);
-        qd *= scale;
-        qdd *= scale * scale;
-      } else {
-        q = ph.hold;
-        qd.setZero();
-        qdd.setZero();
-      }
-      if (!hw.read(js)) {
-        rep.fault = "hardware: " + hw.last_error();
-        failed = true;
-        break;
-      }
-      qd_meas += alpha * ((js.position - q_prev) / dt - qd_meas);
-      q_prev = js.position;
-      history.push(q);
-      const double age = std::isfinite(js.age_s) ? std::max(0.0, js.age_s) : 0.0;
-      const VecX& q_at_reading = history.at_age(age);
-      rep.reading_age_max_s = std::max(rep.reading_age_max_s, age);
-      age_sum += age;
-      ++ages;
-      const VecX& c = controller.update(q, qd, qdd, js.position, q_at_reading);
-      cmd.position = c;
-      if (monitor) {
-        const SafetyStatus st =
-            monitor->update(q, q_at_reading, js.position, qd_meas, controller.model_torque(), dt);
-        for (int i = 0; i < n; ++i)
-          rep.max_temperature_c[i] = std::isnan(rep.max_temperature_c[i])
-                                         ? st.temperature_c(i)
-                                         : std::max(rep.max_temperature_c[i], st.temperature_c(i));
-        if (st.state == SafetyState::kStopped) {
-          rep.fault = std::string("safety: ") + st.reason;
-          failed = true;
-          break;
-        }
-        scale = st.speed_scale;
-        rep.min_speed_scale = std::min(rep.min_speed_scale, scale);
-      }
-      // Errors: on ground truth when the hardware has it.
-      const TruthState truth = hw.truth();
-      rep.truth = truth.valid;
-      const VecX& actual = truth.valid ? truth.position : js.position;
-      const VecX& q_actual = truth.valid ? q : q_at_reading;  // the reference of that moment
-      err = actual - q_actual;
-      const Vec3 p_ref = tcp_pose(chain, ws_ref, q_actual).translation();
-      const Vec3 p_act = tcp_pose(chain, ws_act, actual).translation();
-      const double ee = (p_act - p_ref).norm();
-      if (ph.trajectory) {
-        rep.rms_error_rad += err.cwiseAbs2();
-        rep.max_error_rad = rep.max_error_rad.cwiseMax(err.cwiseAbs());
-        ee_sq += ee * ee;
-        rep.ee_max_mm = std::max(rep.ee_max_mm, 1e3 * ee);
-        ++motion_ticks;
-      }
-      if (ph.is_stop) {
-        for (int i = 0; i < n; ++i) {
-          const double mv = stop.move[i];
-          const double past = mv >= 0 ? actual[i] - stop.target[i] : stop.target[i] - actual[i];
-          stop.peak[i] = std::max(stop.peak[i], past);
-          const double band = std::max(settings.settle_fraction * std::abs(mv), tol_floor);
-          if (std::abs(actual[i] - stop.target[i]) > band) stop.last_out[i] = t + dt - stop.t_stop;
-        }
-      }
-      if (!event_done && tau >= 0.5 * ph.duration) {
-        // The gripper acts in the middle of the dwell; the place error is taken as it opens.
-        const PlanEvent& ev = *ph.event;
-        if (ev.type == PlanEvent::Type::kClose) {
-          const double mass = settings.payload_kg ? *settings.payload_kg : ev.mass;
-          Vec3 p_tip = ev.p_link_com;
-          if (ev.link != plan.tip_link) {
-            const RobotModel& model = chain.model();
-            TreeWorkspace tws(model);
-            VecX qf = model.neutral_configuration();
-            for (int i = 0; i < n; ++i)
-              qf[model.joint(chain.variable_joints()[static_cast<size_t>(i)]).position_index] =
-                  q[i];
-            forward_kinematics(model, tws, qf);
-            const Pose X_RL = tws.X_RL[static_cast<size_t>(model.link_index(ev.link))];
-            const Pose X_RT = tws.X_RL[static_cast<size_t>(model.link_index(plan.tip_link))];
-            p_tip = X_RT.inverse() * (X_RL * ev.p_link_com);
-          }
-          hw.set_gripper(true, mass, p_tip);
-          controller.set_payload(mass, p_tip);
-        } else {
-          PlaceMetrics pm;
-          pm.step = ph.step;
-          pm.object = plan.steps[static_cast<size_t>(ph.step)].event.object;
-          pm.time_s = t;
-          pm.error_m = p_act - p_ref;
-          rep.places.push_back(pm);
-          hw.set_gripper(false, 0.0, Vec3::Zero());
-          controller.set_payload(0.0, Vec3::Zero());
-        }
-        event_done = true;
-      }
-      if (settings.on_period) settings.on_period(t, q, js.position, actual);
-      if (settings.log) {
-        std::ostream& o = *settings.log;
-        if (rep.periods == 0) {
-          o << "t,phase";
-          for (const auto& name : plan.joints)
-            o << ",ref_" << name << ",meas_" << name << ",actual_" << name << ",cmd_" << name;
-          o << ",ee_error_mm\n";
-        }
-        o << t << ',' << ph.kind;
-        for (int i = 0; i < n; ++i)
-          o << ',' << q[i] << ',' << js.position[i] << ',' << actual[i] << ',' << c[i];
-        o << ',' << 1e3 * ee << '\n';
-      }
-      if (!hw.write(cmd, dt)) {
-        rep.fault = "hardware: " + hw.last_error();
-        failed = true;
-        break;
-      }
-      ++rep.periods;
-      t += dt;
-      tau += dt * scale;
-      if (settings.progress && t >= next_progress) {
-        next_progress = t + settings.progress_interval_s;
-        settings.progress({t, planned, std::max(ph.step, 0) + 1,
-                           static_cast<int>(plan.steps.size()), ph.kind,
-                           rep.max_error_rad.size() ? rep.max_error_rad.maxCoeff() : 0.0});
-      }
-    }
-    if (ph.is_stop && !failed) {
-      StopMetrics sm;
-      sm.step = ph.step;
-      sm.kind = plan.steps[static_cast<size_t>(ph.step)].kind;
-      sm.time_s = stop.t_stop;
-      sm.move_rad = stop.move;
-      sm.overshoot_pct = VecX::Zero(n);
-      sm.settling_s = VecX::Zero(n);
-      for (int i = 0; i < n; ++i) {
-        const double mv = std::abs(stop.move[i]);
-        sm.overshoot_pct[i] = mv >= 0.0174533 ? 100.0 * std::max(0.0, stop.peak[i]) / mv : 0.0;
-        sm.settling_s[i] = std::max(0.0, stop.last_out[i]);
-      }
-      const TruthState truth = hw.truth();
-      const VecX actual = truth.valid ? truth.position : js.position;
-      sm.ee_error_mm = 1e3 * (tcp_pose(chain, ws_act, actual).translation() -
-                              tcp_pose(chain, ws_ref, stop.target).translation())
-                                 .norm();
-      rep.stops.push_back(sm);
-    }
+  Stepper stepper(plan, chain, hw, controller, settings, observers);
+  if (!stepper.start(phases.front().hold)) {
+    rep.fault = stepper.fault();
+    return rep;
   }
+  for (auto* o : observers) o->on_start(plan, chain);
+  const auto wall0 = std::chrono::steady_clock::now();
+  rep.completed = stepper.run(phases);
   rep.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  rep.duration_s = t;
-  rep.realtime_factor = rep.wall_s > 0 ? t / rep.wall_s : 0.0;
-  if (ages > 0) rep.reading_age_mean_s = age_sum / static_cast<double>(ages);
-  if (motion_ticks > 0) {
-    rep.rms_error_rad = (rep.rms_error_rad / static_cast<double>(motion_ticks)).cwiseSqrt();
-    rep.ee_rms_mm = 1e3 * std::sqrt(ee_sq / static_cast<double>(motion_ticks));
-  }
-  rep.completed = !failed;
+  rep.fault = stepper.fault();
+  rep.truth = stepper.truth();
+  rep.periods = stepper.periods();
+  rep.duration_s = stepper.time();
+  rep.realtime_factor = rep.wall_s > 0 ? rep.duration_s / rep.wall_s : 0.0;
+  rep.reading_age_max_s = stepper.age_max();
+  rep.reading_age_mean_s = stepper.age_mean();
+  for (auto* o : observers) o->on_finish(rep);
   return rep;
 }
 

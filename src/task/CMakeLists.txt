@@ -1,4 +1,4 @@
 armkit_layer(task
   SOURCES scenario.cpp pick_place.cpp check.cpp
-  PUBLIC armkit::planning
-  PRIVATE yaml-cpp nlohmann_json::nlohmann_json)
+  PUBLIC armkit::planning armkit::plan
+  PRIVATE yaml-cpp)

@@ -3,38 +3,19 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <nlohmann/json.hpp>
 #include <numbers>
 
 #include "armkit/collision/collision_world.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
-#include "armkit/core/version.hpp"
 #include "armkit/ik/ik.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "armkit/model/load.hpp"
 #include "armkit/planning/planner.hpp"
 #include "armkit/planning/timed_path.hpp"
-#include "armkit/trajectory/trajectory_io.hpp"
 #include "task_detail.hpp"
 
 namespace armkit {
-
-const char* to_string(SegmentKind kind) {
-  switch (kind) {
-    case SegmentKind::kTransit:
-      return "transit";
-    case SegmentKind::kApproach:
-      return "approach";
-    case SegmentKind::kLift:
-      return "lift";
-    case SegmentKind::kPlace:
-      return "place";
-    case SegmentKind::kRetreat:
-      return "retreat";
-  }
-  return "transit";
-}
 
 using namespace task_detail;
 
@@ -44,14 +25,20 @@ class Pipeline {
  public:
   Pipeline(const Scenario& s, const ScenarioPlanOptions& o) : s_(s), o_(o) {}
 
-  ScenarioPlan run() {
+  Plan run() {
     const auto t_setup = Clock::now();
     st_ = make_setup(s_);
     planner_ = std::make_unique<MotionPlanner>(st_.world, st_.group);
     ctx_ = std::make_unique<CollisionContext>(*st_.world);
+    plan_.scenario_name = s_.name;
+    plan_.scenario_file = s_.source_file;
     plan_.robot_name = st_.model->name();
+    plan_.robot_file = s_.robot_file.string();
     plan_.tip_link = st_.tip;
     plan_.base_link = st_.base;
+    plan_.X_tip_tcp = s_.X_tip_tcp;
+    plan_.open_width = s_.gripper.open_width;
+    plan_.closed_width = s_.gripper.closed_width;
     for (int p : st_.group.positions)
       plan_.joint_names.push_back(
           st_.model->joint(st_.model->position_joints()[static_cast<size_t>(p)]).name);
@@ -89,7 +76,7 @@ class Pipeline {
   }
 
  private:
-  ScenarioPlan finish(Clock::time_point t0) {
+  Plan finish(Clock::time_point t0) {
     plan_.planning_s = since(t0);
     for (const auto& seg : plan_.segments) {
       plan_.motion_s += seg.trajectory.duration();
@@ -448,17 +435,17 @@ class Pipeline {
   std::unique_ptr<CollisionContext> ctx_;  // for this pipeline's own checks
   std::unique_ptr<IkSolver> ik_;
   PlannerSettings settings_;
-  ScenarioPlan plan_;
+  Plan plan_;
   VecX q_;
 };
 
 }  // namespace
 
-ScenarioPlan plan_scenario(const Scenario& scenario, const ScenarioPlanOptions& options) {
+Plan plan_scenario(const Scenario& scenario, const ScenarioPlanOptions& options) {
   return Pipeline(scenario, options).run();
 }
 
-std::string validate_plan(const Scenario& s, const ScenarioPlan& plan) {
+std::string validate_plan(const Scenario& s, const Plan& plan) {
   Setup st = make_setup(s);
   const RobotModel& m = *st.model;
   CollisionContext ctx(*st.world);
@@ -520,73 +507,6 @@ std::string validate_plan(const Scenario& s, const ScenarioPlan& plan) {
     }
   }
   return {};
-}
-
-std::string plan_to_json(const Scenario& s, const ScenarioPlan& plan) {
-  using nlohmann::json;
-  json j;
-  j["format"] = "armkit_plan";
-  j["version"] = 1;
-  j["armkit_version"] = std::string(version());
-  j["scenario"] = {{"name", s.name}, {"file", s.source_file}, {"seed", plan.seed}};
-  j["robot"] = {{"name", plan.robot_name},
-                {"file", s.robot_file.string()},
-                {"base_link", plan.base_link},
-                {"tip_link", plan.tip_link},
-                {"joint_names", plan.joint_names}};
-  const Vec3 tcp_rpy = rpy_from_rotation(s.X_tip_tcp.linear());
-  j["tool"] = {{"tcp_xyz",
-                {s.X_tip_tcp.translation().x(), s.X_tip_tcp.translation().y(),
-                 s.X_tip_tcp.translation().z()}},
-               {"tcp_rpy", {tcp_rpy.x(), tcp_rpy.y(), tcp_rpy.z()}},
-               {"open_width", s.gripper.open_width},
-               {"closed_width", s.gripper.closed_width}};
-  j["success"] = plan.success;
-  if (plan.failure)
-    j["failure"] = {{"task", plan.failure->task},
-                    {"object", plan.failure->object},
-                    {"stage", plan.failure->stage},
-                    {"reason", plan.failure->reason}};
-  json segs = json::array();
-  for (const auto& seg : plan.segments) {
-    json e;
-    e["kind"] = to_string(seg.kind);
-    e["task"] = seg.task;
-    e["object"] = seg.object;
-    e["held"] = seg.held;
-    e["gripper_gap"] = seg.gap;
-    e["trajectory"] = json::parse(to_trajectory_json(seg.trajectory, plan.limits));
-    e["planning_ms"] = seg.planning_s * 1e3;
-    if (seg.event.type != GripperEvent::Type::kNone) {
-      json ev{{"type", seg.event.type == GripperEvent::Type::kClose ? "close" : "open"},
-              {"object", seg.event.object},
-              {"gap", seg.event.gap}};
-      if (seg.event.type == GripperEvent::Type::kClose) {
-        const Eigen::Quaterniond qn(seg.event.X_LO.linear());
-        ev["link"] = seg.event.link;
-        ev["mass_kg"] = seg.event.mass;
-        ev["xyz"] = {seg.event.X_LO.translation().x(), seg.event.X_LO.translation().y(),
-                     seg.event.X_LO.translation().z()};
-        ev["quat_xyzw"] = {qn.x(), qn.y(), qn.z(), qn.w()};
-      }
-      e["gripper_event"] = ev;
-    }
-    segs.push_back(e);
-  }
-  j["segments"] = segs;
-  j["metrics"] = {{"setup_ms", plan.setup_s * 1e3},
-                  {"planning_ms", plan.planning_s * 1e3},
-                  {"validation_ms", plan.validation_s * 1e3},
-                  {"motion_s", plan.motion_s},
-                  {"path_length_rad", plan.path_length},
-                  {"stage_ms", [&] {
-                     json st = json::object();
-                     for (const auto& [k, v] : plan.stage_s) st[k] = v * 1e3;
-                     return st;
-                   }()}};
-  j["validation"] =
-      plan.validation.empty() ? (plan.success ? "passed" : "not run") : plan.validation;
-  return j.dump(2) + "\n";
 }
 
 }  // namespace armkit

@@ -11,11 +11,14 @@
 #include "armkit/control/controller.hpp"
 #include "armkit/control/executor.hpp"
 #include "armkit/core/error.hpp"
+#include "armkit/execution/rig.hpp"
 #include "armkit/kinematics/statics.hpp"
 #include "armkit/model/load.hpp"
+#include "armkit/plan/plan_io.hpp"
 #include "armkit/sim/sim_arm.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
+#include "armkit/trajectory/spline_timing.hpp"
 #include "test_support.hpp"
 
 namespace armkit {
@@ -212,12 +215,12 @@ TEST(Controller, KindsAndBadSettings) {
 }
 
 // The shipped pick-and-place plan, planned once.
-const control::ExecutionPlan& pick_place() {
-  static const control::ExecutionPlan p = [] {
+const Plan& pick_place() {
+  static const Plan p = [] {
     const Scenario s = load_scenario(test::source_dir() / "scenarios/mega6/pick_place.yaml");
-    const ScenarioPlan plan = plan_scenario(s, {});
+    const Plan plan = plan_scenario(s, {});
     EXPECT_TRUE(plan.success);
-    return control::plan_from_json(plan_to_json(s, plan), "pick_place");
+    return plan;
   }();
   return p;
 }
@@ -269,8 +272,8 @@ control::ExecutionReport run(control::ControllerKind kind, double payload,
   const auto& plan = pick_place();
   const auto chain =
       KinematicChain::extract(m.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
-  sim::SimArm arm(m.model, m.servos, plan.joints, plan.tip_link);
-  arm.set_positions(plan.steps.front().trajectory.knot_position(0));
+  sim::SimArm arm(m.model, m.servos, plan.joint_names, plan.tip_link);
+  arm.set_positions(plan.segments.front().trajectory.knot_position(0));
   LateReadings late(arm, std::max(late_ms, 0), say_age);
   control::ControllerSettings cs;
   cs.kind = kind;
@@ -288,9 +291,9 @@ TEST(Executor, PickAndPlaceOnTheSimulatedArm) {
   ASSERT_TRUE(hybrid.completed) << hybrid.fault;
   EXPECT_TRUE(hybrid.truth);
   EXPECT_EQ(hybrid.places.size(), 2u);
-  EXPECT_EQ(hybrid.stops.size(), plan.steps.size());
+  EXPECT_EQ(hybrid.stops.size(), plan.segments.size());
   double planned = 0.5 + 0.5;  // preroll + final dwell at least
-  for (const auto& s : plan.steps) planned += s.trajectory.duration();
+  for (const auto& s : plan.segments) planned += s.trajectory.duration();
   EXPECT_GT(hybrid.duration_s, planned);
   for (const auto& p : hybrid.places) EXPECT_LT(p.error_m.norm(), 0.005) << p.object;
   EXPECT_LT(hybrid.max_error_rad.maxCoeff(), 3 * kDeg);
@@ -307,7 +310,7 @@ TEST(Executor, PickAndPlaceOnTheSimulatedArm) {
 TEST(Executor, FollowingErrorTripsTheMonitor) {
   const auto& m = mega6();
   control::SafetyConfig sc =
-      control::safety_config_for(*m.model, m.servos, pick_place().joints, 0.1 * kDeg);
+      control::safety_config_for(*m.model, m.servos, pick_place().joint_names, 0.1 * kDeg);
   for (auto& j : sc.joints) j.velocity_max *= 1.25;
   control::SafetyMonitor monitor(sc);
   const auto r = run(control::ControllerKind::kOpenLoop, 0.85, &monitor);
@@ -339,7 +342,7 @@ TEST(Executor, ALateReadingIsComparedWithTheReferenceOfItsMoment) {
 TEST(PlanFile, BadFilesGiveClearErrors) {
   auto message = [](const std::string& text) {
     try {
-      control::plan_from_json(text, "bad.json");
+      plan_from_json(text, "bad.json");
     } catch (const ParseError& e) {
       return std::string(e.what());
     }
@@ -355,14 +358,198 @@ TEST(PlanFile, BadFilesGiveClearErrors) {
             std::string::npos);
   // A valid plan with one segment's joints renamed.
   const Scenario s = load_scenario(test::source_dir() / "scenarios/mega6/pick_place.yaml");
-  const ScenarioPlan plan = plan_scenario(s, {});
-  auto j = nlohmann::json::parse(plan_to_json(s, plan));
+  const Plan& plan = pick_place();
+  auto j = nlohmann::json::parse(plan_to_json(plan));
   j["segments"][2]["trajectory"]["joint_names"][0] = "other";
   EXPECT_NE(message(j.dump()).find("segment 2"), std::string::npos);
-  j = nlohmann::json::parse(plan_to_json(s, plan));
+  j = nlohmann::json::parse(plan_to_json(plan));
   j["segments"][1]["gripper_event"] = {{"type", "squeeze"}};
   EXPECT_NE(message(j.dump()).find("squeeze"), std::string::npos);
-  EXPECT_THROW(control::read_plan_file("/nonexistent/plan.json"), FileError);
+  j = nlohmann::json::parse(plan_to_json(plan));
+  j["segments"][3]["kind"] = "wander";
+  EXPECT_NE(message(j.dump()).find("segment 3: kind 'wander'"), std::string::npos);
+  j = nlohmann::json::parse(plan_to_json(plan));
+  j["segments"][1]["gripper_event"]["link"] = "link3";
+  EXPECT_NE(message(j.dump()).find("segment 1: gripper_event.link 'link3'"), std::string::npos);
+  EXPECT_THROW(read_plan_file("/nonexistent/plan.json"), FileError);
+}
+
+// A plan made in code: out along a timed path and back, the gripper closing on a 0.3 kg object
+// between the two and opening at the end. Nothing is read but the robot.
+Plan plan_in_code() {
+  const auto& m = mega6();
+  const int n = static_cast<int>(m.joints.size());
+  Plan p;
+  p.robot_file = (test::source_dir() / "robots/mega6/mega6.urdf").string();
+  p.base_link = "base_link";
+  p.tip_link = "tool0";
+  p.joint_names = m.joints;
+  p.success = true;
+  const SplineTimeParameterizer timing;
+  TimingSettings ts;
+  ts.velocity_scaling = 0.5;
+  ts.acceleration_scaling = 0.5;
+  p.limits = limits_from_chain(*m.chain);
+  MatX out(n, 3), back(n, 3);
+  out.col(0) << 0.0, 0.3, 0.6, 0.0, 0.5, 0.0;
+  out.col(1) << 0.3, 0.5, 0.5, 0.2, 0.3, 0.2;
+  out.col(2) << 0.6, 0.4, 0.8, -0.2, 0.5, -0.3;
+  back.col(0) = out.col(2);
+  back.col(1) = out.col(1);
+  back.col(2) = out.col(0);
+  for (const MatX* w : {&out, &back}) {
+    const TimingResult tr = timing.compute(*w, p.limits, ts);
+    EXPECT_TRUE(tr.ok());
+    PlanSegment s;
+    s.kind = SegmentKind::kPath;
+    s.trajectory =
+        CubicTrajectory(m.joints, tr.trajectory.knot_times(), tr.trajectory.coefficients());
+    p.segments.push_back(std::move(s));
+  }
+  GripperEvent& close = p.segments[0].event;
+  close.type = GripperEvent::Type::kClose;
+  close.object = "weight";
+  close.link = "tool0";
+  close.mass = 0.3;
+  close.X_LO.translation() = Vec3(0.0, 0.0, 0.02);
+  GripperEvent& open = p.segments[1].event;
+  open.type = GripperEvent::Type::kOpen;
+  open.object = "weight";
+  return p;
+}
+
+// Counts what an execution shows its observers.
+class CountingObserver final : public control::ExecutionObserver {
+ public:
+  void on_start(const Plan& plan, const KinematicChain&) override {
+    segments = plan.segments.size();
+  }
+  void on_period(const control::PeriodSample& s, control::PeriodControl&) override {
+    if (periods > 0) {
+      EXPECT_NEAR(s.time_s - last_t, s.period_s, 1e-12);
+    }
+    last_t = s.time_s;
+    ++periods;
+    if (s.moving) ++moving;
+  }
+  void on_stop_end(const control::StopSample&) override { ++stops; }
+  void on_gripper(const control::PeriodSample&, const GripperEvent& e) override {
+    (e.type == GripperEvent::Type::kClose ? closes : opens)++;
+  }
+  void on_finish(control::ExecutionReport&) override { finished = true; }
+  std::size_t segments = 0;
+  int periods = 0, moving = 0, stops = 0, closes = 0, opens = 0;
+  double last_t = 0.0;
+  bool finished = false;
+};
+
+TEST(Execution, APlanMadeInCodeRunsOnTheSimulatedArmWithoutAPlanFile) {
+  const Plan plan = plan_in_code();
+  ExecutionRig rig = make_rig(plan);  // the simulated arm, hybrid controller, safety monitor
+  ASSERT_TRUE(rig.monitor);
+  CountingObserver counter;
+  control::ExecutorSettings es;
+  es.observers.push_back(&counter);
+  const control::ExecutionReport r = execute(plan, rig, es);
+  ASSERT_TRUE(r.completed) << r.fault;
+  EXPECT_TRUE(r.truth);
+  EXPECT_EQ(r.stops.size(), 2u);
+  ASSERT_EQ(r.places.size(), 1u);
+  EXPECT_EQ(r.places[0].object, "weight");
+  EXPECT_LT(r.places[0].error_m.norm(), 0.005);
+  EXPECT_LT(r.max_error_rad.maxCoeff(), 3 * kDeg);
+  // The observer added by the caller is called every period, at both stops and both events.
+  EXPECT_EQ(counter.segments, 2u);
+  EXPECT_EQ(counter.periods, r.periods);
+  EXPECT_GT(counter.moving, 0);
+  EXPECT_LT(counter.moving, counter.periods);
+  EXPECT_EQ(counter.stops, 2);
+  EXPECT_EQ(counter.closes, 1);
+  EXPECT_EQ(counter.opens, 1);
+  EXPECT_TRUE(counter.finished);
+}
+
+// Stops the execution at a given time, as a user's own watchdog would.
+class StopAt final : public control::ExecutionObserver {
+ public:
+  explicit StopAt(double t) : t_(t) {}
+  void on_period(const control::PeriodSample& s, control::PeriodControl& c) override {
+    if (s.time_s < t_) return;
+    c.stop = true;
+    c.fault = "watchdog";
+  }
+
+ private:
+  double t_;
+};
+
+TEST(Execution, AnObserverCanStopTheExecution) {
+  const Plan plan = plan_in_code();
+  ExecutionRig rig = make_rig(plan);
+  StopAt stop(0.2);
+  control::ExecutorSettings es;
+  es.observers.push_back(&stop);
+  const control::ExecutionReport r = execute(plan, rig, es);
+  EXPECT_FALSE(r.completed);
+  EXPECT_EQ(r.fault, "watchdog");
+  EXPECT_NEAR(r.periods, 200, 1);
+  EXPECT_TRUE(r.stops.empty());
+}
+
+TEST(Execution, APlanThatCannotRunIsRefusedWithTheReason) {
+  auto message = [](const Plan& plan) {
+    try {
+      ExecutionRig rig = make_rig(plan);
+      execute(plan, rig);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  Plan p = plan_in_code();
+  p.segments[1].trajectory = p.segments[0].trajectory;  // starts where the first one started
+  EXPECT_NE(message(p).find("segment 1: starts"), std::string::npos) << message(p);
+  p = plan_in_code();
+  p.segments[0].event.mass = std::nan("");
+  EXPECT_NE(message(p).find("segment 0: gripper_event.mass_kg"), std::string::npos);
+  p = plan_in_code();
+  p.success = false;
+  EXPECT_NE(message(p).find("did not succeed"), std::string::npos);
+  p = plan_in_code();
+  p.robot_file = "no_such_robot.urdf";
+  EXPECT_NE(message(p).find("no_such_robot.urdf' not found"), std::string::npos);
+  RigSettings serial;
+  serial.driver = RigDriver::kSerial;
+  try {
+    make_rig(plan_in_code(), serial);
+    ADD_FAILURE() << "a serial rig without a port";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("give the port"), std::string::npos);
+  }
+}
+
+TEST(Execution, TheRigExecutesAsTheHandBuiltOneDoes) {
+  // make_rig builds what the command line built by hand before: the same report.
+  const Plan& plan = pick_place();
+  RigSettings rs;
+  rs.controller = control::ControllerKind::kHybrid;
+  ExecutionRig rig = make_rig(plan, rs);
+  control::ExecutorSettings es;
+  es.payload_kg = 0.85;
+  const auto a = execute(plan, rig, es);
+  const auto& m = mega6();
+  control::SafetyConfig sc = control::safety_config_for(*m.model, m.servos, plan.joint_names);
+  for (auto& j : sc.joints) j.velocity_max *= 1.25;
+  control::SafetyMonitor monitor(sc);
+  const auto b = run(control::ControllerKind::kHybrid, 0.85, &monitor);
+  ASSERT_TRUE(a.completed && b.completed);
+  EXPECT_EQ(a.periods, b.periods);
+  EXPECT_EQ(a.rms_error_rad, b.rms_error_rad);
+  EXPECT_EQ(a.ee_max_mm, b.ee_max_mm);
+  ASSERT_EQ(a.places.size(), b.places.size());
+  for (std::size_t k = 0; k < a.places.size(); ++k)
+    EXPECT_EQ(a.places[k].error_m, b.places[k].error_m);
+  EXPECT_EQ(a.max_temperature_c, b.max_temperature_c);
 }
 
 }  // namespace

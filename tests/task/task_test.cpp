@@ -5,8 +5,10 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
+#include "armkit/plan/plan_io.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
 #include "test_support.hpp"
@@ -87,12 +89,64 @@ TEST(Scenario, SameSeedSamePlan) {
   };
   const ScenarioPlan a = plan_scenario(s), b = plan_scenario(s);
   ASSERT_TRUE(a.success);
-  EXPECT_EQ(strip(plan_to_json(s, a)), strip(plan_to_json(s, b)));
+  EXPECT_EQ(strip(plan_to_json(a)), strip(plan_to_json(b)));
   ScenarioPlanOptions other;
   other.seed = 77;
   const ScenarioPlan c = plan_scenario(s, other);
   EXPECT_TRUE(c.success);
   EXPECT_EQ(c.seed, 77u);
+}
+
+// "" when the texts are the same, else the first line that differs in each.
+std::string first_difference(const std::string& x, const std::string& y) {
+  std::istringstream xs(x), ys(y);
+  std::string a, b;
+  for (int line = 1;; ++line) {
+    const bool more_x = static_cast<bool>(std::getline(xs, a));
+    const bool more_y = static_cast<bool>(std::getline(ys, b));
+    if (!more_x && !more_y) return "";
+    if (more_x != more_y || a != b) return "line " + std::to_string(line) + ": " + a + " | " + b;
+  }
+}
+
+TEST(PlanFile, WriteReadWriteIsTheSameText) {
+  const Scenario s = load_scenario(scenarios_dir() / "mega6" / "pick_place.yaml");
+  const Plan plan = plan_scenario(s);
+  ASSERT_TRUE(plan.success);
+  const fs::path file = fs::path(::testing::TempDir()) / "armkit_task_tests" / "round_trip.json";
+  fs::create_directories(file.parent_path());
+  write_plan_file(file, plan);
+  const Plan back = read_plan_file(file);
+  EXPECT_EQ(first_difference(plan_to_json(back), plan_to_json(plan)), "");
+  // A rotated TCP comes back exactly too.
+  Plan rotated = plan;
+  rotated.X_tip_tcp.linear() = rotation_from_rpy(0.3, -0.2, 0.1);
+  const std::string text = plan_to_json(rotated);
+  EXPECT_EQ(first_difference(plan_to_json(plan_from_json(text, "rotated.json")), text), "");
+  EXPECT_EQ(back.source, file.string());
+  // What execution uses comes back exactly: the metadata, every trajectory and gripper event.
+  EXPECT_EQ(back.robot_file, s.robot_file.string());
+  EXPECT_EQ(back.joint_names, plan.joint_names);
+  EXPECT_EQ(back.tip_link, plan.tip_link);
+  EXPECT_TRUE(back.X_tip_tcp.isApprox(s.X_tip_tcp, 0.0));
+  EXPECT_EQ(back.limits.velocity, plan.limits.velocity);
+  ASSERT_EQ(back.segments.size(), plan.segments.size());
+  int closes = 0;
+  for (std::size_t k = 0; k < plan.segments.size(); ++k) {
+    const PlanSegment &sa = plan.segments[k], &sb = back.segments[k];
+    EXPECT_EQ(sb.kind, sa.kind) << k;
+    EXPECT_EQ(sb.held, sa.held) << k;
+    EXPECT_EQ(sb.trajectory.knot_times(), sa.trajectory.knot_times()) << k;
+    EXPECT_EQ(sb.trajectory.coefficients(), sa.trajectory.coefficients()) << k;
+    EXPECT_EQ(sb.event.type, sa.event.type) << k;
+    if (sa.event.type != GripperEvent::Type::kClose) continue;
+    ++closes;
+    EXPECT_EQ(sb.event.mass, sa.event.mass) << k;
+    EXPECT_EQ(sb.event.link, plan.tip_link) << k;
+    EXPECT_EQ(sb.event.X_LO.translation(), sa.event.X_LO.translation()) << k;
+    EXPECT_TRUE(sb.event.X_LO.linear().isApprox(sa.event.X_LO.linear(), 1e-12)) << k;
+  }
+  EXPECT_EQ(closes, 2);
 }
 
 TEST(Scenario, EveryShippedMega6ScenarioPlans) {
@@ -125,7 +179,7 @@ TEST(Scenario, AFailedStepStopsWithTheReasonAndKeepsThePlanSoFar) {
   EXPECT_EQ(plan.failure->object, "part");
   EXPECT_EQ(plan.failure->stage, "grasp");
   EXPECT_EQ(plan.segments.size(), 6u) << "the first task's motion is kept";
-  const auto j = nlohmann::json::parse(plan_to_json(load_scenario(file), plan));
+  const auto j = nlohmann::json::parse(plan_to_json(plan));
   EXPECT_FALSE(j["success"].get<bool>());
   EXPECT_EQ(j["failure"]["stage"], "grasp");
   // --check sees it too, at the task's line.

@@ -1,13 +1,14 @@
 #pragma once
 /// @file
-/// Executing a plan on a hardware interface: the plan file (format "armkit_plan") is read into an
-/// `ExecutionPlan`; the executor samples each timed segment at the control rate, runs the
-/// controller and the safety monitor, dwells at every stop (and operates the gripper there), and
-/// measures tracking: per-joint error, end-effector error at every place, overshoot and settling
-/// at each stop. On a simulated arm errors are measured on the true shaft angles; on a real arm on
-/// the potentiometer readings.
+/// Executing a plan on a hardware interface. A stepping loop samples each timed segment at the
+/// control rate, reads the arm, runs the controller and writes the command, dwells at every stop
+/// (and operates the gripper there); it allocates nothing per period once started. What is
+/// measured is the work of observers called every period, at stops and at gripper events:
+/// tracking (per-joint error, end-effector error, overshoot and settling at each stop), the place
+/// error, the CSV log, the safety monitor and progress, and any observer the caller adds. On a
+/// simulated arm errors are measured on the true shaft angles; on a real arm on the potentiometer
+/// readings.
 
-#include <filesystem>
 #include <functional>
 #include <iosfwd>
 #include <optional>
@@ -17,42 +18,9 @@
 #include "armkit/control/controller.hpp"
 #include "armkit/control/hardware_interface.hpp"
 #include "armkit/control/safety.hpp"
-#include "armkit/trajectory/cubic_trajectory.hpp"
+#include "armkit/plan/plan.hpp"
 
 namespace armkit::control {
-
-/// A gripper action at the end of a segment.
-struct PlanEvent {
-  enum class Type { kNone, kClose, kOpen } type = Type::kNone;
-  std::string object;
-  std::string link;                ///< close: the link holding the object
-  double mass = 0.0;               ///< close: object mass (kg)
-  Vec3 p_link_com = Vec3::Zero();  ///< close: object origin in `link`'s frame (m)
-};
-
-/// One timed segment of a plan.
-struct PlanStep {
-  std::string kind;  ///< "transit", "approach", … as in the plan file
-  int task = -1;
-  CubicTrajectory trajectory;  ///< over ExecutionPlan::joints
-  PlanEvent event;             ///< after the segment
-};
-
-/// What the executor needs from a plan file.
-struct ExecutionPlan {
-  std::string source;      ///< file name, for messages
-  std::string robot_file;  ///< as written in the plan
-  std::string base_link, tip_link;
-  std::vector<std::string> joints;
-  Pose X_tip_tcp = Pose::Identity();
-  std::vector<PlanStep> steps;
-};
-
-/// Reads an "armkit_plan" JSON text. @throws ParseError (`source`:line for JSON syntax, the
-/// segment index and field for content) for anything that is not a complete, consistent plan.
-ExecutionPlan plan_from_json(const std::string& text, const std::string& source);
-/// Reads a plan file. @throws FileError if unreadable, ParseError as above.
-ExecutionPlan read_plan_file(const std::filesystem::path& file);
 
 /// Progress of an execution, for a live line.
 struct ExecutionProgress {
@@ -62,27 +30,9 @@ struct ExecutionProgress {
   double max_error_rad = 0.0;  ///< worst joint error so far
 };
 
-/// Executor settings.
-struct ExecutorSettings {
-  double preroll_s = 0.5;            ///< hold at the start before moving (s)
-  double stop_dwell_s = 0.3;         ///< hold at the end of every segment (s)
-  double gripper_s = 0.4;            ///< hold while the gripper closes or opens (s), ≥ stop dwell
-  double final_dwell_s = 0.5;        ///< hold after the last segment (s)
-  std::optional<double> payload_kg;  ///< overrides every held object's mass (kg)
-  double start_tolerance_rad = 0.035;  ///< the arm must start this close to the plan (rad, 2°)
-  double settle_fraction = 0.02;       ///< settling band: this fraction of the move …
-  double settle_floor_rad = 0.0035;    ///< … but never narrower than this (rad, 0.2°)
-  double progress_interval_s = 0.1;    ///< hardware time between progress calls (s)
-  std::function<void(const ExecutionProgress&)> progress;  ///< optional
-  std::ostream* log = nullptr;  ///< CSV of every control period, optional
-  /// Called every control period with the time (s), the reference, the measured and the actual
-  /// (true when simulated, else measured) joint angles (rad); optional.
-  std::function<void(double, const VecX&, const VecX&, const VecX&)> on_period;
-};
-
 /// Overshoot and settling of the joints at one stop.
 struct StopMetrics {
-  int step = 0;
+  int step = 0;  ///< the segment stopped after
   std::string kind;
   double time_s = 0.0;       ///< when the reference stopped (s)
   VecX move_rad;             ///< size of the move into this stop per joint (rad)
@@ -121,13 +71,99 @@ struct ExecutionReport {
   std::vector<std::string> joints;
 };
 
+/// What the executor knows in one control period. The vectors are the executor's own buffers,
+/// sized to the plan's joints (rows in `Plan::joint_names` order), valid during the call.
+struct PeriodSample {
+  double time_s = 0.0;               ///< hardware time at the start of the period (s)
+  double period_s = 0.0;             ///< control period (s)
+  int segment = -1;                  ///< the segment moving or dwelt after; -1 in the preroll
+  const char* phase = "";            ///< the segment's kind while moving, else "hold" or "dwell"
+  bool moving = false;               ///< the reference follows a segment's trajectory
+  bool at_stop = false;              ///< in the dwell after a segment
+  const VecX& reference;             ///< reference of this period (rad)
+  const VecX& measured;              ///< the reading (rad)
+  const VecX& reference_at_reading;  ///< the reference of the moment the reading was taken (rad)
+  const VecX& actual;                ///< true angles when simulated, else the reading (rad)
+  const VecX& compared;      ///< the reference `actual` is compared with: this period's when
+                             ///< simulated, else the one of the reading's moment (rad)
+  const VecX& velocity;      ///< measured joint velocity, low-pass filtered (rad/s)
+  const VecX& command;       ///< the controller's command (rad)
+  const VecX& model_torque;  ///< the controller's model torque (N·m per joint)
+  const Vec3& p_reference;   ///< TCP at `compared`, base frame (m)
+  const Vec3& p_actual;      ///< TCP at `actual`, base frame (m)
+  double reading_age_s = 0;  ///< how old the reading was (s)
+};
+
+/// What observers may change in the period: stop the execution, or slow the reference.
+struct PeriodControl {
+  bool stop = false;         ///< end the execution after this observer; `fault` says why
+  std::string fault;         ///< e.g. "safety: following error …"
+  double speed_scale = 1.0;  ///< the reference's speed from the next period on (1: as planned)
+};
+
+/// A stop: the dwell after a segment, when it begins (`actual` then empty) and when it ends.
+struct StopSample {
+  int segment = 0;
+  double time_s = 0.0;  ///< when the reference stopped (s)
+  const VecX& target;   ///< where the segment ends (rad)
+  const VecX& actual;   ///< at the end: true angles when simulated, else the last reading (rad)
+};
+
+/// Watches an execution. Every call happens in the control loop: `on_period` must not allocate
+/// for the loop to stay allocation-free (reserve in `on_start`).
+class ExecutionObserver {
+ public:
+  virtual ~ExecutionObserver() = default;
+  /// Before the first period, with the plan and its TCP chain.
+  virtual void on_start(const Plan& plan, const KinematicChain& chain) {
+    (void)plan;
+    (void)chain;
+  }
+  /// Every control period, after the controller and before the command is written.
+  virtual void on_period(const PeriodSample& sample, PeriodControl& control) {
+    (void)sample;
+    (void)control;
+  }
+  /// When the dwell after a segment begins and when it ends (not when execution stopped in it).
+  virtual void on_stop_begin(const StopSample& stop) { (void)stop; }
+  virtual void on_stop_end(const StopSample& stop) { (void)stop; }
+  /// When the gripper closes or opens (the middle of a dwell), with that period's sample.
+  virtual void on_gripper(const PeriodSample& sample, const GripperEvent& event) {
+    (void)sample;
+    (void)event;
+  }
+  /// After the last period: add what was measured to the report.
+  virtual void on_finish(ExecutionReport& report) { (void)report; }
+};
+
+/// Executor settings.
+struct ExecutorSettings {
+  double preroll_s = 0.5;            ///< hold at the start before moving (s)
+  double stop_dwell_s = 0.3;         ///< hold at the end of every segment (s)
+  double gripper_s = 0.4;            ///< hold while the gripper closes or opens (s), ≥ stop dwell
+  double final_dwell_s = 0.5;        ///< hold after the last segment (s)
+  std::optional<double> payload_kg;  ///< overrides every held object's mass (kg)
+  double start_tolerance_rad = 0.035;  ///< the arm must start this close to the plan (rad, 2°)
+  double settle_fraction = 0.02;       ///< settling band: this fraction of the move …
+  double settle_floor_rad = 0.0035;    ///< … but never narrower than this (rad, 0.2°)
+  double progress_interval_s = 0.1;    ///< hardware time between progress calls (s)
+  std::function<void(const ExecutionProgress&)> progress;  ///< optional
+  std::ostream* log = nullptr;  ///< CSV of every control period, optional
+  /// Called every control period with the time (s), the reference, the measured and the actual
+  /// (true when simulated, else measured) joint angles (rad); optional.
+  std::function<void(double, const VecX&, const VecX&, const VecX&)> on_period;
+  /// Further observers, called every period after the built-in ones, in this order; not owned.
+  std::vector<ExecutionObserver*> observers;
+};
+
 /// Executes `plan` on `hw` (activated here if it is inactive). `chain` is the plan's base → tip
 /// chain with the plan's TCP; `controller` drives the same joints; `monitor` may be null.
-/// Execution stops at the first safety fault or hardware failure (report.fault says which).
-/// @throws InvalidArgument when the plan, chain, controller and hardware disagree on the joints.
-ExecutionReport execute_plan(const ExecutionPlan& plan, const KinematicChain& chain,
-                             HardwareInterface& hw, JointController& controller,
-                             SafetyMonitor* monitor, const ExecutorSettings& settings = {});
+/// Execution stops at the first safety fault, observer stop or hardware failure (report.fault
+/// says which). @throws InvalidArgument when the plan is not executable (`check_plan`) or the
+/// plan, chain, controller and hardware disagree on the joints.
+ExecutionReport execute_plan(const Plan& plan, const KinematicChain& chain, HardwareInterface& hw,
+                             JointController& controller, SafetyMonitor* monitor,
+                             const ExecutorSettings& settings = {});
 
 /// The report as JSON (format "armkit_execution" version 1), angles in degrees, lengths in mm.
 std::string report_to_json(const ExecutionReport& report);

@@ -1,0 +1,73 @@
+#pragma once
+/// @file
+/// The rig a plan executes on, built in one call: the robot model named by the plan, its servo
+/// table (servos.yaml beside the robot file), the plan's base → tip chain with its TCP, the
+/// hardware (the simulated arm, or the serial driver to a board or to the pty of the firmware in
+/// the emulator), the joint controller and the safety monitor.
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "armkit/control/controller.hpp"
+#include "armkit/control/executor.hpp"
+#include "armkit/control/hardware_interface.hpp"
+#include "armkit/control/safety.hpp"
+#include "armkit/model/servo.hpp"
+#include "armkit/plan/plan.hpp"
+
+namespace armkit {
+
+/// Which hardware executes the plan.
+enum class RigDriver {
+  kSim,     ///< the simulated arm (MuJoCo and the servo model), started where the plan starts
+  kSerial,  ///< the serial protocol to a board, or to the pty of `armkit hil` (the emulator)
+};
+/// "sim" or "serial".
+const char* to_string(RigDriver driver);
+/// The driver named "sim" or "serial". @throws InvalidArgument for any other name.
+RigDriver rig_driver_from_string(const std::string& name);
+
+/// How to build the rig.
+struct RigSettings {
+  RigDriver driver = RigDriver::kSim;
+  std::string port;    ///< serial: the device, e.g. /dev/ttyACM0 or the emulator's pty
+  int baud = 1000000;  ///< serial: baud rate
+  /// The host's controller. Over serial the firmware runs the joint PID and the host streams the
+  /// reference, so the controller is open loop whatever is asked.
+  control::ControllerKind controller = control::ControllerKind::kHybrid;
+  std::optional<std::uint64_t> noise_seed;  ///< sim: sensor-noise seed (unset: the simulator's)
+  /// The safety monitor trips at this factor times the model's velocity limit (1.25: 25 % above
+  /// the limit the planner timed against).
+  double velocity_margin = 1.25;
+};
+
+/// Everything an execution needs, owned together. Move-only.
+struct ExecutionRig {
+  std::filesystem::path robot_file;  ///< the robot file found for the plan
+  RobotModelPtr model;
+  ServoTable servos;
+  std::shared_ptr<const KinematicChain> chain;  ///< the plan's base → tip chain with its TCP
+  std::unique_ptr<control::HardwareInterface> hardware;
+  std::unique_ptr<control::JointController> controller;
+  std::unique_ptr<control::SafetyMonitor> monitor;
+  control::ControllerKind controller_kind = control::ControllerKind::kHybrid;  ///< as built
+};
+
+/// The robot file of `plan`: as written when it exists, else beside `plan.source` (the plan
+/// file). @throws FileError when neither exists.
+std::filesystem::path find_robot_file(const Plan& plan);
+
+/// Builds the rig for `plan`. The serial driver connects when the execution activates it.
+/// @throws FileError when the robot file or its servos.yaml is missing, InvalidArgument for bad
+/// settings (a serial driver without a port, a margin ≤ 0) or a plan whose joints are not the
+/// chain base_link → tip_link of the robot, and what loading the robot throws.
+ExecutionRig make_rig(const Plan& plan, const RigSettings& settings = {});
+
+/// Executes `plan` on `rig` with its safety monitor. @throws what `control::execute_plan` throws.
+control::ExecutionReport execute(const Plan& plan, ExecutionRig& rig,
+                                 const control::ExecutorSettings& settings = {});
+
+}  // namespace armkit

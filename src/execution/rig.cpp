@@ -1,0 +1,90 @@
+#include "armkit/execution/rig.hpp"
+
+#include <system_error>
+
+#include "armkit/core/error.hpp"
+#include "armkit/drivers/serial_driver.hpp"
+#include "armkit/model/load.hpp"
+#include "armkit/sim/sim_arm.hpp"
+
+namespace armkit {
+
+namespace fs = std::filesystem;
+
+const char* to_string(RigDriver driver) {
+  return driver == RigDriver::kSim ? "sim" : "serial";
+}
+
+RigDriver rig_driver_from_string(const std::string& name) {
+  if (name == "sim") return RigDriver::kSim;
+  if (name == "serial") return RigDriver::kSerial;
+  throw InvalidArgument("execute: driver '" + name + "': expected sim or serial");
+}
+
+fs::path find_robot_file(const Plan& plan) {
+  fs::path p(plan.robot_file);
+  std::error_code ec;
+  if (p.is_relative() && !fs::exists(p, ec)) {
+    const fs::path beside = fs::path(plan.source).parent_path() / p;
+    if (fs::exists(beside, ec)) return beside;
+  }
+  if (!fs::exists(p, ec))
+    throw FileError((plan.source.empty() ? std::string("plan") : plan.source) + ": robot file '" +
+                    plan.robot_file + "' not found");
+  return p;
+}
+
+ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
+  if (settings.driver == RigDriver::kSerial && settings.port.empty())
+    throw InvalidArgument("execute --driver serial: give the port, e.g. --port /dev/ttyACM0");
+  if (!(settings.velocity_margin > 0))
+    throw InvalidArgument("make_rig: the velocity margin must be > 0");
+  if (plan.segments.empty()) throw InvalidArgument("make_rig: the plan has no segments");
+  ExecutionRig rig;
+  rig.robot_file = find_robot_file(plan);
+  rig.model = load_robot(rig.robot_file);
+  const fs::path servo_file = rig.robot_file.parent_path() / "servos.yaml";
+  std::error_code ec;
+  if (!fs::is_regular_file(servo_file, ec))
+    throw FileError(rig.robot_file.string() +
+                    ": no servos.yaml beside it; the simulated arm needs the servo data");
+  rig.servos = load_servo_table(servo_file);
+  rig.chain = KinematicChain::extract(rig.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
+  const std::string source = plan.source.empty() ? std::string("plan") : plan.source;
+  if (rig.chain->variable_names() != plan.joint_names)
+    throw InvalidArgument(source + ": the plan's joints are not the chain " + plan.base_link +
+                          " → " + plan.tip_link + " of " + rig.robot_file.string());
+  control::ControllerSettings cs;
+  cs.kind = settings.controller;
+  if (settings.driver == RigDriver::kSim) {
+    sim::SimSettings ss;
+    if (settings.noise_seed) ss.noise_seed = *settings.noise_seed;
+    auto arm =
+        std::make_unique<sim::SimArm>(rig.model, rig.servos, plan.joint_names, plan.tip_link, ss);
+    arm->set_positions(plan.segments.front().trajectory.knot_position(0));
+    rig.hardware = std::move(arm);
+  } else {
+    // The firmware closes the loop (its PID on the pots at 1 kHz): the host streams the reference.
+    cs.kind = control::ControllerKind::kOpenLoop;
+    drivers::SerialDriverSettings ds;
+    ds.port = settings.port;
+    ds.baud = settings.baud;
+    rig.hardware = std::make_unique<drivers::SerialDriver>(plan.joint_names, ds);
+  }
+  rig.controller_kind = cs.kind;
+  rig.controller = std::make_unique<control::JointController>(rig.chain, rig.servos, cs);
+  control::SafetyConfig sc = control::safety_config_for(*rig.model, rig.servos, plan.joint_names);
+  for (auto& j : sc.joints) j.velocity_max *= settings.velocity_margin;
+  rig.monitor = std::make_unique<control::SafetyMonitor>(sc);
+  return rig;
+}
+
+control::ExecutionReport execute(const Plan& plan, ExecutionRig& rig,
+                                 const control::ExecutorSettings& settings) {
+  if (!rig.chain || !rig.hardware || !rig.controller)
+    throw InvalidArgument("execute: the rig is incomplete (make it with make_rig)");
+  return control::execute_plan(plan, *rig.chain, *rig.hardware, *rig.controller, rig.monitor.get(),
+                               settings);
+}
+
+}  // namespace armkit
