@@ -50,7 +50,6 @@ add_subdirectory(src/task)
 add_subdirectory(src/control)
 add_subdirectory(src/sim)
 add_subdirectory(src/drivers)
-add_subdirectory(src/execution)
 # armkit::hil needs simavr (libsimavr-dev, libsimavrparts1, libelf-dev); skipped without it.
 if(ARMKIT_WITH_SIMAVR)
   find_package(PkgConfig QUIET)
@@ -64,6 +63,8 @@ if(ARMKIT_WITH_SIMAVR)
     message(STATUS "armkit: simavr not found (pkg-config simavr needs libelf-dev): no armkit::hil")
   endif()
 endif()
+# armkit::execution sits above control, sim, drivers and (when built) hil.
+add_subdirectory(src/execution)
 # Peers (KDL) are baselines in `armkit ik-bench` and the tests, so the CLI needs them too.
 add_subdirectory(bench/peers)
 add_subdirectory(src/app)

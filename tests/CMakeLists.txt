@@ -303,6 +303,13 @@ if(TARGET armkit_hil)
     -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_execute.cmake)
   set_tests_properties(hil.execute_pick_place PROPERTIES LABELS "firmware;hil" TIMEOUT 120 RUN_SERIAL TRUE
     PASS_REGULAR_EXPRESSION "executed in" FAIL_REGULAR_EXPRESSION "CMake Error")
+  # The same plan in one process: make_rig's emulator driver (the firmware on the simulated arm,
+  # real time, over its pty), planned and executed in memory.
+  add_test(NAME hil.run_emulator COMMAND armkit run ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml
+    --driver emulator --json ${CMAKE_CURRENT_BINARY_DIR}/hil_run_emulator.json)
+  set_tests_properties(hil.run_emulator PROPERTIES LABELS "firmware;hil" TIMEOUT 120 RUN_SERIAL TRUE
+    PASS_REGULAR_EXPRESSION "open-loop controller on the firmware in the emulator"
+    FAIL_REGULAR_EXPRESSION "STOPPED")
   add_test(NAME hil.calibrate COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/hil_calibrate -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_calibrate.cmake)
   set_tests_properties(hil.calibrate PROPERTIES LABELS "firmware;hil" TIMEOUT 90 RUN_SERIAL TRUE

@@ -17,6 +17,7 @@
 #include "armkit/task/scenario.hpp"
 #include "cli_checks.hpp"
 #include "control_bench.hpp"
+#include "firmware_cli.hpp"
 #include "output_file.hpp"
 #include "robot_cli.hpp"
 
@@ -26,7 +27,7 @@ namespace {
 struct ExecuteOptions {
   std::string plan, scenario, plan_out;
   std::string driver = "sim";
-  std::string port;
+  std::string port, firmware;
   int baud = 1000000;
   std::string controller = "hybrid";
   std::optional<double> payload;
@@ -73,12 +74,14 @@ int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) 
   rs.baud = o.baud;
   rs.controller = control::controller_kind_from_string(o.controller);
   if (o.seed >= 0) rs.noise_seed = static_cast<std::uint64_t>(o.seed);
+  if (rs.driver == RigDriver::kEmulator) rs.firmware = built_firmware(o.firmware, ".elf");
   if (o.payload && !(*o.payload >= 0 && *o.payload <= 10))
     throw InvalidArgument("execute: --payload must be within 0..10 kg");
   ExecutionRig rig = make_rig(plan, rs);
-  if (rs.driver == RigDriver::kSerial && rs.controller != control::ControllerKind::kOpenLoop &&
+  if (rs.driver != RigDriver::kSim && rs.controller != control::ControllerKind::kOpenLoop &&
       !o.quiet)
-    std::printf("serial: the firmware runs the joint PID; the host streams the reference\n");
+    std::printf("%s: the firmware runs the joint PID; the host streams the reference\n",
+                to_string(rs.driver));
   control::ExecutorSettings es;
   es.payload_kg = o.payload;
   std::ofstream log;
@@ -104,7 +107,9 @@ int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) 
   if (!o.quiet) {
     std::printf("%s with the %s controller on the %s%s\n", name.c_str(),
                 control::to_string(rig.controller_kind),
-                rs.driver == RigDriver::kSim ? "simulated arm" : o.port.c_str(),
+                rs.driver == RigDriver::kSim        ? "simulated arm"
+                : rs.driver == RigDriver::kEmulator ? "firmware in the emulator"
+                                                    : o.port.c_str(),
                 o.payload ? (", payload " + std::to_string(*o.payload) + " kg").c_str() : "");
     print_report(r);
   }
@@ -134,7 +139,10 @@ int run_command(const ExecuteOptions& o) {
 }
 
 void add_execute_options(CLI::App* c, ExecuteOptions& o) {
-  c->add_option("--driver", o.driver, "hardware: sim (the simulated arm, default) or serial");
+  c->add_option("--driver", o.driver,
+                "hardware: sim (the simulated arm, default), serial, or emulator (the firmware "
+                "in simavr on the simulated arm, real time)");
+  c->add_option("--firmware", o.firmware, "emulator: the firmware ELF (default: the built one)");
   c->add_option("--port", o.port, "serial: the port (/dev/ttyACM0, or the pty of `armkit hil`)");
   c->add_option("--baud", o.baud, "serial: baud rate (default 1000000)");
   c->add_option("--controller", o.controller, "open-loop, pid or hybrid (default)");

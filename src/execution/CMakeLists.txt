@@ -4,3 +4,8 @@ armkit_layer(execution
   SOURCES rig.cpp
   PUBLIC armkit::control
   PRIVATE armkit::sim armkit::drivers)
+# The emulator driver (the firmware in simavr on the simulated arm) when armkit::hil is built.
+if(TARGET armkit_hil)
+  target_link_libraries(armkit_execution PRIVATE armkit::hil)
+  target_compile_definitions(armkit_execution PRIVATE ARMKIT_EXECUTION_WITH_HIL)
+endif()

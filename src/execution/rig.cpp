@@ -6,20 +6,68 @@
 #include "armkit/drivers/serial_driver.hpp"
 #include "armkit/model/load.hpp"
 #include "armkit/sim/sim_arm.hpp"
+#ifdef ARMKIT_EXECUTION_WITH_HIL
+#include "armkit/hil/avr_hil.hpp"
+#endif
 
 namespace armkit {
 
 namespace fs = std::filesystem;
 
 const char* to_string(RigDriver driver) {
-  return driver == RigDriver::kSim ? "sim" : "serial";
+  switch (driver) {
+    case RigDriver::kSim:
+      return "sim";
+    case RigDriver::kSerial:
+      return "serial";
+    case RigDriver::kEmulator:
+      return "emulator";
+  }
+  return "sim";
 }
 
 RigDriver rig_driver_from_string(const std::string& name) {
-  if (name == "sim") return RigDriver::kSim;
-  if (name == "serial") return RigDriver::kSerial;
-  throw InvalidArgument("execute: driver '" + name + "': expected sim or serial");
+  for (RigDriver d : {RigDriver::kSim, RigDriver::kSerial, RigDriver::kEmulator})
+    if (name == to_string(d)) return d;
+  throw InvalidArgument("execute: driver '" + name + "': expected sim, serial or emulator");
 }
+
+namespace {
+
+// The firmware in the emulator on a simulated arm that starts where the plan starts; the
+// emulation runs in real time behind a pty. The arm outlives the emulator that borrows it.
+struct Emulator {
+  std::unique_ptr<sim::SimArm> arm;
+#ifdef ARMKIT_EXECUTION_WITH_HIL
+  std::unique_ptr<hil::HilRig> mcu;
+#endif
+  std::string pty;
+};
+
+std::shared_ptr<Emulator> start_emulator(const ExecutionRig& rig, const Plan& plan,
+                                         const RigSettings& settings) {
+#ifdef ARMKIT_EXECUTION_WITH_HIL
+  std::error_code ec;
+  if (!fs::is_regular_file(settings.firmware, ec))
+    throw FileError(settings.firmware.string() +
+                    ": no firmware image; run `armkit firmware build` first");
+  auto emu = std::make_shared<Emulator>();
+  emu->arm = std::make_unique<sim::SimArm>(rig.model, rig.servos, plan.joint_names, plan.tip_link);
+  emu->arm->set_positions(plan.segments.front().trajectory.knot_position(0));
+  emu->arm->configure();
+  emu->arm->activate();
+  emu->mcu = std::make_unique<hil::HilRig>(settings.firmware, *emu->arm);
+  emu->pty = emu->mcu->start_realtime();
+  return emu;
+#else
+  (void)rig;
+  (void)plan;
+  (void)settings;
+  throw InvalidArgument("execute --driver emulator: this armkit is built without armkit::hil");
+#endif
+}
+
+}  // namespace
 
 fs::path find_robot_file(const Plan& plan) {
   fs::path p(plan.robot_file);
@@ -69,6 +117,11 @@ ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
     drivers::SerialDriverSettings ds;
     ds.port = settings.port;
     ds.baud = settings.baud;
+    if (settings.driver == RigDriver::kEmulator) {
+      const auto emu = start_emulator(rig, plan, settings);
+      ds.port = emu->pty;
+      rig.backend = emu;
+    }
     rig.hardware = std::make_unique<drivers::SerialDriver>(plan.joint_names, ds);
   }
   rig.controller_kind = cs.kind;

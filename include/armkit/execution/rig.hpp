@@ -2,8 +2,9 @@
 /// @file
 /// The rig a plan executes on, built in one call: the robot model named by the plan, its servo
 /// table (servos.yaml beside the robot file), the plan's base → tip chain with its TCP, the
-/// hardware (the simulated arm, or the serial driver to a board or to the pty of the firmware in
-/// the emulator), the joint controller and the safety monitor.
+/// hardware (the simulated arm; the serial driver to a board or a pty; or the firmware in the
+/// emulator on the simulated arm, reached over its pty), the joint controller and the safety
+/// monitor.
 
 #include <cstdint>
 #include <filesystem>
@@ -24,19 +25,23 @@ namespace armkit {
 enum class RigDriver {
   kSim,     ///< the simulated arm (MuJoCo and the servo model), started where the plan starts
   kSerial,  ///< the serial protocol to a board, or to the pty of `armkit hil` (the emulator)
+  /// The firmware in the emulator (simavr) on the simulated arm, in real time, driven through
+  /// the serial driver over the emulator's pty; only when armkit is built with armkit::hil.
+  kEmulator,
 };
-/// "sim" or "serial".
+/// "sim", "serial" or "emulator".
 const char* to_string(RigDriver driver);
-/// The driver named "sim" or "serial". @throws InvalidArgument for any other name.
+/// The driver named "sim", "serial" or "emulator". @throws InvalidArgument for any other name.
 RigDriver rig_driver_from_string(const std::string& name);
 
 /// How to build the rig.
 struct RigSettings {
   RigDriver driver = RigDriver::kSim;
-  std::string port;    ///< serial: the device, e.g. /dev/ttyACM0 or the emulator's pty
-  int baud = 1000000;  ///< serial: baud rate
-  /// The host's controller. Over serial the firmware runs the joint PID and the host streams the
-  /// reference, so the controller is open loop whatever is asked.
+  std::string port;                ///< serial: the device, e.g. /dev/ttyACM0 or the emulator's pty
+  int baud = 1000000;              ///< serial: baud rate
+  std::filesystem::path firmware;  ///< emulator: the firmware's ELF (armkit_mega.elf)
+  /// The host's controller. Over serial (and in the emulator) the firmware runs the joint PID and
+  /// the host streams the reference, so the controller is open loop whatever is asked.
   control::ControllerKind controller = control::ControllerKind::kHybrid;
   std::optional<std::uint64_t> noise_seed;  ///< sim: sensor-noise seed (unset: the simulator's)
   /// The safety monitor trips at this factor times the model's velocity limit (1.25: 25 % above
@@ -50,6 +55,8 @@ struct ExecutionRig {
   RobotModelPtr model;
   ServoTable servos;
   std::shared_ptr<const KinematicChain> chain;  ///< the plan's base → tip chain with its TCP
+  /// What the hardware needs alive, destroyed after it (the emulator and its simulated arm).
+  std::shared_ptr<void> backend;
   std::unique_ptr<control::HardwareInterface> hardware;
   std::unique_ptr<control::JointController> controller;
   std::unique_ptr<control::SafetyMonitor> monitor;
@@ -61,9 +68,10 @@ struct ExecutionRig {
 std::filesystem::path find_robot_file(const Plan& plan);
 
 /// Builds the rig for `plan`. The serial driver connects when the execution activates it.
-/// @throws FileError when the robot file or its servos.yaml is missing, InvalidArgument for bad
-/// settings (a serial driver without a port, a margin ≤ 0) or a plan whose joints are not the
-/// chain base_link → tip_link of the robot, and what loading the robot throws.
+/// @throws FileError when the robot file, its servos.yaml or the firmware is missing,
+/// InvalidArgument for bad settings (a serial driver without a port, a margin ≤ 0, the emulator in
+/// a build without armkit::hil) or a plan whose joints are not the chain base_link → tip_link of
+/// the robot, and what loading the robot or starting the emulator throws.
 ExecutionRig make_rig(const Plan& plan, const RigSettings& settings = {});
 
 /// Executes `plan` on `rig` with its safety monitor. @throws what `control::execute_plan` throws.
