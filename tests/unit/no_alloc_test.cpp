@@ -1,4 +1,5 @@
-// The hot paths allocate nothing once their workspace exists: global operator new is counted.
+// The hot paths allocate nothing once their workspace exists: global operator new is counted, and
+// malloc where Eigen's dynamic vectors are involved.
 
 #include <gtest/gtest.h>
 
@@ -7,9 +8,19 @@
 #include <new>
 
 #include "alloc_counter.hpp"
+
 #include "armkit/control/executor.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "test_support.hpp"
+
+// Eigen's dynamic vectors take their memory from malloc, not operator new: count malloc too
+// (glibc: a program's malloc replaces the library's for every shared object).
+extern "C" void* __libc_malloc(std::size_t n);
+inline std::atomic<long> g_mallocs{0};
+extern "C" void* malloc(std::size_t n) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
 
 namespace armkit {
 namespace {
@@ -68,11 +79,15 @@ class PerfectArm final : public control::HardwareInterface {
 // Records the allocation counter at every control period.
 class AllocationProbe final : public control::ExecutionObserver {
  public:
-  void on_start(const Plan&, const KinematicChain&) override { counts.reserve(10000); }
+  void on_start(const Plan&, const KinematicChain&) override {
+    counts.reserve(10000);
+    mallocs.reserve(10000);
+  }
   void on_period(const control::PeriodSample&, control::PeriodControl&) override {
     counts.push_back(g_allocations.load());
+    mallocs.push_back(g_mallocs.load());
   }
-  std::vector<long> counts;
+  std::vector<long> counts, mallocs;
 };
 
 TEST(NoAllocation, TheExecutionLoopPerPeriod) {
@@ -122,6 +137,19 @@ TEST(NoAllocation, TheExecutionLoopPerPeriod) {
   ASSERT_GT(r.periods, 4000);  // 3 s of motion, the dwells and the gripper events
   EXPECT_EQ(r.places.size(), 1u);
   EXPECT_EQ(probe.counts.back() - probe.counts.front(), 0) << "allocations in the control loop";
+  // Periods in which something called malloc (Eigen's vectors): only where a stop begins or ends
+  // (its metrics), never in the periods between.
+  int periods_with_malloc = 0;
+  for (std::size_t k = 1; k < probe.mallocs.size(); ++k)
+    if (probe.mallocs[k] != probe.mallocs[k - 1]) ++periods_with_malloc;
+  EXPECT_LE(periods_with_malloc, static_cast<int>(plan.segments.size()) * 2)
+      << "of " << r.periods << " periods; " << probe.mallocs.back() - probe.mallocs.front()
+      << " mallocs";
+  // The malloc counter works: a dynamic Eigen vector allocates.
+  const long before = g_mallocs.load();
+  const VecX v = VecX::Constant(100, 1.0);
+  EXPECT_GT(g_mallocs.load(), before);
+  EXPECT_EQ(v.sum(), 100.0);
 }
 
 }  // namespace
