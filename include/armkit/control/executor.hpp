@@ -101,12 +101,14 @@ struct PeriodControl {
   double speed_scale = 1.0;  ///< the reference's speed from the next period on (1: as planned)
 };
 
-/// A stop: the dwell after a segment, when it begins (`actual` then empty) and when it ends.
+/// A stop: the dwell after a segment, when it begins and when it ends.
 struct StopSample {
   int segment = 0;
   double time_s = 0.0;  ///< when the reference stopped (s)
   const VecX& target;   ///< where the segment ends (rad)
-  const VecX& actual;   ///< at the end: true angles when simulated, else the last reading (rad)
+  /// At the end: the true angles now when simulated, else the last reading; at the beginning:
+  /// `PeriodSample::actual` of the last period (rad).
+  const VecX& actual;
 };
 
 /// Watches an execution. Every call happens in the control loop: `on_period` must not allocate
