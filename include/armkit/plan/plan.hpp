@@ -60,8 +60,8 @@ struct TaskFailure {
 
 /// A plan: segments, outcome, metadata and planning metrics.
 struct Plan {
-  std::string source;  ///< the file it was read from ("" when made in memory), for messages and
-                       ///< for finding a relative robot file
+  std::string source;  ///< the file it was read from, or what it was made from ("" when unnamed):
+                       ///< for messages, and for finding a relative robot file beside a plan file
   std::string scenario_name, scenario_file;     ///< the scenario it was planned from
   std::string robot_name, robot_file;           ///< the robot file as the scenario names it
   std::string base_link, tip_link;              ///< the chain the trajectories drive
