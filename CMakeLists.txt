@@ -44,6 +44,7 @@ add_subdirectory(src/model)
 add_subdirectory(src/kinematics)
 add_subdirectory(src/ik)
 add_subdirectory(src/trajectory)
+add_subdirectory(src/plan)
 add_subdirectory(src/collision)
 add_subdirectory(src/planning)
 add_subdirectory(src/task)
@@ -63,6 +64,8 @@ if(ARMKIT_WITH_SIMAVR)
     message(STATUS "armkit: simavr not found (pkg-config simavr needs libelf-dev): no armkit::hil")
   endif()
 endif()
+# armkit::execution sits above control, sim, drivers and (when built) hil.
+add_subdirectory(src/execution)
 # The benchmark library (bench/lib, armkit_bench) runs the CLI's benchmark commands; it alone links
 # the peers (KDL), which are baselines in the benchmarks and the tests.
 add_subdirectory(bench/peers)

@@ -33,7 +33,7 @@ armkit_test(armkit_unit_tests
           unit/kinematics_test.cpp unit/statics_test.cpp unit/no_alloc_test.cpp
           unit/sincos_test.cpp unit/moveit_io_test.cpp
   LABELS unit
-  LIBS armkit::kinematics)
+  LIBS armkit::kinematics armkit::control)
 
 # The control layer's header-only core (PID, fixed point): no layer library needed.
 armkit_test(armkit_control_core_tests
@@ -164,7 +164,7 @@ armkit_test(armkit_task_tests
 armkit_test(armkit_sim_control_tests
   SOURCES control/sim_control_test.cpp
   LABELS files
-  LIBS armkit::sim armkit::task nlohmann_json::nlohmann_json)
+  LIBS armkit::sim armkit::task armkit::execution nlohmann_json::nlohmann_json)
 
 # Hardware in the loop (armkit::hil, only with simavr): the harness against a small test program
 # built here with avr-gcc (tests/hil/test_firmware), and against the real firmware's ELF when it
@@ -307,6 +307,13 @@ if(TARGET armkit_hil)
     -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_execute.cmake)
   set_tests_properties(hil.execute_pick_place PROPERTIES LABELS "firmware;hil" TIMEOUT 120 RUN_SERIAL TRUE
     PASS_REGULAR_EXPRESSION "executed in" FAIL_REGULAR_EXPRESSION "CMake Error")
+  # The same plan in one process: make_rig's emulator driver (the firmware on the simulated arm,
+  # real time, over its pty), planned and executed in memory.
+  add_test(NAME hil.run_emulator COMMAND armkit run ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml
+    --driver emulator --json ${CMAKE_CURRENT_BINARY_DIR}/hil_run_emulator.json)
+  set_tests_properties(hil.run_emulator PROPERTIES LABELS "firmware;hil" TIMEOUT 120 RUN_SERIAL TRUE
+    PASS_REGULAR_EXPRESSION "open-loop controller on the firmware in the emulator"
+    FAIL_REGULAR_EXPRESSION "STOPPED")
   add_test(NAME hil.calibrate COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/hil_calibrate -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_calibrate.cmake)
   set_tests_properties(hil.calibrate PROPERTIES LABELS "firmware;hil" TIMEOUT 90 RUN_SERIAL TRUE

@@ -46,12 +46,13 @@ Mega6Rig load_mega6_rig() {
   return r;
 }
 
-control::ExecutionPlan shipped_pick_place_plan() {
+Plan shipped_pick_place_plan() {
   const std::filesystem::path file = data_dir() / "scenarios" / "mega6" / "pick_place.yaml";
   const Scenario s = load_scenario(file);
-  const ScenarioPlan plan = plan_scenario(s, {});
+  Plan plan = plan_scenario(s, {});
   if (!plan.success) throw Error(file.string() + " did not plan");
-  return control::plan_from_json(plan_to_json(s, plan), file.string());
+  plan.source = file.string();
+  return plan;
 }
 
 namespace {
@@ -171,7 +172,7 @@ ControlStepResult step_experiment(const Mega6Rig& rig, control::ControllerKind k
 }
 
 // Executes a plan on a fresh simulated arm.
-control::ExecutionReport execute_on_sim(const Mega6Rig& rig, const control::ExecutionPlan& plan,
+control::ExecutionReport execute_on_sim(const Mega6Rig& rig, const Plan& plan,
                                         control::ControllerKind kind, std::optional<double> payload,
                                         std::uint64_t seed, control::SafetyMonitor* monitor,
                                         const control::ExecutorSettings& base = {}) {
@@ -179,8 +180,8 @@ control::ExecutionReport execute_on_sim(const Mega6Rig& rig, const control::Exec
       KinematicChain::extract(rig.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
   sim::SimSettings ss;
   ss.noise_seed = seed;
-  sim::SimArm arm(rig.model, rig.servos, plan.joints, plan.tip_link, ss);
-  arm.set_positions(plan.steps.front().trajectory.knot_position(0));
+  sim::SimArm arm(rig.model, rig.servos, plan.joint_names, plan.tip_link, ss);
+  arm.set_positions(plan.segments.front().trajectory.knot_position(0));
   control::JointController ctl(chain, rig.servos, controller_settings(kind));
   control::ExecutorSettings es = base;
   es.payload_kg = payload;
@@ -188,12 +189,12 @@ control::ExecutionReport execute_on_sim(const Mega6Rig& rig, const control::Exec
 }
 
 // Executes `path` on a fresh simulated arm that holds `payload` (kg) at the tool from the start.
-control::ExecutionReport execute_holding(const Mega6Rig& rig, const control::ExecutionPlan& path,
+control::ExecutionReport execute_holding(const Mega6Rig& rig, const Plan& path,
                                          control::ControllerKind kind, double payload,
                                          const control::ExecutorSettings& es) {
   const auto chain = KinematicChain::extract(rig.model, path.base_link, path.tip_link);
-  sim::SimArm arm(rig.model, rig.servos, path.joints, path.tip_link, {});
-  arm.set_positions(path.steps.front().trajectory.knot_position(0));
+  sim::SimArm arm(rig.model, rig.servos, path.joint_names, path.tip_link, {});
+  arm.set_positions(path.segments.front().trajectory.knot_position(0));
   arm.configure();
   arm.activate();
   arm.set_gripper(true, payload, rig.p_tip_payload);
@@ -203,7 +204,7 @@ control::ExecutionReport execute_holding(const Mega6Rig& rig, const control::Exe
 }
 
 // Figure 4's path: six joint-space waypoints across the workspace, timed at half the limits.
-control::ExecutionPlan tracking_plan(const Mega6Rig& rig) {
+Plan tracking_plan(const Mega6Rig& rig) {
   const int n = static_cast<int>(rig.joints.size());
   MatX w(n, 6);
   w.col(0) << 0.0, 0.3, 0.6, 0.0, 0.5, 0.0;
@@ -219,16 +220,17 @@ control::ExecutionPlan tracking_plan(const Mega6Rig& rig) {
   TrajectoryLimits lim = limits_from_chain(*rig.chain);
   const TimingResult tr = timing.compute(w, lim, ts);
   if (!tr.ok()) throw Error("control-bench: the tracking path could not be timed");
-  control::ExecutionPlan p;
+  Plan p;
   p.source = "control-bench tracking path";
   p.base_link = "base_link";
   p.tip_link = rig.tip;
-  p.joints = rig.joints;
-  control::PlanStep s;
-  s.kind = "path";
+  p.joint_names = rig.joints;
+  p.success = true;
+  PlanSegment s;
+  s.kind = SegmentKind::kPath;
   s.trajectory =
       CubicTrajectory(rig.joints, tr.trajectory.knot_times(), tr.trajectory.coefficients());
-  p.steps.push_back(std::move(s));
+  p.segments.push_back(std::move(s));
   return p;
 }
 
@@ -251,9 +253,8 @@ void account(ControlBenchResult& res, const control::ExecutionReport& r) {
 }
 
 // Figure 4: tracking on the multi-point path, every controller; hybrid's error series.
-void run_tracking(const Mega6Rig& rig, const control::ExecutionPlan& path, double payload,
-                  ControlBenchResult& res) {
-  res.tracking_duration_s = path.steps[0].trajectory.duration();
+void run_tracking(const Mega6Rig& rig, const Plan& path, double payload, ControlBenchResult& res) {
+  res.tracking_duration_s = path.segments[0].trajectory.duration();
   res.track_err_deg.assign(rig.joints.size(), {});
   for (auto k : kKinds) {
     control::ExecutorSettings es;
@@ -272,8 +273,8 @@ void run_tracking(const Mega6Rig& rig, const control::ExecutionPlan& path, doubl
 }
 
 // Figure 2: repeatability over pick-and-place trials; Table 1's error column.
-void run_repeatability(const Mega6Rig& rig, const control::ExecutionPlan& pp,
-                       const ControlBenchSettings& o, ControlBenchResult& res) {
+void run_repeatability(const Mega6Rig& rig, const Plan& pp, const ControlBenchSettings& o,
+                       ControlBenchResult& res) {
   res.pick_place_source = pp.source;
   for (auto k : kKinds) {
     const int trials = k == control::ControllerKind::kHybrid ? o.trials : std::min(o.trials, 5);
@@ -295,8 +296,7 @@ void run_repeatability(const Mega6Rig& rig, const control::ExecutionPlan& pp,
 }
 
 // Payload sweep on the tracking path.
-void run_payload_sweep(const Mega6Rig& rig, const control::ExecutionPlan& path, bool quick,
-                       ControlBenchResult& res) {
+void run_payload_sweep(const Mega6Rig& rig, const Plan& path, bool quick, ControlBenchResult& res) {
   res.payload_breakdown_kg = std::nan("");
   for (int i = 0; i <= (quick ? 3 : 12); ++i) {
     const double kg = quick ? 0.4 * i : 0.1 * i;
@@ -311,8 +311,8 @@ void run_payload_sweep(const Mega6Rig& rig, const control::ExecutionPlan& path, 
 }
 
 // Thermal soak: pick-and-place cycles, one monitor carried across them.
-void run_thermal_soak(const Mega6Rig& rig, const control::ExecutionPlan& pp,
-                      const ControlBenchSettings& o, ControlBenchResult& res) {
+void run_thermal_soak(const Mega6Rig& rig, const Plan& pp, const ControlBenchSettings& o,
+                      ControlBenchResult& res) {
   control::SafetyConfig sc = control::safety_config_for(*rig.model, rig.servos, rig.joints);
   for (auto& j : sc.joints) j.velocity_max *= 1.25;
   control::SafetyMonitor monitor(sc);
@@ -439,9 +439,9 @@ ControlBenchResult run_control_bench(const ControlBenchSettings& o) {
   for (auto k : kKinds)
     res.steps[k] =
         step_experiment(rig, k, o.payload, res.shoulder_horizontal_rad, res.sim_s, res.wall_s);
-  const control::ExecutionPlan path = tracking_plan(rig);
+  const Plan path = tracking_plan(rig);
   run_tracking(rig, path, o.payload, res);
-  const control::ExecutionPlan pp = shipped_pick_place_plan();
+  const Plan pp = shipped_pick_place_plan();
   run_repeatability(rig, pp, o, res);
   run_payload_sweep(rig, path, o.quick, res);
   run_thermal_soak(rig, pp, o, res);

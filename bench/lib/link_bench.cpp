@@ -278,17 +278,17 @@ class HilLockstepDriver final : public control::HardwareInterface {
 // simulation (the host's PID): each run's worst joint tracking error (rad), or the HIL's fault.
 void track_plan_hil_vs_sim(const Mega6Rig& m, const fs::path& elf, double& hil_err, double& sim_err,
                            std::string& hil_fault) {
-  const control::ExecutionPlan plan = shipped_pick_place_plan();
+  const Plan plan = shipped_pick_place_plan();
   const auto chain =
       KinematicChain::extract(m.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
   {
-    sim::SimArm a2(m.model, m.servos, plan.joints, plan.tip_link);
-    a2.set_positions(plan.steps.front().trajectory.knot_position(0));
+    sim::SimArm a2(m.model, m.servos, plan.joint_names, plan.tip_link);
+    a2.set_positions(plan.segments.front().trajectory.knot_position(0));
     a2.configure();
     a2.activate();
     hil::HilRig r2(elf, a2);
     r2.run_for(0.3);
-    HilLockstepDriver drv(r2, a2, plan.joints, 200.0);
+    HilLockstepDriver drv(r2, a2, plan.joint_names, 200.0);
     control::ControllerSettings cs;
     cs.kind = control::ControllerKind::kOpenLoop;  // the firmware closes the loop
     control::JointController ctl(chain, m.servos, cs);
@@ -300,8 +300,8 @@ void track_plan_hil_vs_sim(const Mega6Rig& m, const fs::path& elf, double& hil_e
       hil_fault = rep.fault;
   }
   {
-    sim::SimArm a3(m.model, m.servos, plan.joints, plan.tip_link);
-    a3.set_positions(plan.steps.front().trajectory.knot_position(0));
+    sim::SimArm a3(m.model, m.servos, plan.joint_names, plan.tip_link);
+    a3.set_positions(plan.segments.front().trajectory.knot_position(0));
     control::ControllerSettings cs;
     cs.kind = control::ControllerKind::kPid;
     control::JointController ctl(chain, m.servos, cs);

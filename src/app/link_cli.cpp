@@ -19,6 +19,7 @@
 #include "armkit/control/executor.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/hil/avr_hil.hpp"
+#include "armkit/plan/plan_io.hpp"
 #include "armkit/sim/sim_arm.hpp"
 #include "cli_checks.hpp"
 #include "firmware_cli.hpp"
@@ -58,9 +59,10 @@ int hil_command(const HilOptions& o) {
   sim::SimArm arm(m.model, m.servos, m.joints, "tool0");
   if (!o.plan.empty()) {
     // Start the simulated arm where the plan starts, as one would put the real arm there.
-    const control::ExecutionPlan plan = control::read_plan_file(o.plan);
-    if (plan.joints != m.joints) throw InvalidArgument(o.plan + ": not a plan for mega6's joints");
-    arm.set_positions(plan.steps.front().trajectory.knot_position(0));
+    const Plan plan = read_plan_file(o.plan);
+    if (plan.joint_names != m.joints)
+      throw InvalidArgument(o.plan + ": not a plan for mega6's joints");
+    arm.set_positions(plan.segments.front().trajectory.knot_position(0));
   }
   arm.configure();
   arm.activate();

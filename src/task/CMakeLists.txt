@@ -1,4 +1,4 @@
 armkit_layer(task
   SOURCES scenario.cpp pick_place.cpp check.cpp
-  PUBLIC armkit::planning
+  PUBLIC armkit::planning armkit::plan
   PRIVATE armkit_io)

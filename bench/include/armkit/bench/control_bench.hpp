@@ -10,6 +10,7 @@
 
 #include "armkit/control/executor.hpp"
 #include "armkit/model/servo.hpp"
+#include "armkit/plan/plan.hpp"
 
 namespace armkit::bench {
 
@@ -26,7 +27,7 @@ struct Mega6Rig {
 Mega6Rig load_mega6_rig();
 /// The shipped scenario `scenarios/mega6/pick_place.yaml`, planned (its own seed) and read back as
 /// an execution plan. @throws Error if it does not plan.
-control::ExecutionPlan shipped_pick_place_plan();
+Plan shipped_pick_place_plan();
 
 /// What `run_control_bench` runs.
 struct ControlBenchSettings {
