@@ -369,7 +369,7 @@ set(ARMKIT_PUBLIC_HEADERS
   armkit/model/moveit_scene.hpp armkit/model/servo.hpp armkit/model/srdf.hpp
   armkit/trajectory/cubic_trajectory.hpp armkit/trajectory/spline_timing.hpp
   armkit/trajectory/time_optimal.hpp armkit/trajectory/time_parameterization.hpp
-  armkit/trajectory/trajectory_io.hpp armkit/collision/acm.hpp armkit/collision/collision_world.hpp armkit/collision/fcl_baseline.hpp
+  armkit/trajectory/trajectory_io.hpp armkit/collision/acm.hpp armkit/collision/collision_model.hpp armkit/collision/collision_scene.hpp armkit/collision/fcl_baseline.hpp
   armkit/planning/planner.hpp armkit/planning/timed_path.hpp armkit/task/scenario.hpp
   armkit/task/pick_place.hpp armkit/control/fixed_point.hpp armkit/control/pid.hpp armkit/control/constant_pid.hpp
   armkit/control/safety.hpp armkit/control/hardware_interface.hpp armkit/control/servo_calibration.hpp

@@ -16,7 +16,7 @@
 #include <numeric>
 #include <sstream>
 
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/collision/fcl_baseline.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
@@ -50,6 +50,7 @@ struct Robot {
   RobotModelPtr model;
   std::optional<Srdf> srdf;
   AllowedCollisionMatrix acm;
+  CollisionModelPtr collision;  // shared by the scenes of every problem
 };
 
 Robot load_robot_for_planning(const std::string& urdf, const std::string& srdf_file) {
@@ -63,6 +64,7 @@ Robot load_robot_for_planning(const std::string& urdf, const std::string& srdf_f
   } else {
     r.acm = compute_acm(r.model);
   }
+  r.collision = std::make_shared<const CollisionModel>(r.model, r.acm);
   return r;
 }
 
@@ -170,7 +172,7 @@ void check_goal_joints(const RobotModel& m, const PlanningGroup& group,
 }
 
 struct LoadedProblem {
-  std::shared_ptr<CollisionWorld> world;
+  std::shared_ptr<CollisionScene> world;
   PlanningGroup group;
   VecX start, goal;
 };
@@ -182,7 +184,7 @@ LoadedProblem load_problem(const Robot& robot, const fs::path& scene_file,
   const RobotModel& m = *robot.model;
   const auto scene = load_moveit_scene(scene_file);
   const auto request = load_motion_plan_request(request_file);
-  auto world = std::make_shared<CollisionWorld>(robot.model, robot.acm);
+  auto world = std::make_shared<CollisionScene>(robot.collision);
   world->add_scene(scene);
   // Without an SRDF group, the joints the goal constrains (the others keep their start values).
   PlanningGroup group{"goal joints", {}};
@@ -392,7 +394,7 @@ int plan_bench(const PlanBenchOptions& o) {
   for (size_t pi = 0; pi < problems.size(); ++pi) {
     const Problem& pb = problems[pi];
     auto [world, group, start, goal] = load_problem(robot, pb.scene, pb.request);
-    MotionPlanner planner(world, group);
+    MotionPlanner planner(*world, group);
     // Within the joint limits, then valid under the exact model (meshes, scene primitives).
     {
       CollisionContext ctx(*world);
@@ -550,7 +552,7 @@ int plan_request(const PlanRequestOptions& o) {
   check_writable(o.json_out);
   const Robot robot = load_robot_for_planning(o.robot, o.srdf);
   auto [world, group, start, goal] = load_problem(robot, o.scene, o.request);
-  MotionPlanner planner(world, group);
+  MotionPlanner planner(*world, group);
   PlannerSettings ps;
   ps.planner = o.planner;
   ps.time_limit_s = o.time_limit;
@@ -600,7 +602,7 @@ int collision_bench(const CollisionBenchOptions& o) {
   std::uint64_t n = 0, colliding = 0, disagreements = 0, exact_tests = 0;
   SplitMix64 rng{7};
   for (const auto& pb : problems) {
-    auto world = std::make_shared<CollisionWorld>(robot.model, robot.acm);
+    auto world = std::make_shared<CollisionScene>(robot.collision);
     world->add_scene(load_moveit_scene(pb.scene));
     CollisionContext ctx(*world);
     std::vector<VecX> qs;

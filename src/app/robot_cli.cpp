@@ -10,7 +10,7 @@
 #include <sstream>
 
 #include "armkit/collision/acm.hpp"
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_model.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/paths.hpp"
 #include "armkit/core/random.hpp"
@@ -207,7 +207,7 @@ int model_check(const RobotArgs& a) {
   // The collision geometry too: a mesh that cannot be read would otherwise pass here and fail
   // only when planning.
   try {
-    const CollisionWorld world(m, AllowedCollisionMatrix::from_srdf(*m, Srdf{}));
+    const CollisionModel collision(m, AllowedCollisionMatrix::from_srdf(*m, Srdf{}));
   } catch (const Error& e) {
     throw FileError(m->provenance().source_file + ": collision geometry: " + e.what());
   }

@@ -1,4 +1,4 @@
 armkit_layer(collision
-  SOURCES collision_world.cpp mesh_data.cpp acm.cpp fcl_baseline.cpp
+  SOURCES collision_model.cpp collision_scene.cpp mesh_data.cpp acm.cpp fcl_baseline.cpp
   PUBLIC armkit::kinematics
   PRIVATE fcl assimp::assimp yaml-cpp)

@@ -9,7 +9,7 @@
 #include <sstream>
 #include <thread>
 
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 
@@ -250,7 +250,7 @@ AllowedCollisionMatrix compute_acm(const RobotModelPtr& model, const AcmComputeO
 
   AllowedCollisionMatrix structural(*model);
   mark_structural(*model, structural);
-  CollisionWorld world(model, structural);
+  CollisionScene world(std::make_shared<const CollisionModel>(model, structural));
   CollisionContext ctx(world);
   const int n = model->num_links();
   std::vector<int> hits(static_cast<size_t>(n * n), 0);

@@ -6,13 +6,13 @@
 
 #include "armkit/core/error.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
-#include "world_data.hpp"
+#include "scene_data.hpp"
 
 namespace armkit {
 
 struct FclBaselineChecker::Impl {
-  Impl(const CollisionWorld& w) : world(w), tree(w.model()) {}
-  const CollisionWorld& world;
+  Impl(const CollisionScene& w) : world(w), tree(w.model()) {}
+  const CollisionScene& world;
   TreeWorkspace tree;
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> robot, scene;
   // Which pairs are checked: robot geometry × robot geometry, robot geometry × scene object.
@@ -51,7 +51,7 @@ bool callback(fcl::CollisionObjectd* o1, fcl::CollisionObjectd* o2, void* data) 
 
 }  // namespace
 
-FclBaselineChecker::FclBaselineChecker(const CollisionWorld& world)
+FclBaselineChecker::FclBaselineChecker(const CollisionScene& world)
     : impl_(std::make_unique<Impl>(world)) {
   auto& s = *impl_;
   const auto& d = world.data();

@@ -59,15 +59,12 @@ TriangleMesh read_mesh(const std::string& path, const Vec3& scale) {
 
 }  // namespace
 
-const TriangleMesh& load_mesh(const std::string& path, const Vec3& scale) {
-  static std::mutex mutex;
-  static std::map<std::pair<std::string, std::array<double, 3>>, std::unique_ptr<TriangleMesh>>
-      cache;
-  const auto key = std::make_pair(path, std::array<double, 3>{scale.x(), scale.y(), scale.z()});
-  std::lock_guard lock(mutex);
-  auto it = cache.find(key);
-  if (it == cache.end())
-    it = cache.emplace(key, std::make_unique<TriangleMesh>(read_mesh(path, scale))).first;
+const TriangleMesh& GeometryCache::mesh(const std::string& path, const Vec3& scale) {
+  const MeshKey key{path, {scale.x(), scale.y(), scale.z()}};
+  std::lock_guard lock(mesh_mutex_);
+  auto it = meshes_.find(key);
+  if (it == meshes_.end())
+    it = meshes_.emplace(key, std::make_unique<TriangleMesh>(read_mesh(path, scale))).first;
   return *it->second;
 }
 
@@ -157,7 +154,7 @@ int build_volume_node(const Vec3& lo, const Vec3& hi, double leaf_r, int depth, 
   return id;
 }
 
-SphereTree compute_tree(const Geometry& g, double leaf_r) {
+SphereTree compute_tree(GeometryCache& cache, const Geometry& g, double leaf_r) {
   SphereTree tree;
   if (g.type == GeometryType::kSphere) {
     tree.nodes.push_back({Sphere{Vec3::Zero(), g.size.x() * (1.0 + 1e-12)}, -1, -1, 0, 0});
@@ -166,11 +163,11 @@ SphereTree compute_tree(const Geometry& g, double leaf_r) {
   if (g.type != GeometryType::kMesh) {
     // FCL treats primitives as solids (a small object wholly inside a box link collides), so
     // their trees cover the volume, not the surface: sub-boxes of the bounding box, 8 levels deep.
-    const auto [lo, hi] = local_bounds(g);
+    const auto [lo, hi] = local_bounds(cache, g);
     build_volume_node(lo, hi, leaf_r, 8, tree);
     return tree;
   }
-  const TriangleMesh* mesh = &load_mesh(g.mesh_path, g.mesh_scale);
+  const TriangleMesh* mesh = &cache.mesh(g.mesh_path, g.mesh_scale);
   // Long thin triangles (a coarse cylinder's sides) would keep every part as long as the link:
   // split them at their longest edge first. The pieces are the same surface.
   TriangleMesh fine;
@@ -210,23 +207,20 @@ SphereTree compute_tree(const Geometry& g, double leaf_r) {
 
 }  // namespace
 
-const SphereTree& sphere_tree(const Geometry& g, double leaf_radius) {
+const SphereTree& GeometryCache::sphere_tree(const Geometry& g, double leaf_radius) {
   // Keyed by everything the tree depends on; primitives by type and size.
-  static std::mutex mutex;
-  static std::map<std::tuple<std::string, std::array<double, 7>>, std::unique_ptr<SphereTree>>
-      cache;
-  const auto key = std::make_tuple(
+  const TreeKey key = std::make_tuple(
       g.type == GeometryType::kMesh ? g.mesh_path : std::string(),
       std::array<double, 7>{static_cast<double>(static_cast<int>(g.type)), g.size.x(), g.size.y(),
                             g.size.z(), g.mesh_scale.x() + leaf_radius * 1e3, g.mesh_scale.y(),
                             g.mesh_scale.z()});
   {
-    std::lock_guard lock(mutex);
-    if (auto it = cache.find(key); it != cache.end()) return *it->second;
+    std::lock_guard lock(tree_mutex_);
+    if (auto it = trees_.find(key); it != trees_.end()) return *it->second;
   }
-  auto tree = std::make_unique<SphereTree>(compute_tree(g, leaf_radius));
-  std::lock_guard lock(mutex);
-  return *cache.emplace(key, std::move(tree)).first->second;
+  auto tree = std::make_unique<SphereTree>(compute_tree(*this, g, leaf_radius));
+  std::lock_guard lock(tree_mutex_);
+  return *trees_.emplace(key, std::move(tree)).first->second;
 }
 
 Sphere enclosing_sphere(const std::vector<Sphere>& spheres) {
@@ -241,7 +235,7 @@ Sphere enclosing_sphere(const std::vector<Sphere>& spheres) {
   return e;
 }
 
-std::pair<Vec3, Vec3> local_bounds(const Geometry& g) {
+std::pair<Vec3, Vec3> local_bounds(GeometryCache& cache, const Geometry& g) {
   switch (g.type) {
     case GeometryType::kBox:
       return {-0.5 * g.size, 0.5 * g.size};
@@ -252,7 +246,7 @@ std::pair<Vec3, Vec3> local_bounds(const Geometry& g) {
     case GeometryType::kSphere:
       return {-Vec3::Constant(g.size.x()), Vec3::Constant(g.size.x())};
     case GeometryType::kMesh: {
-      const auto& m = load_mesh(g.mesh_path, g.mesh_scale);
+      const auto& m = cache.mesh(g.mesh_path, g.mesh_scale);
       Vec3 lo = m.vertices.front(), hi = lo;
       for (const auto& v : m.vertices) {
         lo = lo.cwiseMin(v);

@@ -1,9 +1,15 @@
 #pragma once
 // Private: triangle meshes read with assimp, and conservative bounding-sphere sets.
 
+#include <fcl/geometry/collision_geometry.h>
+
 #include <array>
 #include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "armkit/core/types.hpp"
@@ -15,11 +21,6 @@ struct TriangleMesh {
   std::vector<Vec3> vertices;
   std::vector<std::array<int, 3>> triangles;
 };
-
-/// Reads every triangle of a mesh file, node transforms applied below the root (whose own
-/// transform is reset, as RViz and MoveIt do), scaled per axis. Cached per (path, scale) for the
-/// process. @throws FileError for an unreadable or empty mesh.
-const TriangleMesh& load_mesh(const std::string& path, const Vec3& scale);
 
 /// A sphere in some frame.
 struct Sphere {
@@ -41,15 +42,46 @@ struct SphereTree {
   std::vector<std::array<Vec3, 3>> triangles;
 };
 
-/// The sphere tree of a geometry (meshes cached per file and scale for the process): triangles are
-/// split at their longest edge until no edge is longer than a leaf, then split in two along the
-/// longest extent until a part's sphere is no bigger than `leaf_radius` (m) or 14 levels deep.
-const SphereTree& sphere_tree(const Geometry& g, double leaf_radius);
+/// Meshes read from files, the sphere trees of geometries and the FCL hierarchies of meshes, each
+/// made once and kept: one cache per collision model, shared by its scenes and their threads
+/// (every member locks). What it returns lives as long as the cache.
+class GeometryCache {
+ public:
+  /// Every triangle of a mesh file, node transforms applied below the root (whose own transform
+  /// is reset, as RViz and MoveIt do), scaled per axis; read once per (path, scale).
+  /// @throws FileError for an unreadable or empty mesh.
+  const TriangleMesh& mesh(const std::string& path, const Vec3& scale);
+  /// The sphere tree of a geometry (primitives by type and size, meshes by file and scale):
+  /// triangles are split at their longest edge until no edge is longer than a leaf, then split in
+  /// two along the longest extent until a part's sphere is no bigger than `leaf_radius` (m) or 14
+  /// levels deep.
+  const SphereTree& sphere_tree(const Geometry& g, double leaf_radius);
+  /// A mesh's FCL hierarchy of one bounding-volume kind (`kind` tells them apart), made by
+  /// `make` on first use per (path, scale, kind).
+  template <class Make>
+  std::shared_ptr<fcl::CollisionGeometryd> bvh(const Geometry& g, int kind, const Make& make) {
+    const BvhKey key{g.mesh_path, {g.mesh_scale.x(), g.mesh_scale.y(), g.mesh_scale.z()}, kind};
+    const TriangleMesh& m = mesh(g.mesh_path, g.mesh_scale);
+    std::lock_guard lock(bvh_mutex_);
+    if (auto it = bvhs_.find(key); it != bvhs_.end()) return it->second;
+    return bvhs_.emplace(key, make(m)).first->second;
+  }
+
+ private:
+  using MeshKey = std::pair<std::string, std::array<double, 3>>;
+  using TreeKey = std::tuple<std::string, std::array<double, 7>>;
+  using BvhKey = std::tuple<std::string, std::array<double, 3>, int>;
+  std::mutex mesh_mutex_, tree_mutex_, bvh_mutex_;
+  std::map<MeshKey, std::unique_ptr<TriangleMesh>> meshes_;
+  std::map<TreeKey, std::unique_ptr<SphereTree>> trees_;
+  std::map<BvhKey, std::shared_ptr<fcl::CollisionGeometryd>> bvhs_;
+};
 
 /// One sphere containing all the given spheres.
 Sphere enclosing_sphere(const std::vector<Sphere>& spheres);
 
-/// Local axis-aligned bounds (min, max) of a geometry in its own frame.
-std::pair<Vec3, Vec3> local_bounds(const Geometry& g);
+/// Local axis-aligned bounds (min, max) of a geometry in its own frame (a mesh's read through
+/// `cache`).
+std::pair<Vec3, Vec3> local_bounds(GeometryCache& cache, const Geometry& g);
 
 }  // namespace armkit::collision_detail

@@ -256,18 +256,18 @@ class SeededSampler : public ob::StateSampler {
 }  // namespace
 
 struct MotionPlanner::Impl {
-  explicit Impl(const CollisionWorld& w) : ctx(w), full(w.model().num_positions()), world(&w) {
+  explicit Impl(const CollisionScene& s) : ctx(s), full(s.model().num_positions()), scene(&s) {
     full.setZero();
   }
   CollisionContext ctx;
   VecX full;  // full configuration buffer; non-group entries hold the start's values
-  const CollisionWorld* world;
+  const CollisionScene* scene;
   std::vector<int> positions;
   int repair_depth = 0;
   std::vector<double> scratch_q;
   std::vector<std::pair<int, int>> scratch_queue;
   double search_step = 0.0;  // the armkit motion validator's step in the running search
-  std::function<bool(const VecX&)> custom;  // replaces the world's check (baselines)
+  std::function<bool(const VecX&)> custom;  // replaces the scene's check (baselines)
   std::uint64_t custom_checks = 0;
 
   VecX to_full(const double* g) {
@@ -283,7 +283,7 @@ struct MotionPlanner::Impl {
       ++custom_checks;
       return custom(q);
     }
-    return conservative ? !world->in_collision_conservative(ctx, q) : !world->in_collision(ctx, q);
+    return conservative ? !scene->in_collision_conservative(ctx, q) : !scene->in_collision(ctx, q);
   }
   /// Checks with the sphere trees alone (see PlannerSettings::conservative_search).
   bool conservative = false;
@@ -422,7 +422,7 @@ struct MotionPlanner::Impl {
       motion_lo[p] = a[i] + t0 * (b[i] - a[i]);
       motion_hi[p] = a[i] + t1 * (b[i] - a[i]);
     }
-    return world->motion_free(ctx, motion_lo, motion_hi);
+    return scene->motion_free(ctx, motion_lo, motion_hi);
   }
   VecX motion_lo, motion_hi;
 };
@@ -620,16 +620,15 @@ void validate_planner(const PlannerSettings& settings, unsigned dim) {
 // ---------------------------------------------------------------------------------------------
 // The planner.
 
-MotionPlanner::MotionPlanner(std::shared_ptr<const CollisionWorld> world, PlanningGroup group)
-    : world_(std::move(world)), group_(std::move(group)) {
-  if (!world_) throw InvalidArgument("MotionPlanner: no collision world");
-  const int n = world_->model().num_positions();
-  if (group_.positions.empty()) group_ = PlanningGroup::all(world_->model());
+MotionPlanner::MotionPlanner(CollisionScene& scene, PlanningGroup group)
+    : scene_(&scene), group_(std::move(group)) {
+  const int n = scene_->model().num_positions();
+  if (group_.positions.empty()) group_ = PlanningGroup::all(scene_->model());
   for (int p : group_.positions)
     if (p < 0 || p >= n)
       throw InvalidArgument("MotionPlanner: group '" + group_.name + "' has position " +
                             std::to_string(p) + ", the model has " + std::to_string(n));
-  impl_ = std::make_unique<Impl>(*world_);
+  impl_ = std::make_unique<Impl>(*scene_);
   impl_->positions = group_.positions;
   quiet_ompl();
 }
@@ -648,23 +647,23 @@ std::uint64_t MotionPlanner::exact_tests() const {
 }
 
 bool MotionPlanner::motion_valid(const VecX& a, const VecX& b, double resolution) {
-  if (a.size() != b.size() || a.size() != world_->model().num_positions())
+  if (a.size() != b.size() || a.size() != scene_->model().num_positions())
     throw InvalidArgument("motion_valid: configurations of the wrong size");
   for (const auto& q : interpolate_path({a, b}, resolution))
-    if (world_->in_collision(impl_->ctx, q)) return false;
+    if (scene_->in_collision(impl_->ctx, q)) return false;
   return true;
 }
 
 bool MotionPlanner::path_valid_exact(const std::vector<VecX>& path, double resolution,
                                      int* first_bad) {
-  if (!path.empty() && world_->in_collision_exact(impl_->ctx, path.front())) {
+  if (!path.empty() && scene_->in_collision_exact(impl_->ctx, path.front())) {
     if (first_bad) *first_bad = 0;
     return false;
   }
   for (size_t i = 1; i < path.size(); ++i) {
     const auto pts = interpolate_path({path[i - 1], path[i]}, resolution);
     for (size_t k = 1; k < pts.size(); ++k)
-      if (world_->in_collision_exact(impl_->ctx, pts[k])) {
+      if (scene_->in_collision_exact(impl_->ctx, pts[k])) {
         if (first_bad) *first_bad = static_cast<int>(i - 1);
         return false;
       }
@@ -695,7 +694,7 @@ std::string pairs_text(const std::vector<CollisionPair>& pairs) {
 PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals,
                                const PlannerSettings& settings) {
   const auto t0 = Clock::now();
-  const RobotModel& m = world_->model();
+  const RobotModel& m = scene_->model();
   check_config(m, start, "start");
   for (const auto& g : goals) check_config(m, g, "goal");
   if (!(settings.time_limit_s > 0.0) || !std::isfinite(settings.time_limit_s))
@@ -709,7 +708,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
                           " rad must be finite and at least " + std::to_string(kMinResolution));
   validate_planner(settings, static_cast<unsigned>(group_.positions.size()));
   const std::uint64_t checks0 = impl_->checks();
-  // Segments proven in earlier calls may be blocked now (the world can change between calls).
+  // Segments proven in earlier calls may be blocked now (the scene can change between calls).
   if (impl_->repair_depth == 0) {
     impl_->proven.clear();
     impl_->fine_step = settings.resolution_rad;
@@ -732,7 +731,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
   }
   if (!impl_->valid_full(start)) {
     r.status = PlanStatus::kInvalidStart;
-    r.collisions = world_->colliding_pairs(impl_->ctx, start);
+    r.collisions = scene_->colliding_pairs(impl_->ctx, start);
     r.message = "start in collision: " + pairs_text(r.collisions);
     return finish(r);
   }
@@ -747,7 +746,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
       continue;
     }
     if (!impl_->valid_full(g)) {
-      if (r.collisions.empty()) r.collisions = world_->colliding_pairs(impl_->ctx, g);
+      if (r.collisions.empty()) r.collisions = scene_->colliding_pairs(impl_->ctx, g);
       goal_why = "goal in collision: " + pairs_text(r.collisions);
       continue;
     }
@@ -1136,16 +1135,16 @@ PlanResult MotionPlanner::plan_to_region(const VecX& start, const KinematicChain
                                          const PoseRegion& region, const PlannerSettings& settings,
                                          int max_goals) {
   if (!chain) throw InvalidArgument("plan_to_pose: no chain");
-  if (&chain->model() != &world_->model())
+  if (&chain->model() != &scene_->model())
     throw InvalidArgument("plan_to_pose: the chain was extracted from another model");
   if (max_goals < 1) throw InvalidArgument("plan_to_pose: max_ik_solutions must be >= 1");
-  check_config(world_->model(), start, "start");
+  check_config(scene_->model(), start, "start");
   const auto t0 = Clock::now();
   auto ik = make_ik_solver("armkit", chain);
   const auto& vj = chain->variable_joints();
   VecX seed(chain->dof());
   for (int i = 0; i < chain->dof(); ++i)
-    seed[i] = start[world_->model().joint(vj[static_cast<size_t>(i)]).position_index];
+    seed[i] = start[scene_->model().joint(vj[static_cast<size_t>(i)]).position_index];
   IkSettings s;
   s.mode = IkMode::kAll;
   s.budget_s = std::min(0.05, 0.2 * settings.time_limit_s);
@@ -1175,8 +1174,8 @@ PlanResult MotionPlanner::plan_to_region(const VecX& start, const KinematicChain
     for (const auto& q : sols) {
       VecX full = start;
       for (int i = 0; i < chain->dof(); ++i)
-        full[world_->model().joint(vj[static_cast<size_t>(i)]).position_index] = q[i];
-      if (world_->in_collision(impl_->ctx, full)) continue;
+        full[scene_->model().joint(vj[static_cast<size_t>(i)]).position_index] = q[i];
+      if (scene_->in_collision(impl_->ctx, full)) continue;
       goals.push_back(full);
       if (static_cast<int>(goals.size()) >= max_goals) break;
     }
@@ -1198,14 +1197,14 @@ PlanResult MotionPlanner::plan_to_region(const VecX& start, const KinematicChain
 CartesianResult MotionPlanner::plan_cartesian(const VecX& start, const KinematicChainPtr& chain,
                                               const Pose& X_WT, const CartesianSettings& cs) {
   if (!chain) throw InvalidArgument("plan_cartesian: no chain");
-  if (&chain->model() != &world_->model())
+  if (&chain->model() != &scene_->model())
     throw InvalidArgument("plan_cartesian: the chain was extracted from another model");
-  check_config(world_->model(), start, "start");
+  check_config(scene_->model(), start, "start");
   if (!(cs.step_m > 0) || !(cs.step_rad > 0) || !(cs.max_joint_jump > 0) ||
       !(cs.resolution_rad > 0) || !(cs.ik_tolerance_m > 0))
     throw InvalidArgument("plan_cartesian: steps, jump, resolution and tolerance must be > 0");
   CartesianResult r;
-  const RobotModel& m = world_->model();
+  const RobotModel& m = scene_->model();
   const auto& vj = chain->variable_joints();
   auto chain_q = [&](const VecX& full) {
     VecX q(chain->dof());
@@ -1220,7 +1219,7 @@ CartesianResult MotionPlanner::plan_cartesian(const VecX& start, const Kinematic
   };
   if (!impl_->valid_full(start)) {
     r.status = PlanStatus::kInvalidStart;
-    r.message = "start in collision: " + pairs_text(world_->colliding_pairs(impl_->ctx, start));
+    r.message = "start in collision: " + pairs_text(scene_->colliding_pairs(impl_->ctx, start));
     return r;
   }
   ChainWorkspace ws(*chain);
@@ -1256,9 +1255,9 @@ CartesianResult MotionPlanner::plan_cartesian(const VecX& start, const Kinematic
     }
     const VecX next = with_chain(r.path.back(), res.q);
     for (const auto& p : interpolate_path({r.path.back(), next}, cs.resolution_rad))
-      if (world_->in_collision(impl_->ctx, p)) {
+      if (scene_->in_collision(impl_->ctx, p)) {
         r.message = "collision at " + std::to_string(100.0 * t) +
-                    "% of the line: " + pairs_text(world_->colliding_pairs(impl_->ctx, p));
+                    "% of the line: " + pairs_text(scene_->colliding_pairs(impl_->ctx, p));
         return r;
       }
     r.path.push_back(next);

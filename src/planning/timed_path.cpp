@@ -9,7 +9,7 @@
 namespace armkit {
 
 TrajectoryLimits group_limits(const MotionPlanner& planner) {
-  const RobotModel& m = planner.world().model();
+  const RobotModel& m = planner.scene().model();
   const auto& pos = planner.group().positions;
   TrajectoryLimits l;
   l.velocity.resize(static_cast<Eigen::Index>(pos.size()));
@@ -51,7 +51,7 @@ TimedPathResult time_path(MotionPlanner& planner, const std::vector<VecX>& path,
   if (path.empty()) throw InvalidArgument("time_path: empty path");
   if (!(settings.resolution_rad > 0.0) || settings.max_rounds < 1)
     throw InvalidArgument("time_path: resolution must be > 0 and max_rounds >= 1");
-  const RobotModel& m = planner.world().model();
+  const RobotModel& m = planner.scene().model();
   const auto& pos = planner.group().positions;
   const auto dof = static_cast<Eigen::Index>(pos.size());
   if (limits.dof() != dof)
@@ -70,7 +70,7 @@ TimedPathResult time_path(MotionPlanner& planner, const std::vector<VecX>& path,
   for (Eigen::Index j = 0; j < dof; ++j)
     vmax = std::max(vmax, limits.velocity[j] * settings.timing.velocity_scaling);
   const double dt = settings.resolution_rad / vmax * (1.0 - 1e-6);
-  CollisionContext ctx(planner.world());
+  CollisionContext ctx(planner.scene());
   for (r.rounds = 1; r.rounds <= settings.max_rounds; ++r.rounds) {
     MatX W(dof, static_cast<Eigen::Index>(r.waypoints.size()));
     for (size_t k = 0; k < r.waypoints.size(); ++k)
@@ -89,7 +89,7 @@ TimedPathResult time_path(MotionPlanner& planner, const std::vector<VecX>& path,
     for (int s = 0; s <= n; ++s) {
       g = traj.position_at(std::min(T, s * dt));
       for (Eigen::Index j = 0; j < dof; ++j) full[pos[static_cast<size_t>(j)]] = g[j];
-      if (planner.world().in_collision(ctx, full)) {
+      if (planner.scene().in_collision(ctx, full)) {
         const size_t seg = W.cols() > 1 ? nearest_segment(W, g) : 0;
         if (bad.empty() || bad.back() != seg) bad.push_back(seg);
       }

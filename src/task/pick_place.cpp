@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 #include "armkit/core/version.hpp"
@@ -47,7 +47,7 @@ class Pipeline {
   ScenarioPlan run() {
     const auto t_setup = Clock::now();
     st_ = make_setup(s_);
-    planner_ = std::make_unique<MotionPlanner>(st_.world, st_.group);
+    planner_ = std::make_unique<MotionPlanner>(*st_.world, st_.group);
     ctx_ = std::make_unique<CollisionContext>(*st_.world);
     plan_.robot_name = st_.model->name();
     plan_.tip_link = st_.tip;

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "armkit/model/load.hpp"
 #include "armkit/planning/planner.hpp"
@@ -36,7 +36,7 @@ inline Pose translate(const Vec3& t) {
 struct Setup {
   RobotModelPtr model;
   KinematicChainPtr chain;
-  std::shared_ptr<CollisionWorld> world;
+  std::shared_ptr<CollisionScene> world;
   PlanningGroup group;
   std::string base, tip;
   std::vector<std::string> tip_body;  // links rigidly joined to the tip (the gripper touches them)
@@ -153,7 +153,8 @@ inline Setup make_setup(const Scenario& s) {
     (void)validate_srdf(m, srdf);  // its errors; a robot name that differs is no error here
     return AllowedCollisionMatrix::from_srdf(m, srdf);
   }();
-  st.world = std::make_shared<CollisionWorld>(st.model, acm);
+  st.world =
+      std::make_shared<CollisionScene>(std::make_shared<const CollisionModel>(st.model, acm));
   // A shape's own problems (a mesh that cannot be read) carry the scenario line of the shape.
   auto add = [&](const ScenarioShape& sh, const char* what) {
     try {

@@ -1,6 +1,7 @@
-// CollisionWorld and the allowed-collision matrix on small robots built in code: truth tables for
-// every primitive and a mesh against every scene primitive, padding, held objects, self collision
-// and the ACM (SRDF, computed and cached, YAML), clearance, and queries from several threads.
+// CollisionModel, CollisionScene and the allowed-collision matrix on small robots built in code:
+// truth tables for every primitive and a mesh against every scene primitive, padding, held objects,
+// self collision and the ACM (SRDF, computed and cached, YAML), clearance, and queries from several
+// threads.
 
 #include <gtest/gtest.h>
 
@@ -16,7 +17,7 @@
 #include <vector>
 
 #include "armkit/collision/acm.hpp"
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/collision/fcl_baseline.hpp"
 #include "armkit/model/srdf.hpp"
 #include "collision_test_support.hpp"
@@ -101,7 +102,7 @@ VecX q1(double x) {
 constexpr double kTouch = 1e-6;
 
 // Both checks agree; returns their answer.
-bool checked(const CollisionWorld& world, CollisionContext& ctx, const VecX& q,
+bool checked(const CollisionScene& world, CollisionContext& ctx, const VecX& q,
              const std::string& what) {
   const bool fast = world.in_collision(ctx, q);
   const bool exact = world.in_collision_exact(ctx, q);
@@ -118,7 +119,8 @@ bool checked(const CollisionWorld& world, CollisionContext& ctx, const VecX& q,
 // check calls free; 5 cm apart it proves the state free like the others.
 TEST(CollisionConservative, ANearMissMayCountAsContactAFarOneNever) {
   const auto model = slider(probe_mesh());
-  CollisionWorld world(model, AllowedCollisionMatrix(*model));
+  CollisionScene world(
+      std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
   world.add_object(object("obstacle", Vec3(0.5, 0.0, 0.0), {box(Vec3(0.2, 0.2, 0.2))}));
   CollisionContext ctx(world);
   EXPECT_TRUE(world.in_collision_conservative(ctx, q1(0.36)));
@@ -133,7 +135,8 @@ TEST(CollisionTruthTable, PrimitiveAndMeshLinksAgainstSceneBoxCylinderSphere) {
     const auto model = slider(probe.make());
     for (const auto& [shape_name, shape] : scene_shapes()) {
       const std::string what = std::string(probe.name) + " link vs " + shape_name + " object";
-      CollisionWorld world(model, AllowedCollisionMatrix(*model));
+      CollisionScene world(
+          std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
       world.add_object(object("obstacle", Vec3(0.5, 0.0, 0.0), {shape}));
       CollisionContext ctx(world);
 
@@ -160,7 +163,8 @@ TEST(CollisionTruthTable, LinkInsideBigSceneObjectCollides) {
     const auto model = slider(probe.make());
     for (const auto& [shape_name, shape] : big_scene_shapes()) {
       const std::string what = std::string(probe.name) + " link inside a " + shape_name;
-      CollisionWorld world(model, AllowedCollisionMatrix(*model));
+      CollisionScene world(
+          std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
       world.add_object(object("big", Vec3(0.5, 0.0, 0.0), {shape}));
       CollisionContext ctx(world);
       EXPECT_TRUE(checked(world, ctx, q1(0.5), what)) << what;
@@ -177,7 +181,8 @@ TEST(CollisionTruthTable, SmallSceneObjectInsidePrimitiveLinkCollides) {
   for (const auto& probe : {kProbes[0], kProbes[1], kProbes[2]}) {
     const auto model = slider(probe.make());
     const std::string what = std::string("small sphere inside a ") + probe.name + " link";
-    CollisionWorld world(model, AllowedCollisionMatrix(*model));
+    CollisionScene world(
+        std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
     world.add_object(object("pebble", Vec3(0.5, 0.0, 0.0), {sphere(0.01)}));
     CollisionContext ctx(world);
     EXPECT_TRUE(world.in_collision_exact(ctx, q1(0.5))) << what;
@@ -193,7 +198,8 @@ TEST(CollisionPadding, OneMillimetreGapCollidesOnlyWithLargerPadding) {
       const std::string what = std::string(probe.name) + " link vs " + shape_name + " object";
       CollisionOptions wide;
       wide.padding = 0.002;
-      CollisionWorld padded(model, AllowedCollisionMatrix(*model), wide);
+      CollisionScene padded(
+          std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model), wide));
       padded.add_object(object("obstacle", Vec3(0.5, 0.0, 0.0), {shape}));
       CollisionContext ctx(padded);
       EXPECT_TRUE(checked(padded, ctx, q1(0.349), what + ", 2 mm padding")) << what;
@@ -202,7 +208,8 @@ TEST(CollisionPadding, OneMillimetreGapCollidesOnlyWithLargerPadding) {
 
       CollisionOptions narrow;
       narrow.padding = 0.0005;
-      CollisionWorld less(model, AllowedCollisionMatrix(*model), narrow);
+      CollisionScene less(
+          std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model), narrow));
       less.add_object(object("obstacle", Vec3(0.5, 0.0, 0.0), {shape}));
       CollisionContext ctx2(less);
       EXPECT_FALSE(checked(less, ctx2, q1(0.349), what + ", 0.5 mm padding")) << what;
@@ -215,20 +222,21 @@ TEST(CollisionPadding, NegativeOrNanPaddingIsRejected) {
   const auto model = slider(probe_box());
   CollisionOptions o;
   o.padding = -0.001;
-  EXPECT_THROW(CollisionWorld(model, AllowedCollisionMatrix(*model), o), InvalidArgument);
+  EXPECT_THROW(CollisionModel(model, AllowedCollisionMatrix(*model), o), InvalidArgument);
   o.padding = std::nan("");
-  EXPECT_THROW(CollisionWorld(model, AllowedCollisionMatrix(*model), o), InvalidArgument);
+  EXPECT_THROW(CollisionModel(model, AllowedCollisionMatrix(*model), o), InvalidArgument);
 }
 
-TEST(CollisionWorldSetup, AcmOfAnotherRobotIsRejected) {
+TEST(CollisionModelSetup, AcmOfAnotherRobotIsRejected) {
   const auto model = slider(probe_box());
   const auto arm = test::planar_arm(3);
-  EXPECT_THROW(CollisionWorld(model, AllowedCollisionMatrix(*arm)), InvalidArgument);
+  EXPECT_THROW(CollisionModel(model, AllowedCollisionMatrix(*arm)), InvalidArgument);
 }
 
-TEST(CollisionWorldSetup, WrongSizeConfigurationIsRejected) {
+TEST(CollisionModelSetup, WrongSizeConfigurationIsRejected) {
   const auto model = slider(probe_box());
-  CollisionWorld world(model, AllowedCollisionMatrix(*model));
+  CollisionScene world(
+      std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
   CollisionContext ctx(world);
   EXPECT_THROW((void)world.in_collision(ctx, VecX::Zero(2)), InvalidArgument);
   EXPECT_THROW((void)world.in_collision_exact(ctx, VecX::Zero(0)), InvalidArgument);
@@ -239,7 +247,7 @@ TEST(CollisionWorldSetup, WrongSizeConfigurationIsRejected) {
 
 TEST(CollisionAttached, HeldBoxMovesWithTheLastLink) {
   const auto model = test::planar_arm(2);
-  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   // A target just beyond the arm's reach at q = 0 (the arm ends at x = 0.6): x = 0.67 .. 0.71.
   // (Not wholly inside the held box: see SmallSceneObjectInsidePrimitiveLinkCollides.)
   world.add_object(object("target", Vec3(0.69, 0.0, 0.0), {box(Vec3(0.04, 0.04, 0.04))}));
@@ -280,7 +288,8 @@ TEST(CollisionAttached, TouchLinksAreNotReported) {
   X_LO.translation() = Vec3(-0.005, 0.0, 0.0);
   const auto grip = object("grip", Vec3::Zero(), {box(Vec3(0.06, 0.06, 0.06))});
   {
-    CollisionWorld world(model, test::structural_acm(*model));
+    CollisionScene world(
+        std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
     world.attach_object(grip, "link2", X_LO);
     CollisionContext ctx(world);
     EXPECT_TRUE(checked(world, ctx, q, "grip overlapping link1"));
@@ -291,7 +300,8 @@ TEST(CollisionAttached, TouchLinksAreNotReported) {
     EXPECT_FALSE(pairs[0].with_scene);
   }
   {
-    CollisionWorld world(model, test::structural_acm(*model));
+    CollisionScene world(
+        std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
     world.attach_object(grip, "link2", X_LO, {"link1"});
     CollisionContext ctx(world);
     EXPECT_FALSE(checked(world, ctx, q, "grip with link1 as a touch link"));
@@ -301,7 +311,7 @@ TEST(CollisionAttached, TouchLinksAreNotReported) {
 
 TEST(CollisionAttached, DetachLeavesTheObjectWhereItWas) {
   const auto model = test::planar_arm(2);
-  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   Pose X_LO = Pose::Identity();
   X_LO.translation() = Vec3(0.35, 0.0, 0.0);
   world.attach_object(object("held", Vec3::Zero(), {box(Vec3(0.05, 0.05, 0.05))}), "link2", X_LO);
@@ -325,7 +335,7 @@ TEST(CollisionAttached, DetachLeavesTheObjectWhereItWas) {
 
 TEST(CollisionAttached, BadIdsAndLinksAreRejected) {
   const auto model = test::planar_arm(2);
-  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   const auto cube = object("cube", Vec3(1.0, 1.0, 0.0), {box(Vec3(0.1, 0.1, 0.1))});
   world.add_object(cube);
   EXPECT_THROW(world.add_object(cube), InvalidArgument);
@@ -357,7 +367,7 @@ TEST(CollisionSelf, NonAdjacentLinksOverlapUntilAllowed) {
   const auto model = test::planar_arm(3);
   AllowedCollisionMatrix acm = test::structural_acm(*model);
   {
-    CollisionWorld world(model, acm);
+    CollisionScene world(std::make_shared<const CollisionModel>(model, acm));
     CollisionContext ctx(world);
     EXPECT_FALSE(checked(world, ctx, VecX::Zero(3), "straight"));
     EXPECT_TRUE(checked(world, ctx, kFolded, "folded"));
@@ -370,7 +380,7 @@ TEST(CollisionSelf, NonAdjacentLinksOverlapUntilAllowed) {
   acm.set(model->link_index("link1"), model->link_index("link3"), AllowedReason::kUser);
   EXPECT_EQ(acm.reason(model->link_index("link3"), model->link_index("link1")),
             AllowedReason::kUser);
-  CollisionWorld world(model, acm);
+  CollisionScene world(std::make_shared<const CollisionModel>(model, acm));
   CollisionContext ctx(world);
   EXPECT_FALSE(checked(world, ctx, kFolded, "folded, pair allowed"));
   EXPECT_TRUE(world.colliding_pairs(ctx, kFolded).empty());
@@ -378,7 +388,8 @@ TEST(CollisionSelf, NonAdjacentLinksOverlapUntilAllowed) {
 
 TEST(CollisionSelf, AdjacentLinksCollideWithoutTheAcm) {
   const auto model = test::planar_arm(3);
-  CollisionWorld world(model, AllowedCollisionMatrix(*model));
+  CollisionScene world(
+      std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
   CollisionContext ctx(world);
   // Links overlap at each joint: with nothing allowed every configuration collides.
   EXPECT_TRUE(checked(world, ctx, VecX::Zero(3), "nothing allowed"));
@@ -391,7 +402,7 @@ TEST(CollisionSelf, SmallLinkInsideAnotherLinkCollides) {
   const auto model = test::planar_arm(3, 0.3, /*tip_sphere=*/0.01);
   auto acm = test::structural_acm(*model);
   acm.set(model->link_index("link1"), model->link_index("link3"), AllowedReason::kUser);
-  CollisionWorld world(model, acm);
+  CollisionScene world(std::make_shared<const CollisionModel>(model, acm));
   CollisionContext ctx(world);
   const double q2 = std::acos(-0.25);
   const VecX q = (VecX(3) << 0.0, q2, 2.0 * std::numbers::pi - 2.0 * q2).finished();
@@ -408,7 +419,7 @@ TEST(CollisionSelf, SmallLinkInsideAnotherLinkCollides) {
 // change an answer, from a cold grid, on two threads filling it at once.
 TEST(CollisionSelfGrid, SkippedPairsNeverChangeAnAnswer) {
   const auto model = test::planar_arm(4, 0.3, 0.0, /*mesh_last_link=*/true);
-  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   constexpr int kPerThread = 6000;
   std::vector<VecX> qs(2 * kPerThread);
   std::mt19937_64 rng(7);
@@ -442,7 +453,7 @@ TEST(CollisionSelf, ALinkAgainstManySmallGripperPartsMatchesTheExactCheck) {
   const auto model = test::planar_arm(3, 0.3, 0.0, false, /*hand_boxes=*/5);
   auto acm = test::structural_acm(*model);
   acm.set(model->link_index("link1"), model->link_index("link3"), AllowedReason::kUser);
-  CollisionWorld world(model, acm);
+  CollisionScene world(std::make_shared<const CollisionModel>(model, acm));
   CollisionContext ctx(world);
   std::mt19937_64 rng(13);
   std::uniform_real_distribution<double> u(-3.1, 3.1);
@@ -465,7 +476,7 @@ TEST(CollisionSelf, ALinkAgainstManySmallGripperPartsMatchesTheExactCheck) {
 // cannot be proven, and every answer matches the exact check.
 TEST(CollisionSelfGrid, AContactSweptFinelyMatchesTheExactCheck) {
   const auto model = test::planar_arm(3);
-  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   CollisionContext ctx(world);
   int changes = 0, disagree = 0;
   bool last = false;
@@ -535,7 +546,7 @@ RobotModelPtr spatial_arm() {
 
 TEST(CollisionMotion, AProvenSegmentIsFreeAtEveryPoint) {
   const auto model = spatial_arm();
-  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int k = 0; k < 16; ++k) {
@@ -601,7 +612,7 @@ TEST(CollisionMotion, AProvenSegmentIsFreeAtEveryPoint) {
 
 TEST(CollisionMotion, ASegmentThroughAnObstacleIsNeverProven) {
   const auto model = test::planar_arm(2);
-  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   // A post at x = 0.45 on the arm's straight line: j1 from -0.5 to 0.5 sweeps the arm through it.
   world.add_object(object("post", Vec3(0.45, 0.0, 0.0), {cylinder(0.02, 0.2)}));
   CollisionContext ctx(world);
@@ -616,7 +627,7 @@ TEST(CollisionMotion, ASegmentThroughAnObstacleIsNeverProven) {
   EXPECT_EQ(motions, 2u);
   // A third link folded back onto the first: every segment over a self contact is unproven.
   const auto arm3 = test::planar_arm(3);
-  CollisionWorld bare(arm3, test::structural_acm(*arm3));
+  CollisionScene bare(std::make_shared<const CollisionModel>(arm3, test::structural_acm(*arm3)));
   CollisionContext bctx(bare);
   int contacts = 0;
   for (double t = -3.0; t <= 3.0; t += 0.05) {
@@ -672,7 +683,7 @@ TEST(CollisionExactLeaves, TriangleAgainstBoxAndBallMatchesFcl) {
 // every pair.
 // On random configurations of a 3-link arm (joints in ±3.1 rad): how many answers of
 // in_collision differ from in_collision_exact, and how many configurations collide.
-std::pair<int, int> compare_with_exact(const CollisionWorld& world, std::mt19937_64& rng, int n) {
+std::pair<int, int> compare_with_exact(const CollisionScene& world, std::mt19937_64& rng, int n) {
   std::uniform_real_distribution<double> u(-3.1, 3.1);
   CollisionContext ctx(world);
   int disagree = 0, colliding = 0;
@@ -689,7 +700,7 @@ std::pair<int, int> compare_with_exact(const CollisionWorld& world, std::mt19937
 
 TEST(CollisionExactLeaves, MeshLinkAgainstBoxesAndBallsMatchesTheExactCheck) {
   const auto model = test::planar_arm(3, 0.3, 0.0, /*mesh_last_link=*/true);
-  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   // Small objects, so that few leaves touch them and the leaves decide (a large one goes to FCL).
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(-3.1, 3.1), radius(0.3, 0.85);
@@ -709,7 +720,7 @@ TEST(CollisionExactLeaves, MeshLinkDeepInsidePrimitivesMatchesTheExactCheck) {
   // Boxes, cylinders and balls larger than the link's leaves, often wholly around parts of the
   // mesh: a tree node inside a primitive decides the contact without FCL.
   const auto model = test::planar_arm(3, 0.3, 0.0, /*mesh_last_link=*/true);
-  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> u(-3.1, 3.1), radius(0.3, 0.85), size(0.03, 0.12);
   for (int k = 0; k < 12; ++k) {
@@ -744,7 +755,7 @@ TEST(CollisionAcm, FromSrdfDisablesPairs) {
   EXPECT_EQ(acm.reason(l2, l3), AllowedReason::kAdjacent);
   EXPECT_FALSE(acm.allowed(base, l3));
   EXPECT_EQ(acm.num_allowed(), 5);
-  CollisionWorld world(model, acm);
+  CollisionScene world(std::make_shared<const CollisionModel>(model, acm));
   CollisionContext ctx(world);
   EXPECT_FALSE(checked(world, ctx, kFolded, "folded, SRDF allows link1-link3"));
 
@@ -838,7 +849,8 @@ TEST(CollisionAcm, ComputedMatrixIsCachedAndRoundTrips) {
 
 TEST(CollisionClearance, SphereLinkToBox) {
   const auto model = slider(probe_sphere());
-  CollisionWorld world(model, AllowedCollisionMatrix(*model));
+  CollisionScene world(
+      std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
   CollisionContext ctx(world);
   EXPECT_TRUE(std::isinf(world.scene_clearance(ctx, q1(0.0))));
   world.add_object(object("wall", Vec3(0.5, 0.0, 0.0), {box(Vec3(0.2, 0.2, 0.2))}));
@@ -858,7 +870,7 @@ TEST(CollisionClearance, SphereLinkToBox) {
 
 TEST(CollisionThreads, TwoThreadsMatchASingleThreadedPass) {
   const auto model = test::planar_arm(3, 0.3, 0.0, /*mesh_last_link=*/true);
-  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   world.add_object(object("wall", Vec3(0.45, 0.2, 0.0), {box(Vec3(0.05, 0.3, 0.2))}));
   world.add_object(object("post", Vec3(-0.3, -0.3, 0.0), {cylinder(0.05, 0.3)}));
   world.add_object(object("ball", Vec3(0.0, 0.5, 0.0), {sphere(0.08)}));
@@ -911,7 +923,7 @@ namespace {
 
 TEST(CollisionFclBaseline, AgreesWithTheExactCheck) {
   const auto model = test::planar_arm(3, 0.3, 0.0, /*mesh_last_link=*/true);
-  CollisionWorld world(model, test::structural_acm(*model));
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   world.add_object(test::object("wall", Vec3(0.45, 0.2, 0.0), {test::box(Vec3(0.05, 0.3, 0.2))}));
   world.add_object(test::object("post", Vec3(-0.3, -0.3, 0.0), {test::cylinder(0.05, 0.3)}));
   FclBaselineChecker baseline(world);

@@ -35,9 +35,10 @@ VecX q3(double a, double b, double c) {
 
 // A wall 0.5 m out on the x axis: the stretched arm (0.6 m) hits it near q1 = 0, the folded arm
 // passes.
-std::shared_ptr<CollisionWorld> wall_world() {
+std::shared_ptr<CollisionScene> wall_world() {
   const auto model = test::planar_arm(2);
-  auto world = std::make_shared<CollisionWorld>(model, test::structural_acm(*model));
+  auto world = std::make_shared<CollisionScene>(
+      std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   world->add_object(object("wall", Vec3(0.5, 0.0, 0.0), {box(Vec3(0.05, 0.1, 0.2))}));
   return world;
 }
@@ -45,9 +46,10 @@ std::shared_ptr<CollisionWorld> wall_world() {
 // Two thin plates along the stretched arm (y = ±0.04, x from 0.05 to 0.55): the arm fits between
 // them at q1 = 0, but turning link1 by more than ~0.05 rad either way hits a plate, so from
 // q1 = 2 the region around q1 = 0 cannot be reached.
-std::shared_ptr<CollisionWorld> cage_world() {
+std::shared_ptr<CollisionScene> cage_world() {
   const auto model = test::planar_arm(2);
-  auto world = std::make_shared<CollisionWorld>(model, test::structural_acm(*model));
+  auto world = std::make_shared<CollisionScene>(
+      std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   world->add_object(object("plate_left", Vec3(0.3, 0.04, 0.0), {box(Vec3(0.5, 0.01, 0.2))}));
   world->add_object(object("plate_right", Vec3(0.3, -0.04, 0.0), {box(Vec3(0.5, 0.01, 0.2))}));
   return world;
@@ -57,7 +59,7 @@ const VecX kStart = q2(-1.2, 0.0);
 const VecX kGoal = q2(1.2, 0.0);
 
 // Every state of the path, interpolated at 1 cm (rad), is free by the exact check.
-void expect_path_free(const CollisionWorld& world, const std::vector<VecX>& path,
+void expect_path_free(const CollisionScene& world, const std::vector<VecX>& path,
                       const std::string& what) {
   CollisionContext ctx(world);
   int bad = 0;
@@ -66,9 +68,10 @@ void expect_path_free(const CollisionWorld& world, const std::vector<VecX>& path
 }
 
 // The same wall for a three-link arm (reaching 0.9 m stretched), 0.75 m out.
-std::shared_ptr<CollisionWorld> wall_world3() {
+std::shared_ptr<CollisionScene> wall_world3() {
   const auto model = test::planar_arm(3);
-  auto world = std::make_shared<CollisionWorld>(model, test::structural_acm(*model));
+  auto world = std::make_shared<CollisionScene>(
+      std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   world->add_object(object("wall", Vec3(0.75, 0.0, 0.0), {box(Vec3(0.05, 0.1, 0.2))}));
   return world;
 }
@@ -77,7 +80,7 @@ void expect_solves_wall(const std::string& planner_name, double time_limit, int 
   const auto world = links == 2 ? wall_world() : wall_world3();
   const VecX start = links == 2 ? kStart : q3(-1.2, 0.0, 0.0);
   const VecX goal = links == 2 ? kGoal : q3(1.2, 0.0, 0.0);
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   PlannerSettings s;
   s.planner = planner_name;
   s.time_limit_s = time_limit;
@@ -97,7 +100,7 @@ void expect_solves_wall(const std::string& planner_name, double time_limit, int 
 
 TEST(PlanningWall, StraightLineCollidesButAPathExists) {
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   EXPECT_FALSE(planner.motion_valid(kStart, kGoal, 0.01));
   EXPECT_TRUE(planner.motion_valid(q2(1.2, 0.0), q2(1.5, 0.3), 0.01));
   int first_bad = -1;
@@ -108,7 +111,7 @@ TEST(PlanningWall, StraightLineCollidesButAPathExists) {
 
 TEST(PlanningWall, DirectMotionWhenNothingIsInTheWay) {
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   const PlanResult r = planner.plan(q2(1.2, 0.0), {q2(1.5, 0.3)});
   ASSERT_TRUE(r.success()) << r.message;
   ASSERT_EQ(r.path.size(), 2u);
@@ -120,7 +123,7 @@ TEST(PlanningWall, DirectMotionWhenNothingIsInTheWay) {
 // once it is cleared.
 TEST(PlanningWall, AStateCheckerReplacesTheWorldsCheck) {
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   const VecX a = q2(1.2, 0.0), b = q2(1.5, 0.3);  // free in the world, and the straight line too
   std::uint64_t calls = 0;
   // Forbidden: the middle of the straight motion a-b.
@@ -145,7 +148,7 @@ TEST(PlanningWall, AnErrorInsideAnOmplSearchReachesTheCaller) {
   // OMPL's planners search on a thread of their own (a large stack for OMPL's recursive tree
   // removal): an exception thrown by a check there still comes out of plan().
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   std::uint64_t calls = 0;
   for (const char* name : {"RRT", "LBKPIECE1", "armkit"}) {
     calls = 0;
@@ -166,7 +169,8 @@ TEST(PlanningWall, AnErrorInsideAnOmplSearchReachesTheCaller) {
 // checks exactly from the start and reaches it, with and without the conservative search.
 TEST(PlanningWall, AGoalOnlyTheExactCheckCallsFreeIsReached) {
   const auto model = test::planar_arm(2, 0.3, 0.0, /*mesh_last_link=*/true);
-  auto world = std::make_shared<CollisionWorld>(model, test::structural_acm(*model));
+  auto world = std::make_shared<CollisionScene>(
+      std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
   // Stretched along x, the last link's end face (x = 0.6) is 2 mm short of the wall's (0.602).
   world->add_object(object("wall", Vec3(0.702, 0.0, 0.0), {box(Vec3(0.2, 1.0, 0.2))}));
   world->add_object(object("post", Vec3(0.0, -0.45, 0.0), {box(Vec3(0.1, 0.1, 0.2))}));
@@ -175,7 +179,7 @@ TEST(PlanningWall, AGoalOnlyTheExactCheckCallsFreeIsReached) {
   ASSERT_FALSE(world->in_collision_exact(ctx, goal));
   ASSERT_TRUE(world->in_collision_conservative(ctx, goal)) << "the goal must be a near miss";
   ASSERT_FALSE(world->in_collision_exact(ctx, start));
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   for (bool conservative : {true, false}) {
     PlannerSettings s;
     s.seed = 3;
@@ -189,7 +193,7 @@ TEST(PlanningWall, AGoalOnlyTheExactCheckCallsFreeIsReached) {
 
 TEST(PlanningWall, SeededRunsAreIdentical) {
   const auto world = wall_world();
-  MotionPlanner a(world), b(world);
+  MotionPlanner a(*world), b(*world);
   PlannerSettings s;
   s.seed = 7;
   s.time_limit_s = 5.0;  // a safety net: the seeded run ends on iterations
@@ -212,7 +216,7 @@ TEST(PlanningWall, SeededRunsAreIdentical) {
 TEST(PlanningWall, SimplifiedPathsKeepTheirEndsAndAreNoLonger) {
   const auto world = wall_world3();
   const VecX start = q3(-1.2, 0.0, 0.0), goal = q3(1.2, 0.0, 0.0);
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   int shorter = 0;
   for (std::uint64_t seed = 1; seed <= 40; ++seed) {
     PlannerSettings s;
@@ -241,7 +245,7 @@ TEST(PlanningWall, OmplPlanners) {
   // Kpiece1PathsPassTheExactCheck.
   {
     const auto world = wall_world3();
-    MotionPlanner planner(world);
+    MotionPlanner planner(*world);
     PlannerSettings s;
     s.planner = "KPIECE1";
     const PlanResult r = planner.plan(q3(-1.2, 0.0, 0.0), {q3(1.2, 0.0, 0.0)}, s);
@@ -261,7 +265,7 @@ TEST(PlanningWall, Kpiece1PathsPassTheExactCheck) {
   const auto world = wall_world3();
   int invalid = 0, solved = 0;
   for (int run = 0; run < 100; ++run) {
-    MotionPlanner planner(world);
+    MotionPlanner planner(*world);
     PlannerSettings s;
     s.planner = "KPIECE1";
     const PlanResult r = planner.plan(q3(-1.2, 0.0, 0.0), {q3(1.2, 0.0, 0.0)}, s);
@@ -281,7 +285,7 @@ TEST(PlanningWall, TwoJointProjectionPlanners) {
   EXPECT_EXIT(
       {
         const auto world = wall_world();
-        MotionPlanner planner(world);
+        MotionPlanner planner(*world);
         PlannerSettings s;
         s.planner = "KPIECE1";
         const PlanResult r = planner.plan(kStart, {kGoal}, s);
@@ -292,7 +296,7 @@ TEST(PlanningWall, TwoJointProjectionPlanners) {
 
 TEST(PlanningWall, SeveralGoalsReportWhichWasReached) {
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   // The first goal is in the wall, the second free.
   const PlanResult r = planner.plan(kStart, {q2(0.0, 0.0), kGoal});
   ASSERT_TRUE(r.success()) << r.message;
@@ -303,7 +307,7 @@ TEST(PlanningWall, SeveralGoalsReportWhichWasReached) {
 
 TEST(PlanningInvalid, StartInCollision) {
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   const PlanResult r = planner.plan(q2(0.0, 0.0), {kGoal});
   EXPECT_EQ(r.status, PlanStatus::kInvalidStart);
   ASSERT_FALSE(r.collisions.empty());
@@ -316,7 +320,7 @@ TEST(PlanningInvalid, StartInCollision) {
 
 TEST(PlanningInvalid, StartOutOfLimits) {
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   const PlanResult r = planner.plan(q2(-3.5, 0.0), {kGoal});
   EXPECT_EQ(r.status, PlanStatus::kInvalidStart);
   EXPECT_NE(r.message.find("j1"), std::string::npos) << r.message;
@@ -324,7 +328,7 @@ TEST(PlanningInvalid, StartOutOfLimits) {
 
 TEST(PlanningInvalid, GoalInCollision) {
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   const PlanResult r = planner.plan(kStart, {q2(0.0, 0.0)});
   EXPECT_EQ(r.status, PlanStatus::kInvalidGoal);
   ASSERT_FALSE(r.collisions.empty());
@@ -334,7 +338,7 @@ TEST(PlanningInvalid, GoalInCollision) {
 
 TEST(PlanningInvalid, GoalOutOfLimits) {
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   const PlanResult r = planner.plan(kStart, {q2(1.0, 4.0)});
   EXPECT_EQ(r.status, PlanStatus::kInvalidGoal);
   EXPECT_NE(r.message.find("j2"), std::string::npos) << r.message;
@@ -344,7 +348,7 @@ TEST(PlanningInvalid, GoalOutOfLimits) {
 
 TEST(PlanningInvalid, EnclosedGoalTimesOut) {
   const auto world = cage_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   const VecX start = q2(2.0, 0.0), goal = q2(0.0, 0.0);
   {
     CollisionContext ctx(*world);
@@ -387,7 +391,7 @@ TEST(PlanningErrors, AnSrdfGroupWithoutAJointToPlanIsAnError) {
 
 TEST(PlanningErrors, BadArguments) {
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   PlannerSettings unknown;
   unknown.planner = "NoSuchPlanner";
   EXPECT_THROW((void)planner.plan(kStart, {kGoal}, unknown), InvalidArgument);
@@ -432,8 +436,8 @@ TEST(PlanningErrors, BadArguments) {
   // A motion of more than 1e8 steps is an input error, not an overflow.
   EXPECT_THROW((void)interpolate_path({kStart, q2(1e6, 0.0)}, kMinResolution), InvalidArgument);
   EXPECT_THROW((void)planner.motion_valid(VecX::Zero(3), kGoal, 0.01), InvalidArgument);
-  EXPECT_THROW(MotionPlanner(nullptr), InvalidArgument);
-  EXPECT_THROW(MotionPlanner(world, PlanningGroup{"bad", {0, 2}}), InvalidArgument);
+  EXPECT_THROW(CollisionScene(CollisionModelPtr{}), InvalidArgument);
+  EXPECT_THROW(MotionPlanner(*world, PlanningGroup{"bad", {0, 2}}), InvalidArgument);
   const auto names = planner_names();
   for (const char* n : {"armkit", "RRTConnect", "PRMstar", "BITstar", "KPIECE1"})
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
@@ -443,7 +447,7 @@ TEST(PlanningErrors, UnknownParameterIsRejectedWhenTheDirectMotionIsFree) {
   // PlannerSettings::params: "Unknown names are an error". The armkit configuration returns its
   // direct motion before it looks at the parameters.
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   PlannerSettings s;
   s.params["no_such_parameter"] = "1";
   EXPECT_THROW((void)planner.plan(q2(1.2, 0.0), {q2(1.5, 0.3)}, s), InvalidArgument);
@@ -452,7 +456,7 @@ TEST(PlanningErrors, UnknownParameterIsRejectedWhenTheDirectMotionIsFree) {
 TEST(PlanningErrors, UnknownPlannerIsRejectedWhenTheStartIsInvalid) {
   // plan(): "@throws InvalidArgument for ... an unknown planner": not only when planning starts.
   const auto world = wall_world();
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   PlannerSettings s;
   s.planner = "NoSuchPlanner";
   EXPECT_THROW((void)planner.plan(q2(0.0, 0.0), {kGoal}, s), InvalidArgument);
@@ -460,7 +464,7 @@ TEST(PlanningErrors, UnknownPlannerIsRejectedWhenTheStartIsInvalid) {
 
 TEST(PlanningGroupTest, PartialGroupKeepsOtherJointsAtTheirStart) {
   const auto world = wall_world();
-  MotionPlanner planner(world, PlanningGroup{"elbow", {1}});
+  MotionPlanner planner(*world, PlanningGroup{"elbow", {1}});
   // Only j2 moves; the goal's j1 entry is ignored.
   const PlanResult r = planner.plan(q2(1.2, 0.0), {q2(-2.0, 0.5)});
   ASSERT_TRUE(r.success()) << r.message;
@@ -527,13 +531,14 @@ const char* kOpw = test::kOpwDh;
 
 TEST(PlanningToPose, FinalConfigurationReachesThePose) {
   const auto model = load_dh_yaml_string(kOpw, "opw.yaml");
-  auto world = std::make_shared<CollisionWorld>(model, AllowedCollisionMatrix(*model));
+  auto world = std::make_shared<CollisionScene>(
+      std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
   const auto chain = KinematicChain::extract(world->model_ptr(), "base_link", "flange");
   ASSERT_EQ(chain->dof(), 6);
   ChainWorkspace ws(*chain);
   const VecX q_target = (VecX(6) << 0.3, 0.2, -0.3, 0.4, 0.5, 0.6).finished();
   const Pose X_target = tcp_pose(*chain, ws, q_target);
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   const VecX start = model->neutral_configuration();
   PlannerSettings s;
   s.seed = 1;

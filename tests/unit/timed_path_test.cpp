@@ -60,8 +60,9 @@ TEST(TimedPath, BulgeIntoAnObstacleIsRemovedByDensifying) {
   const auto model = gantry();
   const std::vector<VecX> path{xy(0, 0), xy(1, 0), xy(1, 1)};
   const TrajectoryLimits limits = [&] {
-    auto w0 = std::make_shared<CollisionWorld>(model, AllowedCollisionMatrix(*model));
-    MotionPlanner p(w0);
+    auto w0 = std::make_shared<CollisionScene>(
+        std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
+    MotionPlanner p(*w0);
     return group_limits(p);
   }();
   // Where does the plain timed spline stray farthest from the checked straight segments?
@@ -81,9 +82,10 @@ TEST(TimedPath, BulgeIntoAnObstacleIsRemovedByDensifying) {
   ASSERT_GT(deviation, 0.03) << "the test needs a spline that bulges more than the tool sphere";
   // An obstacle on the bulge that the straight segments (and the tool on them) clear.
   const double radius = 0.5 * (deviation - 0.02);
-  auto world = std::make_shared<CollisionWorld>(model, AllowedCollisionMatrix(*model));
+  auto world = std::make_shared<CollisionScene>(
+      std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
   world->add_object(object("post", Vec3(worst.x(), worst.y(), 0.0), {sphere(radius)}));
-  MotionPlanner planner(world);
+  MotionPlanner planner(*world);
   ASSERT_TRUE(planner.path_valid_exact(path, 0.005)) << "the straight path must be free";
 
   const TimedPathResult r = time_path(planner, path, limits);
@@ -106,8 +108,9 @@ TEST(TimedPath, BulgeIntoAnObstacleIsRemovedByDensifying) {
 
 TEST(TimedPath, FreePathIsTimedOnceAndBadInputThrows) {
   const auto model = gantry();
-  auto world = std::make_shared<CollisionWorld>(model, AllowedCollisionMatrix(*model));
-  MotionPlanner planner(world);
+  auto world = std::make_shared<CollisionScene>(
+      std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
+  MotionPlanner planner(*world);
   const auto limits = group_limits(planner);
   const TimedPathResult r = time_path(planner, {xy(0, 0), xy(1, 0), xy(1, 1)}, limits);
   ASSERT_TRUE(r.ok());

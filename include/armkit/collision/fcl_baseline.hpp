@@ -3,20 +3,20 @@
 /// A plain FCL checker for baselines, set up as MoveIt's FCL plugin does: one FCL object per link
 /// geometry and scene shape, robot and scene each in a dynamic AABB-tree broadphase manager, the
 /// robot's transforms updated on every query, and the allowed-collision matrix applied in the
-/// broadphase callback. It answers like `CollisionWorld::in_collision_exact` and exists to be
+/// broadphase callback. It answers like `CollisionScene::in_collision_exact` and exists to be
 /// measured against.
 
 #include <memory>
 
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 
 namespace armkit {
 
 /// Not thread-safe (the FCL objects hold transforms): one per thread.
 class FclBaselineChecker {
  public:
-  /// Takes the world's geometry, scene and matrix as they are now.
-  explicit FclBaselineChecker(const CollisionWorld& world);
+  /// Takes the scene's geometry, objects and matrix as they are now.
+  explicit FclBaselineChecker(const CollisionScene& scene);
   ~FclBaselineChecker();
   FclBaselineChecker(const FclBaselineChecker&) = delete;
   FclBaselineChecker& operator=(const FclBaselineChecker&) = delete;

@@ -1,12 +1,19 @@
 #pragma once
 /// @file
-/// Joint-space motion planning: OMPL planners over an armkit `CollisionWorld`. The only layer that
+/// Joint-space motion planning: OMPL planners over an armkit `CollisionScene`. The only layer that
 /// sees OMPL; none of its types appear here.
 ///
-/// Every path returned as a success has been checked state by state with the collision world at
+/// Every path returned as a success has been checked state by state with the collision scene at
 /// no more than `PlannerSettings::resolution_rad` (∞-norm, rad or m) between checked states,
 /// after simplification. A `MotionPlanner` holds scratch space: use one per thread; they may
-/// share one world.
+/// share one scene, and scenes share one `CollisionModel`.
+///
+/// A planner is bound to one scene that its caller owns and changes between calls (adds, removes,
+/// attaches or detaches objects, allows pairs), never during one: the way OMPL's `SimpleSetup`
+/// is bound to a state validity checker over an environment the user keeps and edits between
+/// `solve()` calls. Each call sees the scene as it is then; nothing proven in one call is trusted
+/// in the next. The planner holds the scene by a non-const reference (it outlives no scene), not
+/// as a `const` view of an object that others change behind it.
 
 #include <cstdint>
 #include <functional>
@@ -16,7 +23,7 @@
 #include <string>
 #include <vector>
 
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/kinematics/chain.hpp"
 #include "armkit/model/srdf.hpp"
 
@@ -76,7 +83,7 @@ struct PlannerSettings {
   std::uint64_t max_iterations = 200000;
   bool simplify = true;
   /// The "armkit" configuration's first search and its simplification check states with the
-  /// sphere trees alone (`CollisionWorld::in_collision_conservative`): a state whose leaves touch
+  /// sphere trees alone (`CollisionScene::in_collision_conservative`): a state whose leaves touch
   /// something is passed up without the exact test, which costs most of a colliding check. A
   /// start or goal that only the exact test calls free, and every restart of the search, use the
   /// exact check; the fine re-check always does.
@@ -132,11 +139,12 @@ struct CartesianResult {
   [[nodiscard]] bool success() const { return status == PlanStatus::kSuccess; }
 };
 
-/// Plans for one group of one world.
+/// Plans for one group in one scene.
 class MotionPlanner {
  public:
-  /// @throws InvalidArgument for an empty world or a group index out of range.
-  explicit MotionPlanner(std::shared_ptr<const CollisionWorld> world, PlanningGroup group = {});
+  /// Plans in `scene`, which must outlive the planner (see the file comment). An empty group is
+  /// every position of the model. @throws InvalidArgument for a group index out of range.
+  explicit MotionPlanner(CollisionScene& scene, PlanningGroup group = {});
   ~MotionPlanner();
   MotionPlanner(const MotionPlanner&) = delete;
   MotionPlanner& operator=(const MotionPlanner&) = delete;
@@ -169,12 +177,12 @@ class MotionPlanner {
   /// index of the segment that fails.
   bool path_valid_exact(const std::vector<VecX>& path, double resolution, int* first_bad = nullptr);
 
-  [[nodiscard]] const CollisionWorld& world() const { return *world_; }
+  [[nodiscard]] const CollisionScene& scene() const { return *scene_; }
   [[nodiscard]] const PlanningGroup& group() const { return group_; }
-  /// Replaces the world's `in_collision` in the state and motion checks of `plan` (start, goals,
+  /// Replaces the scene's `in_collision` in the state and motion checks of `plan` (start, goals,
   /// search, simplification, re-check) by `valid` (true = free), for baselines that measure the
-  /// planner on another checker; an empty function puts the world's back. `path_valid_exact`
-  /// keeps the world's exact check.
+  /// planner on another checker; an empty function puts the scene's back. `path_valid_exact`
+  /// keeps the scene's exact check.
   void set_state_checker(std::function<bool(const VecX&)> valid);
   /// Validity checks made by this planner so far.
   [[nodiscard]] std::uint64_t checks() const;
@@ -184,7 +192,7 @@ class MotionPlanner {
   struct Impl;  ///< defined in the implementation
 
  private:
-  std::shared_ptr<const CollisionWorld> world_;
+  CollisionScene* scene_;
   PlanningGroup group_;
   std::unique_ptr<Impl> impl_;
 };

@@ -1,4 +1,4 @@
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 
 #include <fcl/fcl.h>
 
@@ -6,7 +6,6 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <mutex>
 #include <numbers>
 #include <set>
 
@@ -14,146 +13,15 @@
 #include "armkit/core/error.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "mesh_data.hpp"
-#include "world_data.hpp"
+#include "scene_data.hpp"
 
 namespace armkit {
 
 using collision_detail::Sphere;
-using GeomPtr = std::shared_ptr<fcl::CollisionGeometryd>;
 
 namespace collision_detail {
 
-namespace {
-
-template <typename BV>
-GeomPtr make_bvh(const Geometry& g) {
-  // One hierarchy per (file, scale, kind), shared by every link and thread that uses it.
-  static std::mutex mutex;
-  static std::map<std::pair<std::string, std::array<double, 3>>, GeomPtr> cache;
-  const auto key = std::make_pair(
-      g.mesh_path, std::array<double, 3>{g.mesh_scale.x(), g.mesh_scale.y(), g.mesh_scale.z()});
-  const TriangleMesh& mesh = load_mesh(g.mesh_path, g.mesh_scale);
-  std::lock_guard lock(mutex);
-  if (auto it = cache.find(key); it != cache.end()) return it->second;
-  auto bvh = std::make_shared<fcl::BVHModel<BV>>();
-  std::vector<fcl::Triangle> tris;
-  tris.reserve(mesh.triangles.size());
-  for (const auto& t : mesh.triangles)
-    tris.emplace_back(static_cast<size_t>(t[0]), static_cast<size_t>(t[1]),
-                      static_cast<size_t>(t[2]));
-  bvh->beginModel(static_cast<int>(tris.size()), static_cast<int>(mesh.vertices.size()));
-  bvh->addSubModel(mesh.vertices, tris);
-  bvh->endModel();
-  bvh->computeLocalAABB();
-  cache.emplace(key, bvh);
-  return bvh;
-}
-
-}  // namespace
-
-FclGeometry make_fcl_geometry(const Geometry& g) {
-  switch (g.type) {
-    case GeometryType::kBox: {
-      auto p = std::make_shared<fcl::Boxd>(g.size.x(), g.size.y(), g.size.z());
-      return {p, p};
-    }
-    case GeometryType::kCylinder: {
-      auto p = std::make_shared<fcl::Cylinderd>(g.size.x(), g.size.y());
-      return {p, p};
-    }
-    case GeometryType::kSphere: {
-      auto p = std::make_shared<fcl::Sphered>(g.size.x());
-      return {p, p};
-    }
-    case GeometryType::kMesh:
-      // OBB for contact tests: FCL bounds a box, cylinder or sphere in closed form for OBB but
-      // fits an OBBRSS by an eigen-decomposition on every query. OBBRSS for distances.
-      return {make_bvh<fcl::OBBd>(g), make_bvh<fcl::OBBRSSd>(g)};
-  }
-  return {};
-}
-
-bool exact_pair(const FclGeometry& a, const Pose& Xa, const FclGeometry& b, const Pose& Xb,
-                double padding) {
-  fcl::CollisionRequestd creq;
-  fcl::CollisionResultd cres;
-  if (fcl::collide(a.collide.get(), Xa, b.collide.get(), Xb, creq, cres) > 0) return true;
-  if (padding <= 0.0) return false;
-  fcl::DistanceRequestd req;
-  fcl::DistanceResultd res;
-  return fcl::distance(a.distance.get(), Xa, b.distance.get(), Xb, req, res) < padding;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Building.
-
-void WorldData::build_robot(const RobotModelPtr& m, double pad) {
-  robot = m;
-  padding = pad;
-  const RobotModel& model = *m;
-  const int nl = model.num_links();
-  // Body of each link: walk up through fixed joints.
-  link_body.assign(static_cast<size_t>(nl), -1);
-  std::vector<int> body_of_ref(static_cast<size_t>(nl), -1);
-  TreeWorkspace ws(model);
-  forward_kinematics(model, ws, model.neutral_configuration());
-  X_ref_link.assign(static_cast<size_t>(nl), Pose::Identity());
-  for (int l = 0; l < nl; ++l) {
-    const int ref = model.rigid_root(l);
-    if (body_of_ref[static_cast<size_t>(ref)] < 0) {
-      body_of_ref[static_cast<size_t>(ref)] = static_cast<int>(bodies.size());
-      bodies.push_back(Body{ref, {}, {}, {}, {}});
-    }
-    link_body[static_cast<size_t>(l)] = body_of_ref[static_cast<size_t>(ref)];
-    // Fixed joints only between ref and l: this pose does not depend on q.
-    X_ref_link[static_cast<size_t>(l)] =
-        ws.X_RL[static_cast<size_t>(ref)].inverse() * ws.X_RL[static_cast<size_t>(l)];
-  }
-  // The moving joints above each body.
-  for (auto& body : bodies) {
-    int link = body.ref_link;
-    while (model.link(link).parent_joint >= 0) {
-      const Joint& j = model.joint(model.link(link).parent_joint);
-      if (j.is_movable()) {
-        AncestorJoint a;
-        a.joint = model.link(link).parent_joint;
-        a.position = j.is_mimic() ? model.joint(j.mimic.master).position_index : j.position_index;
-        a.multiplier = j.is_mimic() ? std::abs(j.mimic.multiplier) : 1.0;
-        body.chain.push_back(a);
-      }
-      link = j.parent_link;
-    }
-  }
-  owners.clear();
-  for (int l = 0; l < nl; ++l) owners.push_back(Owner{model.link(l).name, l, false, {}});
-  for (int l = 0; l < nl; ++l) {
-    const auto& collisions = model.link(l).collisions;
-    for (size_t k = 0; k < collisions.size(); ++k)
-      add_geom(l, l, collisions[k].X_LG, collisions[k], static_cast<int>(k));
-  }
-}
-
-void WorldData::add_geom(int owner, int link, const Pose& X_LG, const Geometry& g, int source) {
-  RobotGeom rg;
-  rg.owner = owner;
-  rg.link = link;
-  rg.source = source;
-  rg.body = link_body[static_cast<size_t>(link)];
-  rg.X_LG = X_LG;
-  rg.geom = make_fcl_geometry(g);
-  const Pose X_BG = X_ref_link[static_cast<size_t>(link)] * X_LG;
-  const auto& tree = collision_detail::sphere_tree(g, collision_detail::kLeafRadius);
-  for (auto n : tree.nodes) {
-    n.s.c = X_BG * n.s.c;
-    rg.nodes.push_back(n);
-  }
-  if (!tree.triangles.empty()) rg.triangles = &tree.triangles;
-  rg.X_BG = X_BG;
-  rg.bound = rg.nodes.front().s;
-  geoms.push_back(std::move(rg));
-}
-
-void WorldData::rebuild_pairs(const AllowedCollisionMatrix& acm) {
+void SceneData::rebuild_pairs(const AllowedCollisionMatrix& acm) {
   for (auto& b : bodies) {
     b.geoms.clear();
   }
@@ -230,26 +98,7 @@ void WorldData::rebuild_pairs(const AllowedCollisionMatrix& acm) {
   ++generation;
 }
 
-namespace {
-
-/// The pair grids of every world, shared by the worlds of one model (plan-bench builds a world per
-/// problem): a geometry pair of a model, at one padding, has one grid.
-struct GridKey {
-  const RobotModel* model;
-  int link_a, source_a, link_b, source_b;
-  double padding;
-  auto operator<=>(const GridKey&) const = default;
-};
-struct GridEntry {
-  std::weak_ptr<const RobotModel> model;  // to tell a freed model from a new one at its address
-  std::shared_ptr<PairGrid> grid;
-};
-std::mutex grid_mutex;
-std::map<GridKey, GridEntry> grid_registry;
-
-}  // namespace
-
-void WorldData::attach_grids(BodyPair& bp) {
+void SceneData::attach_grids(BodyPair& bp) {
   const Body& A = bodies[static_cast<size_t>(bp.a)];
   const Body& B = bodies[static_cast<size_t>(bp.b)];
   auto in_chain = [](const Body& body, int joint) {
@@ -279,42 +128,15 @@ void WorldData::attach_grids(BodyPair& bp) {
     const double range = hi[p] - lo[p];
     if (!std::isfinite(range) || range > 8.0 * std::numbers::pi) return;
   }
-  std::lock_guard<std::mutex> lock(grid_mutex);
-  for (auto it = grid_registry.begin(); it != grid_registry.end();)
-    it = it->second.model.expired() ? grid_registry.erase(it) : std::next(it);
   for (size_t k = 0; k < bp.pairs.size(); ++k) {
     const auto& ga = geoms[static_cast<size_t>(bp.pairs[k].first)];
     const auto& gb = geoms[static_cast<size_t>(bp.pairs[k].second)];
     if (ga.source < 0 || gb.source < 0) continue;  // a held object: it may change
-    GridKey key{robot.get(), ga.link, ga.source, gb.link, gb.source, padding};
-    auto& entry = grid_registry[key];
-    if (!entry.grid || entry.model.lock() != robot) {
-      auto grid = std::make_shared<PairGrid>();
-      grid->dims = static_cast<int>(positions.size());
-      for (size_t d = 0; d < positions.size(); ++d) {
-        grid->position[d] = positions[d];
-        grid->lo[d] = lo[positions[d]];
-      }
-      double cell = PairGrid::kCoarsestCell;
-      for (auto& level : grid->levels) {
-        level.cell = cell;
-        size_t n = 1;
-        for (size_t d = 0; d < positions.size(); ++d) {
-          const double range = hi[positions[d]] - lo[positions[d]];
-          level.cells[d] = std::max(1, static_cast<int>(std::ceil(range / cell)));
-          n *= static_cast<size_t>(level.cells[d]);
-        }
-        level.state.reset(new std::atomic<std::uint8_t>[n]);
-        for (size_t i = 0; i < n; ++i) level.state[i].store(PairGrid::kUnknown);
-        cell *= 0.5;
-      }
-      entry = GridEntry{robot, std::move(grid)};
-    }
-    bp.grids[k] = entry.grid;
+    bp.grids[k] = model_data->grid(ga.link, ga.source, gb.link, gb.source, positions);
   }
 }
 
-SceneObject WorldData::make_object(const SceneObjectDescription& d) {
+SceneObject SceneData::make_object(const SceneObjectDescription& d) {
   if (d.shapes.empty())
     throw InvalidArgument((d.where.file.empty() ? "" : d.where.str() + ": ") + "scene object '" +
                           d.id + "' has no shapes");
@@ -324,7 +146,7 @@ SceneObject WorldData::make_object(const SceneObjectDescription& d) {
   std::vector<Sphere> bounds;
   for (const auto& g : d.shapes) {
     SceneShape s;
-    s.geom = make_fcl_geometry(g);
+    s.geom = make_fcl_geometry(*cache, g);
     s.X_WS = d.X_WO * g.X_LG;
     s.X_SW = s.X_WS.inverse();
     switch (g.type) {
@@ -343,7 +165,7 @@ SceneObject WorldData::make_object(const SceneObjectDescription& d) {
         s.solid = true;
         break;
       case GeometryType::kMesh: {
-        const auto [lo, hi] = collision_detail::local_bounds(g);
+        const auto [lo, hi] = collision_detail::local_bounds(*cache, g);
         s.kind = SceneShape::Kind::kBox;
         s.offset = 0.5 * (lo + hi);
         s.half = 0.5 * (hi - lo);
@@ -370,6 +192,7 @@ SceneObject WorldData::make_object(const SceneObjectDescription& d) {
 struct CollisionContext::Impl {
   explicit Impl(const RobotModel& model) : tree(model), cell_tree(model) {}
   TreeWorkspace tree;
+  const collision_detail::SceneData* scene = nullptr;  // the scene last synced to
   std::uint64_t generation = ~0ull;
   std::vector<Pose> X_WB;  // body reference frames
   std::vector<Pose> X_WG;  // geometry poses (valid where stamp == current)
@@ -390,8 +213,9 @@ struct CollisionContext::Impl {
   TreeWorkspace cell_tree;  // poses at a grid cell's centre
   VecX q_cell;
 
-  void sync(const collision_detail::WorldData& d) {
-    if (generation == d.generation) return;
+  void sync(const collision_detail::SceneData& d) {
+    if (scene == &d && generation == d.generation) return;
+    scene = &d;
     X_WB.assign(d.bodies.size(), Pose::Identity());
     X_WG.assign(d.geoms.size(), Pose::Identity());
     stamp.assign(d.geoms.size(), 0);
@@ -400,9 +224,9 @@ struct CollisionContext::Impl {
   }
 };
 
-CollisionContext::CollisionContext(const CollisionWorld& world)
-    : impl_(std::make_unique<Impl>(world.model())) {
-  impl_->sync(world.data());
+CollisionContext::CollisionContext(const CollisionScene& scene)
+    : impl_(std::make_unique<Impl>(scene.model())) {
+  impl_->sync(scene.data());
 }
 CollisionContext::~CollisionContext() = default;
 CollisionContext::CollisionContext(CollisionContext&&) noexcept = default;
@@ -421,36 +245,19 @@ std::uint64_t CollisionContext::grid_skips() const {
 }
 
 // ---------------------------------------------------------------------------------------------
-// World.
+// Scene.
 
-CollisionWorld::CollisionWorld(RobotModelPtr model, AllowedCollisionMatrix acm,
-                               CollisionOptions options)
-    : model_(std::move(model)),
-      acm_(std::move(acm)),
-      options_(options),
-      data_(std::make_unique<Data>()) {
-  if (!model_) throw InvalidArgument("CollisionWorld: no model");
-  if (!std::isfinite(options_.padding) || options_.padding < 0.0)
-    throw InvalidArgument("CollisionWorld: padding must be a finite number >= 0 m, got " +
-                          std::to_string(options_.padding));
-  if (acm_.size() != model_->num_links())
-    throw InvalidArgument("CollisionWorld: the allowed-collision matrix has " +
-                          std::to_string(acm_.size()) + " links, the model '" + model_->name() +
-                          "' has " + std::to_string(model_->num_links()));
-  for (int l = 0; l < model_->num_links(); ++l)
-    if (acm_.link_names()[static_cast<size_t>(l)] != model_->link(l).name)
-      throw InvalidArgument(
-          "CollisionWorld: the allowed-collision matrix was made for another "
-          "robot (link " +
-          std::to_string(l) + " is '" + acm_.link_names()[static_cast<size_t>(l)] + "', not '" +
-          model_->link(l).name + "')");
-  data_->build_robot(model_, options_.padding);
+CollisionScene::CollisionScene(CollisionModelPtr model)
+    : model_(std::move(model)), data_(std::make_unique<Data>()) {
+  if (!model_) throw InvalidArgument("CollisionScene: no collision model");
+  acm_ = model_->acm();
+  static_cast<collision_detail::SceneData&>(*data_) = model_->data().robot_part;
   data_->rebuild_pairs(acm_);
 }
 
-CollisionWorld::~CollisionWorld() = default;
+CollisionScene::~CollisionScene() = default;
 
-std::vector<std::string> CollisionWorld::object_ids() const {
+std::vector<std::string> CollisionScene::object_ids() const {
   std::vector<std::string> ids;
   for (const auto& o : data_->objects) ids.push_back(o.id);
   for (const auto& o : data_->owners)
@@ -459,7 +266,7 @@ std::vector<std::string> CollisionWorld::object_ids() const {
 }
 
 namespace {
-bool id_taken(const collision_detail::WorldData& d, const std::string& id) {
+bool id_taken(const collision_detail::SceneData& d, const std::string& id) {
   for (const auto& o : d.objects)
     if (o.id == id) return true;
   for (const auto& o : d.owners)
@@ -468,7 +275,7 @@ bool id_taken(const collision_detail::WorldData& d, const std::string& id) {
 }
 }  // namespace
 
-void CollisionWorld::add_object(const SceneObjectDescription& object) {
+void CollisionScene::add_object(const SceneObjectDescription& object) {
   if (object.id.empty()) throw InvalidArgument("scene object without an id");
   if (id_taken(*data_, object.id))
     throw InvalidArgument("scene object id '" + object.id +
@@ -477,7 +284,7 @@ void CollisionWorld::add_object(const SceneObjectDescription& object) {
   data_->rebuild_pairs(acm_);
 }
 
-void CollisionWorld::add_scene(const PlanningSceneDescription& scene) {
+void CollisionScene::add_scene(const PlanningSceneDescription& scene) {
   for (const auto& o : scene.objects) {
     if (id_taken(*data_, o.id))
       throw InvalidArgument(scene.source_file + ": scene object id '" + o.id +
@@ -485,7 +292,7 @@ void CollisionWorld::add_scene(const PlanningSceneDescription& scene) {
     data_->objects.push_back(data_->make_object(o));
   }
   for (const auto& [a, b] : scene.allowed_pairs) {
-    const auto la = model_->find_link(a), lb = model_->find_link(b);
+    const auto la = model().find_link(a), lb = model().find_link(b);
     if (la && lb)
       acm_.set(*la, *lb, AllowedReason::kUser);
     else
@@ -494,7 +301,7 @@ void CollisionWorld::add_scene(const PlanningSceneDescription& scene) {
   data_->rebuild_pairs(acm_);
 }
 
-void CollisionWorld::remove_object(const std::string& id) {
+void CollisionScene::remove_object(const std::string& id) {
   auto& objs = data_->objects;
   auto it = std::find_if(objs.begin(), objs.end(), [&](const auto& o) { return o.id == id; });
   if (it != objs.end()) {
@@ -502,7 +309,7 @@ void CollisionWorld::remove_object(const std::string& id) {
     data_->rebuild_pairs(acm_);
     return;
   }
-  for (int o = model_->num_links(); o < static_cast<int>(data_->owners.size()); ++o)
+  for (int o = model().num_links(); o < static_cast<int>(data_->owners.size()); ++o)
     if (data_->owners[static_cast<size_t>(o)].name == id) {
       data_->remove_owner(o);
       data_->rebuild_pairs(acm_);
@@ -511,9 +318,9 @@ void CollisionWorld::remove_object(const std::string& id) {
   throw InvalidArgument("no scene or held object '" + id + "'");
 }
 
-void CollisionWorld::attach_object(const SceneObjectDescription& object, const std::string& link,
+void CollisionScene::attach_object(const SceneObjectDescription& object, const std::string& link,
                                    const Pose& X_LO, const std::vector<std::string>& touch_links) {
-  const auto l = model_->find_link(link);
+  const auto l = model().find_link(link);
   if (!l) throw InvalidArgument("attach '" + object.id + "': the robot has no link '" + link + "'");
   if (object.id.empty()) throw InvalidArgument("attached object without an id");
   if (object.shapes.empty())
@@ -521,7 +328,7 @@ void CollisionWorld::attach_object(const SceneObjectDescription& object, const s
   if (id_taken(*data_, object.id))
     throw InvalidArgument("object id '" + object.id + "' is already used by an object or a link");
   for (const auto& t : touch_links)
-    if (!model_->find_link(t))
+    if (!model().find_link(t))
       throw InvalidArgument("attach '" + object.id + "': touch link '" + t + "' is not a link");
   const int owner = static_cast<int>(data_->owners.size());
   data_->owners.push_back(collision_detail::Owner{
@@ -532,11 +339,11 @@ void CollisionWorld::attach_object(const SceneObjectDescription& object, const s
   data_->rebuild_pairs(acm_);
 }
 
-void CollisionWorld::detach_object(const std::string& id, const Eigen::Ref<const VecX>& q) {
-  for (int o = model_->num_links(); o < static_cast<int>(data_->owners.size()); ++o) {
+void CollisionScene::detach_object(const std::string& id, const Eigen::Ref<const VecX>& q) {
+  for (int o = model().num_links(); o < static_cast<int>(data_->owners.size()); ++o) {
     if (data_->owners[static_cast<size_t>(o)].name != id) continue;
-    TreeWorkspace ws(*model_);
-    forward_kinematics(*model_, ws, q);
+    TreeWorkspace ws(model());
+    forward_kinematics(model(), ws, q);
     SceneObjectDescription d = data_->attached_desc.at(o);
     d.X_WO = ws.X_RL[static_cast<size_t>(data_->owners[static_cast<size_t>(o)].link)] *
              data_->attached_X_LO.at(o);
@@ -548,8 +355,8 @@ void CollisionWorld::detach_object(const std::string& id, const Eigen::Ref<const
   throw InvalidArgument("no held object '" + id + "'");
 }
 
-void CollisionWorld::set_allowed(const std::string& a, const std::string& b, bool allowed) {
-  const auto la = model_->find_link(a), lb = model_->find_link(b);
+void CollisionScene::set_allowed(const std::string& a, const std::string& b, bool allowed) {
+  const auto la = model().find_link(a), lb = model().find_link(b);
   if (la && lb)
     acm_.set(*la, *lb, allowed ? AllowedReason::kUser : AllowedReason::kNone);
   else if (allowed)
@@ -559,24 +366,25 @@ void CollisionWorld::set_allowed(const std::string& a, const std::string& b, boo
   data_->rebuild_pairs(acm_);
 }
 
-Pose CollisionWorld::object_pose(const std::string& id) const {
+Pose CollisionScene::object_pose(const std::string& id) const {
   for (const auto& o : data_->objects)
     if (o.id == id) return o.X_WO;
   throw InvalidArgument("no scene object '" + id + "'");
 }
 
 bool shapes_touch(const Geometry& a, const Pose& X_Wa, const Geometry& b, const Pose& X_Wb) {
-  const auto ga = collision_detail::make_fcl_geometry(a);
-  const auto gb = collision_detail::make_fcl_geometry(b);
+  collision_detail::GeometryCache cache;
+  const auto ga = collision_detail::make_fcl_geometry(cache, a);
+  const auto gb = collision_detail::make_fcl_geometry(cache, b);
   return collision_detail::exact_pair(ga, X_Wa, gb, X_Wb, 0.0);
 }
 
 namespace {
 
 using collision_detail::exact_pair;
-using collision_detail::WorldData;
+using collision_detail::SceneData;
 
-void prepare(const RobotModel& model, const WorldData& d, CollisionContext::Impl& c,
+void prepare(const RobotModel& model, const SceneData& d, CollisionContext::Impl& c,
              const Eigen::Ref<const VecX>& q) {
   if (q.size() != model.num_positions())
     throw InvalidArgument("collision check: expected " + std::to_string(model.num_positions()) +
@@ -592,7 +400,7 @@ void prepare(const RobotModel& model, const WorldData& d, CollisionContext::Impl
   ++c.checks;
 }
 
-const Pose& geom_pose(const WorldData& d, CollisionContext::Impl& c, int g) {
+const Pose& geom_pose(const SceneData& d, CollisionContext::Impl& c, int g) {
   const auto i = static_cast<size_t>(g);
   if (c.stamp[i] != c.current) {
     c.X_WG[i] = c.X_WB[static_cast<size_t>(d.geoms[i].body)] * d.geoms[i].X_BG;
@@ -601,13 +409,13 @@ const Pose& geom_pose(const WorldData& d, CollisionContext::Impl& c, int g) {
   return c.X_WG[i];
 }
 
-bool exact_geom_shape(const WorldData& d, CollisionContext::Impl& c, int g,
+bool exact_geom_shape(const SceneData& d, CollisionContext::Impl& c, int g,
                       const collision_detail::SceneShape& s, double pad) {
   ++c.exact;
   return exact_pair(d.geoms[static_cast<size_t>(g)].geom, geom_pose(d, c, g), s.geom, s.X_WS, pad);
 }
 
-bool exact_geom_geom(const WorldData& d, CollisionContext::Impl& c, int a, int b, double pad) {
+bool exact_geom_geom(const SceneData& d, CollisionContext::Impl& c, int a, int b, double pad) {
   ++c.exact;
   return exact_pair(d.geoms[static_cast<size_t>(a)].geom, geom_pose(d, c, a),
                     d.geoms[static_cast<size_t>(b)].geom, geom_pose(d, c, b), pad);
@@ -618,7 +426,7 @@ bool exact_geom_geom(const WorldData& d, CollisionContext::Impl& c, int a, int b
 constexpr int kMaxExactLeaves = 16;
 
 // Conservative sphere tests: false proves the pair is apart by more than the padding.
-bool may_touch_scene(const WorldData& d, const CollisionContext::Impl& c, int g,
+bool may_touch_scene(const SceneData& d, const CollisionContext::Impl& c, int g,
                      const collision_detail::SceneShape& shape, double pad) {
   const auto& geom = d.geoms[static_cast<size_t>(g)];
   const Pose& X = c.X_WB[static_cast<size_t>(geom.body)];
@@ -629,7 +437,7 @@ bool may_touch_scene(const WorldData& d, const CollisionContext::Impl& c, int g,
 }
 
 /// Tries to prove a grid cell free for the k-th pair of a body pair.
-bool prove_cell(const WorldData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
+bool prove_cell(const SceneData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
                 size_t k, const collision_detail::PairGrid& grid,
                 const collision_detail::PairGrid::Level& level, long cell,
                 const Eigen::Ref<const VecX>& q) {
@@ -671,7 +479,7 @@ bool prove_cell(const WorldData& d, CollisionContext::Impl& c, const collision_d
 
 /// Is a grid cell proven free for the k-th pair of a body pair? Proves it on its first use (q:
 /// a configuration whose other entries pose the pair).
-bool cell_free(const WorldData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
+bool cell_free(const SceneData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
                size_t k, const collision_detail::PairGrid& grid,
                const collision_detail::PairGrid::Level& level, long cell,
                const Eigen::Ref<const VecX>& q) {
@@ -687,7 +495,7 @@ bool cell_free(const WorldData& d, CollisionContext::Impl& c, const collision_de
 
 /// Is the k-th pair of a body pair proven free in a grid cell that holds q? Proves cells on
 /// their first use, coarse first.
-bool grid_free(const WorldData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
+bool grid_free(const SceneData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
                size_t k, const Eigen::Ref<const VecX>& q) {
   const auto* grid = bp.grids[k].get();
   if (!grid) return false;
@@ -705,7 +513,7 @@ bool grid_free(const WorldData& d, CollisionContext::Impl& c, const collision_de
 /// Is the k-th pair of a body pair proven free in every grid cell the box between q_a and q_b
 /// meets (at most kMaxRangeCells of them, on one level)? Proves cells on their first use, coarse
 /// first; a level with an unprovable cell passes on to the finer one.
-bool grid_range_free(const WorldData& d, CollisionContext::Impl& c,
+bool grid_range_free(const SceneData& d, CollisionContext::Impl& c,
                      const collision_detail::BodyPair& bp, size_t k,
                      const Eigen::Ref<const VecX>& q_a, const Eigen::Ref<const VecX>& q_b) {
   constexpr long kMaxRangeCells = 8;
@@ -740,7 +548,7 @@ bool grid_range_free(const WorldData& d, CollisionContext::Impl& c,
   return false;
 }
 
-bool may_touch_self(const WorldData& d, const CollisionContext::Impl& c, int i, int j, double pad) {
+bool may_touch_self(const SceneData& d, const CollisionContext::Impl& c, int i, int j, double pad) {
   const auto& gi = d.geoms[static_cast<size_t>(i)];
   const auto& gj = d.geoms[static_cast<size_t>(j)];
   return collision_detail::trees_touch(gi, c.X_WB[static_cast<size_t>(gi.body)], gj,
@@ -749,21 +557,21 @@ bool may_touch_self(const WorldData& d, const CollisionContext::Impl& c, int i, 
 
 }  // namespace
 
-bool CollisionWorld::in_collision(CollisionContext& ctx, const Eigen::Ref<const VecX>& q) const {
+bool CollisionScene::in_collision(CollisionContext& ctx, const Eigen::Ref<const VecX>& q) const {
   return sphere_check(ctx, q, false);
 }
 
-bool CollisionWorld::in_collision_conservative(CollisionContext& ctx,
+bool CollisionScene::in_collision_conservative(CollisionContext& ctx,
                                                const Eigen::Ref<const VecX>& q) const {
   return sphere_check(ctx, q, true);
 }
 
-bool CollisionWorld::sphere_check(CollisionContext& ctx, const Eigen::Ref<const VecX>& q,
+bool CollisionScene::sphere_check(CollisionContext& ctx, const Eigen::Ref<const VecX>& q,
                                   bool conservative) const {
-  const WorldData& d = *data_;
+  const SceneData& d = *data_;
   auto& c = *ctx.impl_;
-  prepare(*model_, d, c, q);
-  const double pad = options_.padding;
+  prepare(model(), d, c, q);
+  const double pad = d.padding;
   // Scene: body sphere against the object's sphere, then against the shape itself, then each
   // geometry's sphere, its tree, and exact geometry.
   auto scene_contact = [&](size_t b) {
@@ -857,11 +665,11 @@ bool CollisionWorld::sphere_check(CollisionContext& ctx, const Eigen::Ref<const 
   return false;
 }
 
-bool CollisionWorld::motion_free(CollisionContext& ctx, const Eigen::Ref<const VecX>& q_a,
+bool CollisionScene::motion_free(CollisionContext& ctx, const Eigen::Ref<const VecX>& q_a,
                                  const Eigen::Ref<const VecX>& q_b) const {
-  const WorldData& d = *data_;
+  const SceneData& d = *data_;
   auto& c = *ctx.impl_;
-  const RobotModel& model = *model_;
+  const RobotModel& model = this->model();
   if (q_a.size() != model.num_positions() || q_b.size() != model.num_positions())
     throw InvalidArgument("motion check: expected " + std::to_string(model.num_positions()) +
                           " joint values at each end, got " + std::to_string(q_a.size()) + " and " +
@@ -872,7 +680,7 @@ bool CollisionWorld::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
   c.q_cell = 0.5 * (q_a + q_b);
   prepare(model, d, c, c.q_cell);
   ++c.motions;
-  const double pad = options_.padding;
+  const double pad = d.padding;
   using collision_detail::ChainMotion;
   // Each moving joint's half change and axis (world frame, at the middle). The bound is for
   // turning joints: a prismatic joint that moves leaves the motion unproven.
@@ -972,12 +780,12 @@ bool CollisionWorld::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
   return true;
 }
 
-bool CollisionWorld::in_collision_exact(CollisionContext& ctx,
+bool CollisionScene::in_collision_exact(CollisionContext& ctx,
                                         const Eigen::Ref<const VecX>& q) const {
-  const WorldData& d = *data_;
+  const SceneData& d = *data_;
   auto& c = *ctx.impl_;
-  prepare(*model_, d, c, q);
-  const double pad = options_.padding;
+  prepare(model(), d, c, q);
+  const double pad = d.padding;
   for (int g = 0; g < static_cast<int>(d.geoms.size()); ++g)
     for (int o : d.geoms[static_cast<size_t>(g)].scene_objects)
       for (const auto& shape : d.objects[static_cast<size_t>(o)].shapes)
@@ -988,12 +796,12 @@ bool CollisionWorld::in_collision_exact(CollisionContext& ctx,
   return false;
 }
 
-std::vector<CollisionPair> CollisionWorld::colliding_pairs(CollisionContext& ctx,
+std::vector<CollisionPair> CollisionScene::colliding_pairs(CollisionContext& ctx,
                                                            const Eigen::Ref<const VecX>& q) const {
-  const WorldData& d = *data_;
+  const SceneData& d = *data_;
   auto& c = *ctx.impl_;
-  prepare(*model_, d, c, q);
-  const double pad = options_.padding;
+  prepare(model(), d, c, q);
+  const double pad = d.padding;
   std::set<std::tuple<std::string, std::string, bool>> found;
   for (int g = 0; g < static_cast<int>(d.geoms.size()); ++g)
     for (int o : d.geoms[static_cast<size_t>(g)].scene_objects)
@@ -1014,11 +822,11 @@ std::vector<CollisionPair> CollisionWorld::colliding_pairs(CollisionContext& ctx
   return out;
 }
 
-double CollisionWorld::scene_clearance(CollisionContext& ctx,
+double CollisionScene::scene_clearance(CollisionContext& ctx,
                                        const Eigen::Ref<const VecX>& q) const {
-  const WorldData& d = *data_;
+  const SceneData& d = *data_;
   auto& c = *ctx.impl_;
-  prepare(*model_, d, c, q);
+  prepare(model(), d, c, q);
   double best = std::numeric_limits<double>::infinity();
   for (int g = 0; g < static_cast<int>(d.geoms.size()); ++g) {
     const auto& geom = d.geoms[static_cast<size_t>(g)];
@@ -1048,7 +856,7 @@ double CollisionWorld::scene_clearance(CollisionContext& ctx,
 
 namespace armkit::collision_detail {
 
-void WorldData::remove_owner(int owner) {
+void SceneData::remove_owner(int owner) {
   geoms.erase(std::remove_if(geoms.begin(), geoms.end(),
                              [&](const RobotGeom& g) { return g.owner == owner; }),
               geoms.end());

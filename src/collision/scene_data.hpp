@@ -1,5 +1,5 @@
 #pragma once
-// Private: what a CollisionWorld holds, in the form the queries use.
+// Private: what a CollisionModel and a CollisionScene hold, in the form the queries use.
 
 #include <fcl/geometry/collision_geometry.h>
 
@@ -12,11 +12,13 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <set>
 #include <string>
 #include <vector>
 
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_model.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "mesh_data.hpp"
 #include "triangle_tests.hpp"
 
@@ -99,7 +101,8 @@ struct Body {
 /// other, from coarse to fine cells. A cell is proven free for the pair, on its first use, when
 /// the pair's sphere trees, each node grown by how far it can move within the cell, do not
 /// touch; a configuration in a proven cell needs no test of the pair at all. Where a cell cannot
-/// be proven, its finer cells are tried. Shared by the worlds of one model (see attach_grids()).
+/// be proven, its finer cells are tried. Owned by the collision model, used by all its scenes
+/// (see ModelData::grid).
 struct PairGrid {
   static constexpr double kCoarsestCell = 0.32;  // rad
   static constexpr int kLevels = 5;              // down to 0.02 rad
@@ -145,9 +148,16 @@ struct BodyPair {
   std::vector<std::pair<int, int>> joints;
 };
 
-struct WorldData {
+struct ModelData;
+
+/// A scene: the model's robot part (copied from the model), held objects and scene objects, and
+/// the pairs to check.
+struct SceneData {
   RobotModelPtr robot;
   double padding = 0.0;
+  /// Where meshes and grids come from; the scene's CollisionModel keeps them alive.
+  const ModelData* model_data = nullptr;
+  GeometryCache* cache = nullptr;
   std::vector<int> link_body;
   std::vector<Pose> X_ref_link;  // link frame in its body's reference frame
   std::vector<Body> bodies;
@@ -159,6 +169,7 @@ struct WorldData {
   std::map<int, SceneObjectDescription> attached_desc;
   std::uint64_t generation = 0;
 
+  /// The robot part: bodies, a link owner per link and the links' geometries (the model's).
   void build_robot(const RobotModelPtr& m, double pad);
   void add_geom(int owner, int link, const Pose& X_LG, const Geometry& g, int source = -1);
   void attach_grids(BodyPair& bp);
@@ -167,7 +178,27 @@ struct WorldData {
   void remove_owner(int owner);
 };
 
-FclGeometry make_fcl_geometry(const Geometry& g);
+/// What a collision model holds: the robot part every scene starts from, the geometry cache its
+/// scenes share, and the pair grids, made on a scene's first need of them.
+struct ModelData {
+  std::unique_ptr<GeometryCache> cache = std::make_unique<GeometryCache>();
+  SceneData robot_part;  // no objects, no pairs
+
+  /// The grid of a pair of link geometries (link, index among its collision elements) over the
+  /// given configuration entries, made on first use; the same grid for every scene.
+  std::shared_ptr<PairGrid> grid(int link_a, int source_a, int link_b, int source_b,
+                                 const std::vector<int>& positions) const;
+
+ private:
+  struct GridKey {
+    int link_a, source_a, link_b, source_b;
+    auto operator<=>(const GridKey&) const = default;
+  };
+  mutable std::mutex grid_mutex_;
+  mutable std::map<GridKey, std::shared_ptr<PairGrid>> grids_;
+};
+
+FclGeometry make_fcl_geometry(GeometryCache& cache, const Geometry& g);
 bool exact_pair(const FclGeometry& a, const Pose& Xa, const FclGeometry& b, const Pose& Xb,
                 double padding);
 
@@ -506,5 +537,6 @@ inline bool moving_trees_touch(const RobotGeom& a, const Pose& Xa, const NodeMot
 }  // namespace armkit::collision_detail
 
 namespace armkit {
-struct CollisionWorld::Data : collision_detail::WorldData {};
+struct CollisionModel::Data : collision_detail::ModelData {};
+struct CollisionScene::Data : collision_detail::SceneData {};
 }  // namespace armkit

@@ -3,23 +3,19 @@
 /// Collision checking of a robot against itself and a scene. The only layer that sees FCL and
 /// assimp; none of their types appear here.
 ///
-/// A `CollisionWorld` is built once from a model, an allowed-collision matrix and scene objects,
-/// and is then queried through `const` member functions with a per-thread `CollisionContext`
-/// (which holds every buffer). Queries on one world from several threads, each with its own
-/// context, are safe. Adding, removing, attaching or detaching objects is not a query: do it while
-/// no other thread queries the world.
+/// A `CollisionScene` is what changes between queries: the scene objects, the objects the robot
+/// holds and the pairs allowed to touch. It is made from a shared, immutable `CollisionModel`
+/// (collision_model.hpp) and owned by its caller (a task, a benchmark problem); any number of
+/// scenes share one model. It is queried through `const` member functions with a per-thread
+/// `CollisionContext` (which holds every buffer): queries on one scene from several threads,
+/// each with its own context, are safe. Adding, removing, attaching or detaching objects is not a
+/// query: the scene's owner does it while no other thread queries the scene.
 ///
 /// Two ways to the same answer: `in_collision` first tests conservative bounding spheres (every
 /// sphere set contains its geometry, so "no sphere touches" proves "no contact") and runs the exact
 /// FCL test only on the pairs whose spheres touch; `in_collision_exact` runs the exact test on
-/// every pair that is checked. Both give the same result; the tests hold them to it.
-///
-/// Self pairs that only one or two joint values move against each other (a UR5's base and upper
-/// arm: the shoulder pan and lift) also get grids over those values, 0.32 rad cells down to
-/// 0.02 rad. On its first use a cell is proven free for the pair when the sphere trees, every
-/// node grown by how far it can move within the cell (its distance to each joint axis times the
-/// half cell), do not touch; `in_collision` then skips the pair anywhere in that cell. The grids
-/// are shared by all worlds of one model, whichever thread fills them.
+/// every pair that is checked. Both give the same result; the tests hold them to it. Self pairs
+/// the model has grids for are skipped wherever a proven cell holds the configuration.
 
 #include <cstdint>
 #include <memory>
@@ -27,18 +23,12 @@
 #include <vector>
 
 #include "armkit/collision/acm.hpp"
+#include "armkit/collision/collision_model.hpp"
 #include "armkit/core/types.hpp"
 #include "armkit/model/moveit_scene.hpp"
 #include "armkit/model/robot_model.hpp"
 
 namespace armkit {
-
-/// How geometry is compared.
-struct CollisionOptions {
-  /// Clearance (m) a robot link (or a held object) must keep from the scene and from other links:
-  /// a pair closer than this counts as colliding. 0 = touching counts, as in MoveIt.
-  double padding = 0.0;
-};
 
 /// One colliding pair, for reports ("link 'forearm_link' with object 'shelf'").
 struct CollisionPair {
@@ -47,12 +37,13 @@ struct CollisionPair {
   bool with_scene = false;
 };
 
-class CollisionWorld;
+class CollisionScene;
 
-/// Per-thread scratch space for queries on one world (link poses, counters).
+/// Per-thread scratch space for queries on one scene (or on several scenes of one model, one
+/// after the other) (link poses, counters).
 class CollisionContext {
  public:
-  explicit CollisionContext(const CollisionWorld& world);
+  explicit CollisionContext(const CollisionScene& scene);
   ~CollisionContext();
   CollisionContext(CollisionContext&&) noexcept;
   CollisionContext& operator=(CollisionContext&&) noexcept;
@@ -65,7 +56,7 @@ class CollisionContext {
   /// tested against a box or a ball.
   [[nodiscard]] std::uint64_t exact_tests() const;
   /// Number of self-pair tests skipped because a proven cell of the pair's grid held the
-  /// configuration (see CollisionWorld).
+  /// configuration (see CollisionModel).
   [[nodiscard]] std::uint64_t grid_skips() const;
   /// Number of `motion_free` queries among the checks.
   [[nodiscard]] std::uint64_t motion_checks() const;
@@ -73,28 +64,26 @@ class CollisionContext {
   struct Impl;  ///< defined in the implementation
 
  private:
-  friend class CollisionWorld;
+  friend class CollisionScene;
   std::unique_ptr<Impl> impl_;
 };
 
 /// A robot, the scene around it and what it holds.
-class CollisionWorld {
+class CollisionScene {
  public:
-  /// Builds the robot's collision model: meshes loaded (assimp) into OBBRSS hierarchies,
-  /// primitives kept as primitives, a bounding-sphere set per link.
-  /// @throws FileError or ParseError for a mesh that cannot be read; InvalidArgument if the ACM
-  /// was made for another robot or the padding is negative or not finite.
-  CollisionWorld(RobotModelPtr model, AllowedCollisionMatrix acm, CollisionOptions options = {});
-  ~CollisionWorld();
-  CollisionWorld(const CollisionWorld&) = delete;
-  CollisionWorld& operator=(const CollisionWorld&) = delete;
+  /// An empty scene around the model's robot, with the model's allowed-collision matrix.
+  /// @throws InvalidArgument for no model.
+  explicit CollisionScene(CollisionModelPtr model);
+  ~CollisionScene();
+  CollisionScene(const CollisionScene&) = delete;
+  CollisionScene& operator=(const CollisionScene&) = delete;
 
   /// Adds a scene object (its shapes posed in the world).
   /// @throws InvalidArgument for a duplicate id or an empty object; FileError/ParseError for a
   /// mesh.
   void add_object(const SceneObjectDescription& object);
   /// Adds every object of a planning scene and allows the scene ACM's pairs that name links or
-  /// objects of this world.
+  /// objects of this scene.
   void add_scene(const PlanningSceneDescription& scene);
   /// Removes a scene object or a held one. @throws InvalidArgument if there is none by that id.
   void remove_object(const std::string& id);
@@ -112,10 +101,15 @@ class CollisionWorld {
   /// The pose of a scene object (its frame in the world). @throws InvalidArgument if none.
   [[nodiscard]] Pose object_pose(const std::string& id) const;
 
-  [[nodiscard]] const RobotModel& model() const { return *model_; }
-  [[nodiscard]] const RobotModelPtr& model_ptr() const { return model_; }
+  /// The robot model (the collision model's robot).
+  [[nodiscard]] const RobotModel& model() const { return model_->robot(); }
+  [[nodiscard]] const RobotModelPtr& model_ptr() const { return model_->robot_ptr(); }
+  /// The shared collision model this scene was made from.
+  [[nodiscard]] const CollisionModel& collision_model() const { return *model_; }
+  [[nodiscard]] const CollisionModelPtr& collision_model_ptr() const { return model_; }
+  /// The model's matrix with this scene's changes (`add_scene`, `set_allowed`).
   [[nodiscard]] const AllowedCollisionMatrix& acm() const { return acm_; }
-  [[nodiscard]] const CollisionOptions& options() const { return options_; }
+  [[nodiscard]] const CollisionOptions& options() const { return model_->options(); }
   /// Ids of the scene objects, then of the held ones.
   [[nodiscard]] std::vector<std::string> object_ids() const;
 
@@ -157,14 +151,13 @@ class CollisionWorld {
   bool sphere_check(CollisionContext& ctx, const Eigen::Ref<const VecX>& q,
                     bool conservative) const;
 
-  RobotModelPtr model_;
+  CollisionModelPtr model_;
   AllowedCollisionMatrix acm_;
-  CollisionOptions options_;
   std::unique_ptr<Data> data_;
 };
 
 /// Do two shapes, placed at X_Wa and X_Wb, touch (exact FCL test; primitives are solids, meshes
-/// are surfaces)? Their own `X_LG` is not applied.
+/// are surfaces)? Their own `X_LG` is not applied. A mesh is read from its file on every call.
 /// @throws FileError or ParseError for a mesh that cannot be read.
 bool shapes_touch(const Geometry& a, const Pose& X_Wa, const Geometry& b, const Pose& X_Wb);
 

@@ -1,0 +1,68 @@
+#pragma once
+/// @file
+/// The robot's collision model: what collision checking knows of a robot before any scene is
+/// around it. The only layer that sees FCL and assimp; none of their types appear here.
+///
+/// A `CollisionModel` is built once from a robot model, an allowed-collision matrix and options,
+/// and is immutable from then on: share it as `std::shared_ptr<const CollisionModel>` by any
+/// number of `CollisionScene`s (see collision_scene.hpp) and threads. It holds the links'
+/// geometry (meshes loaded into OBB/OBBRSS hierarchies, primitives kept as primitives), their
+/// sphere trees, and the self-pair grids.
+///
+/// Self pairs that only one or two joint values move against each other (a UR5's base and upper
+/// arm: the shoulder pan and lift) get grids over those values, 0.32 rad cells down to 0.02 rad.
+/// On its first use a cell is proven free for the pair when the sphere trees, every node grown by
+/// how far it can move within the cell (its distance to each joint axis times the half cell), do
+/// not touch; a scene's `in_collision` then skips the pair anywhere in that cell. The grids belong
+/// to the model: every scene of the model uses them, and whichever thread first uses a cell fills
+/// it (cells are atomic, and a cell's proof involves the robot alone, never a scene object or a
+/// held one). Mesh files are read once per model, keyed by file and scale, and shared
+/// by its scenes' objects too.
+
+#include <memory>
+
+#include "armkit/collision/acm.hpp"
+#include "armkit/model/robot_model.hpp"
+
+namespace armkit {
+
+/// How geometry is compared.
+struct CollisionOptions {
+  /// Clearance (m) a robot link (or a held object) must keep from the scene and from other links:
+  /// a pair closer than this counts as colliding. 0 = touching counts, as in MoveIt.
+  double padding = 0.0;
+};
+
+/// A robot's immutable collision model (see the file comment).
+class CollisionModel {
+ public:
+  /// Builds the links' collision geometry: meshes loaded (assimp) into OBBRSS hierarchies,
+  /// primitives kept as primitives, a bounding-sphere tree per geometry. `acm` is the matrix every
+  /// scene of this model starts from.
+  /// @throws FileError or ParseError for a mesh that cannot be read; InvalidArgument for no model,
+  /// an ACM made for another robot, or a padding that is negative or not finite.
+  CollisionModel(RobotModelPtr robot, AllowedCollisionMatrix acm, CollisionOptions options = {});
+  ~CollisionModel();
+  CollisionModel(const CollisionModel&) = delete;
+  CollisionModel& operator=(const CollisionModel&) = delete;
+
+  [[nodiscard]] const RobotModel& robot() const { return *robot_; }
+  [[nodiscard]] const RobotModelPtr& robot_ptr() const { return robot_; }
+  /// The allowed-collision matrix every scene starts from.
+  [[nodiscard]] const AllowedCollisionMatrix& acm() const { return acm_; }
+  [[nodiscard]] const CollisionOptions& options() const { return options_; }
+
+  /// Internal data (defined in the implementation).
+  struct Data;
+  [[nodiscard]] const Data& data() const { return *data_; }
+
+ private:
+  RobotModelPtr robot_;
+  AllowedCollisionMatrix acm_;
+  CollisionOptions options_;
+  std::unique_ptr<Data> data_;
+};
+
+using CollisionModelPtr = std::shared_ptr<const CollisionModel>;
+
+}  // namespace armkit
