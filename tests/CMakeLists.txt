@@ -146,6 +146,19 @@ armkit_test(armkit_collision_tests
 target_include_directories(armkit_collision_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/collision
                                                           ${PROJECT_SOURCE_DIR}/src/planning)
 
+# armkit's search as an OMPL planner, run by OMPL's own Benchmark (the planner is private to the
+# planning layer, so the test sees its source folder and OMPL).
+armkit_test(armkit_ompl_planner_tests
+  SOURCES unit/ompl_planner_test.cpp
+  LABELS unit
+  LIBS armkit::planning)
+list(GET OMPL_LIBRARIES 0 ARMKIT_TEST_OMPL_LIBRARY)
+target_link_libraries(armkit_ompl_planner_tests PRIVATE ${ARMKIT_TEST_OMPL_LIBRARY})
+target_include_directories(armkit_ompl_planner_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/planning)
+target_include_directories(armkit_ompl_planner_tests SYSTEM PRIVATE ${OMPL_INCLUDE_DIR})
+target_compile_definitions(armkit_ompl_planner_tests PRIVATE
+  ARMKIT_TEST_PYTHON="$<$<BOOL:${Python3_Interpreter_FOUND}>:${Python3_EXECUTABLE}>")
+
 armkit_test(armkit_shared_tests
   SOURCES shared/shared_robots_test.cpp shared/kdl_fk_test.cpp shared/moveit_io_shared_test.cpp
   LABELS shared

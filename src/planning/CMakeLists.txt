@@ -3,7 +3,7 @@
 list(GET OMPL_LIBRARIES 0 ARMKIT_OMPL_LIBRARY)
 armkit_layer(planning
   SOURCES planner.cpp problem.cpp connect_plan.cpp connect_search.cpp ompl_search.cpp simplify.cpp
-          recheck.cpp timed_path.cpp
+          recheck.cpp ompl_connect_planner.cpp timed_path.cpp
   PUBLIC armkit::collision armkit::ik armkit::trajectory
   PRIVATE ${ARMKIT_OMPL_LIBRARY}
   SYSTEM_INCLUDES ${OMPL_INCLUDE_DIR})

@@ -161,4 +161,16 @@ std::vector<std::vector<double>> ConnectSearch::solve(const std::vector<double>&
   return {};
 }
 
+int ConnectSearch::tree_size(int tree) const {
+  return trees_[tree]->size();
+}
+
+const double* ConnectSearch::node(int tree, int i) const {
+  return trees_[tree]->at(i, dim_);
+}
+
+int ConnectSearch::parent(int tree, int i) const {
+  return trees_[tree]->parent[static_cast<std::size_t>(i)];
+}
+
 }  // namespace armkit::planning_detail

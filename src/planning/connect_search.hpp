@@ -49,6 +49,12 @@ class ConnectSearch {
                                          const std::function<bool()>& stop,
                                          std::uint64_t& iterations);
 
+  /// The last search's trees (0: the start tree, 1: the goal tree, whose roots are the goals):
+  /// the number of nodes, a node's state (`dim` values) and its parent (-1 for a root).
+  [[nodiscard]] int tree_size(int tree) const;
+  [[nodiscard]] const double* node(int tree, int i) const;
+  [[nodiscard]] int parent(int tree, int i) const;
+
  private:
   struct Tree;
   enum class Step { kTrapped, kAdvanced, kReached, kRejected };
