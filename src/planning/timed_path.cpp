@@ -8,13 +8,16 @@
 
 namespace armkit {
 
-TrajectoryLimits group_limits(const MotionPlanner& planner) {
-  const RobotModel& m = planner.scene().model();
-  const auto& pos = planner.group().positions;
+TrajectoryLimits group_limits(const RobotModel& m, const PlanningGroup& group) {
+  const auto& pos = group.positions;
   TrajectoryLimits l;
   l.velocity.resize(static_cast<Eigen::Index>(pos.size()));
   l.acceleration.resize(static_cast<Eigen::Index>(pos.size()));
   for (size_t i = 0; i < pos.size(); ++i) {
+    if (pos[i] < 0 || pos[i] >= m.num_positions())
+      throw InvalidArgument("group_limits: group '" + group.name + "' has position " +
+                            std::to_string(pos[i]) + ", the model has " +
+                            std::to_string(m.num_positions()));
     const Joint& j = m.joint(m.position_joints()[static_cast<size_t>(pos[i])]);
     if (!(j.limits.velocity > 0.0))
       throw InvalidArgument("joint '" + j.name + "' has no velocity limit; give the limits");
@@ -44,23 +47,52 @@ size_t nearest_segment(const MatX& W, const VecX& q) {
   return best;
 }
 
-}  // namespace
-
-TimedPathResult time_path(MotionPlanner& planner, const std::vector<VecX>& path,
-                          const TrajectoryLimits& limits, const TimedPathSettings& settings) {
+void check_timing_input(const std::vector<VecX>& path, const PlanningGroup& group,
+                        const TrajectoryLimits& limits, const TimedPathSettings& settings,
+                        Eigen::Index size) {
   if (path.empty()) throw InvalidArgument("time_path: empty path");
   if (!(settings.resolution_rad > 0.0) || settings.max_rounds < 1)
     throw InvalidArgument("time_path: resolution must be > 0 and max_rounds >= 1");
-  const RobotModel& m = planner.scene().model();
-  const auto& pos = planner.group().positions;
-  const auto dof = static_cast<Eigen::Index>(pos.size());
+  const auto dof = static_cast<Eigen::Index>(group.positions.size());
   if (limits.dof() != dof)
     throw InvalidArgument("time_path: limits for " + std::to_string(limits.dof()) +
                           " joints, the group has " + std::to_string(dof));
   for (const auto& q : path)
-    if (q.size() != m.num_positions())
+    if (q.size() != size)
       throw InvalidArgument("time_path: a waypoint has " + std::to_string(q.size()) +
-                            " values, the robot has " + std::to_string(m.num_positions()));
+                            " values, the robot has " + std::to_string(size));
+  for (int p : group.positions)
+    if (p < 0 || p >= size)
+      throw InvalidArgument("time_path: group '" + group.name + "' has position " +
+                            std::to_string(p) + ", a waypoint has " + std::to_string(size) +
+                            " values");
+}
+
+/// The group's entries of the waypoints, one column each.
+MatX group_columns(const std::vector<VecX>& path, const std::vector<int>& pos) {
+  MatX W(static_cast<Eigen::Index>(pos.size()), static_cast<Eigen::Index>(path.size()));
+  for (size_t k = 0; k < path.size(); ++k)
+    for (size_t j = 0; j < pos.size(); ++j)
+      W(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k)) = path[k][pos[j]];
+  return W;
+}
+
+}  // namespace
+
+TimingResult time_path(const PlanningGroup& group, const std::vector<VecX>& path,
+                       const TrajectoryLimits& limits, const TimedPathSettings& settings) {
+  check_timing_input(path, group, limits, settings, path.empty() ? 0 : path.front().size());
+  return make_time_parameterizer(settings.parameterizer)
+      ->compute(group_columns(path, group.positions), limits, settings.timing);
+}
+
+TimedPathResult time_path(const CollisionScene& scene, const PlanningGroup& group,
+                          const std::vector<VecX>& path, const TrajectoryLimits& limits,
+                          const TimedPathSettings& settings) {
+  const RobotModel& m = scene.model();
+  check_timing_input(path, group, limits, settings, m.num_positions());
+  const auto& pos = group.positions;
+  const auto dof = static_cast<Eigen::Index>(pos.size());
   const auto timer = make_time_parameterizer(settings.parameterizer);
   TimedPathResult r;
   r.waypoints = path;
@@ -70,12 +102,9 @@ TimedPathResult time_path(MotionPlanner& planner, const std::vector<VecX>& path,
   for (Eigen::Index j = 0; j < dof; ++j)
     vmax = std::max(vmax, limits.velocity[j] * settings.timing.velocity_scaling);
   const double dt = settings.resolution_rad / vmax * (1.0 - 1e-6);
-  CollisionContext ctx(planner.scene());
+  CollisionContext ctx(scene);
   for (r.rounds = 1; r.rounds <= settings.max_rounds; ++r.rounds) {
-    MatX W(dof, static_cast<Eigen::Index>(r.waypoints.size()));
-    for (size_t k = 0; k < r.waypoints.size(); ++k)
-      for (Eigen::Index j = 0; j < dof; ++j)
-        W(j, static_cast<Eigen::Index>(k)) = r.waypoints[k][pos[static_cast<size_t>(j)]];
+    const MatX W = group_columns(r.waypoints, pos);
     r.timing = timer->compute(W, limits, settings.timing);
     if (!r.timing.ok()) {
       r.message = "timing failed: " + r.timing.diagnostics.message;
@@ -89,7 +118,7 @@ TimedPathResult time_path(MotionPlanner& planner, const std::vector<VecX>& path,
     for (int s = 0; s <= n; ++s) {
       g = traj.position_at(std::min(T, s * dt));
       for (Eigen::Index j = 0; j < dof; ++j) full[pos[static_cast<size_t>(j)]] = g[j];
-      if (planner.scene().in_collision(ctx, full)) {
+      if (scene.in_collision(ctx, full)) {
         const size_t seg = W.cols() > 1 ? nearest_segment(W, g) : 0;
         if (bad.empty() || bad.back() != seg) bad.push_back(seg);
       }

@@ -55,7 +55,7 @@ class Pipeline {
     for (int p : st_.group.positions)
       plan_.joint_names.push_back(
           st_.model->joint(st_.model->position_joints()[static_cast<size_t>(p)]).name);
-    plan_.limits = group_limits(*planner_);
+    plan_.limits = group_limits(planner_->scene().model(), planner_->group());
     plan_.limits.velocity *= s_.velocity_scaling;
     plan_.limits.acceleration *= s_.acceleration_scaling;
     plan_.seed = o_.seed.value_or(s_.seed);
@@ -199,7 +199,8 @@ class Pipeline {
     TimedPathSettings ts;
     ts.resolution_rad = s_.resolution_rad;
     const auto tt = Clock::now();
-    const TimedPathResult r = time_path(*planner_, path, plan_.limits, ts);
+    const TimedPathResult r =
+        time_path(planner_->scene(), planner_->group(), path, plan_.limits, ts);
     plan_.stage_s["timing"] += since(tt);
     if (!r.ok()) {
       fail(task, object, std::string("timing ") + to_string(kind),

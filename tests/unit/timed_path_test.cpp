@@ -1,9 +1,12 @@
-// Timing a planned path against the collision world: the spline's bulge is checked and removed.
+// Timing a path, with no planner: checked in a collision scene (the spline's bulge is found and
+// removed) or not checked at all.
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "armkit/planning/timed_path.hpp"
 #include "collision_test_support.hpp"
@@ -59,12 +62,8 @@ double to_polyline(const VecX& p) {
 TEST(TimedPath, BulgeIntoAnObstacleIsRemovedByDensifying) {
   const auto model = gantry();
   const std::vector<VecX> path{xy(0, 0), xy(1, 0), xy(1, 1)};
-  const TrajectoryLimits limits = [&] {
-    auto w0 = std::make_shared<CollisionScene>(
-        std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
-    MotionPlanner p(*w0);
-    return group_limits(p);
-  }();
+  const PlanningGroup group = PlanningGroup::all(*model);
+  const TrajectoryLimits limits = group_limits(*model, group);
   // Where does the plain timed spline stray farthest from the checked straight segments?
   MatX W(2, 3);
   for (int k = 0; k < 3; ++k) W.col(k) = path[static_cast<size_t>(k)];
@@ -88,7 +87,7 @@ TEST(TimedPath, BulgeIntoAnObstacleIsRemovedByDensifying) {
   MotionPlanner planner(*world);
   ASSERT_TRUE(planner.path_valid_exact(path, 0.005)) << "the straight path must be free";
 
-  const TimedPathResult r = time_path(planner, path, limits);
+  const TimedPathResult r = time_path(*world, group, path, limits);
   ASSERT_TRUE(r.ok()) << r.message;
   EXPECT_GT(r.inserted, 0);
   EXPECT_LE(max_limit_violation(r.timing.trajectory, limits), 1e-9);
@@ -110,17 +109,38 @@ TEST(TimedPath, FreePathIsTimedOnceAndBadInputThrows) {
   const auto model = gantry();
   auto world = std::make_shared<CollisionScene>(
       std::make_shared<const CollisionModel>(model, AllowedCollisionMatrix(*model)));
-  MotionPlanner planner(*world);
-  const auto limits = group_limits(planner);
-  const TimedPathResult r = time_path(planner, {xy(0, 0), xy(1, 0), xy(1, 1)}, limits);
+  const PlanningGroup group = PlanningGroup::all(*model);
+  const auto limits = group_limits(*model, group);
+  const TimedPathResult r = time_path(*world, group, {xy(0, 0), xy(1, 0), xy(1, 1)}, limits);
   ASSERT_TRUE(r.ok());
   EXPECT_EQ(r.rounds, 1);
   EXPECT_EQ(r.inserted, 0);
-  EXPECT_THROW((void)time_path(planner, {}, limits), InvalidArgument);
-  EXPECT_THROW((void)time_path(planner, {VecX::Zero(3)}, limits), InvalidArgument);
+  EXPECT_THROW((void)time_path(*world, group, {}, limits), InvalidArgument);
+  EXPECT_THROW((void)time_path(*world, group, {VecX::Zero(3)}, limits), InvalidArgument);
   TimedPathSettings bad;
   bad.parameterizer = "no_such";
-  EXPECT_THROW((void)time_path(planner, {xy(0, 0), xy(1, 0)}, limits, bad), InvalidArgument);
+  EXPECT_THROW((void)time_path(*world, group, {xy(0, 0), xy(1, 0)}, limits, bad), InvalidArgument);
+  EXPECT_THROW((void)group_limits(*model, PlanningGroup{"bad", {2}}), InvalidArgument);
+}
+
+// Without a scene: one timing of the group's entries, the parameteriser's own answer.
+TEST(TimedPath, TimingWithoutACheckIsTheParameterizersTiming) {
+  const auto model = gantry();
+  const PlanningGroup y_only{"y", {1}};
+  const auto limits = group_limits(*model, y_only);
+  ASSERT_EQ(limits.dof(), 1);
+  EXPECT_EQ(limits.joint_names, std::vector<std::string>{"y"});
+  const std::vector<VecX> path{xy(0.5, 0.0), xy(0.5, 1.0), xy(0.5, -0.5)};
+  const TimingResult r = time_path(y_only, path, limits);
+  ASSERT_TRUE(r.ok()) << r.diagnostics.message;
+  MatX W(1, 3);
+  W << 0.0, 1.0, -0.5;
+  const TimingResult expected = make_time_parameterizer("armkit")->compute(W, limits);
+  ASSERT_TRUE(expected.ok());
+  EXPECT_DOUBLE_EQ(r.trajectory.duration(), expected.trajectory.duration());
+  EXPECT_DOUBLE_EQ(r.trajectory.position_at(0.3)[0], expected.trajectory.position_at(0.3)[0]);
+  EXPECT_THROW((void)time_path(y_only, {}, limits), InvalidArgument);
+  EXPECT_THROW((void)time_path(PlanningGroup{"far", {5}}, path, limits), InvalidArgument);
 }
 
 }  // namespace

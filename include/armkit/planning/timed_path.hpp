@@ -1,19 +1,21 @@
 #pragma once
 /// @file
-/// Timing a planned path without leaving the checked geometry: the cubic spline through the
-/// waypoints bulges away from the straight segments the planner checked, so the timed curve is
-/// checked again against the collision world and, where it touches, the segment's midpoint is
-/// added (pulling the spline onto the checked line) and the path re-timed.
+/// Timing a path without leaving the checked geometry: the cubic spline through the waypoints
+/// bulges away from the straight segments a planner checked, so the timed curve is checked again
+/// in the collision scene and, where it touches, the segment's midpoint is added (pulling the
+/// spline onto the checked line) and the path re-timed. Timing needs no planner: a scene and a
+/// group, or only the group when no check is wanted.
 
 #include <string>
 #include <vector>
 
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/planning/planner.hpp"
 #include "armkit/trajectory/time_parameterization.hpp"
 
 namespace armkit {
 
-/// How to time a path against a world.
+/// How to time a path (and check it in a scene).
 struct TimedPathSettings {
   std::string parameterizer = "armkit";  ///< a `make_time_parameterizer` name
   TimingSettings timing;                 ///< velocity and acceleration scaling
@@ -33,14 +35,23 @@ struct TimedPathResult {
   [[nodiscard]] bool ok() const { return timing.ok() && collision_free; }
 };
 
-/// Velocity and acceleration limits of a planner's group, from the model.
-/// @throws InvalidArgument when a group joint has no velocity limit (0 in the model).
-TrajectoryLimits group_limits(const MotionPlanner& planner);
+/// Velocity and acceleration limits of a group's joints, from the model.
+/// @throws InvalidArgument when a group joint has no velocity limit (0 in the model) or a group
+/// position is not one of the model's.
+TrajectoryLimits group_limits(const RobotModel& model, const PlanningGroup& group);
 
-/// Times `path` (full configurations; the group's entries vary) and checks the timed curve with
-/// the planner's world at `settings.resolution_rad`, densifying where it touches.
+/// Times `path` (full configurations; the group's entries vary) with no collision check: one
+/// timing of the waypoints, the trajectory over the group's joints.
+/// @throws InvalidArgument for an empty path, a waypoint without the group's positions, limits
+/// of another size, or an unknown parameteriser.
+TimingResult time_path(const PlanningGroup& group, const std::vector<VecX>& path,
+                       const TrajectoryLimits& limits, const TimedPathSettings& settings = {});
+
+/// Times `path` (full configurations of the scene's robot; the group's entries vary) and checks
+/// the timed curve in `scene` at `settings.resolution_rad`, densifying where it touches.
 /// @throws InvalidArgument for an empty path, wrong sizes, or an unknown parameteriser.
-TimedPathResult time_path(MotionPlanner& planner, const std::vector<VecX>& path,
-                          const TrajectoryLimits& limits, const TimedPathSettings& settings = {});
+TimedPathResult time_path(const CollisionScene& scene, const PlanningGroup& group,
+                          const std::vector<VecX>& path, const TrajectoryLimits& limits,
+                          const TimedPathSettings& settings = {});
 
 }  // namespace armkit
