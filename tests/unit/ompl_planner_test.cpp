@@ -129,7 +129,8 @@ TEST(OmplConnectPlanner, RunsInOmplsBenchmarkNextToRRTConnect) {
   benchmark.addPlanner(std::make_shared<planning_detail::OmplConnectPlanner>(si));
   benchmark.addPlanner(std::make_shared<og::RRTConnect>(si));
   constexpr unsigned kRuns = 4;
-  ompl::tools::Benchmark::Request request(5.0, 1024.0, kRuns, 0.05, false);
+  // No console file in the working directory.
+  ompl::tools::Benchmark::Request request(5.0, 1024.0, kRuns, 0.05, false, false);
   benchmark.benchmark(request);
   const auto path = std::filesystem::temp_directory_path() / "armkit_ompl_planner_test.log";
   ASSERT_TRUE(benchmark.saveResultsToFile(path.string().c_str()));
