@@ -238,7 +238,7 @@ inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, doubl
 
 /// A scene descent visits a node's left child next (stored right after it, so mostly in a cache
 /// line already loaded) and asks for the right one to be loaded meanwhile (measured in
-/// docs/planning.md, "Descent order").
+/// docs/benchmark-log.md, "Descent order").
 inline void prefetch_node(const RobotGeom& g, int i) {
   __builtin_prefetch(g.nodes.data() + i);
 }

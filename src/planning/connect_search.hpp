@@ -20,7 +20,7 @@ struct ConnectSearchSettings {
   std::uint64_t seed = 0;
   /// Up to this many nodes, a tree's nearest node is found by a scan; beyond, by OMPL's GNAT,
   /// made then. Most searches end with smaller trees, and a GNAT costs more to make than the
-  /// scans it saves there (measured in docs/planning.md, "Nearest node").
+  /// scans it saves there (measured in docs/benchmark-log.md, "Nearest node").
   int scanned_nodes = 128;
 };
 

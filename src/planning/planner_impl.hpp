@@ -163,8 +163,8 @@ struct MotionPlanner::Impl {
   }
 
   /// The fine points 0 < k < n of a→b, stretch by stretch: a stretch over which the joints turn
-  /// kStretchTurn together, or 4 fine points where they turn more (measured in docs/planning.md,
-  /// "Motion checks in the re-check").
+  /// kStretchTurn together, or 4 fine points where they turn more (measured in
+  /// docs/benchmark-log.md, "Motion checks in the re-check").
   static constexpr double kStretchTurn = 0.35;  // rad, Σ|Δq|
   bool chunks_free(const double* a, const double* b, int dim, int n, int m) {
     double turn = 0.0;
@@ -176,7 +176,7 @@ struct MotionPlanner::Impl {
     return true;
   }
   /// A stretch with at most this many fine points left to check is checked point by point;
-  /// a longer one is first tried with one motion check (measured in docs/planning.md, "Motion
+  /// a longer one is first tried with one motion check (measured in docs/benchmark-log.md, "Motion
   /// checks in the re-check").
   static constexpr int kPointsPerStretch = 2;
   /// The fine points lo <= k < hi of a→b (n fine intervals) but those known free (multiples of
