@@ -250,8 +250,8 @@ AllowedCollisionMatrix compute_acm(const RobotModelPtr& model, const AcmComputeO
 
   AllowedCollisionMatrix structural(*model);
   mark_structural(*model, structural);
-  CollisionScene world(std::make_shared<const CollisionModel>(model, structural));
-  CollisionContext ctx(world);
+  CollisionScene scene(std::make_shared<const CollisionModel>(model, structural));
+  CollisionContext ctx(scene);
   const int n = model->num_links();
   std::vector<int> hits(static_cast<size_t>(n * n), 0);
   SplitMix64 rng{options.seed};
@@ -263,7 +263,7 @@ AllowedCollisionMatrix compute_acm(const RobotModelPtr& model, const AcmComputeO
                    h = std::isfinite(hi[i]) ? hi[i] : M_PI;
       q[i] = l + (h - l) * rng.uniform();
     }
-    for (const auto& p : world.colliding_pairs(ctx, q)) {
+    for (const auto& p : scene.colliding_pairs(ctx, q)) {
       const int a = model->link_index(p.first), b = model->link_index(p.second);
       ++hits[static_cast<size_t>(a * n + b)];
       ++hits[static_cast<size_t>(b * n + a)];

@@ -171,8 +171,11 @@ std::shared_ptr<PairGrid> ModelData::grid(int link_a, int source_a, int link_b, 
 
 }  // namespace collision_detail
 
+MeshCache::MeshCache() : impl_(std::make_unique<Impl>()) {}
+MeshCache::~MeshCache() = default;
+
 CollisionModel::CollisionModel(RobotModelPtr robot, AllowedCollisionMatrix acm,
-                               CollisionOptions options)
+                               CollisionOptions options, std::shared_ptr<MeshCache> meshes)
     : robot_(std::move(robot)),
       acm_(std::move(acm)),
       options_(options),
@@ -192,7 +195,8 @@ CollisionModel::CollisionModel(RobotModelPtr robot, AllowedCollisionMatrix acm,
           "robot (link " +
           std::to_string(l) + " is '" + acm_.link_names()[static_cast<size_t>(l)] + "', not '" +
           robot_->link(l).name + "')");
-  data_->robot_part.cache = data_->cache.get();
+  data_->meshes = meshes ? std::move(meshes) : std::make_shared<MeshCache>();
+  data_->robot_part.cache = &data_->meshes->impl();
   data_->robot_part.model_data = data_.get();
   data_->robot_part.build_robot(robot_, options_.padding);
 }

@@ -190,7 +190,8 @@ SceneObject SceneData::make_object(const SceneObjectDescription& d) {
 // Context.
 
 struct CollisionContext::Impl {
-  explicit Impl(const RobotModel& model) : tree(model), cell_tree(model) {}
+  explicit Impl(const RobotModel& model) : robot(&model), tree(model), cell_tree(model) {}
+  const RobotModel* robot;  // the model the workspaces were made for
   TreeWorkspace tree;
   const collision_detail::SceneData* scene = nullptr;  // the scene last synced to
   std::uint64_t generation = ~0ull;
@@ -215,6 +216,9 @@ struct CollisionContext::Impl {
 
   void sync(const collision_detail::SceneData& d) {
     if (scene == &d && generation == d.generation) return;
+    if (d.robot.get() != robot)
+      throw InvalidArgument("collision check: the context was made for the robot '" +
+                            robot->name() + "', the scene is of '" + d.robot->name() + "'");
     scene = &d;
     X_WB.assign(d.bodies.size(), Pose::Identity());
     X_WG.assign(d.geoms.size(), Pose::Identity());

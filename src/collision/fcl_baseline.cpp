@@ -11,8 +11,8 @@
 namespace armkit {
 
 struct FclBaselineChecker::Impl {
-  Impl(const CollisionScene& w) : world(w), tree(w.model()) {}
-  const CollisionScene& world;
+  Impl(const CollisionScene& s) : source(s), tree(s.model()) {}
+  const CollisionScene& source;  // the scene it was built from
   TreeWorkspace tree;
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> robot, scene;
   // Which pairs are checked: robot geometry × robot geometry, robot geometry × scene object.
@@ -51,10 +51,10 @@ bool callback(fcl::CollisionObjectd* o1, fcl::CollisionObjectd* o2, void* data) 
 
 }  // namespace
 
-FclBaselineChecker::FclBaselineChecker(const CollisionScene& world)
-    : impl_(std::make_unique<Impl>(world)) {
+FclBaselineChecker::FclBaselineChecker(const CollisionScene& scene)
+    : impl_(std::make_unique<Impl>(scene)) {
   auto& s = *impl_;
-  const auto& d = world.data();
+  const auto& d = scene.data();
   s.n = static_cast<int>(d.geoms.size());
   s.m = static_cast<int>(d.objects.size());
   s.self_checked.assign(static_cast<size_t>(s.n * s.n), 0);
@@ -89,11 +89,11 @@ FclBaselineChecker::~FclBaselineChecker() = default;
 
 bool FclBaselineChecker::in_collision(const Eigen::Ref<const VecX>& q) {
   auto& s = *impl_;
-  const RobotModel& model = s.world.model();
+  const RobotModel& model = s.source.model();
   if (q.size() != model.num_positions())
     throw InvalidArgument("FclBaselineChecker: expected " + std::to_string(model.num_positions()) +
                           " joint values, got " + std::to_string(q.size()));
-  const auto& d = s.world.data();
+  const auto& d = s.source.data();
   forward_kinematics(model, s.tree, q);
   for (int g = 0; g < s.n; ++g) {
     const auto& geom = d.geoms[static_cast<size_t>(g)];

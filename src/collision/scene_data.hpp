@@ -181,8 +181,8 @@ struct SceneData {
 /// What a collision model holds: the robot part every scene starts from, the geometry cache its
 /// scenes share, and the pair grids, made on a scene's first need of them.
 struct ModelData {
-  std::unique_ptr<GeometryCache> cache = std::make_unique<GeometryCache>();
-  SceneData robot_part;  // no objects, no pairs
+  std::shared_ptr<MeshCache> meshes;  // its Impl is the GeometryCache
+  SceneData robot_part;               // no objects, no pairs
 
   /// The grid of a pair of link geometries (link, index among its collision elements) over the
   /// given configuration entries, made on first use; the same grid for every scene.
@@ -537,6 +537,7 @@ inline bool moving_trees_touch(const RobotGeom& a, const Pose& Xa, const NodeMot
 }  // namespace armkit::collision_detail
 
 namespace armkit {
+struct MeshCache::Impl : collision_detail::GeometryCache {};
 struct CollisionModel::Data : collision_detail::ModelData {};
 struct CollisionScene::Data : collision_detail::SceneData {};
 }  // namespace armkit

@@ -233,6 +233,33 @@ TEST(CollisionModelSetup, AcmOfAnotherRobotIsRejected) {
   EXPECT_THROW(CollisionModel(model, AllowedCollisionMatrix(*arm)), InvalidArgument);
 }
 
+// A mesh cache shared by two models: the second model reads no file (the file is gone by then),
+// while a model with a cache of its own must read it.
+TEST(CollisionModelSetup, ModelsSharingAMeshCacheReadEachFileOnce) {
+  const auto file = test::temp_dir("mesh_once") / "cube.stl";
+  std::filesystem::copy_file(test::cube_stl(), file,
+                             std::filesystem::copy_options::overwrite_existing);
+  RobotModelBuilder b("one_mesh");
+  Link base;
+  base.name = "base";
+  base.collisions.push_back(test::mesh(file));
+  b.add_link(base);
+  const auto robot = b.build();
+  auto meshes = std::make_shared<MeshCache>();
+  const CollisionModel first(robot, AllowedCollisionMatrix(*robot), {}, meshes);
+  std::filesystem::remove(file);
+  EXPECT_THROW(CollisionModel(robot, AllowedCollisionMatrix(*robot)), FileError);
+  CollisionScene scene(std::make_shared<const CollisionModel>(robot, AllowedCollisionMatrix(*robot),
+                                                              CollisionOptions{}, meshes));
+  // The cube's surface crosses a box beside it and misses one farther out.
+  scene.add_object(object("near", Vec3(0.06, 0.0, 0.0), {box(Vec3(0.04, 0.04, 0.04))}));
+  CollisionContext ctx(scene);
+  EXPECT_TRUE(scene.in_collision(ctx, VecX(0)));
+  scene.remove_object("near");
+  scene.add_object(object("far", Vec3(0.2, 0.0, 0.0), {box(Vec3(0.04, 0.04, 0.04))}));
+  EXPECT_FALSE(scene.in_collision(ctx, VecX(0)));
+}
+
 TEST(CollisionModelSetup, WrongSizeConfigurationIsRejected) {
   const auto model = slider(probe_box());
   CollisionScene world(
@@ -913,6 +940,45 @@ TEST(CollisionThreads, TwoThreadsMatchASingleThreadedPass) {
   int differ = 0;
   for (size_t i = 0; i < qs.size(); ++i) differ += parallel[i] != serial[i];
   EXPECT_EQ(differ, 0);
+}
+
+// Two scenes of one shared model, one with a wall and one without: one context used on both in
+// turn answers as a context of each scene's own, and the wall shows in the answers.
+TEST(CollisionScenes, ScenesOfOneModelShareItAndAContext) {
+  const auto robot = test::planar_arm(4, 0.3, 0.0, /*mesh_last_link=*/true);
+  const auto model = std::make_shared<const CollisionModel>(robot, test::structural_acm(*robot));
+  CollisionScene walled(model), empty(model);
+  walled.add_object(object("wall", Vec3(0.45, 0.0, 0.0), {box(Vec3(0.05, 0.6, 0.2))}));
+  EXPECT_EQ(&walled.collision_model(), &empty.collision_model());
+  EXPECT_EQ(walled.object_ids(), std::vector<std::string>{"wall"});
+  EXPECT_TRUE(empty.object_ids().empty());
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-3.1, 3.1);
+  CollisionContext shared(walled), own_walled(walled), own_empty(empty);
+  int differ = 0, wall_only = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const VecX q = (VecX(4) << u(rng), u(rng), u(rng), u(rng)).finished();
+    const bool a = walled.in_collision(shared, q);
+    const bool b = empty.in_collision(shared, q);
+    differ += a != walled.in_collision(own_walled, q);
+    differ += b != empty.in_collision(own_empty, q);
+    differ += a != walled.in_collision_exact(own_walled, q);
+    wall_only += a && !b;
+  }
+  EXPECT_EQ(differ, 0);
+  EXPECT_GT(wall_only, 100);
+  // A context of another robot's scene is refused.
+  const auto other = test::planar_arm(2);
+  CollisionScene elsewhere(
+      std::make_shared<const CollisionModel>(other, test::structural_acm(*other)));
+  CollisionContext wrong(elsewhere);
+  try {
+    (void)walled.in_collision(wrong, VecX::Zero(4));
+    ADD_FAILURE() << "no error for a context of another robot";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("the context was made for the robot"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

@@ -16,8 +16,8 @@
 /// not touch; a scene's `in_collision` then skips the pair anywhere in that cell. The grids belong
 /// to the model: every scene of the model uses them, and whichever thread first uses a cell fills
 /// it (cells are atomic, and a cell's proof involves the robot alone, never a scene object or a
-/// held one). Mesh files are read once per model, keyed by file and scale, and shared
-/// by its scenes' objects too.
+/// held one). Mesh files are read once per model (or once per `MeshCache` that models share),
+/// keyed by file and scale, and shared by its scenes' objects too.
 
 #include <memory>
 
@@ -33,15 +33,38 @@ struct CollisionOptions {
   double padding = 0.0;
 };
 
+/// Meshes read from files and what collision checking makes of them (FCL hierarchies, sphere
+/// trees), keyed by file and scale. A collision model makes one of its own unless it is given one:
+/// models built from the same files (a plan and its independent validation, one model per
+/// padding) share one so that each mesh is read once. Its members lock: any number of models,
+/// scenes and threads may use one cache. What it has read stays until the last model or scene
+/// using it goes.
+class MeshCache {
+ public:
+  MeshCache();
+  ~MeshCache();
+  MeshCache(const MeshCache&) = delete;
+  MeshCache& operator=(const MeshCache&) = delete;
+
+  struct Impl;  ///< defined in the implementation
+  [[nodiscard]] Impl& impl() const { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
 /// A robot's immutable collision model (see the file comment).
 class CollisionModel {
  public:
   /// Builds the links' collision geometry: meshes loaded (assimp) into OBBRSS hierarchies,
   /// primitives kept as primitives, a bounding-sphere tree per geometry. `acm` is the matrix every
   /// scene of this model starts from.
+  /// Meshes are read through `meshes` when one is given (and kept there for other models), else
+  /// through a cache of the model's own.
   /// @throws FileError or ParseError for a mesh that cannot be read; InvalidArgument for no model,
   /// an ACM made for another robot, or a padding that is negative or not finite.
-  CollisionModel(RobotModelPtr robot, AllowedCollisionMatrix acm, CollisionOptions options = {});
+  CollisionModel(RobotModelPtr robot, AllowedCollisionMatrix acm, CollisionOptions options = {},
+                 std::shared_ptr<MeshCache> meshes = nullptr);
   ~CollisionModel();
   CollisionModel(const CollisionModel&) = delete;
   CollisionModel& operator=(const CollisionModel&) = delete;

@@ -39,8 +39,9 @@ struct CollisionPair {
 
 class CollisionScene;
 
-/// Per-thread scratch space for queries on one scene (or on several scenes of one model, one
-/// after the other) (link poses, counters).
+/// Per-thread scratch space for queries (link poses, counters): on one scene, or on several
+/// scenes of one robot model one after the other (a query on a scene of another robot throws
+/// InvalidArgument).
 class CollisionContext {
  public:
   explicit CollisionContext(const CollisionScene& scene);
