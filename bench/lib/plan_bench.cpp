@@ -18,7 +18,7 @@
 
 #include "armkit/bench/ompl_log.hpp"
 #include "armkit/bench/stats.hpp"
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/collision/fcl_baseline.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
@@ -74,7 +74,7 @@ std::vector<std::string> planner_list(const std::string& planners) {
 
 /// Why the problem cannot be planned: its start or goal out of the joint limits, or in collision
 /// under the exact model (meshes, scene primitives); nothing when both are valid.
-std::optional<InvalidProblem> invalid_start_or_goal(const CollisionWorld& world,
+std::optional<InvalidProblem> invalid_start_or_goal(const CollisionScene& world,
                                                     const RobotModel& m,
                                                     const std::vector<int>& all_positions,
                                                     const MoveItProblemFiles& pb, const VecX& start,
@@ -210,6 +210,7 @@ MoveItRobot load_planning_robot(const std::string& urdf, const std::string& srdf
   } else {
     r.acm = compute_acm(r.model);
   }
+  r.collision = std::make_shared<const CollisionModel>(r.model, r.acm);
   return r;
 }
 
@@ -230,7 +231,7 @@ PlanBenchResult run_plan_bench(const PlanBenchSettings& o) {
   for (size_t pi = 0; pi < problems.size(); ++pi) {
     const MoveItProblemFiles& pb = problems[pi];
     auto [world, group, start, goal] = load_moveit_problem(robot, pb.scene, pb.request);
-    MotionPlanner planner(world, group);
+    MotionPlanner planner(*world, group);
     if (auto bad = invalid_start_or_goal(*world, m, all_positions, pb, start, goal)) {
       if (!o.quiet)
         std::cerr << pb.name << ": " << bad->which << " " << bad->reason << ", left out\n";
@@ -382,7 +383,7 @@ CollisionBenchResult run_collision_bench(const CollisionBenchSettings& o) {
   res.problems = problems.size();
   SplitMix64 rng{7};
   for (const auto& pb : problems) {
-    auto world = std::make_shared<CollisionWorld>(robot.model, robot.acm);
+    auto world = std::make_shared<CollisionScene>(robot.collision);
     world->add_scene(load_moveit_scene(pb.scene));
     CollisionContext ctx(*world);
     std::vector<VecX> qs;

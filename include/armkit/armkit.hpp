@@ -34,7 +34,8 @@
 #include "armkit/trajectory/trajectory_io.hpp"
 
 #include "armkit/collision/acm.hpp"
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_model.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/collision/fcl_baseline.hpp"
 
 #include "armkit/planning/planner.hpp"

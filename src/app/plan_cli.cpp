@@ -64,8 +64,8 @@ struct PlanRequestOptions {
 int plan_request(const PlanRequestOptions& o) {
   check_writable(o.json_out);
   const MoveItRobot robot = bench::load_planning_robot(o.robot, o.srdf);
-  auto [world, group, start, goal] = load_moveit_problem(robot, o.scene, o.request);
-  MotionPlanner planner(world, group);
+  auto [scene, group, start, goal] = load_moveit_problem(robot, o.scene, o.request);
+  MotionPlanner planner(*scene, group);
   PlannerSettings ps;
   ps.planner = o.planner;
   ps.time_limit_s = o.time_limit;

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <thread>
 
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 #include "yaml.hpp"
@@ -249,8 +249,8 @@ AllowedCollisionMatrix compute_acm(const RobotModelPtr& model, const AcmComputeO
 
   AllowedCollisionMatrix structural(*model);
   mark_structural(*model, structural);
-  CollisionWorld world(model, structural);
-  CollisionContext ctx(world);
+  CollisionScene scene(std::make_shared<const CollisionModel>(model, structural));
+  CollisionContext ctx(scene);
   const int n = model->num_links();
   std::vector<int> hits(static_cast<size_t>(n * n), 0);
   SplitMix64 rng{options.seed};
@@ -262,7 +262,7 @@ AllowedCollisionMatrix compute_acm(const RobotModelPtr& model, const AcmComputeO
                    h = std::isfinite(hi[i]) ? hi[i] : M_PI;
       q[i] = l + (h - l) * rng.uniform();
     }
-    for (const auto& p : world.colliding_pairs(ctx, q)) {
+    for (const auto& p : scene.colliding_pairs(ctx, q)) {
       const int a = model->link_index(p.first), b = model->link_index(p.second);
       ++hits[static_cast<size_t>(a * n + b)];
       ++hits[static_cast<size_t>(b * n + a)];

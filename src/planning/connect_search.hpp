@@ -20,7 +20,7 @@ struct ConnectSearchSettings {
   std::uint64_t seed = 0;
   /// Up to this many nodes, a tree's nearest node is found by a scan; beyond, by OMPL's GNAT,
   /// made then. Most searches end with smaller trees, and a GNAT costs more to make than the
-  /// scans it saves there (measured in docs/planning.md, "Nearest node").
+  /// scans it saves there (measured in docs/benchmark-log.md, "Nearest node").
   int scanned_nodes = 128;
 };
 
@@ -48,6 +48,12 @@ class ConnectSearch {
                                          const ConnectSearchSettings& settings,
                                          const std::function<bool()>& stop,
                                          std::uint64_t& iterations);
+
+  /// The last search's trees (0: the start tree, 1: the goal tree, whose roots are the goals):
+  /// the number of nodes, a node's state (`dim` values) and its parent (-1 for a root).
+  [[nodiscard]] int tree_size(int tree) const;
+  [[nodiscard]] const double* node(int tree, int i) const;
+  [[nodiscard]] int parent(int tree, int i) const;
 
  private:
   struct Tree;

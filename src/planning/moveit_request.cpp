@@ -171,7 +171,10 @@ MoveItProblem load_moveit_problem(const MoveItRobot& robot, const fs::path& scen
   const RobotModel& m = *robot.model;
   const auto scene = load_moveit_scene(scene_file);
   const auto request = load_motion_plan_request(request_file);
-  auto world = std::make_shared<CollisionWorld>(robot.model, robot.acm);
+  const CollisionModelPtr collision =
+      robot.collision ? robot.collision
+                      : std::make_shared<const CollisionModel>(robot.model, robot.acm);
+  auto world = std::make_shared<CollisionScene>(collision);
   world->add_scene(scene);
   // Without an SRDF group, the joints the goal constrains (the others keep their start values).
   PlanningGroup group{"goal joints", {}};

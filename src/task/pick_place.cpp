@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 #include "armkit/ik/ik.hpp"
@@ -28,7 +28,7 @@ class Pipeline {
   Plan run() {
     const auto t_setup = Clock::now();
     st_ = make_setup(s_);
-    planner_ = std::make_unique<MotionPlanner>(st_.world, st_.group);
+    planner_ = std::make_unique<MotionPlanner>(*st_.world, st_.group);
     ctx_ = std::make_unique<CollisionContext>(*st_.world);
     plan_.scenario_name = s_.name;
     plan_.scenario_file = s_.source_file;
@@ -42,7 +42,7 @@ class Pipeline {
     for (int p : st_.group.positions)
       plan_.joint_names.push_back(
           st_.model->joint(st_.model->position_joints()[static_cast<size_t>(p)]).name);
-    plan_.limits = group_limits(*planner_);
+    plan_.limits = group_limits(planner_->scene().model(), planner_->group());
     plan_.limits.velocity *= s_.velocity_scaling;
     plan_.limits.acceleration *= s_.acceleration_scaling;
     plan_.seed = o_.seed.value_or(s_.seed);
@@ -186,7 +186,8 @@ class Pipeline {
     TimedPathSettings ts;
     ts.resolution_rad = s_.resolution_rad;
     const auto tt = Clock::now();
-    const TimedPathResult r = time_path(*planner_, path, plan_.limits, ts);
+    const TimedPathResult r =
+        time_path(planner_->scene(), planner_->group(), path, plan_.limits, ts);
     plan_.stage_s["timing"] += since(tt);
     if (!r.ok()) {
       fail(task, object, std::string("timing ") + to_string(kind),

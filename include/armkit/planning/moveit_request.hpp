@@ -2,7 +2,7 @@
 /// @file
 /// MoveIt motion-plan requests (`moveit_msgs/MotionPlanRequest` serialised to YAML, as MoveIt and
 /// MotionBenchMaker write them) and MoveIt planning problems: a planning scene plus a request,
-/// turned into what a `MotionPlanner` takes (collision world, group, start and goal).
+/// turned into what a `MotionPlanner` takes (collision scene, group, start and goal).
 /// Every error names the file, line and column.
 
 #include <filesystem>
@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "armkit/collision/collision_world.hpp"
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/types.hpp"
 #include "armkit/model/moveit_scene.hpp"
@@ -56,13 +56,16 @@ struct MoveItRobot {
   RobotModelPtr model;
   std::optional<Srdf> srdf;
   AllowedCollisionMatrix acm;
+  /// The robot's collision model, shared by the scenes of every problem (so the proven cells of
+  /// its pair grids serve them all); null: each problem builds its own from `model` and `acm`.
+  CollisionModelPtr collision;
 };
 
-/// A MoveIt problem ready to plan: the scene's objects in a collision world over the robot, the
+/// A MoveIt problem ready to plan: the scene's objects in a collision scene over the robot, the
 /// request's group, its start (the scene's robot state, then the request's start state, over the
 /// model's neutral configuration) and its joint goal (the start with the goal's joints set).
 struct MoveItProblem {
-  std::shared_ptr<CollisionWorld> world;
+  std::shared_ptr<CollisionScene> scene;  ///< owned by the problem; a planner refers to it
   PlanningGroup group;
   VecX start;  ///< full model configuration (rad or m)
   VecX goal;   ///< full model configuration (rad or m)
