@@ -62,9 +62,8 @@ using nlohmann::json;
 constexpr double kDeg = 57.29577951308232;
 constexpr double kRad = 1.0 / kDeg;
 
-const std::vector<control::ControllerKind> kKinds = {control::ControllerKind::kOpenLoop,
-                                                     control::ControllerKind::kPid,
-                                                     control::ControllerKind::kHybrid};
+const std::vector<ControllerKind> kKinds = {ControllerKind::kOpenLoop, ControllerKind::kPid,
+                                            ControllerKind::kHybrid};
 
 // The shoulder angle that puts the upper arm (shoulder → elbow) horizontal, others at zero.
 double upper_arm_horizontal(const Mega6Rig& rig) {
@@ -98,18 +97,18 @@ double upper_arm_horizontal(const Mega6Rig& rig) {
   return 0.5 * (lo + hi);
 }
 
-control::ControllerSettings controller_settings(control::ControllerKind kind) {
-  control::ControllerSettings cs;
+ControllerSettings controller_settings(ControllerKind kind) {
+  ControllerSettings cs;
   cs.kind = kind;
   return cs;
 }
 
 // A hold / step / push experiment on joint 2 driven by a raw reference (no trajectory).
-ControlStepResult step_experiment(const Mega6Rig& rig, control::ControllerKind kind, double payload,
+ControlStepResult step_experiment(const Mega6Rig& rig, ControllerKind kind, double payload,
                                   double q_h, double& sim_s, double& wall_s) {
   const int n = static_cast<int>(rig.joints.size());
-  sim::SimArm arm(rig.model, rig.servos, rig.joints, rig.tip, {});
-  control::JointController ctl(rig.chain, rig.servos, controller_settings(kind));
+  SimArm arm(rig.model, rig.servos, rig.joints, rig.tip, {});
+  JointController ctl(rig.chain, rig.servos, controller_settings(kind));
   VecX q0 = VecX::Zero(n);
   q0[1] = q_h;
   arm.set_positions(q0);
@@ -118,8 +117,8 @@ ControlStepResult step_experiment(const Mega6Rig& rig, control::ControllerKind k
   arm.set_gripper(true, payload, rig.p_tip_payload);
   ctl.set_payload(payload, rig.p_tip_payload);
   const double dt = 1.0 / ctl.settings().rate_hz;
-  control::JointState js;
-  control::JointCommand cmd;
+  JointState js;
+  JointCommand cmd;
   const VecX zero = VecX::Zero(n);
   VecX ref = q0;
   ControlStepResult r;
@@ -172,35 +171,33 @@ ControlStepResult step_experiment(const Mega6Rig& rig, control::ControllerKind k
 }
 
 // Executes a plan on a fresh simulated arm.
-control::ExecutionReport execute_on_sim(const Mega6Rig& rig, const Plan& plan,
-                                        control::ControllerKind kind, std::optional<double> payload,
-                                        std::uint64_t seed, control::SafetyMonitor* monitor,
-                                        const control::ExecutorSettings& base = {}) {
+ExecutionReport execute_on_sim(const Mega6Rig& rig, const Plan& plan, ControllerKind kind,
+                               std::optional<double> payload, std::uint64_t seed,
+                               SafetyMonitor* monitor, const ExecutorSettings& base = {}) {
   const auto chain =
       KinematicChain::extract(rig.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
-  sim::SimSettings ss;
+  SimSettings ss;
   ss.noise_seed = seed;
-  sim::SimArm arm(rig.model, rig.servos, plan.joint_names, plan.tip_link, ss);
+  SimArm arm(rig.model, rig.servos, plan.joint_names, plan.tip_link, ss);
   arm.set_positions(plan.segments.front().trajectory.knot_position(0));
-  control::JointController ctl(chain, rig.servos, controller_settings(kind));
-  control::ExecutorSettings es = base;
+  JointController ctl(chain, rig.servos, controller_settings(kind));
+  ExecutorSettings es = base;
   es.payload_kg = payload;
-  return control::execute_plan(plan, *chain, arm, ctl, monitor, es);
+  return execute_plan(plan, *chain, arm, ctl, monitor, es);
 }
 
 // Executes `path` on a fresh simulated arm that holds `payload` (kg) at the tool from the start.
-control::ExecutionReport execute_holding(const Mega6Rig& rig, const Plan& path,
-                                         control::ControllerKind kind, double payload,
-                                         const control::ExecutorSettings& es) {
+ExecutionReport execute_holding(const Mega6Rig& rig, const Plan& path, ControllerKind kind,
+                                double payload, const ExecutorSettings& es) {
   const auto chain = KinematicChain::extract(rig.model, path.base_link, path.tip_link);
-  sim::SimArm arm(rig.model, rig.servos, path.joint_names, path.tip_link, {});
+  SimArm arm(rig.model, rig.servos, path.joint_names, path.tip_link, {});
   arm.set_positions(path.segments.front().trajectory.knot_position(0));
   arm.configure();
   arm.activate();
   arm.set_gripper(true, payload, rig.p_tip_payload);
-  control::JointController ctl(chain, rig.servos, controller_settings(kind));
+  JointController ctl(chain, rig.servos, controller_settings(kind));
   ctl.set_payload(payload, rig.p_tip_payload);
-  return control::execute_plan(path, *chain, arm, ctl, nullptr, es);
+  return execute_plan(path, *chain, arm, ctl, nullptr, es);
 }
 
 // Figure 4's path: six joint-space waypoints across the workspace, timed at half the limits.
@@ -247,7 +244,7 @@ double mean_abs(const std::vector<double>& v) {
 }
 
 /// Accumulates the arm time and wall time of the runs.
-void account(ControlBenchResult& res, const control::ExecutionReport& r) {
+void account(ControlBenchResult& res, const ExecutionReport& r) {
   res.sim_s += r.duration_s;
   res.wall_s += r.wall_s;
 }
@@ -257,9 +254,9 @@ void run_tracking(const Mega6Rig& rig, const Plan& path, double payload, Control
   res.tracking_duration_s = path.segments[0].trajectory.duration();
   res.track_err_deg.assign(rig.joints.size(), {});
   for (auto k : kKinds) {
-    control::ExecutorSettings es;
+    ExecutorSettings es;
     es.preroll_s = 1.0;
-    if (k == control::ControllerKind::kHybrid)
+    if (k == ControllerKind::kHybrid)
       es.on_period = [&](double t, const VecX& ref, const VecX&, const VecX& act) {
         res.track_t.push_back(t);
         for (std::size_t i = 0; i < res.track_err_deg.size(); ++i)
@@ -277,7 +274,7 @@ void run_repeatability(const Mega6Rig& rig, const Plan& pp, const ControlBenchSe
                        ControlBenchResult& res) {
   res.pick_place_source = pp.source;
   for (auto k : kKinds) {
-    const int trials = k == control::ControllerKind::kHybrid ? o.trials : std::min(o.trials, 5);
+    const int trials = k == ControllerKind::kHybrid ? o.trials : std::min(o.trials, 5);
     for (int trial = 0; trial < trials; ++trial) {
       const auto r =
           execute_on_sim(rig, pp, k, o.payload, static_cast<std::uint64_t>(trial + 1), nullptr);
@@ -285,7 +282,7 @@ void run_repeatability(const Mega6Rig& rig, const Plan& pp, const ControlBenchSe
       if (!r.completed) throw Error("control-bench: pick-and-place trial stopped: " + r.fault);
       for (const auto& p : r.places) {
         res.place_err_mm[k].push_back(1e3 * p.error_m.norm());
-        if (k == control::ControllerKind::kHybrid) {
+        if (k == ControllerKind::kHybrid) {
           res.ex.push_back(1e3 * p.error_m.x());
           res.ey.push_back(1e3 * p.error_m.y());
           res.ez.push_back(1e3 * p.error_m.z());
@@ -300,9 +297,9 @@ void run_payload_sweep(const Mega6Rig& rig, const Plan& path, bool quick, Contro
   res.payload_breakdown_kg = std::nan("");
   for (int i = 0; i <= (quick ? 3 : 12); ++i) {
     const double kg = quick ? 0.4 * i : 0.1 * i;
-    control::ExecutorSettings es;
+    ExecutorSettings es;
     es.preroll_s = 1.0;
-    const auto r = execute_holding(rig, path, control::ControllerKind::kHybrid, kg, es);
+    const auto r = execute_holding(rig, path, ControllerKind::kHybrid, kg, es);
     account(res, r);
     const double worst = r.max_error_rad.maxCoeff() * kDeg;
     if (std::isnan(res.payload_breakdown_kg) && worst > 1.0) res.payload_breakdown_kg = kg;
@@ -313,16 +310,16 @@ void run_payload_sweep(const Mega6Rig& rig, const Plan& path, bool quick, Contro
 // Thermal soak: pick-and-place cycles, one monitor carried across them.
 void run_thermal_soak(const Mega6Rig& rig, const Plan& pp, const ControlBenchSettings& o,
                       ControlBenchResult& res) {
-  control::SafetyConfig sc = control::safety_config_for(*rig.model, rig.servos, rig.joints);
+  SafetyConfig sc = safety_config_for(*rig.model, rig.servos, rig.joints);
   for (auto& j : sc.joints) j.velocity_max *= 1.25;
-  control::SafetyMonitor monitor(sc);
+  SafetyMonitor monitor(sc);
   res.soak_end = "cycle limit";
   double prev = 0;
   const int max_cycles = o.quick ? 3 : 200;
   for (int c = 0; c < max_cycles; ++c) {
-    control::ExecutorSettings es;
+    ExecutorSettings es;
     es.preroll_s = 0.0;
-    const auto r = execute_on_sim(rig, pp, control::ControllerKind::kHybrid, o.payload,
+    const auto r = execute_on_sim(rig, pp, ControllerKind::kHybrid, o.payload,
                                   static_cast<std::uint64_t>(100 + c), &monitor, es);
     account(res, r);
     double hot = 0;
@@ -348,12 +345,12 @@ void run_thermal_soak(const Mega6Rig& rig, const Plan& pp, const ControlBenchSet
 }
 
 /// Table 1's figures from the paper: average error (cm), overshoot (%), recovery (s).
-const std::map<control::ControllerKind, std::array<double, 3>> kPaperTable1 = {
-    {control::ControllerKind::kOpenLoop, {3.4, 12.6, 3.2}},
-    {control::ControllerKind::kPid, {1.1, 4.8, 1.6}},
-    {control::ControllerKind::kHybrid, {0.9, 3.3, 1.4}}};
+const std::map<ControllerKind, std::array<double, 3>> kPaperTable1 = {
+    {ControllerKind::kOpenLoop, {3.4, 12.6, 3.2}},
+    {ControllerKind::kPid, {1.1, 4.8, 1.6}},
+    {ControllerKind::kHybrid, {0.9, 3.3, 1.4}}};
 
-double place_mean_mm(const ControlBenchResult& res, control::ControllerKind k) {
+double place_mean_mm(const ControlBenchResult& res, ControllerKind k) {
   const auto it = res.place_err_mm.find(k);
   return it == res.place_err_mm.end() ? 0.0 : mean(it->second);
 }
@@ -367,9 +364,8 @@ void print_steps_and_tracking(const ControlBenchSettings& o, const ControlBenchR
               "final err deg", "push defl°", "recovery s");
   for (auto k : kKinds) {
     const auto& s = res.steps.at(k);
-    std::printf("  %-10s %12.2f %12.3f %14.3f %12.2f %11.3f\n", control::to_string(k),
-                s.overshoot_pct, s.settling_s, s.final_error_deg, s.push_deflection_deg,
-                s.recovery_s);
+    std::printf("  %-10s %12.2f %12.3f %14.3f %12.2f %11.3f\n", to_string(k), s.overshoot_pct,
+                s.settling_s, s.final_error_deg, s.push_deflection_deg, s.recovery_s);
   }
   std::printf("  paper (PID): overshoot 4.8 %%, settling 1.6 s; target: ≤ 2 %%, ≤ 0.5 s\n");
   std::printf(
@@ -379,7 +375,7 @@ void print_steps_and_tracking(const ControlBenchSettings& o, const ControlBenchR
   for (const auto& j : res.joints) std::printf(" %11s", j.c_str());
   std::printf("\n");
   for (auto k : kKinds) {
-    std::printf("  %-10s", control::to_string(k));
+    std::printf("  %-10s", to_string(k));
     const VecX& e = res.tracking_max_rad.at(k);
     for (Eigen::Index i = 0; i < e.size(); ++i) std::printf(" %11.3f", e[i] * kDeg);
     std::printf("\n");
@@ -392,15 +388,15 @@ void print_places_and_table1(const ControlBenchSettings& o, const ControlBenchRe
       "\nFigure 2 — %d pick-and-place trials (%s, %.2f kg), end-effector deviation at the "
       "%zu places: mean |x| %.2f mm, |y| %.2f mm, |z| %.2f mm, mean %.2f mm\n",
       o.trials, res.pick_place_source.c_str(), o.payload, res.ex.size(), mean_abs(res.ex),
-      mean_abs(res.ey), mean_abs(res.ez), place_mean_mm(res, control::ControllerKind::kHybrid));
+      mean_abs(res.ey), mean_abs(res.ez), place_mean_mm(res, ControllerKind::kHybrid));
   std::printf("  paper: mean deviation < 12 mm; target: ≤ 3 mm\n");
   std::printf("\nTable 1 — %-10s %20s %16s %14s\n", "control", "avg error cm (paper)",
               "overshoot % (paper)", "recovery s (paper)");
   for (auto k : kKinds) {
     const auto& pa = kPaperTable1.at(k);
-    std::printf("          %-10s %10.3f (%4.1f) %11.2f (%4.1f) %9.3f (%3.1f)\n",
-                control::to_string(k), place_mean_mm(res, k) / 10.0, pa[0],
-                res.steps.at(k).overshoot_pct, pa[1], res.steps.at(k).recovery_s, pa[2]);
+    std::printf("          %-10s %10.3f (%4.1f) %11.2f (%4.1f) %9.3f (%3.1f)\n", to_string(k),
+                place_mean_mm(res, k) / 10.0, pa[0], res.steps.at(k).overshoot_pct, pa[1],
+                res.steps.at(k).recovery_s, pa[2]);
   }
 }
 
@@ -458,7 +454,7 @@ std::string control_bench_json(const ControlBenchSettings& o, const ControlBench
   json out;
   out["robot"] = "mega6";
   out["payload_kg"] = o.payload;
-  const ControlStepResult& best = res.steps.at(control::ControllerKind::kHybrid);
+  const ControlStepResult& best = res.steps.at(ControllerKind::kHybrid);
   out["step"] = {{"joint", res.joints[1]},
                  {"step_deg", 30.0},
                  {"start_deg", res.shoulder_horizontal_rad * kDeg},
@@ -466,13 +462,13 @@ std::string control_bench_json(const ControlBenchSettings& o, const ControlBench
                  {"overshoot_pct", best.overshoot_pct},
                  {"settling_s", best.settling_s},
                  {"paper", {{"overshoot_pct", 4.8}, {"settling_s", 1.6}}}};
-  const VecX& th = res.tracking_max_rad.at(control::ControllerKind::kHybrid);
+  const VecX& th = res.tracking_max_rad.at(ControllerKind::kHybrid);
   out["tracking_max_deg"] = th.maxCoeff() * kDeg;
   json tj = json::object();
   for (std::size_t i = 0; i < res.joints.size(); ++i)
     tj[res.joints[i]] = th[static_cast<Eigen::Index>(i)] * kDeg;
   out["tracking_per_joint_deg"] = tj;
-  out["repeatability_mean_mm"] = place_mean_mm(res, control::ControllerKind::kHybrid);
+  out["repeatability_mean_mm"] = place_mean_mm(res, ControllerKind::kHybrid);
   out["repeatability_axis_mm"] = {
       {"x", mean_abs(res.ex)}, {"y", mean_abs(res.ey)}, {"z", mean_abs(res.ez)}};
   out["trials"] = o.trials;
@@ -481,7 +477,7 @@ std::string control_bench_json(const ControlBenchSettings& o, const ControlBench
     const auto& pa = kPaperTable1.at(k);
     const auto& s = res.steps.at(k);
     t1.push_back(
-        {{"controller", control::to_string(k)},
+        {{"controller", to_string(k)},
          {"avg_error_cm", place_mean_mm(res, k) / 10.0},
          {"overshoot_pct", s.overshoot_pct},
          {"recovery_s", s.recovery_s},
@@ -518,8 +514,7 @@ void write_control_bench_plots(const std::string& dir, const ControlBenchSetting
             false,
             720,
             420};
-  for (auto k : kKinds)
-    step.series.push_back({control::to_string(k), res.steps.at(k).t, res.steps.at(k).q});
+  for (auto k : kKinds) step.series.push_back({to_string(k), res.steps.at(k).t, res.steps.at(k).q});
   write_svg(fs::path(dir) / "step_response.svg", step);
   Plot tr{"Tracking error on the multi-point path (hybrid)",
           "time (s)",

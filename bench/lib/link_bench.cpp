@@ -38,7 +38,6 @@ namespace armkit::bench {
 namespace {
 
 namespace fs = std::filesystem;
-namespace proto = armkit::drivers::proto;
 using nlohmann::json;
 
 // The bytes to and from the firmware and the clock they are timed on: the emulator in lockstep
@@ -56,14 +55,14 @@ class Wire {
 
 class HilWire final : public Wire {
  public:
-  explicit HilWire(hil::HilRig& rig) : rig_(rig) {}
+  explicit HilWire(HilRig& rig) : rig_(rig) {}
   [[nodiscard]] double now() const override { return rig_.stats().mcu_time_s; }
   bool advance(double step) override { return rig_.run_for(step); }
   void send(const std::uint8_t* f, std::size_t n) override { rig_.send(f, n); }
   void receive(std::vector<std::uint8_t>& out) override { rig_.receive(out); }
 
  private:
-  hil::HilRig& rig_;
+  HilRig& rig_;
 };
 
 // A real board (or `armkit hil`'s pty) in real time.
@@ -95,7 +94,7 @@ class PortWire final : public Wire {
   }
 
  private:
-  drivers::SerialPort port_;
+  SerialPort port_;
   std::chrono::steady_clock::time_point t0_ = std::chrono::steady_clock::now();
   std::vector<std::uint8_t> pending_;
 };
@@ -207,10 +206,9 @@ class BenchLink {
 
 // A lockstep hardware interface over the rig: the firmware closes the loop; SETPOINTs go out at
 // `setpoint_hz` of MCU time.
-class HilLockstepDriver final : public control::HardwareInterface {
+class HilLockstepDriver final : public HardwareInterface {
  public:
-  HilLockstepDriver(hil::HilRig& rig, sim::SimArm& arm, std::vector<std::string> joints,
-                    double setpoint_hz)
+  HilLockstepDriver(HilRig& rig, SimArm& arm, std::vector<std::string> joints, double setpoint_hz)
       : wire_(rig),
         link_(wire_),
         rig_(rig),
@@ -218,7 +216,7 @@ class HilLockstepDriver final : public control::HardwareInterface {
         joints_(std::move(joints)),
         period_(1.0 / setpoint_hz) {}
   [[nodiscard]] const std::vector<std::string>& joint_names() const override { return joints_; }
-  [[nodiscard]] control::TruthState truth() const override { return rig_.truth(); }
+  [[nodiscard]] TruthState truth() const override { return rig_.truth(); }
 
  protected:
   void on_configure() override {
@@ -239,7 +237,7 @@ class HilLockstepDriver final : public control::HardwareInterface {
     if (std::isnan(link_.command(proto::kEnable))) throw Error("hil: ENABLE not acknowledged");
   }
   void on_deactivate() override { link_.command(proto::kDisable); }
-  bool on_read(control::JointState& s) override {
+  bool on_read(JointState& s) override {
     if (link_.state_.mode == proto::kFault) {
       set_error("hil: firmware fault bits " + std::to_string(link_.state_.faults));
       return false;
@@ -249,7 +247,7 @@ class HilLockstepDriver final : public control::HardwareInterface {
     for (int i = 0; i < 6; ++i) s.position[i] = 1e-6 * link_.state_.joints[i].position;
     return true;
   }
-  bool on_write(const control::JointCommand& c, double period_s) override {
+  bool on_write(const JointCommand& c, double period_s) override {
     const double t = link_.now();
     if (t >= next_) {
       qd_ = next_ > 0 ? VecX((c.position - q_) / (t - last_sent_)) : VecX::Zero(6);
@@ -267,8 +265,8 @@ class HilLockstepDriver final : public control::HardwareInterface {
  private:
   HilWire wire_;
   BenchLink link_;
-  hil::HilRig& rig_;
-  sim::SimArm& arm_;
+  HilRig& rig_;
+  SimArm& arm_;
   std::vector<std::string> joints_;
   double period_ = 0.005, next_ = 0.0, last_sent_ = 0.0;
   VecX q_, qd_;
@@ -282,30 +280,30 @@ void track_plan_hil_vs_sim(const Mega6Rig& m, const fs::path& elf, double& hil_e
   const auto chain =
       KinematicChain::extract(m.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
   {
-    sim::SimArm a2(m.model, m.servos, plan.joint_names, plan.tip_link);
+    SimArm a2(m.model, m.servos, plan.joint_names, plan.tip_link);
     a2.set_positions(plan.segments.front().trajectory.knot_position(0));
     a2.configure();
     a2.activate();
-    hil::HilRig r2(elf, a2);
+    HilRig r2(elf, a2);
     r2.run_for(0.3);
     HilLockstepDriver drv(r2, a2, plan.joint_names, 200.0);
-    control::ControllerSettings cs;
-    cs.kind = control::ControllerKind::kOpenLoop;  // the firmware closes the loop
-    control::JointController ctl(chain, m.servos, cs);
-    control::ExecutorSettings es;
-    const auto rep = control::execute_plan(plan, *chain, drv, ctl, nullptr, es);
+    ControllerSettings cs;
+    cs.kind = ControllerKind::kOpenLoop;  // the firmware closes the loop
+    JointController ctl(chain, m.servos, cs);
+    ExecutorSettings es;
+    const auto rep = execute_plan(plan, *chain, drv, ctl, nullptr, es);
     if (rep.completed)
       hil_err = rep.max_error_rad.maxCoeff();
     else
       hil_fault = rep.fault;
   }
   {
-    sim::SimArm a3(m.model, m.servos, plan.joint_names, plan.tip_link);
+    SimArm a3(m.model, m.servos, plan.joint_names, plan.tip_link);
     a3.set_positions(plan.segments.front().trajectory.knot_position(0));
-    control::ControllerSettings cs;
-    cs.kind = control::ControllerKind::kPid;
-    control::JointController ctl(chain, m.servos, cs);
-    const auto rep = control::execute_plan(plan, *chain, a3, ctl, nullptr, {});
+    ControllerSettings cs;
+    cs.kind = ControllerKind::kPid;
+    JointController ctl(chain, m.servos, cs);
+    const auto rep = execute_plan(plan, *chain, a3, ctl, nullptr, {});
     if (rep.completed) sim_err = rep.max_error_rad.maxCoeff();
   }
 }
@@ -313,8 +311,8 @@ void track_plan_hil_vs_sim(const Mega6Rig& m, const fs::path& elf, double& hil_e
 /// What a run holds: the emulated arm and firmware (or none, on a port) and the link to them.
 struct LinkSession {
   std::unique_ptr<Mega6Rig> m;
-  std::unique_ptr<sim::SimArm> arm;
-  std::unique_ptr<hil::HilRig> rig;
+  std::unique_ptr<SimArm> arm;
+  std::unique_ptr<HilRig> rig;
   std::unique_ptr<Wire> wire;
   std::unique_ptr<BenchLink> link;
 };
@@ -325,14 +323,14 @@ struct LinkSession {
 void open_session(const LinkBenchSettings& o, LinkSession& s) {
   if (o.hil) {
     s.m = std::make_unique<Mega6Rig>(load_mega6_rig());
-    s.arm = std::make_unique<sim::SimArm>(s.m->model, s.m->servos, s.m->joints, "tool0");
+    s.arm = std::make_unique<SimArm>(s.m->model, s.m->servos, s.m->joints, "tool0");
     VecX q0 = VecX::Zero(6);
     q0[1] = -0.5;
     q0[2] = 0.8;
     s.arm->set_positions(q0);
     s.arm->configure();
     s.arm->activate();
-    s.rig = std::make_unique<hil::HilRig>(o.elf, *s.arm);
+    s.rig = std::make_unique<HilRig>(o.elf, *s.arm);
     s.wire = std::make_unique<HilWire>(*s.rig);
   } else {
     s.wire = std::make_unique<PortWire>(o.port, o.baud);
@@ -447,7 +445,7 @@ double stream_loss_hold_ms(BenchLink& link, const VecX& hold) {
 }
 
 // 5. E-stop → outputs off (the emulator's input pin and timer outputs).
-double estop_ms(BenchLink& link, hil::HilRig& rig) {
+double estop_ms(BenchLink& link, HilRig& rig) {
   double ms = std::nan("");
   const double t_stop = link.now();
   rig.set_estop(true);
@@ -500,7 +498,7 @@ LinkBenchResult run_link_bench(const LinkBenchSettings& o) {
   corruption(link, hold, o, res);
   res.hold_ms = stream_loss_hold_ms(link, hold);
   res.estop_ms = std::nan("");
-  hil::HilStats hs;
+  HilStats hs;
   if (s.rig) {
     res.estop_ms = estop_ms(link, *s.rig);
     hs = s.rig->stats();

@@ -10,8 +10,6 @@ namespace firmware {
 namespace calibration {
 namespace {
 
-namespace proto = drivers::proto;
-
 constexpr uint8_t kCrcOffset = kImageSize - 2;
 
 uint8_t g_image[kImageSize];

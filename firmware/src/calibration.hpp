@@ -28,13 +28,13 @@ constexpr uint8_t kEepromVersion = 1;
 constexpr uint8_t kImageSize = 1 + kJoints * 16 + 2;
 
 /// The nominal calibration (joint_math.hpp: 500–2500 µs and pot counts 82–921 over ±90°).
-drivers::proto::Calibration nominal();
+proto::Calibration nominal();
 /// Whether c is usable: pwm_m ≠ 0, adc_k ≠ 0, pwm_c within 1000..5000 ticks, adc_d within
 /// 0..1023 counts.
-bool plausible(const drivers::proto::Calibration& c);
+bool plausible(const proto::Calibration& c);
 /// Reads the EEPROM image into cal; true when version and CRC match and every joint is
 /// plausible, else cal is all nominal and the result false.
-bool load(drivers::proto::Calibration (&cal)[kJoints]);
+bool load(proto::Calibration (&cal)[kJoints]);
 
 /// Progress of an EEPROM save.
 enum class SaveStatus : uint8_t {
@@ -44,7 +44,7 @@ enum class SaveStatus : uint8_t {
   kFailed,  ///< read back differs (reported once, then kIdle)
 };
 /// Starts saving cal; false (nothing started) when a save is already running.
-bool start_save(const drivers::proto::Calibration (&cal)[kJoints]);
+bool start_save(const proto::Calibration (&cal)[kJoints]);
 /// Advances a running save by at most one byte, never waiting for the EEPROM. Main loop only.
 SaveStatus poll_save();
 

@@ -27,12 +27,11 @@ namespace firmware {
 namespace control {
 namespace {
 
-namespace proto = drivers::proto;
-using armkit::control::Q16;
+using armkit::Q16;
 
 // Each joint's PID runs every kJoints / kPidJointsPerTick ticks (1 ms each).
 constexpr uint8_t kPidPeriodMs = kJoints / kPidJointsPerTick;
-static_assert(armkit::control::validate(joint_pid_config(kPidPeriodMs)) == nullptr, "PID config");
+static_assert(armkit::validate(joint_pid_config(kPidPeriodMs)) == nullptr, "PID config");
 static_assert(joint_pid_coefficients(kPidPeriodMs).ki_dt.raw() == 393 * kPidPeriodMs,
               "Ki·h = 0.006 per millisecond in Q16 (not rounded to 0)");
 

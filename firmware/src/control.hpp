@@ -28,10 +28,10 @@ namespace firmware {
 namespace control {
 
 /// STATE.mode values (proto::Mode).
-constexpr uint8_t kModeDisabled = drivers::proto::kDisabled;
-constexpr uint8_t kModeEnabled = drivers::proto::kEnabled;
-constexpr uint8_t kModeHold = drivers::proto::kHold;
-constexpr uint8_t kModeFault = drivers::proto::kFault;
+constexpr uint8_t kModeDisabled = proto::kDisabled;
+constexpr uint8_t kModeEnabled = proto::kEnabled;
+constexpr uint8_t kModeHold = proto::kHold;
+constexpr uint8_t kModeFault = proto::kFault;
 /// Link watchdog: no SETPOINT or HEARTBEAT for this long → hold (ms) ...
 constexpr uint16_t kLinkHoldMs = 100;
 /// ... and for this long → detach, fault 0x08 (ms).
@@ -40,19 +40,19 @@ constexpr uint16_t kLinkDetachMs = 1000;
 /// Result of a command: kOk, else the NACK reason (proto::NackReason).
 using Status = uint8_t;
 constexpr Status kOk = 0;
-constexpr Status kBadJoint = drivers::proto::kBadJoint;
-constexpr Status kBadArgument = drivers::proto::kBadArgument;
-constexpr Status kNotAllowed = drivers::proto::kNotAllowed;
+constexpr Status kBadJoint = proto::kBadJoint;
+constexpr Status kBadArgument = proto::kBadArgument;
+constexpr Status kNotAllowed = proto::kNotAllowed;
 
 /// Sets up the loop (mode disabled) with the calibration and the faults found at boot (watchdog
 /// reset, invalid EEPROM calibration); configures the e-stop input. Interrupts disabled.
-void init(const drivers::proto::Calibration (&cal)[kJoints], uint16_t boot_faults);
+void init(const proto::Calibration (&cal)[kJoints], uint16_t boot_faults);
 /// Starts Timers 1 and 3: the loop runs from the next millisecond.
 void start();
 
 /// A SETPOINT from the host: positions clamped to the limits, velocities to ±vmax; refreshes the
 /// link watchdog and resumes tracking from hold.
-void on_setpoint(const drivers::proto::Setpoint& sp);
+void on_setpoint(const proto::Setpoint& sp);
 /// A HEARTBEAT: refreshes the link watchdog (hold stays hold until the next SETPOINT).
 void on_heartbeat();
 
@@ -66,20 +66,20 @@ Status disable();
 /// input is released (else kNotAllowed, the rest cleared); mode fault → disabled.
 Status clear_faults();
 /// SET_LIMITS for joint (0..5, 0xFF all): kBadJoint, kBadArgument (safety::limits_valid).
-Status set_limits(uint8_t joint, const drivers::proto::Limits& limits);
+Status set_limits(uint8_t joint, const proto::Limits& limits);
 /// CAL_GET of joint (0..5): kBadJoint otherwise.
-Status get_calibration(uint8_t joint, drivers::proto::Calibration& cal);
+Status get_calibration(uint8_t joint, proto::Calibration& cal);
 /// CAL_SET for joint (0..5, 0xFF all): kBadJoint, kBadArgument (not plausible), kNotAllowed while
 /// the servos are driven.
-Status set_calibration(uint8_t joint, const drivers::proto::Calibration& cal);
+Status set_calibration(uint8_t joint, const proto::Calibration& cal);
 /// The calibration of all joints (for CAL_SAVE).
-void calibration(drivers::proto::Calibration (&cal)[kJoints]);
+void calibration(proto::Calibration (&cal)[kJoints]);
 /// Clears report bits (0x80 after a successful CAL_SAVE).
 void clear_fault_bits(uint16_t bits);
 
 /// The latest STATE snapshot (taken every 10 ms by the loop; the rx_* and last_seq fields are
 /// left 0 for the caller): true once per snapshot.
-bool take_state(drivers::proto::State& state);
+bool take_state(proto::State& state);
 /// Milliseconds since start() (wraps after 49 days).
 uint32_t now_ms();
 /// Called by the main loop on every pass: the loop resets the hardware watchdog only when the

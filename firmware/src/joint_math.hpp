@@ -58,7 +58,7 @@ constexpr int32_t mul_shift(int32_t a, int64_t b, int shift) {
 __attribute__((always_inline)) inline int32_t mul_shift_avr(int32_t a, int32_t b, int shift) {
   uint32_t lo = 0;
   uint32_t hi = 0;
-  ::armkit::control::fixed_detail::mul_s32_wide(a, b, lo, hi);  // a·b = hi·2^32 + lo
+  ::armkit::fixed_detail::mul_s32_wide(a, b, lo, hi);  // a·b = hi·2^32 + lo
   // + 2^(shift − 1); |a·b| < 2^62, so hi cannot overflow.
   if (shift <= 32) {
     const uint32_t half = static_cast<uint32_t>(1) << (shift - 1);
@@ -117,9 +117,9 @@ constexpr int32_t q24_to_q16(int32_t q24) {
   return (q24 >> 8) + (static_cast<uint8_t>(q24 & 0xFF) >> 7);
 }
 
-using ::armkit::control::constant_pid_detail::mul_u16;
+using ::armkit::constant_pid_detail::mul_u16;
 #if ARMKIT_FIXED_AVR_MULTIPLY
-using ::armkit::control::constant_pid_detail::mul_u16_avr;
+using ::armkit::constant_pid_detail::mul_u16_avr;
 #endif
 
 /// The pot's angle map in the loop's form: θ (Q16 rad) = gain·filtered − offset with the gain
@@ -166,7 +166,7 @@ constexpr int32_t pot_to_q16(uint16_t filtered, const PotScale& s) {
 /// rad, Q16.16) and pwm_c (ticks at θ = 0, Q16.16): pwm_m·θ + pwm_c rounded and clamped to
 /// [kPulseMinTicks, kPulseMaxTicks]. One saturating Q16 product.
 constexpr uint16_t pulse_ticks(int32_t command_q16, int32_t pwm_m, int32_t pwm_c) {
-  using ::armkit::control::Q16;
+  using ::armkit::Q16;
   const Q16 ticks = Q16::from_raw(pwm_m) * Q16::from_raw(command_q16) + Q16::from_raw(pwm_c);
   const int32_t whole = (ticks + Q16::from_raw(0x8000)).raw() >> 16;  // saturating: no overflow
   return whole < kPulseMinTicks ? kPulseMinTicks

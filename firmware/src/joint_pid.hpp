@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// The joints' PID: the control layer's Pid<Q16> core for the firmware's one set of coefficients,
-/// as armkit::control::ConstantPid (include/armkit/control/constant_pid.hpp), which is
+/// as armkit::ConstantPid (include/armkit/control/constant_pid.hpp), which is
 /// Pid<Q16>::step specialised at compile time (same outputs, integrals and carries; a fraction of
 /// the cycles on the AVR).
 
@@ -15,8 +15,8 @@ namespace firmware {
 
 /// The host controller's PID gains (include/armkit/control/controller.hpp) for a control period
 /// of period_ms, without the derivative (the 10-bit pot's derivative is mostly quantisation).
-constexpr ::armkit::control::PidConfig joint_pid_config(uint8_t period_ms) {
-  ::armkit::control::PidConfig c;
+constexpr ::armkit::PidConfig joint_pid_config(uint8_t period_ms) {
+  ::armkit::PidConfig c;
   c.kp = 0.3;         // rad of correction per rad of error
   c.ki = 6.0;         // 1/s
   c.out_min = -0.26;  // rad: |correction| <= 15°
@@ -29,25 +29,23 @@ constexpr ::armkit::control::PidConfig joint_pid_config(uint8_t period_ms) {
 }
 
 /// Its Q16 coefficients, computed by the compiler (no floating point on the target).
-constexpr ::armkit::control::PidCoefficients<::armkit::control::Q16> joint_pid_coefficients(
-    uint8_t period_ms) {
-  return ::armkit::control::PidCoefficients<::armkit::control::Q16>::from_config(
-      joint_pid_config(period_ms));
+constexpr ::armkit::PidCoefficients<::armkit::Q16> joint_pid_coefficients(uint8_t period_ms) {
+  return ::armkit::PidCoefficients<::armkit::Q16>::from_config(joint_pid_config(period_ms));
 }
 
 /// joint_pid_coefficients(PeriodMs) as ConstantPid's coefficient type.
 template <uint8_t PeriodMs>
 struct JointPidCoefficients {
-  static constexpr ::armkit::control::PidCoefficients<::armkit::control::Q16> value() {
+  static constexpr ::armkit::PidCoefficients<::armkit::Q16> value() {
     return joint_pid_coefficients(PeriodMs);
   }
 };
 
 /// Pid<Q16>(joint_pid_coefficients(PeriodMs)), specialised.
 template <uint8_t PeriodMs>
-using JointPid = ::armkit::control::ConstantPid<JointPidCoefficients<PeriodMs>>;
+using JointPid = ::armkit::ConstantPid<JointPidCoefficients<PeriodMs>>;
 
-namespace pid_detail = ::armkit::control::constant_pid_detail;
+namespace pid_detail = ::armkit::constant_pid_detail;
 
 }  // namespace firmware
 }  // namespace armkit

@@ -15,7 +15,7 @@
 #include "servo_pwm.hpp"
 #include "uart.hpp"
 
-namespace proto = armkit::drivers::proto;
+namespace proto = armkit::proto;
 namespace fw = armkit::firmware;
 
 // MCUSR as found at reset, saved before anything can clear it (avr-libc's recommended pattern:

@@ -11,8 +11,8 @@ constexpr int32_t kTenRad = 10000000;  // µrad
 
 }  // namespace
 
-drivers::proto::Limits default_limits() {
-  drivers::proto::Limits l;
+proto::Limits default_limits() {
+  proto::Limits l;
   l.min = -1570796;
   l.max = 1570796;
   l.vmax = 6000000;
@@ -20,12 +20,12 @@ drivers::proto::Limits default_limits() {
   return l;
 }
 
-bool limits_valid(const drivers::proto::Limits& l) {
+bool limits_valid(const proto::Limits& l) {
   return l.min >= -kTenRad && l.max <= kTenRad && l.min < l.max && l.vmax > 0 &&
          l.vmax <= kVelocityMax && l.following > 0 && l.following <= kTenRad;
 }
 
-JointLimits make_limits(const drivers::proto::Limits& l) {
+JointLimits make_limits(const proto::Limits& l) {
   JointLimits j;
   j.given = l;
   j.min_q24 = urad_to_q24(l.min);

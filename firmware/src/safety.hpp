@@ -21,14 +21,14 @@ namespace armkit {
 namespace firmware {
 
 /// STATE.faults bits (proto::FaultBit) as uint16_t constants.
-constexpr uint16_t kFaultFollowing = drivers::proto::kFaultFollowing;
-constexpr uint16_t kFaultPositionLimit = drivers::proto::kFaultPosition;
-constexpr uint16_t kFaultVelocityLimit = drivers::proto::kFaultVelocity;
-constexpr uint16_t kFaultLinkLost = drivers::proto::kFaultLinkLost;
-constexpr uint16_t kFaultEstop = drivers::proto::kFaultEstop;
-constexpr uint16_t kFaultPot = drivers::proto::kFaultPot;
-constexpr uint16_t kFaultWatchdogReset = drivers::proto::kFaultWatchdogReset;
-constexpr uint16_t kFaultCalibration = drivers::proto::kFaultCalibration;
+constexpr uint16_t kFaultFollowing = proto::kFaultFollowing;
+constexpr uint16_t kFaultPositionLimit = proto::kFaultPosition;
+constexpr uint16_t kFaultVelocityLimit = proto::kFaultVelocity;
+constexpr uint16_t kFaultLinkLost = proto::kFaultLinkLost;
+constexpr uint16_t kFaultEstop = proto::kFaultEstop;
+constexpr uint16_t kFaultPot = proto::kFaultPot;
+constexpr uint16_t kFaultWatchdogReset = proto::kFaultWatchdogReset;
+constexpr uint16_t kFaultCalibration = proto::kFaultCalibration;
 /// Faults that detach the servos and put the device in mode 3 (fault) until CLEAR_FAULT. Link
 /// lost detaches too but leaves mode 0 (disabled); watchdog reset and calibration are reports.
 constexpr uint16_t kBlockingFaults =
@@ -59,19 +59,19 @@ struct JointLimits {
   int32_t following_q16 = 0;  ///< largest |setpoint − measured| (Q16 rad)
   int32_t low_q16 = 0;        ///< min − tolerance: a measured position below is a fault (Q16 rad)
   int32_t high_q16 = 0;       ///< max + tolerance
-  int32_t window_travel_q16 = 0;   ///< measured travel in a window above which it is too fast
-  int32_t velocity_q24 = 0;        ///< vmax per millisecond (Q8.24 rad), clamps host velocities
-  drivers::proto::Limits given{};  ///< µrad, µrad/s, as set
+  int32_t window_travel_q16 = 0;  ///< measured travel in a window above which it is too fast
+  int32_t velocity_q24 = 0;       ///< vmax per millisecond (Q8.24 rad), clamps host velocities
+  proto::Limits given{};          ///< µrad, µrad/s, as set
 };
 
 /// The limits used until the host sets its own: ±90° (the nominal calibration's range), 6 rad/s
 /// (above every joint of robots/mega6), 0.3 rad following error.
-drivers::proto::Limits default_limits();
+proto::Limits default_limits();
 /// Whether SET_LIMITS may set l: −10 rad <= min < max <= 10 rad, 0 < vmax <= kVelocityMax,
 /// 0 < following <= 10 rad.
-bool limits_valid(const drivers::proto::Limits& l);
+bool limits_valid(const proto::Limits& l);
 /// l in the loop's units (l must be valid). 64-bit conversions: main loop only.
-JointLimits make_limits(const drivers::proto::Limits& l);
+JointLimits make_limits(const proto::Limits& l);
 
 /// One joint's fault counters.
 struct JointMonitor {

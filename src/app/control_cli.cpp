@@ -36,7 +36,7 @@ struct ExecuteOptions {
   bool quiet = false;
 };
 
-void print_report(const control::ExecutionReport& r) {
+void print_report(const ExecutionReport& r) {
   constexpr double kDeg = 57.29577951308232;
   std::printf("%s in %.2f s of arm time (%.3f s wall, %.0fx real time), %zu stops, %zu places\n",
               r.completed ? "executed" : "STOPPED", r.duration_s, r.wall_s, r.realtime_factor,
@@ -72,17 +72,16 @@ int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) 
   rs.driver = rig_driver_from_string(o.driver);
   rs.port = o.port;
   rs.baud = o.baud;
-  rs.controller = control::controller_kind_from_string(o.controller);
+  rs.controller = controller_kind_from_string(o.controller);
   if (o.seed >= 0) rs.noise_seed = static_cast<std::uint64_t>(o.seed);
   if (rs.driver == RigDriver::kEmulator) rs.firmware = built_firmware(o.firmware, ".elf");
   if (o.payload && !(*o.payload >= 0 && *o.payload <= 10))
     throw InvalidArgument("execute: --payload must be within 0..10 kg");
   ExecutionRig rig = make_rig(plan, rs);
-  if (rs.driver != RigDriver::kSim && rs.controller != control::ControllerKind::kOpenLoop &&
-      !o.quiet)
+  if (rs.driver != RigDriver::kSim && rs.controller != ControllerKind::kOpenLoop && !o.quiet)
     std::printf("%s: the firmware runs the joint PID; the host streams the reference\n",
                 to_string(rs.driver));
-  control::ExecutorSettings es;
+  ExecutorSettings es;
   es.payload_kg = o.payload;
   std::ofstream log;
   if (!o.log.empty()) {
@@ -92,21 +91,21 @@ int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) 
   }
   const bool live = !o.quiet && ::isatty(2);
   if (!o.quiet)
-    es.progress = [live](const control::ExecutionProgress& p) {
+    es.progress = [live](const ExecutionProgress& p) {
       if (!live) return;
       std::fprintf(stderr, "\r[%5.1f/%5.1f s] step %2d/%d %-9s max error %5.2f deg ", p.time_s,
                    p.duration_s, p.step, p.steps, p.kind, p.max_error_rad * 57.29577951308232);
     };
-  const control::ExecutionReport r = armkit::execute(plan, rig, es);
+  const ExecutionReport r = armkit::execute(plan, rig, es);
   if (live) std::fprintf(stderr, "\n");
-  if (!o.json.empty()) write_file(o.json, control::report_to_json(r));
+  if (!o.json.empty()) write_file(o.json, report_to_json(r));
   if (log.is_open()) {
     log.close();  // flushes: a full disk shows here
     if (log.fail()) throw FileError(o.log + ": cannot write the log (a write failed)");
   }
   if (!o.quiet) {
     std::printf("%s with the %s controller on the %s%s\n", name.c_str(),
-                control::to_string(rig.controller_kind),
+                to_string(rig.controller_kind),
                 rs.driver == RigDriver::kSim        ? "simulated arm"
                 : rs.driver == RigDriver::kEmulator ? "firmware in the emulator"
                                                     : o.port.c_str(),

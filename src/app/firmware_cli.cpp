@@ -23,7 +23,6 @@ namespace armkit::cli {
 namespace {
 
 namespace fs = std::filesystem;
-namespace proto = armkit::drivers::proto;
 
 int run_process(const std::string& command) {
   std::printf("+ %s\n", command.c_str());
@@ -87,16 +86,16 @@ int calibrate(const CalibrateOptions& o) {
     throw InvalidArgument(
         "calibrate: --range in (0, 170] degrees, --points in 3..50, --settle in (0, 10] s");
   const std::vector<std::string> joints = {"j0", "j1", "j2", "j3", "j4", "j5"};
-  drivers::SerialDriverSettings ds;
+  SerialDriverSettings ds;
   ds.port = o.port;
   ds.baud = o.baud;
-  drivers::SerialDriver drv(joints, ds);
+  SerialDriver drv(joints, ds);
   drv.configure();
   drv.activate();
-  control::JointState js;
+  JointState js;
   if (!drv.read(js)) throw Error(drv.last_error());
   const VecX home = js.position;
-  control::JointCommand cmd;
+  JointCommand cmd;
   cmd.position = home;
   auto hold = [&](double seconds) {
     for (double t = 0; t < seconds; t += 0.01)

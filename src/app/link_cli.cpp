@@ -56,7 +56,7 @@ int hil_command(const HilOptions& o) {
   const fs::path elf = built_firmware(o.elf, ".elf");
   std::error_code ec;
   const bench::Mega6Rig m = bench::load_mega6_rig();
-  sim::SimArm arm(m.model, m.servos, m.joints, "tool0");
+  SimArm arm(m.model, m.servos, m.joints, "tool0");
   if (!o.plan.empty()) {
     // Start the simulated arm where the plan starts, as one would put the real arm there.
     const Plan plan = read_plan_file(o.plan);
@@ -66,7 +66,7 @@ int hil_command(const HilOptions& o) {
   }
   arm.configure();
   arm.activate();
-  hil::HilRig rig(elf, arm);
+  HilRig rig(elf, arm);
   const std::string pty = rig.start_realtime();
   if (!o.link.empty()) {
     fs::remove(o.link, ec);

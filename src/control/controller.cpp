@@ -4,7 +4,7 @@
 
 #include "armkit/core/error.hpp"
 
-namespace armkit::control {
+namespace armkit {
 namespace {
 const RobotModel& model_of(const std::shared_ptr<const KinematicChain>& chain) {
   if (!chain) throw InvalidArgument("JointController: null chain");
@@ -188,4 +188,4 @@ const VecX& JointController::update(const Eigen::Ref<const VecX>& q_ref,
   return command_;
 }
 
-}  // namespace armkit::control
+}  // namespace armkit

@@ -9,7 +9,7 @@
 #include "armkit/core/error.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 
-namespace armkit::control {
+namespace armkit {
 namespace {
 
 using nlohmann::json;
@@ -624,4 +624,4 @@ std::string report_to_json(const ExecutionReport& r) {
   return j.dump(2) + "\n";
 }
 
-}  // namespace armkit::control
+}  // namespace armkit

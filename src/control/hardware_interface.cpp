@@ -4,7 +4,7 @@
 
 #include "armkit/core/error.hpp"
 
-namespace armkit::control {
+namespace armkit {
 
 const char* to_string(HardwareState state) {
   switch (state) {
@@ -68,4 +68,4 @@ bool HardwareInterface::set_gripper(bool closed, double mass_kg, const Vec3& p_t
   return on_set_gripper(closed, mass_kg, p_tip_com);
 }
 
-}  // namespace armkit::control
+}  // namespace armkit

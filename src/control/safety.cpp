@@ -8,7 +8,7 @@
 
 #include "armkit/core/error.hpp"
 
-namespace armkit::control {
+namespace armkit {
 
 namespace {
 
@@ -472,4 +472,4 @@ SafetyStatus SafetyMonitor::update(const Eigen::Ref<const VecX>& q_ref,
   return status();
 }
 
-}  // namespace armkit::control
+}  // namespace armkit

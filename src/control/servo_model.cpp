@@ -6,7 +6,7 @@
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 
-namespace armkit::control {
+namespace armkit {
 
 std::vector<ServoUnit> make_servo_units(const ServoTable& servos,
                                         const std::vector<std::string>& joints,
@@ -52,4 +52,4 @@ std::vector<ServoUnit> make_servo_units(const ServoTable& servos,
   return units;
 }
 
-}  // namespace armkit::control
+}  // namespace armkit

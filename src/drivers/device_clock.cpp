@@ -5,7 +5,7 @@
 
 #include "armkit/core/error.hpp"
 
-namespace armkit::drivers {
+namespace armkit {
 
 DeviceClock::DeviceClock(double window_s) : window_s_(window_s) {
   if (!(std::isfinite(window_s) && window_s > 0.0))
@@ -30,4 +30,4 @@ void DeviceClock::reset() {
   last_device_s_ = 0.0;
 }
 
-}  // namespace armkit::drivers
+}  // namespace armkit

@@ -11,7 +11,6 @@
 #include <string.h>
 
 namespace armkit {
-namespace drivers {
 namespace proto {
 
 namespace {
@@ -441,5 +440,4 @@ void FrameDecoder::reset() {
 }
 
 }  // namespace proto
-}  // namespace drivers
 }  // namespace armkit

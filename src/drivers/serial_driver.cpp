@@ -15,10 +15,9 @@
 #include "armkit/drivers/device_clock.hpp"
 #include "armkit/drivers/protocol.hpp"
 
-namespace armkit::drivers {
+namespace armkit {
 namespace {
 
-namespace proto = armkit::drivers::proto;
 using Clock = std::chrono::steady_clock;
 
 double seconds_of(Clock::time_point t) {
@@ -456,7 +455,7 @@ void SerialDriver::on_deactivate() {
   rx_ = std::thread([this] { rx_loop(); });
 }
 
-bool SerialDriver::on_read(control::JointState& state) {
+bool SerialDriver::on_read(JointState& state) {
   std::lock_guard<std::mutex> lock(impl_->m);
   if (impl_->link_lost) {
     std::string why = "serial: link lost";
@@ -488,7 +487,7 @@ bool SerialDriver::on_read(control::JointState& state) {
   return true;
 }
 
-bool SerialDriver::on_write(const control::JointCommand& command, double period_s) {
+bool SerialDriver::on_write(const JointCommand& command, double period_s) {
   {
     std::lock_guard<std::mutex> lock(impl_->m);
     if (impl_->link_lost) {
@@ -544,4 +543,4 @@ double SerialDriver::telemetry_age_s() const {
                            : INFINITY;
 }
 
-}  // namespace armkit::drivers
+}  // namespace armkit

@@ -37,9 +37,9 @@ namespace {
 // The firmware in the emulator on a simulated arm that starts where the plan starts; the
 // emulation runs in real time behind a pty. The arm outlives the emulator that borrows it.
 struct Emulator {
-  std::unique_ptr<sim::SimArm> arm;
+  std::unique_ptr<SimArm> arm;
 #ifdef ARMKIT_EXECUTION_WITH_HIL
-  std::unique_ptr<hil::HilRig> mcu;
+  std::unique_ptr<HilRig> mcu;
 #endif
   std::string pty;
 };
@@ -52,11 +52,11 @@ std::shared_ptr<Emulator> start_emulator(const ExecutionRig& rig, const Plan& pl
     throw FileError(settings.firmware.string() +
                     ": no firmware image; run `armkit firmware build` first");
   auto emu = std::make_shared<Emulator>();
-  emu->arm = std::make_unique<sim::SimArm>(rig.model, rig.servos, plan.joint_names, plan.tip_link);
+  emu->arm = std::make_unique<SimArm>(rig.model, rig.servos, plan.joint_names, plan.tip_link);
   emu->arm->set_positions(plan.segments.front().trajectory.knot_position(0));
   emu->arm->configure();
   emu->arm->activate();
-  emu->mcu = std::make_unique<hil::HilRig>(settings.firmware, *emu->arm);
+  emu->mcu = std::make_unique<HilRig>(settings.firmware, *emu->arm);
   emu->pty = emu->mcu->start_realtime();
   return emu;
 #else
@@ -102,19 +102,18 @@ ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
   if (rig.chain->variable_names() != plan.joint_names)
     throw InvalidArgument(source + ": the plan's joints are not the chain " + plan.base_link +
                           " → " + plan.tip_link + " of " + rig.robot_file.string());
-  control::ControllerSettings cs;
+  ControllerSettings cs;
   cs.kind = settings.controller;
   if (settings.driver == RigDriver::kSim) {
-    sim::SimSettings ss;
+    SimSettings ss;
     if (settings.noise_seed) ss.noise_seed = *settings.noise_seed;
-    auto arm =
-        std::make_unique<sim::SimArm>(rig.model, rig.servos, plan.joint_names, plan.tip_link, ss);
+    auto arm = std::make_unique<SimArm>(rig.model, rig.servos, plan.joint_names, plan.tip_link, ss);
     arm->set_positions(plan.segments.front().trajectory.knot_position(0));
     rig.hardware = std::move(arm);
   } else {
     // The firmware closes the loop (its PID on the pots at 1 kHz): the host streams the reference.
-    cs.kind = control::ControllerKind::kOpenLoop;
-    drivers::SerialDriverSettings ds;
+    cs.kind = ControllerKind::kOpenLoop;
+    SerialDriverSettings ds;
     ds.port = settings.port;
     ds.baud = settings.baud;
     if (settings.driver == RigDriver::kEmulator) {
@@ -122,22 +121,21 @@ ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
       ds.port = emu->pty;
       rig.backend = emu;
     }
-    rig.hardware = std::make_unique<drivers::SerialDriver>(plan.joint_names, ds);
+    rig.hardware = std::make_unique<SerialDriver>(plan.joint_names, ds);
   }
   rig.controller_kind = cs.kind;
-  rig.controller = std::make_unique<control::JointController>(rig.chain, rig.servos, cs);
-  control::SafetyConfig sc = control::safety_config_for(*rig.model, rig.servos, plan.joint_names);
+  rig.controller = std::make_unique<JointController>(rig.chain, rig.servos, cs);
+  SafetyConfig sc = safety_config_for(*rig.model, rig.servos, plan.joint_names);
   for (auto& j : sc.joints) j.velocity_max *= settings.velocity_margin;
-  rig.monitor = std::make_unique<control::SafetyMonitor>(sc);
+  rig.monitor = std::make_unique<SafetyMonitor>(sc);
   return rig;
 }
 
-control::ExecutionReport execute(const Plan& plan, ExecutionRig& rig,
-                                 const control::ExecutorSettings& settings) {
+ExecutionReport execute(const Plan& plan, ExecutionRig& rig, const ExecutorSettings& settings) {
   if (!rig.chain || !rig.hardware || !rig.controller)
     throw InvalidArgument("execute: the rig is incomplete (make it with make_rig)");
-  return control::execute_plan(plan, *rig.chain, *rig.hardware, *rig.controller, rig.monitor.get(),
-                               settings);
+  return execute_plan(plan, *rig.chain, *rig.hardware, *rig.controller, rig.monitor.get(),
+                      settings);
 }
 
 }  // namespace armkit

@@ -39,7 +39,7 @@ extern "C" {
 DEFINE_FIFO(uint8_t, uart_pty_fifo);
 }
 
-namespace armkit::hil {
+namespace armkit {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -158,7 +158,7 @@ struct HilRig::Impl {
     Impl* self = nullptr;
   };
 
-  sim::SimArm& arm;
+  SimArm& arm;
   HilSettings settings;
   avr_t* avr = nullptr;
   std::array<avr_irq_t*, kHilJoints> adc_irq{};
@@ -210,7 +210,7 @@ struct HilRig::Impl {
   avr_cycle_count_t pty_poll_cycles = 0;
   double wall_s = 0.0;
 
-  Impl(sim::SimArm& a, HilSettings s) : arm(a), settings(s) {}
+  Impl(SimArm& a, HilSettings s) : arm(a), settings(s) {}
 
   [[nodiscard]] std::uint64_t total_cycles() const { return cycle_base + avr->cycle; }
 
@@ -436,7 +436,7 @@ struct HilRig::Impl {
   }
 };
 
-HilRig::HilRig(const std::filesystem::path& elf, sim::SimArm& arm, HilSettings settings)
+HilRig::HilRig(const std::filesystem::path& elf, SimArm& arm, HilSettings settings)
     : impl_(std::make_unique<Impl>(arm, settings)) {
   const auto& s = settings;
   if (!(s.cpu_frequency_hz >= 1e6 && s.cpu_frequency_hz <= 32e6) ||
@@ -451,7 +451,7 @@ HilRig::HilRig(const std::filesystem::path& elf, sim::SimArm& arm, HilSettings s
   if (arm.dof() != kHilJoints)
     throw InvalidArgument("HilRig: the firmware drives " + std::to_string(kHilJoints) +
                           " servos, the arm has " + std::to_string(arm.dof()) + " joints");
-  if (arm.state() != control::HardwareState::kActive)
+  if (arm.state() != HardwareState::kActive)
     throw InvalidArgument("HilRig: the arm must be configured and activated first");
   std::error_code ec;
   if (!std::filesystem::is_regular_file(elf, ec))
@@ -636,7 +636,7 @@ VecX HilRig::injected_pot_voltages() const {
   return impl_->pots;
 }
 
-control::TruthState HilRig::truth() const {
+TruthState HilRig::truth() const {
   std::lock_guard lock(impl_->emu_mutex);
   return impl_->arm.truth();
 }
@@ -692,4 +692,4 @@ bool HilRig::realtime() const {
   return impl_->running_rt.load();
 }
 
-}  // namespace armkit::hil
+}  // namespace armkit

@@ -14,7 +14,7 @@
 #include "armkit/core/random.hpp"
 #include "armkit/core/text.hpp"
 
-namespace armkit::sim {
+namespace armkit {
 namespace {
 
 constexpr double kPulseResolution = 0.5e-6;  // Timers 4/5 at /8 on a 16 MHz Mega: 0.5 µs
@@ -86,7 +86,7 @@ bool ascii_to_binary_stl(const std::string& from, const std::filesystem::path& t
 
 struct Builder {
   const RobotModel& model;
-  const std::vector<control::ServoUnit>& units;
+  const std::vector<ServoUnit>& units;
   const std::string& tip;
   const SimSettings& settings;
   const std::filesystem::path& scratch;  // where binary copies of ASCII STL files go
@@ -94,7 +94,7 @@ struct Builder {
   int mesh_count = 0;
   bool tip_found = false;
 
-  const control::ServoUnit* unit_of(const std::string& joint) const {
+  const ServoUnit* unit_of(const std::string& joint) const {
     for (const auto& u : units)
       if (u.joint == joint) return &u;
     return nullptr;
@@ -165,7 +165,7 @@ struct Builder {
   void joint_body(const Joint& j, int depth) {
     const std::string ind(static_cast<size_t>(2 * depth), ' ');
     const Link& child = model.link(j.child_link);
-    const control::ServoUnit* u = unit_of(j.name);
+    const ServoUnit* u = unit_of(j.name);
     if (u == nullptr || !j.is_movable() || j.is_mimic()) {
       // Joints armkit does not command (fixed, mimic, unservoed) are welded at zero.
       bodies << ind << "<body name=\"" << xml_escape(child.name) << "\" " << pose_attrs(j.X_PJ)
@@ -205,7 +205,7 @@ struct Builder {
 }  // namespace
 
 namespace {
-std::string build_mjcf_in(const RobotModel& model, const std::vector<control::ServoUnit>& units,
+std::string build_mjcf_in(const RobotModel& model, const std::vector<ServoUnit>& units,
                           const std::string& tip_link, const SimSettings& settings,
                           const std::filesystem::path& scratch) {
   Builder b{model, units, tip_link, settings, scratch, {}, {}, {}};
@@ -237,7 +237,7 @@ std::string build_mjcf_in(const RobotModel& model, const std::vector<control::Se
 }
 }  // namespace
 
-std::string build_mjcf(const RobotModel& model, const std::vector<control::ServoUnit>& units,
+std::string build_mjcf(const RobotModel& model, const std::vector<ServoUnit>& units,
                        const std::string& tip_link, const SimSettings& settings) {
   return build_mjcf_in(model, units, tip_link, settings, {});
 }
@@ -268,8 +268,8 @@ SimArm::SimArm(RobotModelPtr model, const ServoTable& servos, std::vector<std::s
   if (!(settings.timestep_s > 0 && settings.timestep_s <= 0.005) || !(settings.gravity >= 0) ||
       !(settings.output_damping >= 0) || !(settings.output_friction_fraction >= 0))
     throw InvalidArgument("SimArm: timestep must be in (0, 5 ms], gravity and output damping ≥ 0");
-  units_ = control::make_servo_units(servos, joints_, settings.servo, settings.unit_variation,
-                                     settings.unit_seed);
+  units_ = make_servo_units(servos, joints_, settings.servo, settings.unit_variation,
+                            settings.unit_seed);
   // MuJoCo 2.2 reads MJCF and meshes from files (its VFS drops directories from mesh paths), so
   // the MJCF and binary copies of ASCII STL meshes go to a scratch folder removed after loading.
   static std::atomic<int> counter{0};
@@ -358,8 +358,8 @@ double SimArm::payload() const {
              : 0.0;
 }
 
-control::TruthState SimArm::truth() const {
-  control::TruthState t;
+TruthState SimArm::truth() const {
+  TruthState t;
   t.valid = true;
   t.position.resize(dof());
   t.velocity.resize(dof());
@@ -388,7 +388,7 @@ double SimArm::noisy_pot_counts(int joint) {
   return counts;
 }
 
-bool SimArm::on_read(control::JointState& state) {
+bool SimArm::on_read(JointState& state) {
   state.time_s = impl_->d->time;
   state.position.resize(dof());
   for (int i = 0; i < dof(); ++i) {
@@ -400,7 +400,7 @@ bool SimArm::on_read(control::JointState& state) {
   return true;
 }
 
-bool SimArm::on_write(const control::JointCommand& command, double period_s) {
+bool SimArm::on_write(const JointCommand& command, double period_s) {
   for (int i = 0; i < dof(); ++i) {
     const double p = units_[static_cast<size_t>(i)].calibration.pulse(command.position[i]);
     impl_->servos[static_cast<size_t>(i)].pulse_cmd =
@@ -483,4 +483,4 @@ bool SimArm::on_set_gripper(bool closed, double mass_kg, const Vec3& p_tip_com) 
   return true;
 }
 
-}  // namespace armkit::sim
+}  // namespace armkit

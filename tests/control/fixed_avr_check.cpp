@@ -24,11 +24,11 @@ using avr_check::put_char;
 using avr_check::put_hex;
 using avr_check::put_string;
 
-using armkit::control::Pid;
-using armkit::control::PidCoefficients;
-using armkit::control::PidConfig;
-using armkit::control::Q16;
-namespace fd = armkit::control::fixed_detail;
+using armkit::Pid;
+using armkit::PidCoefficients;
+using armkit::PidConfig;
+using armkit::Q16;
+namespace fd = armkit::fixed_detail;
 
 // Operands of every magnitude: a random bit length, random bits and sign, and edge values.
 int32_t next_operand() {

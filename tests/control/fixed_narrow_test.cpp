@@ -13,7 +13,7 @@
 
 #include "armkit/control/fixed_point.hpp"
 
-namespace armkit::control {
+namespace armkit {
 namespace {
 
 constexpr int64_t kMax = 2147483647;
@@ -146,4 +146,4 @@ TEST(FixedNarrow, FixedUsesTheSelectedPath) {
 }
 
 }  // namespace
-}  // namespace armkit::control
+}  // namespace armkit

@@ -10,10 +10,10 @@
 
 namespace {
 
-using armkit::control::Pid;
-using armkit::control::PidCoefficients;
-using armkit::control::PidConfig;
-using armkit::control::Q16;
+using armkit::Pid;
+using armkit::PidCoefficients;
+using armkit::PidConfig;
+using armkit::Q16;
 
 // The coefficients are computed at compile time: no double arithmetic on the target.
 constexpr PidConfig make_config() {
@@ -29,7 +29,7 @@ constexpr PidConfig make_config() {
   c.antiwindup_gain = 50.0;
   return c;
 }
-static_assert(armkit::control::validate(make_config()) == nullptr, "the example config is valid");
+static_assert(armkit::validate(make_config()) == nullptr, "the example config is valid");
 constexpr PidCoefficients<Q16> kCoefficients = PidCoefficients<Q16>::from_config(make_config());
 static_assert(kCoefficients.ki_dt.raw() == 328, "Ki·h = 0.005 rounds to 328 units");
 static_assert(kCoefficients.out_max == Q16::from_int(12), "limits convert exactly");

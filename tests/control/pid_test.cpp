@@ -20,7 +20,7 @@
 #include "armkit/control/fixed_point.hpp"
 #include "armkit/control/pid.hpp"
 
-namespace armkit::control {
+namespace armkit {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -744,9 +744,9 @@ TEST(NoAllocation, PidStep) {
 }
 
 }  // namespace
-}  // namespace armkit::control
+}  // namespace armkit
 
-namespace armkit::control {
+namespace armkit {
 namespace {
 
 TEST(Pid, IntegratesOnlyInsideTheIntegrationZone) {
@@ -765,4 +765,4 @@ TEST(Pid, IntegratesOnlyInsideTheIntegrationZone) {
 }
 
 }  // namespace
-}  // namespace armkit::control
+}  // namespace armkit

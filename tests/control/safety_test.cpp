@@ -19,7 +19,7 @@
 #include "armkit/core/error.hpp"
 #include "test_support.hpp"
 
-namespace armkit::control {
+namespace armkit {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -760,4 +760,4 @@ TEST(SafetyConfigFor, NamesWhatIsMissing) {
 }
 
 }  // namespace
-}  // namespace armkit::control
+}  // namespace armkit

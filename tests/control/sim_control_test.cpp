@@ -40,15 +40,15 @@ const Mega6& mega6() {
 }
 
 // Runs the arm with a constant command for `seconds`.
-void hold(sim::SimArm& arm, const VecX& command, double seconds) {
-  control::JointCommand c;
+void hold(SimArm& arm, const VecX& command, double seconds) {
+  JointCommand c;
   c.position = command;
   for (double t = 0; t < seconds; t += 1e-3) ASSERT_TRUE(arm.write(c, 1e-3));
 }
 
 TEST(SimArm, BuildsMjcfFromTheModel) {
   const auto& m = mega6();
-  sim::SimArm arm(m.model, m.servos, m.joints, "tool0");
+  SimArm arm(m.model, m.servos, m.joints, "tool0");
   const std::string& x = arm.mjcf();
   for (const auto& j : m.joints) {
     EXPECT_NE(x.find("<joint name=\"" + j + "__gear\""), std::string::npos) << j;
@@ -63,9 +63,9 @@ TEST(SimArm, StaticDroopMatchesTheServoModel) {
   // Holding against gravity, the servo's own loop needs an error e = band·τ/τ_stall (linear range,
   // outside the dead band); the backlash is already taken up on the loaded side at start.
   const auto& m = mega6();
-  sim::SimSettings s;
+  SimSettings s;
   s.pot_noise = false;
-  sim::SimArm arm(m.model, m.servos, m.joints, "tool0", s);
+  SimArm arm(m.model, m.servos, m.joints, "tool0", s);
   VecX q = VecX::Zero(6);
   q[1] = -60 * kDeg;  // shoulder forward: a large gravity load
   arm.set_positions(q);
@@ -85,16 +85,16 @@ TEST(SimArm, StaticDroopMatchesTheServoModel) {
 
 TEST(SimArm, NoLoadSpeedWithoutGravity) {
   const auto& m = mega6();
-  sim::SimSettings s;
+  SimSettings s;
   s.gravity = 0.0;
   s.pot_noise = false;
-  sim::SimArm arm(m.model, m.servos, m.joints, "tool0", s);
+  SimArm arm(m.model, m.servos, m.joints, "tool0", s);
   arm.configure();
   arm.activate();
   VecX cmd = VecX::Zero(6);
   cmd[0] = 80 * kDeg;  // base yaw, a long move at full duty
   double top = 0;
-  control::JointCommand c;
+  JointCommand c;
   c.position = cmd;
   for (int k = 0; k < 300; ++k) {
     arm.write(c, 1e-3);
@@ -109,16 +109,16 @@ TEST(SimArm, NoLoadSpeedWithoutGravity) {
 
 TEST(SimArm, PotReadingIsQuantisedAndPayloadAddsTorque) {
   const auto& m = mega6();
-  sim::SimSettings s;
+  SimSettings s;
   s.pot_noise = false;
-  sim::SimArm arm(m.model, m.servos, m.joints, "tool0", s);
+  SimArm arm(m.model, m.servos, m.joints, "tool0", s);
   VecX q = VecX::Zero(6);
   q[1] = -60 * kDeg;
   arm.set_positions(q);
   arm.configure();
   arm.activate();
   hold(arm, q, 1.0);
-  control::JointState js;
+  JointState js;
   ASSERT_TRUE(arm.read(js));
   for (int i = 0; i < 6; ++i) {
     const auto& cal = arm.units()[static_cast<size_t>(i)].calibration;
@@ -139,19 +139,19 @@ TEST(SimArm, PotReadingIsQuantisedAndPayloadAddsTorque) {
 
 TEST(SimArm, RejectsBadInput) {
   const auto& m = mega6();
-  EXPECT_THROW(sim::SimArm(m.model, m.servos, {"base_yaw", "nope"}, "tool0"), InvalidArgument);
+  EXPECT_THROW(SimArm(m.model, m.servos, {"base_yaw", "nope"}, "tool0"), InvalidArgument);
   try {
-    sim::SimArm arm(m.model, m.servos, m.joints, "no_such_link");
+    SimArm arm(m.model, m.servos, m.joints, "no_such_link");
     FAIL();
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("no_such_link"), std::string::npos);
   }
-  sim::SimArm arm(m.model, m.servos, m.joints, "tool0");
-  control::JointState js;
+  SimArm arm(m.model, m.servos, m.joints, "tool0");
+  JointState js;
   EXPECT_THROW(arm.read(js), InvalidArgument);  // not active
   arm.configure();
   arm.activate();
-  control::JointCommand c;
+  JointCommand c;
   c.position = VecX::Zero(5);
   EXPECT_THROW(arm.write(c, 1e-3), InvalidArgument);
   c.position = VecX::Constant(6, std::nan(""));
@@ -160,7 +160,7 @@ TEST(SimArm, RejectsBadInput) {
 
 TEST(Controller, ModelTorqueGravityMatchesStatics) {
   const auto& m = mega6();
-  control::JointController ctl(m.chain, m.servos, {});
+  JointController ctl(m.chain, m.servos, {});
   std::mt19937_64 rng(7);
   TreeWorkspace ws(*m.model);
   const VecX zero = VecX::Zero(6);
@@ -178,7 +178,7 @@ TEST(Controller, InertiaTermMatchesFiniteDifferenceOfKineticEnergy) {
   // I_jj is the diagonal of the mass matrix plus the rotor: for a unit velocity on joint j only,
   // kinetic energy ½·I_jj; check the payload point-mass part against m·|v|² from the Jacobian.
   const auto& m = mega6();
-  control::JointController ctl(m.chain, m.servos, {});
+  JointController ctl(m.chain, m.servos, {});
   VecX q(6);
   q << 0.2, -0.7, 0.9, 0.3, -0.4, 0.1;
   const VecX zero = VecX::Zero(6);
@@ -201,17 +201,17 @@ TEST(Controller, InertiaTermMatchesFiniteDifferenceOfKineticEnergy) {
 }
 
 TEST(Controller, KindsAndBadSettings) {
-  EXPECT_EQ(control::controller_kind_from_string("pid"), control::ControllerKind::kPid);
-  EXPECT_EQ(control::controller_kind_from_string("open-loop"), control::ControllerKind::kOpenLoop);
+  EXPECT_EQ(controller_kind_from_string("pid"), ControllerKind::kPid);
+  EXPECT_EQ(controller_kind_from_string("open-loop"), ControllerKind::kOpenLoop);
   try {
-    control::controller_kind_from_string("lqr");
+    controller_kind_from_string("lqr");
     FAIL();
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("open-loop, pid or hybrid"), std::string::npos);
   }
-  control::ControllerSettings s;
+  ControllerSettings s;
   s.ki = -1;
-  EXPECT_THROW(control::JointController(mega6().chain, mega6().servos, s), InvalidArgument);
+  EXPECT_THROW(JointController(mega6().chain, mega6().servos, s), InvalidArgument);
 }
 
 // The shipped pick-and-place plan, planned once.
@@ -227,22 +227,21 @@ const Plan& pick_place() {
 
 // The simulated arm behind a link that delivers each reading `delay` periods late, as telemetry
 // does, saying how late (age_s) or not; no ground truth, so the errors are taken on the readings.
-class LateReadings : public control::HardwareInterface {
+class LateReadings : public HardwareInterface {
  public:
-  LateReadings(sim::SimArm& arm, int delay, bool say_age)
-      : arm_(arm), delay_(delay), say_(say_age) {}
+  LateReadings(SimArm& arm, int delay, bool say_age) : arm_(arm), delay_(delay), say_(say_age) {}
   const std::vector<std::string>& joint_names() const override { return arm_.joint_names(); }
 
  protected:
   void on_configure() override {
-    if (arm_.state() == control::HardwareState::kUnconfigured) arm_.configure();
+    if (arm_.state() == HardwareState::kUnconfigured) arm_.configure();
   }
   void on_activate() override {
-    if (arm_.state() == control::HardwareState::kInactive) arm_.activate();
+    if (arm_.state() == HardwareState::kInactive) arm_.activate();
   }
   void on_deactivate() override { arm_.deactivate(); }
-  bool on_read(control::JointState& state) override {
-    control::JointState now;
+  bool on_read(JointState& state) override {
+    JointState now;
     if (!arm_.read(now)) return false;
     readings_.push_back(now);
     if (static_cast<int>(readings_.size()) > delay_ + 1) readings_.pop_front();
@@ -250,7 +249,7 @@ class LateReadings : public control::HardwareInterface {
     state.age_s = say_ ? (static_cast<double>(readings_.size()) - 1.0) * 1e-3 : 0.0;
     return true;
   }
-  bool on_write(const control::JointCommand& command, double period_s) override {
+  bool on_write(const JointCommand& command, double period_s) override {
     return arm_.write(command, period_s);
   }
   bool on_set_gripper(bool closed, double mass_kg, const Vec3& p_tip_com) override {
@@ -258,36 +257,34 @@ class LateReadings : public control::HardwareInterface {
   }
 
  private:
-  sim::SimArm& arm_;
+  SimArm& arm_;
   int delay_;
   bool say_;
-  std::deque<control::JointState> readings_;
+  std::deque<JointState> readings_;
 };
 
 // The shipped plan on the simulated arm; with late_ms >= 0, behind LateReadings.
-control::ExecutionReport run(control::ControllerKind kind, double payload,
-                             control::SafetyMonitor* monitor = nullptr, int late_ms = -1,
-                             bool say_age = true) {
+ExecutionReport run(ControllerKind kind, double payload, SafetyMonitor* monitor = nullptr,
+                    int late_ms = -1, bool say_age = true) {
   const auto& m = mega6();
   const auto& plan = pick_place();
   const auto chain =
       KinematicChain::extract(m.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
-  sim::SimArm arm(m.model, m.servos, plan.joint_names, plan.tip_link);
+  SimArm arm(m.model, m.servos, plan.joint_names, plan.tip_link);
   arm.set_positions(plan.segments.front().trajectory.knot_position(0));
   LateReadings late(arm, std::max(late_ms, 0), say_age);
-  control::ControllerSettings cs;
+  ControllerSettings cs;
   cs.kind = kind;
-  control::JointController ctl(chain, m.servos, cs);
-  control::ExecutorSettings es;
+  JointController ctl(chain, m.servos, cs);
+  ExecutorSettings es;
   es.payload_kg = payload;
-  control::HardwareInterface& hw =
-      late_ms >= 0 ? static_cast<control::HardwareInterface&>(late) : arm;
-  return control::execute_plan(plan, *chain, hw, ctl, monitor, es);
+  HardwareInterface& hw = late_ms >= 0 ? static_cast<HardwareInterface&>(late) : arm;
+  return execute_plan(plan, *chain, hw, ctl, monitor, es);
 }
 
 TEST(Executor, PickAndPlaceOnTheSimulatedArm) {
   const auto& plan = pick_place();
-  const auto hybrid = run(control::ControllerKind::kHybrid, 0.85);
+  const auto hybrid = run(ControllerKind::kHybrid, 0.85);
   ASSERT_TRUE(hybrid.completed) << hybrid.fault;
   EXPECT_TRUE(hybrid.truth);
   EXPECT_EQ(hybrid.places.size(), 2u);
@@ -297,11 +294,11 @@ TEST(Executor, PickAndPlaceOnTheSimulatedArm) {
   EXPECT_GT(hybrid.duration_s, planned);
   for (const auto& p : hybrid.places) EXPECT_LT(p.error_m.norm(), 0.005) << p.object;
   EXPECT_LT(hybrid.max_error_rad.maxCoeff(), 3 * kDeg);
-  const auto open = run(control::ControllerKind::kOpenLoop, 0.85);
+  const auto open = run(ControllerKind::kOpenLoop, 0.85);
   ASSERT_TRUE(open.completed);
   EXPECT_LT(hybrid.ee_rms_mm, open.ee_rms_mm);
   EXPECT_LT(hybrid.rms_error_rad.norm(), open.rms_error_rad.norm());
-  const std::string json = control::report_to_json(hybrid);
+  const std::string json = report_to_json(hybrid);
   const auto j = nlohmann::json::parse(json);
   EXPECT_EQ(j["format"], "armkit_execution");
   EXPECT_EQ(j["places"].size(), 2u);
@@ -309,17 +306,16 @@ TEST(Executor, PickAndPlaceOnTheSimulatedArm) {
 
 TEST(Executor, FollowingErrorTripsTheMonitor) {
   const auto& m = mega6();
-  control::SafetyConfig sc =
-      control::safety_config_for(*m.model, m.servos, pick_place().joint_names, 0.1 * kDeg);
+  SafetyConfig sc = safety_config_for(*m.model, m.servos, pick_place().joint_names, 0.1 * kDeg);
   for (auto& j : sc.joints) j.velocity_max *= 1.25;
-  control::SafetyMonitor monitor(sc);
-  const auto r = run(control::ControllerKind::kOpenLoop, 0.85, &monitor);
+  SafetyMonitor monitor(sc);
+  const auto r = run(ControllerKind::kOpenLoop, 0.85, &monitor);
   EXPECT_FALSE(r.completed);
   EXPECT_NE(r.fault.find("following"), std::string::npos) << r.fault;
 }
 
 TEST(Executor, ALateReadingIsComparedWithTheReferenceOfItsMoment) {
-  const auto kind = control::ControllerKind::kHybrid;
+  const auto kind = ControllerKind::kHybrid;
   const auto fresh = run(kind, 0.85, nullptr, 0, true);
   const auto said = run(kind, 0.85, nullptr, 20, true);
   const auto unsaid = run(kind, 0.85, nullptr, 20, false);
@@ -419,12 +415,12 @@ Plan plan_in_code() {
 }
 
 // Counts what an execution shows its observers.
-class CountingObserver final : public control::ExecutionObserver {
+class CountingObserver final : public ExecutionObserver {
  public:
   void on_start(const Plan& plan, const KinematicChain&) override {
     segments = plan.segments.size();
   }
-  void on_period(const control::PeriodSample& s, control::PeriodControl&) override {
+  void on_period(const PeriodSample& s, PeriodControl&) override {
     if (periods > 0) {
       EXPECT_NEAR(s.time_s - last_t, s.period_s, 1e-12);
     }
@@ -432,11 +428,11 @@ class CountingObserver final : public control::ExecutionObserver {
     ++periods;
     if (s.moving) ++moving;
   }
-  void on_stop_end(const control::StopSample&) override { ++stops; }
-  void on_gripper(const control::PeriodSample&, const GripperEvent& e) override {
+  void on_stop_end(const StopSample&) override { ++stops; }
+  void on_gripper(const PeriodSample&, const GripperEvent& e) override {
     (e.type == GripperEvent::Type::kClose ? closes : opens)++;
   }
-  void on_finish(control::ExecutionReport&) override { finished = true; }
+  void on_finish(ExecutionReport&) override { finished = true; }
   std::size_t segments = 0;
   int periods = 0, moving = 0, stops = 0, closes = 0, opens = 0;
   double last_t = 0.0;
@@ -448,9 +444,9 @@ TEST(Execution, APlanMadeInCodeRunsOnTheSimulatedArmWithoutAPlanFile) {
   ExecutionRig rig = make_rig(plan);  // the simulated arm, hybrid controller, safety monitor
   ASSERT_TRUE(rig.monitor);
   CountingObserver counter;
-  control::ExecutorSettings es;
+  ExecutorSettings es;
   es.observers.push_back(&counter);
-  const control::ExecutionReport r = execute(plan, rig, es);
+  const ExecutionReport r = execute(plan, rig, es);
   ASSERT_TRUE(r.completed) << r.fault;
   EXPECT_TRUE(r.truth);
   EXPECT_EQ(r.stops.size(), 2u);
@@ -470,10 +466,10 @@ TEST(Execution, APlanMadeInCodeRunsOnTheSimulatedArmWithoutAPlanFile) {
 }
 
 // Stops the execution at a given time, as a user's own watchdog would.
-class StopAt final : public control::ExecutionObserver {
+class StopAt final : public ExecutionObserver {
  public:
   explicit StopAt(double t) : t_(t) {}
-  void on_period(const control::PeriodSample& s, control::PeriodControl& c) override {
+  void on_period(const PeriodSample& s, PeriodControl& c) override {
     if (s.time_s < t_) return;
     c.stop = true;
     c.fault = "watchdog";
@@ -487,9 +483,9 @@ TEST(Execution, AnObserverCanStopTheExecution) {
   const Plan plan = plan_in_code();
   ExecutionRig rig = make_rig(plan);
   StopAt stop(0.2);
-  control::ExecutorSettings es;
+  ExecutorSettings es;
   es.observers.push_back(&stop);
-  const control::ExecutionReport r = execute(plan, rig, es);
+  const ExecutionReport r = execute(plan, rig, es);
   EXPECT_FALSE(r.completed);
   EXPECT_EQ(r.fault, "watchdog");
   EXPECT_NEAR(r.periods, 200, 1);
@@ -532,16 +528,16 @@ TEST(Execution, TheRigExecutesAsTheHandBuiltOneDoes) {
   // make_rig builds what the command line built by hand before: the same report.
   const Plan& plan = pick_place();
   RigSettings rs;
-  rs.controller = control::ControllerKind::kHybrid;
+  rs.controller = ControllerKind::kHybrid;
   ExecutionRig rig = make_rig(plan, rs);
-  control::ExecutorSettings es;
+  ExecutorSettings es;
   es.payload_kg = 0.85;
   const auto a = execute(plan, rig, es);
   const auto& m = mega6();
-  control::SafetyConfig sc = control::safety_config_for(*m.model, m.servos, plan.joint_names);
+  SafetyConfig sc = safety_config_for(*m.model, m.servos, plan.joint_names);
   for (auto& j : sc.joints) j.velocity_max *= 1.25;
-  control::SafetyMonitor monitor(sc);
-  const auto b = run(control::ControllerKind::kHybrid, 0.85, &monitor);
+  SafetyMonitor monitor(sc);
+  const auto b = run(ControllerKind::kHybrid, 0.85, &monitor);
   ASSERT_TRUE(a.completed && b.completed);
   EXPECT_EQ(a.periods, b.periods);
   EXPECT_EQ(a.rms_error_rad, b.rms_error_rad);

@@ -8,7 +8,7 @@
 
 #include "armkit/core/error.hpp"
 
-namespace armkit::drivers {
+namespace armkit {
 namespace {
 
 TEST(DeviceClock, TakesTheFastestArrivalsOffset) {
@@ -54,4 +54,4 @@ TEST(DeviceClock, RejectsABadWindow) {
 }
 
 }  // namespace
-}  // namespace armkit::drivers
+}  // namespace armkit

@@ -18,7 +18,7 @@ using avr_check::put_char;
 using avr_check::put_number;
 using avr_check::put_string;
 
-namespace proto = armkit::drivers::proto;
+namespace proto = armkit::proto;
 
 const uint8_t kSetpointFrame[54] = {
     0x0C, 0x10, 0x07, 0x78, 0x56, 0x34, 0x12, 0xFE, 0xFF, 0xFF, 0xFF, 0x01, 0x01, 0x01,

@@ -18,7 +18,7 @@
 #include <vector>
 #include "alloc_counter.hpp"
 
-namespace armkit::drivers::proto {
+namespace armkit::proto {
 namespace {
 
 using Bytes = std::vector<uint8_t>;
@@ -708,4 +708,4 @@ TEST(NoAllocation, EncodeAndDecode) {
 }
 
 }  // namespace
-}  // namespace armkit::drivers::proto
+}  // namespace armkit::proto

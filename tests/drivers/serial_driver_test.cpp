@@ -17,10 +17,9 @@
 #include "armkit/drivers/protocol.hpp"
 #include "armkit/drivers/serial_driver.hpp"
 
-namespace armkit::drivers {
+namespace armkit {
 namespace {
 
-namespace proto = armkit::drivers::proto;
 const std::vector<std::string> kJoints = {"j0", "j1", "j2", "j3", "j4", "j5"};
 
 // A device that speaks the protocol on the master side of a pty.
@@ -114,10 +113,10 @@ TEST(SerialDriver, HandshakeStreamsAndCommands) {
   dut.configure();
   EXPECT_EQ(dut.firmware_version(), "0.1");
   dut.activate();
-  control::JointState js;
+  JointState js;
   ASSERT_TRUE(dut.read(js)) << dut.last_error();
   EXPECT_NEAR(js.position[2], 3000e-6, 1e-12);
-  control::JointCommand c;
+  JointCommand c;
   c.position = VecX::Constant(6, 0.25);
   double age_max = 0.0, age_sum = 0.0;
   for (int k = 0; k < 100; ++k) {  // 0.5 s in real time
@@ -162,7 +161,7 @@ TEST(SerialDriver, ReconnectsAfterTheLinkIsLost) {
   });
   dut.configure();
   dut.activate();
-  control::JointState js;
+  JointState js;
   ASSERT_TRUE(dut.read(js)) << dut.last_error();
   EXPECT_TRUE(dut.connected());
 
@@ -196,7 +195,7 @@ TEST(SerialDriver, ReconnectsAfterTheLinkIsLost) {
   dut.deactivate();
   dut.activate();
   ASSERT_TRUE(dut.read(js)) << dut.last_error();
-  control::JointCommand c;
+  JointCommand c;
   c.position = VecX::Constant(6, -0.5);
   for (int k = 0; k < 20; ++k) ASSERT_TRUE(dut.write(c, 0.005));
   EXPECT_GT(second.setpoints.load(), 0);
@@ -214,13 +213,13 @@ TEST(SerialDriver, ActivateCanBeRetriedAfterARefusedEnable) {
   SerialDriver dut(kJoints, s);
   dut.configure();
   EXPECT_THROW(dut.activate(), Error);
-  EXPECT_EQ(dut.state(), control::HardwareState::kInactive);
+  EXPECT_EQ(dut.state(), HardwareState::kInactive);
   const int before = dev.setpoints.load();
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_EQ(dev.setpoints.load(), before);  // no stream while inactive
   dev.nack_enable = false;
   dut.activate();
-  control::JointState js;
+  JointState js;
   EXPECT_TRUE(dut.read(js)) << dut.last_error();
 }
 
@@ -253,4 +252,4 @@ TEST(SerialDriver, RefusesAnotherProtocolAndMissingPorts) {
 }
 
 }  // namespace
-}  // namespace armkit::drivers
+}  // namespace armkit

@@ -30,8 +30,8 @@ using avr_check::put_char;
 using avr_check::put_hex;
 using avr_check::put_string;
 
-using armkit::control::Pid;
-using armkit::control::Q16;
+using armkit::Pid;
+using armkit::Q16;
 using armkit::firmware::joint_pid_coefficients;
 using armkit::firmware::JointPid;
 namespace fw = armkit::firmware;

@@ -125,7 +125,7 @@ TEST(Safety, PotFaultAfterTwentyConsecutiveMilliseconds) {
 }
 
 TEST(Safety, LimitsConvertToTheLoopUnits) {
-  const drivers::proto::Limits given{-1000000, 1500000, 2000000, 200000};
+  const proto::Limits given{-1000000, 1500000, 2000000, 200000};
   ASSERT_TRUE(safety::limits_valid(given));
   const safety::JointLimits dut = safety::make_limits(given);
   EXPECT_NEAR(dut.min_q24, -1.0 * 16777216, 1);
@@ -135,7 +135,7 @@ TEST(Safety, LimitsConvertToTheLoopUnits) {
   EXPECT_NEAR(dut.low_q16, -1.1 * kQ16, 1);
   EXPECT_NEAR(dut.high_q16, 1.6 * kQ16, 1);
   EXPECT_NEAR(dut.window_travel_q16, 3.0 * 0.01 * kQ16, 1);  // (2 + max(1, 0.5)) rad/s · 10 ms
-  drivers::proto::Limits bad = given;
+  proto::Limits bad = given;
   bad.max = bad.min;
   EXPECT_FALSE(safety::limits_valid(bad));
   bad = given;

@@ -18,8 +18,8 @@
 namespace armkit::firmware {
 namespace {
 
-using control::Pid;
-using control::Q16;
+using armkit::Pid;
+using armkit::Q16;
 
 TEST(JointPid, SmallProductIsFixedsRoundedProduct) {
   std::mt19937 rng(31);

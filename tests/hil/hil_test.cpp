@@ -42,11 +42,11 @@ const Mega6& mega6() {
   return m;
 }
 
-std::unique_ptr<sim::SimArm> make_arm(bool pot_noise = false) {
+std::unique_ptr<SimArm> make_arm(bool pot_noise = false) {
   const auto& m = mega6();
-  sim::SimSettings s;
+  SimSettings s;
   s.pot_noise = pot_noise;
-  auto arm = std::make_unique<sim::SimArm>(m.model, m.servos, m.joints, "tool0", s);
+  auto arm = std::make_unique<SimArm>(m.model, m.servos, m.joints, "tool0", s);
   arm->configure();
   arm->activate();
   return arm;
@@ -58,7 +58,7 @@ std::unique_ptr<sim::SimArm> make_arm(bool pot_noise = false) {
   if (!std::filesystem::exists(fw)) GTEST_SKIP() << "skipped: " << fw << " not built (avr-gcc)"
 
 // Sends `bytes` and runs until `n` bytes came back or `timeout_s` of MCU time passed.
-std::vector<std::uint8_t> transact(hil::HilRig& rig, const std::vector<std::uint8_t>& bytes,
+std::vector<std::uint8_t> transact(HilRig& rig, const std::vector<std::uint8_t>& bytes,
                                    std::size_t n, double timeout_s = 0.05) {
   rig.send(bytes);
   std::vector<std::uint8_t> got;
@@ -76,7 +76,7 @@ std::uint16_t initial_ocr(int k) {
 TEST(HilRig, PulseWidthsAreTheProgrammedOcrValues) {
   REQUIRE_TEST_FW();
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   ASSERT_TRUE(dut.run_for(0.005));
   const auto r = dut.pulses();
   for (int k = 0; k < 6; ++k) {
@@ -104,7 +104,7 @@ TEST(HilRig, PulseWidthsAreTheProgrammedOcrValues) {
 TEST(HilRig, DetachedOutputSendsNoPulseAndTheServoHolds) {
   REQUIRE_TEST_FW();
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   ASSERT_TRUE(dut.run_for(0.005));
   ASSERT_EQ(transact(dut, {0x8C}, 1), std::vector<std::uint8_t>{0x8C});  // detach channel 4
   ASSERT_EQ(transact(dut, {0x84, 0x10, 0x0E}, 1), std::vector<std::uint8_t>{0x84});  // 3600
@@ -122,7 +122,7 @@ TEST(HilRig, DetachedOutputSendsNoPulseAndTheServoHolds) {
 TEST(HilRig, TheArmFollowsTheFirmwaresPulses) {
   REQUIRE_TEST_FW();
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   const auto& cal = arm->units()[0].calibration;
   // Base yaw (no gravity load) to +20°: OCR = ticks − 1.
   const auto ticks = static_cast<int>(std::lround(cal.pulse(20 * kDeg) / kTick));
@@ -144,7 +144,7 @@ TEST(HilRig, TheArmFollowsTheFirmwaresPulses) {
 TEST(HilRig, InjectedPotVoltageComesBackAsTheAdcCount) {
   REQUIRE_TEST_FW();
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   ASSERT_TRUE(dut.run_for(0.002));
   auto adc = [&](int k) {
     const auto r = transact(dut, {static_cast<std::uint8_t>(0x90 | k)}, 2);
@@ -156,7 +156,7 @@ TEST(HilRig, InjectedPotVoltageComesBackAsTheAdcCount) {
     for (double v : volts) {
       dut.force_pot(k, v);
       ASSERT_TRUE(dut.run_for(0.0011));  // one exchange injects it
-      EXPECT_NEAR(adc(k), hil::ideal_adc_count(v, 5.0), 1) << "ADC" << k << " at " << v << " V";
+      EXPECT_NEAR(adc(k), ideal_adc_count(v, 5.0), 1) << "ADC" << k << " at " << v << " V";
     }
     dut.release_pot(k);
   }
@@ -164,7 +164,7 @@ TEST(HilRig, InjectedPotVoltageComesBackAsTheAdcCount) {
   // slowly; the count read back matches the voltage injected in the same millisecond (±1).
   for (int k = 0; k < 6; ++k) {
     ASSERT_TRUE(dut.run_for(0.0011));
-    const int expected = hil::ideal_adc_count(dut.injected_pot_voltages()[k], 5.0);
+    const int expected = ideal_adc_count(dut.injected_pot_voltages()[k], 5.0);
     EXPECT_NEAR(adc(k), expected, 1 + 0) << "ADC" << k;
   }
   EXPECT_THROW(dut.force_pot(6, 1.0), InvalidArgument);
@@ -174,7 +174,7 @@ TEST(HilRig, InjectedPotVoltageComesBackAsTheAdcCount) {
 TEST(HilRig, FrozenPotHoldsItsVoltageWhileTheJointMoves) {
   REQUIRE_TEST_FW();
   auto arm = make_arm(true);  // with noise: a frozen pot does not even flicker
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   ASSERT_TRUE(dut.run_for(0.002));
   dut.freeze_pot(0, true);
   const double held = dut.injected_pot_voltages()[0];
@@ -195,7 +195,7 @@ TEST(HilRig, FrozenPotHoldsItsVoltageWhileTheJointMoves) {
 TEST(HilRig, StalledJointIgnoresNewPulses) {
   REQUIRE_TEST_FW();
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   ASSERT_TRUE(dut.run_for(0.003));
   dut.stall_joint(3, true);
   ASSERT_EQ(transact(dut, {0x83, 0xA0, 0x0F}, 1).size(), 1u);  // OCR 4000
@@ -210,7 +210,7 @@ TEST(HilRig, StalledJointIgnoresNewPulses) {
 TEST(HilRig, UartEchoIsPacedAtTheByteTime) {
   REQUIRE_TEST_FW();
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   ASSERT_TRUE(dut.run_for(0.002));
   std::vector<std::uint8_t> bytes(100);
   for (std::size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<std::uint8_t>(i);
@@ -238,7 +238,7 @@ TEST(HilRig, UartEchoIsPacedAtTheByteTime) {
 TEST(HilRig, EstopPinLevelReachesTheFirmware) {
   REQUIRE_TEST_FW();
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   ASSERT_TRUE(dut.run_for(0.002));
   auto pe4 = [&] {
     const auto r = transact(dut, {0xA0}, 1);
@@ -253,11 +253,10 @@ TEST(HilRig, EstopPinLevelReachesTheFirmware) {
 }
 
 // Raw echo of `n` bytes through link faults; returns what came back.
-std::vector<std::uint8_t> faulty_echo(const std::filesystem::path& fw, const hil::LinkFaults& f,
-                                      const std::vector<std::uint8_t>& bytes,
-                                      hil::HilStats* stats) {
+std::vector<std::uint8_t> faulty_echo(const std::filesystem::path& fw, const LinkFaults& f,
+                                      const std::vector<std::uint8_t>& bytes, HilStats* stats) {
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   EXPECT_TRUE(dut.run_for(0.002));
   dut.send({0xC0});  // raw echo mode
   EXPECT_TRUE(dut.run_for(0.001));
@@ -285,8 +284,8 @@ TEST(HilRig, LinkFaultHooksCorruptDropAndDuplicateWithTheirProbabilities) {
     EXPECT_NEAR(static_cast<double>(k), mean, 4.5 * sd) << "p = " << p;
   };
 
-  hil::HilStats s;
-  hil::LinkFaults corrupt;
+  HilStats s;
+  LinkFaults corrupt;
   corrupt.corrupt_probability = 0.1;
   corrupt.seed = 7;
   auto got = faulty_echo(fw, corrupt, bytes, &s);
@@ -308,7 +307,7 @@ TEST(HilRig, LinkFaultHooksCorruptDropAndDuplicateWithTheirProbabilities) {
               static_cast<unsigned long long>(s.bytes_corrupted), n,
               static_cast<unsigned long long>(s.rx_fifo_full_waits));
 
-  hil::LinkFaults drop;
+  LinkFaults drop;
   drop.drop_probability = 0.05;
   got = faulty_echo(fw, drop, bytes, &s);
   EXPECT_EQ(got.size() + s.bytes_dropped, n);
@@ -319,17 +318,17 @@ TEST(HilRig, LinkFaultHooksCorruptDropAndDuplicateWithTheirProbabilities) {
     if (bytes[i] == got[j]) ++j;
   EXPECT_EQ(j, got.size());
 
-  hil::LinkFaults dup;
+  LinkFaults dup;
   dup.duplicate_probability = 0.02;
   got = faulty_echo(fw, dup, bytes, &s);
   EXPECT_EQ(got.size(), n + s.bytes_duplicated);
   near_np(s.bytes_duplicated, 0.02);
 
   // The same seed, the same faults.
-  hil::LinkFaults all;
+  LinkFaults all;
   all.corrupt_probability = all.drop_probability = all.duplicate_probability = 0.03;
   all.seed = 99;
-  hil::HilStats s1, s2;
+  HilStats s1, s2;
   const auto a = faulty_echo(fw, all, bytes, &s1);
   const auto b = faulty_echo(fw, all, bytes, &s2);
   EXPECT_EQ(a, b);
@@ -338,8 +337,8 @@ TEST(HilRig, LinkFaultHooksCorruptDropAndDuplicateWithTheirProbabilities) {
   EXPECT_EQ(s1.bytes_duplicated, s2.bytes_duplicated);
 
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
-  hil::LinkFaults bad;
+  HilRig dut(fw, *arm);
+  LinkFaults bad;
   bad.drop_probability = 1.5;
   EXPECT_THROW(dut.set_link_faults(bad), InvalidArgument);
 }
@@ -347,7 +346,7 @@ TEST(HilRig, LinkFaultHooksCorruptDropAndDuplicateWithTheirProbabilities) {
 TEST(HilRig, WatchdogResetRestartsTheFirmware) {
   REQUIRE_TEST_FW();
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   ASSERT_TRUE(dut.run_for(0.002));
   ASSERT_EQ(transact(dut, {0xD0}, 1), std::vector<std::uint8_t>{0xD0});
   ASSERT_TRUE(dut.run_for(0.05));  // 15 ms watchdog
@@ -367,7 +366,7 @@ TEST(HilRig, WatchdogResetRestartsTheFirmware) {
 TEST(HilRig, StatisticsReportMcuAndWallTime) {
   REQUIRE_TEST_FW();
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   ASSERT_TRUE(dut.run_for(0.25));
   const auto s = dut.stats();
   EXPECT_NEAR(s.mcu_time_s, 0.25, 1e-5);
@@ -384,21 +383,21 @@ TEST(HilRig, StatisticsReportMcuAndWallTime) {
 TEST(HilRig, BadInputIsReported) {
   auto arm = make_arm();
   try {
-    hil::HilRig dut("/nonexistent/fw.elf", *arm);
+    HilRig dut("/nonexistent/fw.elf", *arm);
     FAIL() << "no throw";
   } catch (const FileError& e) {
     EXPECT_NE(std::string(e.what()).find("/nonexistent/fw.elf"), std::string::npos) << e.what();
   }
   REQUIRE_TEST_FW();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   EXPECT_THROW(dut.run_for(-1.0), InvalidArgument);
   EXPECT_THROW(dut.run_for(NAN), InvalidArgument);
   EXPECT_THROW(dut.stall_joint(-1, true), InvalidArgument);
   EXPECT_THROW(dut.set_external_torque(VecX::Zero(3)), InvalidArgument);
   const auto& m = mega6();
-  sim::SimArm inactive(m.model, m.servos, m.joints, "tool0");
+  SimArm inactive(m.model, m.servos, m.joints, "tool0");
   try {
-    hil::HilRig r(fw, inactive);
+    HilRig r(fw, inactive);
     FAIL() << "no throw";
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("activated"), std::string::npos) << e.what();
@@ -408,7 +407,7 @@ TEST(HilRig, BadInputIsReported) {
 TEST(HilRig, RealTimeModeTalksOverAPty) {
   REQUIRE_TEST_FW();
   auto arm = make_arm();
-  hil::HilRig dut(fw, *arm);
+  HilRig dut(fw, *arm);
   ASSERT_TRUE(dut.run_for(0.002));
   const std::string path = dut.start_realtime();
   ASSERT_TRUE(dut.realtime());
@@ -459,8 +458,6 @@ TEST(HilRig, RealTimeModeTalksOverAPty) {
 
 // --- The real firmware (firmware/, built into the build tree) ---
 
-namespace proto = drivers::proto;
-
 #define REQUIRE_REAL_FW()                                \
   const std::filesystem::path elf = ARMKIT_FIRMWARE_ELF; \
   if (!std::filesystem::exists(elf))                     \
@@ -468,8 +465,8 @@ namespace proto = drivers::proto;
 
 // Runs until a message of `type` arrives (others, e.g. the 100 Hz STATE stream, are counted in
 // `seen`) or `timeout_s` of MCU time passed.
-bool await_message(hil::HilRig& rig, proto::FrameDecoder& dec, std::uint8_t type,
-                   proto::Message& out, double timeout_s, int* seen = nullptr) {
+bool await_message(HilRig& rig, proto::FrameDecoder& dec, std::uint8_t type, proto::Message& out,
+                   double timeout_s, int* seen = nullptr) {
   std::vector<std::uint8_t> bytes;
   for (double t = 0; t < timeout_s; t += 1e-3) {
     if (!rig.run_for(1e-3)) return false;
@@ -491,7 +488,7 @@ bool await_message(hil::HilRig& rig, proto::FrameDecoder& dec, std::uint8_t type
 TEST(HilRealFirmware, HelloRequestIsAnsweredWithHello) {
   REQUIRE_REAL_FW();
   auto arm = make_arm();
-  hil::HilRig dut(elf, *arm);
+  HilRig dut(elf, *arm);
   ASSERT_TRUE(dut.run_for(0.02));  // boot
   proto::Message req{};
   req.type = proto::kHelloRequest;
@@ -522,7 +519,7 @@ TEST(HilRealFirmware, HelloRequestIsAnsweredWithHello) {
 TEST(HilRealFirmware, StreamsStateAt100HzDetachedWhileDisabledAndLatchesTheEstop) {
   REQUIRE_REAL_FW();
   auto arm = make_arm();
-  hil::HilRig dut(elf, *arm);
+  HilRig dut(elf, *arm);
   ASSERT_TRUE(dut.run_for(0.02));
   proto::FrameDecoder dec;
   std::vector<proto::State> states;
@@ -564,8 +561,8 @@ TEST(HilRealFirmware, StreamsStateAt100HzDetachedWhileDisabledAndLatchesTheEstop
 
 // A host for the firmware tests below: frames out, STATE and ACK/NACK in, on the MCU clock.
 struct FirmwareHost {
-  explicit FirmwareHost(hil::HilRig& r) : rig(r) {}
-  hil::HilRig& rig;
+  explicit FirmwareHost(HilRig& r) : rig(r) {}
+  HilRig& rig;
   proto::FrameDecoder dec;
   std::uint8_t seq = 0;
   proto::State state{};
@@ -629,7 +626,7 @@ struct FirmwareHost {
 TEST(HilRealFirmware, AnOpenEstopCircuitStopsTheArm) {
   REQUIRE_REAL_FW();
   auto arm = make_arm();
-  hil::HilRig dut(elf, *arm);
+  HilRig dut(elf, *arm);
   dut.set_estop(true);  // nothing connected: the pull-up reads high from the start
   FirmwareHost host(dut);
   ASSERT_TRUE(host.run(0.05));
@@ -651,7 +648,7 @@ TEST(HilRealFirmware, AnOpenEstopCircuitStopsTheArm) {
 TEST(HilRealFirmware, CalibrationRoundTripAndEepromSave) {
   REQUIRE_REAL_FW();
   auto arm = make_arm();
-  hil::HilRig dut(elf, *arm);
+  HilRig dut(elf, *arm);
   FirmwareHost host(dut);
   ASSERT_TRUE(host.run(0.05));
   ASSERT_TRUE(host.have_state);
@@ -683,7 +680,7 @@ TEST(HilRealFirmware, CalibrationRoundTripAndEepromSave) {
 TEST(HilRealFirmware, LimitsClampSetpointsAndTheLinkWatchdogHoldsThenDetaches) {
   REQUIRE_REAL_FW();
   auto arm = make_arm();
-  hil::HilRig dut(elf, *arm);
+  HilRig dut(elf, *arm);
   FirmwareHost host(dut);
   ASSERT_TRUE(host.run(0.05));
   // Joint 0 limited to ±0.2 rad; then a setpoint of 0.6 rad must stop at the limit.
@@ -712,7 +709,7 @@ TEST(HilRealFirmware, LimitsClampSetpointsAndTheLinkWatchdogHoldsThenDetaches) {
 TEST(HilRealFirmware, StalledJointTripsTheFollowingError) {
   REQUIRE_REAL_FW();
   auto arm = make_arm();
-  hil::HilRig dut(elf, *arm);
+  HilRig dut(elf, *arm);
   FirmwareHost host(dut);
   ASSERT_TRUE(host.run(0.05));
   ASSERT_EQ(host.command(proto::kEnable, 0xFF).type, proto::kAck);

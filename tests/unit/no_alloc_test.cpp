@@ -51,7 +51,7 @@ TEST(NoAllocation, ChainFkJacobianAndTreeFk) {
 }
 
 // An arm that is exactly where it was commanded, one period late; no heap use once configured.
-class PerfectArm final : public control::HardwareInterface {
+class PerfectArm final : public HardwareInterface {
  public:
   PerfectArm(std::vector<std::string> joints, const VecX& q0)
       : joints_(std::move(joints)), q_(q0) {}
@@ -61,11 +61,11 @@ class PerfectArm final : public control::HardwareInterface {
   void on_configure() override {}
   void on_activate() override {}
   void on_deactivate() override {}
-  bool on_read(control::JointState& state) override {
+  bool on_read(JointState& state) override {
     state.position = q_;
     return true;
   }
-  bool on_write(const control::JointCommand& command, double) override {
+  bool on_write(const JointCommand& command, double) override {
     q_ = command.position;
     return true;
   }
@@ -77,13 +77,13 @@ class PerfectArm final : public control::HardwareInterface {
 };
 
 // Records the allocation counter at every control period.
-class AllocationProbe final : public control::ExecutionObserver {
+class AllocationProbe final : public ExecutionObserver {
  public:
   void on_start(const Plan&, const KinematicChain&) override {
     counts.reserve(10000);
     mallocs.reserve(10000);
   }
-  void on_period(const control::PeriodSample&, control::PeriodControl&) override {
+  void on_period(const PeriodSample&, PeriodControl&) override {
     counts.push_back(g_allocations.load());
     mallocs.push_back(g_mallocs.load());
   }
@@ -124,14 +124,13 @@ TEST(NoAllocation, TheExecutionLoopPerPeriod) {
   plan.segments[1].event.type = GripperEvent::Type::kOpen;
   plan.segments[1].event.object = "box";
   PerfectArm arm(joints, q0);
-  control::ControllerSettings cs;
-  cs.kind = control::ControllerKind::kPid;
-  control::JointController controller(chain, servos, cs);
+  ControllerSettings cs;
+  cs.kind = ControllerKind::kPid;
+  JointController controller(chain, servos, cs);
   AllocationProbe probe;
-  control::ExecutorSettings es;
+  ExecutorSettings es;
   es.observers.push_back(&probe);
-  const control::ExecutionReport r =
-      control::execute_plan(plan, *chain, arm, controller, nullptr, es);
+  const ExecutionReport r = execute_plan(plan, *chain, arm, controller, nullptr, es);
   ASSERT_TRUE(r.completed) << r.fault;
   ASSERT_EQ(static_cast<int>(probe.counts.size()), r.periods);
   ASSERT_GT(r.periods, 4000);  // 3 s of motion, the dwells and the gripper events

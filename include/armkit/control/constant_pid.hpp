@@ -29,7 +29,6 @@
 #include "armkit/control/pid.hpp"
 
 namespace armkit {
-namespace control {
 
 namespace constant_pid_detail {
 
@@ -249,5 +248,4 @@ template <class C>
 constexpr int32_t ConstantPid<C>::kIntegralMax;
 #endif
 
-}  // namespace control
 }  // namespace armkit

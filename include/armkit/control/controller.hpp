@@ -20,7 +20,7 @@
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "armkit/kinematics/statics.hpp"
 
-namespace armkit::control {
+namespace armkit {
 
 /// Which controller.
 enum class ControllerKind { kOpenLoop, kPid, kHybrid };
@@ -111,4 +111,4 @@ class JointController {
   VecX q_full_, torque_, command_, filtered_;
 };
 
-}  // namespace armkit::control
+}  // namespace armkit

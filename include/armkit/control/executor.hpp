@@ -20,7 +20,7 @@
 #include "armkit/control/safety.hpp"
 #include "armkit/plan/plan.hpp"
 
-namespace armkit::control {
+namespace armkit {
 
 /// Progress of an execution, for a live line.
 struct ExecutionProgress {
@@ -170,4 +170,4 @@ ExecutionReport execute_plan(const Plan& plan, const KinematicChain& chain, Hard
 /// The report as JSON (format "armkit_execution" version 1), angles in degrees, lengths in mm.
 std::string report_to_json(const ExecutionReport& report);
 
-}  // namespace armkit::control
+}  // namespace armkit

@@ -31,7 +31,6 @@
 #endif
 
 namespace armkit {
-namespace control {
 
 namespace fixed_detail {
 // The 32-bit building blocks of ARMKIT_FIXED_NARROW_ARITHMETIC, on raw values. Compiled on every
@@ -739,5 +738,4 @@ constexpr Fixed<FracBits> multiply_accumulate(Fixed<FracBits> acc, Fixed<FracBit
 /// Q15.16: 16 integer bits (with the sign), 16 fractional bits; range about ±32768, step 1.5e-5.
 using Q16 = Fixed<16>;
 
-}  // namespace control
 }  // namespace armkit

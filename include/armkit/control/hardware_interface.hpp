@@ -10,7 +10,7 @@
 
 #include "armkit/core/types.hpp"
 
-namespace armkit::control {
+namespace armkit {
 
 /// Lifecycle states (ros2_control's primary states).
 enum class HardwareState { kUnconfigured, kInactive, kActive, kFinalized };
@@ -85,4 +85,4 @@ class HardwareInterface {
   std::string error_;
 };
 
-}  // namespace armkit::control
+}  // namespace armkit

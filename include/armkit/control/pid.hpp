@@ -6,7 +6,7 @@
 /// Header-only and firmware-portable: it includes only <stdint.h> and compiles as C++14 without a
 /// C++ standard library (avr-gcc 5.4, ATmega2560; tests/control/pid_avr_check.cpp proves it), so
 /// there is no heap, no exception, no virtual and no STL here. The number type T is double, float
-/// or armkit::control::Fixed<N> (fixed_point.hpp); the coefficients are computed once in double
+/// or armkit::Fixed<N> (fixed_point.hpp); the coefficients are computed once in double
 /// (32-bit on AVR) and converted to T, so the step does only T's + − *, comparisons and
 /// multiply_accumulate (for Fixed, exact running sums with the remainder carried).
 ///
@@ -24,7 +24,6 @@
 #include <stdint.h>
 
 namespace armkit {
-namespace control {
 
 namespace detail {
 // <limits> and <cmath> are not available on AVR: the compiler's own constants (GCC and Clang
@@ -318,5 +317,4 @@ class Pid {
   bool saturated_ = false;
 };
 
-}  // namespace control
 }  // namespace armkit

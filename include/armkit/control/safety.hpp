@@ -27,7 +27,7 @@
 #include "armkit/model/robot_model.hpp"
 #include "armkit/model/servo.hpp"
 
-namespace armkit::control {
+namespace armkit {
 
 /// Thermal and electrical parameters of one servo. Temperatures in °C, differences in K.
 struct ThermalParams {
@@ -291,4 +291,4 @@ class SafetyMonitor {
   std::array<char, 256> reason_{};
 };
 
-}  // namespace armkit::control
+}  // namespace armkit

@@ -9,7 +9,7 @@
 
 #include "armkit/model/servo.hpp"
 
-namespace armkit::control {
+namespace armkit {
 
 /// Angle ↔ pulse width ↔ ADC counts for one joint.
 struct ServoCalibration {
@@ -50,4 +50,4 @@ struct ServoCalibration {
   [[nodiscard]] double adc_resolution() const { return 1.0 / std::abs(a); }
 };
 
-}  // namespace armkit::control
+}  // namespace armkit

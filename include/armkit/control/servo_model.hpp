@@ -13,7 +13,7 @@
 #include "armkit/control/servo_calibration.hpp"
 #include "armkit/model/servo.hpp"
 
-namespace armkit::control {
+namespace armkit {
 
 /// Servo properties that hobby-servo datasheets do not publish. Each default is a typical value
 /// for the class of servo (not fitted to any target); docs/control.md gives the reasoning.
@@ -63,4 +63,4 @@ std::vector<ServoUnit> make_servo_units(const ServoTable& servos,
                                         const ServoAssumptions& assumptions, double variation = 0.0,
                                         std::uint64_t seed = 1);
 
-}  // namespace armkit::control
+}  // namespace armkit

@@ -12,7 +12,7 @@
 #include <cstddef>
 #include <deque>
 
-namespace armkit::drivers {
+namespace armkit {
 
 class DeviceClock {
  public:
@@ -43,4 +43,4 @@ class DeviceClock {
   std::deque<Arrival> window_;  // offsets increasing from the front, arrivals in time order
 };
 
-}  // namespace armkit::drivers
+}  // namespace armkit

@@ -16,7 +16,6 @@
 #include <stdint.h>
 
 namespace armkit {
-namespace drivers {
 namespace proto {
 
 const uint8_t kProtocolVersion = 1;  ///< HELLO.protocol of this implementation
@@ -231,5 +230,4 @@ class FrameDecoder {
 };
 
 }  // namespace proto
-}  // namespace drivers
 }  // namespace armkit

@@ -20,7 +20,7 @@
 #include "armkit/control/hardware_interface.hpp"
 #include "armkit/drivers/protocol.hpp"
 
-namespace armkit::drivers {
+namespace armkit {
 
 /// A byte link: a serial port, a pty, or an in-process pipe.
 class Transport {
@@ -89,7 +89,7 @@ struct SerialDriverSettings {
 
 /// The serial hardware interface. Joint names come from the plan/model; the firmware must report
 /// the same joint count.
-class SerialDriver final : public control::HardwareInterface {
+class SerialDriver final : public HardwareInterface {
  public:
   /// `open`: how to open the link; empty opens `settings.port` as a SerialPort at `settings.baud`.
   SerialDriver(std::vector<std::string> joints, SerialDriverSettings settings,
@@ -118,8 +118,8 @@ class SerialDriver final : public control::HardwareInterface {
   void on_configure() override;
   void on_activate() override;
   void on_deactivate() override;
-  bool on_read(control::JointState& state) override;
-  bool on_write(const control::JointCommand& command, double period_s) override;
+  bool on_read(JointState& state) override;
+  bool on_write(const JointCommand& command, double period_s) override;
   bool on_set_gripper(bool closed, double mass_kg, const Vec3& p_tip_com) override;
 
  private:
@@ -138,4 +138,4 @@ class SerialDriver final : public control::HardwareInterface {
   std::string firmware_;
 };
 
-}  // namespace armkit::drivers
+}  // namespace armkit

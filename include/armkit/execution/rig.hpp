@@ -42,7 +42,7 @@ struct RigSettings {
   std::filesystem::path firmware;  ///< emulator: the firmware's ELF (armkit_mega.elf)
   /// The host's controller. Over serial (and in the emulator) the firmware runs the joint PID and
   /// the host streams the reference, so the controller is open loop whatever is asked.
-  control::ControllerKind controller = control::ControllerKind::kHybrid;
+  ControllerKind controller = ControllerKind::kHybrid;
   std::optional<std::uint64_t> noise_seed;  ///< sim: sensor-noise seed (unset: the simulator's)
   /// The safety monitor trips at this factor times the model's velocity limit (1.25: 25 % above
   /// the limit the planner timed against).
@@ -57,10 +57,10 @@ struct ExecutionRig {
   std::shared_ptr<const KinematicChain> chain;  ///< the plan's base → tip chain with its TCP
   /// What the hardware needs alive, destroyed after it (the emulator and its simulated arm).
   std::shared_ptr<void> backend;
-  std::unique_ptr<control::HardwareInterface> hardware;
-  std::unique_ptr<control::JointController> controller;
-  std::unique_ptr<control::SafetyMonitor> monitor;
-  control::ControllerKind controller_kind = control::ControllerKind::kHybrid;  ///< as built
+  std::unique_ptr<HardwareInterface> hardware;
+  std::unique_ptr<JointController> controller;
+  std::unique_ptr<SafetyMonitor> monitor;
+  ControllerKind controller_kind = ControllerKind::kHybrid;  ///< as built
 };
 
 /// The robot file of `plan`: as written when it exists, else beside `plan.source` (the plan
@@ -74,8 +74,7 @@ std::filesystem::path find_robot_file(const Plan& plan);
 /// the robot, and what loading the robot or starting the emulator throws.
 ExecutionRig make_rig(const Plan& plan, const RigSettings& settings = {});
 
-/// Executes `plan` on `rig` with its safety monitor. @throws what `control::execute_plan` throws.
-control::ExecutionReport execute(const Plan& plan, ExecutionRig& rig,
-                                 const control::ExecutorSettings& settings = {});
+/// Executes `plan` on `rig` with its safety monitor. @throws what `execute_plan` throws.
+ExecutionReport execute(const Plan& plan, ExecutionRig& rig, const ExecutorSettings& settings = {});
 
 }  // namespace armkit

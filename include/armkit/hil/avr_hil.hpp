@@ -1,7 +1,7 @@
 #pragma once
 /// @file
 /// Hardware in the loop: the arm's real firmware (an ATmega2560 ELF) runs in the simavr emulator
-/// and drives armkit's simulated arm (`sim::SimArm`) through the pins it would drive on the
+/// and drives armkit's simulated arm (`SimArm`) through the pins it would drive on the
 /// bench. Only this layer sees simavr; its types stay behind the pimpl.
 ///
 /// Wiring (the firmware's fixed pin map):
@@ -31,7 +31,7 @@
 #include "armkit/core/types.hpp"
 #include "armkit/sim/sim_arm.hpp"
 
-namespace armkit::hil {
+namespace armkit {
 
 /// Number of servo channels of the firmware's pin map.
 inline constexpr int kHilJoints = 6;
@@ -97,7 +97,7 @@ class HilRig {
   /// outlive the rig; the rig alone advances it from now on.
   /// @throws FileError when the ELF cannot be read, InvalidArgument on bad settings or arm,
   ///         Error when simavr cannot make or load the MCU.
-  HilRig(const std::filesystem::path& elf, sim::SimArm& arm, HilSettings settings = {});
+  HilRig(const std::filesystem::path& elf, SimArm& arm, HilSettings settings = {});
   /// Stops the real-time thread. After real-time mode the emulator and the pty are left alive
   /// (simavr's `uart_pty_stop` can hang): they go when the process exits.
   ~HilRig();
@@ -149,7 +149,7 @@ class HilRig {
   /// The last pot voltages injected into ADC0..5 (V).
   [[nodiscard]] VecX injected_pot_voltages() const;
   /// The arm's true state (thread-safe snapshot in real-time mode).
-  [[nodiscard]] control::TruthState truth() const;
+  [[nodiscard]] TruthState truth() const;
   [[nodiscard]] HilStats stats() const;
 
   /// Real time: attaches a pty to UART0 and starts the emulation thread, paced so MCU time
@@ -171,4 +171,4 @@ class HilRig {
 /// (round(V/vref·1024), clamped to 0..1023).
 int ideal_adc_count(double volts, double vref);
 
-}  // namespace armkit::hil
+}  // namespace armkit

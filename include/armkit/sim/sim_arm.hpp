@@ -22,12 +22,12 @@
 #include "armkit/model/robot_model.hpp"
 #include "armkit/model/servo.hpp"
 
-namespace armkit::sim {
+namespace armkit {
 
 /// Settings of the simulated arm.
 struct SimSettings {
-  double timestep_s = 0.001;        ///< physics step (s)
-  control::ServoAssumptions servo;  ///< what the datasheets do not give
+  double timestep_s = 0.001;  ///< physics step (s)
+  ServoAssumptions servo;     ///< what the datasheets do not give
   /// Unit-to-unit spread: each servo's stall torque, speed and band within ±this fraction of
   /// nominal (seeded by `unit_seed`), so the controller's servo data is not exact.
   double unit_variation = 0.10;
@@ -45,11 +45,11 @@ struct SimSettings {
 /// MJCF text of the arm (bodies, inertials, collision geometry as non-contacting geoms, servo
 /// joint pairs with armature, friction and backlash range, motor actuators, a payload body at the
 /// tip link). @throws InvalidArgument when a joint has no servo or the model has no inertials.
-std::string build_mjcf(const RobotModel& model, const std::vector<control::ServoUnit>& units,
+std::string build_mjcf(const RobotModel& model, const std::vector<ServoUnit>& units,
                        const std::string& tip_link, const SimSettings& settings);
 
 /// The simulated arm. Not thread-safe; one per thread.
-class SimArm final : public control::HardwareInterface {
+class SimArm final : public HardwareInterface {
  public:
   /// `joints`: the commanded joints, all with servos; `tip_link`: where payloads attach.
   /// @throws InvalidArgument / MuJoCo's compile message wrapped in Error on a bad model.
@@ -80,8 +80,8 @@ class SimArm final : public control::HardwareInterface {
   [[nodiscard]] double time() const;
   /// The MJCF the physics was compiled from.
   [[nodiscard]] const std::string& mjcf() const { return mjcf_; }
-  [[nodiscard]] const std::vector<control::ServoUnit>& units() const { return units_; }
-  [[nodiscard]] control::TruthState truth() const override;
+  [[nodiscard]] const std::vector<ServoUnit>& units() const { return units_; }
+  [[nodiscard]] TruthState truth() const override;
   /// Payload currently held (kg).
   [[nodiscard]] double payload() const;
 
@@ -89,8 +89,8 @@ class SimArm final : public control::HardwareInterface {
   void on_configure() override;
   void on_activate() override;
   void on_deactivate() override;
-  bool on_read(control::JointState& state) override;
-  bool on_write(const control::JointCommand& command, double period_s) override;
+  bool on_read(JointState& state) override;
+  bool on_write(const JointCommand& command, double period_s) override;
   bool on_set_gripper(bool closed, double mass_kg, const Vec3& p_tip_com) override;
 
  private:
@@ -99,9 +99,9 @@ class SimArm final : public control::HardwareInterface {
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::vector<std::string> joints_;
-  std::vector<control::ServoUnit> units_;
+  std::vector<ServoUnit> units_;
   std::string mjcf_;
   double frame_period_ = 0.02;
 };
 
-}  // namespace armkit::sim
+}  // namespace armkit

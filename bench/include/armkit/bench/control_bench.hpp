@@ -52,14 +52,14 @@ struct ControlPayloadPoint {
 struct ControlBenchResult {
   std::vector<std::string> joints;
   double shoulder_horizontal_rad = 0;  ///< start of the step: the upper arm horizontal
-  std::map<control::ControllerKind, ControlStepResult> steps;
+  std::map<ControllerKind, ControlStepResult> steps;
   double tracking_duration_s = 0;  ///< the multi-point path's duration (s)
   /// Worst tracking error per joint (rad), per controller.
-  std::map<control::ControllerKind, VecX> tracking_max_rad;
+  std::map<ControllerKind, VecX> tracking_max_rad;
   std::vector<double> track_t;                     ///< hybrid's tracking error series: time (s)
   std::vector<std::vector<double>> track_err_deg;  ///< per joint, actual − reference (deg)
   std::string pick_place_source;
-  std::map<control::ControllerKind, std::vector<double>> place_err_mm;  ///< per place
+  std::map<ControllerKind, std::vector<double>> place_err_mm;  ///< per place
   std::vector<double> ex, ey, ez;  ///< hybrid's place errors per axis (mm)
   std::vector<ControlPayloadPoint> payload_sweep;
   double payload_breakdown_kg = 0;  ///< first payload tracking beyond 1° (NaN: none)
