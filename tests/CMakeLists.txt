@@ -32,6 +32,7 @@ armkit_test(armkit_unit_tests
   SOURCES unit/model_builder_test.cpp unit/urdf_diagnostics_test.cpp unit/dh_test.cpp
           unit/kinematics_test.cpp unit/statics_test.cpp unit/no_alloc_test.cpp
           unit/sincos_test.cpp unit/moveit_io_test.cpp
+          unit/enum_names_test.cpp
   LABELS unit
   LIBS armkit::kinematics armkit::control)
 

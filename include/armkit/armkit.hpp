@@ -6,6 +6,7 @@
 /// header is its folder). `armkit::hil` is built only where simavr is found.
 
 #include "armkit/core/check.hpp"
+#include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/paths.hpp"
 #include "armkit/core/random.hpp"

@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "armkit/collision/collision_scene.hpp"
+#include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 #include "yaml.hpp"
@@ -15,28 +16,18 @@
 namespace armkit {
 
 namespace {
+constexpr EnumName<AllowedReason> kReasonNames[] = {
+    {AllowedReason::kNone, "None"},   {AllowedReason::kAdjacent, "Adjacent"},
+    {AllowedReason::kNever, "Never"}, {AllowedReason::kAlways, "Always"},
+    {AllowedReason::kRigid, "Rigid"}, {AllowedReason::kUser, "User"}};
+
 const char* reason_name(AllowedReason r) {
-  switch (r) {
-    case AllowedReason::kNone:
-      return "None";
-    case AllowedReason::kAdjacent:
-      return "Adjacent";
-    case AllowedReason::kNever:
-      return "Never";
-    case AllowedReason::kAlways:
-      return "Always";
-    case AllowedReason::kRigid:
-      return "Rigid";
-    case AllowedReason::kUser:
-      return "User";
-  }
-  return "User";
+  return enum_name(kReasonNames, r, "User");
 }
+// The reason named; any other name, and "None" too (a listed pair is allowed), reads as User.
 AllowedReason reason_from(const std::string& s) {
-  for (auto r : {AllowedReason::kAdjacent, AllowedReason::kNever, AllowedReason::kAlways,
-                 AllowedReason::kRigid})
-    if (s == reason_name(r)) return r;
-  return AllowedReason::kUser;
+  const auto r = enum_from_name(kReasonNames, s);
+  return r && *r != AllowedReason::kNone ? *r : AllowedReason::kUser;
 }
 
 // Links rigidly joined (fixed joints only between them) and links joined by one movable joint

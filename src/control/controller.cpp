@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 
 namespace armkit {
@@ -12,24 +13,20 @@ const RobotModel& model_of(const std::shared_ptr<const KinematicChain>& chain) {
 }
 }  // namespace
 
+constexpr EnumName<ControllerKind> kControllerKindNames[] = {
+    {ControllerKind::kOpenLoop, "open-loop"},
+    {ControllerKind::kPid, "pid"},
+    {ControllerKind::kHybrid, "hybrid"}};
+
 const char* to_string(ControllerKind kind) {
-  switch (kind) {
-    case ControllerKind::kOpenLoop:
-      return "open-loop";
-    case ControllerKind::kPid:
-      return "pid";
-    case ControllerKind::kHybrid:
-      return "hybrid";
-  }
-  return "?";
+  return enum_name(kControllerKindNames, kind, "?");
 }
 
 ControllerKind controller_kind_from_string(const std::string& name) {
-  if (name == "open-loop" || name == "open_loop" || name == "openloop")
-    return ControllerKind::kOpenLoop;
-  if (name == "pid") return ControllerKind::kPid;
-  if (name == "hybrid") return ControllerKind::kHybrid;
-  throw InvalidArgument("controller '" + name + "': expected open-loop, pid or hybrid");
+  if (name == "open_loop" || name == "openloop") return ControllerKind::kOpenLoop;
+  if (const auto kind = enum_from_name(kControllerKindNames, name)) return *kind;
+  throw InvalidArgument("controller '" + name + "': expected " +
+                        enum_names_text(kControllerKindNames));
 }
 
 JointController::JointController(std::shared_ptr<const KinematicChain> chain,

@@ -2,22 +2,19 @@
 
 #include <cmath>
 
+#include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 
 namespace armkit {
 
+constexpr EnumName<HardwareState> kHardwareStateNames[] = {
+    {HardwareState::kUnconfigured, "unconfigured"},
+    {HardwareState::kInactive, "inactive"},
+    {HardwareState::kActive, "active"},
+    {HardwareState::kFinalized, "finalized"}};
+
 const char* to_string(HardwareState state) {
-  switch (state) {
-    case HardwareState::kUnconfigured:
-      return "unconfigured";
-    case HardwareState::kInactive:
-      return "inactive";
-    case HardwareState::kActive:
-      return "active";
-    case HardwareState::kFinalized:
-      return "finalized";
-  }
-  return "?";
+  return enum_name(kHardwareStateNames, state, "?");
 }
 
 void HardwareInterface::require(HardwareState expected, const char* call) const {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <utility>
 
+#include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 
 namespace armkit {
@@ -181,34 +182,23 @@ double ThermalModel::derate_factor(double temperature_c) const {
 
 // --- names ----------------------------------------------------------------------------------
 
+constexpr EnumName<Fault> kFaultNames[] = {{Fault::kNone, "none"},
+                                           {Fault::kFollowingError, "following_error"},
+                                           {Fault::kPositionLimit, "position_limit"},
+                                           {Fault::kVelocityLimit, "velocity_limit"},
+                                           {Fault::kOverTemperature, "over_temperature"},
+                                           {Fault::kNonFiniteInput, "non_finite_input"}};
+
 const char* to_string(Fault fault) {
-  switch (fault) {
-    case Fault::kNone:
-      return "none";
-    case Fault::kFollowingError:
-      return "following_error";
-    case Fault::kPositionLimit:
-      return "position_limit";
-    case Fault::kVelocityLimit:
-      return "velocity_limit";
-    case Fault::kOverTemperature:
-      return "over_temperature";
-    case Fault::kNonFiniteInput:
-      return "non_finite_input";
-  }
-  return "unknown";
+  return enum_name(kFaultNames, fault, "unknown");
 }
 
+constexpr EnumName<SafetyState> kSafetyStateNames[] = {{SafetyState::kOk, "ok"},
+                                                       {SafetyState::kDerating, "derating"},
+                                                       {SafetyState::kStopped, "stopped"}};
+
 const char* to_string(SafetyState state) {
-  switch (state) {
-    case SafetyState::kOk:
-      return "ok";
-    case SafetyState::kDerating:
-      return "derating";
-    case SafetyState::kStopped:
-      return "stopped";
-  }
-  return "unknown";
+  return enum_name(kSafetyStateNames, state, "unknown");
 }
 
 // --- configuration --------------------------------------------------------------------------

@@ -2,6 +2,7 @@
 
 #include <system_error>
 
+#include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/drivers/serial_driver.hpp"
 #include "armkit/model/load.hpp"
@@ -14,22 +15,17 @@ namespace armkit {
 
 namespace fs = std::filesystem;
 
+constexpr EnumName<RigDriver> kRigDriverNames[] = {
+    {RigDriver::kSim, "sim"}, {RigDriver::kSerial, "serial"}, {RigDriver::kEmulator, "emulator"}};
+
 const char* to_string(RigDriver driver) {
-  switch (driver) {
-    case RigDriver::kSim:
-      return "sim";
-    case RigDriver::kSerial:
-      return "serial";
-    case RigDriver::kEmulator:
-      return "emulator";
-  }
-  return "sim";
+  return enum_name(kRigDriverNames, driver, "sim");
 }
 
 RigDriver rig_driver_from_string(const std::string& name) {
-  for (RigDriver d : {RigDriver::kSim, RigDriver::kSerial, RigDriver::kEmulator})
-    if (name == to_string(d)) return d;
-  throw InvalidArgument("execute: driver '" + name + "': expected sim, serial or emulator");
+  if (const auto driver = enum_from_name(kRigDriverNames, name)) return *driver;
+  throw InvalidArgument("execute: driver '" + name + "': expected " +
+                        enum_names_text(kRigDriverNames));
 }
 
 namespace {

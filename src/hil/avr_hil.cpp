@@ -21,6 +21,7 @@
 #include <mutex>
 #include <thread>
 
+#include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 
@@ -106,27 +107,14 @@ double read_timer(const avr_t* avr, const TimerRegs& t, double f_cpu, int first,
   return running ? (top + 1) * tick : 0.0;
 }
 
+// simavr's CPU states (an unscoped C enum) by name.
+constexpr EnumName<int> kCpuStateNames[] = {{cpu_Limbo, "limbo"},     {cpu_Stopped, "stopped"},
+                                            {cpu_Running, "running"}, {cpu_Sleeping, "sleeping"},
+                                            {cpu_Step, "step"},       {cpu_StepDone, "step-done"},
+                                            {cpu_Done, "done"},       {cpu_Crashed, "crashed"}};
+
 const char* state_name(int s) {
-  switch (s) {
-    case cpu_Limbo:
-      return "limbo";
-    case cpu_Stopped:
-      return "stopped";
-    case cpu_Running:
-      return "running";
-    case cpu_Sleeping:
-      return "sleeping";
-    case cpu_Step:
-      return "step";
-    case cpu_StepDone:
-      return "step-done";
-    case cpu_Done:
-      return "done";
-    case cpu_Crashed:
-      return "crashed";
-    default:
-      return "unknown";
-  }
+  return enum_name(kCpuStateNames, s, "unknown");
 }
 
 void check_joint(int joint, const char* fn) {

@@ -102,17 +102,13 @@ RobotModelPtr load_dh_yaml_string(const std::string& text, const std::string& fi
     const std::string child =
         r["link"] ? yaml::string(file, r["link"], ctx + ".link") : "link_" + std::to_string(i + 1);
     const std::string type = r["type"] ? yaml::string(file, r["type"], ctx + ".type") : "revolute";
-    if (type == "revolute")
-      j.type = JointType::kRevolute;
-    else if (type == "continuous")
-      j.type = JointType::kContinuous;
-    else if (type == "prismatic")
-      j.type = JointType::kPrismatic;
-    else
+    const auto joint_type = enum_from_name(detail::kJointTypeNames, type);
+    if (!joint_type || *joint_type == JointType::kFixed)
       throw ParseError(yaml::where(file, r["type"]), ctx +
                                                          ".type: expected revolute, continuous or "
                                                          "prismatic, found '" +
                                                          type + "'");
+    j.type = *joint_type;
     const double a = yaml::required_number(file, r, "a", ctx);
     const double alpha = yaml::required_number(file, r, "alpha", ctx) * angle;
     const double d = yaml::required_number(file, r, "d", ctx);

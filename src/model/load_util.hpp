@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "armkit/core/enum_names.hpp"
 #include "armkit/model/load.hpp"
 #include "file.hpp"
 
@@ -15,6 +16,12 @@ namespace armkit::detail {
 /// Lengths beyond this (m) in robot and scene files are input errors: no arm is a kilometre long,
 /// and sizes near the largest double overflow the collision checker's bounds.
 inline constexpr double kMaxLength = 1e3;
+
+/// The joint types by their URDF names, for `to_string(JointType)` and the loaders' parsers.
+inline constexpr EnumName<JointType> kJointTypeNames[] = {{JointType::kRevolute, "revolute"},
+                                                          {JointType::kContinuous, "continuous"},
+                                                          {JointType::kPrismatic, "prismatic"},
+                                                          {JointType::kFixed, "fixed"}};
 
 /// The file a mesh URI names, or nullopt when no candidate exists.
 std::optional<std::filesystem::path> resolve_mesh_uri(

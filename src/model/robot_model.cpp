@@ -84,17 +84,7 @@ Geometry Geometry::mesh(const std::filesystem::path& file, const Vec3& scale, co
 }
 
 const char* to_string(JointType type) {
-  switch (type) {
-    case JointType::kRevolute:
-      return "revolute";
-    case JointType::kContinuous:
-      return "continuous";
-    case JointType::kPrismatic:
-      return "prismatic";
-    case JointType::kFixed:
-      return "fixed";
-  }
-  return "?";
+  return enum_name(detail::kJointTypeNames, type, "?");
 }
 
 int RobotModel::rigid_root(int link) const {

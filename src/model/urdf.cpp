@@ -176,11 +176,10 @@ Scan prescan(const std::string& xml, const std::string& file) {
         throw ParseError({file, j.line}, owner + ": joint type '" + j.type +
                                              "' is not supported; expected revolute, continuous, "
                                              "prismatic or fixed");
-      if (j.type != "revolute" && j.type != "continuous" && j.type != "prismatic" &&
-          j.type != "fixed")
-        throw ParseError({file, j.line},
-                         owner + ": unknown joint type '" + j.type +
-                             "'; expected revolute, continuous, prismatic or fixed");
+      if (!enum_from_name(detail::kJointTypeNames, j.type))
+        throw ParseError({file, j.line}, owner + ": unknown joint type '" + j.type +
+                                             "'; expected " +
+                                             enum_names_text(detail::kJointTypeNames));
       const auto* parent = e->FirstChildElement("parent");
       const auto* child = e->FirstChildElement("child");
       if (!parent || !parent->Attribute("link"))
@@ -214,10 +213,7 @@ Scan prescan(const std::string& xml, const std::string& file) {
 }
 
 JointType joint_type_from(const std::string& t) {
-  if (t == "revolute") return JointType::kRevolute;
-  if (t == "continuous") return JointType::kContinuous;
-  if (t == "prismatic") return JointType::kPrismatic;
-  return JointType::kFixed;
+  return enum_from_name(detail::kJointTypeNames, t).value_or(JointType::kFixed);
 }
 
 // Structural checks (duplicates, unknown links, cycles, roots, mimic masters) on the scanned names,

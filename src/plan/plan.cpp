@@ -2,33 +2,22 @@
 
 #include <cmath>
 
+#include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 
 namespace armkit {
 
+constexpr EnumName<SegmentKind> kSegmentKindNames[] = {
+    {SegmentKind::kTransit, "transit"}, {SegmentKind::kApproach, "approach"},
+    {SegmentKind::kLift, "lift"},       {SegmentKind::kPlace, "place"},
+    {SegmentKind::kRetreat, "retreat"}, {SegmentKind::kPath, "path"}};
+
 const char* to_string(SegmentKind kind) {
-  switch (kind) {
-    case SegmentKind::kTransit:
-      return "transit";
-    case SegmentKind::kApproach:
-      return "approach";
-    case SegmentKind::kLift:
-      return "lift";
-    case SegmentKind::kPlace:
-      return "place";
-    case SegmentKind::kRetreat:
-      return "retreat";
-    case SegmentKind::kPath:
-      return "path";
-  }
-  return "transit";
+  return enum_name(kSegmentKindNames, kind, "transit");
 }
 
 std::optional<SegmentKind> segment_kind_from_string(const std::string& name) {
-  for (SegmentKind k : {SegmentKind::kTransit, SegmentKind::kApproach, SegmentKind::kLift,
-                        SegmentKind::kPlace, SegmentKind::kRetreat, SegmentKind::kPath})
-    if (name == to_string(k)) return k;
-  return std::nullopt;
+  return enum_from_name(kSegmentKindNames, name);
 }
 
 void check_plan(const Plan& plan) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 
+#include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 #include "armkit/ik/ik.hpp"
@@ -17,20 +18,14 @@ using planning_detail::Clock;
 using planning_detail::pairs_text;
 using planning_detail::seconds_since;
 
+constexpr EnumName<PlanStatus> kPlanStatusNames[] = {{PlanStatus::kSuccess, "success"},
+                                                     {PlanStatus::kTimeout, "timeout"},
+                                                     {PlanStatus::kInvalidStart, "invalid_start"},
+                                                     {PlanStatus::kInvalidGoal, "invalid_goal"},
+                                                     {PlanStatus::kInfeasible, "infeasible"}};
+
 const char* to_string(PlanStatus status) {
-  switch (status) {
-    case PlanStatus::kSuccess:
-      return "success";
-    case PlanStatus::kTimeout:
-      return "timeout";
-    case PlanStatus::kInvalidStart:
-      return "invalid_start";
-    case PlanStatus::kInvalidGoal:
-      return "invalid_goal";
-    case PlanStatus::kInfeasible:
-      return "infeasible";
-  }
-  return "unknown";
+  return enum_name(kPlanStatusNames, status, "unknown");
 }
 
 // ---------------------------------------------------------------------------------------------

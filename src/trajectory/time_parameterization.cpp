@@ -5,6 +5,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/kinematics/chain.hpp"
 #include "armkit/trajectory/spline_timing.hpp"
@@ -12,16 +13,12 @@
 
 namespace armkit {
 
+constexpr EnumName<TimingStatus> kTimingStatusNames[] = {{TimingStatus::kSuccess, "success"},
+                                                         {TimingStatus::kNotOptimal, "not_optimal"},
+                                                         {TimingStatus::kFailed, "failed"}};
+
 const char* to_string(TimingStatus status) {
-  switch (status) {
-    case TimingStatus::kSuccess:
-      return "success";
-    case TimingStatus::kNotOptimal:
-      return "not_optimal";
-    case TimingStatus::kFailed:
-      return "failed";
-  }
-  return "unknown";
+  return enum_name(kTimingStatusNames, status, "unknown");
 }
 
 TrajectoryLimits limits_from_chain(const KinematicChain& chain) {

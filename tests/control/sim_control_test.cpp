@@ -214,6 +214,18 @@ TEST(Controller, KindsAndBadSettings) {
   EXPECT_THROW(JointController(mega6().chain, mega6().servos, s), InvalidArgument);
 }
 
+TEST(Execution, RigDriverNames) {
+  for (RigDriver d : {RigDriver::kSim, RigDriver::kSerial, RigDriver::kEmulator})
+    EXPECT_EQ(rig_driver_from_string(to_string(d)), d) << to_string(d);
+  EXPECT_STREQ(to_string(RigDriver::kEmulator), "emulator");
+  try {
+    rig_driver_from_string("Sim");
+    FAIL() << "nothing thrown";
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(), "execute: driver 'Sim': expected sim, serial or emulator");
+  }
+}
+
 // The shipped pick-and-place plan, planned once.
 const Plan& pick_place() {
   static const Plan p = [] {
