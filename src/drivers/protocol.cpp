@@ -309,40 +309,45 @@ size_t cobs_decode(const uint8_t* in, size_t n, uint8_t* out, size_t cap) {
   return o;
 }
 
-void pack_calibration(const Calibration& cal, uint8_t out[16]) {
+namespace {
+
+// The 16-byte records (Calibration, Limits) are four i32 fields each, on the wire in the order of
+// the record's field table; one table serves both directions.
+int32_t Calibration::*const kCalibrationFields[4] = {&Calibration::pwm_m, &Calibration::pwm_c,
+                                                     &Calibration::adc_k, &Calibration::adc_d};
+int32_t Limits::*const kLimitsFields[4] = {&Limits::min, &Limits::max, &Limits::vmax,
+                                           &Limits::following};
+
+template <class Record>
+void pack_i32x4(const Record& record, int32_t Record::*const (&fields)[4], uint8_t out[16]) {
   uint8_t* p = out;
-  put_i32(p, cal.pwm_m);
-  put_i32(p, cal.pwm_c);
-  put_i32(p, cal.adc_k);
-  put_i32(p, cal.adc_d);
+  for (size_t i = 0; i < 4; ++i) put_i32(p, record.*fields[i]);
+}
+
+template <class Record>
+Record unpack_i32x4(const uint8_t in[16], int32_t Record::*const (&fields)[4]) {
+  const uint8_t* p = in;
+  Record record;
+  for (size_t i = 0; i < 4; ++i) record.*fields[i] = get_i32(p);
+  return record;
+}
+
+}  // namespace
+
+void pack_calibration(const Calibration& cal, uint8_t out[16]) {
+  pack_i32x4(cal, kCalibrationFields, out);
 }
 
 Calibration unpack_calibration(const uint8_t in[16]) {
-  const uint8_t* p = in;
-  Calibration cal;
-  cal.pwm_m = get_i32(p);
-  cal.pwm_c = get_i32(p);
-  cal.adc_k = get_i32(p);
-  cal.adc_d = get_i32(p);
-  return cal;
+  return unpack_i32x4(in, kCalibrationFields);
 }
 
 void pack_limits(const Limits& limits, uint8_t out[16]) {
-  uint8_t* p = out;
-  put_i32(p, limits.min);
-  put_i32(p, limits.max);
-  put_i32(p, limits.vmax);
-  put_i32(p, limits.following);
+  pack_i32x4(limits, kLimitsFields, out);
 }
 
 Limits unpack_limits(const uint8_t in[16]) {
-  const uint8_t* p = in;
-  Limits limits;
-  limits.min = get_i32(p);
-  limits.max = get_i32(p);
-  limits.vmax = get_i32(p);
-  limits.following = get_i32(p);
-  return limits;
+  return unpack_i32x4(in, kLimitsFields);
 }
 
 size_t body_size(uint8_t type) {
