@@ -12,6 +12,7 @@ endif()
 
 option(ARMKIT_BUILD_TESTS "Build the test suite" ON)
 option(ARMKIT_BUILD_BENCH "Build the benchmarks" ON)
+option(ARMKIT_BUILD_EXAMPLES "Build the examples (examples/, run by ctest -L example)" ON)
 option(ARMKIT_WERROR "Treat warnings in armkit's own code as errors" ON)
 option(ARMKIT_WITH_SIMAVR "Build the hardware-in-the-loop layer (firmware in simavr) when simavr is found" ON)
 option(ARMKIT_BUILD_FIRMWARE "Build the Arduino Mega firmware (needs avr-g++)" ON)
@@ -66,6 +67,17 @@ if(ARMKIT_WITH_SIMAVR)
 endif()
 # armkit::execution sits above control, sim, drivers and (when built) hil.
 add_subdirectory(src/execution)
+# armkit::armkit: every layer, for programs that include <armkit/armkit.hpp>.
+add_library(armkit_all INTERFACE)
+add_library(armkit::armkit ALIAS armkit_all)
+set_target_properties(armkit_all PROPERTIES EXPORT_NAME armkit)
+target_link_libraries(armkit_all INTERFACE armkit::core armkit::model armkit::kinematics armkit::ik
+  armkit::trajectory armkit::collision armkit::planning armkit::task armkit::plan armkit::control
+  armkit::sim armkit::drivers armkit::execution)
+if(TARGET armkit_hil)
+  target_link_libraries(armkit_all INTERFACE armkit::hil)
+endif()
+install(TARGETS armkit_all EXPORT armkitTargets)
 # The benchmark library (bench/lib, armkit_bench) runs the CLI's benchmark commands; it alone links
 # the peers (KDL), which are baselines in the benchmarks and the tests.
 add_subdirectory(bench/peers)
@@ -80,6 +92,9 @@ endif()
 if(ARMKIT_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+if(ARMKIT_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
 # After enable_testing(): the firmware directory registers the firmware.build test.
 if(ARMKIT_BUILD_FIRMWARE)
   add_subdirectory(firmware)
@@ -89,7 +104,9 @@ if(TARGET firmware AND TARGET armkit_hil_tests)
   add_dependencies(armkit_hil_tests firmware)
 endif()
 
-# Install and export: find_package(armkit) gives armkit::core, armkit::model, armkit::kinematics.
+# Install and export: find_package(armkit) gives armkit::<layer> for every layer and armkit::armkit.
+# The shipped robots, meshes and scenarios go to share/armkit, where an installed armkit's
+# data_dir() looks (ARMKIT_DATA_DIR overrides it).
 install(DIRECTORY include/armkit DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY robots meshes scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/armkit)
 install(EXPORT armkitTargets NAMESPACE armkit:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/armkit)

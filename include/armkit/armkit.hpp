@@ -2,8 +2,9 @@
 /// @file
 /// Every public header of armkit, for programs that would rather write one include than find the
 /// right ones. Each header also compiles alone; including only what a file uses builds faster.
-/// Linking is per layer: a program links the `armkit::<layer>` targets it calls (the layer of a
-/// header is its folder). `armkit::hil` is built only where simavr is found.
+/// Linking: `armkit::armkit` links every layer; a program may instead link the `armkit::<layer>`
+/// targets it calls (the layer of a header is its folder). `armkit::hil` is built only where
+/// simavr is found (`armkit::armkit` links it then).
 
 #include "armkit/core/check.hpp"
 #include "armkit/core/error.hpp"
@@ -38,6 +39,10 @@
 #include "armkit/collision/collision_scene.hpp"
 #include "armkit/collision/fcl_baseline.hpp"
 
+#include "armkit/plan/plan.hpp"
+#include "armkit/plan/plan_io.hpp"
+
+#include "armkit/planning/moveit_request.hpp"
 #include "armkit/planning/planner.hpp"
 #include "armkit/planning/timed_path.hpp"
 
@@ -59,5 +64,7 @@
 #include "armkit/drivers/device_clock.hpp"
 #include "armkit/drivers/protocol.hpp"
 #include "armkit/drivers/serial_driver.hpp"
+
+#include "armkit/execution/rig.hpp"
 
 #include "armkit/hil/avr_hil.hpp"

@@ -1,0 +1,20 @@
+# The examples a new user learns armkit from (README.md here). Each one is built and run by ctest
+# (label `example`) from the source root, so that relative scenario paths resolve and an example
+# that stops working fails the suite.
+function(armkit_example name)
+  cmake_parse_arguments(ARG "" "" "LINK;ARGS" ${ARGN})
+  add_executable(example_${name} ${name}.cpp)
+  target_link_libraries(example_${name} PRIVATE ${ARG_LINK})
+  armkit_warnings(example_${name})
+  add_test(NAME example.${name} COMMAND example_${name} ${ARG_ARGS}
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  set_tests_properties(example.${name} PROPERTIES LABELS example)
+endfunction()
+
+armkit_example(01_fk_ik LINK armkit::armkit)
+armkit_example(02_plan_around_a_box LINK armkit::armkit)
+armkit_example(03_time_path_ros_yaml LINK armkit::armkit
+               ARGS ${CMAKE_CURRENT_BINARY_DIR}/03_time_path_ros_yaml.yaml)
+armkit_example(04_pick_place_sim LINK armkit::armkit ARGS scenarios/mega6/pick_place.yaml)
+# The benchmark library is in-tree only (not installed): example 05 builds in this tree.
+armkit_example(05_benchmark_your_ik LINK armkit::armkit armkit_bench)
