@@ -11,7 +11,7 @@ int main() {
   std::printf("%s: %d joints, %s -> %s\n", model->name().c_str(), chain->dof(),
               chain->base_link().c_str(), chain->tip_link().c_str());
 
-  // FK: the tool pose (base frame) of a configuration halfway between the neutral pose and a limit.
+  // FK: the tool pose (base frame) of a configuration a quarter of the way to the upper limits.
   const armkit::VecX q_true = chain->neutral() + 0.25 * (chain->upper() - chain->neutral());
   const armkit::Pose X_target = armkit::tcp_pose(*chain, ws, q_true);
   const armkit::Vec3 p = X_target.translation();

@@ -31,7 +31,8 @@ int main(int argc, char** argv) {
               timed.trajectory.duration());
   if (!timed.ok()) return 1;
 
-  std::ofstream(argv[1]) << armkit::to_joint_trajectory_yaml(timed.trajectory);
+  std::ofstream out(argv[1]);
+  out << armkit::to_joint_trajectory_yaml(timed.trajectory);
   std::printf("wrote %s\n", argv[1]);
-  return 0;
+  return out ? 0 : 1;
 }

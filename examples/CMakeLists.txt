@@ -18,3 +18,7 @@ armkit_example(03_time_path_ros_yaml LINK armkit::armkit
 armkit_example(04_pick_place_sim LINK armkit::armkit ARGS scenarios/mega6/pick_place.yaml)
 # The benchmark library is in-tree only (not installed): example 05 builds in this tree.
 armkit_example(05_benchmark_your_ik LINK armkit::armkit armkit_bench)
+
+add_test(NAME example.readme_shows_04
+         COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_current.cmake)
+set_tests_properties(example.readme_shows_04 PROPERTIES LABELS example)
