@@ -244,6 +244,122 @@ void check_inertial(const Inertial& in, const std::string& link, const SourceLoc
                        ": principal moments violate the triangle inequality " + moments());
 }
 
+/// A joint's origin, axis (normalised here), limits and dynamics: finite and consistent. A
+/// continuous joint's position limits become infinite; negative velocity and effort limits (some
+/// public URDFs write -1 for "unknown") become 0 with a warning.
+void check_joint_values(Joint& j, const std::string& what, const SourceLocation& where,
+                        std::vector<std::string>& warnings) {
+  if (!finite_pose(j.X_PJ)) throw ParseError(where, what + ": origin is not finite (NaN or inf)");
+  if (j.is_movable()) {
+    if (!j.axis.allFinite()) throw ParseError(where, what + ": axis is not finite (NaN or inf)");
+    const double n = j.axis.norm();
+    if (n < 1e-9) throw ParseError(where, what + ": axis is zero; expected a non-zero vector");
+    j.axis /= n;
+  }
+  auto& lim = j.limits;
+  if (std::isnan(lim.lower) || std::isnan(lim.upper) || !std::isfinite(lim.velocity) ||
+      !std::isfinite(lim.effort) || !std::isfinite(lim.acceleration) || !std::isfinite(j.damping) ||
+      !std::isfinite(j.friction) || !std::isfinite(j.mimic.multiplier) ||
+      !std::isfinite(j.mimic.offset))
+    throw ParseError(where, what + ": limits or dynamics are not finite (NaN or inf)");
+  if (j.type == JointType::kContinuous) {
+    lim.lower = -std::numeric_limits<double>::infinity();
+    lim.upper = std::numeric_limits<double>::infinity();
+  } else if (j.is_movable()) {
+    if (!std::isfinite(lim.lower) || !std::isfinite(lim.upper))
+      throw ParseError(where, what + ": position limits are not finite (NaN or inf)");
+    if (lim.lower > lim.upper)
+      throw ParseError(where, what + ": lower limit " + std::to_string(lim.lower) +
+                                  " is greater than upper limit " + std::to_string(lim.upper));
+  }
+  if (lim.acceleration < 0.0)
+    throw ParseError(where, what + ": the acceleration limit must be >= 0");
+  if (lim.velocity < 0.0) {
+    warnings.push_back(where.str() + ": " + what + ": negative velocity limit taken as not given");
+    lim.velocity = 0.0;
+  }
+  if (lim.effort < 0.0) {
+    warnings.push_back(where.str() + ": " + what + ": negative effort limit taken as not given");
+    lim.effort = 0.0;
+  }
+}
+
+/// Mimic masters: must exist, be movable and not themselves mimic. `Joints` is the builder's list
+/// of pending joints.
+template <class Joints>
+void resolve_mimics(Joints& joints, const std::unordered_map<std::string, int>& joint_by_name,
+                    std::vector<std::string>& warnings) {
+  for (auto& pj : joints) {
+    if (pj.mimic_master.empty()) {
+      pj.joint.mimic.master = -1;
+      continue;
+    }
+    const std::string what = "joint '" + pj.joint.name + "': mimic";
+    auto m = joint_by_name.find(pj.mimic_master);
+    if (m == joint_by_name.end())
+      throw ParseError(pj.where,
+                       what + " names joint '" + pj.mimic_master + "', which does not exist");
+    const auto& master = joints[static_cast<size_t>(m->second)];
+    if (!pj.joint.is_movable()) {
+      warnings.push_back(pj.where.str() + ": " + what + " on a fixed joint is ignored");
+      pj.joint.mimic.master = -1;
+      continue;
+    }
+    if (!master.joint.is_movable() || !master.mimic_master.empty() || &master == &pj)
+      throw ParseError(pj.where, what + " master '" + pj.mimic_master +
+                                     "' must be a movable joint that is not itself a mimic");
+    pj.joint.mimic.master = m->second;
+  }
+}
+
+/// Exactly one root (returned in `root`); every link reachable from it (else there is a cycle).
+/// Returns the joints breadth-first from the root.
+template <class Joints>
+std::vector<int> joints_from_root(const std::vector<Link>& links,
+                                  const std::vector<SourceLocation>& link_where,
+                                  const Joints& joints, int& root) {
+  std::vector<int> roots;
+  for (size_t i = 0; i < links.size(); ++i)
+    if (links[i].parent_joint < 0) roots.push_back(static_cast<int>(i));
+  if (roots.empty()) {
+    const auto& pj = joints.front();
+    throw ParseError(pj.where,
+                     "the joints form a cycle: every link has a parent, so there is no root");
+  }
+  if (roots.size() > 1) {
+    std::string names;
+    for (int r : roots)
+      names += (names.empty() ? "'" : ", '") + links[static_cast<size_t>(r)].name + "'";
+    throw ParseError(
+        link_where[static_cast<size_t>(roots[1])],
+        "several root links (" + names + "); expected one tree, connect them with joints");
+  }
+  root = roots.front();
+  // Breadth-first from the root: parents precede children, file order is kept among siblings, and a
+  // link never reached sits on a cycle.
+  std::vector<int> topo;
+  std::vector<char> seen(links.size(), 0);
+  std::vector<int> queue{root};
+  seen[static_cast<size_t>(root)] = 1;
+  for (size_t qi = 0; qi < queue.size(); ++qi) {
+    for (int ji : links[static_cast<size_t>(queue[qi])].child_joints) {
+      topo.push_back(ji);
+      const int child = joints[static_cast<size_t>(ji)].joint.child_link;
+      seen[static_cast<size_t>(child)] = 1;
+      queue.push_back(child);
+    }
+  }
+  for (size_t i = 0; i < links.size(); ++i) {
+    if (!seen[i]) {
+      throw ParseError(link_where[i],
+                       "link '" + links[i].name +
+                           "' is part of a cycle of joints (not reachable from root '" +
+                           links[static_cast<size_t>(root)].name + "')");
+    }
+  }
+  return topo;
+}
+
 }  // namespace
 
 RobotModelPtr RobotModelBuilder::build() {
@@ -288,41 +404,7 @@ RobotModelPtr RobotModelBuilder::build() {
       throw ParseError(where, what + ": parent and child are the same link '" + pj.parent + "'");
     j.parent_link = p->second;
     j.child_link = c->second;
-    if (!finite_pose(j.X_PJ)) throw ParseError(where, what + ": origin is not finite (NaN or inf)");
-    if (j.is_movable()) {
-      if (!j.axis.allFinite()) throw ParseError(where, what + ": axis is not finite (NaN or inf)");
-      const double n = j.axis.norm();
-      if (n < 1e-9) throw ParseError(where, what + ": axis is zero; expected a non-zero vector");
-      j.axis /= n;
-    }
-    auto& lim = j.limits;
-    if (std::isnan(lim.lower) || std::isnan(lim.upper) || !std::isfinite(lim.velocity) ||
-        !std::isfinite(lim.effort) || !std::isfinite(lim.acceleration) ||
-        !std::isfinite(j.damping) || !std::isfinite(j.friction) ||
-        !std::isfinite(j.mimic.multiplier) || !std::isfinite(j.mimic.offset))
-      throw ParseError(where, what + ": limits or dynamics are not finite (NaN or inf)");
-    if (j.type == JointType::kContinuous) {
-      lim.lower = -std::numeric_limits<double>::infinity();
-      lim.upper = std::numeric_limits<double>::infinity();
-    } else if (j.is_movable()) {
-      if (!std::isfinite(lim.lower) || !std::isfinite(lim.upper))
-        throw ParseError(where, what + ": position limits are not finite (NaN or inf)");
-      if (lim.lower > lim.upper)
-        throw ParseError(where, what + ": lower limit " + std::to_string(lim.lower) +
-                                    " is greater than upper limit " + std::to_string(lim.upper));
-    }
-    if (lim.acceleration < 0.0)
-      throw ParseError(where, what + ": the acceleration limit must be >= 0");
-    // Some public URDFs write -1 for "unknown"; keep loading, say so.
-    if (lim.velocity < 0.0) {
-      warnings_.push_back(where.str() + ": " + what +
-                          ": negative velocity limit taken as not given");
-      lim.velocity = 0.0;
-    }
-    if (lim.effort < 0.0) {
-      warnings_.push_back(where.str() + ": " + what + ": negative effort limit taken as not given");
-      lim.effort = 0.0;
-    }
+    check_joint_values(j, what, where, warnings_);
     Link& child = links_[static_cast<size_t>(j.child_link)];
     if (child.parent_joint >= 0)
       throw ParseError(where, what + ": link '" + child.name + "' is already the child of joint '" +
@@ -332,69 +414,10 @@ RobotModelPtr RobotModelBuilder::build() {
     links_[static_cast<size_t>(j.parent_link)].child_joints.push_back(static_cast<int>(i));
   }
 
-  // Mimic masters: must exist, be movable and not themselves mimic.
-  for (auto& pj : joints_) {
-    if (pj.mimic_master.empty()) {
-      pj.joint.mimic.master = -1;
-      continue;
-    }
-    const std::string what = "joint '" + pj.joint.name + "': mimic";
-    auto m = joint_by_name.find(pj.mimic_master);
-    if (m == joint_by_name.end())
-      throw ParseError(pj.where,
-                       what + " names joint '" + pj.mimic_master + "', which does not exist");
-    const auto& master = joints_[static_cast<size_t>(m->second)];
-    if (!pj.joint.is_movable()) {
-      warnings_.push_back(pj.where.str() + ": " + what + " on a fixed joint is ignored");
-      pj.joint.mimic.master = -1;
-      continue;
-    }
-    if (!master.joint.is_movable() || !master.mimic_master.empty() || &master == &pj)
-      throw ParseError(pj.where, what + " master '" + pj.mimic_master +
-                                     "' must be a movable joint that is not itself a mimic");
-    pj.joint.mimic.master = m->second;
-  }
+  resolve_mimics(joints_, joint_by_name, warnings_);
 
-  // Exactly one root; every link reachable from it (else there is a cycle).
-  std::vector<int> roots;
-  for (size_t i = 0; i < links_.size(); ++i)
-    if (links_[i].parent_joint < 0) roots.push_back(static_cast<int>(i));
-  if (roots.empty()) {
-    const auto& pj = joints_.front();
-    throw ParseError(pj.where,
-                     "the joints form a cycle: every link has a parent, so there is no root");
-  }
-  if (roots.size() > 1) {
-    std::string names;
-    for (int r : roots)
-      names += (names.empty() ? "'" : ", '") + links_[static_cast<size_t>(r)].name + "'";
-    throw ParseError(
-        link_where_[static_cast<size_t>(roots[1])],
-        "several root links (" + names + "); expected one tree, connect them with joints");
-  }
-  const int root = roots.front();
-  // Breadth-first from the root: parents precede children, file order is kept among siblings, and a
-  // link never reached sits on a cycle.
-  std::vector<int> topo;
-  std::vector<char> seen(links_.size(), 0);
-  std::vector<int> queue{root};
-  seen[static_cast<size_t>(root)] = 1;
-  for (size_t qi = 0; qi < queue.size(); ++qi) {
-    for (int ji : links_[static_cast<size_t>(queue[qi])].child_joints) {
-      topo.push_back(ji);
-      const int child = joints_[static_cast<size_t>(ji)].joint.child_link;
-      seen[static_cast<size_t>(child)] = 1;
-      queue.push_back(child);
-    }
-  }
-  for (size_t i = 0; i < links_.size(); ++i) {
-    if (!seen[i]) {
-      throw ParseError(link_where_[i],
-                       "link '" + links_[i].name +
-                           "' is part of a cycle of joints (not reachable from root '" +
-                           links_[static_cast<size_t>(root)].name + "')");
-    }
-  }
+  int root = -1;
+  std::vector<int> topo = joints_from_root(links_, link_where_, joints_, root);
 
   model->links_ = std::move(links_);
   model->root_ = root;
