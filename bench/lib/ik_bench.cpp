@@ -34,9 +34,7 @@ class Checker {
         tip_(chain.model().link_index(chain.tip_link())),
         qm_(chain.model().neutral_configuration()) {}
   Pose fk(const VecX& q) {
-    for (int i = 0; i < chain_.dof(); ++i)
-      qm_[chain_.model().joint(chain_.variable_joints()[static_cast<size_t>(i)]).position_index] =
-          q[i];
+    chain_.write_into_model(q, qm_);
     forward_kinematics(chain_.model(), ws_, qm_);
     return ws_.X_RL[static_cast<size_t>(base_)].inverse() * ws_.X_RL[static_cast<size_t>(tip_)] *
            chain_.X_tip_tcp();

@@ -69,7 +69,6 @@ JointController::JointController(std::shared_ptr<const KinematicChain> chain,
   // Which links each joint moves: the subtree below its child link.
   for (int ji : chain_->variable_joints()) {
     const Joint& j = model.joint(ji);
-    position_index_.push_back(j.position_index);
     damping_.push_back(j.damping);
     std::vector<int> links, stack{j.child_link};
     while (!stack.empty()) {
@@ -105,7 +104,7 @@ void JointController::model_torque_into(const Eigen::Ref<const VecX>& q,
                                         const Eigen::Ref<const VecX>& qd,
                                         const Eigen::Ref<const VecX>& qdd, VecX& out) {
   const RobotModel& model = chain_->model();
-  for (int i = 0; i < dof(); ++i) q_full_[position_index_[static_cast<size_t>(i)]] = q[i];
+  chain_->write_into_model(q, q_full_);
   forward_kinematics(model, ws_, q_full_);
   const auto& vars = chain_->variable_joints();
   for (int i = 0; i < dof(); ++i) {

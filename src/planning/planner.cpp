@@ -47,8 +47,7 @@ PlanningGroup PlanningGroup::from_chain(const RobotModel& model, const std::stri
   PlanningGroup g{base + "->" + tip, {}};
   const auto chain = KinematicChain::extract(
       std::shared_ptr<const RobotModel>(std::shared_ptr<const RobotModel>{}, &model), base, tip);
-  for (int j : chain->variable_joints()) {
-    const int pi = model.joint(j).position_index;
+  for (int pi : chain->model_positions()) {
     if (pi >= 0 && std::find(g.positions.begin(), g.positions.end(), pi) == g.positions.end())
       g.positions.push_back(pi);
   }
@@ -288,10 +287,7 @@ PlanResult MotionPlanner::plan_to_region(const VecX& start, const KinematicChain
   check_config(scene_->model(), start, "start");
   const auto t0 = Clock::now();
   auto ik = make_ik_solver("armkit", chain);
-  const auto& vj = chain->variable_joints();
-  VecX seed(chain->dof());
-  for (int i = 0; i < chain->dof(); ++i)
-    seed[i] = start[scene_->model().joint(vj[static_cast<size_t>(i)]).position_index];
+  const VecX seed = chain->from_model(start);
   IkSettings s;
   s.mode = IkMode::kAll;
   s.budget_s = std::min(0.05, 0.2 * settings.time_limit_s);
@@ -319,9 +315,7 @@ PlanResult MotionPlanner::plan_to_region(const VecX& start, const KinematicChain
     std::sort(sols.begin(), sols.end(),
               [&](const VecX& a, const VecX& b) { return (a - seed).norm() < (b - seed).norm(); });
     for (const auto& q : sols) {
-      VecX full = start;
-      for (int i = 0; i < chain->dof(); ++i)
-        full[scene_->model().joint(vj[static_cast<size_t>(i)]).position_index] = q[i];
+      const VecX full = chain->to_model(q, start);
       if (scene_->in_collision(impl_->ctx, full)) continue;
       goals.push_back(full);
       if (static_cast<int>(goals.size()) >= max_goals) break;
@@ -351,26 +345,13 @@ CartesianResult MotionPlanner::plan_cartesian(const VecX& start, const Kinematic
       !(cs.resolution_rad > 0) || !(cs.ik_tolerance_m > 0))
     throw InvalidArgument("plan_cartesian: steps, jump, resolution and tolerance must be > 0");
   CartesianResult r;
-  const RobotModel& m = scene_->model();
-  const auto& vj = chain->variable_joints();
-  auto chain_q = [&](const VecX& full) {
-    VecX q(chain->dof());
-    for (int i = 0; i < chain->dof(); ++i)
-      q[i] = full[m.joint(vj[static_cast<size_t>(i)]).position_index];
-    return q;
-  };
-  auto with_chain = [&](VecX full, const VecX& q) {
-    for (int i = 0; i < chain->dof(); ++i)
-      full[m.joint(vj[static_cast<size_t>(i)]).position_index] = q[i];
-    return full;
-  };
   if (!impl_->valid_full(start)) {
     r.status = PlanStatus::kInvalidStart;
     r.message = "start in collision: " + pairs_text(scene_->colliding_pairs(impl_->ctx, start));
     return r;
   }
   ChainWorkspace ws(*chain);
-  const Pose X0 = tcp_pose(*chain, ws, chain_q(start));
+  const Pose X0 = tcp_pose(*chain, ws, chain->from_model(start));
   const double dist = (X_WT.translation() - X0.translation()).norm();
   const Eigen::Quaterniond q0(X0.linear()), q1(X_WT.linear());
   const double angle = q0.angularDistance(q1);
@@ -382,7 +363,7 @@ CartesianResult MotionPlanner::plan_cartesian(const VecX& start, const Kinematic
   is.budget_s = 0.01;
   is.max_iterations = 500;
   r.path.push_back(start);
-  VecX q = chain_q(start);
+  VecX q = chain->from_model(start);
   for (int k = 1; k <= n; ++k) {
     const double t = static_cast<double>(k) / n;
     Pose X = Pose::Identity();
@@ -400,7 +381,7 @@ CartesianResult MotionPlanner::plan_cartesian(const VecX& start, const Kinematic
                   "): a singularity or a branch switch";
       return r;
     }
-    const VecX next = with_chain(r.path.back(), res.q);
+    const VecX next = chain->to_model(res.q, r.path.back());
     for (const auto& p : interpolate_path({r.path.back(), next}, cs.resolution_rad))
       if (scene_->in_collision(impl_->ctx, p)) {
         r.message = "collision at " + std::to_string(100.0 * t) +

@@ -545,12 +545,7 @@ TEST(PlanningToPose, FinalConfigurationReachesThePose) {
   const PlanResult r = planner.plan_to_pose(start, chain, X_target, s);
   ASSERT_TRUE(r.success()) << to_string(r.status) << ": " << r.message;
   EXPECT_EQ(r.path.front(), start);
-  VecX q_chain(6);
-  for (int i = 0; i < 6; ++i)
-    q_chain[i] =
-        r.path
-            .back()[model->joint(chain->variable_joints()[static_cast<size_t>(i)]).position_index];
-  const Pose X = tcp_pose(*chain, ws, q_chain);
+  const Pose X = tcp_pose(*chain, ws, chain->from_model(r.path.back()));
   EXPECT_LT((X.translation() - X_target.translation()).norm(), 1e-4);
   EXPECT_LT(Eigen::AngleAxisd(X.linear().transpose() * X_target.linear()).angle(), 1e-4);
   EXPECT_TRUE(planner.path_valid_exact(r.path, 0.01));

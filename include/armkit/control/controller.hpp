@@ -100,7 +100,6 @@ class JointController {
   ControllerSettings settings_;
   std::vector<ServoUnit> units_;
   std::vector<Pid<double>> pid_;
-  std::vector<int> position_index_;               // model position of each joint
   std::vector<std::vector<int>> outboard_links_;  // links moved by each joint
   std::vector<double> kd_;                        // derivative gain per joint (s)
   std::vector<double> error_deadband_;            // rad, per joint
