@@ -84,7 +84,7 @@ class Pipeline {
     }
     if (plan_.success && o_.validate) {
       const auto tv = Clock::now();
-      plan_.validation = validate_plan(s_, plan_);
+      plan_.validation = validate_plan_with(s_, plan_, st_.meshes);
       plan_.validation_s = since(tv);
       if (!plan_.validation.empty()) {
         plan_.success = false;
@@ -104,15 +104,15 @@ class Pipeline {
     is.budget_s = 0.05;
     is.max_iterations = 4000;
     is.seed = plan_.seed;
-    const IkResult r = ik_->solve(X, st_.chain_of(near), is);
+    const IkResult r = ik_->solve(X, st_.chain->from_model(near), is);
     std::vector<VecX> sols =
         r.solutions.empty() && r.solved() ? std::vector<VecX>{r.q} : r.solutions;
-    const VecX c = st_.chain_of(near);
+    const VecX c = st_.chain->from_model(near);
     std::sort(sols.begin(), sols.end(), [&](const VecX& a, const VecX& b) {
       return (a - c).cwiseAbs().maxCoeff() < (b - c).cwiseAbs().maxCoeff();
     });
     std::vector<VecX> out;
-    for (const auto& s : sols) out.push_back(st_.with_chain(near, s));
+    for (const auto& s : sols) out.push_back(st_.chain->to_model(s, near));
     return out;
   }
 
@@ -213,6 +213,19 @@ class Pipeline {
     }
   };
 
+  /// What a pick or a place search found: the transit from q_ to the pre-pose, the straight move
+  /// in (approach or place) and the straight move out (lift or retreat).
+  struct Found {
+    std::vector<VecX> transit, in, out;
+  };
+  /// The two straight moves of a pick or a place, named as their stages are.
+  struct Moves {
+    const char* in;
+    Pose X_in;
+    const char* out;
+    Pose X_out;
+  };
+
   bool run_task(int t) {
     const PickPlaceTask& task = s_.tasks[static_cast<size_t>(t)];
     const std::string& id = task.object;
@@ -220,11 +233,28 @@ class Pipeline {
     for (const auto& o : s_.objects)
       if (o.id == id) shape = &o;
     const Pose X_WO = st_.world->object_pose(id);
-    const Vec3 up = s_.up;
-    CartesianSettings cs;
-    cs.resolution_rad = s_.resolution_rad;
+    const std::vector<Pose> targets = place_targets(t, task, *shape, X_WO);
+    if (targets.empty()) {
+      fail(t, id, "place",
+           "every place pose tried puts the object inside the scene or another object");
+      return false;
+    }
+    auto t0 = Clock::now();
+    Grasp chosen;
+    Found pick;
+    if (!find_pick(t, id, *shape, X_WO, targets, chosen, pick)) return false;
+    if (!add_pick(t, id, shape->mass, chosen.width, pick, t0)) return false;
+    t0 = Clock::now();
+    Found place;
+    if (!find_place(t, id, X_WO.inverse() * chosen.X_WT, chosen.width, targets, place))
+      return false;
+    return add_place(t, id, chosen.width, place, t0);
+  }
 
-    // Where the object may go.
+  /// Where the object may go: the place pose, or for a region its centre, its corners and edge
+  /// midpoints, then random points; only those where it touches nothing.
+  std::vector<Pose> place_targets(int t, const PickPlaceTask& task, const ScenarioShape& shape,
+                                  const Pose& X_WO) {
     std::vector<Pose> targets;
     SplitMix64 rng{plan_.seed * 7919 + static_cast<std::uint64_t>(t)};
     const Mat3 R_place =
@@ -233,7 +263,6 @@ class Pipeline {
             : X_WO.linear();
     const int n_targets = task.place.is_region ? 16 : 1;
     for (int k = 0; k < n_targets; ++k) {
-      // A region: its centre, its corners and edge midpoints, then random points.
       Vec3 p = task.place.xyz;
       if (task.place.is_region && k > 0 && k < 9) {
         static constexpr double kPattern[8][2] = {{-1, -1}, {1, 1}, {-1, 1}, {1, -1},
@@ -249,37 +278,33 @@ class Pipeline {
       Pose X = Pose::Identity();
       X.linear() = R_place;
       X.translation() = p;
-      if (!place_is_free(*shape, X)) continue;
+      if (!place_is_free(shape, X)) continue;
       targets.push_back(X);
     }
-    if (targets.empty()) {
-      fail(t, id, "place",
-           "every place pose tried puts the object inside the scene or another object");
-      return false;
-    }
-    // A grasp is only worth trying when the place can be reached holding the object that way.
-    auto place_reachable = [&](const Grasp& g) {
-      const Pose X_OT_g = X_WO.inverse() * g.X_WT;
-      for (const Pose& X_WO_place : targets) {
-        const Pose X_WT_place = X_WO_place * X_OT_g;
-        if (!ik_all(X_WT_place, q_).empty() &&
-            !ik_all(translate(up * s_.grasp.approach) * X_WT_place, q_).empty())
-          return true;
-      }
-      return false;
-    };
+    return targets;
+  }
 
-    // Pick: a grasp whose approach and lift work, then the transit to it.
-    auto t0 = Clock::now();
+  /// A grasp is only worth trying when the place can be reached holding the object that way.
+  bool place_reachable(const Grasp& g, const Pose& X_WO, const std::vector<Pose>& targets) {
+    const Pose X_OT_g = X_WO.inverse() * g.X_WT;
+    for (const Pose& X_WO_place : targets) {
+      const Pose X_WT_place = X_WO_place * X_OT_g;
+      if (!ik_all(X_WT_place, q_).empty() &&
+          !ik_all(translate(s_.up * s_.grasp.approach) * X_WT_place, q_).empty())
+        return true;
+    }
+    return false;
+  }
+
+  /// The pick: a grasp whose approach and lift work, then the transit to its pre-grasp.
+  bool find_pick(int t, const std::string& id, const ScenarioShape& shape, const Pose& X_WO,
+                 const std::vector<Pose>& targets, Grasp& chosen, Found& found) {
     Why why;
     why.note(0, "no grasp fits between the open fingers");
-    Grasp chosen;
-    std::vector<VecX> transit, approach, lift;
-    bool found = false;
     for (const Grasp& g :
-         grasp_candidates(shape->geometry, X_WO, s_.grasp.strategy, s_.gripper, s_.X_world_base)) {
+         grasp_candidates(shape.geometry, X_WO, s_.grasp.strategy, s_.gripper, s_.X_world_base)) {
       if (g.width >= s_.gripper.open_width - 1e-3) continue;
-      if (!place_reachable(g)) {
+      if (!place_reachable(g, X_WO, targets)) {
         why.note(1, "no grasp lets the arm reach both the object and its place");
         continue;
       }
@@ -289,143 +314,146 @@ class Pipeline {
         why.note(2, "no IK solution for the pre-grasp pose");
         continue;
       }
-      for (size_t k = 0; k < pres.size() && k < 6 && !found; ++k) {
-        if (!valid(pres[k])) {
-          why.note(3, "every pre-grasp configuration is in collision");
-          continue;
-        }
+      const Moves m{"approach", g.X_WT, "lift", translate(s_.up * s_.grasp.lift) * g.X_WT};
+      // The fingers may touch the object from the approach on; the lift holds it.
+      auto moves = [&](const VecX& pre, Found& f) {
         allow_gripper(id, true);
-        auto tc = Clock::now();
-        const CartesianResult a = planner_->plan_cartesian(pres[k], st_.chain, g.X_WT, cs);
-        plan_.stage_s["approach"] += since(tc);
-        if (!a.success()) {
-          allow_gripper(id, false);
-          why.note(4, "approach: " + a.message);
-          continue;
-        }
-        attach(id, a.path.back(), g.width);
-        tc = Clock::now();
-        const CartesianResult l = planner_->plan_cartesian(
-            a.path.back(), st_.chain, translate(up * s_.grasp.lift) * g.X_WT, cs);
-        plan_.stage_s["lift"] += since(tc);
-        unattach(id, X_WO);
-        if (!l.success()) {
-          allow_gripper(id, false);
-          why.note(5, "lift: " + l.message);
-          continue;
-        }
+        const bool ok = straight_moves(
+            pre, m, [&](const VecX& end) { attach(id, end, g.width); },
+            [&](const VecX&) { unattach(id, X_WO); }, why, f);
         allow_gripper(id, false);
-        tc = Clock::now();
-        const PlanResult tr = planner_->plan(q_, {pres[k]}, settings_);
-        plan_.stage_s["transit"] += since(tc);
-        if (!tr.success()) {
-          why.note(6, "transit to the pre-grasp: " + std::string(to_string(tr.status)) + " " +
-                          tr.message);
-          continue;
-        }
-        transit = tr.path;
-        approach = a.path;
-        lift = l.path;
+        return ok;
+      };
+      if (reach_pre_pose(pres, "pre-grasp", why, moves, found)) {
         chosen = g;
-        found = true;
+        return true;
       }
-      if (found) break;
     }
-    if (!found) {
-      fail(t, id, "grasp", why.text);
+    fail(t, id, "grasp", why.text);
+    return false;
+  }
+
+  /// The place: a target whose straight placing and retreat work, then the transit to its
+  /// pre-place. X_OT is the grasp in the object's frame.
+  bool find_place(int t, const std::string& id, const Pose& X_OT, double width,
+                  const std::vector<Pose>& targets, Found& found) {
+    Why why;
+    why.note(0, "no place target");
+    for (const Pose& X_WO_place : targets) {
+      const Pose X_WT_place = X_WO_place * X_OT;
+      const auto pres = ik_all(translate(s_.up * s_.grasp.approach) * X_WT_place, q_);
+      if (pres.empty()) {
+        why.note(2, "no IK solution for the pre-place pose");
+        continue;
+      }
+      const Moves m{"place", X_WT_place, "retreat",
+                    X_WT_place * translate(Vec3(0, 0, -s_.grasp.retreat))};
+      // The retreat is planned with the object released, then the release is undone.
+      auto moves = [&](const VecX& pre, Found& f) {
+        return straight_moves(
+            pre, m, [&](const VecX& end) { release(id, end); },
+            [&](const VecX& end) { attach(id, end, width); }, why, f);
+      };
+      if (reach_pre_pose(pres, "pre-place", why, moves, found)) return true;
+    }
+    fail(t, id, "place", why.text);
+    return false;
+  }
+
+  /// The first of (at most six) IK solutions of a pre-pose that is free, from which `moves` plans
+  /// the straight moves, and to which a transit from q_ exists. `pre` names the pose in the
+  /// reasons.
+  template <class MovesFn>
+  bool reach_pre_pose(const std::vector<VecX>& pres, const char* pre, Why& why, MovesFn&& moves,
+                      Found& found) {
+    for (size_t k = 0; k < pres.size() && k < 6; ++k) {
+      if (!valid(pres[k])) {
+        why.note(3, std::string("every ") + pre + " configuration is in collision");
+        continue;
+      }
+      if (!moves(pres[k], found)) continue;
+      const auto tc = Clock::now();
+      const PlanResult tr = planner_->plan(q_, {pres[k]}, settings_);
+      plan_.stage_s["transit"] += since(tc);
+      if (!tr.success()) {
+        why.note(6, std::string("transit to the ") + pre + ": " +
+                        std::string(to_string(tr.status)) + " " + tr.message);
+        continue;
+      }
+      found.transit = tr.path;
+      return true;
+    }
+    return false;
+  }
+
+  /// The straight move in from `pre`, then with the scene changed by `between` (at the move's end)
+  /// the straight move out; `undo` restores the scene. Both paths go into `found`.
+  template <class Between, class Undo>
+  bool straight_moves(const VecX& pre, const Moves& m, Between&& between, Undo&& undo, Why& why,
+                      Found& found) {
+    CartesianSettings cs;
+    cs.resolution_rad = s_.resolution_rad;
+    auto tc = Clock::now();
+    const CartesianResult a = planner_->plan_cartesian(pre, st_.chain, m.X_in, cs);
+    plan_.stage_s[m.in] += since(tc);
+    if (!a.success()) {
+      why.note(4, std::string(m.in) + ": " + a.message);
       return false;
     }
-    if (!add_segment(SegmentKind::kTransit, t, id, transit, s_.gripper.open_width, {}, false, t0))
+    between(a.path.back());
+    tc = Clock::now();
+    const CartesianResult b = planner_->plan_cartesian(a.path.back(), st_.chain, m.X_out, cs);
+    plan_.stage_s[m.out] += since(tc);
+    undo(a.path.back());
+    if (!b.success()) {
+      why.note(5, std::string(m.out) + ": " + b.message);
+      return false;
+    }
+    found.in = a.path;
+    found.out = b.path;
+    return true;
+  }
+
+  /// The pick's segments: transit, approach, close on the object (of `mass` kg, `width` m wide),
+  /// lift.
+  bool add_pick(int t, const std::string& id, double mass, double width, const Found& f,
+                Clock::time_point t0) {
+    if (!add_segment(SegmentKind::kTransit, t, id, f.transit, s_.gripper.open_width, {}, false, t0))
       return false;
     allow_gripper(id, true);
     t0 = Clock::now();
-    if (!add_segment(SegmentKind::kApproach, t, id, approach, s_.gripper.open_width, {}, true, t0))
+    if (!add_segment(SegmentKind::kApproach, t, id, f.in, s_.gripper.open_width, {}, true, t0))
       return false;
     GripperEvent close;
     close.type = GripperEvent::Type::kClose;
     close.object = id;
     close.link = st_.tip;
-    close.mass = shape->mass;
-    close.gap = chosen.width;
-    attach(id, approach.back(), chosen.width, &close.X_LO);
+    close.mass = mass;
+    close.gap = width;
+    attach(id, f.in.back(), width, &close.X_LO);
     plan_.segments.back().event = close;
     t0 = Clock::now();
-    if (!add_segment(SegmentKind::kLift, t, id, lift, chosen.width, {id}, true, t0)) return false;
-    q_ = lift.back();
+    if (!add_segment(SegmentKind::kLift, t, id, f.out, width, {id}, true, t0)) return false;
+    q_ = f.out.back();
+    return true;
+  }
 
-    // Place: a target whose straight placing and retreat work, then the transit to it.
+  /// The place's segments: transit holding the object, place, open, retreat.
+  bool add_place(int t, const std::string& id, double width, const Found& f, Clock::time_point t0) {
+    if (!add_segment(SegmentKind::kTransit, t, id, f.transit, width, {id}, true, t0)) return false;
     t0 = Clock::now();
-    const Pose X_OT = X_WO.inverse() * chosen.X_WT;
-    why = Why{};
-    why.note(0, "no place target");
-    found = false;
-    std::vector<VecX> place, retreat;
-    Pose placed;
-    for (const Pose& X_WO_place : targets) {
-      const Pose X_WT_place = X_WO_place * X_OT;
-      const auto pres = ik_all(translate(up * s_.grasp.approach) * X_WT_place, q_);
-      if (pres.empty()) {
-        why.note(2, "no IK solution for the pre-place pose");
-        continue;
-      }
-      for (size_t k = 0; k < pres.size() && k < 6 && !found; ++k) {
-        if (!valid(pres[k])) {
-          why.note(3, "every pre-place configuration is in collision");
-          continue;
-        }
-        auto tc = Clock::now();
-        const CartesianResult pl = planner_->plan_cartesian(pres[k], st_.chain, X_WT_place, cs);
-        plan_.stage_s["place"] += since(tc);
-        if (!pl.success()) {
-          why.note(4, "place: " + pl.message);
-          continue;
-        }
-        release(id, pl.path.back());
-        tc = Clock::now();
-        const CartesianResult rt = planner_->plan_cartesian(
-            pl.path.back(), st_.chain, X_WT_place * translate(Vec3(0, 0, -s_.grasp.retreat)), cs);
-        plan_.stage_s["retreat"] += since(tc);
-        attach(id, pl.path.back(), chosen.width);  // undo the release
-        if (!rt.success()) {
-          why.note(5, "retreat: " + rt.message);
-          continue;
-        }
-        tc = Clock::now();
-        const PlanResult tr = planner_->plan(q_, {pres[k]}, settings_);
-        plan_.stage_s["transit"] += since(tc);
-        if (!tr.success()) {
-          why.note(6, "transit to the pre-place: " + std::string(to_string(tr.status)) + " " +
-                          tr.message);
-          continue;
-        }
-        transit = tr.path;
-        place = pl.path;
-        retreat = rt.path;
-        placed = X_WO_place;
-        found = true;
-      }
-      if (found) break;
-    }
-    if (!found) {
-      fail(t, id, "place", why.text);
-      return false;
-    }
-    if (!add_segment(SegmentKind::kTransit, t, id, transit, chosen.width, {id}, true, t0))
-      return false;
-    t0 = Clock::now();
-    if (!add_segment(SegmentKind::kPlace, t, id, place, chosen.width, {id}, true, t0)) return false;
+    if (!add_segment(SegmentKind::kPlace, t, id, f.in, width, {id}, true, t0)) return false;
     GripperEvent open;
     open.type = GripperEvent::Type::kOpen;
     open.object = id;
     open.gap = s_.gripper.open_width;
-    release(id, place.back());
+    release(id, f.in.back());
     plan_.segments.back().event = open;
     t0 = Clock::now();
-    if (!add_segment(SegmentKind::kRetreat, t, id, retreat, s_.gripper.open_width, {}, true, t0))
+    if (!add_segment(SegmentKind::kRetreat, t, id, f.out, s_.gripper.open_width, {}, true, t0))
       return false;
     allow_gripper(id, false);
-    q_ = retreat.back();
-    (void)placed;
+    q_ = f.out.back();
     return true;
   }
 
@@ -446,8 +474,13 @@ Plan plan_scenario(const Scenario& scenario, const ScenarioPlanOptions& options)
   return Pipeline(scenario, options).run();
 }
 
-std::string validate_plan(const Scenario& s, const Plan& plan) {
-  Setup st = make_setup(s);
+std::string validate_plan(const Scenario& scenario, const Plan& plan) {
+  return validate_plan_with(scenario, plan, nullptr);
+}
+
+std::string task_detail::validate_plan_with(const Scenario& s, const Plan& plan,
+                                            std::shared_ptr<MeshCache> meshes) {
+  Setup st = make_setup(s, std::move(meshes));
   const RobotModel& m = *st.model;
   CollisionContext ctx(*st.world);
   std::vector<std::pair<std::string, std::string>> allowed;

@@ -8,9 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "armkit/collision/collision_model.hpp"
 #include "armkit/collision/collision_scene.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "armkit/model/load.hpp"
+#include "armkit/plan/plan.hpp"
 #include "armkit/planning/planner.hpp"
 #include "armkit/task/scenario.hpp"
 
@@ -37,6 +39,7 @@ struct Setup {
   RobotModelPtr model;
   KinematicChainPtr chain;
   std::shared_ptr<CollisionScene> world;
+  std::shared_ptr<MeshCache> meshes;  // the meshes the world has read, for another setup to share
   PlanningGroup group;
   std::string base, tip;
   std::vector<std::string> tip_body;  // links rigidly joined to the tip (the gripper touches them)
@@ -71,20 +74,6 @@ struct Setup {
         world->set_allowed(gripper_parts[i], gripper_parts[k], true);
   }
 
-  /// The joint values of a chain solution put into a full configuration.
-  VecX with_chain(VecX full, const VecX& q) const {
-    const auto& vj = chain->variable_joints();
-    for (int i = 0; i < chain->dof(); ++i)
-      full[model->joint(vj[static_cast<size_t>(i)]).position_index] = q[i];
-    return full;
-  }
-  VecX chain_of(const VecX& full) const {
-    const auto& vj = chain->variable_joints();
-    VecX q(chain->dof());
-    for (int i = 0; i < chain->dof(); ++i)
-      q[i] = full[model->joint(vj[static_cast<size_t>(i)]).position_index];
-    return q;
-  }
   Pose link_pose(const VecX& full, const std::string& link) const {
     TreeWorkspace ws(*model);
     forward_kinematics(*model, ws, full);
@@ -103,8 +92,11 @@ inline SceneObjectDescription as_object(const ScenarioShape& s) {
   return o;
 }
 
-inline Setup make_setup(const Scenario& s) {
+/// The setup of a scenario. Setups of one scenario that share `meshes` read each mesh once (null:
+/// a cache of its own).
+inline Setup make_setup(const Scenario& s, std::shared_ptr<MeshCache> meshes = nullptr) {
   Setup st;
+  st.meshes = meshes ? std::move(meshes) : std::make_shared<MeshCache>();
   st.model = load_robot(s.robot_file);
   const RobotModel& m = *st.model;
   st.base = m.link(m.root_link()).name;
@@ -153,8 +145,8 @@ inline Setup make_setup(const Scenario& s) {
     (void)validate_srdf(m, srdf);  // its errors; a robot name that differs is no error here
     return AllowedCollisionMatrix::from_srdf(m, srdf);
   }();
-  st.world =
-      std::make_shared<CollisionScene>(std::make_shared<const CollisionModel>(st.model, acm));
+  st.world = std::make_shared<CollisionScene>(
+      std::make_shared<const CollisionModel>(st.model, acm, CollisionOptions{}, st.meshes));
   // A shape's own problems (a mesh that cannot be read) carry the scenario line of the shape.
   auto add = [&](const ScenarioShape& sh, const char* what) {
     try {
@@ -171,6 +163,10 @@ inline Setup make_setup(const Scenario& s) {
   st.set_gap(s.gripper.open_width);
   return st;
 }
+
+/// `validate_plan` on a setup whose meshes come from `meshes` (null: read afresh).
+std::string validate_plan_with(const Scenario& s, const Plan& plan,
+                               std::shared_ptr<MeshCache> meshes);
 
 /// A grasp: the TCP pose and the object's width between the fingers.
 struct Grasp {
