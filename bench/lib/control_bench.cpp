@@ -71,7 +71,7 @@ double upper_arm_horizontal(const Mega6Rig& rig) {
   const int j1 = rig.chain->variable_joints()[1], j2 = rig.chain->variable_joints()[2];
   auto dz = [&](double a) {
     VecX q = rig.model->neutral_configuration();
-    q[rig.model->joint(j1).position_index] = a;
+    q[rig.chain->model_positions()[1]] = a;
     forward_kinematics(*rig.model, ws, q);
     return ws.X_RL[static_cast<size_t>(rig.model->joint(j2).child_link)].translation().z() -
            ws.X_RL[static_cast<size_t>(rig.model->joint(j1).child_link)].translation().z();
@@ -108,6 +108,11 @@ ControlStepResult step_experiment(const Mega6Rig& rig, ControllerKind kind, doub
                                   double q_h, double& sim_s, double& wall_s) {
   const int n = static_cast<int>(rig.joints.size());
   SimArm arm(rig.model, rig.servos, rig.joints, rig.tip, {});
+  TruthState truth;
+  auto shoulder = [&] {  // the true angle of joint 1 (rad)
+    arm.truth(truth);
+    return truth.position[1];
+  };
   JointController ctl(rig.chain, rig.servos, controller_settings(kind));
   VecX q0 = VecX::Zero(n);
   q0[1] = q_h;
@@ -130,11 +135,11 @@ ControlStepResult step_experiment(const Mega6Rig& rig, ControllerKind kind, doub
       arm.read(js);
       cmd.position = ctl.update(ref, zero, zero, js.position);
       arm.write(cmd, dt);
-      each(t + dt, arm.truth().position[1]);
+      each(t + dt, shoulder());
     }
   };
   run(1.0, [](double, double) {});  // settle under load
-  const double start = arm.truth().position[1];
+  const double start = shoulder();
   const double step = 30.0 * kRad;
   ref[1] = q0[1] + step;
   const double target = ref[1];
@@ -148,9 +153,9 @@ ControlStepResult step_experiment(const Mega6Rig& rig, ControllerKind kind, doub
   });
   r.overshoot_pct = 100.0 * std::max(0.0, peak - target) / (target - start);
   r.settling_s = last_out;
-  r.final_error_deg = (arm.truth().position[1] - target) * kDeg;
+  r.final_error_deg = (shoulder() - target) * kDeg;
   // Recovery from a push.
-  const double held = arm.truth().position[1];
+  const double held = shoulder();
   VecX push = VecX::Zero(n);
   push[1] = -0.5 * arm.units()[1].stall_torque;  // a push of half the servo's stall torque
   arm.set_external_torque(push);

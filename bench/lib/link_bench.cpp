@@ -216,7 +216,7 @@ class HilLockstepDriver final : public HardwareInterface {
         joints_(std::move(joints)),
         period_(1.0 / setpoint_hz) {}
   [[nodiscard]] const std::vector<std::string>& joint_names() const override { return joints_; }
-  [[nodiscard]] TruthState truth() const override { return rig_.truth(); }
+  bool truth(TruthState& out) const override { return rig_.truth(out); }
 
  protected:
   void on_configure() override {

@@ -333,6 +333,9 @@ class Stepper {
                 p_act_,
                 0.0} {
     cmd_.position = VecX::Zero(n_);
+    truth_state_.position = VecX::Zero(n_);
+    truth_state_.velocity = VecX::Zero(n_);
+    truth_state_.torque = VecX::Zero(n_);
   }
 
   /// Reads the arm and checks that it stands at `q_start`; false with `fault()` set if not.
@@ -367,8 +370,7 @@ class Stepper {
       while (tau < ph.duration - 1e-12)
         if (!period(ph, tau, scale, event_done)) return false;
       if (ph.is_stop) {
-        const TruthState truth = hw_.truth();
-        actual_ = truth.valid ? truth.position : js_.position;
+        actual_ = hw_.truth(truth_state_) ? truth_state_.position : js_.position;
         for (auto* o : observers_) o->on_stop_end({ph.step, t_stop_, ph.hold, actual_});
       }
     }
@@ -415,9 +417,9 @@ class Stepper {
     ++ages_;
     cmd_.position = controller_.update(q_, qd_, qdd_, js_.position, at_reading_);
     // Errors: on ground truth when the hardware has it.
-    const TruthState truth = hw_.truth();
-    actual_ = truth.valid ? truth.position : js_.position;
-    compared_ = truth.valid ? q_ : at_reading_;  // the reference of that moment
+    const bool has_truth = hw_.truth(truth_state_);
+    actual_ = has_truth ? truth_state_.position : js_.position;
+    compared_ = has_truth ? q_ : at_reading_;  // the reference of that moment
     p_ref_ = tcp_pose(chain_, ws_ref_, compared_).translation();
     p_act_ = tcp_pose(chain_, ws_act_, actual_).translation();
     sample_.time_s = t_;
@@ -433,7 +435,7 @@ class Stepper {
       if (control_.stop) return fail(control_.fault);
     }
     scale = control_.speed_scale;
-    truth_ = truth.valid;
+    truth_ = has_truth;
     if (!event_done && tau >= 0.5 * ph.duration) {
       gripper(*ph.event);
       event_done = true;
@@ -473,6 +475,7 @@ class Stepper {
   ChainWorkspace ws_ref_, ws_act_;
   JointState js_;
   JointCommand cmd_;
+  TruthState truth_state_;  // sized once, filled each period when the hardware has ground truth
   VecX q_, qd_, qdd_, q_prev_, qd_meas_, at_reading_, actual_, compared_;
   Vec3 p_ref_ = Vec3::Zero(), p_act_ = Vec3::Zero();
   PeriodSample sample_;

@@ -636,9 +636,9 @@ VecX HilRig::injected_pot_voltages() const {
   return impl_->pots;
 }
 
-TruthState HilRig::truth() const {
+bool HilRig::truth(TruthState& out) const {
   std::lock_guard lock(impl_->emu_mutex);
-  return impl_->arm.truth();
+  return impl_->arm.truth(out);
 }
 
 HilStats HilRig::stats() const {

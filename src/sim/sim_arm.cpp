@@ -358,19 +358,17 @@ double SimArm::payload() const {
              : 0.0;
 }
 
-TruthState SimArm::truth() const {
-  TruthState t;
-  t.valid = true;
-  t.position.resize(dof());
-  t.velocity.resize(dof());
-  t.torque.resize(dof());
+bool SimArm::truth(TruthState& out) const {
+  out.position.resize(dof());
+  out.velocity.resize(dof());
+  out.torque.resize(dof());
   for (int i = 0; i < dof(); ++i) {
     const auto& s = impl_->servos[static_cast<size_t>(i)];
-    t.position[i] = impl_->d->qpos[s.gear_q] + impl_->d->qpos[s.out_q];
-    t.velocity[i] = impl_->d->qvel[s.gear_v] + impl_->d->qvel[s.out_v];
-    t.torque[i] = impl_->d->ctrl[s.actuator];
+    out.position[i] = impl_->d->qpos[s.gear_q] + impl_->d->qpos[s.out_q];
+    out.velocity[i] = impl_->d->qvel[s.gear_v] + impl_->d->qvel[s.out_v];
+    out.torque[i] = impl_->d->ctrl[s.actuator];
   }
-  return t;
+  return true;
 }
 
 void SimArm::on_configure() {}

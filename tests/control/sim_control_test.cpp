@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <deque>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "alloc_counter.hpp"
 #include "armkit/control/controller.hpp"
 #include "armkit/control/executor.hpp"
 #include "armkit/core/error.hpp"
@@ -20,6 +22,15 @@
 #include "armkit/task/scenario.hpp"
 #include "armkit/trajectory/spline_timing.hpp"
 #include "test_support.hpp"
+
+// Eigen's dynamic vectors take their memory from malloc, not operator new: count malloc too
+// (glibc: a program's malloc replaces the library's for every shared object).
+extern "C" void* __libc_malloc(std::size_t n);
+inline std::atomic<long> g_mallocs{0};
+extern "C" void* malloc(std::size_t n) {
+  g_mallocs.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(n);
+}
 
 namespace armkit {
 namespace {
@@ -37,6 +48,13 @@ struct Mega6 {
 const Mega6& mega6() {
   static const Mega6 m;
   return m;
+}
+
+// The simulated arm's ground truth now.
+TruthState truth_of(const SimArm& arm) {
+  TruthState t;
+  EXPECT_TRUE(arm.truth(t));
+  return t;
 }
 
 // Runs the arm with a constant command for `seconds`.
@@ -72,7 +90,7 @@ TEST(SimArm, StaticDroopMatchesTheServoModel) {
   arm.configure();
   arm.activate();
   hold(arm, q, 1.5);
-  const auto truth = arm.truth();
+  const auto truth = truth_of(arm);
   const auto& u = arm.units()[1];
   TreeWorkspace ws(*m.model);
   const VecX tau_g = gravity_torques(*m.model, ws, truth.position);
@@ -98,7 +116,7 @@ TEST(SimArm, NoLoadSpeedWithoutGravity) {
   c.position = cmd;
   for (int k = 0; k < 300; ++k) {
     arm.write(c, 1e-3);
-    top = std::max(top, arm.truth().velocity[0]);
+    top = std::max(top, truth_of(arm).velocity[0]);
   }
   // Terminal speed at full duty: ω = ω_no-load·(1 − friction/τ_stall) minus the servo's own
   // derivative braking, bounded by the no-load speed.
@@ -124,17 +142,17 @@ TEST(SimArm, PotReadingIsQuantisedAndPayloadAddsTorque) {
     const auto& cal = arm.units()[static_cast<size_t>(i)].calibration;
     const double counts = cal.adc(js.position[i]);
     EXPECT_NEAR(counts, std::round(counts), 1e-6) << i;
-    EXPECT_NEAR(js.position[i], arm.truth().position[i], 0.5 * cal.adc_resolution() + 1e-9);
+    EXPECT_NEAR(js.position[i], truth_of(arm).position[i], 0.5 * cal.adc_resolution() + 1e-9);
   }
-  const double before = arm.truth().torque[1];
+  const double before = truth_of(arm).torque[1];
   ASSERT_TRUE(arm.set_gripper(true, 0.5, Vec3::Zero()));
   EXPECT_DOUBLE_EQ(arm.payload(), 0.5);
   hold(arm, q, 1.0);
   TreeWorkspace ws(*m.model);
-  const VecX with = gravity_torques(*m.model, ws, arm.truth().position,
+  const VecX with = gravity_torques(*m.model, ws, truth_of(arm).position,
                                     {PointMass{m.model->link_index("tool0"), 0.5, Vec3::Zero()}});
-  EXPECT_NEAR(arm.truth().torque[1], with[1], 0.03 * std::abs(with[1]) + arm.units()[1].friction);
-  EXPECT_GT(std::abs(arm.truth().torque[1]), std::abs(before) + 0.5 * 9.8 * 0.1);
+  EXPECT_NEAR(truth_of(arm).torque[1], with[1], 0.03 * std::abs(with[1]) + arm.units()[1].friction);
+  EXPECT_GT(std::abs(truth_of(arm).torque[1]), std::abs(before) + 0.5 * 9.8 * 0.1);
 }
 
 TEST(SimArm, RejectsBadInput) {
@@ -463,6 +481,55 @@ TEST(Execution, APlanMadeInCodeRunsOnTheSimulatedArmWithoutAPlanFile) {
   EXPECT_EQ(counter.closes, 1);
   EXPECT_EQ(counter.opens, 1);
   EXPECT_TRUE(counter.finished);
+}
+
+// Counts operator new and malloc between consecutive control periods, leaving out the periods in
+// which a stop begins or ends or the gripper acts (their metrics and the payload change may
+// allocate).
+class AllocationsBetweenStops final : public ExecutionObserver {
+ public:
+  void on_period(const PeriodSample&, PeriodControl&) override {
+    const long new_now = g_allocations.load(), malloc_now = g_mallocs.load();
+    if (counting_) {
+      allocations += new_now - last_new_;
+      mallocs += malloc_now - last_malloc_;
+      ++periods;
+    }
+    last_new_ = new_now;
+    last_malloc_ = malloc_now;
+    counting_ = true;
+  }
+  void on_stop_begin(const StopSample&) override { counting_ = false; }
+  void on_stop_end(const StopSample&) override { counting_ = false; }
+  void on_gripper(const PeriodSample&, const GripperEvent&) override { counting_ = false; }
+  long allocations = 0, mallocs = 0;
+  int periods = 0;
+
+ private:
+  bool counting_ = false;
+  long last_new_ = 0, last_malloc_ = 0;
+};
+
+TEST(Execution, TheLoopOnTheSimulatedArmAllocatesNothingBetweenStops) {
+  const Plan plan = plan_in_code();
+  ExecutionRig rig = make_rig(plan);  // the simulated arm with ground truth, the safety monitor
+  AllocationsBetweenStops probe;
+  ExecutorSettings es;
+  es.observers.push_back(&probe);
+  const ExecutionReport r = execute(plan, rig, es);
+  ASSERT_TRUE(r.completed) << r.fault;
+  ASSERT_TRUE(r.truth);
+  EXPECT_GT(probe.periods, r.periods / 2);
+  EXPECT_EQ(probe.allocations, 0) << "operator new in " << probe.periods << " periods";
+  EXPECT_EQ(probe.mallocs, 0) << "malloc in " << probe.periods << " periods";
+  // The counters work: a vector allocates, a dynamic Eigen vector mallocs.
+  const long news = g_allocations.load(), mallocs = g_mallocs.load();
+  auto v = std::make_unique<std::vector<double>>(10);
+  const VecX w = VecX::Constant(100, 1.0);
+  EXPECT_GT(g_allocations.load(), news);
+  EXPECT_GT(g_mallocs.load(), mallocs);
+  EXPECT_EQ(v->size(), 10u);
+  EXPECT_EQ(w.sum(), 100.0);
 }
 
 // Stops the execution at a given time, as a user's own watchdog would.

@@ -30,6 +30,14 @@ namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr double kTick = 0.5e-6;  // Timer4/5 at /8 on 16 MHz (s)
 
+// The simulated arm's ground truth now (of a SimArm or a HilRig).
+template <class WithTruth>
+TruthState truth_of(const WithTruth& x) {
+  TruthState t;
+  EXPECT_TRUE(x.truth(t));
+  return t;
+}
+
 struct Mega6 {
   RobotModelPtr model = load_robot(test::source_dir() / "robots/mega6/mega6.urdf");
   ServoTable servos = load_servo_table(test::source_dir() / "robots/mega6/servos.yaml");
@@ -136,7 +144,7 @@ TEST(HilRig, TheArmFollowsTheFirmwaresPulses) {
       1u);
   ASSERT_TRUE(dut.run_for(1.5));
   const auto& u = arm->units()[0];
-  EXPECT_NEAR(dut.truth().position[0], cal.angle_from_pulse(ticks * kTick),
+  EXPECT_NEAR(truth_of(dut).position[0], cal.angle_from_pulse(ticks * kTick),
               0.5 * u.deadband + 0.5 * u.backlash + 0.2 * kDeg);
   EXPECT_NEAR(arm->time(), 1.5 + 0.002 + 0.0005, 0.003);
 }
@@ -178,7 +186,7 @@ TEST(HilRig, FrozenPotHoldsItsVoltageWhileTheJointMoves) {
   ASSERT_TRUE(dut.run_for(0.002));
   dut.freeze_pot(0, true);
   const double held = dut.injected_pot_voltages()[0];
-  const double q0 = dut.truth().position[0];
+  const double q0 = truth_of(dut).position[0];
   const auto ticks =
       static_cast<int>(std::lround(arm->units()[0].calibration.pulse(30 * kDeg) / kTick));
   const auto ocr = static_cast<std::uint16_t>(ticks - 1);
@@ -186,7 +194,7 @@ TEST(HilRig, FrozenPotHoldsItsVoltageWhileTheJointMoves) {
            1);
   ASSERT_TRUE(dut.run_for(0.5));
   EXPECT_EQ(dut.injected_pot_voltages()[0], held);
-  EXPECT_GT(std::abs(dut.truth().position[0] - q0), 10 * kDeg);
+  EXPECT_GT(std::abs(truth_of(dut).position[0] - q0), 10 * kDeg);
   dut.freeze_pot(0, false);
   ASSERT_TRUE(dut.run_for(0.002));
   EXPECT_NE(dut.injected_pot_voltages()[0], held);
@@ -695,8 +703,8 @@ TEST(HilRealFirmware, LimitsClampSetpointsAndTheLinkWatchdogHoldsThenDetaches) {
     host.run(0.005);
   }
   EXPECT_EQ(host.state.mode, proto::kEnabled);
-  EXPECT_LT(arm->truth().position[0], 0.2 + 0.02) << "the setpoint is clamped to the limit";
-  EXPECT_GT(arm->truth().position[0], 0.2 - 0.03) << "and reached";
+  EXPECT_LT(truth_of(*arm).position[0], 0.2 + 0.02) << "the setpoint is clamped to the limit";
+  EXPECT_GT(truth_of(*arm).position[0], 0.2 - 0.03) << "and reached";
   // The stream stops: hold after 100 ms, detach with the link-lost fault after 1 s.
   host.run(0.13);
   EXPECT_EQ(host.state.mode, proto::kHold);

@@ -31,9 +31,8 @@ struct JointCommand {
   VecX position;  ///< commanded servo angle (rad); the driver turns it into a pulse width
 };
 
-/// Ground truth that only a simulator knows; drivers of real arms leave it invalid.
+/// Ground truth that only a simulator knows (see `HardwareInterface::truth`).
 struct TruthState {
-  bool valid = false;
   VecX position;  ///< true output-shaft angle (rad)
   VecX velocity;  ///< rad/s
   VecX torque;    ///< torque each servo produces at its output (N·m)
@@ -67,8 +66,14 @@ class HardwareInterface {
   /// Gripper: close on an object of `mass_kg` whose centre of mass is at `p_tip_com` in the tip
   /// link frame (m), or open (mass 0). Returns false if the hardware has no gripper.
   bool set_gripper(bool closed, double mass_kg, const Vec3& p_tip_com);
-  /// Ground truth when the hardware is simulated.
-  [[nodiscard]] virtual TruthState truth() const { return {}; }
+  /// Ground truth when the hardware is simulated: fills `out` (each vector sized dof(); one that
+  /// already has that size is not reallocated, so a caller that keeps its TruthState allocates
+  /// nothing per period) and returns true. Returns false, leaving `out` as it is, when the hardware
+  /// has no ground truth (every real arm).
+  virtual bool truth(TruthState& out) const {
+    (void)out;
+    return false;
+  }
 
  protected:
   virtual void on_configure() = 0;

@@ -148,8 +148,9 @@ class HilRig {
   [[nodiscard]] PulseReading read_pulses_now() const;
   /// The last pot voltages injected into ADC0..5 (V).
   [[nodiscard]] VecX injected_pot_voltages() const;
-  /// The arm's true state (thread-safe snapshot in real-time mode).
-  [[nodiscard]] TruthState truth() const;
+  /// The arm's true state into `out` (thread-safe snapshot in real-time mode); always true (see
+  /// `SimArm::truth`).
+  bool truth(TruthState& out) const;
   [[nodiscard]] HilStats stats() const;
 
   /// Real time: attaches a pty to UART0 and starts the emulation thread, paced so MCU time

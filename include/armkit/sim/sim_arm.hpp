@@ -81,7 +81,9 @@ class SimArm final : public HardwareInterface {
   /// The MJCF the physics was compiled from.
   [[nodiscard]] const std::string& mjcf() const { return mjcf_; }
   [[nodiscard]] const std::vector<ServoUnit>& units() const { return units_; }
-  [[nodiscard]] TruthState truth() const override;
+  /// The shafts' true angles, velocities and servo torques; always true. Allocates nothing when
+  /// `out`'s vectors already have dof() entries.
+  bool truth(TruthState& out) const override;
   /// Payload currently held (kg).
   [[nodiscard]] double payload() const;
 
