@@ -153,29 +153,44 @@ struct OmplContext {
   ob::PlannerPtr planner;
 };
 
+template <class P>
+ob::PlannerPtr make_ompl(const ob::SpaceInformationPtr& si) {
+  return std::make_shared<P>(si);
+}
+
+/// The OMPL planners armkit offers by their OMPL class names, in `planner_names()` order.
+struct OmplPlannerEntry {
+  const char* name;
+  ob::PlannerPtr (*make)(const ob::SpaceInformationPtr&);
+};
+constexpr OmplPlannerEntry kOmplPlanners[] = {
+    {"RRTConnect", &make_ompl<og::RRTConnect>},
+    {"RRT", &make_ompl<og::RRT>},
+    {"RRTstar", &make_ompl<og::RRTstar>},
+    {"InformedRRTstar", &make_ompl<og::InformedRRTstar>},
+    {"LazyRRT", &make_ompl<og::LazyRRT>},
+    {"TRRT", &make_ompl<og::TRRT>},
+    {"BiTRRT", &make_ompl<og::BiTRRT>},
+    {"PRM", &make_ompl<og::PRM>},
+    {"PRMstar", &make_ompl<og::PRMstar>},
+    {"LazyPRM", &make_ompl<og::LazyPRM>},
+    {"LazyPRMstar", &make_ompl<og::LazyPRMstar>},
+    {"BITstar", &make_ompl<og::BITstar>},
+    {"ABITstar", &make_ompl<og::ABITstar>},
+    {"KPIECE1", &make_ompl<og::KPIECE1>},
+    {"BKPIECE1", &make_ompl<og::BKPIECE1>},
+    {"LBKPIECE1", &make_ompl<og::LBKPIECE1>},
+    {"EST", &make_ompl<og::EST>},
+    {"BiEST", &make_ompl<og::BiEST>},
+    {"SBL", &make_ompl<og::SBL>},
+    {"STRIDE", &make_ompl<og::STRIDE>},
+    {"FMT", &make_ompl<og::FMT>},
+    {"BFMT", &make_ompl<og::BFMT>},
+};
+
 ob::PlannerPtr make_planner(const std::string& name, const ob::SpaceInformationPtr& si) {
-  if (name == "RRTConnect") return std::make_shared<og::RRTConnect>(si);
-  if (name == "RRT") return std::make_shared<og::RRT>(si);
-  if (name == "RRTstar") return std::make_shared<og::RRTstar>(si);
-  if (name == "InformedRRTstar") return std::make_shared<og::InformedRRTstar>(si);
-  if (name == "LazyRRT") return std::make_shared<og::LazyRRT>(si);
-  if (name == "TRRT") return std::make_shared<og::TRRT>(si);
-  if (name == "BiTRRT") return std::make_shared<og::BiTRRT>(si);
-  if (name == "PRM") return std::make_shared<og::PRM>(si);
-  if (name == "PRMstar") return std::make_shared<og::PRMstar>(si);
-  if (name == "LazyPRM") return std::make_shared<og::LazyPRM>(si);
-  if (name == "LazyPRMstar") return std::make_shared<og::LazyPRMstar>(si);
-  if (name == "BITstar") return std::make_shared<og::BITstar>(si);
-  if (name == "ABITstar") return std::make_shared<og::ABITstar>(si);
-  if (name == "KPIECE1") return std::make_shared<og::KPIECE1>(si);
-  if (name == "BKPIECE1") return std::make_shared<og::BKPIECE1>(si);
-  if (name == "LBKPIECE1") return std::make_shared<og::LBKPIECE1>(si);
-  if (name == "EST") return std::make_shared<og::EST>(si);
-  if (name == "BiEST") return std::make_shared<og::BiEST>(si);
-  if (name == "SBL") return std::make_shared<og::SBL>(si);
-  if (name == "STRIDE") return std::make_shared<og::STRIDE>(si);
-  if (name == "FMT") return std::make_shared<og::FMT>(si);
-  if (name == "BFMT") return std::make_shared<og::BFMT>(si);
+  for (const auto& e : kOmplPlanners)
+    if (name == e.name) return e.make(si);
   check_planner_name(name);
   throw InvalidArgument("planner '" + name + "' has no OMPL class");
 }
@@ -383,6 +398,12 @@ bool ompl_plan(MotionPlanner::Impl& impl, const PlanProblem& problem,
     path.push_back(impl.to_full(v));
   }
   return true;
+}
+
+std::vector<std::string> ompl_planner_names() {
+  std::vector<std::string> names;
+  for (const auto& e : kOmplPlanners) names.emplace_back(e.name);
+  return names;
 }
 
 }  // namespace planning_detail

@@ -90,10 +90,9 @@ PlanningGroup PlanningGroup::from_srdf(const RobotModel& model, const Srdf& srdf
 }
 
 std::vector<std::string> planner_names() {
-  return {"armkit",  "RRTConnect", "RRT",       "RRTstar", "InformedRRTstar", "LazyRRT", "TRRT",
-          "BiTRRT",  "PRM",        "PRMstar",   "LazyPRM", "LazyPRMstar",     "BITstar", "ABITstar",
-          "KPIECE1", "BKPIECE1",   "LBKPIECE1", "EST",     "BiEST",           "SBL",     "STRIDE",
-          "FMT",     "BFMT"};
+  std::vector<std::string> names{"armkit"};
+  for (auto& n : planning_detail::ompl_planner_names()) names.push_back(std::move(n));
+  return names;
 }
 
 void check_planner_name(const std::string& name) {

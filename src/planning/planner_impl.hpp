@@ -36,6 +36,8 @@ inline double seconds_since(Clock::time_point t0) {
 int motion_intervals(double dmax, double step, const char* who);
 
 struct OmplPool;  // ompl_search.cpp
+/// The OMPL planners offered by name (ompl_search.cpp), in `planner_names()` order.
+std::vector<std::string> ompl_planner_names();
 
 }  // namespace planning_detail
 
