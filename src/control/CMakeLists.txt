@@ -3,4 +3,4 @@
 armkit_layer(control
   SOURCES hardware_interface.cpp servo_model.cpp controller.cpp executor.cpp safety.cpp
   PUBLIC armkit::plan
-  PRIVATE nlohmann_json::nlohmann_json)
+  PRIVATE armkit_io)

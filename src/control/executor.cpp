@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <nlohmann/json.hpp>
 #include <ostream>
 
 #include "armkit/core/error.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
+#include "json.hpp"
 
 namespace armkit {
 namespace {

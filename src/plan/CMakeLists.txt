@@ -3,4 +3,4 @@
 armkit_layer(plan
   SOURCES plan.cpp plan_io.cpp
   PUBLIC armkit::trajectory
-  PRIVATE nlohmann_json::nlohmann_json)
+  PRIVATE armkit_io)

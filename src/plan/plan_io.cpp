@@ -1,15 +1,13 @@
 #include "armkit/plan/plan_io.hpp"
 
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
-#include <fstream>
-#include <nlohmann/json.hpp>
-#include <sstream>
+#include <filesystem>
+#include <system_error>
 
 #include "armkit/core/error.hpp"
 #include "armkit/core/version.hpp"
 #include "armkit/trajectory/trajectory_io.hpp"
+#include "file.hpp"
+#include "json.hpp"
 
 namespace armkit {
 namespace {
@@ -214,12 +212,7 @@ std::string plan_to_json(const Plan& plan) {
 }
 
 Plan plan_from_json(const std::string& text, const std::string& source) {
-  json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw ParseError({source, line_at(text, e.byte), 0}, e.what());
-  }
+  const json j = detail::parse_json(text, source);
   auto fail = [&](const std::string& msg) -> ParseError { return ParseError({source, 0, 0}, msg); };
   if (!j.is_object() || j.value("format", "") != "armkit_plan")
     throw fail("not an armkit plan (expected \"format\": \"armkit_plan\")");
@@ -248,23 +241,14 @@ Plan plan_from_json(const std::string& text, const std::string& source) {
 }
 
 void write_plan_file(const std::filesystem::path& file, const Plan& plan) {
-  const std::string text = plan_to_json(plan);
-  const std::string path = file.string();
-  std::FILE* f = std::fopen(path.c_str(), "wb");
-  if (!f) throw FileError(path + ": cannot write (" + std::strerror(errno) + ")");
-  const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  const int write_errno = errno;
-  const bool closed = std::fclose(f) == 0;  // flushes: a full disk shows here
-  if (!written || !closed)
-    throw FileError(path + ": cannot write (" + std::strerror(written ? errno : write_errno) + ")");
+  detail::write_file(file, plan_to_json(plan));
 }
 
 Plan read_plan_file(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw FileError(file.string() + ": cannot open the plan file");
-  std::ostringstream os;
-  os << in.rdbuf();
-  return plan_from_json(os.str(), file.string());
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw FileError(file.string() + ": cannot open the plan file");
+  return plan_from_json(detail::read_file(file), file.string());
 }
 
 }  // namespace armkit
