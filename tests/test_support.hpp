@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <utility>
 
 #include "armkit/kinematics/chain.hpp"
 #include "armkit/model/load.hpp"
@@ -97,20 +98,26 @@ inline int line_of(const std::string& text, const std::string& needle) {
   return line;
 }
 
-/// The message of the ParseError that `load` throws ("" and a failure if it throws nothing or
-/// another type).
-template <typename F>
-std::string parse_error_of(F&& load) {
+/// The message of the exception of type E that `f` throws ("" and a failure if it throws nothing
+/// or another type).
+template <typename E, typename F>
+std::string message_of(F&& f) {
   try {
-    load();
-  } catch (const ParseError& e) {
+    f();
+  } catch (const E& e) {
     return e.what();
   } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected ParseError, got another exception: " << e.what();
+    ADD_FAILURE() << "expected another exception type, got: " << e.what();
     return {};
   }
-  ADD_FAILURE() << "expected ParseError, nothing was thrown";
+  ADD_FAILURE() << "nothing was thrown";
   return {};
+}
+
+/// The message of the ParseError that `load` throws.
+template <typename F>
+std::string parse_error_of(F&& load) {
+  return message_of<ParseError>(std::forward<F>(load));
 }
 
 /// A spherical-wrist 6R arm (OPW-like, with offsets a1, a2, a3, d4, d6) as a DH table.

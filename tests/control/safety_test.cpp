@@ -93,21 +93,6 @@ ServoClass mg90s() {  // no stall current published
   return c;
 }
 
-/// The InvalidArgument message `f` throws ("" and a failure otherwise).
-template <typename F>
-std::string invalid_argument_of(F&& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "expected InvalidArgument, got: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "expected InvalidArgument, nothing was thrown";
-  return {};
-}
-
 // --- ThermalModel -----------------------------------------------------------------------------
 
 TEST(ThermalModel, StepResponseMatchesClosedFormForAnyDtSplit) {
@@ -250,7 +235,8 @@ TEST(ThermalModel, IgnoresNonFiniteStepsAndRejectsBadParams) {
   dut.step(1.0, std::nan(""));
   dut.step(1.0, -1.0);
   EXPECT_EQ(dut.temperature(), 25.0);
-  EXPECT_NE(invalid_argument_of([&] { dut.reset(kInf); }).find("finite"), std::string::npos);
+  EXPECT_NE(test::message_of<InvalidArgument>([&] { dut.reset(kInf); }).find("finite"),
+            std::string::npos);
 
   struct Case {
     void (*mutate)(ThermalParams&);
@@ -273,7 +259,7 @@ TEST(ThermalModel, IgnoresNonFiniteStepsAndRejectsBadParams) {
   for (const Case& c : cases) {
     ThermalParams p = simple_params();
     c.mutate(p);
-    const std::string msg = invalid_argument_of([&] { ThermalModel bad(p); });
+    const std::string msg = test::message_of<InvalidArgument>([&] { ThermalModel bad(p); });
     EXPECT_NE(msg.find(c.expected), std::string::npos) << msg;
   }
 }
@@ -311,18 +297,18 @@ TEST(ThermalParamsFor, DerivesParametersFromTheDatasheet) {
 }
 
 TEST(ThermalParamsFor, RejectsMissingDatasheetValues) {
-  std::string msg = invalid_argument_of([] { (void)thermal_params_for(mg90s()); });
+  std::string msg = test::message_of<InvalidArgument>([] { (void)thermal_params_for(mg90s()); });
   EXPECT_NE(msg.find("thermal_params_for: servo class 'MG90S': stall_current must be > 0 (A)"),
             std::string::npos)
       << msg;
   EXPECT_NE(msg.find("not published"), std::string::npos) << msg;
   ServoClass no_voltage = ds3225mg();
   no_voltage.voltage = 0.0;
-  msg = invalid_argument_of([&] { (void)thermal_params_for(no_voltage); });
+  msg = test::message_of<InvalidArgument>([&] { (void)thermal_params_for(no_voltage); });
   EXPECT_NE(msg.find("'DS3225MG': voltage must be > 0 (V)"), std::string::npos) << msg;
   ThermalAssumptions bad;
   bad.thermal_mass_fraction = 1.5;
-  msg = invalid_argument_of([&] { (void)thermal_params_for(ds3225mg(), bad); });
+  msg = test::message_of<InvalidArgument>([&] { (void)thermal_params_for(ds3225mg(), bad); });
   EXPECT_NE(msg.find("thermal_mass_fraction must be in (0, 1], found 1.5"), std::string::npos)
       << msg;
 }
@@ -621,27 +607,33 @@ TEST(SafetyMonitor, BadConfigThrowsNamingTheJoint) {
   for (const Case& c : cases) {
     SafetyConfig config = three_joints();
     c.mutate(config);
-    const std::string msg = invalid_argument_of([&] { SafetyMonitor bad(config); });
+    const std::string msg = test::message_of<InvalidArgument>([&] { SafetyMonitor bad(config); });
     EXPECT_NE(msg.find(c.expected), std::string::npos) << msg;
   }
   // Default limits are not a usable config: the velocity limit and the servo must be set.
   SafetyConfig defaults;
   defaults.joints.resize(1);
-  EXPECT_NE(invalid_argument_of([&] { SafetyMonitor bad(defaults); }).find("velocity_max"),
-            std::string::npos);
+  EXPECT_NE(
+      test::message_of<InvalidArgument>([&] { SafetyMonitor bad(defaults); }).find("velocity_max"),
+      std::string::npos);
 }
 
 TEST(SafetyMonitor, WrongInputSizeThrows) {
   SafetyMonitor dut(three_joints());
   const VecX three = VecX::Zero(3), two = VecX::Zero(2);
-  EXPECT_EQ(invalid_argument_of([&] { dut.update(three, two, three, three, 0.01); }),
+  EXPECT_EQ(test::message_of<InvalidArgument>([&] { dut.update(three, two, three, three, 0.01); }),
             "SafetyMonitor::update: q_meas has 2 entries, expected 3 (one per joint)");
-  EXPECT_NE(invalid_argument_of([&] { dut.update(three, three, three, two, 0.01); }).find("torque"),
+  EXPECT_NE(test::message_of<InvalidArgument>([&] {
+              dut.update(three, three, three, two, 0.01);
+            }).find("torque"),
             std::string::npos);
-  EXPECT_NE(invalid_argument_of([&] { dut.reset_temperature(3, 30.0); }).find("joint index 3"),
+  EXPECT_NE(test::message_of<InvalidArgument>([&] {
+              dut.reset_temperature(3, 30.0);
+            }).find("joint index 3"),
             std::string::npos);
-  EXPECT_NE(invalid_argument_of([&] { (void)dut.thermal(-1); }).find("joint index -1"),
-            std::string::npos);
+  EXPECT_NE(
+      test::message_of<InvalidArgument>([&] { (void)dut.thermal(-1); }).find("joint index -1"),
+      std::string::npos);
 }
 
 TEST(SafetyMonitor, UpdateAllocatesNothing) {
@@ -743,7 +735,8 @@ TEST(SafetyConfigFor, NamesWhatIsMissing) {
   const auto model = test::branchy();
   const ServoTable servos = branchy_servos();
   const auto msg = [&](std::vector<std::string> names) {
-    return invalid_argument_of([&] { (void)safety_config_for(*model, servos, names); });
+    return test::message_of<InvalidArgument>(
+        [&] { (void)safety_config_for(*model, servos, names); });
   };
   EXPECT_NE(msg({"tool_joint"}).find("joint 'tool_joint' is fixed"), std::string::npos);
   EXPECT_NE(msg({"finger_b_joint"}).find("joint 'finger_b_joint' is a mimic joint"),

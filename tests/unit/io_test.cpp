@@ -10,26 +10,15 @@
 
 #include "file.hpp"
 #include "json.hpp"
+#include "test_support.hpp"
 #include "yaml.hpp"
 
 namespace armkit {
 namespace {
 
-namespace fs = std::filesystem;
+using test::message_of;
 
-template <typename E, typename F>
-std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "unexpected exception type: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "nothing was thrown";
-  return {};
-}
+namespace fs = std::filesystem;
 
 // A fresh folder of this test's own under the system's temporary folder.
 fs::path scratch(const std::string& name) {

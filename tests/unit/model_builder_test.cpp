@@ -11,9 +11,12 @@
 
 #include "armkit/model/moveit_scene.hpp"
 #include "armkit/model/robot_model.hpp"
+#include "test_support.hpp"
 
 namespace armkit {
 namespace {
+
+using test::message_of;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -171,21 +174,6 @@ TEST(RobotModel, TotalMassSumsTheLinks) {
   RobotModelBuilder massless("massless");
   massless.add_link(make_link("only"));
   EXPECT_EQ(massless.build()->total_mass(), 0.0);
-}
-
-// The message of the exception of type E that `f` throws ("" and a failure otherwise).
-template <typename E, typename F>
-std::string message_of(F&& f) {
-  try {
-    f();
-  } catch (const E& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "unexpected exception type: " << e.what();
-    return {};
-  }
-  ADD_FAILURE() << "nothing was thrown";
-  return {};
 }
 
 TEST(GeometryFactories, FillTheFieldsTheLoadersFill) {
