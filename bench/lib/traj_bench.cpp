@@ -115,7 +115,7 @@ std::vector<BenchPath> builtin_paths(bool smoke) {
       ScenarioPlanOptions po;
       po.seed = 1;
       po.validate = false;
-      const ScenarioPlan plan = plan_scenario(sc, po);
+      const Plan plan = plan_scenario(sc, po);
       int k = 0;
       for (const auto& seg : plan.segments) {
         if (seg.kind != SegmentKind::kTransit || seg.waypoints.size() < 2) continue;

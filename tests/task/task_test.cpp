@@ -55,7 +55,7 @@ TEST(Scenario, FreshFileWrittenForThisTestPlansAndValidates) {
   const auto file = write_scenario("fresh.yaml", kGood);
   EXPECT_TRUE(check_scenario(file).empty());
   const Scenario s = load_scenario(file);
-  const ScenarioPlan plan = plan_scenario(s);
+  const Plan plan = plan_scenario(s);
   ASSERT_TRUE(plan.success) << (plan.failure ? plan.failure->stage + ": " + plan.failure->reason
                                              : "");
   EXPECT_EQ(plan.validation, "");
@@ -87,12 +87,12 @@ TEST(Scenario, SameSeedSamePlan) {
     for (auto& seg : j["segments"]) seg.erase("planning_ms");
     return j.dump();
   };
-  const ScenarioPlan a = plan_scenario(s), b = plan_scenario(s);
+  const Plan a = plan_scenario(s), b = plan_scenario(s);
   ASSERT_TRUE(a.success);
   EXPECT_EQ(strip(plan_to_json(a)), strip(plan_to_json(b)));
   ScenarioPlanOptions other;
   other.seed = 77;
-  const ScenarioPlan c = plan_scenario(s, other);
+  const Plan c = plan_scenario(s, other);
   EXPECT_TRUE(c.success);
   EXPECT_EQ(c.seed, 77u);
 }
@@ -156,7 +156,7 @@ TEST(Scenario, EveryShippedMega6ScenarioPlans) {
     ++n;
     const Scenario s = load_scenario(e.path());
     EXPECT_TRUE(check_scenario(e.path()).empty()) << e.path();
-    const ScenarioPlan plan = plan_scenario(s);
+    const Plan plan = plan_scenario(s);
     EXPECT_TRUE(plan.success) << e.path() << ": "
                               << (plan.failure ? plan.failure->stage + ": " + plan.failure->reason
                                                : "");
@@ -172,7 +172,7 @@ TEST(Scenario, AFailedStepStopsWithTheReasonAndKeepsThePlanSoFar) {
   text.replace(text.find(task), task.size(),
                task + "  - {pick: part, place: {xyz: [0.9, 0.0, 0.015]}}\n");
   const auto file = write_scenario("unreachable.yaml", text);
-  const ScenarioPlan plan = plan_scenario(load_scenario(file));
+  const Plan plan = plan_scenario(load_scenario(file));
   EXPECT_FALSE(plan.success);
   ASSERT_TRUE(plan.failure.has_value());
   EXPECT_EQ(plan.failure->task, 1);
@@ -190,7 +190,7 @@ TEST(Scenario, AFailedStepStopsWithTheReasonAndKeepsThePlanSoFar) {
 
 TEST(Scenario, ValidationCatchesAnObstacleThePlanDidNotKnow) {
   const Scenario s = load_scenario(scenarios_dir() / "mega6" / "pick_place.yaml");
-  const ScenarioPlan plan = plan_scenario(s);
+  const Plan plan = plan_scenario(s);
   ASSERT_TRUE(plan.success);
   Scenario changed = s;
   ScenarioShape wall;
@@ -310,7 +310,7 @@ grasp: {strategy: side, approach: 0.04, lift: 0.04, retreat: 0.04}
 )";
   const auto file = write_scenario("side.yaml", text);
   ASSERT_TRUE(check_scenario(file).empty());
-  const ScenarioPlan plan = plan_scenario(load_scenario(file));
+  const Plan plan = plan_scenario(load_scenario(file));
   ASSERT_TRUE(plan.success) << (plan.failure ? plan.failure->stage + ": " + plan.failure->reason
                                              : "");
   EXPECT_EQ(plan.validation, "");
@@ -343,8 +343,8 @@ tasks:
   - {pick: part, place: {xyz: [1.15, 2.2, 0.515]}}
 seed: 9
 )";
-  const ScenarioPlan a = plan_scenario(load_scenario(write_scenario("base.yaml", kGood)));
-  const ScenarioPlan b = plan_scenario(load_scenario(write_scenario("moved.yaml", moved)));
+  const Plan a = plan_scenario(load_scenario(write_scenario("base.yaml", kGood)));
+  const Plan b = plan_scenario(load_scenario(write_scenario("moved.yaml", moved)));
   ASSERT_TRUE(a.success);
   ASSERT_TRUE(b.success) << (b.failure ? b.failure->stage + ": " + b.failure->reason : "");
   ASSERT_EQ(a.segments.size(), b.segments.size());

@@ -15,10 +15,6 @@
 
 namespace armkit {
 
-/// The result of planning a scenario is a `Plan` (armkit/plan/plan.hpp): its segments, its
-/// outcome (`success`, `failure`, `validation`) and the planning metrics.
-using ScenarioPlan = Plan;
-
 /// Overrides from the command line.
 struct ScenarioPlanOptions {
   std::optional<std::uint64_t> seed;
