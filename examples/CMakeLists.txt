@@ -22,3 +22,17 @@ armkit_example(05_benchmark_your_ik LINK armkit::armkit armkit_bench)
 add_test(NAME example.readme_shows_04
          COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/readme_current.cmake)
 set_tests_properties(example.readme_shows_04 PROPERTIES LABELS example)
+
+# An IK solver plugin (armkit/ik/plugin.h) built as a loadable module, measured by
+# `armkit ik-bench --plugin` beside armkit's solver; the check reads the JSON: its row solved
+# queries and made no wrong claim.
+add_library(example_ik_plugin MODULE ik_plugin/dls_plugin.cpp)
+target_link_libraries(example_ik_plugin PRIVATE armkit::armkit)
+armkit_warnings(example_ik_plugin)
+add_test(NAME example.ik_plugin_in_ik_bench
+         COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+                 -DPLUGIN=$<TARGET_FILE:example_ik_plugin>
+                 -DJSON=${CMAKE_CURRENT_BINARY_DIR}/ik_plugin_bench.json
+                 -P ${PROJECT_SOURCE_DIR}/tests/ik_plugin/check_plugin_row.cmake
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(example.ik_plugin_in_ik_bench PROPERTIES LABELS example)

@@ -387,3 +387,30 @@ add_subdirectory(trajectory)
 
 # Every public header compiles alone, and twice in a row (label unit).
 add_subdirectory(headers)
+
+# The IK plugin loader's checks, against tiny plugins: one without the entry (in C: plugin.h is
+# plain C), one with a wrong ABI version, one with 3 joints, one that fits mega6 (6 joints).
+enable_language(C)
+add_library(test_ik_plugin_no_entry MODULE ik_plugin/no_entry.c)
+target_include_directories(test_ik_plugin_no_entry PRIVATE ${PROJECT_SOURCE_DIR}/include)
+foreach(variant IN ITEMS "abi_99;99;6" "3_joints;1;3" "6_joints;1;6")
+  list(GET variant 0 suffix)
+  list(GET variant 1 abi)
+  list(GET variant 2 joints)
+  add_library(test_ik_plugin_${suffix} MODULE ik_plugin/fake_plugin.cpp)
+  target_include_directories(test_ik_plugin_${suffix} PRIVATE ${PROJECT_SOURCE_DIR}/include)
+  target_compile_definitions(test_ik_plugin_${suffix} PRIVATE FAKE_ABI_VERSION=${abi}
+                             FAKE_JOINTS=${joints})
+  armkit_warnings(test_ik_plugin_${suffix})
+endforeach()
+armkit_test(armkit_ik_plugin_tests
+  SOURCES ik_plugin/ik_plugin_test.cpp
+  LABELS unit
+  LIBS armkit_bench armkit::ik)
+target_compile_definitions(armkit_ik_plugin_tests PRIVATE
+  IK_PLUGIN_NO_ENTRY="$<TARGET_FILE:test_ik_plugin_no_entry>"
+  IK_PLUGIN_ABI_99="$<TARGET_FILE:test_ik_plugin_abi_99>"
+  IK_PLUGIN_3_JOINTS="$<TARGET_FILE:test_ik_plugin_3_joints>"
+  IK_PLUGIN_6_JOINTS="$<TARGET_FILE:test_ik_plugin_6_joints>")
+add_dependencies(armkit_ik_plugin_tests test_ik_plugin_no_entry test_ik_plugin_abi_99
+                 test_ik_plugin_3_joints test_ik_plugin_6_joints)

@@ -1,12 +1,13 @@
 # armkit_bench: the benchmarks as functions (settings in, results out) and their JSON, CSV, log,
-# table and plot writers, for the `armkit` CLI's benchmark commands and the bench executables.
+# table and plot writers, for the `armkit` CLI's benchmark commands and the bench executables;
+# ik_plugin.cpp loads IK solver plugins (include/armkit/ik/plugin.h) with dlopen.
 find_package(Threads REQUIRED)
-add_library(armkit_bench STATIC plan_bench.cpp ik_bench.cpp traj_bench.cpp control_bench.cpp
-  ompl_log.cpp svg_plot.cpp)
+add_library(armkit_bench STATIC plan_bench.cpp ik_bench.cpp ik_plugin.cpp traj_bench.cpp
+  control_bench.cpp ompl_log.cpp svg_plot.cpp)
 target_include_directories(armkit_bench PUBLIC ${PROJECT_SOURCE_DIR}/bench/include)
 target_link_libraries(armkit_bench
   PUBLIC armkit::planning armkit::trajectory armkit::task armkit::plan armkit::control armkit::sim
-  PRIVATE armkit::ik armkit_kdl_peer armkit_io Threads::Threads)
+  PRIVATE armkit::ik armkit_kdl_peer armkit_io Threads::Threads ${CMAKE_DL_LIBS})
 set_target_properties(armkit_bench PROPERTIES POSITION_INDEPENDENT_CODE ON)
 armkit_warnings(armkit_bench)
 # link-bench needs the firmware in the emulator (armkit::hil).

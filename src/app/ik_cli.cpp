@@ -7,6 +7,7 @@
 #include "json.hpp"
 
 #include "armkit/bench/ik_bench.hpp"
+#include "armkit/bench/ik_plugin.hpp"
 #include "armkit/core/paths.hpp"
 #include "armkit/ik/ik.hpp"
 #include "armkit/model/load.hpp"
@@ -18,9 +19,11 @@ namespace armkit::cli {
 
 namespace {
 
-int ik_bench(const bench::IkBenchSettings& a, const std::string& json, const std::string& csv) {
+int ik_bench(bench::IkBenchSettings a, const std::vector<std::string>& plugins,
+             const std::string& json, const std::string& csv) {
   check_writable(json);
   check_writable(csv);
+  for (const auto& spec : plugins) a.extra_solvers.push_back(bench::load_ik_plugin_spec(spec));
   const bench::IkBenchResult r = bench::run_ik_bench(a);
   bench::print_ik_bench_table(a, r);
   if (!json.empty()) write_file(json, bench::ik_bench_json(a, r));
@@ -101,6 +104,7 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
   struct BenchArgs {
     bench::IkBenchSettings settings;
     std::string json, csv;
+    std::vector<std::string> plugins;
   };
   auto args = std::make_shared<BenchArgs>();
   bench::IkBenchSettings* b = &args->settings;
@@ -117,6 +121,10 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
          "--solvers", b->solvers,
          "comma-separated subset (armkit,lm,lm_free,slsqp,analytic,pinv,jt,kdl_nr_jl,kdl_lma)")
       ->delimiter(',');
+  cmd->add_option("--plugin", args->plugins,
+                  "LIB.so[:NAME]: an IK plugin (armkit/ik/plugin.h) measured beside the solvers, "
+                  "NAME its row (repeatable)")
+      ->allow_extra_args(false);
   cmd->add_option("--tolerance", b->tolerance,
                   "per-component pose tolerance (m and rad, default 1e-5)");
   cmd->add_option(
@@ -137,8 +145,9 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
   cmd->add_flag("--all-branches", b->all_branches,
                 "extension: analytic all-branch coverage and time");
   cmd->add_flag("--quiet", b->quiet, "no progress bar");
-  cmd->callback(
-      [&run, args] { run = [=] { return ik_bench(args->settings, args->json, args->csv); }; });
+  cmd->callback([&run, args] {
+    run = [=] { return ik_bench(args->settings, args->plugins, args->json, args->csv); };
+  });
 
   auto i = std::make_shared<IkArgs>();
   auto* one = app.add_subcommand("ik", "solve IK for one TCP pose");
