@@ -149,6 +149,19 @@ Queries make_queries(const IkBenchSettings& a, KinematicChainPtr chain) {
   return w;
 }
 
+// The per-query record of query k taking `ms`; `q` the answer when it passed the check, else null.
+IkQueryRecord query_record(Checker& checker, const Queries& w, size_t k, const VecX* q, double ms) {
+  IkQueryRecord r;
+  r.solve_us = ms * 1e3;
+  r.found = q != nullptr;
+  if (!q) return r;
+  const Vec6 e = pose_error(w.targets[k], checker.fk(*q));
+  r.position_error = e.head<3>().norm();
+  r.orientation_error = e.tail<3>().norm();
+  r.joints_error = (*q - w.samples[k]).norm();
+  return r;
+}
+
 /// Every query to one solver (an armkit solver or a KDL peer), then the first ones again to
 /// check determinism.
 IkSolverRow measure_solver(const IkBenchSettings& a, const Queries& w, const std::string& name,
@@ -178,12 +191,15 @@ IkSolverRow measure_solver(const IkBenchSettings& a, const Queries& w, const std
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     row.ms.push_back(ms);
     ++row.n;
-    if (claimed && checker.ok(w.targets[k], q, w.tol)) {
+    const bool found = claimed && checker.ok(w.targets[k], q, w.tol);
+    if (found) {
       ++row.solved;
       row.joint_jump_sum += (q - w.seeds[k]).cwiseAbs().maxCoeff();
     } else if (claimed && solver) {
       ++row.wrong;
     }
+    if (a.csv_format == "picknik")
+      row.queries.push_back(query_record(checker, w, k, found ? &q : nullptr, ms));
     if (solver && k < det_n) first_answers.push_back(q);
     progress(name, static_cast<int>(k + 1), static_cast<int>(w.samples.size()), a.quiet);
   }
@@ -297,6 +313,8 @@ IkBenchResult run_ik_bench(const IkBenchSettings& a) {
     throw InvalidArgument("ik-bench: --samples, --budget-ms and --tolerance must be > 0");
   if (a.seed_mode != "nominal" && a.seed_mode != "random" && a.seed_mode != "tracking")
     throw InvalidArgument("ik-bench: --seed-mode must be nominal, random or tracking");
+  if (a.csv_format != "summary" && a.csv_format != "picknik")
+    throw InvalidArgument("ik-bench: --csv-format must be summary or picknik");
   const Queries w = make_queries(a, chain);
 
   IkBenchResult res;
@@ -372,8 +390,25 @@ std::string ik_bench_json(const IkBenchSettings& a, const IkBenchResult& r) {
   return out.dump(2) + "\n";
 }
 
-std::string ik_bench_csv(const IkBenchSettings&, const IkBenchResult& res) {
+std::string ik_bench_csv(const IkBenchSettings& a, const IkBenchResult& res) {
   std::ostringstream o;
+  if (a.csv_format == "picknik") {
+    o.precision(10);
+    o << "trial,found_ik,solve_time,position_error,orientation_error,joints_error,solver\n";
+    for (const auto& row : res.rows) {
+      for (size_t k = 0; k < row.queries.size(); ++k) {
+        const IkQueryRecord& q = row.queries[k];
+        o << k + 1 << ",";
+        if (q.found)
+          o << "yes," << q.solve_us << "," << q.position_error << "," << q.orientation_error << ","
+            << q.joints_error;
+        else
+          o << "no,not_available,not_available,not_available,not_available";
+        o << "," << row.solver << "\n";
+      }
+    }
+    return o.str();
+  }
   o << "solver,solve_rate,mean_ms,median_ms,p99_ms,wrong\n";
   for (const auto& row : res.rows) {
     const nlohmann::json r = row_json(row);

@@ -137,6 +137,9 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
                   "seed of the sample set and the solvers' restarts (default 42)");
   cmd->add_option("--json", args->json, "write results as JSON")->check(file_name());
   cmd->add_option("--csv", args->csv, "write results as CSV")->check(file_name());
+  cmd->add_option("--csv-format", b->csv_format,
+                  "summary (a row per solver, default) or picknik (a row per query, the columns "
+                  "of PickNik's ik_benchmarking)");
   cmd->add_option("--samples-in", b->samples_in,
                   "read the configurations from a file (one per line)");
   cmd->add_option("--samples-out", b->samples_out, "write the configurations to a file");

@@ -1,7 +1,10 @@
 # Runs `armkit ik-bench` with the example IK plugin (-DARMKIT, -DPLUGIN, -DJSON) and checks the
-# plugin's row in the JSON: present, solved > 0, wrong == 0.
+# plugin's row in the JSON: present, solved > 0, wrong == 0; and the per-query CSV in PickNik's
+# columns beside it: the header, a row per query and solver.
+set(CSV ${JSON}.csv)
 execute_process(COMMAND ${ARMKIT} ik-bench --urdf mega6 --plugin ${PLUGIN}:dls_example
                         --samples 200 --solvers armkit --quiet --json ${JSON}
+                        --csv ${CSV} --csv-format picknik
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
 message("${out}")
 if(NOT rc EQUAL 0)
@@ -27,4 +30,18 @@ foreach(i RANGE ${last})
 endforeach()
 if(NOT found)
   message(FATAL_ERROR "no row 'dls_example' in ${JSON}")
+endif()
+file(STRINGS ${CSV} lines)
+list(LENGTH lines n_lines)
+list(GET lines 0 header)
+if(NOT header STREQUAL "trial,found_ik,solve_time,position_error,orientation_error,joints_error,solver")
+  message(FATAL_ERROR "unexpected CSV header: ${header}")
+endif()
+if(NOT n_lines EQUAL 401)
+  message(FATAL_ERROR "expected 400 CSV rows (200 queries, 2 solvers), got ${n_lines} lines")
+endif()
+list(FILTER lines INCLUDE REGEX "^[0-9]+,yes,[^,]+,[^,]+,[^,]+,[^,]+,dls_example$")
+list(LENGTH lines n_found)
+if(NOT n_found GREATER 0)
+  message(FATAL_ERROR "no found_ik=yes row of the plugin in ${CSV}")
 endif()

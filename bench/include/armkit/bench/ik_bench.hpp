@@ -41,6 +41,18 @@ struct IkBenchSettings {
   bool budget_sweep = false;    ///< armkit's success rate against the budget
   bool all_branches = false;    ///< the analytic solver's all-branch coverage
   bool quiet = false;           ///< no progress bar on stderr
+  /// `ik_bench_csv`'s format: "summary" (a row per solver) or "picknik" (a row per query with the
+  /// columns of PickNik's ik_benchmarking, see `ik_bench_csv`).
+  std::string csv_format = "summary";
+};
+
+/// One query's outcome, kept for the per-query CSV (`IkBenchSettings::csv_format` "picknik").
+struct IkQueryRecord {
+  bool found = false;              ///< the answer passed the independent FK check
+  double solve_us = 0.0;           ///< time of the query (µs)
+  double position_error = 0.0;     ///< found: |p − p_target| (m)
+  double orientation_error = 0.0;  ///< found: angle of the rotation between the two (rad)
+  double joints_error = 0.0;       ///< found: |q − q_sampled|, 2-norm (rad, m)
 };
 
 /// One solver's answers.
@@ -51,6 +63,7 @@ struct IkSolverRow {
   double joint_jump_sum = 0.0;          ///< ∞-norm distance from the seed, summed over successes
   bool deterministic = true;            ///< the same queries again gave bit-identical answers
   double attempts = 0, iterations = 0;  ///< sums over queries (armkit solvers)
+  std::vector<IkQueryRecord> queries;   ///< per query, when csv_format is "picknik"
 };
 
 /// Success rate at one budget.
@@ -93,7 +106,11 @@ IkBenchResult run_ik_bench(const IkBenchSettings& settings);
 
 /// The results as JSON text.
 std::string ik_bench_json(const IkBenchSettings& settings, const IkBenchResult& result);
-/// The per-solver results as CSV text.
+/// The results as CSV text. csv_format "summary": solver,solve_rate,mean_ms,median_ms,p99_ms,wrong.
+/// "picknik": the per-query columns of PickNik's ik_benchmarking,
+/// trial,found_ik,solve_time,position_error,orientation_error,joints_error (trial from 1, found_ik
+/// yes/no, solve_time in µs, errors as in `IkQueryRecord`, "not_available" when not found), then a
+/// solver column, since one file holds every solver's rows.
 std::string ik_bench_csv(const IkBenchSettings& settings, const IkBenchResult& result);
 /// Prints the table (and the extensions that ran) to stdout.
 void print_ik_bench_table(const IkBenchSettings& settings, const IkBenchResult& result);
