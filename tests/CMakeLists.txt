@@ -292,6 +292,24 @@ add_test(NAME cli.plan_bench_full_disk_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=
   -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
 set_tests_properties(cli.plan_bench_full_disk_exit_2 PROPERTIES LABELS "cli;files"
   SKIP_REGULAR_EXPRESSION "skipped:")
+# Unbounded work and numeric options (issue 30): each case once ran forever, aborted or was
+# accepted; now it finishes, or exits 2 naming the option or file and the allowed range. A run
+# past TIMEOUT seconds fails. (An unbalanced "]" would split a case: the texts stop before it.)
+set(PICK_PLACE ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml)
+foreach(case
+    "ik_bench_odd_threads|0| 3: |ik-bench;--urdf;${MEGA6_URDF};--samples;30;--solvers;armkit;--quiet;--threads;3"
+    "ik_bench_threads_out_of_range_exit_2|2|--threads: must be in [1, 256], got 100000|ik-bench;--urdf;${MEGA6_URDF};--samples;30;--threads;100000")
+  string(REPLACE "|" ";" parts "${case}")
+  list(GET parts 0 name)
+  list(GET parts 1 rc)
+  list(GET parts 2 text)
+  list(SUBLIST parts 3 -1 args)
+  string(REPLACE ";" "\\;" args "${args}")
+  add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit> -DARGS=${args}
+    -DEXPECT_RC=${rc} "-DEXPECT_TEXT=${text}" -DTIMEOUT=60
+    -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+  set_tests_properties(cli.${name} PROPERTIES LABELS "cli;files" TIMEOUT 90)
+endforeach()
 # Scenarios: every shipped one plans through the CLI; the shared-robot ones skip without ../shared.
 # Control (issue 7): plan then execute on the simulated arm; a bad plan file; the control bench.
 add_test(NAME cli.run_mega6_pick_place COMMAND armkit run ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml

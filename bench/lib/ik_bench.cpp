@@ -11,6 +11,7 @@
 #include <numbers>
 #include <random>
 #include <sstream>
+#include <system_error>
 #include <thread>
 #include "json.hpp"
 
@@ -254,18 +255,26 @@ IkAllBranches all_branches(const Queries& w) {
 // Thread scaling: the same queries split over T threads, one solver per thread.
 std::vector<IkThreadPoint> thread_scaling(const Queries& w, int threads) {
   std::vector<IkThreadPoint> out;
-  for (int T = 1; T <= threads; T *= 2) {
+  // T = 1, 2, 4 ... and last `threads` itself when it is not a power of two.
+  for (int T = 1; T <= threads; T = T == threads ? threads + 1 : std::min(2 * T, threads)) {
     std::vector<std::thread> pool;
     std::vector<int> solved(static_cast<size_t>(T), 0);
     const auto t0 = std::chrono::steady_clock::now();
     for (int t = 0; t < T; ++t) {
-      pool.emplace_back([&, t] {
-        auto solver = make_ik_solver("armkit", w.chain);
-        Checker check(*w.chain);
-        for (size_t k = static_cast<size_t>(t); k < w.samples.size(); k += static_cast<size_t>(T))
-          solved[static_cast<size_t>(t)] +=
-              check.ok(w.targets[k], solver->solve(w.targets[k], w.seeds[k], w.settings).q, w.tol);
-      });
+      try {
+        pool.emplace_back([&, t] {
+          auto solver = make_ik_solver("armkit", w.chain);
+          Checker check(*w.chain);
+          for (size_t k = static_cast<size_t>(t); k < w.samples.size(); k += static_cast<size_t>(T))
+            solved[static_cast<size_t>(t)] += check.ok(
+                w.targets[k], solver->solve(w.targets[k], w.seeds[k], w.settings).q, w.tol);
+        });
+      } catch (const std::system_error& e) {
+        for (auto& th : pool) th.join();  // a joinable thread left behind would abort
+        throw InvalidArgument("ik-bench: --threads " + std::to_string(threads) +
+                              ": cannot start thread " + std::to_string(t + 1) + " (" + e.what() +
+                              ")");
+      }
     }
     for (auto& th : pool) th.join();
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -273,7 +282,6 @@ std::vector<IkThreadPoint> thread_scaling(const Queries& w, int threads) {
     for (int v : solved) total += v;
     out.push_back({T, static_cast<double>(w.samples.size()) / s,
                    static_cast<double>(total) / static_cast<double>(w.samples.size())});
-    if (T * 2 > threads && T != threads) T = threads / 2;  // end on `threads`
   }
   return out;
 }

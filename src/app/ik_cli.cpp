@@ -132,7 +132,8 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
       "rotation tolerance (rad) when it differs, e.g. the loose track: --tolerance 1e-3 "
       "--rot-tolerance 1e-2");
   cmd->add_option("--threads", b->threads,
-                  "extension: thread scaling with 1, 2, 4 ... up to N threads");
+                  "extension: thread scaling with 1, 2, 4 ... up to N threads")
+      ->check(whole_in(1, 256));
   cmd->add_option("--rng-seed", b->seed,
                   "seed of the sample set and the solvers' restarts (default 42)");
   cmd->add_option("--json", args->json, "write results as JSON")->check(file_name());

@@ -1,10 +1,16 @@
 # Runs ${ARMKIT} with ${ARGS}; passes when the exit code is ${EXPECT_RC} and stderr+stdout contain
 # ${EXPECT_TEXT}. With ${REQUIRE} set (shared data), reports "skipped:" when that path is absent.
+# With ${TIMEOUT} set (seconds), a run that takes longer is stopped and fails the test.
 if(DEFINED REQUIRE AND NOT EXISTS "${REQUIRE}")
   message("skipped: ${REQUIRE} not found")
   return()
 endif()
-execute_process(COMMAND ${ARMKIT} ${ARGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+set(limit)
+if(DEFINED TIMEOUT)
+  set(limit TIMEOUT ${TIMEOUT})
+endif()
+execute_process(COMMAND ${ARMKIT} ${ARGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err
+  ${limit})
 if(NOT rc EQUAL EXPECT_RC)
   message(FATAL_ERROR "exit code ${rc}, expected ${EXPECT_RC}\nstdout: ${out}\nstderr: ${err}")
 endif()
