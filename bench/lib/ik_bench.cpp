@@ -20,6 +20,7 @@
 #include "armkit/core/paths.hpp"
 #include "armkit/ik/ik.hpp"
 #include "armkit/model/load.hpp"
+#include "file.hpp"
 #include "kdl_ik_peer.hpp"
 
 namespace armkit::bench {
@@ -91,13 +92,14 @@ std::vector<VecX> read_samples(const std::string& file, int dof) {
 
 void write_samples(const std::string& file, const KinematicChain& chain,
                    const std::vector<VecX>& samples) {
-  std::ofstream o(file);
+  std::ostringstream o;
   o << "# armkit ik-bench samples: " << chain.base_link() << " -> " << chain.tip_link() << "\n";
   o.precision(17);
   for (const auto& q : samples) {
     for (int i = 0; i < q.size(); ++i) o << (i ? "," : "") << q[i];
     o << "\n";
   }
+  armkit::detail::write_file(file, o.str());
 }
 
 void progress(const std::string& what, int done, int total, bool quiet) {

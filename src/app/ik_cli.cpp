@@ -23,6 +23,7 @@ int ik_bench(bench::IkBenchSettings a, const std::vector<std::string>& plugins,
              const std::string& json, const std::string& csv) {
   check_writable(json);
   check_writable(csv);
+  check_writable(a.samples_out);
   for (const auto& spec : plugins) a.extra_solvers.push_back(bench::load_ik_plugin_spec(spec));
   const bench::IkBenchResult r = bench::run_ik_bench(a);
   bench::print_ik_bench_table(a, r);
