@@ -165,7 +165,8 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
       ->delimiter(',');
   one->add_option("--seed", i->seed, "seed configuration (default: mid-limits)")->delimiter(',');
   one->add_option("--solver", i->solver, "armkit, lm, lm_free, slsqp, analytic, jt, pinv");
-  one->add_option("--mode", i->mode, "first, closest (default) or all");
+  one->add_option("--mode", i->mode, "first, closest (default) or all")
+      ->check(CLI::IsMember({"first", "closest", "all"}));
   one->add_option("--budget-ms", i->budget_ms, "budget (ms)");
   one->add_flag("--deg", i->degrees, "angles in degrees");
   one->add_flag("--json", i->json, "print JSON");
