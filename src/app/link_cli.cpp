@@ -114,7 +114,8 @@ void add_link_commands(CLI::App& app, std::function<int()>& run) {
   c->add_option("--port-link", h->link, "symlink to create to the pty (e.g. /tmp/armkit-hil)");
   c->add_option("--elf", h->elf, "firmware ELF (default: the built one)");
   c->add_option("--plan", h->plan, "start the simulated arm where this plan starts");
-  c->add_option("--seconds", h->seconds, "stop after this long (default: until Ctrl-C)");
+  c->add_option("--seconds", h->seconds, "stop after this long (default: until Ctrl-C)")
+      ->check(number_in(0.0, 1e6, true));
   c->callback([h, &run] { run = [h] { return hil_command(*h); }; });
 }
 
