@@ -302,7 +302,9 @@ foreach(case
     "ik_bench_samples_out_no_directory_exit_2|2|no_such_dir/s.txt: cannot write (no directory|ik-bench;--urdf;${MEGA6_URDF};--samples;30;--solvers;armkit;--quiet;--samples-out;${CMAKE_CURRENT_BINARY_DIR}/no_such_dir/s.txt"
     "ik_unknown_mode_exit_2|2|--mode: bogus not in {first,closest,all}|ik;mega6;--xyz;0.2,0,0.2;--mode;bogus"
     "hil_negative_seconds_exit_2|2|--seconds: must be (0, 1e+06|hil;--seconds;-1"
-    "hil_nan_seconds_exit_2|2|--seconds: expected a finite number (0, 1e+06|hil;--seconds;nan")
+    "hil_nan_seconds_exit_2|2|--seconds: expected a finite number (0, 1e+06|hil;--seconds;nan"
+    "run_payload_nan_exit_2|2|--payload: expected a finite number [0, 10], got 'nan'|run;${PICK_PLACE};--payload;nan"
+    "control_bench_payload_nan_exit_2|2|--payload: expected a finite number [0, 5], got 'nan'|control-bench;--quick;--payload;nan")
   string(REPLACE "|" ";" parts "${case}")
   list(GET parts 0 name)
   list(GET parts 1 rc)

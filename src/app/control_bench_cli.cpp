@@ -43,7 +43,8 @@ void add_control_bench_command(CLI::App& app, std::function<int()>& run) {
                                    "the seed paper's control experiments on the simulated mega6");
   c->add_option("--json", o->json, "results (JSON)")->check(file_name());
   c->add_option("--plots", o->plots, "folder for SVG plots");
-  c->add_option("--payload", o->settings.payload, "payload at the tool (kg), default 0.85");
+  c->add_option("--payload", o->settings.payload, "payload at the tool (kg), default 0.85")
+      ->check(number_in(0.0, 5.0));
   c->add_option("--trials", o->settings.trials,
                 "pick-and-place trials for repeatability (default 20)");
   c->add_flag("--quick", o->settings.quick, "smoke mode: short sweep and soak");

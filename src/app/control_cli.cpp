@@ -145,7 +145,8 @@ void add_execute_options(CLI::App* c, ExecuteOptions& o) {
   c->add_option("--port", o.port, "serial: the port (/dev/ttyACM0, or the pty of `armkit hil`)");
   c->add_option("--baud", o.baud, "serial: baud rate (default 1000000)");
   c->add_option("--controller", o.controller, "open-loop, pid or hybrid (default)");
-  c->add_option("--payload", o.payload, "mass of every held object (kg), overriding the plan's");
+  c->add_option("--payload", o.payload, "mass of every held object (kg), overriding the plan's")
+      ->check(number_in(0.0, 10.0));
   c->add_option("--log", o.log, "CSV of every control period")->check(file_name());
   c->add_option("--json", o.json, "execution report (JSON)")->check(file_name());
   c->add_option("--seed", o.seed, "sensor-noise seed");
