@@ -304,7 +304,8 @@ foreach(case
     "hil_negative_seconds_exit_2|2|--seconds: must be (0, 1e+06|hil;--seconds;-1"
     "hil_nan_seconds_exit_2|2|--seconds: expected a finite number (0, 1e+06|hil;--seconds;nan"
     "run_payload_nan_exit_2|2|--payload: expected a finite number [0, 10], got 'nan'|run;${PICK_PLACE};--payload;nan"
-    "control_bench_payload_nan_exit_2|2|--payload: expected a finite number [0, 5], got 'nan'|control-bench;--quick;--payload;nan")
+    "control_bench_payload_nan_exit_2|2|--payload: expected a finite number [0, 5], got 'nan'|control-bench;--quick;--payload;nan"
+    "plan_check_huge_time_limit_exit_2|2|huge_time_limit.yaml:16:37: planner.time_limit: must be in (0, 3600|plan;${PROJECT_SOURCE_DIR}/tests/data/huge_time_limit.yaml;--check")
   string(REPLACE "|" ";" parts "${case}")
   list(GET parts 0 name)
   list(GET parts 1 rc)

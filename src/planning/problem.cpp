@@ -70,8 +70,8 @@ void validate_request(MotionPlanner::Impl& impl, const RobotModel& m, const Plan
                       const PlannerSettings& settings) {
   check_config(m, start, "start");
   for (const auto& g : goals) check_config(m, g, "goal");
-  if (!(settings.time_limit_s > 0.0) || !std::isfinite(settings.time_limit_s))
-    throw InvalidArgument("plan: the time limit must be a finite number > 0 s");
+  if (!(settings.time_limit_s > 0.0 && settings.time_limit_s <= 3600.0))
+    throw InvalidArgument("plan: the time limit must be in (0, 3600] s");
   if (!(settings.resolution_rad >= kMinResolution) || !std::isfinite(settings.resolution_rad) ||
       !(settings.coarse_resolution_rad >= kMinResolution) ||
       !std::isfinite(settings.coarse_resolution_rad))

@@ -349,8 +349,8 @@ class ScenarioReader {
     }
     s.time_limit_s = yaml::number_or(file_, n, "time_limit", "planner", s.time_limit_s);
     s.resolution_rad = yaml::number_or(file_, n, "resolution", "planner", s.resolution_rad);
-    if (!(s.time_limit_s > 0))
-      throw ParseError(where(file_, n["time_limit"]), "planner.time_limit: must be > 0 s");
+    if (!(s.time_limit_s > 0 && s.time_limit_s <= 3600))
+      throw ParseError(where(file_, n["time_limit"]), "planner.time_limit: must be in (0, 3600] s");
     if (!(s.resolution_rad >= kMinResolution) || s.resolution_rad > 0.01)
       throw ParseError(where(file_, n["resolution"]),
                        "planner.resolution: must be in [0.0001, 0.01] rad");

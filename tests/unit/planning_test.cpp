@@ -441,6 +441,15 @@ TEST(PlanningErrors, BadArguments) {
   const auto names = planner_names();
   for (const char* n : {"armkit", "RRTConnect", "PRMstar", "BITstar", "KPIECE1"})
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
+  // A time limit past an hour (1e308 s once planned with RRTstar until killed) or not finite.
+  for (const double limit : {3600.5, 1e308, HUGE_VAL, std::nan("")}) {
+    PlannerSettings endless;
+    endless.time_limit_s = limit;
+    EXPECT_THROW((void)planner.plan(kStart, {kGoal}, endless), InvalidArgument) << limit;
+  }
+  PlannerSettings hour;
+  hour.time_limit_s = 3600.0;
+  EXPECT_TRUE(planner.plan(kStart, {kGoal}, hour).success());
 }
 
 TEST(PlanningErrors, UnknownParameterIsRejectedWhenTheDirectMotionIsFree) {
