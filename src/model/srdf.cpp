@@ -9,6 +9,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
 
 #include "armkit/model/robot_model.hpp"
 #include "load_util.hpp"
@@ -135,6 +139,33 @@ void check_group_names(const Srdf& srdf) {
                            "', which the SRDF does not define (groups: " + group_list(srdf) + ")");
 }
 
+/// Throws a ParseError at the inclusion that closes a cycle of subgroups, naming the groups on it.
+/// Each group is visited once, so the check is linear in the size of the SRDF.
+void check_group_cycles(const Srdf& srdf) {
+  std::map<std::string, int> state;  // absent: not seen, 1: on the current path, 2: done
+  std::vector<std::string> path;
+  std::function<void(const SrdfGroup&)> visit = [&](const SrdfGroup& g) {
+    state[g.name] = 1;
+    path.push_back(g.name);
+    for (size_t i = 0; i < g.subgroups.size(); ++i) {
+      const std::string& sub = g.subgroups[i];
+      const auto it = state.find(sub);
+      if (it != state.end() && it->second == 1) {
+        std::string cycle;
+        for (auto p = std::find(path.begin(), path.end(), sub); p != path.end(); ++p)
+          cycle += "'" + *p + "' -> ";
+        throw ParseError(location(g.subgroups_where, i, g.where),
+                         "group '" + sub + "' includes itself (" + cycle + "'" + sub + "')");
+      }
+      if (it == state.end()) visit(*srdf.find_group(sub));
+    }
+    path.pop_back();
+    state[g.name] = 2;
+  };
+  for (const auto& g : srdf.groups)
+    if (!state.count(g.name)) visit(g);
+}
+
 /// The links from `link` up to the root, `link` first.
 std::vector<int> ancestry(const RobotModel& model, int link) {
   std::vector<int> up{link};
@@ -216,6 +247,7 @@ Srdf load_srdf_string(const std::string& xml, const std::string& source_name) {
     }
   }
   check_group_names(srdf);
+  check_group_cycles(srdf);
   return srdf;
 }
 

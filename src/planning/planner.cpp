@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <set>
 
 #include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
@@ -56,14 +57,19 @@ PlanningGroup PlanningGroup::from_srdf(const RobotModel& model, const Srdf& srdf
   // planned. Its warnings are the caller's to show (validate_srdf returns them).
   (void)validate_srdf(model, srdf);
   std::vector<int> positions;
-  std::function<void(const std::string&, int)> expand = [&](const std::string& gname, int depth) {
+  // Each group is expanded once: a group reached again through another subgroup adds nothing
+  // (positions are a set), so nested subgroups cost work linear in the SRDF, not exponential.
+  std::set<std::string> expanded, open;
+  std::function<void(const std::string&)> expand = [&](const std::string& gname) {
     const SrdfGroup* g = srdf.find_group(gname);
     if (!g) {
       std::string list;
       for (const auto& x : srdf.groups) list += (list.empty() ? "" : ", ") + x.name;
       throw InvalidArgument(srdf.source_file + ": no group '" + gname + "' (groups: " + list + ")");
     }
-    if (depth > 32) throw ParseError(g->where, "group '" + gname + "' includes itself");
+    if (open.count(gname)) throw ParseError(g->where, "group '" + gname + "' includes itself");
+    if (!expanded.insert(gname).second) return;
+    open.insert(gname);
     auto add_joint = [&](int j) {
       const int pi = model.joint(j).position_index;
       if (pi >= 0) positions.push_back(pi);
@@ -76,9 +82,10 @@ PlanningGroup PlanningGroup::from_srdf(const RobotModel& model, const Srdf& srdf
       const int li = model.link_index(l);
       if (model.link(li).parent_joint >= 0) add_joint(model.link(li).parent_joint);
     }
-    for (const auto& s : g->subgroups) expand(s, depth + 1);
+    for (const auto& s : g->subgroups) expand(s);
+    open.erase(gname);
   };
-  expand(name, 0);
+  expand(name);
   std::sort(positions.begin(), positions.end());
   positions.erase(std::unique(positions.begin(), positions.end()), positions.end());
   // An empty group would mean every joint to the planner.

@@ -422,6 +422,24 @@ TEST(Srdf, MalformedFilesNameFileLineAndAttribute) {
   }
 }
 
+TEST(Srdf, SubgroupCycleIsAnErrorNamingTheGroups) {
+  const std::string xml = R"(<robot name="branchy">
+  <group name="arm"><group name="wrist"/></group>
+  <group name="wrist"><group name="hand"/></group>
+  <group name="hand">
+    <joint name="spin"/>
+    <group name="arm"/>  <!-- here -->
+  </group>
+</robot>
+)";
+  const std::string msg = parse_error_of([&] { return load_srdf_string(xml, "robot.srdf"); });
+  const std::string at = "robot.srdf:" + std::to_string(line_of(xml, "<!-- here -->")) + ": ";
+  EXPECT_EQ(msg.rfind(at, 0), 0u) << "expected '" << at << "...', got: " << msg;
+  EXPECT_NE(msg.find("group 'arm' includes itself ('arm' -> 'wrist' -> 'hand' -> 'arm')"),
+            std::string::npos)
+      << msg;
+}
+
 // ---- SRDF against the robot model (test::branchy: base-l1-l2-l3-l4-l5, then tool, finger_a and
 // finger_b on three branches of l5) -----------------------------------------------------------
 

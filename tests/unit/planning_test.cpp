@@ -389,6 +389,29 @@ TEST(PlanningErrors, AnSrdfGroupWithoutAJointToPlanIsAnError) {
   }
 }
 
+TEST(PlanningErrors, NestedSrdfSubgroupsExpandInLinearTime) {
+  // a_k and b_k each include a_(k-1) and b_(k-1): 2^30 paths down to a_0 and b_0 at 30 levels,
+  // which the expansion once walked one by one.
+  constexpr int kLevels = 30;
+  std::string xml = R"(<robot name="branchy">
+  <group name="a0"><chain base_link="base" tip_link="l3"/></group>
+  <group name="b0"><joint name="slide"/></group>
+)";
+  for (int k = 1; k <= kLevels; ++k)
+    for (const char* g : {"a", "b"})
+      xml += "  <group name=\"" + std::string(g) + std::to_string(k) + "\"><group name=\"a" +
+             std::to_string(k - 1) + "\"/><group name=\"b" + std::to_string(k - 1) +
+             "\"/></group>\n";
+  xml += "</robot>\n";
+  const auto model = test::branchy();
+  const auto t0 = std::chrono::steady_clock::now();
+  const Srdf srdf = load_srdf_string(xml, "nested.srdf");
+  const PlanningGroup g = PlanningGroup::from_srdf(*model, srdf, "a" + std::to_string(kLevels));
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(g.positions, (std::vector<int>{0, 1, 2, 3}));
+  EXPECT_LT(s, 0.5);
+}
+
 TEST(PlanningErrors, BadArguments) {
   const auto world = wall_world();
   MotionPlanner planner(*world);
@@ -418,6 +441,15 @@ TEST(PlanningErrors, BadArguments) {
   PlannerSettings zero_time;
   zero_time.time_limit_s = 0.0;
   EXPECT_THROW((void)planner.plan(kStart, {kGoal}, zero_time), InvalidArgument);
+  // A time limit past an hour (1e308 s once planned with RRTstar until killed) or not finite.
+  for (const double limit : {3600.5, 1e308, HUGE_VAL, std::nan("")}) {
+    PlannerSettings endless;
+    endless.time_limit_s = limit;
+    EXPECT_THROW((void)planner.plan(kStart, {kGoal}, endless), InvalidArgument) << limit;
+  }
+  PlannerSettings hour;
+  hour.time_limit_s = 3600.0;
+  EXPECT_TRUE(planner.plan(kStart, {kGoal}, hour).success());
   // A step under kMinResolution is refused: at 1e-9 rad the step count of a 4 rad motion once
   // overflowed an int and the motion went unchecked.
   for (const double step : {1e-9, kMinResolution / 2, std::nan(""), HUGE_VAL}) {
@@ -441,15 +473,6 @@ TEST(PlanningErrors, BadArguments) {
   const auto names = planner_names();
   for (const char* n : {"armkit", "RRTConnect", "PRMstar", "BITstar", "KPIECE1"})
     EXPECT_NE(std::find(names.begin(), names.end(), n), names.end()) << n;
-  // A time limit past an hour (1e308 s once planned with RRTstar until killed) or not finite.
-  for (const double limit : {3600.5, 1e308, HUGE_VAL, std::nan("")}) {
-    PlannerSettings endless;
-    endless.time_limit_s = limit;
-    EXPECT_THROW((void)planner.plan(kStart, {kGoal}, endless), InvalidArgument) << limit;
-  }
-  PlannerSettings hour;
-  hour.time_limit_s = 3600.0;
-  EXPECT_TRUE(planner.plan(kStart, {kGoal}, hour).success());
 }
 
 TEST(PlanningErrors, UnknownParameterIsRejectedWhenTheDirectMotionIsFree) {
