@@ -5,6 +5,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 
@@ -138,6 +139,46 @@ TEST(WriteFile, FailuresNameThePathAndTheReason) {
   if (fs::exists("/dev/null")) {
     EXPECT_NO_THROW(detail::write_file("/dev/null", "x"));
     EXPECT_FALSE(fs::is_regular_file("/dev/null"));
+  }
+}
+
+// A streamed file: the old file stays until commit(), which replaces it whole (a second name of
+// the old file, a hard link, keeps the old text); uncommitted, nothing is left but the old file.
+TEST(TempFile, ReplacesTheFileOnCommitOnly) {
+  const fs::path dir = scratch("tempfile");
+  const fs::path out = dir / "log.csv", other = dir / "old.csv";
+  detail::write_file(out, "old\n");
+  fs::create_hard_link(out, other);
+  {
+    detail::TempFile f(out);
+    f.stream() << "new, not committed\n";
+  }
+  EXPECT_EQ(contents(out), "old\n");
+  auto entries = [&] {
+    return std::distance(fs::directory_iterator(dir), fs::directory_iterator());
+  };
+  EXPECT_EQ(entries(), 2) << "an uncommitted temporary was left";
+  {
+    detail::TempFile f(out);
+    f.stream() << "t,q\n";
+    EXPECT_EQ(contents(out), "old\n") << "written in place before commit()";
+    f.stream() << "0,1\n";
+    f.commit();
+  }
+  EXPECT_EQ(contents(out), "t,q\n0,1\n");
+  EXPECT_EQ(contents(other), "old\n");
+  EXPECT_EQ(entries(), 2);
+
+  const fs::path nowhere = dir / "no_such_dir" / "log.csv";
+  EXPECT_EQ(message_of<FileError>([&] { detail::TempFile f(nowhere); }),
+            nowhere.string() + ": cannot write (No such file or directory)");
+  if (fs::exists("/dev/full")) {
+    const std::string m = message_of<FileError>([] {
+      detail::TempFile f("/dev/full");
+      f.stream() << std::string(1 << 16, 'x');
+      f.commit();
+    });
+    EXPECT_EQ(m.rfind("/dev/full: cannot write (", 0), 0u) << m;
   }
 }
 
