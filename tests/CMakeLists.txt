@@ -305,6 +305,12 @@ add_test(NAME cli.execute_unknown_controller_exit_2 COMMAND ${CMAKE_COMMAND} -DA
   -DARGS=run\;${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml\;--controller\;lqr -DEXPECT_RC=2
   -DEXPECT_TEXT=open-loop,\ pid\ or\ hybrid -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
 set_tests_properties(cli.execute_unknown_controller_exit_2 PROPERTIES LABELS "cli;files")
+set(PICK_PLACE ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml)
+# The execution log replaces an existing file whole when the run ends, never in place.
+add_test(NAME cli.execute_log_replaced_whole COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DSCENARIO=${PICK_PLACE} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/execute_log_replaced
+  -P ${PROJECT_SOURCE_DIR}/tests/cli/log_replaced.cmake)
+set_tests_properties(cli.execute_log_replaced_whole PROPERTIES LABELS "cli;files")
 add_test(NAME bench.control_smoke COMMAND armkit control-bench --quick --trials 2
   --json ${CMAKE_CURRENT_BINARY_DIR}/control_smoke.json --plots ${CMAKE_CURRENT_BINARY_DIR}/control_plots)
 set_tests_properties(bench.control_smoke PROPERTIES LABELS "bench;files" PASS_REGULAR_EXPRESSION "Table 1")

@@ -4,7 +4,6 @@
 
 #include <unistd.h>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -83,12 +82,8 @@ int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) 
                 to_string(rs.driver));
   ExecutorSettings es;
   es.payload_kg = o.payload;
-  std::ofstream log;
-  if (!o.log.empty()) {
-    log.open(o.log);
-    if (!log) throw FileError(o.log + ": cannot write the log");
-    es.log = &log;
-  }
+  std::optional<TempFile> log;  // put in place when the run ends
+  if (!o.log.empty()) es.log = &log.emplace(o.log).stream();
   const bool live = !o.quiet && ::isatty(2);
   if (!o.quiet)
     es.progress = [live](const ExecutionProgress& p) {
@@ -99,10 +94,7 @@ int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) 
   const ExecutionReport r = armkit::execute(plan, rig, es);
   if (live) std::fprintf(stderr, "\n");
   if (!o.json.empty()) write_file(o.json, report_to_json(r));
-  if (log.is_open()) {
-    log.close();  // flushes: a full disk shows here
-    if (log.fail()) throw FileError(o.log + ": cannot write the log (a write failed)");
-  }
+  if (log) log->commit();
   if (!o.quiet) {
     std::printf("%s with the %s controller on the %s%s\n", name.c_str(),
                 to_string(rig.controller_kind),

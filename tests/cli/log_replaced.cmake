@@ -1,0 +1,32 @@
+# `armkit execute PLAN --log LOG` over an existing LOG replaces the file whole when the run ends,
+# never streaming into it in place: a second name of the old file (a hard link) keeps the old
+# text, no temporary is left beside it, and the new log is complete.
+file(REMOVE_RECURSE "${WORK}")
+file(MAKE_DIRECTORY "${WORK}")
+execute_process(COMMAND ${ARMKIT} plan ${SCENARIO} -o ${WORK}/plan.json --seed 1 RESULT_VARIABLE rc
+  OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "plan: exit code ${rc}\n${out}${err}")
+endif()
+file(WRITE "${WORK}/log.csv" "old log\n")
+file(CREATE_LINK "${WORK}/log.csv" "${WORK}/old.csv")
+execute_process(COMMAND ${ARMKIT} execute ${WORK}/plan.json --log ${WORK}/log.csv --quiet
+  RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "execute: exit code ${rc}\n${out}${err}")
+endif()
+file(READ "${WORK}/old.csv" old)
+if(NOT old STREQUAL "old log\n")
+  message(FATAL_ERROR "the log was written into the old file in place")
+endif()
+file(STRINGS "${WORK}/log.csv" lines)
+list(LENGTH lines n)
+if(n LESS 10)
+  message(FATAL_ERROR "the new log has ${n} lines")
+endif()
+file(GLOB left "${WORK}/*")
+list(LENGTH left n_files)
+if(NOT n_files EQUAL 3)
+  message(FATAL_ERROR "expected plan.json, log.csv, old.csv and nothing else: ${left}")
+endif()
+message(STATUS "ok: the log was replaced whole (${n} lines)")
