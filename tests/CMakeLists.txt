@@ -305,7 +305,29 @@ add_test(NAME cli.execute_unknown_controller_exit_2 COMMAND ${CMAKE_COMMAND} -DA
   -DARGS=run\;${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml\;--controller\;lqr -DEXPECT_RC=2
   -DEXPECT_TEXT=open-loop,\ pid\ or\ hybrid -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
 set_tests_properties(cli.execute_unknown_controller_exit_2 PROPERTIES LABELS "cli;files")
+# An output that names an input (also by another path) is refused before anything is written.
 set(PICK_PLACE ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml)
+set(WAYPOINTS ${PROJECT_SOURCE_DIR}/tests/data/waypoints_mega6.csv)
+foreach(case
+    "plan_output_is_input_exit_2|${PICK_PLACE}|plan;IN;-o;ALIAS"
+    "run_output_is_input_exit_2|${PICK_PLACE}|run;IN;-o;IN"
+    "run_log_is_input_exit_2|${PICK_PLACE}|run;IN;--log;ALIAS"
+    "execute_log_is_input_exit_2|${PROJECT_SOURCE_DIR}/tests/data/bad_plan.json|execute;IN;--log;IN"
+    "execute_json_is_input_exit_2|${PROJECT_SOURCE_DIR}/tests/data/bad_plan.json|execute;IN;--json;ALIAS"
+    "traj_time_output_is_input_exit_2|${WAYPOINTS}|traj-time;IN;-o;IN"
+    "traj_time_yaml_is_input_exit_2|${WAYPOINTS}|traj-time;IN;--yaml;ALIAS"
+    "traj_time_csv_is_input_exit_2|${WAYPOINTS}|traj-time;IN;--csv;IN"
+    "traj_time_output_is_robot_exit_2|${MEGA6_URDF}|traj-time;${WAYPOINTS};--robot;IN;-o;IN")
+  string(REPLACE "|" ";" parts "${case}")
+  list(GET parts 0 name)
+  list(GET parts 1 input)
+  list(SUBLIST parts 2 -1 args)
+  string(REPLACE ";" "\\;" args "${args}")
+  add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit> -DARGS=${args}
+    -DINPUT=${input} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/${name}
+    -P ${PROJECT_SOURCE_DIR}/tests/cli/output_is_input.cmake)
+  set_tests_properties(cli.${name} PROPERTIES LABELS "cli;files")
+endforeach()
 # The execution log replaces an existing file whole when the run ends, never in place.
 add_test(NAME cli.execute_log_replaced_whole COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DSCENARIO=${PICK_PLACE} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/execute_log_replaced

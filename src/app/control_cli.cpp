@@ -111,6 +111,7 @@ int run_command(const ExecuteOptions& o) {
   check_writable(o.plan_out);
   check_writable(o.json);
   check_writable(o.log);
+  check_not_input({o.scenario}, {o.plan_out, o.json, o.log});
   const Scenario s = load_scenario(o.scenario);
   ScenarioPlanOptions po;
   if (o.seed >= 0) po.seed = static_cast<std::uint64_t>(o.seed);
@@ -154,7 +155,12 @@ void add_control_commands(CLI::App& app, std::function<int()>& run) {
       ->required()
       ->check(CLI::ExistingFile);
   add_execute_options(ex, *e);
-  ex->callback([e, &run] { run = [e] { return execute(read_plan_file(e->plan), e->plan, *e); }; });
+  ex->callback([e, &run] {
+    run = [e] {
+      check_not_input({e->plan}, {e->log, e->json});
+      return execute(read_plan_file(e->plan), e->plan, *e);
+    };
+  });
 
   auto r = std::make_shared<ExecuteOptions>();
   CLI::App* rn = app.add_subcommand("run", "plan a scenario, then execute it on the simulated arm");

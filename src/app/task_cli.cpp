@@ -36,6 +36,7 @@ int plan_command(const PlanOptions& o) {
   }
   if (o.out.empty()) throw InvalidArgument("plan: give the plan file with -o PLAN.json");
   check_writable(o.out);
+  check_not_input({o.scenario}, {o.out});
   const Scenario s = load_scenario(o.scenario);
   ScenarioPlanOptions po;
   if (o.seed >= 0) po.seed = static_cast<std::uint64_t>(o.seed);

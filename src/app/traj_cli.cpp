@@ -23,11 +23,7 @@ namespace {
 int traj_bench(const bench::TrajBenchSettings& opt, const std::string& json_out) {
   const bench::TrajBenchResult r = bench::run_traj_bench(opt);
   bench::print_traj_bench(opt, r);
-  if (!json_out.empty()) {
-    std::ofstream fo(json_out);
-    if (!fo) throw FileError(json_out + ": cannot open for writing");
-    fo << bench::traj_bench_json(opt, r);
-  }
+  if (!json_out.empty()) write_file(json_out, bench::traj_bench_json(opt, r));
   return kOk;
 }
 
@@ -78,12 +74,15 @@ struct TimeOptions {
 };
 
 int traj_time(const TimeOptions& o) {
+  check_not_input({o.waypoints}, {o.out, o.yaml, o.csv});
+  for (const auto& out : {o.out, o.yaml, o.csv}) check_writable(out);
   std::vector<std::string> names;
   const MatX P = read_waypoints_csv(o.waypoints, names);
   const auto path = resolve_robot_argument(o.robot);
   if (!path) throw FileError(o.robot + ": no such file, and no shipped robot of that name");
   LoadOptions lo;
   lo.require_meshes = false;
+  check_not_input({path->string()}, {o.out, o.yaml, o.csv});
   const RobotModelPtr m = load_robot(*path, lo);
   const auto chain = KinematicChain::extract(
       m, m->link(m->root_link()).name, m->find_link("tool0") ? "tool0" : m->links().back().name);
