@@ -2,17 +2,15 @@
 
 #include <algorithm>
 #include <array>
-#include <cerrno>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <string_view>
-#include <system_error>
 #include <utility>
 
 #include "armkit/core/error.hpp"
 #include "armkit/core/text.hpp"
+#include "file.hpp"
 
 namespace armkit::bench {
 namespace {
@@ -332,18 +330,11 @@ std::string to_svg(const Plot& plot) {
 
 void write_svg(const std::filesystem::path& path, const Plot& plot) {
   const std::string svg = to_svg(plot);
-  const std::string name = in_quotes(path.string());
-  // errno is what the C library reports under the stream; kept only when the stream set it.
-  const auto fail = [](std::string message) {
-    if (errno != 0) message += ": " + std::generic_category().message(errno);
-    throw FileError(message);
-  };
-  errno = 0;
-  std::ofstream file(path, std::ios::binary | std::ios::trunc);
-  if (!file) fail("write_svg: cannot open " + name + " for writing");
-  file.write(svg.data(), static_cast<std::streamsize>(svg.size()));
-  file.close();
-  if (!file) fail("write_svg: cannot write " + name);
+  try {
+    detail::write_file(path, svg);  // a temporary beside it, renamed over it
+  } catch (const FileError& e) {
+    throw FileError(std::string("write_svg: ") + e.what());
+  }
 }
 
 }  // namespace armkit::bench

@@ -7,11 +7,14 @@
 #include <gtest/gtest.h>
 #include <tinyxml2.h>
 
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <iterator>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -429,6 +432,28 @@ TEST(SvgPlot, TooSmallOrOverflowingPlotsThrow) {
   }
 }
 
+// The file is replaced, not written into: a second name (a hard link) of the old file keeps the
+// old text, and no temporary file is left beside it.
+TEST(SvgPlot, WriteSvgReplacesTheFileWhole) {
+  namespace fs = std::filesystem;
+  const auto dir = fs::temp_directory_path() / ("armkit_svg_replace_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const auto file = dir / "plot.svg", other = dir / "old.svg";
+  { std::ofstream(file) << "old"; }
+  fs::create_hard_link(file, other);
+  const Plot p = line_plot({0, 1}, {2, 3});
+  write_svg(file, p);
+  auto text = [](const fs::path& f) {
+    std::ifstream in(f, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  EXPECT_EQ(text(file), to_svg(p));
+  EXPECT_EQ(text(other), "old");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator()), 2);
+  fs::remove_all(dir);
+}
+
 TEST(SvgPlot, WriteSvgWritesTheFileOrNamesIt) {
   const auto dir = std::filesystem::temp_directory_path() / "armkit_svg_plot_test";
   std::filesystem::create_directories(dir);
@@ -445,8 +470,7 @@ TEST(SvgPlot, WriteSvgWritesTheFileOrNamesIt) {
     FAIL() << "no exception";
   } catch (const FileError& e) {
     const std::string what = e.what();
-    EXPECT_EQ(what.rfind("write_svg: cannot open '" + missing.string() + "' for writing", 0), 0u)
-        << what;
+    EXPECT_EQ(what.rfind("write_svg: " + missing.string() + ": cannot write (", 0), 0u) << what;
   }
   std::filesystem::remove_all(dir);
 
@@ -455,7 +479,8 @@ TEST(SvgPlot, WriteSvgWritesTheFileOrNamesIt) {
     write_svg("/dev/full", p);
     FAIL() << "no exception";
   } catch (const FileError& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("write_svg: cannot write '/dev/full'", 0), 0u)
+    EXPECT_EQ(std::string(e.what()).rfind("write_svg: /dev/full: cannot write (No space left", 0),
+              0u)
         << e.what();
   }
 }

@@ -62,9 +62,10 @@ struct Plot {
 ///   finite), or when a finite value to plot is beyond ±1e300.
 [[nodiscard]] std::string to_svg(const Plot& plot);
 
-/// Writes `to_svg(plot)` to `path` (replacing the file); the directory must exist.
+/// Writes `to_svg(plot)` to `path`, replacing the file whole (through a temporary file beside it,
+/// renamed over it: a failed or killed write leaves the old file); the directory must exist.
 /// @throws armkit::InvalidArgument as to_svg does, before the file is touched.
-/// @throws armkit::FileError naming `path` when the file cannot be opened or written.
+/// @throws armkit::FileError "write_svg: PATH: cannot write (reason)".
 void write_svg(const std::filesystem::path& path, const Plot& plot);
 
 }  // namespace armkit::bench
