@@ -1,16 +1,17 @@
 #include "armkit/collision/acm.hpp"
 
-#include <unistd.h>
 #include <algorithm>
+#include <cctype>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
-#include <thread>
 
 #include "armkit/collision/collision_scene.hpp"
 #include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
+#include "file.hpp"
 #include "yaml.hpp"
 
 namespace armkit {
@@ -28,6 +29,31 @@ const char* reason_name(AllowedReason r) {
 AllowedReason reason_from(const std::string& s) {
   const auto r = enum_from_name(kReasonNames, s);
   return r && *r != AllowedReason::kNone ? *r : AllowedReason::kUser;
+}
+
+// A link name as a YAML flow scalar: as it is when it has only letters, digits and "_-./" (every
+// usual name), else double-quoted, so that a name such as "[weird]" reads back as that name.
+std::string yaml_scalar(const std::string& name) {
+  const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' ||
+           c == '/';
+  });
+  if (plain) return name;
+  std::string q = "\"";
+  for (const char c : name) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      q += '\\';
+      q += c;
+    } else if (u < 0x20 || u == 0x7f) {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", u);
+      q += hex;
+    } else {
+      q += c;
+    }
+  }
+  return q + "\"";
 }
 
 // Links rigidly joined (fixed joints only between them) and links joined by one movable joint
@@ -120,8 +146,8 @@ std::string AllowedCollisionMatrix::to_yaml() const {
   for (int a = 0; a < n_; ++a)
     for (int b = a + 1; b < n_; ++b)
       if (allowed(a, b))
-        out << "  - {link1: " << names_[static_cast<size_t>(a)]
-            << ", link2: " << names_[static_cast<size_t>(b)]
+        out << "  - {link1: " << yaml_scalar(names_[static_cast<size_t>(a)])
+            << ", link2: " << yaml_scalar(names_[static_cast<size_t>(b)])
             << ", reason: " << reason_name(reason(a, b)) << "}\n";
   return out.str();
 }
@@ -219,7 +245,9 @@ AllowedCollisionMatrix compute_acm(const RobotModelPtr& model, const AcmComputeO
       char name[64];
       std::snprintf(name, sizeof name, "%016llx.yaml",
                     static_cast<unsigned long long>(model_hash(*model, options)));
-      cache_file = dir / (model->name() + "-" + name);
+      // The name is the hash alone: no text of the model's file (a robot named "../x") goes
+      // into the path.
+      cache_file = dir / name;
       std::ifstream in(cache_file);
       if (in) {
         std::stringstream ss;
@@ -231,8 +259,9 @@ AllowedCollisionMatrix compute_acm(const RobotModelPtr& model, const AcmComputeO
           if (text.size() >= end.size() &&
               text.compare(text.size() - end.size(), end.size(), end) == 0)
             return AllowedCollisionMatrix::from_yaml(*model, text, cache_file.string());
-        } catch (const Error&) {
-          // A damaged cache file is recomputed and rewritten.
+        } catch (const std::exception&) {
+          // A damaged cache file (armkit's or the YAML reader's error) is recomputed and
+          // rewritten, never an error.
         }
       }
     }
@@ -273,16 +302,12 @@ AllowedCollisionMatrix compute_acm(const RobotModelPtr& model, const AcmComputeO
   if (!cache_file.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(cache_file.parent_path(), ec);
-    // Write then rename, so a concurrent reader never sees half a file.
-    // A temporary name of this process alone: two processes computing the same matrix at once
-    // (parallel tests) must not write into one file.
-    const auto tmp = cache_file.string() + ".tmp." + std::to_string(::getpid()) + "." +
-                     std::to_string(std::hash<std::thread::id>{}(std::this_thread::get_id()));
-    {
-      std::ofstream out(tmp);
-      out << acm.to_yaml() << "# end\n";
+    // Written whole through a temporary of this process and thread (a concurrent reader never
+    // sees half a file); a cache that cannot be written is no error.
+    try {
+      detail::write_file(cache_file, acm.to_yaml() + "# end\n");
+    } catch (const FileError&) {
     }
-    std::filesystem::rename(tmp, cache_file, ec);
   }
   return acm;
 }

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -19,6 +20,7 @@
 #include "armkit/collision/acm.hpp"
 #include "armkit/collision/collision_scene.hpp"
 #include "armkit/collision/fcl_baseline.hpp"
+#include "armkit/model/load.hpp"
 #include "armkit/model/srdf.hpp"
 #include "collision_test_support.hpp"
 #include "triangle_tests.hpp"
@@ -834,7 +836,10 @@ TEST(CollisionAcm, ComputedMatrixIsCachedAndRoundTrips) {
   for (const auto& e : std::filesystem::directory_iterator(dir)) files.push_back(e.path());
   ASSERT_EQ(files.size(), 1u);
   EXPECT_EQ(files[0].extension(), ".yaml");
-  EXPECT_EQ(files[0].filename().string().rfind("planar3-", 0), 0u) << files[0];
+  // The name is the model's hash alone: 16 hex digits.
+  EXPECT_EQ(files[0].stem().string().size(), 16u) << files[0];
+  EXPECT_EQ(files[0].stem().string().find_first_not_of("0123456789abcdef"), std::string::npos)
+      << files[0];
 
   // The second call reads the file: what it returns comes from the file, not from sampling.
   const auto again = compute_acm(model, o);
@@ -868,6 +873,89 @@ TEST(CollisionAcm, ComputedMatrixIsCachedAndRoundTrips) {
   EXPECT_THROW((void)AllowedCollisionMatrix::from_yaml(
                    *model, "disable_collisions:\n  - {link1: link1, link2: nope}\n", "x.yaml"),
                ParseError);
+  std::filesystem::remove_all(dir);
+}
+
+// Two links with boxes on a revolute joint, the robot and the moving link named as given.
+RobotModelPtr two_box_robot(const std::string& robot, const std::string& link) {
+  const std::string xml = "<robot name=\"" + robot + R"("><link name="base"><collision><geometry>
+<box size="0.1 0.1 0.1"/></geometry></collision></link>
+<link name=")" + link + R"("><collision><origin xyz="0.5 0 0"/><geometry><box size="0.2 0.05 0.05"/>
+</geometry></collision></link>
+<link name="tip"><collision><origin xyz="0.3 0 0"/><geometry><box size="0.1 0.05 0.05"/>
+</geometry></collision></link>
+<joint name="j1" type="revolute"><parent link="base"/><child link=")" +
+                          link + R"("/>
+<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+<joint name="j2" type="revolute"><parent link=")" +
+                          link + R"("/><child link="tip"/>
+<origin xyz="0.6 0 0"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>
+</joint></robot>)";
+  return load_urdf_string(xml, "two_box.urdf");
+}
+
+std::vector<std::filesystem::path> files_under(const std::filesystem::path& dir) {
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(dir))
+    if (e.is_regular_file()) files.push_back(e.path());
+  return files;
+}
+
+// The cache file's name holds no text of the model: a robot named "../../../x" writes into the
+// cache folder (the default one, under $XDG_CACHE_HOME) and nowhere else.
+TEST(CollisionAcm, CacheFileNameIsAHashInsideTheCacheFolder) {
+  const auto root = test::temp_dir("acm_name");
+  std::filesystem::remove_all(root);
+  const auto cache = root / "a" / "b" / "c" / "cache";
+  std::filesystem::create_directories(cache);
+  const char* old = std::getenv("XDG_CACHE_HOME");
+  const std::string saved = old ? old : "";
+  ::setenv("XDG_CACHE_HOME", cache.c_str(), 1);
+  AcmComputeOptions o;
+  o.samples = 50;
+  const auto acm = compute_acm(two_box_robot("../../../x", "link1"), o);
+  if (old)
+    ::setenv("XDG_CACHE_HOME", saved.c_str(), 1);
+  else
+    ::unsetenv("XDG_CACHE_HOME");
+  const auto files = files_under(root);
+  ASSERT_EQ(files.size(), 1u);
+  EXPECT_EQ(files[0].parent_path(), cache / "armkit" / "acm") << files[0];
+  EXPECT_GT(acm.num_allowed(), 0);
+  std::filesystem::remove_all(root);
+}
+
+// A link name that is YAML syntax ("[weird]") reads back from the cache: the second run uses the
+// file and gives the same matrix; a damaged cache file is recomputed and rewritten, never an error.
+TEST(CollisionAcm, CacheWorksForAnyLinkNameAndSurvivesADamagedFile) {
+  const auto dir = test::temp_dir("acm_weird");
+  std::filesystem::remove_all(dir);
+  const auto model = two_box_robot("weird", "[weird]");
+  AcmComputeOptions o;
+  o.samples = 50;
+  o.cache_dir = dir;
+  const auto first = compute_acm(model, o);
+  const auto files = files_under(dir);
+  ASSERT_EQ(files.size(), 1u);
+  const auto again = compute_acm(model, o);
+  EXPECT_EQ(again.num_allowed(), first.num_allowed());
+  for (int a = 0; a < model->num_links(); ++a)
+    for (int b = 0; b < model->num_links(); ++b)
+      EXPECT_EQ(again.reason(a, b), first.reason(a, b)) << a << " " << b;
+  // The file is read, not recomputed: a user entry written into it comes back.
+  const int base = model->link_index("base"), tip = model->link_index("tip");
+  {
+    std::ofstream out(files[0]);
+    out << "disable_collisions:\n  - {link1: base, link2: tip, reason: User}\n# end\n";
+  }
+  EXPECT_EQ(compute_acm(model, o).reason(base, tip), AllowedReason::kUser);
+  {
+    std::ofstream out(files[0]);
+    out << "disable_collisions:\n  - {link1: [weird], link2: base}\n# end\n";
+  }
+  const auto rewritten = compute_acm(model, o);
+  EXPECT_EQ(rewritten.num_allowed(), first.num_allowed());
+  EXPECT_EQ(compute_acm(model, o).num_allowed(), first.num_allowed());
   std::filesystem::remove_all(dir);
 }
 

@@ -66,8 +66,9 @@ struct AcmComputeOptions {
   /// A pair colliding in at least this fraction of samples is "always" in collision.
   double always_fraction = 0.95;
   /// Cache folder; empty: `$XDG_CACHE_HOME/armkit/acm` or `~/.cache/armkit/acm`. The file name
-  /// holds a hash of the model (links, joints, geometry) and of these options. A cache file is
-  /// `to_yaml` followed by a `# end` line; a file without it (cut short) is recomputed.
+  /// is a hash of the model (links, joints, geometry) and of these options in hex, never text of
+  /// the model. A cache file is `to_yaml` followed by a `# end` line; a file without it (cut
+  /// short) or that does not read back is recomputed and rewritten.
   std::filesystem::path cache_dir;
   bool use_cache = true;
 };
