@@ -13,15 +13,6 @@
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "test_support.hpp"
 
-// Eigen's dynamic vectors take their memory from malloc, not operator new: count malloc too
-// (glibc: a program's malloc replaces the library's for every shared object).
-extern "C" void* __libc_malloc(std::size_t n);
-inline std::atomic<long> g_mallocs{0};
-extern "C" void* malloc(std::size_t n) {
-  g_mallocs.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(n);
-}
-
 namespace armkit {
 namespace {
 
