@@ -269,22 +269,37 @@ set_tests_properties(cli.plan_request_bad_scene_exit_2 PROPERTIES LABELS "cli;sh
 # kMinResolution, an output file that cannot be written.
 set(MEGA6_URDF ${PROJECT_SOURCE_DIR}/robots/mega6/mega6.urdf)
 set(MEGA6_MOVEIT ${PROJECT_SOURCE_DIR}/tests/data/moveit_mega6)
-foreach(case
+# cli.NAME tests run through tests/cli/expect.cmake, one per "NAME|EXIT CODE|TEXT|ARG;ARG;..."
+# case (each case one argument: ARGN would split it at its semicolons). With TIMEOUT > 0 a run
+# past TIMEOUT seconds fails.
+function(armkit_cli_cases timeout)
+  math(EXPR last "${ARGC} - 1")
+  foreach(i RANGE 1 ${last})
+    string(REPLACE "|" ";" parts "${ARGV${i}}")
+    list(GET parts 0 name)
+    list(GET parts 1 rc)
+    list(GET parts 2 text)
+    list(SUBLIST parts 3 -1 args)
+    string(REPLACE ";" "\\;" args "${args}")
+    set(limit "")
+    if(timeout GREATER 0)
+      set(limit -DTIMEOUT=${timeout})
+    endif()
+    add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit> -DARGS=${args}
+      -DEXPECT_RC=${rc} "-DEXPECT_TEXT=${text}" ${limit} -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+    set_tests_properties(cli.${name} PROPERTIES LABELS "cli;files")
+    if(timeout GREATER 0)
+      math(EXPR ctest_limit "${timeout} + 30")
+      set_tests_properties(cli.${name} PROPERTIES TIMEOUT ${ctest_limit})
+    endif()
+  endforeach()
+endfunction()
+armkit_cli_cases(0
     "plan_bench_mega6|0|valid 1, seeds 2|plan-bench;--robot;${MEGA6_URDF};--problems;${MEGA6_MOVEIT}/ok;--seeds;2"
     "plan_bench_goal_out_of_limits_exit_2|2|goal out of limits: joint 'base_yaw' at 3|plan-bench;--robot;${MEGA6_URDF};--problems;${MEGA6_MOVEIT}/goal_out;--seeds;1"
     "plan_request_unknown_joint_exit_2|2|request_unknown_joint.yaml:11:22: goal_constraints: joint 'elbw'|plan-request;--robot;${MEGA6_URDF};--scene;${MEGA6_MOVEIT}/ok/scene0001.yaml;--request;${MEGA6_MOVEIT}/request_unknown_joint.yaml"
     "plan_bench_tiny_resolution_exit_2|2|--resolution: must be [0.0001, 0.01]|plan-bench;--robot;${MEGA6_URDF};--problems;${MEGA6_MOVEIT}/ok;--resolution;1e-9"
     "plan_bench_json_no_directory_exit_2|2|cannot write (no directory|plan-bench;--robot;${MEGA6_URDF};--problems;${MEGA6_MOVEIT}/ok;--seeds;1;--json;${CMAKE_CURRENT_BINARY_DIR}/no_such_dir/out.json")
-  string(REPLACE "|" ";" parts "${case}")
-  list(GET parts 0 name)
-  list(GET parts 1 rc)
-  list(GET parts 2 text)
-  list(SUBLIST parts 3 -1 args)
-  string(REPLACE ";" "\\;" args "${args}")
-  add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit> -DARGS=${args}
-    -DEXPECT_RC=${rc} "-DEXPECT_TEXT=${text}" -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
-  set_tests_properties(cli.${name} PROPERTIES LABELS "cli;files")
-endforeach()
 # A full disk (Linux's /dev/full): the write error is reported with its reason.
 add_test(NAME cli.plan_bench_full_disk_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DARGS=plan-bench\;--robot\;${MEGA6_URDF}\;--problems\;${MEGA6_MOVEIT}/ok\;--seeds\;1\;--json\;/dev/full
@@ -296,7 +311,7 @@ set_tests_properties(cli.plan_bench_full_disk_exit_2 PROPERTIES LABELS "cli;file
 # accepted; now it finishes, or exits 2 naming the option or file and the allowed range. A run
 # past TIMEOUT seconds fails. (An unbalanced "]" would split a case: the texts stop before it.)
 set(PICK_PLACE ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml)
-foreach(case
+armkit_cli_cases(60
     "ik_bench_odd_threads|0| 3: |ik-bench;--urdf;${MEGA6_URDF};--samples;30;--solvers;armkit;--quiet;--threads;3"
     "ik_bench_threads_out_of_range_exit_2|2|--threads: must be in [1, 256], got 100000|ik-bench;--urdf;${MEGA6_URDF};--samples;30;--threads;100000"
     "ik_bench_samples_out_no_directory_exit_2|2|no_such_dir/s.txt: cannot write (no directory|ik-bench;--urdf;${MEGA6_URDF};--samples;30;--solvers;armkit;--quiet;--samples-out;${CMAKE_CURRENT_BINARY_DIR}/no_such_dir/s.txt"
@@ -306,17 +321,6 @@ foreach(case
     "run_payload_nan_exit_2|2|--payload: expected a finite number [0, 10], got 'nan'|run;${PICK_PLACE};--payload;nan"
     "control_bench_payload_nan_exit_2|2|--payload: expected a finite number [0, 5], got 'nan'|control-bench;--quick;--payload;nan"
     "plan_check_huge_time_limit_exit_2|2|huge_time_limit.yaml:16:37: planner.time_limit: must be in (0, 3600|plan;${PROJECT_SOURCE_DIR}/tests/data/huge_time_limit.yaml;--check")
-  string(REPLACE "|" ";" parts "${case}")
-  list(GET parts 0 name)
-  list(GET parts 1 rc)
-  list(GET parts 2 text)
-  list(SUBLIST parts 3 -1 args)
-  string(REPLACE ";" "\\;" args "${args}")
-  add_test(NAME cli.${name} COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit> -DARGS=${args}
-    -DEXPECT_RC=${rc} "-DEXPECT_TEXT=${text}" -DTIMEOUT=60
-    -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
-  set_tests_properties(cli.${name} PROPERTIES LABELS "cli;files" TIMEOUT 90)
-endforeach()
 # Scenarios: every shipped one plans through the CLI; the shared-robot ones skip without ../shared.
 # Control (issue 7): plan then execute on the simulated arm; a bad plan file; the control bench.
 add_test(NAME cli.run_mega6_pick_place COMMAND armkit run ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml
