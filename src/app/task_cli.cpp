@@ -11,6 +11,7 @@
 
 #include "armkit/core/error.hpp"
 #include "armkit/plan/plan_io.hpp"
+#include "armkit/planning/planner.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
 #include "cli_checks.hpp"
@@ -27,21 +28,38 @@ struct PlanOptions {
   bool check = false;
 };
 
+void print_lines(const std::vector<std::string>& lines) {
+  for (const auto& l : lines) std::cerr << l << "\n";
+}
+
 int plan_command(const PlanOptions& o) {
   if (o.check) {
-    const auto errors = check_scenario(o.scenario);
-    for (const auto& e : errors) std::cerr << e << "\n";
+    std::vector<std::string> warnings;
+    const auto errors = check_scenario(o.scenario, &warnings);
+    print_lines(warnings);
+    print_lines(errors);
     if (errors.empty()) std::printf("%s: no problems found\n", o.scenario.c_str());
     return errors.empty() ? kOk : kBadInput;
   }
   if (o.out.empty()) throw InvalidArgument("plan: give the plan file with -o PLAN.json");
   check_writable(o.out);
   check_not_input({o.scenario}, {o.out});
-  const Scenario s = load_scenario(o.scenario);
   ScenarioPlanOptions po;
+  std::vector<std::string> warnings;
+  po.warnings = &warnings;
   if (o.seed >= 0) po.seed = static_cast<std::uint64_t>(o.seed);
   if (!o.planner.empty()) po.planner = o.planner;
-  const Plan plan = plan_scenario(s, po);
+  Plan plan;
+  try {
+    plan = plan_scenario(load_scenario(o.scenario), po);
+  } catch (const ParseError& e) {
+    // Every problem, as `--check` prints them.
+    print_lines(warnings);
+    const auto* all = dynamic_cast<const ScenarioError*>(&e);
+    print_lines(all ? all->messages() : std::vector<std::string>{e.what()});
+    return kBadInput;
+  }
+  print_lines(warnings);
   write_plan_file(o.out, plan);
   std::printf(
       "%s: %s, %zu segments, %.1f ms planning (%.1f ms set-up, %.1f ms check), %.2f s of "
@@ -61,6 +79,11 @@ int plan_command(const PlanOptions& o) {
 void add_task_commands(CLI::App& app, std::function<int()>& run) {
   auto o = std::make_shared<PlanOptions>();
   CLI::App* p = app.add_subcommand("plan", "plan a pick-and-place scenario (scenarios/README.md)");
+  std::string names;
+  for (const auto& n : planner_names()) names += (names.empty() ? "" : ", ") + n;
+  p->footer("Planners: " + names +
+            ".\nExit codes: 0 planned, 1 the planning failed (the plan so far is written), 2 bad "
+            "input (every problem `--check` finds, each at its file:line:column).");
   p->add_option("scenario", o->scenario, "scenario YAML")->required()->check(CLI::ExistingFile);
   p->add_option("-o,--output", o->out, "plan file (JSON)");
   p->add_option("--seed", o->seed, "RNG seed (overrides the scenario's)")

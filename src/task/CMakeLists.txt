@@ -1,4 +1,4 @@
 armkit_layer(task
-  SOURCES scenario.cpp pick_place.cpp check.cpp
+  SOURCES scenario.cpp scenario_yaml.cpp setup.cpp pick_place.cpp check.cpp grasp.cpp
   PUBLIC armkit::planning armkit::plan
   PRIVATE armkit_io)

@@ -1,4 +1,5 @@
-// `check_scenario`: every problem of a scenario file, without planning.
+// The checks of a scenario that need the robot: `check_scenario` runs them without planning, and
+// `plan_scenario` runs the same ones on its own setup before it plans.
 
 #include "armkit/ik/ik.hpp"
 #include "armkit/task/scenario.hpp"
@@ -14,8 +15,16 @@ std::string at(const SourceLocation& w, const std::string& msg) {
   return w.str() + ": " + msg;
 }
 
-bool reachable(IkSolver& ik, const Setup& st, const std::vector<Grasp>& grasps, double open_width,
-               bool* fits) {
+std::string metres(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g m", v);
+  return buf;
+}
+
+/// The first grasp that fits between the open fingers and has an IK solution, or null; `fits`
+/// says whether any fits.
+const Grasp* reachable(IkSolver& ik, const Setup& st, const std::vector<Grasp>& grasps,
+                       double open_width, bool* fits) {
   IkSettings is;
   is.budget_s = 0.02;
   is.max_iterations = 2000;
@@ -23,62 +32,49 @@ bool reachable(IkSolver& ik, const Setup& st, const std::vector<Grasp>& grasps, 
   for (const Grasp& g : grasps) {
     if (g.width >= open_width - 1e-3) continue;
     *fits = true;
-    if (ik.solve(g.X_WT, st.chain->neutral(), is).solved()) return true;
+    if (ik.solve(g.X_WT, st.chain->neutral(), is).solved()) return &g;
   }
-  return false;
+  return nullptr;
+}
+
+const ScenarioShape* object_of(const Scenario& s, const std::string& id) {
+  for (const auto& o : s.objects)
+    if (o.id == id) return &o;
+  return nullptr;
 }
 
 }  // namespace
 
-std::vector<std::string> check_scenario(const std::filesystem::path& file) {
-  std::vector<std::string> errors;
-  Scenario s;
-  try {
-    s = read_scenario(file, &errors);
-  } catch (const Error& e) {
-    errors.push_back(e.what());
-    return errors;
-  }
-  // Checks that build on the file's values are not run on values the reader refused (they would
-  // report follow-on errors, e.g. an object wider than a gripper of negative width).
-  if (s.robot_file.empty() || !errors.empty()) return errors;
-  Setup st;
-  try {
-    st = make_setup(s);
-  } catch (const ParseError& e) {
-    errors.push_back(e.what());  // it names its own place
-    return errors;
-  } catch (const Error& e) {
-    errors.push_back(at(s.robot_where, std::string("robot: ") + e.what()));
-    return errors;
-  }
-  const RobotModel& m = *st.model;
+void task_detail::throw_scenario_errors(const std::vector<std::string>& errors) {
+  // The first message's "file:line:column" stands for its location.
+  SourceLocation first;
+  const auto colon = errors.front().find(": ");
+  first.file = errors.front().substr(0, colon);
+  throw ScenarioError(first, errors);
+}
+
+std::string task_detail::gap_warning(const ScenarioShape& o, const Grasp& g) {
+  if (g.width <= g.across + kGapTolerance) return {};
+  return at(o.where, "warning: the fingers close on '" + o.id + "' to " + metres(g.width) +
+                         ", wider than its " + metres(g.across) +
+                         " across the faces they touch (corner contact: a real gripper may "
+                         "not hold it)");
+}
+
+void task_detail::check_setup(const Scenario& s, const Setup& st, std::vector<std::string>& errors,
+                              std::vector<std::string>* warnings) {
   // The start.
+  std::vector<std::string> start_errors;
+  const VecX q = start_configuration(s, st, start_errors);
+  errors.insert(errors.end(), start_errors.begin(), start_errors.end());
   CollisionContext ctx(*st.world);
-  VecX q = VecX::Zero(m.num_positions());
-  if (s.start) {
-    if (s.start->size() != q.size()) {
-      errors.push_back(at(s.start_where, "start: " + std::to_string(s.start->size()) +
-                                             " values, the robot has " + std::to_string(q.size())));
-    } else {
-      q = *s.start;
-      const VecX lo = m.lower_limits(), hi = m.upper_limits();
-      for (int i = 0; i < q.size(); ++i)
-        if (q[i] < lo[i] || q[i] > hi[i])
-          errors.push_back(
-              at(s.start_where, "start[" + std::to_string(i) + "]: " + std::to_string(q[i]) +
-                                    " is outside the limits [" + std::to_string(lo[i]) + ", " +
-                                    std::to_string(hi[i]) + "]"));
-    }
-  }
-  const bool start_usable = !s.start || s.start->size() == m.num_positions();
-  if (start_usable && st.world->in_collision(ctx, q)) {
+  if (start_errors.empty() && st.world->in_collision(ctx, q)) {
     std::string what;
     for (const auto& p : st.world->colliding_pairs(ctx, q)) what += " " + p.first + "/" + p.second;
     errors.push_back(at(s.start_where.file.empty() ? s.robot_where : s.start_where,
                         "the start configuration is in collision:" + what));
   }
-  // Objects inside obstacles or each other; place poses inside obstacles.
+  // Objects inside obstacles or each other.
   for (size_t i = 0; i < s.objects.size(); ++i) {
     const auto& o = s.objects[i];
     for (const auto& sc : s.scene)
@@ -91,42 +87,98 @@ std::vector<std::string> check_scenario(const std::filesystem::path& file) {
         errors.push_back(
             at(o.where, "object '" + o.id + "' intersects object '" + s.objects[k].id + "'"));
   }
+  // Each task: a grasp that fits and reaches the object, then its place.
   auto ik = make_ik_solver("armkit", st.chain);
   for (const auto& task : s.tasks) {
-    const ScenarioShape* o = nullptr;
-    for (const auto& obj : s.objects)
-      if (obj.id == task.object) o = &obj;
+    const ScenarioShape* o = object_of(s, task.object);
     if (!o) continue;  // reported by the reader
     bool fits = false;
-    if (!reachable(*ik, st,
-                   grasp_candidates(o->geometry, o->geometry.X_LG, s.grasp.strategy, s.gripper,
-                                    s.X_world_base),
-                   s.gripper.open_width, &fits))
-      errors.push_back(at(o->where, fits ? "object '" + o->id +
-                                               "' is out of reach: no IK solution "
-                                               "for any grasp"
-                                         : "object '" + o->id +
-                                               "' is wider than the open "
-                                               "gripper (" +
-                                               std::to_string(s.gripper.open_width) + " m)"));
-    Pose X_place = Pose::Identity();
-    X_place.linear() = task.place.rpy ? rotation_from_rpy(task.place.rpy->x(), task.place.rpy->y(),
-                                                          task.place.rpy->z())
-                                      : o->geometry.X_LG.linear();
-    X_place.translation() = task.place.xyz;
+    const std::vector<Grasp> grasps =
+        grasp_candidates(o->geometry, o->geometry.X_LG, task.pick_grasp, s.gripper, s.X_world_base);
+    const Grasp* g = reachable(*ik, st, grasps, s.gripper.open_width, &fits);
+    if (!fits) {
+      // No place check: it would only repeat that the gripper cannot hold the object.
+      errors.push_back(
+          at(o->where, "object '" + o->id + "' is wider than the open gripper (" +
+                           metres(s.gripper.open_width) + ") for every " +
+                           (task.pick_grasp == GraspStrategy::kSide ? "side" : "top-down") +
+                           " grasp"));
+      continue;
+    }
+    if (!g) {
+      errors.push_back(
+          at(o->where, "object '" + o->id + "' is out of reach: no IK solution for any grasp"));
+      continue;
+    }
+    if (warnings) {
+      const std::string w = gap_warning(*o, *g);
+      if (!w.empty()) warnings->push_back(w);
+    }
+    const std::vector<Pose> places =
+        place_orientations(s, task, o->geometry.X_LG, *g);  // at the place's centre
+    bool free = task.place.is_region;
+    std::string inside;
     if (!task.place.is_region)
-      for (const auto& sc : s.scene)
-        if (shapes_touch(o->geometry, X_place, sc.geometry, sc.geometry.X_LG))
-          errors.push_back(at(task.place.where, "placing '" + o->id +
-                                                    "' here puts it inside scene "
-                                                    "object '" +
-                                                    sc.id + "'"));
-    if (!reachable(
-            *ik, st,
-            grasp_candidates(o->geometry, X_place, s.grasp.strategy, s.gripper, s.X_world_base),
-            s.gripper.open_width, &fits))
+      for (const Pose& X : places) {
+        std::string hit;
+        for (const auto& sc : s.scene)
+          if (hit.empty() && shapes_touch(o->geometry, X, sc.geometry, sc.geometry.X_LG))
+            hit = sc.id;
+        if (hit.empty()) free = true;
+        if (inside.empty()) inside = hit;
+      }
+    if (!free) {
+      errors.push_back(
+          at(task.place.where,
+             "placing '" + o->id + "' here puts it inside scene object '" + inside + "'"));
+      continue;
+    }
+    bool reach = false;
+    for (const Pose& X : places) {
+      bool f = false;
+      const Pose X_OT = o->geometry.X_LG.inverse() * g->X_WT;
+      if (!task.place_grasp) {
+        if (reachable(*ik, st,
+                      grasp_candidates(o->geometry, X, task.pick_grasp, s.gripper, s.X_world_base),
+                      s.gripper.open_width, &f))
+          reach = true;
+      } else if (reachable(*ik, st, {Grasp{X * X_OT, g->width, g->across}}, s.gripper.open_width,
+                           &f)) {
+        reach = true;
+      }
+      if (reach) break;
+    }
+    if (!reach)
       errors.push_back(at(task.place.where, "the place pose of '" + o->id + "' is out of reach"));
   }
+}
+
+std::vector<std::string> check_scenario(const std::filesystem::path& file,
+                                        std::vector<std::string>* warnings) {
+  std::vector<std::string> errors;
+  Scenario s;
+  try {
+    s = read_scenario(file, &errors);
+  } catch (const Error& e) {
+    errors.push_back(e.what());
+    return errors;
+  }
+  if (warnings) warnings->insert(warnings->end(), s.warnings.begin(), s.warnings.end());
+  // Checks that build on the file's values are not run on values the reader refused (they would
+  // report follow-on errors, e.g. an object wider than a gripper of negative width).
+  if (s.robot_file.empty() || !errors.empty()) return errors;
+  Setup st;
+  try {
+    st = make_setup(s, nullptr, &errors);
+  } catch (const ParseError& e) {
+    errors.push_back(e.what());  // it names its own place
+    return errors;
+  } catch (const Error& e) {
+    errors.push_back(at(s.robot_where, std::string("robot: ") + e.what()));
+    return errors;
+  }
+  if (!errors.empty()) return errors;
+  check_setup(s, st, errors, warnings);
   return errors;
 }
 

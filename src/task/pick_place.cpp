@@ -27,7 +27,18 @@ class Pipeline {
 
   Plan run() {
     const auto t_setup = Clock::now();
-    st_ = make_setup(s_);
+    std::vector<std::string> errors;
+    st_ = make_setup(s_, nullptr, o_.check ? &errors : nullptr);
+    if (!errors.empty()) throw_scenario_errors(errors);
+    if (o_.warnings)
+      o_.warnings->insert(o_.warnings->end(), s_.warnings.begin(), s_.warnings.end());
+    if (o_.check) {
+      // The checks of `check_scenario`, with the same messages: bad input stops here.
+      const auto tc = Clock::now();
+      check_setup(s_, st_, errors, o_.warnings);
+      plan_.stage_s["checks"] = since(tc);
+      if (!errors.empty()) throw_scenario_errors(errors);
+    }
     planner_ = std::make_unique<MotionPlanner>(*st_.world, st_.group);
     ctx_ = std::make_unique<CollisionContext>(*st_.world);
     plan_.scenario_name = s_.name;
@@ -55,13 +66,9 @@ class Pipeline {
     plan_.setup_s = since(t_setup);
 
     const auto t0 = Clock::now();
-    q_ = VecX::Zero(st_.model->num_positions());
-    if (s_.start) {
-      if (s_.start->size() != q_.size())
-        throw ParseError(s_.start_where, "start: " + std::to_string(s_.start->size()) +
-                                             " values, the robot has " + std::to_string(q_.size()));
-      q_ = *s_.start;
-    }
+    std::vector<std::string> start_errors;
+    q_ = start_configuration(s_, st_, start_errors);
+    if (!start_errors.empty()) throw_scenario_errors(start_errors);
     if (!valid(q_)) {
       std::string what;
       for (const auto& p : st_.world->colliding_pairs(*ctx_, q_))
@@ -233,20 +240,32 @@ class Pipeline {
     for (const auto& o : s_.objects)
       if (o.id == id) shape = &o;
     const Pose X_WO = st_.world->object_pose(id);
-    const std::vector<Pose> targets = place_targets(t, task, *shape, X_WO);
-    if (targets.empty()) {
+    // The place targets: the same for every grasp, unless a place grasp orients the object.
+    const std::vector<Pose> fixed_targets =
+        task.place_grasp ? std::vector<Pose>{}
+                         : place_targets(t, task, *shape, place_orientations(s_, task, X_WO, {}));
+    if (!task.place_grasp && fixed_targets.empty()) {
       fail(t, id, "place",
            "every place pose tried puts the object inside the scene or another object");
       return false;
     }
+    auto targets_for = [&](const Grasp& g) {
+      return task.place_grasp
+                 ? place_targets(t, task, *shape, place_orientations(s_, task, X_WO, g))
+                 : fixed_targets;
+    };
     auto t0 = Clock::now();
     Grasp chosen;
     Found pick;
-    if (!find_pick(t, id, *shape, X_WO, targets, chosen, pick)) return false;
+    if (!find_pick(t, task, *shape, X_WO, targets_for, chosen, pick)) return false;
+    if (o_.warnings) {
+      const std::string w = gap_warning(*shape, chosen);
+      if (!w.empty()) o_.warnings->push_back(w);
+    }
     if (!add_pick(t, id, shape->mass, chosen.width, pick, t0)) return false;
     t0 = Clock::now();
     Found place;
-    if (!find_place(t, id, X_WO.inverse() * chosen.X_WT, chosen.width, targets, place))
+    if (!find_place(t, id, X_WO.inverse() * chosen.X_WT, chosen.width, targets_for(chosen), place))
       return false;
     return add_place(t, id, chosen.width, place, t0);
   }
@@ -254,13 +273,14 @@ class Pipeline {
   /// Where the object may go: the place pose, or for a region its centre, its corners and edge
   /// midpoints, then random points; only those where it touches nothing.
   std::vector<Pose> place_targets(int t, const PickPlaceTask& task, const ScenarioShape& shape,
-                                  const Pose& X_WO) {
+                                  const std::vector<Pose>& orientations) {
     std::vector<Pose> targets;
+    for (const Pose& X : orientations) place_targets(t, task, shape, X.linear(), targets);
+    return targets;
+  }
+  void place_targets(int t, const PickPlaceTask& task, const ScenarioShape& shape,
+                     const Mat3& R_place, std::vector<Pose>& targets) {
     SplitMix64 rng{plan_.seed * 7919 + static_cast<std::uint64_t>(t)};
-    const Mat3 R_place =
-        task.place.rpy
-            ? rotation_from_rpy(task.place.rpy->x(), task.place.rpy->y(), task.place.rpy->z())
-            : X_WO.linear();
     const int n_targets = task.place.is_region ? 16 : 1;
     for (int k = 0; k < n_targets; ++k) {
       Vec3 p = task.place.xyz;
@@ -281,7 +301,6 @@ class Pipeline {
       if (!place_is_free(shape, X)) continue;
       targets.push_back(X);
     }
-    return targets;
   }
 
   /// A grasp is only worth trying when the place can be reached holding the object that way.
@@ -296,24 +315,65 @@ class Pipeline {
     return false;
   }
 
-  /// The pick: a grasp whose approach and lift work, then the transit to its pre-grasp.
-  bool find_pick(int t, const std::string& id, const ScenarioShape& shape, const Pose& X_WO,
-                 const std::vector<Pose>& targets, Grasp& chosen, Found& found) {
-    Why why;
-    why.note(0, "no grasp fits between the open fingers");
+  /// A reachable grasp candidate (its pre-grasp and its place) and its clearance.
+  struct Ranked {
+    Grasp g;
+    std::vector<VecX> pres;  // IK solutions of the pre-grasp, nearest first
+    bool clear = false;      // a pre-grasp that is free (from the side: kClearance from the scene)
+  };
+  /// Clearance from the scene that ranks a grasp ahead of tighter ones (m).
+  static constexpr double kClearance = 0.005;
+
+  /// Tries the candidates that fit in rank order until `attempt` succeeds: reachable and clear
+  /// ones in their geometric order, then reachable tight ones; unreachable ones never (they
+  /// cannot succeed). A clear candidate is tried as soon as it is found: everything before it
+  /// ranks below it.
+  template <class TargetsFor, class Attempt>
+  bool in_rank_order(const PickPlaceTask& task, const ScenarioShape& shape, const Pose& X_WO,
+                     TargetsFor&& targets_for, Why& why, Attempt&& attempt) {
+    std::vector<Ranked> tight;
     for (const Grasp& g :
-         grasp_candidates(shape.geometry, X_WO, s_.grasp.strategy, s_.gripper, s_.X_world_base)) {
+         grasp_candidates(shape.geometry, X_WO, task.pick_grasp, s_.gripper, s_.X_world_base)) {
       if (g.width >= s_.gripper.open_width - 1e-3) continue;
-      if (!place_reachable(g, X_WO, targets)) {
+      Ranked r;
+      r.g = g;
+      if (!place_reachable(g, X_WO, targets_for(g))) {
         why.note(1, "no grasp lets the arm reach both the object and its place");
         continue;
       }
-      const Pose X_pre = g.X_WT * translate(Vec3(0, 0, -s_.grasp.approach));
-      const auto pres = ik_all(X_pre, q_);
-      if (pres.empty()) {
+      r.pres = ik_all(g.X_WT * translate(Vec3(0, 0, -s_.grasp.approach)), q_);
+      if (r.pres.empty()) {
         why.note(2, "no IK solution for the pre-grasp pose");
         continue;
       }
+      // Clear: a free pre-grasp among the nearest two; from the side (into shelves, between
+      // neighbours) also kClearance from the scene. From above the distance query would cost
+      // more than the tight grasps it puts last.
+      const bool side = task.pick_grasp == GraspStrategy::kSide;
+      for (size_t k = 0; k < r.pres.size() && k < 2 && !r.clear; ++k)
+        r.clear = valid(r.pres[k]) &&
+                  (!side || st_.world->scene_clearance(*ctx_, r.pres[k]) >= kClearance);
+      if (!r.clear) {
+        tight.push_back(std::move(r));
+        continue;
+      }
+      if (attempt(r)) return true;
+    }
+    for (const Ranked& r : tight)
+      if (attempt(r)) return true;
+    return false;
+  }
+
+  /// The pick: a grasp whose approach and lift work, then the transit to its pre-grasp.
+  template <class TargetsFor>
+  bool find_pick(int t, const PickPlaceTask& task, const ScenarioShape& shape, const Pose& X_WO,
+                 TargetsFor&& targets_for, Grasp& chosen, Found& found) {
+    const std::string& id = task.object;
+    Why why;
+    why.note(0, "no grasp fits between the open fingers");
+    auto attempt = [&](const Ranked& r) {
+      const Grasp& g = r.g;
+      const auto& pres = r.pres;
       const Moves m{"approach", g.X_WT, "lift", translate(s_.up * s_.grasp.lift) * g.X_WT};
       // The fingers may touch the object from the approach on; the lift holds it.
       auto moves = [&](const VecX& pre, Found& f) {
@@ -324,11 +384,11 @@ class Pipeline {
         allow_gripper(id, false);
         return ok;
       };
-      if (reach_pre_pose(pres, "pre-grasp", why, moves, found)) {
-        chosen = g;
-        return true;
-      }
-    }
+      if (!reach_pre_pose(pres, "pre-grasp", why, moves, found)) return false;
+      chosen = g;
+      return true;
+    };
+    if (in_rank_order(task, shape, X_WO, targets_for, why, attempt)) return true;
     fail(t, id, "grasp", why.text);
     return false;
   }

@@ -1,13 +1,15 @@
 #include "armkit/task/scenario.hpp"
 
+#include <cstdio>
 #include <fstream>
 #include <functional>
+#include <numbers>
 #include <set>
 #include <sstream>
 
 #include "armkit/core/paths.hpp"
 #include "armkit/planning/planner.hpp"
-#include "yaml.hpp"
+#include "scenario_yaml.hpp"
 
 namespace armkit {
 namespace task_detail {
@@ -26,29 +28,41 @@ constexpr double kMinScaling = 1e-3;
 /// Reads a scenario, either stopping at the first error (errors == nullptr) or collecting them.
 class ScenarioReader {
  public:
+  /// A task as read, and whether it named its pick grasp (else the scenario's applies).
+  struct ReadTask {
+    PickPlaceTask task;
+    bool pick_given = false;
+  };
+
   ScenarioReader(std::string file, fs::path base, std::vector<std::string>* errors)
       : file_(std::move(file)), base_(std::move(base)), errors_(errors) {}
 
   /// Runs one field's parser; collects its error instead of stopping when collecting.
   template <typename F>
-  void field(F&& f) {
+  bool field(F&& f) {
     try {
       f();
+      return true;
     } catch (const ParseError& e) {
       if (!errors_) throw;
+      if (errors_->empty()) first_ = e.where();
       errors_->push_back(e.what());
+      return false;
     }
   }
+
+  /// Where the first collected error is.
+  [[nodiscard]] const SourceLocation& first_error() const { return first_; }
 
   Scenario read(const std::string& text) {
     Scenario s;
     s.source_file = file_;
-    const YAML::Node root = yaml::load_text(text, file_);
+    const YAML::Node root = load_scenario_yaml(text, file_);
     if (!root.IsMap()) throw ParseError({file_, 1, 1}, "a scenario is a YAML mapping");
     field([&] {
       check_keys(file_, root, "scenario",
                  {"name", "robot", "tool", "scene", "objects", "tasks", "grasp", "planner",
-                  "limits", "seed", "start"});
+                  "limits", "seed", "start", "start_state"});
     });
     field([&] { s.name = root["name"] ? yaml::string(file_, root["name"], "name") : "scenario"; });
     if (!root["robot"])
@@ -64,7 +78,7 @@ class ScenarioReader {
     if (!root["tasks"])
       field([&] { throw ParseError(where(file_, root), "missing field 'tasks'"); });
     else
-      read_tasks(root["tasks"], s);
+      read_tasks(root["tasks"]);
     if (root["grasp"]) field([&] { read_grasp(root["grasp"], s.grasp); });
     if (root["planner"]) field([&] { read_planner(root["planner"], s); });
     if (root["limits"]) field([&] { read_limits(root["limits"], s); });
@@ -86,6 +100,18 @@ class ScenarioReader {
           q[static_cast<Eigen::Index>(i)] = number(file_, n[i], "start[" + std::to_string(i) + "]");
         s.start = q;
       });
+    if (root["start_state"])
+      field([&] {
+        s.start_state_where = where(file_, root["start_state"]);
+        s.start_state = yaml::string(file_, root["start_state"], "start_state");
+        if (s.srdf_file.empty() && !s.robot.empty())
+          throw ParseError(s.start_state_where,
+                           "start_state: a named state needs the robot's SRDF (robot.srdf)");
+      });
+    for (auto& t : tasks_) {
+      if (!t.pick_given) t.task.pick_grasp = s.grasp.strategy;
+      s.tasks.push_back(t.task);
+    }
     to_base_frame(s);
     // Cross-references that need no robot.
     std::set<std::string> ids;
@@ -93,13 +119,16 @@ class ScenarioReader {
       for (const auto& o : *list)
         if (!ids.insert(o.id).second)
           field([&] { throw ParseError(o.where, "id '" + o.id + "' is used twice"); });
+    // A task naming an object whose entry was refused has that entry's error already.
     std::set<std::string> objects;
     for (const auto& o : s.objects) objects.insert(o.id);
-    for (const auto& t : s.tasks)
-      if (!objects.count(t.object))
-        field([&] {
-          throw ParseError(t.where, "task picks '" + t.object + "', which is not in 'objects'");
-        });
+    if (objects_readable_)
+      for (const auto& t : s.tasks)
+        if (!objects.count(t.object) && !refused_objects_.count(t.object))
+          field([&] {
+            throw ParseError(t.where, "task picks '" + t.object + "', which is not in 'objects'");
+          });
+    s.warnings = std::move(warnings_);
     return s;
   }
 
@@ -107,8 +136,35 @@ class ScenarioReader {
   Pose read_pose(const YAML::Node& map, const std::string& ctx) {
     Vec3 xyz = Vec3::Zero(), rpy = Vec3::Zero();
     if (map["xyz"]) xyz = vec3(file_, map["xyz"], ctx + ".xyz");
-    if (map["rpy"]) rpy = vec3(file_, map["rpy"], ctx + ".rpy");
+    if (map["rpy"]) rpy = read_rpy(map["rpy"], ctx + ".rpy");
     return pose_from_xyz_rpy(xyz, rpy);
+  }
+
+  /// Roll, pitch, yaw (rad); values beyond a full turn look like degrees and get a warning.
+  Vec3 read_rpy(const YAML::Node& n, const std::string& field) {
+    const Vec3 rpy = vec3(file_, n, field);
+    if ((rpy.cwiseAbs().array() > 2.0 * std::numbers::pi).any()) {
+      char buf[160];
+      std::snprintf(buf, sizeof buf,
+                    "%s: [%g, %g, %g] looks like degrees; rpy is in radians (%g° = %.4f rad)",
+                    field.c_str(), rpy.x(), rpy.y(), rpy.z(), rpy.cwiseAbs().maxCoeff(),
+                    rpy.cwiseAbs().maxCoeff() * std::numbers::pi / 180.0);
+      warn(where(file_, n), buf);
+    }
+    return rpy;
+  }
+
+  void warn(const SourceLocation& w, const std::string& msg) {
+    warnings_.push_back(w.str() + ": warning: " + msg);
+  }
+
+  /// A path of the file: relative to the scenario, or under `${ARMKIT_SHARED_DIR}/`.
+  fs::path path_of(const std::string& written) const {
+    for (const char* prefix : {"${ARMKIT_SHARED_DIR}/", "$ARMKIT_SHARED_DIR/"}) {
+      const std::string p(prefix);
+      if (written.rfind(p, 0) == 0) return shared_dir() / written.substr(p.size());
+    }
+    return base_ / written;
   }
 
   void read_robot(const YAML::Node& n, Scenario& s) {
@@ -116,7 +172,7 @@ class ScenarioReader {
     if (n.IsScalar()) {
       s.robot = n.Scalar();
     } else {
-      check_keys(file_, n, "robot", {"file", "srdf", "tip", "base"});
+      check_keys(file_, n, "robot", {"file", "srdf", "tip", "base", "limits"});
       if (n["base"]) {
         check_keys(file_, n["base"], "robot.base", {"xyz", "rpy"});
         s.X_world_base = read_pose(n["base"], "robot.base");
@@ -126,13 +182,20 @@ class ScenarioReader {
       s.robot_where = where(file_, n["file"]);
       if (n["tip"]) s.tip = yaml::string(file_, n["tip"], "robot.tip");
       if (n["srdf"]) {
-        const fs::path p = base_ / yaml::string(file_, n["srdf"], "robot.srdf");
+        const fs::path p = path_of(yaml::string(file_, n["srdf"], "robot.srdf"));
         if (!fs::exists(p))
           throw ParseError(where(file_, n["srdf"]), "robot.srdf: no file " + p.string());
         s.srdf_file = p;
       }
+      if (n["limits"]) {
+        s.limits_where = where(file_, n["limits"]);
+        const fs::path p = path_of(yaml::string(file_, n["limits"], "robot.limits"));
+        if (!fs::is_regular_file(p))
+          throw ParseError(s.limits_where, "robot.limits: no file " + p.string());
+        s.limits_file = p;
+      }
     }
-    const fs::path rel = base_ / s.robot;
+    const fs::path rel = path_of(s.robot);
     if (fs::exists(rel) && fs::is_regular_file(rel)) {
       s.robot_file = fs::weakly_canonical(rel);
     } else if (auto shipped = resolve_robot_argument(s.robot)) {
@@ -176,8 +239,10 @@ class ScenarioReader {
         if (!g["touch_links"].IsSequence())
           throw ParseError(where(file_, g["touch_links"]),
                            "tool.gripper.touch_links: expected a list of link names");
-        for (const auto& l : g["touch_links"])
+        for (const auto& l : g["touch_links"]) {
           s.gripper.touch_links.push_back(yaml::string(file_, l, "tool.gripper.touch_links[]"));
+          s.gripper.touch_links_where.push_back(where(file_, l));
+        }
       }
       auto& gs = s.gripper;
       gs.open_width = yaml::number_or(file_, g, "open_width", "tool.gripper", gs.open_width);
@@ -239,7 +304,7 @@ class ScenarioReader {
       ++kinds;
       g.type = GeometryType::kMesh;
       g.mesh_uri = yaml::string(file_, n["mesh"], c + ".mesh");
-      const fs::path p = base_ / g.mesh_uri;
+      const fs::path p = path_of(g.mesh_uri);
       if (!fs::exists(p))
         throw ParseError(where(file_, n["mesh"]), c + ".mesh: no file " + p.string());
       g.mesh_path = fs::weakly_canonical(p).string();
@@ -257,6 +322,9 @@ class ScenarioReader {
       if (!n["mass"]) throw ParseError(where(file_, n), c + ": missing field 'mass' (kg)");
       s.mass = number(file_, n["mass"], c + ".mass");
       if (s.mass < 0) throw ParseError(where(file_, n["mass"]), c + ".mass: must be >= 0 kg");
+      if (s.mass == 0)
+        warn(where(file_, n["mass"]),
+             c + ".mass: 0 kg; the arm carries it as no payload (give its mass in kg)");
       if (g.type == GeometryType::kMesh)
         throw ParseError(where(file_, n["mesh"]), c + ": objects to pick are boxes, cylinders or "
                                                       "spheres (the grasp needs their width)");
@@ -267,16 +335,19 @@ class ScenarioReader {
   void read_shapes(const YAML::Node& list, const std::string& ctx, bool objects,
                    std::vector<ScenarioShape>& out) {
     if (!list.IsSequence()) {
+      if (objects) objects_readable_ = false;
       field([&] { throw ParseError(where(file_, list), ctx + ": expected a list"); });
       return;
     }
     for (size_t i = 0; i < list.size(); ++i)
-      field([&] {
-        out.push_back(read_shape(list[i], ctx + "[" + std::to_string(i) + "]", objects));
-      });
+      if (!field([&] {
+            out.push_back(read_shape(list[i], ctx + "[" + std::to_string(i) + "]", objects));
+          }) &&
+          objects && list[i].IsMap() && list[i]["id"] && list[i]["id"].IsScalar())
+        refused_objects_.insert(list[i]["id"].Scalar());
   }
 
-  void read_tasks(const YAML::Node& list, Scenario& s) {
+  void read_tasks(const YAML::Node& list) {
     if (!list.IsSequence() || list.size() == 0) {
       field([&] { throw ParseError(where(file_, list), "tasks: expected a non-empty list"); });
       return;
@@ -285,8 +356,9 @@ class ScenarioReader {
       field([&] {
         const std::string ctx = "tasks[" + std::to_string(i) + "]";
         const YAML::Node t = list[i];
-        check_keys(file_, t, ctx, {"pick", "place"});
-        PickPlaceTask task;
+        check_keys(file_, t, ctx, {"pick", "place", "grasp"});
+        ReadTask read;
+        PickPlaceTask& task = read.task;
         task.where = where(file_, t);
         if (!t["pick"]) throw ParseError(where(file_, t), ctx + ": missing field 'pick'");
         task.object = yaml::string(file_, t["pick"], ctx + ".pick");
@@ -311,23 +383,42 @@ class ScenarioReader {
           if (!p["xyz"]) throw ParseError(where(file_, p), ctx + ".place: missing field 'xyz'");
           task.place.xyz = vec3(file_, p["xyz"], ctx + ".place.xyz");
         }
-        if (p["rpy"]) task.place.rpy = vec3(file_, p["rpy"], ctx + ".place.rpy");
-        s.tasks.push_back(task);
+        if (p["rpy"]) task.place.rpy = read_rpy(p["rpy"], ctx + ".place.rpy");
+        if (t["grasp"]) read_task_grasp(t["grasp"], ctx, read);
+        if (task.place_grasp && task.place.rpy)
+          throw ParseError(where(file_, p["rpy"]),
+                           ctx +
+                               ".place.rpy: the place grasp sets the orientation; give one of "
+                               "them, not both");
+        tasks_.push_back(read);
       });
+  }
+
+  GraspStrategy strategy(const YAML::Node& n, const std::string& field) {
+    const std::string v = yaml::string(file_, n, field);
+    if (v == "top_down") return GraspStrategy::kTopDown;
+    if (v == "side") return GraspStrategy::kSide;
+    throw ParseError(where(file_, n), field + ": expected top_down or side, found '" + v + "'");
+  }
+
+  /// A task's `grasp`: one strategy for the pick, or {pick: ..., place: ...}.
+  void read_task_grasp(const YAML::Node& n, const std::string& ctx, ReadTask& read) {
+    if (n.IsScalar()) {
+      read.task.pick_grasp = strategy(n, ctx + ".grasp");
+      read.pick_given = true;
+      return;
+    }
+    check_keys(file_, n, ctx + ".grasp", {"pick", "place"});
+    if (n["pick"]) {
+      read.task.pick_grasp = strategy(n["pick"], ctx + ".grasp.pick");
+      read.pick_given = true;
+    }
+    if (n["place"]) read.task.place_grasp = strategy(n["place"], ctx + ".grasp.place");
   }
 
   void read_grasp(const YAML::Node& n, GraspSettings& g) {
     check_keys(file_, n, "grasp", {"strategy", "approach", "lift", "retreat"});
-    if (n["strategy"]) {
-      const std::string v = yaml::string(file_, n["strategy"], "grasp.strategy");
-      if (v == "top_down")
-        g.strategy = GraspStrategy::kTopDown;
-      else if (v == "side")
-        g.strategy = GraspStrategy::kSide;
-      else
-        throw ParseError(where(file_, n["strategy"]),
-                         "grasp.strategy: expected top_down or side, found '" + v + "'");
-    }
+    if (n["strategy"]) g.strategy = strategy(n["strategy"], "grasp.strategy");
     for (auto [key, ref] : {std::pair<const char*, double*>{"approach", &g.approach},
                             {"lift", &g.lift},
                             {"retreat", &g.retreat}}) {
@@ -370,6 +461,11 @@ class ScenarioReader {
   std::string file_;
   fs::path base_;
   std::vector<std::string>* errors_;
+  SourceLocation first_;
+  std::vector<std::string> warnings_;
+  std::vector<ReadTask> tasks_;
+  std::set<std::string> refused_objects_;  // ids of object entries whose reading failed
+  bool objects_readable_ = true;
 };
 
 Scenario read_scenario(const fs::path& file, std::vector<std::string>* errors) {
@@ -377,11 +473,30 @@ Scenario read_scenario(const fs::path& file, std::vector<std::string>* errors) {
   if (!in) throw FileError(file.string() + ": cannot read the scenario");
   std::stringstream ss;
   ss << in.rdbuf();
-  ScenarioReader reader(file.string(), file.parent_path(), errors);
-  return reader.read(ss.str());
+  std::vector<std::string> own;
+  ScenarioReader reader(file.string(), file.parent_path(), errors ? errors : &own);
+  Scenario s = reader.read(ss.str());
+  if (!errors && !own.empty()) throw ScenarioError(reader.first_error(), own);
+  return s;
 }
 
 }  // namespace task_detail
+
+namespace {
+std::string after_location(const SourceLocation& where, const std::string& message) {
+  const std::string prefix = where.str() + ": ";
+  return message.rfind(prefix, 0) == 0 ? message.substr(prefix.size()) : message;
+}
+std::string joined_detail(const SourceLocation& first, const std::vector<std::string>& messages) {
+  std::string d =
+      messages.empty() ? std::string("invalid scenario") : after_location(first, messages.front());
+  for (size_t i = 1; i < messages.size(); ++i) d += "\n" + messages[i];
+  return d;
+}
+}  // namespace
+
+ScenarioError::ScenarioError(SourceLocation first, std::vector<std::string> messages)
+    : ParseError(first, joined_detail(first, messages)), messages_(std::move(messages)) {}
 
 Scenario load_scenario(const std::filesystem::path& file) {
   return task_detail::read_scenario(file, nullptr);

@@ -12,6 +12,7 @@
 #include "armkit/collision/collision_scene.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "armkit/model/load.hpp"
+#include "armkit/model/srdf.hpp"
 #include "armkit/plan/plan.hpp"
 #include "armkit/planning/planner.hpp"
 #include "armkit/task/scenario.hpp"
@@ -46,6 +47,7 @@ struct Setup {
   GripperSpec gripper;
   Pose X_tip_tcp = Pose::Identity();
   std::vector<std::string> gripper_parts;
+  std::shared_ptr<const Srdf> srdf;  // robot.srdf when given
 
   /// Finger boxes at a gap, palm behind them, attached to the tip.
   void set_gap(double gap) {
@@ -93,157 +95,75 @@ inline SceneObjectDescription as_object(const ScenarioShape& s) {
 }
 
 /// The setup of a scenario. Setups of one scenario that share `meshes` read each mesh once (null:
-/// a cache of its own).
-inline Setup make_setup(const Scenario& s, std::shared_ptr<MeshCache> meshes = nullptr) {
-  Setup st;
-  st.meshes = meshes ? std::move(meshes) : std::make_shared<MeshCache>();
-  st.model = load_robot(s.robot_file);
-  const RobotModel& m = *st.model;
-  st.base = m.link(m.root_link()).name;
-  if (!s.tip.empty()) {
-    if (!m.find_link(s.tip))
-      throw ParseError(s.robot_where,
-                       "robot.tip: '" + s.tip + "' is not a link of '" + m.name() + "'");
-    st.tip = s.tip;
-  } else if (m.find_link("tool0")) {
-    st.tip = "tool0";
-  } else {
-    // The last link of the longest chain from the root.
-    int best = m.root_link(), depth_best = 0;
-    for (int l = 0; l < m.num_links(); ++l) {
-      int d = 0;
-      for (int k = l; m.link(k).parent_joint >= 0; k = m.joint(m.link(k).parent_joint).parent_link)
-        ++d;
-      if (d > depth_best) {
-        depth_best = d;
-        best = l;
-      }
-    }
-    st.tip = m.link(best).name;
-  }
-  st.X_tip_tcp = s.X_tip_tcp;
-  st.chain = KinematicChain::extract(st.model, st.base, st.tip, s.X_tip_tcp);
-  st.group = PlanningGroup::from_chain(m, st.base, st.tip);
-  // Links rigidly joined to the tip: up through fixed joints, then everything fixed below.
-  std::vector<int> stack{m.rigid_root(m.link_index(st.tip))};
-  while (!stack.empty()) {
-    const int l = stack.back();
-    stack.pop_back();
-    st.tip_body.push_back(m.link(l).name);
-    for (int j : m.link(l).child_joints)
-      if (m.joint(j).type == JointType::kFixed) stack.push_back(m.joint(j).child_link);
-  }
-  for (const auto& l : s.gripper.touch_links) {
-    if (!m.find_link(l))
-      throw ParseError(s.robot_where,
-                       "tool.gripper.touch_links: '" + l + "' is not a link of '" + m.name() + "'");
-    st.tip_body.push_back(l);
-  }
-  AllowedCollisionMatrix acm = [&] {
-    if (s.srdf_file.empty()) return compute_acm(st.model);
-    const Srdf srdf = load_srdf(s.srdf_file);
-    (void)validate_srdf(m, srdf);  // its errors; a robot name that differs is no error here
-    return AllowedCollisionMatrix::from_srdf(m, srdf);
-  }();
-  st.world = std::make_shared<CollisionScene>(
-      std::make_shared<const CollisionModel>(st.model, acm, CollisionOptions{}, st.meshes));
-  // A shape's own problems (a mesh that cannot be read) carry the scenario line of the shape.
-  auto add = [&](const ScenarioShape& sh, const char* what) {
-    try {
-      st.world->add_object(as_object(sh));
-    } catch (const ParseError&) {
-      throw;
-    } catch (const Error& e) {
-      throw ParseError(sh.where, std::string(what) + " '" + sh.id + "': " + e.what());
-    }
-  };
-  for (const auto& sh : s.scene) add(sh, "scene");
-  for (const auto& o : s.objects) add(o, "object");
-  st.gripper = s.gripper;
-  st.set_gap(s.gripper.open_width);
-  return st;
-}
+/// a cache of its own). With `errors`, a touch link the robot lacks is collected there (each at its
+/// own line) and skipped; without, it throws.
+Setup make_setup(const Scenario& s, std::shared_ptr<MeshCache> meshes = nullptr,
+                 std::vector<std::string>* errors = nullptr);
+
+/// The default tip: tool0 when the robot has it, else the last link of the longest chain from the
+/// root that is no gripper finger (a link behind a prismatic or mimic joint with nothing movable
+/// after it).
+std::string default_tip(const RobotModel& m);
+
+/// The start configuration (every position of the model): `start_state`'s values, then `start`
+/// (every position, or the planned joints only); the rest zero. Problems go to `errors` (size,
+/// limits, an unknown state), each at its line.
+VecX start_configuration(const Scenario& s, const Setup& st, std::vector<std::string>& errors);
+
+/// A closed gap wider than the object across the faces it touches by more than this is a corner
+/// contact (m).
+inline constexpr double kGapTolerance = 1e-3;
+
+/// The checks of `check_scenario` that need the robot, on a setup (check.cpp): the start, objects
+/// inside obstacles or each other, grasps that fit and reach, place poses inside obstacles or out
+/// of reach. Warnings (a grasp that closes on corners) go to `warnings` when given.
+void check_setup(const Scenario& s, const Setup& st, std::vector<std::string>& errors,
+                 std::vector<std::string>* warnings);
+
+/// Throws ScenarioError listing `errors` ("file:line:column: message" each; not empty).
+[[noreturn]] void throw_scenario_errors(const std::vector<std::string>& errors);
 
 /// `validate_plan` on a setup whose meshes come from `meshes` (null: read afresh).
 std::string validate_plan_with(const Scenario& s, const Plan& plan,
                                std::shared_ptr<MeshCache> meshes);
 
-/// A grasp: the TCP pose and the object's width between the fingers.
+/// A grasp: the TCP pose (base frame) and the object between the fingers.
 struct Grasp {
   Pose X_WT;
-  double width = 0.0;
+  double width = 0.0;   ///< the object's extent across the fingers: the gap they close to (m)
+  double across = 0.0;  ///< the object's thickness between the faces the fingers touch (m)
 };
 
 inline double yaw_of(const Mat3& R) {
   return std::atan2(R(1, 0), R(0, 0));
 }
 
-/// Width of a shape along a world direction, and its half height along world z.
-inline double extent_along(const Geometry& g, const Mat3& R_WO, const Vec3& dir) {
-  switch (g.type) {
-    case GeometryType::kBox: {
-      const Vec3 d = R_WO.transpose() * dir;
-      return (d.cwiseAbs().array() * g.size.array()).sum();
-    }
-    case GeometryType::kCylinder: {
-      const Vec3 d = R_WO.transpose() * dir;
-      return 2.0 * g.size.x() * std::sqrt(std::max(0.0, 1.0 - d.z() * d.z())) +
-             std::abs(d.z()) * g.size.y();
-    }
-    case GeometryType::kSphere:
-      return 2.0 * g.size.x();
-    case GeometryType::kMesh:
-      return 0.0;
-  }
-  return 0.0;
-}
+/// Width of a shape along a world direction (its support width: what a gap closing along `dir`
+/// stops at).
+double extent_along(const Geometry& g, const Mat3& R_WO, const Vec3& dir);
+/// The shape's thickness between the faces a gap closing along `dir` touches: a box's size along
+/// its axis nearest `dir`, a cylinder's length or diameter, a sphere's diameter. Equal to
+/// `extent_along` when the fingers are square to the faces.
+double thickness_across(const Geometry& g, const Mat3& R_WO, const Vec3& dir);
 
-inline std::vector<Grasp> grasp_candidates(const Geometry& g, const Pose& X_BO_in,
-                                           GraspStrategy strategy, const GripperSpec& gripper,
-                                           const Pose& X_WB = Pose::Identity()) {
-  // Worked out in the world (top-down is the world's down), returned in the base frame.
-  const Pose X_WO = X_WB * X_BO_in;
-  const Pose X_BW = X_WB.inverse();
-  std::vector<Grasp> out;
-  const Mat3 R = X_WO.linear();
-  const double half_height = 0.5 * extent_along(g, R, Vec3::UnitZ());
-  const int n = g.type == GeometryType::kBox ? 4 : 8;
-  const double yaw0 = g.type == GeometryType::kBox ? yaw_of(R) : 0.0;
-  if (strategy == GraspStrategy::kTopDown) {
-    // Fingertips at the centre, or higher so that the palm stays above a tall object.
-    const double L = gripper.finger.z();
-    const double z = X_WO.translation().z() + std::max(0.0, half_height - (L - 0.005));
-    for (int k = 0; k < n; ++k) {
-      const double yaw = yaw0 + 2.0 * std::numbers::pi * k / n;
-      Pose X = Pose::Identity();
-      X.linear() = (Eigen::AngleAxisd(yaw, Vec3::UnitZ()) *
-                    Eigen::AngleAxisd(std::numbers::pi, Vec3::UnitX()))
-                       .toRotationMatrix();
-      X.translation() = Vec3(X_WO.translation().x(), X_WO.translation().y(), z);
-      out.push_back({X_BW * X, extent_along(g, R, X.linear().col(1))});
-    }
-  } else {
-    // Side: the tool points horizontally from the robot's axis towards the object.
-    const Vec3 base_in_world = X_WB.translation();
-    Vec3 d(X_WO.translation().x() - base_in_world.x(), X_WO.translation().y() - base_in_world.y(),
-           0.0);
-    if (d.norm() < 1e-6) d = Vec3::UnitX();
-    d.normalize();
-    for (double dy : {0.0, 0.3, -0.3, 0.6, -0.6}) {
-      const Vec3 z = Eigen::AngleAxisd(dy, Vec3::UnitZ()) * d;
-      for (double roll : {0.0, std::numbers::pi}) {
-        const Vec3 y = Eigen::AngleAxisd(roll, z) * Vec3::UnitZ().cross(z).normalized();
-        Pose X = Pose::Identity();
-        X.linear().col(0) = y.cross(z);
-        X.linear().col(1) = y;
-        X.linear().col(2) = z;
-        X.translation() = X_WO.translation();
-        out.push_back({X_BW * X, extent_along(g, R, y)});
-      }
-    }
-  }
-  return out;
-}
+/// The warning for a grasp that closes on corners (gap wider than `across` by more than
+/// kGapTolerance), "" when it closes square.
+std::string gap_warning(const ScenarioShape& o, const Grasp& g);
+
+/// The object's poses at a task's place position (`place.xyz`), one per orientation to try: the
+/// task's `place.rpy`, else as picked (X_WO_pick); with a place grasp, the orientations the grasp
+/// `g` (picked at X_WO_pick) gives with the tool pointing as the strategy says (grasp.cpp).
+std::vector<Pose> place_orientations(const Scenario& s, const PickPlaceTask& task,
+                                     const Pose& X_WO_pick, const Grasp& g);
+
+/// Grasp candidates of a shape at X_BO (base frame) for a strategy, from its geometry (grasp.cpp):
+/// top-down through the face that faces up (a box: four closings across its faces; a cylinder or
+/// a sphere: eight rolls), side through the faces within 45° of vertical that face the robot (the
+/// squarest first), or around a cylinder's axis from the robot's direction. Worked out in the
+/// world (X_WB: the base in the world) and returned in the base frame.
+std::vector<Grasp> grasp_candidates(const Geometry& g, const Pose& X_BO, GraspStrategy strategy,
+                                    const GripperSpec& gripper,
+                                    const Pose& X_WB = Pose::Identity());
 
 }  // namespace task_detail
 

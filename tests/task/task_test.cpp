@@ -172,7 +172,10 @@ TEST(Scenario, AFailedStepStopsWithTheReasonAndKeepsThePlanSoFar) {
   text.replace(text.find(task), task.size(),
                task + "  - {pick: part, place: {xyz: [0.9, 0.0, 0.015]}}\n");
   const auto file = write_scenario("unreachable.yaml", text);
-  const Plan plan = plan_scenario(load_scenario(file));
+  // Without the checks first, the planning itself finds it (with them: see below).
+  ScenarioPlanOptions unchecked;
+  unchecked.check = false;
+  const Plan plan = plan_scenario(load_scenario(file), unchecked);
   EXPECT_FALSE(plan.success);
   ASSERT_TRUE(plan.failure.has_value());
   EXPECT_EQ(plan.failure->task, 1);
@@ -182,10 +185,16 @@ TEST(Scenario, AFailedStepStopsWithTheReasonAndKeepsThePlanSoFar) {
   const auto j = nlohmann::json::parse(plan_to_json(plan));
   EXPECT_FALSE(j["success"].get<bool>());
   EXPECT_EQ(j["failure"]["stage"], "grasp");
-  // --check sees it too, at the task's line.
+  // --check sees it too, at the task's line, and `plan` runs the same check first.
   const auto errors = check_scenario(file);
   ASSERT_FALSE(errors.empty());
   EXPECT_NE(errors[0].find("out of reach"), std::string::npos) << errors[0];
+  try {
+    (void)plan_scenario(load_scenario(file));
+    ADD_FAILURE() << "plan_scenario planned a scenario with a place out of reach";
+  } catch (const ScenarioError& e) {
+    EXPECT_EQ(e.messages(), errors);
+  }
 }
 
 TEST(Scenario, ValidationCatchesAnObstacleThePlanDidNotKnow) {

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "armkit/plan/plan.hpp"
 #include "armkit/task/scenario.hpp"
@@ -20,11 +21,18 @@ struct ScenarioPlanOptions {
   std::optional<std::uint64_t> seed;
   std::optional<std::string> planner;
   bool validate = true;  ///< run the independent check (the plan is not a success without it)
+  /// Run `check_scenario`'s checks first: bad input (an object inside an obstacle, a place out
+  /// of reach, ...) throws ScenarioError with the same messages before any planning.
+  bool check = true;
+  /// Where the warnings go (the scenario's, the checks', a grasp that closes on corners); null:
+  /// dropped.
+  std::vector<std::string>* warnings = nullptr;
 };
 
 /// Plans a scenario. The plan's metadata (robot file, chain, TCP, gripper widths) is the
-/// scenario's. @throws what loading the robot or the scene throws (bad input); a planning failure
-/// is `success == false` with `failure` set.
+/// scenario's. @throws ScenarioError for what `check_scenario` finds (with `options.check`), and
+/// what loading the robot or the scene throws (bad input); a planning failure is
+/// `success == false` with `failure` set.
 Plan plan_scenario(const Scenario& scenario, const ScenarioPlanOptions& options = {});
 
 /// The independent check: replays the plan in a fresh world (objects moved by its gripper

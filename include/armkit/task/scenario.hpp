@@ -34,15 +34,25 @@ struct PlaceTarget {
   SourceLocation where;
 };
 
+/// How objects are grasped: the direction the tool points when it closes on the object or when
+/// it opens at the place.
+enum class GraspStrategy {
+  kTopDown,  ///< along the world's down (square to the face that faces up)
+  kSide,     ///< horizontally, into a face that faces the robot (or around a cylinder's axis)
+};
+
 /// One pick and place.
 struct PickPlaceTask {
   std::string object;
   PlaceTarget place;
+  /// How the object is picked (after reading: the task's `grasp`, else the scenario's strategy).
+  GraspStrategy pick_grasp = GraspStrategy::kTopDown;
+  /// How the tool points at the place; absent: as held, the object at `place.rpy` or as picked.
+  /// Given, the object's orientation at the place follows from the grasp (a side pick placed
+  /// top-down turns the object over onto its far face).
+  std::optional<GraspStrategy> place_grasp;
   SourceLocation where;
 };
-
-/// How objects are grasped.
-enum class GraspStrategy { kTopDown, kSide };
 
 struct GraspSettings {
   GraspStrategy strategy = GraspStrategy::kTopDown;
@@ -60,6 +70,7 @@ struct GripperSpec {
   /// Robot links the gripper and a held object may touch besides the tip's rigid body (e.g. a
   /// robot's own hand and fingers).
   std::vector<std::string> touch_links;
+  std::vector<SourceLocation> touch_links_where;  ///< where each entry is written (same order)
 };
 
 /// A whole scenario.
@@ -81,24 +92,53 @@ struct Scenario {
   std::vector<ScenarioShape> objects;
   std::vector<PickPlaceTask> tasks;
   GraspSettings grasp;
-  std::optional<VecX> start;  ///< start configuration (rad or m); absent: the model's zero
+  /// The robot's joint limits file (MoveIt's joint_limits.yaml: velocity and acceleration
+  /// limits); empty: the loader's own search beside the robot file, else its defaults.
+  std::filesystem::path limits_file;
+  /// Start configuration (rad or m): every position of the model, or the planned joints only (the
+  /// chain base → tip in `armkit model info` order; the others from `start_state` or zero).
+  /// Absent: `start_state`, else zeros.
+  std::optional<VecX> start;
+  /// An SRDF `group_state` (robot.srdf) giving the start of the joints `start` does not.
+  std::string start_state;
   std::string planner = "armkit";
   double time_limit_s = 1.0;
   double resolution_rad = 0.01;
   double velocity_scaling = 1.0;
   double acceleration_scaling = 1.0;
   std::uint64_t seed = 1;
-  SourceLocation robot_where, start_where;
+  SourceLocation robot_where, start_where, start_state_where, limits_where;
+  /// What reading found suspicious but usable ("file:line:column: warning: ..."): a zero mass, an
+  /// angle that looks like degrees.
+  std::vector<std::string> warnings;
 };
 
-/// Reads a scenario. @throws ParseError (file:line:column, field, what was expected) for the first
-/// problem found; FileError when unreadable.
+/// Every problem of a scenario at once: a ParseError at the first one whose `what()` lists them
+/// all, one "file:line:column: message" per line.
+class ScenarioError : public ParseError {
+ public:
+  ScenarioError(SourceLocation first, std::vector<std::string> messages);
+  /// Each problem, "file:line:column: message".
+  [[nodiscard]] const std::vector<std::string>& messages() const { return messages_; }
+
+ private:
+  std::vector<std::string> messages_;
+};
+
+/// Reads a scenario: the file's own problems (syntax, types, unknown keys, missing fields, NaN,
+/// duplicate ids, unknown objects in tasks). Paths are relative to the file; a path that starts
+/// with `${ARMKIT_SHARED_DIR}/` is in the shared data folder (`shared_dir()`).
+/// @throws ScenarioError (file:line:column, field, what was expected) listing every problem the
+/// file has; FileError when unreadable.
 Scenario load_scenario(const std::filesystem::path& file);
 
-/// Every problem of a scenario file, without planning: syntax and types, unknown keys, missing
-/// fields, NaN, duplicate ids, unknown objects in tasks, the robot file and tip link, a start out
-/// of limits or in collision, objects or place poses inside obstacles, objects out of reach (no
-/// IK solution for any grasp). Each entry is "file:line:column: message". Empty when all is well.
-std::vector<std::string> check_scenario(const std::filesystem::path& file);
+/// Every problem of a scenario file, without planning: what `load_scenario` finds, then what
+/// needs the robot (`plan_scenario` runs the same checks first): the robot file, tip and touch
+/// links, the start (its size, limits, collisions), objects inside obstacles or each other, place
+/// poses inside obstacles, objects wider than the open gripper, objects and place poses out of
+/// reach. Each entry is "file:line:column: message"; empty when all is well. `warnings`, when
+/// given, receives the warnings ("file:line:column: warning: ...").
+std::vector<std::string> check_scenario(const std::filesystem::path& file,
+                                        std::vector<std::string>* warnings = nullptr);
 
 }  // namespace armkit

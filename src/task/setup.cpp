@@ -1,0 +1,183 @@
+// The setup of a scenario: the robot (with its limits file), the tip and its rigid body, the
+// collision world with the scene, the objects and the gripper; and the start configuration.
+
+#include <algorithm>
+
+#include "task_detail.hpp"
+
+namespace armkit::task_detail {
+
+namespace {
+
+std::string at(const SourceLocation& w, const std::string& msg) {
+  return w.str() + ": " + msg;
+}
+
+std::string joint_list(const RobotModel& m, const std::vector<int>& positions) {
+  std::string out;
+  for (int p : positions)
+    out += (out.empty() ? "" : ", ") + m.joint(m.position_joints()[static_cast<size_t>(p)]).name;
+  return out;
+}
+
+/// Does anything movable (not a mimic) sit in the subtree below link `l`?
+bool movable_below(const RobotModel& m, int l) {
+  for (int j : m.link(l).child_joints) {
+    const Joint& jt = m.joint(j);
+    if ((jt.type != JointType::kFixed && !jt.is_mimic()) || movable_below(m, jt.child_link))
+      return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::string default_tip(const RobotModel& m) {
+  if (m.find_link("tool0")) return "tool0";
+  // A finger: a link behind a prismatic or mimic joint with nothing movable after that joint.
+  auto is_finger = [&](int l) {
+    for (int k = l; m.link(k).parent_joint >= 0; k = m.joint(m.link(k).parent_joint).parent_link) {
+      const Joint& j = m.joint(m.link(k).parent_joint);
+      if ((j.type == JointType::kPrismatic || j.is_mimic()) && !movable_below(m, k)) return true;
+    }
+    return false;
+  };
+  int best = m.root_link(), depth_best = 0;
+  for (int l = 0; l < m.num_links(); ++l) {
+    if (is_finger(l)) continue;
+    int d = 0;
+    for (int k = l; m.link(k).parent_joint >= 0; k = m.joint(m.link(k).parent_joint).parent_link)
+      ++d;
+    if (d > depth_best) {
+      depth_best = d;
+      best = l;
+    }
+  }
+  return m.link(best).name;
+}
+
+Setup make_setup(const Scenario& s, std::shared_ptr<MeshCache> meshes,
+                 std::vector<std::string>* errors) {
+  Setup st;
+  st.meshes = meshes ? std::move(meshes) : std::make_shared<MeshCache>();
+  LoadOptions lo;
+  if (!s.limits_file.empty()) lo.limits_file = s.limits_file;
+  st.model = load_robot(s.robot_file, lo);
+  const RobotModel& m = *st.model;
+  st.base = m.link(m.root_link()).name;
+  if (!s.tip.empty()) {
+    if (!m.find_link(s.tip))
+      throw ParseError(s.robot_where,
+                       "robot.tip: '" + s.tip + "' is not a link of '" + m.name() + "'");
+    st.tip = s.tip;
+  } else {
+    st.tip = default_tip(m);
+  }
+  st.X_tip_tcp = s.X_tip_tcp;
+  st.chain = KinematicChain::extract(st.model, st.base, st.tip, s.X_tip_tcp);
+  st.group = PlanningGroup::from_chain(m, st.base, st.tip);
+  // Links rigidly joined to the tip: up through fixed joints, then everything fixed below.
+  std::vector<int> stack{m.rigid_root(m.link_index(st.tip))};
+  while (!stack.empty()) {
+    const int l = stack.back();
+    stack.pop_back();
+    st.tip_body.push_back(m.link(l).name);
+    for (int j : m.link(l).child_joints)
+      if (m.joint(j).type == JointType::kFixed) stack.push_back(m.joint(j).child_link);
+  }
+  const auto& touch = s.gripper.touch_links;
+  for (size_t i = 0; i < touch.size(); ++i) {
+    if (m.find_link(touch[i])) {
+      st.tip_body.push_back(touch[i]);
+      continue;
+    }
+    const ParseError e(
+        i < s.gripper.touch_links_where.size() ? s.gripper.touch_links_where[i] : s.robot_where,
+        "tool.gripper.touch_links: '" + touch[i] + "' is not a link of '" + m.name() + "'");
+    if (!errors) throw e;
+    errors->push_back(e.what());
+  }
+  if (!s.srdf_file.empty()) st.srdf = std::make_shared<const Srdf>(load_srdf(s.srdf_file));
+  AllowedCollisionMatrix acm = [&] {
+    if (!st.srdf) return compute_acm(st.model);
+    (void)validate_srdf(m, *st.srdf);  // its errors; a robot name that differs is no error here
+    return AllowedCollisionMatrix::from_srdf(m, *st.srdf);
+  }();
+  st.world = std::make_shared<CollisionScene>(
+      std::make_shared<const CollisionModel>(st.model, acm, CollisionOptions{}, st.meshes));
+  // A shape's own problems (a mesh that cannot be read) carry the scenario line of the shape.
+  auto add = [&](const ScenarioShape& sh, const char* what) {
+    try {
+      st.world->add_object(as_object(sh));
+    } catch (const ParseError&) {
+      throw;
+    } catch (const Error& e) {
+      throw ParseError(sh.where, std::string(what) + " '" + sh.id + "': " + e.what());
+    }
+  };
+  for (const auto& sh : s.scene) add(sh, "scene");
+  for (const auto& o : s.objects) add(o, "object");
+  st.gripper = s.gripper;
+  st.set_gap(s.gripper.open_width);
+  return st;
+}
+
+VecX start_configuration(const Scenario& s, const Setup& st, std::vector<std::string>& errors) {
+  const RobotModel& m = *st.model;
+  VecX q = VecX::Zero(m.num_positions());
+  std::vector<bool> given(static_cast<size_t>(q.size()), false);
+  if (!s.start_state.empty() && st.srdf) {
+    const SrdfGroupState* state = nullptr;
+    std::string names;
+    for (const auto& gs : st.srdf->group_states) {
+      if (gs.name == s.start_state) state = &gs;
+      names += (names.empty() ? "" : ", ") + gs.name;
+    }
+    if (!state) {
+      errors.push_back(
+          at(s.start_state_where, "start_state: the SRDF has no group_state '" + s.start_state +
+                                      "' (it has: " + (names.empty() ? "none" : names) + ")"));
+    } else {
+      for (const auto& [name, value] : state->values) {
+        const auto j = m.find_joint(name);
+        const int p = j ? m.joint(*j).position_index : -1;
+        if (p < 0) continue;  // validate_srdf reports joints the model lacks
+        q[p] = value;
+        given[static_cast<size_t>(p)] = true;
+      }
+    }
+  }
+  const auto& planned = st.group.positions;
+  if (s.start) {
+    const VecX& v = *s.start;
+    if (v.size() == q.size()) {
+      q = v;
+      std::fill(given.begin(), given.end(), true);
+    } else if (v.size() == static_cast<Eigen::Index>(planned.size())) {
+      for (size_t i = 0; i < planned.size(); ++i) {
+        q[planned[i]] = v[static_cast<Eigen::Index>(i)];
+        given[static_cast<size_t>(planned[i])] = true;
+      }
+    } else {
+      std::vector<int> all(static_cast<size_t>(q.size()));
+      for (size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+      errors.push_back(at(s.start_where, "start: " + std::to_string(v.size()) +
+                                             " values; give the " + std::to_string(planned.size()) +
+                                             " planned joints (" + joint_list(m, planned) +
+                                             ") or all " + std::to_string(q.size()) +
+                                             " of the model (" + joint_list(m, all) + ")"));
+      return q;
+    }
+  }
+  const VecX lo = m.lower_limits(), hi = m.upper_limits();
+  for (int i = 0; i < q.size(); ++i)
+    if (given[static_cast<size_t>(i)] && (q[i] < lo[i] || q[i] > hi[i]))
+      errors.push_back(at(s.start ? s.start_where : s.start_state_where,
+                          "start: joint '" +
+                              m.joint(m.position_joints()[static_cast<size_t>(i)]).name + "' at " +
+                              std::to_string(q[i]) + " is outside its limits [" +
+                              std::to_string(lo[i]) + ", " + std::to_string(hi[i]) + "]"));
+  return q;
+}
+
+}  // namespace armkit::task_detail

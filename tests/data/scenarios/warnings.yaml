@@ -1,0 +1,11 @@
+# Plans, with two warnings: a zero mass, and an rpy that looks like degrees.
+name: warnings
+robot: mega6
+tool:
+  gripper: {open_width: 0.045, finger: [0.006, 0.012, 0.035], palm: [0.02, 0.06, 0.008]}
+scene:
+  - {id: table, box: [0.8, 0.9, 0.02], xyz: [0.2, 0, -0.012]}
+objects:
+  - {id: cube_red, box: [0.025, 0.025, 0.025], mass: 0, xyz: [0.22, 0.12, 0.0125], rpy: [0, 0, 30]}
+tasks:
+  - {pick: cube_red, place: {xyz: [0.18, -0.18, 0.0125]}}
