@@ -173,6 +173,10 @@ armkit_test(armkit_task_tests
   SOURCES task/task_test.cpp
   LABELS files
   LIBS armkit::task nlohmann_json::nlohmann_json)
+armkit_test(armkit_task_shared_tests
+  SOURCES task/task_shared_test.cpp
+  LABELS shared
+  LIBS armkit::task)
 
 # The simulated arm, the controllers and the executor on the shipped mega6.
 armkit_test(armkit_sim_control_tests
@@ -405,13 +409,26 @@ foreach(f IN LISTS mega6_scenarios)
   add_test(NAME cli.plan_mega6_${n} COMMAND armkit plan ${f} -o ${CMAKE_CURRENT_BINARY_DIR}/${n}.plan.json --seed 1)
   set_tests_properties(cli.plan_mega6_${n} PROPERTIES LABELS "cli;files" PASS_REGULAR_EXPRESSION "planned")
 endforeach()
-foreach(n ur5_pick_place panda_pick_place)
+foreach(n ur5_pick_place panda_pick_place ur5_shelf)
   add_test(NAME cli.plan_shared_${n} COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
     -DARGS=plan\;${PROJECT_SOURCE_DIR}/scenarios/shared/${n}.yaml\;-o\;${CMAKE_CURRENT_BINARY_DIR}/${n}.plan.json
     -DEXPECT_RC=0 -DEXPECT_TEXT=planned -DREQUIRE=${ARMKIT_SHARED_DIR}/robots
     -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
-  set_tests_properties(cli.plan_shared_${n} PROPERTIES LABELS "cli;shared" SKIP_REGULAR_EXPRESSION "skipped:")
+  set_tests_properties(cli.plan_shared_${n} PROPERTIES LABELS "cli;shared" SKIP_REGULAR_EXPRESSION "skipped:"
+    ENVIRONMENT "ARMKIT_SHARED_DIR=${ARMKIT_SHARED_DIR}")
 endforeach()
+# Bad scenarios (issue 31): `plan` runs the checks of `plan --check` first, with the same message
+# at the same line and exit 2.
+set(BAD_SCENARIOS ${PROJECT_SOURCE_DIR}/tests/data/scenarios)
+armkit_cli_cases(0
+    "plan_check_cube_in_wall_exit_2|2|cube_in_wall.yaml:10:5: object 'cube_red' intersects scene object 'wall'|plan;${BAD_SCENARIOS}/cube_in_wall.yaml;--check"
+    "plan_cube_in_wall_exit_2|2|cube_in_wall.yaml:10:5: object 'cube_red' intersects scene object 'wall'|plan;${BAD_SCENARIOS}/cube_in_wall.yaml;-o;${CMAKE_CURRENT_BINARY_DIR}/cube_in_wall.plan.json"
+    "plan_place_in_wall_exit_2|2|place_in_wall.yaml:12:29: placing 'cube_red' here puts it inside|plan;${BAD_SCENARIOS}/place_in_wall.yaml;-o;${CMAKE_CURRENT_BINARY_DIR}/place_in_wall.plan.json"
+    "plan_place_out_of_reach_exit_2|2|place_out_of_reach.yaml:11:29: the place pose of 'cube_red' is out of reach|plan;${BAD_SCENARIOS}/place_out_of_reach.yaml;-o;${CMAKE_CURRENT_BINARY_DIR}/place_out_of_reach.plan.json"
+    "plan_bad_touch_link_exit_2|2|bad_touch_link.yaml:12:9: tool.gripper.touch_links: 'palm_link_typo'|plan;${BAD_SCENARIOS}/bad_touch_link.yaml;-o;${CMAKE_CURRENT_BINARY_DIR}/bad_touch_link.plan.json"
+    "plan_unclosed_brace_exit_2|2|unclosed_brace.yaml:9:5: this '{' is not closed|plan;${BAD_SCENARIOS}/unclosed_brace.yaml;-o;${CMAKE_CURRENT_BINARY_DIR}/unclosed_brace.plan.json"
+    "plan_warnings|0|looks like degrees|plan;${BAD_SCENARIOS}/warnings.yaml;-o;${CMAKE_CURRENT_BINARY_DIR}/warnings.plan.json"
+    "plan_help_planners_exit_codes|0|Exit codes: 0 planned|plan;--help")
 add_test(NAME cli.plan_check_bad_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DARGS=plan\;${PROJECT_SOURCE_DIR}/tests/data/bad_scenario.yaml\;--check -DEXPECT_RC=2
   -DEXPECT_TEXT=bad_scenario.yaml:8:50 -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)

@@ -1,7 +1,7 @@
-# Franka Panda (from ../shared/robots, referenced by path): its own hand and open fingers as the
+# Franka Panda (from the shared robots, referenced through ${ARMKIT_SHARED_DIR}): its own hand and open fingers as the
 # gripper's frame, armkit's finger boxes inside them. Skipped by the tests when ../shared is absent.
 name: panda_pick_place
-robot: {file: ../../../shared/robots/franka_panda/fer_with_hand.urdf, tip: fer_hand_tcp}
+robot: {file: "${ARMKIT_SHARED_DIR}/robots/franka_panda/fer_with_hand.urdf", tip: fer_hand_tcp}
 tool:
   gripper:
     open_width: 0.07

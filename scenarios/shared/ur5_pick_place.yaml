@@ -1,7 +1,7 @@
-# UR5 (from ../shared/robots, referenced by path, never copied): two boxes moved on a table.
+# UR5 (from the shared robots, referenced through ${ARMKIT_SHARED_DIR}, never copied): two boxes moved on a table.
 # Skipped by the tests when ../shared is absent.
 name: ur5_pick_place
-robot: {file: ../../../shared/robots/ur5/ur5.urdf, tip: tool0}
+robot: {file: "${ARMKIT_SHARED_DIR}/robots/ur5/ur5.urdf", tip: tool0}
 tool:
   tcp: {xyz: [0, 0, 0.09]}
   gripper: {open_width: 0.07, finger: [0.01, 0.02, 0.06], palm: [0.03, 0.11, 0.02]}

@@ -369,3 +369,63 @@ seed: 9
 
 }  // namespace
 }  // namespace armkit
+
+namespace armkit {
+namespace {
+
+// Bad scenario files (tests/data/scenarios): `--check` and `plan` give the same single message,
+// at its own line, and nothing follows from it.
+TEST(ScenarioErrors, PlanRunsTheChecksFirstWithTheSameMessagesAndNoFollowOn) {
+  struct Case {
+    std::string file, location, text;
+  };
+  const std::vector<Case> cases{
+      {"cube_in_wall.yaml", ":10:5: ", "object 'cube_red' intersects scene object 'wall'"},
+      {"place_in_wall.yaml", ":12:29: ", "placing 'cube_red' here puts it inside scene object"},
+      {"place_out_of_reach.yaml", ":11:29: ", "the place pose of 'cube_red' is out of reach"},
+      {"too_wide.yaml", ":10:5: ", "object 'crate' is wider than the open gripper"},
+      {"bad_object_entry.yaml", ":9:25: ", "objects[0] 'cube_red'.box: expected a list of 3"},
+      {"bad_touch_link.yaml", ":12:9: ", "tool.gripper.touch_links: 'palm_link_typo' is not"},
+      {"unclosed_brace.yaml", ":9:5: ", "this '{' is not closed"},
+  };
+  for (const auto& c : cases) {
+    const fs::path f = test::source_dir() / "tests" / "data" / "scenarios" / c.file;
+    const auto errors = check_scenario(f);
+    ASSERT_EQ(errors.size(), 1u) << c.file << ": " << ::testing::PrintToString(errors);
+    EXPECT_NE(errors[0].find(c.location + c.text), std::string::npos) << errors[0];
+    std::vector<std::string> from_plan;
+    try {
+      (void)plan_scenario(load_scenario(f));
+    } catch (const ScenarioError& e) {
+      from_plan = e.messages();
+    } catch (const ParseError& e) {
+      from_plan = {e.what()};
+    }
+    EXPECT_EQ(from_plan, errors) << c.file;
+  }
+}
+
+TEST(ScenarioErrors, ZeroMassAndDegreesWarn) {
+  const fs::path f = test::source_dir() / "tests" / "data" / "scenarios" / "warnings.yaml";
+  std::vector<std::string> warnings;
+  EXPECT_TRUE(check_scenario(f, &warnings).empty());
+  ASSERT_EQ(warnings.size(), 2u) << ::testing::PrintToString(warnings);
+  std::string all = warnings[0] + "\n" + warnings[1];
+  EXPECT_NE(all.find(":9:89: warning: objects[0] 'cube_red'.rpy: [0, 0, 30] looks like degrees"),
+            std::string::npos)
+      << all;
+  EXPECT_NE(all.find(":9:54: warning: objects[0] 'cube_red'.mass: 0 kg"), std::string::npos) << all;
+}
+
+TEST(Scenario, StartOfThePlannedJointsOnly) {
+  std::string text = kGood;
+  text += "start: [0, 0.1, 0, 0, 0, 0]\n";
+  EXPECT_TRUE(check_scenario(write_scenario("start6.yaml", text)).empty());
+  std::string bad = kGood + "start: [0, 0.1]\n";
+  const auto errors = check_scenario(write_scenario("start2.yaml", bad));
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_NE(errors[0].find("give the 6 planned joints"), std::string::npos) << errors[0];
+}
+
+}  // namespace
+}  // namespace armkit
