@@ -18,6 +18,7 @@
 #include "armkit/kinematics/torque_budget.hpp"
 #include "armkit/model/load.hpp"
 #include "armkit/model/srdf.hpp"
+#include "armkit/task/scenario.hpp"
 #include "output_file.hpp"
 
 namespace armkit::cli {
@@ -151,6 +152,18 @@ int model_info(const RobotArgs& a, bool budget, double payload, const std::strin
       std::cout << line;
     }
   }
+  // What a scenario plans on this robot (scenarios/README.md: robot.tip, start, start_state).
+  const ScenarioJoints sj = scenario_joints(*m, a.tip);
+  auto names = [](const std::vector<std::string>& v) {
+    std::string s;
+    for (const auto& n : v) s += (s.empty() ? "" : ", ") + n;
+    return s.empty() ? std::string("none") : s;
+  };
+  out["scenario"] = {{"tip", sj.tip}, {"planned_joints", sj.planned}, {"other_joints", sj.others}};
+  if (!json)
+    std::cout << "\n  scenario with tip " << sj.tip << ": start lists the " << sj.planned.size()
+              << " planned joints " << names(sj.planned) << " (or every position); the others ("
+              << names(sj.others) << ") start from start_state, else 0\n";
   int rc = kOk;
   if (budget) {
     const fs::path robot_file = m->provenance().source_file;

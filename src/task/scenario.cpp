@@ -200,6 +200,9 @@ class ScenarioReader {
       s.robot_file = fs::weakly_canonical(rel);
     } else if (auto shipped = resolve_robot_argument(s.robot)) {
       s.robot_file = *shipped;
+    } else if (rel.string().rfind(base_.string(), 0) != 0) {
+      throw ParseError(s.robot_where, "robot: no file " + rel.string() + " (ARMKIT_SHARED_DIR is " +
+                                          shared_dir().string() + ")");
     } else {
       throw ParseError(s.robot_where, "robot: '" + s.robot +
                                           "' is neither a file (relative to the scenario) nor a "

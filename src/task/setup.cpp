@@ -181,3 +181,25 @@ VecX start_configuration(const Scenario& s, const Setup& st, std::vector<std::st
 }
 
 }  // namespace armkit::task_detail
+
+namespace armkit {
+
+ScenarioJoints scenario_joints(const RobotModel& model, const std::string& tip) {
+  ScenarioJoints out;
+  out.tip = tip.empty() ? task_detail::default_tip(model) : tip;
+  if (!model.find_link(out.tip))
+    throw InvalidArgument("scenario_joints: '" + out.tip + "' is not a link of '" + model.name() +
+                          "'");
+  const PlanningGroup g =
+      PlanningGroup::from_chain(model, model.link(model.root_link()).name, out.tip);
+  std::vector<bool> planned(static_cast<size_t>(model.num_positions()), false);
+  for (int p : g.positions) planned[static_cast<size_t>(p)] = true;
+  for (int p : g.positions)
+    out.planned.push_back(model.joint(model.position_joints()[static_cast<size_t>(p)]).name);
+  for (int p = 0; p < model.num_positions(); ++p)
+    if (!planned[static_cast<size_t>(p)])
+      out.others.push_back(model.joint(model.position_joints()[static_cast<size_t>(p)]).name);
+  return out;
+}
+
+}  // namespace armkit

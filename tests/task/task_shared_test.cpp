@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 
 #include "armkit/task/pick_place.hpp"
@@ -19,6 +20,8 @@ namespace fs = std::filesystem;
 TEST(SharedScenario, Ur5ShelfClosesOnEveryBoxAtItsWidth) {
   if (!fs::exists(test::shared_dir() / "robots" / "ur5" / "ur5.urdf"))
     GTEST_SKIP() << "skipped: " << (test::shared_dir() / "robots" / "ur5") << " not found";
+  // The scenario names its robot through ${ARMKIT_SHARED_DIR}: the same folder as the test's.
+  ::setenv("ARMKIT_SHARED_DIR", test::shared_dir().c_str(), 0);
   const fs::path f = test::source_dir() / "scenarios" / "shared" / "ur5_shelf.yaml";
   ASSERT_TRUE(check_scenario(f).empty()) << ::testing::PrintToString(check_scenario(f));
   std::vector<std::string> warnings;
@@ -35,6 +38,24 @@ TEST(SharedScenario, Ur5ShelfClosesOnEveryBoxAtItsWidth) {
       EXPECT_LT(std::abs(seg.event.gap - 0.05), 1e-3) << seg.object << ": " << seg.event.gap;
     }
   EXPECT_EQ(closes, 2);
+}
+
+}  // namespace
+}  // namespace armkit
+
+#include "armkit/model/load.hpp"
+
+namespace armkit {
+namespace {
+
+// Without robot.tip, a Panda plans its 7 arm joints: the default tip is no finger.
+TEST(SharedScenario, PandaDefaultTipIsNoFinger) {
+  const fs::path urdf = test::shared_dir() / "robots" / "franka_panda" / "fer_with_hand.urdf";
+  if (!fs::exists(urdf)) GTEST_SKIP() << "skipped: " << urdf << " not found";
+  const ScenarioJoints j = scenario_joints(*load_robot(urdf));
+  EXPECT_EQ(j.tip, "fer_hand_tcp");
+  EXPECT_EQ(j.planned.size(), 7u) << ::testing::PrintToString(j.planned);
+  EXPECT_EQ(j.others, std::vector<std::string>{"fer_finger_joint1"});
 }
 
 }  // namespace

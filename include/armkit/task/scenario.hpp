@@ -125,6 +125,16 @@ class ScenarioError : public ParseError {
   std::vector<std::string> messages_;
 };
 
+/// What a scenario plans on a robot: the tip it uses (`tip`, or without one tool0, else the last
+/// link of the longest chain from the root that is no gripper finger), the planned joints in the
+/// order `start` lists them, and the model's other positions (from `start_state`, else zero).
+struct ScenarioJoints {
+  std::string tip;
+  std::vector<std::string> planned, others;
+};
+/// @throws InvalidArgument for a tip the model lacks.
+ScenarioJoints scenario_joints(const RobotModel& model, const std::string& tip = "");
+
 /// Reads a scenario: the file's own problems (syntax, types, unknown keys, missing fields, NaN,
 /// duplicate ids, unknown objects in tasks). Paths are relative to the file; a path that starts
 /// with `${ARMKIT_SHARED_DIR}/` is in the shared data folder (`shared_dir()`).
