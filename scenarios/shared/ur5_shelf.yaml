@@ -6,7 +6,11 @@ name: ur5_shelf
 robot: {file: "${ARMKIT_SHARED_DIR}/robots/ur5/ur5.urdf", tip: tool0}
 tool:
   tcp: {xyz: [0, 0, 0.09]}
-  gripper: {open_width: 0.07, finger: [0.01, 0.02, 0.06], palm: [0.03, 0.11, 0.02]}
+  gripper:
+    open_width: 0.07
+    finger: [0.01, 0.02, 0.06]
+    palm: [0.03, 0.11, 0.02]
+    body: {box: [0.06, 0.06, 0.01], xyz: [0, 0, 0.005]}  # between tool0 and the palm
 scene:
   - {id: table, box: [1.6, 1.6, 0.04], xyz: [0.3, 0, -0.022]}
   - {id: board, box: [0.3, 0.6, 0.02], xyz: [0.6, 0, 0.29]}

@@ -81,7 +81,8 @@ std::optional<fs::path> servo_file_for(const fs::path& robot_file, const std::st
 }
 
 int model_info(const RobotArgs& a, bool budget, double payload, const std::string& servo_arg,
-               bool json) {
+               bool json, const std::string& scenario) {
+  if (!scenario.empty() && !json) std::cout << describe_tool(load_scenario(scenario)) << "\n";
   const RobotModelPtr m = load(a);
   const KinematicChainPtr chain = chain_of(m, a);
   TreeWorkspace tws(*m);
@@ -288,8 +289,11 @@ void add_robot_commands(CLI::App& app, std::function<int()>& run) {
       ->check(CLI::NonNegativeNumber);
   info->add_option("--servos", *servos, "servo data file (default: servos.yaml beside the robot)");
   info->add_flag("--json", *json, "print JSON instead of a table");
-  info->callback([&run, args, budget, payload, servos, json] {
-    run = [=] { return model_info(*args, *budget, *payload, *servos, *json); };
+  auto scenario = std::make_shared<std::string>();
+  info->add_option("--scenario", *scenario, "also print the tool of this scenario")
+      ->check(CLI::ExistingFile);
+  info->callback([&run, args, budget, payload, servos, json, scenario] {
+    run = [=] { return model_info(*args, *budget, *payload, *servos, *json, *scenario); };
   });
 
   auto* check = model->add_subcommand("check", "load and validate only; prints diagnostics");

@@ -139,11 +139,13 @@ class Pipeline {
   void allow_gripper(const std::string& object, bool allowed) {
     for (const char* part : {kFingerLeft, kFingerRight, kPalm})
       st_.world->set_allowed(part, object, allowed);
+    if (s_.gripper.body) st_.world->set_allowed(kBody, object, allowed);
     for (const auto& l : st_.tip_body) st_.world->set_allowed(l, object, allowed);
   }
   std::vector<std::pair<std::string, std::string>> allowed_pairs(const std::string& object) const {
     std::vector<std::pair<std::string, std::string>> v;
     for (const char* part : {kFingerLeft, kFingerRight, kPalm}) v.emplace_back(part, object);
+    if (s_.gripper.body) v.emplace_back(kBody, object);
     for (const auto& l : st_.tip_body) v.emplace_back(l, object);
     return v;
   }

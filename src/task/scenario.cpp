@@ -237,7 +237,8 @@ class ScenarioReader {
     if (n["gripper"]) {
       const YAML::Node g = n["gripper"];
       check_keys(file_, g, "tool.gripper",
-                 {"open_width", "closed_width", "finger", "palm", "touch_links"});
+                 {"open_width", "closed_width", "finger", "palm", "body", "touch_links"});
+      if (g["body"]) s.gripper.body = read_body(g["body"]);
       if (g["touch_links"]) {
         if (!g["touch_links"].IsSequence())
           throw ParseError(where(file_, g["touch_links"]),
@@ -263,6 +264,33 @@ class ScenarioReader {
       if ((gs.palm.array() < 0).any())
         throw ParseError(where(file_, g["palm"]), "tool.gripper.palm: sizes must be >= 0 m");
     }
+  }
+
+  // The gripper's body: {box: [x, y, z] | mesh: FILE, [scale], xyz, rpy} on the tip link.
+  Geometry read_body(const YAML::Node& n) {
+    const std::string c = "tool.gripper.body";
+    check_keys(file_, n, c, {"box", "mesh", "scale", "xyz", "rpy"});
+    Geometry g;
+    if (n["box"] && !n["mesh"]) {
+      g.type = GeometryType::kBox;
+      g.size = vec3(file_, n["box"], c + ".box");
+      if ((g.size.array() <= 0).any())
+        throw ParseError(where(file_, n["box"]), c + ".box: every size must be > 0 m");
+    } else if (n["mesh"] && !n["box"]) {
+      g.type = GeometryType::kMesh;
+      g.mesh_uri = yaml::string(file_, n["mesh"], c + ".mesh");
+      const fs::path p = path_of(g.mesh_uri);
+      if (!fs::exists(p))
+        throw ParseError(where(file_, n["mesh"]), c + ".mesh: no file " + p.string());
+      g.mesh_path = fs::weakly_canonical(p).string();
+      if (n["scale"]) g.mesh_scale = vec3(file_, n["scale"], c + ".scale");
+      if ((g.mesh_scale.array() <= 0).any())
+        throw ParseError(where(file_, n["scale"]), c + ".scale: every factor must be > 0");
+    } else {
+      throw ParseError(where(file_, n), c + ": expected exactly one of box, mesh");
+    }
+    g.X_LG = read_pose(n, c);
+    return g;
   }
 
   // One shape: {id, box|cylinder|sphere|mesh, [scale], xyz, rpy, [mass]}.

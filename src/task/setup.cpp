@@ -203,3 +203,46 @@ ScenarioJoints scenario_joints(const RobotModel& model, const std::string& tip) 
 }
 
 }  // namespace armkit
+
+namespace armkit {
+
+std::string describe_tool(const Scenario& s) {
+  const GripperSpec& g = s.gripper;
+  char buf[512];
+  std::string out;
+  auto line = [&](const char* fmt, auto... args) {
+    std::snprintf(buf, sizeof buf, fmt, args...);
+    out += buf;
+  };
+  const Vec3 t = s.X_tip_tcp.translation();
+  const Vec3 r = rpy_from_rotation(s.X_tip_tcp.linear()) + Vec3::Zero();  // no "-0"
+  line("tool on %s\n", s.tip.empty() ? "the default tip" : s.tip.c_str());
+  line("  TCP       xyz [%.4g, %.4g, %.4g] m, rpy [%.4g, %.4g, %.4g] rad in the tip link's frame\n",
+       t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
+  line(
+      "  fingers   gap %.4g m open, %.4g m closed on nothing; each %.4g across x %.4g deep x "
+      "%.4g long, from the TCP back towards the tip\n",
+      g.open_width, g.closed_width, g.finger.x(), g.finger.y(), g.finger.z());
+  if ((g.palm.array() > 0).all())
+    line("  palm      %.4g x %.4g x %.4g m behind the fingers (TCP z from %.4g to %.4g m)\n",
+         g.palm.x(), g.palm.y(), g.palm.z(), -g.finger.z() - g.palm.z(), -g.finger.z());
+  else
+    out += "  palm      none\n";
+  if (g.body) {
+    const Vec3 bt = g.body->X_LG.translation();
+    if (g.body->type == GeometryType::kBox)
+      line("  body      box %.4g x %.4g x %.4g m at [%.4g, %.4g, %.4g] m in the tip link's frame\n",
+           g.body->size.x(), g.body->size.y(), g.body->size.z(), bt.x(), bt.y(), bt.z());
+    else
+      line("  body      mesh %s at [%.4g, %.4g, %.4g] m in the tip link's frame\n",
+           g.body->mesh_uri.c_str(), bt.x(), bt.y(), bt.z());
+  } else {
+    out += "  body      none (the tip link's own geometry)\n";
+  }
+  std::string touch;
+  for (const auto& l : g.touch_links) touch += (touch.empty() ? "" : ", ") + l;
+  line("  touches   the tip link's rigid body%s%s\n", touch.empty() ? "" : ", ", touch.c_str());
+  return out;
+}
+
+}  // namespace armkit

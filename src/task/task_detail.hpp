@@ -28,6 +28,7 @@ inline double since(Clock::time_point t0) {
 constexpr const char* kFingerLeft = "gripper/finger_left";
 constexpr const char* kFingerRight = "gripper/finger_right";
 constexpr const char* kPalm = "gripper/palm";
+constexpr const char* kBody = "gripper/body";
 
 inline Pose translate(const Vec3& t) {
   Pose X = Pose::Identity();
@@ -70,6 +71,15 @@ struct Setup {
     part(kFingerRight, fsize, Vec3(0, -y, -0.5 * L));
     if ((gripper.palm.array() > 0).all())
       part(kPalm, gripper.palm, Vec3(0, 0, -L - 0.5 * gripper.palm.z()));
+    if (gripper.body) {
+      SceneObjectDescription o;
+      o.id = kBody;
+      Geometry g = *gripper.body;
+      g.X_LG = Pose::Identity();
+      o.shapes.push_back(g);
+      world->attach_object(o, tip, gripper.body->X_LG, tip_body);
+      gripper_parts.push_back(kBody);
+    }
     // The gripper's own parts touch each other by design.
     for (size_t i = 0; i < gripper_parts.size(); ++i)
       for (size_t k = i + 1; k < gripper_parts.size(); ++k)

@@ -429,3 +429,24 @@ TEST(Scenario, StartOfThePlannedJointsOnly) {
 
 }  // namespace
 }  // namespace armkit
+
+namespace armkit {
+namespace {
+
+// The gripper's body is checked like a link: a body that reaches back into the arm puts the start
+// in collision, and the pair names it.
+TEST(ScenarioErrors, TheGripperBodyIsCheckedForCollision) {
+  std::string text = kGood;
+  const std::string g = "palm: [0.02, 0.06, 0.008]}";
+  text.replace(text.find(g), g.size(),
+               "palm: [0.02, 0.06, 0.008], body: {box: [0.05, 0.05, 0.6], xyz: [0, 0, 0]}}");
+  const auto errors = check_scenario(write_scenario("body.yaml", text));
+  ASSERT_EQ(errors.size(), 1u) << ::testing::PrintToString(errors);
+  EXPECT_NE(errors[0].find("gripper/body/link_2"), std::string::npos) << errors[0];
+  Scenario s = load_scenario(write_scenario("body.yaml", text));
+  EXPECT_NE(describe_tool(s).find("body      box 0.05 x 0.05 x 0.6"), std::string::npos)
+      << describe_tool(s);
+}
+
+}  // namespace
+}  // namespace armkit

@@ -61,12 +61,17 @@ struct GraspSettings {
   double retreat = 0.05;   ///< straight retreat after opening (m)
 };
 
-/// A parallel gripper: a palm and two finger boxes on the tip link, around the TCP.
+/// A parallel gripper on the tip link, around the TCP: two finger boxes that move with the
+/// opening, a palm box behind them, and the gripper's body between the tip link and the palm.
+/// All are checked for collision like links (they may touch the tip link's rigid body and
+/// `touch_links`).
 struct GripperSpec {
   double open_width = 0.05;   ///< gap between the fingers when open (m)
   double closed_width = 0.0;  ///< gap when closed on nothing (m); on an object: its width
   Vec3 finger = Vec3(0.006, 0.012, 0.035);  ///< finger box: across the gap, depth, length (m)
   Vec3 palm = Vec3(0.0, 0.0, 0.0);          ///< palm box (m); zero size = no palm
+  /// The gripper's body (a box or a mesh, `X_LG` its pose in the tip link's frame); absent: none.
+  std::optional<Geometry> body;
   /// Robot links the gripper and a held object may touch besides the tip's rigid body (e.g. a
   /// robot's own hand and fingers).
   std::vector<std::string> touch_links;
@@ -134,6 +139,10 @@ struct ScenarioJoints {
 };
 /// @throws InvalidArgument for a tip the model lacks.
 ScenarioJoints scenario_joints(const RobotModel& model, const std::string& tip = "");
+
+/// The tool of a scenario in words, one part a line: the tip link, the TCP in it, the fingers
+/// (gap open and closed, size, where they reach), the palm, the body, the touch links.
+std::string describe_tool(const Scenario& s);
 
 /// Reads a scenario: the file's own problems (syntax, types, unknown keys, missing fields, NaN,
 /// duplicate ids, unknown objects in tasks). Paths are relative to the file; a path that starts
