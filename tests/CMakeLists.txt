@@ -417,6 +417,23 @@ foreach(n ur5_pick_place panda_pick_place ur5_shelf)
   set_tests_properties(cli.plan_shared_${n} PROPERTIES LABELS "cli;shared" SKIP_REGULAR_EXPRESSION "skipped:"
     ENVIRONMENT "ARMKIT_SHARED_DIR=${ARMKIT_SHARED_DIR}")
 endforeach()
+# Every shipped scenario executes (issue 24): the shared robots have no servos.yaml, so the
+# simulated arm uses industrial joint drives and says so; a driver that needs the servo data is
+# refused before planning.
+foreach(n ur5_pick_place panda_pick_place ur5_shelf)
+  add_test(NAME cli.run_shared_${n} COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+    -DARGS=run\;${PROJECT_SOURCE_DIR}/scenarios/shared/${n}.yaml\;--quiet
+    -DEXPECT_RC=0 "-DEXPECT_TEXT=the simulated arm has industrial joint drives" -DREQUIRE=${ARMKIT_SHARED_DIR}/robots
+    -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+  set_tests_properties(cli.run_shared_${n} PROPERTIES LABELS "cli;shared" SKIP_REGULAR_EXPRESSION "skipped:"
+    ENVIRONMENT "ARMKIT_SHARED_DIR=${ARMKIT_SHARED_DIR}")
+endforeach()
+add_test(NAME cli.run_shared_serial_no_servos_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=run\;${PROJECT_SOURCE_DIR}/scenarios/shared/ur5_pick_place.yaml\;--driver\;serial\;--port\;/dev/null
+  -DEXPECT_RC=2 "-DEXPECT_TEXT=no servos.yaml beside it; the serial driver needs the servo data"
+  -DREQUIRE=${ARMKIT_SHARED_DIR}/robots -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+set_tests_properties(cli.run_shared_serial_no_servos_exit_2 PROPERTIES LABELS "cli;shared"
+  SKIP_REGULAR_EXPRESSION "skipped:" ENVIRONMENT "ARMKIT_SHARED_DIR=${ARMKIT_SHARED_DIR}")
 # Bad scenarios (issue 31): `plan` runs the checks of `plan --check` first, with the same message
 # at the same line and exit 2.
 set(BAD_SCENARIOS ${PROJECT_SOURCE_DIR}/tests/data/scenarios)

@@ -65,8 +65,7 @@ void print_report(const ExecutionReport& r) {
     std::printf("  thermal derating slowed the motion to %.0f %%\n", 100 * r.min_speed_scale);
 }
 
-int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) {
-  check_writable(o.json);
+RigSettings rig_settings(const ExecuteOptions& o) {
   RigSettings rs;
   rs.driver = rig_driver_from_string(o.driver);
   rs.port = o.port;
@@ -74,12 +73,19 @@ int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) 
   rs.controller = controller_kind_from_string(o.controller);
   if (o.seed >= 0) rs.noise_seed = static_cast<std::uint64_t>(o.seed);
   if (rs.driver == RigDriver::kEmulator) rs.firmware = built_firmware(o.firmware, ".elf");
+  return rs;
+}
+
+int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) {
+  check_writable(o.json);
+  const RigSettings rs = rig_settings(o);
   if (o.payload && !(*o.payload >= 0 && *o.payload <= 10))
     throw InvalidArgument("execute: --payload must be within 0..10 kg");
   ExecutionRig rig = make_rig(plan, rs);
   if (rs.driver != RigDriver::kSim && rs.controller != ControllerKind::kOpenLoop && !o.quiet)
     std::printf("%s: the firmware runs the joint PID; the host streams the reference\n",
                 to_string(rs.driver));
+  if (!rig.drive_note.empty()) std::fprintf(stderr, "armkit: %s\n", rig.drive_note.c_str());
   ExecutorSettings es;
   es.payload_kg = o.payload;
   std::optional<TempFile> log;  // put in place when the run ends
@@ -113,6 +119,7 @@ int run_command(const ExecuteOptions& o) {
   check_writable(o.log);
   check_not_input({o.scenario}, {o.plan_out, o.json, o.log});
   const Scenario s = load_scenario(o.scenario);
+  check_execution_needs(s.robot_file, rig_settings(o));  // before the planning, not after it
   ScenarioPlanOptions po;
   if (o.seed >= 0) po.seed = static_cast<std::uint64_t>(o.seed);
   const Plan plan = plan_scenario(s, po);

@@ -1,5 +1,6 @@
 #include "armkit/execution/rig.hpp"
 
+#include <cstdio>
 #include <system_error>
 
 #include "armkit/core/enum_names.hpp"
@@ -78,6 +79,19 @@ fs::path find_robot_file(const Plan& plan) {
   return p;
 }
 
+void check_execution_needs(const fs::path& robot_file, const RigSettings& settings) {
+  if (settings.driver == RigDriver::kSerial && settings.port.empty())
+    throw InvalidArgument("execute --driver serial: give the port, e.g. --port /dev/ttyACM0");
+  std::error_code ec;
+  if (settings.driver != RigDriver::kSim &&
+      !fs::is_regular_file(robot_file.parent_path() / "servos.yaml", ec))
+    throw FileError(robot_file.string() + ": no servos.yaml beside it; the " +
+                    to_string(settings.driver) + " driver needs the servo data");
+  if (settings.driver == RigDriver::kEmulator && !fs::is_regular_file(settings.firmware, ec))
+    throw FileError(settings.firmware.string() +
+                    ": no firmware image; run `armkit firmware build` first");
+}
+
 ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
   if (settings.driver == RigDriver::kSerial && settings.port.empty())
     throw InvalidArgument("execute --driver serial: give the port, e.g. --port /dev/ttyACM0");
@@ -89,20 +103,39 @@ ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
   rig.model = load_robot(rig.robot_file);
   const fs::path servo_file = rig.robot_file.parent_path() / "servos.yaml";
   std::error_code ec;
-  if (!fs::is_regular_file(servo_file, ec))
-    throw FileError(rig.robot_file.string() +
-                    ": no servos.yaml beside it; the simulated arm needs the servo data");
-  rig.servos = load_servo_table(servo_file);
+  const bool servo_data = fs::is_regular_file(servo_file, ec);
+  if (!servo_data && settings.driver != RigDriver::kSim)
+    throw FileError(rig.robot_file.string() + ": no servos.yaml beside it; the " +
+                    to_string(settings.driver) + " driver needs the servo data");
   rig.chain = KinematicChain::extract(rig.model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
   const std::string source = plan.source.empty() ? std::string("plan") : plan.source;
   if (rig.chain->variable_names() != plan.joint_names)
     throw InvalidArgument(source + ": the plan's joints are not the chain " + plan.base_link +
                           " → " + plan.tip_link + " of " + rig.robot_file.string());
+  if (servo_data) {
+    rig.servos = load_servo_table(servo_file);
+  } else {
+    rig.servos = industrial_drive_table(*rig.model, plan.joint_names);
+    char note[256];
+    std::snprintf(note, sizeof note,
+                  "no servos.yaml beside %s: the simulated arm has industrial joint drives "
+                  "(position loop %.0f Hz, velocity loop %.0f Hz, within the URDF's effort and "
+                  "velocity limits), the host streams the reference",
+                  rig.robot_file.filename().string().c_str(), kDefaultDriveBandwidthHz,
+                  4.0 * kDefaultDriveBandwidthHz);
+    rig.drive_note = note;
+  }
   ControllerSettings cs;
   cs.kind = settings.controller;
   if (settings.driver == RigDriver::kSim) {
     SimSettings ss;
     if (settings.noise_seed) ss.noise_seed = *settings.noise_seed;
+    if (!servo_data) {
+      // The drives close the loops; every unit is the same drive.
+      ss.drive = DriveModel::kIndustrial;
+      ss.unit_variation = 0.0;
+      cs.kind = ControllerKind::kOpenLoop;
+    }
     auto arm = std::make_unique<SimArm>(rig.model, rig.servos, plan.joint_names, plan.tip_link, ss);
     arm->set_positions(plan.segments.front().trajectory.knot_position(0));
     rig.hardware = std::move(arm);

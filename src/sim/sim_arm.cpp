@@ -3,11 +3,13 @@
 #include <mujoco/mujoco.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 
 #include "armkit/core/error.hpp"
@@ -249,7 +251,11 @@ struct SimArm::Impl {
     int gear_q = -1, out_q = -1, gear_v = -1, out_v = -1, actuator = -1;
     double pulse_cmd = 0.0;      // last pulse written (s)
     double pulse_latched = 0.0;  // pulse the servo is acting on (s)
+    // Industrial drive: the reference angle and velocity, and the velocity loop's integral.
+    double ref = 0.0, ref_velocity = 0.0, integral = 0.0;
   };
+  bool industrial = false;
+  double kp = 0.0, kv = 0.0, ki = 0.0;  // industrial loops (1/s)
   std::vector<Servo> servos;
   VecX external;
   int payload_body = -1;
@@ -301,6 +307,18 @@ SimArm::SimArm(RobotModelPtr model, const ServoTable& servos, std::vector<std::s
   if (!settings.pot_noise)
     for (auto& u : units_) u.pot_noise_counts = 0.0;
   frame_period_ = settings.servo.frame_period_s;
+  impl_->industrial = settings.drive == DriveModel::kIndustrial;
+  if (impl_->industrial) {
+    // The velocity loop's gain times the step stays far below the explicit limit of 2.
+    if (!(settings.drive_bandwidth_hz > 0 &&
+          settings.drive_bandwidth_hz <= 0.01 / settings.timestep_s))
+      throw InvalidArgument("SimArm: drive bandwidth must be in (0, " +
+                            std::to_string(0.01 / settings.timestep_s) + "] Hz at this timestep");
+    impl_->kp = 2.0 * std::numbers::pi * settings.drive_bandwidth_hz;
+    impl_->kv = 4.0 * impl_->kp;
+    impl_->ki = impl_->kv / 4.0;
+    for (auto& u : units_) u.pot_noise_counts = 0.0;
+  }
   for (const auto& name : joints_) {
     Impl::Servo s;
     const int jg = mj_name2id(impl_->m, mjOBJ_JOINT, (name + "__gear").c_str());
@@ -336,6 +354,10 @@ void SimArm::set_positions(const Eigen::Ref<const VecX>& q) {
     const double bias = d->qfrc_bias[s.out_v];
     d->qpos[s.out_q] = bias > 0 ? -0.5 * u.backlash : (bias < 0 ? 0.5 * u.backlash : 0.0);
     s.pulse_cmd = s.pulse_latched = u.calibration.pulse(q[i]);
+    // A drive holding at rest: its integral carries the gravity load.
+    s.ref = q[i];
+    s.ref_velocity = 0.0;
+    s.integral = std::clamp(d->qfrc_bias[s.gear_v], -u.stall_torque, u.stall_torque);
   }
   mj_forward(m, d);
   impl_->next_frame = 0.0;
@@ -399,6 +421,14 @@ bool SimArm::on_read(JointState& state) {
 }
 
 bool SimArm::on_write(const JointCommand& command, double period_s) {
+  if (impl_->industrial) {
+    for (int i = 0; i < dof(); ++i) {
+      auto& s = impl_->servos[static_cast<size_t>(i)];
+      s.ref_velocity = (command.position[i] - s.ref) / period_s;
+      s.ref = command.position[i];
+    }
+    return advance(period_s);
+  }
   for (int i = 0; i < dof(); ++i) {
     const double p = units_[static_cast<size_t>(i)].calibration.pulse(command.position[i]);
     impl_->servos[static_cast<size_t>(i)].pulse_cmd =
@@ -440,22 +470,10 @@ bool SimArm::advance(double period_s) {
       for (auto& s : impl_->servos) s.pulse_latched = s.pulse_cmd;
       impl_->next_frame += frame_period_;
     }
-    for (int i = 0; i < dof(); ++i) {
-      const auto& s = impl_->servos[static_cast<size_t>(i)];
-      const auto& u = units_[static_cast<size_t>(i)];
-      const double theta = d->qpos[s.gear_q] + d->qpos[s.out_q];
-      const double omega_out = d->qvel[s.gear_v] + d->qvel[s.out_v];
-      const double omega_motor = d->qvel[s.gear_v];
-      const double err = u.calibration.angle_from_pulse(s.pulse_latched) - theta;
-      double duty = 0.0;
-      if (std::abs(err) > 0.5 * u.deadband)
-        duty = std::clamp((err - u.derivative_time * omega_out) / u.band, -1.0, 1.0);
-      const double tau = u.stall_torque * (duty - omega_motor / u.no_load_speed);
-      d->ctrl[s.actuator] = std::clamp(tau, -u.stall_torque, u.stall_torque);
-      // An external torque on the link about the axis: the link's angle is q_gear + q_out, so
-      // its generalized force is the torque on both (on q_out alone it would act between the
-      // gear and the link, an internal torque).
-      d->qfrc_applied[s.gear_v] = d->qfrc_applied[s.out_v] = impl_->external[i];
+    if (impl_->industrial) {
+      industrial_torques(m->opt.timestep);
+    } else {
+      hobby_torques();
     }
     mj_step(m, d);
     if (!std::isfinite(d->qpos[0])) {
@@ -464,6 +482,86 @@ bool SimArm::advance(double period_s) {
     }
   }
   return true;
+}
+
+void SimArm::industrial_torques(double dt) {
+  mjModel* m = impl_->m;
+  mjData* d = impl_->d;
+  for (int i = 0; i < dof(); ++i) {
+    auto& s = impl_->servos[static_cast<size_t>(i)];
+    const auto& u = units_[static_cast<size_t>(i)];
+    const double theta = d->qpos[s.gear_q] + d->qpos[s.out_q];
+    const double omega = d->qvel[s.gear_v] + d->qvel[s.out_v];
+    // The joint's inertia as the drive sees it (the mass matrix's diagonal, armature included).
+    const double J = d->qM[m->dof_Madr[s.gear_v]];
+    const double v_max = 0.5 * u.no_load_speed;  // the velocity limit
+    const double w_ref = std::clamp(s.ref_velocity + impl_->kp * (s.ref - theta), -v_max, v_max);
+    const double e = w_ref - omega;
+    s.integral = std::clamp(s.integral + J * impl_->kv * impl_->ki * e * dt, -u.stall_torque,
+                            u.stall_torque);
+    d->ctrl[s.actuator] =
+        std::clamp(J * impl_->kv * e + s.integral, -u.stall_torque, u.stall_torque);
+    d->qfrc_applied[s.gear_v] = d->qfrc_applied[s.out_v] = impl_->external[i];
+  }
+}
+
+void SimArm::hobby_torques() {
+  mjData* d = impl_->d;
+  for (int i = 0; i < dof(); ++i) {
+    const auto& s = impl_->servos[static_cast<size_t>(i)];
+    const auto& u = units_[static_cast<size_t>(i)];
+    const double theta = d->qpos[s.gear_q] + d->qpos[s.out_q];
+    const double omega_out = d->qvel[s.gear_v] + d->qvel[s.out_v];
+    const double omega_motor = d->qvel[s.gear_v];
+    const double err = u.calibration.angle_from_pulse(s.pulse_latched) - theta;
+    double duty = 0.0;
+    if (std::abs(err) > 0.5 * u.deadband)
+      duty = std::clamp((err - u.derivative_time * omega_out) / u.band, -1.0, 1.0);
+    const double tau = u.stall_torque * (duty - omega_motor / u.no_load_speed);
+    d->ctrl[s.actuator] = std::clamp(tau, -u.stall_torque, u.stall_torque);
+    // An external torque on the link about the axis: the link's angle is q_gear + q_out, so
+    // its generalized force is the torque on both (on q_out alone it would act between the
+    // gear and the link, an internal torque).
+    d->qfrc_applied[s.gear_v] = d->qfrc_applied[s.out_v] = impl_->external[i];
+  }
+}
+
+ServoTable industrial_drive_table(const RobotModel& model, const std::vector<std::string>& joints) {
+  ServoTable t;
+  t.source_file = "industrial drives from " + model.provenance().source_file + "'s limits";
+  for (const auto& name : joints) {
+    const auto ji = model.find_joint(name);
+    if (!ji) throw InvalidArgument("industrial_drive_table: no joint '" + name + "'");
+    const Joint& j = model.joint(*ji);
+    if (!(j.limits.effort > 0) || !(j.limits.velocity > 0))
+      throw InvalidArgument(
+          "industrial_drive_table: joint '" + name +
+          "' needs an effort and a velocity limit (URDF <limit effort velocity>)");
+    ServoJoint sj;
+    sj.joint = name;
+    sj.servo.name = "industrial drive";
+    sj.servo.source = "the URDF's effort and velocity limits";
+    sj.servo.stall_torque = j.limits.effort;
+    sj.servo.no_load_speed = 2.0 * j.limits.velocity;
+    // Assumed electrical and thermal data of the drive (the URDF gives none; the safety
+    // monitor's thermal model needs them): a 48 V bus, 10 A at the effort limit, a 2 kg motor.
+    sj.servo.voltage = 48.0;
+    sj.servo.stall_current = 10.0;
+    sj.servo.mass = 2.0;
+    // The travel spans the joint's range on both sides of zero (continuous: two turns).
+    const double reach = std::isfinite(j.limits.lower) && std::isfinite(j.limits.upper)
+                             ? std::max(std::abs(j.limits.lower), std::abs(j.limits.upper))
+                             : 2.0 * std::numbers::pi;
+    sj.servo.travel = 2.0 * reach + 0.2;
+    sj.servo.pulse_min = 0.0;
+    sj.servo.pulse_max = 1.0;  // unused by the industrial drive: it takes the angle
+    sj.backlash = 1e-5;        // no backlash; the output hinge needs a range: 10 µrad
+    sj.adc_bits = 20;
+    sj.adc_at_min = 0;
+    sj.adc_at_max = (1 << 20) - 1;
+    t.joints.push_back(sj);
+  }
+  return t;
 }
 
 bool SimArm::on_set_gripper(bool closed, double mass_kg, const Vec3& p_tip_com) {

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// The rig a plan executes on, built in one call: the robot model named by the plan, its servo
-/// table (servos.yaml beside the robot file), the plan's base → tip chain with its TCP, the
+/// table (servos.yaml beside the robot file; without one the simulated arm has industrial joint
+/// drives from the URDF's limits), the plan's base → tip chain with its TCP, the
 /// hardware (the simulated arm; the serial driver to a board or a pty; or the firmware in the
 /// emulator on the simulated arm, reached over its pty), the joint controller and the safety
 /// monitor.
@@ -61,14 +62,24 @@ struct ExecutionRig {
   std::unique_ptr<JointController> controller;
   std::unique_ptr<SafetyMonitor> monitor;
   ControllerKind controller_kind = ControllerKind::kHybrid;  ///< as built
+  /// What the rig stands in for, when it is not the robot's own servo data: without a servos.yaml
+  /// the simulated arm has industrial joint drives (`DriveModel::kIndustrial`, open loop on the
+  /// host); "" otherwise.
+  std::string drive_note;
 };
 
 /// The robot file of `plan`: as written when it exists, else beside `plan.source` (the plan
 /// file). @throws FileError when neither exists.
 std::filesystem::path find_robot_file(const Plan& plan);
 
+/// What executing on `robot_file` with `settings` needs, checked before any planning: the servo
+/// data (servos.yaml beside the robot file) for the serial and emulator drivers, the firmware for
+/// the emulator, a port for serial. @throws FileError or InvalidArgument as `make_rig` would.
+void check_execution_needs(const std::filesystem::path& robot_file, const RigSettings& settings);
+
 /// Builds the rig for `plan`. The serial driver connects when the execution activates it.
-/// @throws FileError when the robot file, its servos.yaml or the firmware is missing,
+/// @throws FileError when the robot file, the firmware or (for serial and emulator) its servos.yaml
+/// is missing,
 /// InvalidArgument for bad settings (a serial driver without a port, a margin ≤ 0, the emulator in
 /// a build without armkit::hil) or a plan whose joints are not the chain base_link → tip_link of
 /// the robot, and what loading the robot or starting the emulator throws.

@@ -24,6 +24,23 @@
 
 namespace armkit {
 
+/// How the simulated arm's joints are driven.
+enum class DriveModel {
+  /// Hobby servos from the servo table: 50 Hz pulse frames, a pot read through an ADC, dead band,
+  /// backlash, the DC-motor torque–speed line.
+  kHobbyServo,
+  /// An industrial joint drive (what an arm without a servos.yaml gets): an encoder (the table's
+  /// ADC resolution, no noise), a position loop (P, `drive_bandwidth_hz`) with velocity
+  /// feedforward into a velocity loop (PI, four times faster) that commands torque; the velocity
+  /// reference within the joint's velocity limit and the torque within its effort limit (the
+  /// table's stall torque). The reference is taken at every control period, not in frames.
+  kIndustrial,
+};
+
+/// Position-loop bandwidth of the industrial drive (Hz); its velocity loop runs at four times it.
+/// 5 Hz is the order of an industrial arm's joint position loop.
+inline constexpr double kDefaultDriveBandwidthHz = 5.0;
+
 /// Settings of the simulated arm.
 struct SimSettings {
   double timestep_s = 0.001;  ///< physics step (s)
@@ -40,7 +57,17 @@ struct SimSettings {
   std::uint64_t noise_seed = 1;  ///< ADC noise stream
   std::uint64_t unit_seed = 1;   ///< which servo units (the same physical arm across trials)
   double gravity = 9.80665;      ///< m/s², along −z of the model's root frame
+  DriveModel drive = DriveModel::kHobbyServo;
+  double drive_bandwidth_hz = kDefaultDriveBandwidthHz;  ///< industrial drive: position loop (Hz)
 };
+
+/// The servo data an industrial drive per joint stands for, from the model's limits: the torque
+/// limit (stall torque) is the URDF effort, the speed at zero torque twice the velocity limit,
+/// no dead band or backlash, a 20-bit encoder over the joint's range, no noise; assumed for the
+/// safety monitor's thermal model: a 48 V bus, 10 A at the effort limit, a 2 kg motor. For
+/// `DriveModel::kIndustrial`. @throws InvalidArgument for a joint without an effort or velocity
+/// limit, or one the model lacks.
+ServoTable industrial_drive_table(const RobotModel& model, const std::vector<std::string>& joints);
 
 /// MJCF text of the arm (bodies, inertials, collision geometry as non-contacting geoms, servo
 /// joint pairs with armature, friction and backlash range, motor actuators, a payload body at the
@@ -96,6 +123,9 @@ class SimArm final : public HardwareInterface {
   bool on_set_gripper(bool closed, double mass_kg, const Vec3& p_tip_com) override;
 
  private:
+  /// The actuator torques of one physics step: the industrial drives' loops, or the hobby servos'.
+  void industrial_torques(double dt);
+  void hobby_torques();
   /// The feedback pot of a joint in ADC counts, with noise, before rounding.
   double noisy_pot_counts(int joint);
   struct Impl;
