@@ -450,3 +450,39 @@ TEST(ScenarioErrors, TheGripperBodyIsCheckedForCollision) {
 
 }  // namespace
 }  // namespace armkit
+
+namespace armkit {
+namespace {
+
+// robot.limits: the scenario's joint_limits.yaml sets the accelerations the plan is timed with.
+TEST(Scenario, RobotLimitsFileSetsTheAccelerations) {
+  std::string limits = "joint_limits:\n";
+  for (const char* j : {"base_yaw", "shoulder", "elbow", "wrist_roll", "wrist_pitch", "tool_roll"})
+    limits +=
+        std::string("  ") + j + ":\n    has_acceleration_limits: true\n    max_acceleration: 2.5\n";
+  write_scenario("slow.joint_limits.yaml", limits);
+  std::string text = kGood;
+  text.replace(text.find("robot: mega6"), 12,
+               "robot: {file: mega6, limits: slow.joint_limits.yaml}");
+  const Plan plan = plan_scenario(load_scenario(write_scenario("limits.yaml", text)));
+  ASSERT_TRUE(plan.success);
+  for (Eigen::Index i = 0; i < plan.limits.acceleration.size(); ++i)
+    EXPECT_DOUBLE_EQ(plan.limits.acceleration[i], 2.5);
+  // A file that is not there: its own line.
+  text.replace(text.find("slow.joint_limits.yaml"), 22, "none.yaml");
+  const auto errors = check_scenario(write_scenario("limits_missing.yaml", text));
+  ASSERT_EQ(errors.size(), 1u) << ::testing::PrintToString(errors);
+  EXPECT_NE(errors[0].find(":2:"), std::string::npos) << errors[0];
+  EXPECT_NE(errors[0].find("robot.limits: no file"), std::string::npos) << errors[0];
+}
+
+TEST(ScenarioErrors, StartStateNeedsAnSrdfAndAStateItHas) {
+  std::string text = kGood + "start_state: ready\n";
+  auto errors = check_scenario(write_scenario("state_no_srdf.yaml", text));
+  ASSERT_EQ(errors.size(), 1u) << ::testing::PrintToString(errors);
+  EXPECT_NE(errors[0].find("start_state: a named state needs the robot's SRDF"), std::string::npos)
+      << errors[0];
+}
+
+}  // namespace
+}  // namespace armkit
