@@ -178,6 +178,11 @@ armkit_test(armkit_task_shared_tests
   LABELS shared
   LIBS armkit::task)
 
+armkit_test(armkit_industrial_drive_tests
+  SOURCES control/industrial_drive_test.cpp
+  LABELS files
+  LIBS armkit::sim)
+
 # The simulated arm, the controllers and the executor on the shipped mega6.
 armkit_test(armkit_sim_control_tests
   SOURCES control/sim_control_test.cpp

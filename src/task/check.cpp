@@ -1,6 +1,9 @@
 // The checks of a scenario that need the robot: `check_scenario` runs them without planning, and
 // `plan_scenario` runs the same ones on its own setup before it plans.
 
+#include <string>
+#include <utility>
+
 #include "armkit/ik/ik.hpp"
 #include "armkit/task/scenario.hpp"
 #include "task_detail.hpp"
@@ -46,10 +49,24 @@ const ScenarioShape* object_of(const Scenario& s, const std::string& id) {
 }  // namespace
 
 void task_detail::throw_scenario_errors(const std::vector<std::string>& errors) {
-  // The first message's "file:line:column" stands for its location.
+  // The first message's "file:line:column: " prefix, read back into a location.
   SourceLocation first;
-  const auto colon = errors.front().find(": ");
-  first.file = errors.front().substr(0, colon);
+  const std::string& e = errors.front();
+  std::string head = e.substr(0, e.find(": "));
+  auto number_after_last_colon = [&](int& out) {
+    const auto c = head.rfind(':');
+    if (c == std::string::npos || c + 1 >= head.size() ||
+        head.find_first_not_of("0123456789", c + 1) != std::string::npos)
+      return false;
+    out = std::stoi(head.substr(c + 1));
+    head.resize(c);
+    return true;
+  };
+  int column = 0, line = 0;
+  if (number_after_last_colon(column) && !number_after_last_colon(line)) std::swap(line, column);
+  first.file = head;
+  first.line = line;
+  first.column = column;
   throw ScenarioError(first, errors);
 }
 

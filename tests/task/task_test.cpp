@@ -398,6 +398,7 @@ TEST(ScenarioErrors, PlanRunsTheChecksFirstWithTheSameMessagesAndNoFollowOn) {
       (void)plan_scenario(load_scenario(f));
     } catch (const ScenarioError& e) {
       from_plan = e.messages();
+      EXPECT_EQ(e.where().str() + ": " + e.detail().substr(0, e.detail().find('\n')), errors[0]);
     } catch (const ParseError& e) {
       from_plan = {e.what()};
     }
