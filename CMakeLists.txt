@@ -67,13 +67,16 @@ if(ARMKIT_WITH_SIMAVR)
 endif()
 # armkit::execution sits above control, sim, drivers and (when built) hil.
 add_subdirectory(src/execution)
+# armkit::view (a plan as an HTML page) and the page's script bundled from web/ with node.
+add_subdirectory(web)
+add_subdirectory(src/view)
 # armkit::armkit: every layer, for programs that include <armkit/armkit.hpp>.
 add_library(armkit_all INTERFACE)
 add_library(armkit::armkit ALIAS armkit_all)
 set_target_properties(armkit_all PROPERTIES EXPORT_NAME armkit)
 target_link_libraries(armkit_all INTERFACE armkit::core armkit::model armkit::kinematics armkit::ik
   armkit::trajectory armkit::collision armkit::planning armkit::task armkit::plan armkit::control
-  armkit::sim armkit::drivers armkit::execution)
+  armkit::sim armkit::drivers armkit::execution armkit::view)
 if(TARGET armkit_hil)
   target_link_libraries(armkit_all INTERFACE armkit::hil)
 endif()

@@ -68,4 +68,6 @@
 
 #include "armkit/execution/rig.hpp"
 
+#include "armkit/view/view.hpp"
+
 #include "armkit/hil/avr_hil.hpp"

@@ -16,6 +16,7 @@
 #include "link_cli.hpp"
 #endif
 #include "traj_cli.hpp"
+#include "view_cli.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"armkit: motion planning and trajectory optimisation for robot arms"};
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
   armkit::cli::add_task_commands(app, run);
   armkit::cli::add_control_commands(app, run);
   armkit::cli::add_firmware_commands(app, run);
+  armkit::cli::add_view_command(app, run);
 #ifdef ARMKIT_WITH_HIL
   armkit::cli::add_link_commands(app, run);
 #endif
