@@ -2,7 +2,8 @@
 # armkit's one entry point for setting up, building and running.
 #   scripts/dev.sh main   install what is missing, build, run the main job
 #   scripts/dev.sh test   install what is missing, build, run the whole test suite
-#   scripts/dev.sh deps   only install the missing Debian packages (a no-op when all are present)
+#   scripts/dev.sh deps   only install the missing Debian packages (a no-op when all are present),
+#                         and the viewer's npm packages (web/, from its lockfile) when node is there
 #   scripts/dev.sh build  deps, then configure and build (Release, in ./build)
 # Environment: ARMKIT_BUILD_DIR (default build), ARMKIT_SHARED_DIR (default ../shared), JOBS.
 set -euo pipefail
@@ -26,8 +27,21 @@ deps() {
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
 }
 
+# The viewer's script (three.js, uPlot, esbuild; playwright-core for the browser tests) from
+# web/package-lock.json, when node is there; without node armkit builds and `armkit view` says so.
+web_deps() {
+  if ! command -v npm >/dev/null; then
+    echo "armkit: npm not found: the viewer's script is not built (armkit view needs it)" >&2
+    return 0
+  fi
+  local lock="$root/web/package-lock.json" stamp="$root/web/node_modules/.package-lock.json"
+  if [ -f "$stamp" ] && [ "$stamp" -nt "$lock" ]; then return 0; fi
+  (cd "$root/web" && npm ci --no-audit --no-fund --loglevel=error)
+}
+
 build() {
   deps
+  web_deps
   local shared=${ARMKIT_SHARED_DIR:-$root/../shared}
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DARMKIT_SHARED_DIR="$shared" >/dev/null
   cmake --build "$build" -j "$jobs"
@@ -43,6 +57,13 @@ main_job() {
   "$armkit" plan scenarios/mega6/pick_place.yaml --check
   "$armkit" run scenarios/mega6/pick_place.yaml -o "$build/pick_place.plan.json" \
     --json "$build/pick_place.execution.json" --log "$build/pick_place.execution.csv"
+  # The plan and its execution as a page beside the plan (open it in a browser).
+  if "$armkit" view "$build/pick_place.plan.json" --execution "$build/pick_place.execution.json" \
+    --log "$build/pick_place.execution.csv" -o "$build/pick_place.html" >/dev/null; then
+    echo "viewer: $build/pick_place.html"
+  else
+    echo "viewer: not written (see the message above)"
+  fi
 }
 
 test_suite() {
@@ -53,7 +74,7 @@ test_suite() {
 case "${1:-}" in
   main) main_job ;;
   test) test_suite ;;
-  deps) deps ;;
+  deps) deps; web_deps ;;
   build) build ;;
   *) sed -n '2,8p' "$0" >&2; exit 2 ;;
 esac

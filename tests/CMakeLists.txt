@@ -137,11 +137,12 @@ armkit_test(armkit_ompl_log_tests
 find_package(Python3 COMPONENTS Interpreter QUIET)
 target_compile_definitions(armkit_ompl_log_tests PRIVATE
   ARMKIT_TEST_PYTHON="$<$<BOOL:${Python3_Interpreter_FOUND}>:${Python3_EXECUTABLE}>")
-# The SVG plot writer of the benchmark commands; its tests parse the output with tinyxml2.
-armkit_test(armkit_svg_plot_tests
-  SOURCES unit/svg_plot_test.cpp
-  LABELS unit
-  LIBS armkit_bench tinyxml2::tinyxml2)
+# The viewer's data and page (armkit::view): packing, the carried objects, bad reports and logs.
+armkit_test(armkit_view_tests
+  SOURCES unit/view_test.cpp
+  LABELS "unit;files"
+  LIBS armkit::view armkit::task armkit_io)
+target_include_directories(armkit_view_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/view)
 armkit_test(armkit_collision_tests
   SOURCES unit/collision_test.cpp unit/planning_test.cpp unit/timed_path_test.cpp
           unit/connect_search_test.cpp unit/moveit_request_test.cpp
@@ -363,7 +364,7 @@ add_test(NAME cli.execute_log_replaced_whole COMMAND ${CMAKE_COMMAND} -DARMKIT=$
   -P ${PROJECT_SOURCE_DIR}/tests/cli/log_replaced.cmake)
 set_tests_properties(cli.execute_log_replaced_whole PROPERTIES LABELS "cli;files")
 add_test(NAME bench.control_smoke COMMAND armkit control-bench --quick --trials 2
-  --json ${CMAKE_CURRENT_BINARY_DIR}/control_smoke.json --plots ${CMAKE_CURRENT_BINARY_DIR}/control_plots)
+  --json ${CMAKE_CURRENT_BINARY_DIR}/control_smoke.json)
 set_tests_properties(bench.control_smoke PROPERTIES LABELS "bench;files" PASS_REGULAR_EXPRESSION "Table 1")
 
 # Firmware and link (issue 8): the link bench in the emulator (smoke), a shipped plan through the
@@ -441,6 +442,8 @@ add_test(NAME export.find_package
 set_tests_properties(export.find_package PROPERTIES LABELS export TIMEOUT 300)
 
 add_subdirectory(trajectory)
+# armkit's pages in headless chromium (label browser).
+add_subdirectory(browser)
 
 # Every public header compiles alone, and twice in a row (label unit).
 add_subdirectory(headers)

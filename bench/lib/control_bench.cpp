@@ -24,7 +24,6 @@
 #include <memory>
 #include "json.hpp"
 
-#include "armkit/bench/svg_plot.hpp"
 #include "armkit/control/executor.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/paths.hpp"
@@ -236,6 +235,13 @@ Plan tracking_plan(const Mega6Rig& rig) {
   return p;
 }
 
+// `v` with `digits` decimals, for the figures' tables.
+std::string fixed(double v, int digits) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
 double mean(const std::vector<double>& v) {
   double s = 0;
   for (double x : v) s += x;
@@ -258,15 +264,20 @@ void account(ControlBenchResult& res, const ExecutionReport& r) {
 void run_tracking(const Mega6Rig& rig, const Plan& path, double payload, ControlBenchResult& res) {
   res.tracking_duration_s = path.segments[0].trajectory.duration();
   res.track_err_deg.assign(rig.joints.size(), {});
+  res.track_ref_deg.assign(rig.joints.size(), {});
+  res.track_act_deg.assign(rig.joints.size(), {});
   for (auto k : kKinds) {
     ExecutorSettings es;
     es.preroll_s = 1.0;
     if (k == ControllerKind::kHybrid)
       es.on_period = [&](double t, const VecX& ref, const VecX&, const VecX& act) {
         res.track_t.push_back(t);
-        for (std::size_t i = 0; i < res.track_err_deg.size(); ++i)
-          res.track_err_deg[i].push_back(
-              (act[static_cast<Eigen::Index>(i)] - ref[static_cast<Eigen::Index>(i)]) * kDeg);
+        for (std::size_t i = 0; i < res.track_err_deg.size(); ++i) {
+          const auto n = static_cast<Eigen::Index>(i);
+          res.track_err_deg[i].push_back((act[n] - ref[n]) * kDeg);
+          res.track_ref_deg[i].push_back(ref[n] * kDeg);
+          res.track_act_deg[i].push_back(act[n] * kDeg);
+        }
       };
     const auto r = execute_holding(rig, path, k, payload, es);
     account(res, r);
@@ -508,64 +519,179 @@ std::string control_bench_json(const ControlBenchSettings& o, const ControlBench
   return out.dump(2) + "\n";
 }
 
-void write_control_bench_plots(const std::string& dir, const ControlBenchSettings& o,
-                               const ControlBenchResult& res) {
-  Plot step{"Joint-2 step response (30°, 0.85 kg)",
-            "time (s)",
-            "joint 2 from start (deg)",
-            {},
-            {30.0 * 0.98, 30.0 * 1.02},
-            {},
-            false,
-            720,
-            420};
-  for (auto k : kKinds) step.series.push_back({to_string(k), res.steps.at(k).t, res.steps.at(k).q});
-  write_svg(fs::path(dir) / "step_response.svg", step);
-  Plot tr{"Tracking error on the multi-point path (hybrid)",
-          "time (s)",
-          "actual − reference (deg)",
-          {},
-          {},
-          {},
-          false,
-          720,
-          420};
-  for (std::size_t i = 0; i < res.joints.size(); ++i)
-    tr.series.push_back({res.joints[i], res.track_t, res.track_err_deg[i]});
-  write_svg(fs::path(dir) / "tracking.svg", tr);
-  Plot sc2{"Place repeatability (hybrid), " + std::to_string(o.trials) + " trials",
-           "x error (mm)",
-           "y error (mm)",
-           {},
-           {},
-           {},
-           true,
-           520,
-           520};
-  sc2.series.push_back({"places", res.ex, res.ey, Series::Style::kPoints});
-  sc2.series.push_back({"mean", {mean(res.ex)}, {mean(res.ey)}, Series::Style::kPoints, "#000000"});
-  write_svg(fs::path(dir) / "repeatability.svg", sc2);
-  Plot pl{"Payload sweep (hybrid, tracking path)",
-          "payload (kg)",
-          "worst joint error (deg)",
-          {},
-          {1.0},
-          {0.85},
-          false,
-          720,
-          420};
-  std::vector<double> sweep_kg, sweep_deg;
-  for (const auto& p : res.payload_sweep) {
-    sweep_kg.push_back(p.payload_kg);
-    sweep_deg.push_back(p.tracking_max_deg);
+namespace {
+
+// At most `n` samples of a series, evenly spaced (the figures' curves need no more).
+std::vector<double> thin(const std::vector<double>& v, std::size_t n) {
+  if (v.size() <= n) return v;
+  std::vector<double> out;
+  for (std::size_t i = 0; i < n; ++i) out.push_back(v[i * (v.size() - 1) / (n - 1)]);
+  return out;
+}
+
+// A curve; curves of one `group` (a joint's desired and actual angles) share a colour.
+json series(const std::string& label, const std::vector<double>& x, const std::vector<double>& y,
+            bool dash = false, int group = -1) {
+  json s{{"label", label}, {"x", thin(x, 1500)}, {"y", thin(y, 1500)}, {"dash", dash}};
+  if (group >= 0) s["group"] = group;
+  return s;
+}
+
+json points(const std::string& label, const std::vector<double>& y) {
+  std::vector<double> x(y.size());
+  for (std::size_t i = 0; i < y.size(); ++i) x[i] = static_cast<double>(i + 1);
+  return {{"label", label}, {"x", x}, {"y", y}, {"points", true}};
+}
+
+json plot(const std::string& title, const std::string& x_label, const std::string& y_label,
+          json series_list, json hlines = json::array(), json marks = json::array()) {
+  return {{"title", title},        {"x_label", x_label}, {"y_label", y_label},
+          {"series", series_list}, {"hlines", hlines},   {"marks", marks}};
+}
+
+json table1_section(const ControlBenchResult& res) {
+  json rows = json::array();
+  for (auto k : kKinds) {
+    const auto& pa = kPaperTable1.at(k);
+    const auto& st = res.steps.at(k);
+    rows.push_back({to_string(k), fixed(place_mean_mm(res, k) / 10.0, 3), fixed(pa[0], 1),
+                    fixed(st.overshoot_pct, 2), fixed(pa[1], 1), fixed(st.recovery_s, 3),
+                    fixed(pa[2], 1)});
   }
-  pl.series.push_back({"worst joint error", sweep_kg, sweep_deg});
-  write_svg(fs::path(dir) / "payload_sweep.svg", pl);
-  Plot tp{"Thermal soak (hottest servo)", "cycle", "temperature (°C)", {}, {}, {}, false, 720, 420};
-  tp.series.push_back({"hottest servo", res.soak_cycles, res.soak_hottest_c});
-  write_svg(fs::path(dir) / "thermal.svg", tp);
-  std::printf("plots: %s/{step_response,tracking,repeatability,payload_sweep,thermal}.svg\n",
-              dir.c_str());
+  return {
+      {"title", "Table 1 — controllers compared"},
+      {"text",
+       "Average end-effector error at the places, joint-2 step overshoot and recovery "
+       "after a push; armkit's simulated mega6 beside the paper's arm."},
+      {"tables",
+       {{{"columns",
+          {"controller", "avg error cm", "paper", "overshoot %", "paper", "recovery s", "paper"}},
+         {"rows", rows}}}}};
+}
+
+json fig2_section(const ControlBenchSettings& o, const ControlBenchResult& res) {
+  const json bound = {{{"y", 12.0}}, {{"y", -12.0}}};
+  return {
+      {"title", "Figure 2 — repeatability, per axis"},
+      {"text", std::to_string(o.trials) + " pick-and-place trials (hybrid, " + fixed(o.payload, 2) +
+                   " kg): end-effector error at every place. Paper: "
+                   "mean deviation below 12 mm (dashed); target ≤ 3 mm."},
+      {"tables",
+       {{{"columns", {"axis", "mean |error| mm (armkit)", "paper"}},
+         {"rows",
+          {{"x", fixed(mean_abs(res.ex), 2), "< 12"},
+           {"y", fixed(mean_abs(res.ey), 2), "< 12"},
+           {"z", fixed(mean_abs(res.ez), 2), "< 12"},
+           {"norm", fixed(place_mean_mm(res, ControllerKind::kHybrid), 2), "< 12"}}}}}},
+      {"plots",
+       {plot("Place error per axis (hybrid)", "place", "error (mm)",
+             {points("x", res.ex), points("y", res.ey), points("z", res.ez)}, bound)}}};
+}
+
+json fig3_section(const ControlBenchResult& res) {
+  json s = json::array();
+  for (auto k : kKinds) s.push_back(series(to_string(k), res.steps.at(k).t, res.steps.at(k).q));
+  json rows = json::array();
+  for (auto k : kKinds)
+    rows.push_back({to_string(k), fixed(res.steps.at(k).overshoot_pct, 2),
+                    fixed(res.steps.at(k).settling_s, 3)});
+  rows.push_back({"paper (PID)", "4.8", "1.6"});
+  return {{"title", "Figure 3 — joint 2 step response"},
+          {"text",
+           "Joint 2 steps 30° up from the upper arm horizontal, elbow straight, 0.85 kg at "
+           "the tool. Dashed: the target, the ±2 % band and the paper's 4.8 % overshoot."},
+          {"tables", {{{"columns", {"controller", "overshoot %", "settling s"}}, {"rows", rows}}}},
+          {"plots",
+           {plot("Joint 2 from its start (deg)", "time (s)", "deg", s,
+                 {{{"y", 30.0}},
+                  {{"y", 30.0 * 0.98}},
+                  {{"y", 30.0 * 1.02}},
+                  {{"y", 30.0 * 1.048}, {"color", "#d62728"}}})}}};
+}
+
+json fig4_section(const ControlBenchResult& res) {
+  json angles = json::array(), errors = json::array();
+  for (std::size_t i = 0; i < res.joints.size(); ++i) {
+    const int g = static_cast<int>(i);
+    angles.push_back(
+        series(res.joints[i] + " desired", res.track_t, res.track_ref_deg[i], true, g));
+    angles.push_back(
+        series(res.joints[i] + " actual", res.track_t, res.track_act_deg[i], false, g));
+    errors.push_back(series(res.joints[i], res.track_t, res.track_err_deg[i]));
+  }
+  json columns = {"controller"};
+  for (const auto& j : res.joints) columns.push_back(j + " °");
+  json rows = json::array();
+  for (auto k : kKinds) {
+    json r = {to_string(k)};
+    const VecX& e = res.tracking_max_rad.at(k);
+    for (Eigen::Index i = 0; i < e.size(); ++i) r.push_back(fixed(e[i] * kDeg, 3));
+    rows.push_back(r);
+  }
+  return {{"title", "Figure 4 — desired against actual joint angles"},
+          {"text",
+           "The multi-point path (hybrid). Worst error per joint for every controller; "
+           "paper: within 5° on all joints, target ≤ 1°."},
+          {"tables", {{{"columns", columns}, {"rows", rows}}}},
+          {"plots",
+           {plot("Desired (dashed) and actual angles, hybrid", "time (s)", "deg", angles),
+            plot("Tracking error, actual − desired (hybrid)", "time (s)", "deg", errors,
+                 {{{"y", 1.0}}, {{"y", -1.0}}})}}};
+}
+
+json sweep_and_thermal_sections(const ControlBenchSettings& o, const ControlBenchResult& res) {
+  std::vector<double> kg, deg, mm;
+  json rows = json::array();
+  for (const auto& p : res.payload_sweep) {
+    kg.push_back(p.payload_kg);
+    deg.push_back(p.tracking_max_deg);
+    mm.push_back(p.ee_max_mm);
+    rows.push_back({fixed(p.payload_kg, 2), fixed(p.tracking_max_deg, 3), fixed(p.ee_max_mm, 2)});
+  }
+  json sweep = {
+      {"title", "Payload sweep"},
+      {"text",
+       "The tracking path (hybrid) with payloads from 0 to 1.2 kg. Dashed: the 1° target; "
+       "the mark: 0.85 kg, where the paper's arm starts to vibrate at full extension."},
+      {"tables",
+       {{{"columns", {"payload kg", "worst joint error °", "end effector max mm"}},
+         {"rows", rows}}}},
+      {"plots",
+       {plot("Worst joint error against payload", "payload (kg)", "deg",
+             {series("worst joint error", kg, deg)}, {{{"y", 1.0}}},
+             {{{"x", 0.85}, {"label", "paper: vibration"}}})}}};
+  json temps = json::array();
+  for (std::size_t i = 0; i < res.joints.size(); ++i)
+    temps.push_back({res.joints[i], fixed(res.soak_temperatures_c[i], 1)});
+  json thermal = {
+      {"title", "Thermal soak"},
+      {"text", "The pick-and-place repeated (hybrid, " + fixed(o.payload, 2) +
+                   " kg) with the servo thermal model; ended: " + res.soak_end + "."},
+      {"tables", {{{"columns", {"servo", "temperature at the end °C"}}, {"rows", temps}}}},
+      {"plots",
+       {plot("Hottest servo per cycle", "cycle", "°C",
+             {series("hottest servo", res.soak_cycles, res.soak_hottest_c)})}}};
+  return {sweep, thermal};
+}
+
+}  // namespace
+
+std::string control_bench_figures_json(const ControlBenchSettings& o,
+                                       const ControlBenchResult& res) {
+  json sections = {table1_section(res), fig2_section(o, res), fig3_section(res), fig4_section(res)};
+  for (auto& s : sweep_and_thermal_sections(o, res)) sections.push_back(s);
+  const double rtf = res.wall_s > 0 ? res.sim_s / res.wall_s : 0;
+  return json{
+      {"format", "armkit_figures"},
+      {"version", 1},
+      {"title",
+       "armkit control-bench: the paper's control experiments on the simulated "
+       "mega6"},
+      {"text", "Payload " + fixed(o.payload, 2) + " kg, " + std::to_string(o.trials) + " trials" +
+                   (o.quick ? " (quick mode)" : "") + "; " + fixed(res.sim_s, 1) +
+                   " s of arm time, " + fixed(rtf, 0) + "× real time."},
+      {"sections", sections}}
+      .dump();
 }
 
 }  // namespace armkit::bench

@@ -1,12 +1,12 @@
 // `armkit control-bench`: options, then armkit::bench::run_control_bench and its writers.
 
-#include <filesystem>
+#include <cstdio>
 #include <memory>
 #include <string>
-#include <system_error>
 
 #include "armkit/bench/control_bench.hpp"
 #include "armkit/core/error.hpp"
+#include "armkit/view/view.hpp"
 #include "cli_checks.hpp"
 #include "control_bench.hpp"
 #include "output_file.hpp"
@@ -17,21 +17,25 @@ namespace {
 
 struct BenchOptions {
   bench::ControlBenchSettings settings;
-  std::string json, plots;
+  std::string json, html;
 };
 
 int control_bench(const BenchOptions& o) {
   const bench::ControlBenchSettings& s = o.settings;
   bench::check_control_bench_settings(s);
-  if (!o.plots.empty()) {
-    std::error_code ec;
-    std::filesystem::create_directories(o.plots, ec);
-    if (ec) throw FileError(o.plots + ": cannot create the plot folder");
-  }
+  check_writable(o.json);
+  check_writable(o.html);
+  check_not_input({}, {o.json, o.html});
+  // Before the long run: the page needs the viewer's script.
+  const std::string script = o.html.empty() ? std::string() : viewer_script();
   const bench::ControlBenchResult r = bench::run_control_bench(s);
   bench::print_control_bench(s, r);
-  if (!o.plots.empty()) bench::write_control_bench_plots(o.plots, s, r);
   if (!o.json.empty()) write_file(o.json, bench::control_bench_json(s, r));
+  if (!o.html.empty()) {
+    write_file(o.html,
+               page_html("armkit control-bench", bench::control_bench_figures_json(s, r), script));
+    std::printf("figures: %s\n", o.html.c_str());
+  }
   return kOk;
 }
 
@@ -42,7 +46,8 @@ void add_control_bench_command(CLI::App& app, std::function<int()>& run) {
   CLI::App* c = app.add_subcommand("control-bench",
                                    "the seed paper's control experiments on the simulated mega6");
   c->add_option("--json", o->json, "results (JSON)")->check(file_name());
-  c->add_option("--plots", o->plots, "folder for SVG plots");
+  c->add_option("--html", o->html, "the paper's figures and tables beside armkit's (HTML page)")
+      ->check(file_name());
   c->add_option("--payload", o->settings.payload, "payload at the tool (kg), default 0.85")
       ->check(number_in(0.0, 5.0));
   c->add_option("--trials", o->settings.trials,

@@ -60,9 +60,9 @@ void add_view_command(CLI::App& app, std::function<int()>& run) {
   c->add_option("-o,--output", o->out, "the page to write (HTML)")->required()->check(file_name());
   c->add_option("--fps", o->settings.frame_rate_hz, "poses per second of motion (default 30)")
       ->check(number_in(1, 240));
-  c->add_option("--max-triangles", o->settings.max_triangles,
-                "decimate visual meshes above this many triangles (default 12000)")
-      ->check(whole_in(100, 1000000));
+  c->add_option("--triangles", o->settings.triangle_budget,
+                "visual meshes decimated to about this many triangles in all (default 20000)")
+      ->check(whole_in(1000, 10000000));
   c->callback([o, &run] { run = [o] { return view(*o); }; });
 }
 

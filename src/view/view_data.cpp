@@ -76,7 +76,7 @@ bool z_up_collada(const std::string& path) {
 // Meshes by file and scale, each packed once; shapes refer to them by index.
 class MeshTable {
  public:
-  MeshTable(GeometryCache& cache, int max_triangles) : cache_(cache), max_(max_triangles) {}
+  MeshTable(GeometryCache& cache, int budget) : cache_(cache), budget_(budget) {}
 
   // The shape of a geometry for the page: a primitive, or a mesh by index.
   json shape(const Geometry& g) {
@@ -107,7 +107,22 @@ class MeshTable {
       for (auto& p : v.vertices) p = Vec3(p.x(), -p.z(), p.y());
     return visual_.emplace(key, std::move(v)).first->second;
   }
-  json take() { return std::move(packed_); }
+  // Every mesh packed, decimated to its share of the budget (in proportion to its triangles).
+  json take() {
+    json packed = json::array();
+    const double scale =
+        original_ > budget_ ? static_cast<double>(budget_) / static_cast<double>(original_) : 1.0;
+    for (std::size_t i = 0; i < order_.size(); ++i) {
+      const auto& m = visual_.at(order_[i]);
+      const int n = static_cast<int>(m.triangles.size());
+      const int share = std::max(std::min(n, 200), static_cast<int>(scale * n));
+      json p = view_detail::pack_mesh(view_detail::decimate(m, share));
+      p["file"] = fs::path(order_[i].first).filename().string();
+      p["original_triangles"] = n;
+      packed.push_back(std::move(p));
+    }
+    return packed;
+  }
   int original_triangles() const { return original_; }
 
  private:
@@ -118,19 +133,15 @@ class MeshTable {
   int index(const Geometry& g) {
     const Key key = key_of(g);
     if (auto it = ids_.find(key); it != ids_.end()) return it->second;
-    const auto& m = mesh(g);
-    original_ += static_cast<int>(m.triangles.size());
-    json p = view_detail::pack_mesh(view_detail::decimate(m, max_));
-    p["file"] = fs::path(g.mesh_path).filename().string();
-    p["original_triangles"] = m.triangles.size();
-    packed_.push_back(std::move(p));
-    return ids_[key] = static_cast<int>(packed_.size()) - 1;
+    original_ += static_cast<int>(mesh(g).triangles.size());
+    order_.push_back(key);
+    return ids_[key] = static_cast<int>(order_.size()) - 1;
   }
 
   GeometryCache& cache_;
-  int max_;
+  int budget_;
   int original_ = 0;
-  json packed_ = json::array();
+  std::vector<Key> order_;
   std::map<Key, int> ids_;
   std::map<Key, view_detail::Mesh> visual_;
 };
@@ -421,7 +432,8 @@ std::string view_data_json(const Plan& plan, const ViewExecution* execution,
                            const ViewSettings& settings, std::string* notes) {
   if (!(settings.frame_rate_hz > 0 && settings.frame_rate_hz <= 1000))
     throw InvalidArgument("view: the frame rate must be within (0, 1000] Hz");
-  if (settings.max_triangles < 100) throw InvalidArgument("view: max_triangles must be ≥ 100");
+  if (settings.triangle_budget < 1000)
+    throw InvalidArgument("view: triangle_budget must be ≥ 1000");
   if (!(settings.sphere_fraction > 0 && settings.sphere_fraction <= 1))
     throw InvalidArgument("view: sphere_fraction must be within (0, 1]");
   check_plan(plan);
@@ -433,7 +445,7 @@ std::string view_data_json(const Plan& plan, const ViewExecution* execution,
   const RobotModelPtr model = load_robot(*robot_file);
   Context c = make_context(plan, *model, plan_scenario(plan, settings, note));
   GeometryCache cache;
-  MeshTable meshes(cache, settings.max_triangles);
+  MeshTable meshes(cache, settings.triangle_budget);
   Motion m;
   std::vector<int> track_of_link;
   robot_tracks(c, meshes, cache, settings, m, track_of_link);

@@ -1,6 +1,6 @@
 // A figures page (control-bench): sections of text, tables and plots.
 import { el } from './data.js';
-import { chart, joined } from './plots.js';
+import { chart, joined, palette } from './plots.js';
 
 function table(t) {
   const head = el('tr', {}, ...t.columns.map((c) => el('th', { text: c })));
@@ -26,8 +26,9 @@ export function renderFigures(data) {
         const j = joined(p.series);
         chart(grid, {
           title: p.title, xLabel: p.x_label, yLabel: p.y_label, x: j.x,
-          series: p.series.map((ser, i) => ({ label: ser.label, y: j.ys[i], dash: ser.dash, color: ser.color })),
+          series: p.series.map((ser, i) => ({ label: ser.label, y: j.ys[i], dash: ser.dash, color: ser.color || (ser.group != null ? palette[ser.group % palette.length] : undefined), points: ser.points })),
           hlines: (p.hlines || []).map((h) => ({ y: h.y, color: h.color || '#999' })),
+          marks: (p.marks || []).map((m) => ({ x: m.x, label: m.label, color: m.color || '#d62728' })),
         });
       }
     }

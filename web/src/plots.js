@@ -56,7 +56,8 @@ export function chart(parent, spec) {
     const color = s.color || palette[i % palette.length];
     series.push({
       label: s.label, stroke: color, width: s.width || 1.5, scale: s.scale || 'y',
-      dash: s.dash ? [6, 4] : undefined, spanGaps: true, points: { show: false },
+      dash: s.dash ? [6, 4] : undefined, spanGaps: !s.points,
+      ...(s.points ? { paths: () => null, points: { show: true, size: 6, fill: color } } : { points: { show: false } }),
       value: (u, v) => (v == null ? '–' : Number(v).toPrecision(4)),
     });
     if (s.scale === 'y2') hasY2 = true;
@@ -68,7 +69,7 @@ export function chart(parent, spec) {
   const data = [spec.x, ...spec.series.map((s) => s.y)];
   const opts = {
     width, height: spec.height || 240, series, scales, axes,
-    legend: { live: true },
+    legend: { live: false },
     cursor: { drag: { x: true, y: false } },
     hooks: { draw: [overlay(spec.hlines || [], spec.marks || [])] },
   };

@@ -13,6 +13,28 @@ function objectColor(name, i) {
   return [0x2ca02c, 0x9467bd, 0x17becf, 0xd62728][i % 4];
 }
 
+// Lighting per vertex (two lights fixed to the camera and a sky term): the fragment shader only
+// writes the colour, so a software renderer (headless chromium's SwiftShader) redraws quickly.
+const vertexShader = `
+uniform vec3 color;
+varying vec3 vColor;
+void main() {
+  vec3 n = normalize(normalMatrix * normal);
+  float key = max(dot(n, normalize(vec3(0.4, 0.6, 0.7))), 0.0);
+  float fill = max(dot(n, normalize(vec3(-0.6, -0.2, 0.5))), 0.0);
+  vColor = color * (0.32 + 0.55 * key + 0.25 * fill + 0.12 * n.y);
+  gl_Position = projectionMatrix * modelViewMatrix * vec4(position, 1.0);
+}`;
+const fragmentShader = `
+varying vec3 vColor;
+void main() { gl_FragColor = vec4(vColor, 1.0); }`;
+
+function shaded(color) {
+  return new THREE.ShaderMaterial({
+    uniforms: { color: { value: new THREE.Color().setHex(color, THREE.LinearSRGBColorSpace) } }, vertexShader, fragmentShader,
+  });
+}
+
 function meshGeometry(m) {
   const q = u16(m.position_u16);
   const pos = new Float32Array(q.length);
@@ -66,17 +88,13 @@ function buildScene(data, ui) {
   const scene = new THREE.Scene();
   scene.background = new THREE.Color(0xeef1f4);
   const up = new THREE.Vector3(...data.up).normalize();
-  scene.add(new THREE.HemisphereLight(0xffffff, 0x8090a0, 1.6));
-  const sun = new THREE.DirectionalLight(0xffffff, 1.8);
-  sun.position.copy(up).multiplyScalar(2).add(new THREE.Vector3(1, -1, 0));
-  scene.add(sun);
   const geometries = data.meshes.map(meshGeometry);
   const tracks = data.tracks.map((t, i) => {
     const group = new THREE.Group();
     group.matrixAutoUpdate = true;
     const color = t.kind === 'object' ? objectColor(t.name, i)
       : t.kind === 'gripper' ? 0x555d66 : linkColors[i % linkColors.length];
-    const material = new THREE.MeshStandardMaterial({ color, roughness: 0.6, metalness: 0.1 });
+    const material = shaded(color);
     for (const s of t.shapes) group.add(shapeObject(s, geometries, material));
     const sph = new THREE.Group();
     const sm = new THREE.MeshBasicMaterial({ color: 0x1f6feb, wireframe: true, transparent: true, opacity: 0.35 });
@@ -92,7 +110,7 @@ function buildScene(data, ui) {
     scene.add(group);
     return { group, spheres: sph, kind: t.kind };
   });
-  const sceneMaterial = new THREE.MeshStandardMaterial({ color: 0xa8b0b8, roughness: 0.9 });
+  const sceneMaterial = shaded(0xa8b0b8);
   for (const s of data.scene) scene.add(shapeObject(s.shape, geometries, sceneMaterial));
   const tool = f32(data.frames.tool_f32);
   const pathGeometry = new THREE.BufferGeometry();
@@ -130,7 +148,7 @@ export function startViewer(data) {
   const poses = f32(frames.poses_f32);
   const nt = data.tracks.length;
   const duration = data.duration;
-  const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+  const renderer = new THREE.WebGLRenderer({ antialias: false, preserveDrawingBuffer: true });
   renderer.setPixelRatio(window.devicePixelRatio || 1);
   ui.view.append(renderer.domElement);
   const camera = new THREE.PerspectiveCamera(40, 1, 0.01, 100);
@@ -232,7 +250,7 @@ export function startViewer(data) {
     probe() { return data.probe ? this.project(data.probe.track, data.probe.point) : null; },
     setRobotVisible(show) {
       robotVisible = show;
-      for (const t of world.tracks) if (t.kind === 'link') t.group.visible = robotVisible;
+      for (const t of world.tracks) if (t.kind !== 'object') t.group.visible = robotVisible;
       render();
     },
     setSpheres(show) { ui.spheres.checked = show; for (const t of world.tracks) t.spheres.visible = show; render(); },

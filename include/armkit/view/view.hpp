@@ -2,10 +2,10 @@
 /// @file
 /// The viewer: a plan (and optionally an execution of it) as one self-contained HTML page that
 /// opens from `file://` with no network. The page shows the robot from its visual meshes (packed
-/// as quantised, base64-encoded arrays, decimated where large), the scene, the objects picked and
-/// carried from each grasp to each place, the tool path, the collision spheres, and plots of the
-/// joints against their limits (and, with an execution, the reference against the measured
-/// angles and the tracking error). Every link pose is computed here with armkit's forward
+/// as quantised, base64-encoded arrays, decimated to a triangle budget), the scene, the objects
+/// picked and carried from each grasp to each place, the tool path, the collision spheres, and
+/// plots of the joints against their limits (and, with an execution, the reference against the
+/// measured angles and the tracking error). Every link pose is computed here with armkit's forward
 /// kinematics and embedded frame by frame, so the page parses no robot file.
 ///
 /// The page's script (three.js, uPlot and armkit's own code, bundled from `web/` when armkit is
@@ -22,7 +22,10 @@ namespace armkit {
 /// How a plan is turned into a page.
 struct ViewSettings {
   double frame_rate_hz = 30.0;  ///< link poses sampled per second of motion (1/s), > 0
-  int max_triangles = 12000;    ///< a visual mesh with more triangles is decimated to about this
+  /// The visual meshes (robot and scene) together are decimated to about this many triangles,
+  /// each in proportion to its own count, when they have more: a software renderer (a headless
+  /// browser) then still redraws a frame in tens of milliseconds.
+  int triangle_budget = 20000;
   /// Collision spheres shown per geometry: the sphere tree cut where a node's radius falls below
   /// this fraction of the geometry's bounding radius (dimensionless, in (0, 1]).
   double sphere_fraction = 0.3;

@@ -58,6 +58,8 @@ struct ControlBenchResult {
   std::map<ControllerKind, VecX> tracking_max_rad;
   std::vector<double> track_t;                     ///< hybrid's tracking error series: time (s)
   std::vector<std::vector<double>> track_err_deg;  ///< per joint, actual − reference (deg)
+  std::vector<std::vector<double>> track_ref_deg;  ///< per joint, the reference (deg)
+  std::vector<std::vector<double>> track_act_deg;  ///< per joint, the actual angle (deg)
   std::string pick_place_source;
   std::map<ControllerKind, std::vector<double>> place_err_mm;  ///< per place
   std::vector<double> ex, ey, ez;  ///< hybrid's place errors per axis (mm)
@@ -83,9 +85,10 @@ void print_control_bench(const ControlBenchSettings& settings, const ControlBenc
 std::string control_bench_json(const ControlBenchSettings& settings,
                                const ControlBenchResult& result);
 
-/// Writes the SVG plots (step response, tracking, repeatability, payload sweep, thermal) into
-/// the existing folder `dir` and prints where. @throws FileError, InvalidArgument as write_svg.
-void write_control_bench_plots(const std::string& dir, const ControlBenchSettings& settings,
-                               const ControlBenchResult& result);
+/// The paper's figures and tables beside armkit's (Table 1, Figure 2 per axis, Figure 3 the
+/// joint-2 step, Figure 4 desired against actual angles, payload sweep, thermal soak) as the data
+/// of a figures page (JSON, format "armkit_figures"; `armkit::page_html` makes the page).
+std::string control_bench_figures_json(const ControlBenchSettings& settings,
+                                       const ControlBenchResult& result);
 
 }  // namespace armkit::bench

@@ -1,0 +1,26 @@
+# Browser tests (label `browser`): armkit's pages in Debian's headless chromium, driven by
+# playwright-core from web/node_modules. Screenshots and measurements stay in this folder
+# (NAME.png, NAME.end.png, NAME.json). Skipped with the reason when chromium or node is missing.
+find_program(ARMKIT_CHROMIUM NAMES chromium chromium-browser)
+find_program(ARMKIT_NODE node)
+set(out ${CMAKE_CURRENT_BINARY_DIR})
+function(armkit_browser_test name max_mb)
+  add_test(NAME browser.${name} COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+    -DNODE=${ARMKIT_NODE} -DCHROMIUM=${ARMKIT_CHROMIUM} -DWEB=${PROJECT_SOURCE_DIR}/web
+    -DOUT=${out} -DNAME=${name} -DMAX_MB=${max_mb} ${ARGN}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/run.cmake)
+  set_tests_properties(browser.${name} PROPERTIES LABELS browser SKIP_REGULAR_EXPRESSION "skipped:"
+    TIMEOUT 600 RUN_SERIAL ON)
+endfunction()
+set(s ${PROJECT_SOURCE_DIR}/scenarios)
+# The main scenario executed on the simulated arm: the execution's plots too.
+armkit_browser_test(view_mega6_executed 5 -DSCENARIO=${s}/mega6/pick_place.yaml -DEXECUTE=1)
+# A 30 s mega6 plan (the main scenario at lower limits): the page stays under 5 MB.
+armkit_browser_test(view_mega6_30s 5 -DSCENARIO=${s}/mega6/pick_place.yaml -DSLOW=1)
+# A scene with meshes (shelf.stl).
+armkit_browser_test(view_mega6_shelf 5 -DSCENARIO=${s}/mega6/shelf.yaml)
+# Public robots with Collada visuals and STL collision meshes, from the shared data.
+armkit_browser_test(view_ur5 15 -DSCENARIO=${s}/shared/ur5_pick_place.yaml -DSHARED=${ARMKIT_SHARED_DIR})
+armkit_browser_test(view_panda 15 -DSCENARIO=${s}/shared/panda_pick_place.yaml -DSHARED=${ARMKIT_SHARED_DIR})
+# control-bench's figures page (quick mode), drawn by the same script.
+armkit_browser_test(control_bench 5 -DFIGURES=1)
