@@ -25,6 +25,7 @@ int view(const ViewOptions& o) {
   check_writable(o.out);
   if (!o.log.empty() && o.execution.empty())
     throw InvalidArgument("view: --log needs --execution (the report of the same run)");
+  viewer_script();  // says first what is missing when armkit was built without node
   const Plan plan = read_plan_file(o.plan);
   ViewExecution ex;
   if (!o.execution.empty()) {

@@ -24,3 +24,22 @@ armkit_browser_test(view_ur5 15 -DSCENARIO=${s}/shared/ur5_pick_place.yaml -DSHA
 armkit_browser_test(view_panda 15 -DSCENARIO=${s}/shared/panda_pick_place.yaml -DSHARED=${ARMKIT_SHARED_DIR})
 # control-bench's figures page (quick mode), drawn by the same script.
 armkit_browser_test(control_bench 5 -DFIGURES=1)
+
+# `armkit view`'s refusals (label cli): the page never replaces an input, --log needs its report,
+# a bad plan names file and line, and a missing script says what is missing (exit 2 each).
+set(expect ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+set(bad_plan ${PROJECT_SOURCE_DIR}/tests/data/bad_plan.json)
+add_test(NAME cli.view_output_is_input_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=view\;${bad_plan}\;-o\;${bad_plan} -DEXPECT_RC=2 -DEXPECT_TEXT=is\ also\ an\ input -P ${expect})
+add_test(NAME cli.view_log_without_report_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=view\;${bad_plan}\;--log\;${bad_plan}\;-o\;${out}/never.html -DEXPECT_RC=2
+  -DEXPECT_TEXT=--log\ needs\ --execution -P ${expect})
+add_test(NAME cli.view_bad_plan_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=view\;${bad_plan}\;-o\;${out}/never.html -DEXPECT_RC=2 -DEXPECT_TEXT=bad_plan.json
+  -P ${expect})
+add_test(NAME cli.view_missing_script_exit_2 COMMAND ${CMAKE_COMMAND}
+  -DARMKIT=${CMAKE_COMMAND}\;-E\;env\;ARMKIT_VIEW_SCRIPT=${out}/no-such-script.js\;$<TARGET_FILE:armkit>
+  -DARGS=view\;${bad_plan}\;-o\;${out}/never.html -DEXPECT_RC=2 -DEXPECT_TEXT=no\ viewer\ script
+  -P ${expect})
+set_tests_properties(cli.view_output_is_input_exit_2 cli.view_log_without_report_exit_2
+  cli.view_bad_plan_exit_2 cli.view_missing_script_exit_2 PROPERTIES LABELS cli)
