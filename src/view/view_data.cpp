@@ -8,6 +8,7 @@
 
 #include "../collision/mesh_data.hpp"
 #include "armkit/core/error.hpp"
+#include "armkit/core/paths.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "armkit/model/load.hpp"
 #include "armkit/task/scenario.hpp"
@@ -414,8 +415,12 @@ json limits_json(const Context& c) {
 // The scenario of a plan, or nullopt with a note saying why there is none.
 std::optional<Scenario> plan_scenario(const Plan& plan, const ViewSettings& s, std::string& note) {
   const std::string named = s.scenario_file.empty() ? plan.scenario_file : s.scenario_file.string();
-  const auto file =
+  auto file =
       s.scenario_file.empty() ? beside_plan(plan, named) : std::optional<fs::path>(s.scenario_file);
+  std::error_code ec;
+  if (!file && !named.empty() && fs::path(named).is_relative() &&
+      fs::is_regular_file(data_dir() / named, ec))
+    file = data_dir() / named;  // a shipped scenario, planned from the source tree's root
   if (!file) {
     note += named.empty() ? "the plan names no scenario: no scene or objects shown\n"
                           : "scenario '" + named +

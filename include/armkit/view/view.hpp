@@ -30,7 +30,8 @@ struct ViewSettings {
   /// this fraction of the geometry's bounding radius (dimensionless, in (0, 1]).
   double sphere_fraction = 0.3;
   /// The scenario the plan was made from (the scene and the objects); empty: the plan's
-  /// scenario file, as written or beside the plan file. Without one the page shows the robot only.
+  /// scenario file, as written, beside the plan file, or in armkit's data folder (a shipped
+  /// scenario). Without one the page shows the robot only.
   std::filesystem::path scenario_file;
 };
 
