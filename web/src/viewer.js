@@ -96,19 +96,11 @@ function buildScene(data, ui) {
       : t.kind === 'gripper' ? 0x555d66 : linkColors[i % linkColors.length];
     const material = shaded(color);
     for (const s of t.shapes) group.add(shapeObject(s, geometries, material));
-    const sph = new THREE.Group();
-    const sm = new THREE.MeshBasicMaterial({ color: 0x1f6feb, wireframe: true, transparent: true, opacity: 0.35 });
-    const unit = new THREE.SphereGeometry(1, 12, 8);
-    for (const [x, y, z, r] of t.spheres) {
-      const m = new THREE.Mesh(unit, sm);
-      m.position.set(x, y, z);
-      m.scale.setScalar(r);
-      sph.add(m);
-    }
+    const sph = new THREE.Group();  // filled when first shown
     sph.visible = false;
     group.add(sph);
     scene.add(group);
-    return { group, spheres: sph, kind: t.kind };
+    return { group, spheres: sph, sphereData: t.spheres, kind: t.kind };
   });
   const sceneMaterial = shaded(0xa8b0b8);
   for (const s of data.scene) scene.add(shapeObject(s.shape, geometries, sceneMaterial));
@@ -119,6 +111,25 @@ function buildScene(data, ui) {
   const traced = new THREE.Line(pathGeometry, new THREE.LineBasicMaterial({ color: 0xe5534b }));
   scene.add(fullPath, traced);
   return { scene, tracks, up, tool, fullPath, traced };
+}
+
+// Shows or hides the collision spheres, making them on first use.
+let sphereParts = null;
+function showSpheres(tracks, show) {
+  if (show && !sphereParts) {
+    sphereParts = {
+      material: new THREE.MeshBasicMaterial({ color: 0x1f6feb, wireframe: true, transparent: true, opacity: 0.35 }),
+      unit: new THREE.SphereGeometry(1, 12, 8),
+    };
+    for (const t of tracks)
+      for (const [x, y, z, r] of t.sphereData) {
+        const m = new THREE.Mesh(sphereParts.unit, sphereParts.material);
+        m.position.set(x, y, z);
+        m.scale.setScalar(r);
+        t.spheres.add(m);
+      }
+  }
+  for (const t of tracks) t.spheres.visible = show;
 }
 
 function frameCamera(world, camera, controls) {
@@ -208,7 +219,7 @@ export function startViewer(data) {
   controls.addEventListener('change', render);
   window.addEventListener('resize', () => { resize(); render(); });
   ui.scrub.addEventListener('input', () => { playing = false; ui.play.textContent = 'Play'; setTime((ui.scrub.value / 1000) * duration, 'scrub'); });
-  ui.spheres.addEventListener('change', () => { for (const t of world.tracks) t.spheres.visible = ui.spheres.checked; render(); });
+  ui.spheres.addEventListener('change', () => { showSpheres(world.tracks, ui.spheres.checked); render(); });
   ui.path.addEventListener('change', () => { world.fullPath.visible = world.traced.visible = ui.path.checked; render(); });
   let last = 0;
   function tick(now) {
@@ -253,7 +264,7 @@ export function startViewer(data) {
       for (const t of world.tracks) if (t.kind !== 'object') t.group.visible = robotVisible;
       render();
     },
-    setSpheres(show) { ui.spheres.checked = show; for (const t of world.tracks) t.spheres.visible = show; render(); },
+    setSpheres(show) { ui.spheres.checked = show; showSpheres(world.tracks, show); render(); },
     canvas: renderer.domElement,
     plots: plots.length,
     ready: true,
