@@ -22,6 +22,7 @@ armkit_browser_test(view_mega6_shelf 5 -DSCENARIO=${s}/mega6/shelf.yaml)
 # Public robots with Collada visuals and STL collision meshes, from the shared data.
 armkit_browser_test(view_ur5 15 -DSCENARIO=${s}/shared/ur5_pick_place.yaml -DSHARED=${ARMKIT_SHARED_DIR})
 armkit_browser_test(view_panda 15 -DSCENARIO=${s}/shared/panda_pick_place.yaml -DSHARED=${ARMKIT_SHARED_DIR})
+set_tests_properties(browser.view_ur5 browser.view_panda PROPERTIES LABELS "browser;shared")
 # control-bench's figures page (quick mode), drawn by the same script.
 armkit_browser_test(control_bench 5 -DFIGURES=1)
 
