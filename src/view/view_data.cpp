@@ -64,7 +64,7 @@ Pose translate(const Vec3& t) {
 // transform of the file's root node, where assimp turns Z-up files to Y-up (x, z, −y); RViz and
 // MoveIt ignore that conversion (the URDF's visual origins assume the file's own axes), so the
 // viewer undoes it. Reported to the collision layer's owner: once its reader resets the root
-// transform, this goes (tests/browser checks the UR5's visuals against its collision meshes).
+// transform, this goes (view_test checks the UR5's visuals against its collision meshes).
 bool z_up_collada(const std::string& path) {
   std::string ext = fs::path(path).extension().string();
   for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));

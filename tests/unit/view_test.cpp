@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 
 #include "armkit/core/error.hpp"
@@ -173,6 +174,74 @@ TEST(ViewData, CarriesTheObjectsToTheirPlaces) {
   }
   ASSERT_TRUE(j.contains("probe"));
   EXPECT_EQ(j["tracks"][j["probe"]["track"].get<std::size_t>()]["kind"], "link");
+}
+
+// The UR5's Collada visuals lie where its STL collision meshes are: per link, the visual mesh's
+// bounds (through its visual origin) against the bounds of the link's collision spheres. A
+// Collada reader that turns the files' axes (or a viewer that turns them twice) fails here.
+TEST(ViewData, ColladaVisualsMatchTheCollisionMeshes) {
+  const auto shared = std::filesystem::path(ARMKIT_TEST_SHARED_DIR);
+  const auto urdf = shared / "robots" / "ur5" / "ur5.urdf";
+  if (!std::filesystem::exists(urdf)) GTEST_SKIP() << "skipped: " << urdf << " not found";
+  Plan plan;
+  plan.source = "ur5 in code";
+  plan.robot_file = urdf.string();
+  plan.base_link = "base_link";
+  plan.tip_link = "tool0";
+  plan.joint_names = {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                      "wrist_1_joint",      "wrist_2_joint",       "wrist_3_joint"};
+  plan.success = true;
+  PlanSegment seg;
+  VecX q(6);
+  q << 0, -1.57, 1.57, -1.57, -1.57, 0;
+  MatX c = MatX::Zero(6, 4);
+  c.col(0) = q;
+  seg.trajectory = CubicTrajectory(plan.joint_names, (VecX(2) << 0, 1).finished(), c);
+  plan.segments.push_back(seg);
+  plan.limits.velocity = VecX::Ones(6);
+  plan.limits.acceleration = VecX::Ones(6);
+  ViewSettings vs;
+  vs.triangle_budget = 1000000;
+  const auto j = nlohmann::json::parse(view_data_json(plan, nullptr, vs));
+  int checked = 0;
+  for (const auto& t : j["tracks"]) {
+    if (t["kind"] != "link" || t["spheres"].empty() || t["shapes"].size() != 1 ||
+        !t["shapes"][0].contains("mesh"))
+      continue;
+    const auto& shape = t["shapes"][0];
+    const auto& m = j["meshes"][shape["mesh"].get<std::size_t>()];
+    const auto& p = shape["pose"];
+    const Eigen::Quaterniond rot(p[6].get<double>(), p[3].get<double>(), p[4].get<double>(),
+                                 p[5].get<double>());
+    const Vec3 off(p[0].get<double>(), p[1].get<double>(), p[2].get<double>());
+    const auto bytes = unbase64(m["position_u16"].get<std::string>());
+    Vec3 vlo = Vec3::Constant(1e9), vhi = Vec3::Constant(-1e9);
+    for (std::size_t v = 0; v + 6 <= bytes.size(); v += 6) {
+      Vec3 x;
+      for (std::size_t a = 0; a < 3; ++a)
+        x[static_cast<Eigen::Index>(a)] =
+            m["min"][a].get<double>() +
+            (bytes[v + 2 * a] | (unsigned{bytes[v + 2 * a + 1]} << 8)) * m["step"][a].get<double>();
+      const Vec3 y = rot * x + off;
+      vlo = vlo.cwiseMin(y);
+      vhi = vhi.cwiseMax(y);
+    }
+    Vec3 slo = Vec3::Constant(1e9), shi = Vec3::Constant(-1e9);
+    for (const auto& sp : t["spheres"]) {
+      const Vec3 cs(sp[0].get<double>(), sp[1].get<double>(), sp[2].get<double>());
+      slo = slo.cwiseMin(cs - Vec3::Constant(sp[3].get<double>()));
+      shi = shi.cwiseMax(cs + Vec3::Constant(sp[3].get<double>()));
+    }
+    // The spheres contain the collision mesh, which is about the visual: the visual's bounds lie
+    // within the spheres' (1 cm of slack) and fill most of them along each axis.
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_GE(vlo[a], slo[a] - 0.01) << t["name"] << " axis " << a;
+      EXPECT_LE(vhi[a], shi[a] + 0.01) << t["name"] << " axis " << a;
+      EXPECT_GE(vhi[a] - vlo[a], 0.5 * (shi[a] - slo[a]) - 0.02) << t["name"] << " axis " << a;
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 5);
 }
 
 }  // namespace
