@@ -74,7 +74,8 @@ std::string viewer_script() {
   const std::string missing = ARMKIT_VIEW_MISSING;
   throw FileError("the viewer's script is not built (" +
                   (missing.empty() ? built.string() + " is missing; rebuild armkit" : missing) +
-                  "); it needs node and npm, and `npm ci` in web/, then a rebuild");
+                  "); install node and npm, run `npm ci` in web/, then configure and build armkit "
+                  "again");
 }
 
 std::string page_html(const std::string& title, const std::string& data_json,
