@@ -16,6 +16,7 @@ option(ARMKIT_BUILD_EXAMPLES "Build the examples (examples/, run by ctest -L exa
 option(ARMKIT_WERROR "Treat warnings in armkit's own code as errors" ON)
 option(ARMKIT_WITH_SIMAVR "Build the hardware-in-the-loop layer (firmware in simavr) when simavr is found" ON)
 option(ARMKIT_BUILD_FIRMWARE "Build the Arduino Mega firmware (needs avr-g++)" ON)
+option(ARMKIT_PYTHON "Build the Python module (python/) when pybind11 and Python are found" ON)
 set(ARMKIT_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
     "Shared public data (robots, problems) used by labelled tests; never copied into the project")
 
@@ -94,6 +95,10 @@ if(ARMKIT_BUILD_BENCH)
 endif()
 if(ARMKIT_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+# The Python module `armkit` (pybind11; off with a message when pybind11 or Python is missing).
+if(ARMKIT_PYTHON)
+  add_subdirectory(python)
 endif()
 # After enable_testing(): the firmware directory registers the firmware.build test.
 if(ARMKIT_BUILD_FIRMWARE)

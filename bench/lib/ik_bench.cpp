@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -15,6 +16,7 @@
 #include <thread>
 #include "json.hpp"
 
+#include "armkit/bench/shard.hpp"
 #include "armkit/bench/stats.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/paths.hpp"
@@ -311,6 +313,10 @@ nlohmann::json row_json(const IkSolverRow& r) {
 }  // namespace
 
 IkBenchResult run_ik_bench(const IkBenchSettings& a) {
+  return run_ik_bench_range(a, 0, std::numeric_limits<size_t>::max());
+}
+
+IkBenchResult run_ik_bench_range(const IkBenchSettings& a, size_t first, size_t count) {
   auto path = resolve_robot_argument(a.urdf);
   if (!path) throw FileError(a.urdf + ": no such file or shipped robot");
   LoadOptions opts;
@@ -325,7 +331,16 @@ IkBenchResult run_ik_bench(const IkBenchSettings& a) {
     throw InvalidArgument("ik-bench: --seed-mode must be nominal, random or tracking");
   if (a.csv_format != "summary" && a.csv_format != "picknik")
     throw InvalidArgument("ik-bench: --csv-format must be summary or picknik");
-  const Queries w = make_queries(a, chain);
+  Queries w = make_queries(a, chain);
+  if (first > 0 || count < w.samples.size()) {  // a shard: queries [first, first + count)
+    if (a.threads > 0) throw InvalidArgument("ik-bench: thread scaling is not measured in a shard");
+    first = std::min(first, w.samples.size());
+    const auto b = static_cast<long>(first);
+    const auto e = static_cast<long>(std::min(w.samples.size() - first, count) + first);
+    w.samples = {w.samples.begin() + b, w.samples.begin() + e};
+    w.seeds = {w.seeds.begin() + b, w.seeds.begin() + e};
+    w.targets = {w.targets.begin() + b, w.targets.begin() + e};
+  }
 
   IkBenchResult res;
   res.robot = model->name();

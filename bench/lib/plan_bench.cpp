@@ -17,6 +17,7 @@
 #include "json.hpp"
 
 #include "armkit/bench/ompl_log.hpp"
+#include "armkit/bench/shard.hpp"
 #include "armkit/bench/stats.hpp"
 #include "armkit/collision/collision_scene.hpp"
 #include "armkit/collision/fcl_baseline.hpp"
@@ -217,8 +218,16 @@ MoveItRobot load_planning_robot(const std::string& urdf, const std::string& srdf
 PlanBenchResult run_plan_bench(const PlanBenchSettings& o) {
   const auto t_start = Clock::now();
   const MoveItRobot robot = load_planning_robot(o.robot, o.srdf);
+  PlanBenchResult res =
+      run_plan_bench_problems(o, robot, find_moveit_problems(o.problems, o.max_per_dir));
+  res.wall_s = std::chrono::duration<double>(Clock::now() - t_start).count();
+  return res;
+}
+
+PlanBenchResult run_plan_bench_problems(const PlanBenchSettings& o, const MoveItRobot& robot,
+                                        const std::vector<MoveItProblemFiles>& problems) {
+  const auto t_start = Clock::now();
   const RobotModel& m = *robot.model;
-  const auto problems = find_moveit_problems(o.problems, o.max_per_dir);
   PlanBenchResult res;
   res.robot = m.name();
   res.problems = problems.size();
