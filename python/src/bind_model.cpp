@@ -108,6 +108,20 @@ void bind_model(py::module_& m) {
           py::arg("base") = "", py::arg("tip") = "", py::arg("tcp") = py::none(),
           "The kinematic chain base -> tip (default: root link -> tool link), the tool frame "
           "`tcp` (a (4, 4) or (7,) pose) on the tip.")
+      .def(py::pickle(
+          // By its file when it was loaded from one (so that limits files and meshes are found
+          // again), else as URDF text.
+          [](const Robot& r) {
+            return py::make_tuple(r.model->provenance().source_file, to_urdf(*r.model));
+          },
+          [](const py::tuple& t) {
+            const auto file = t[0].cast<std::string>();
+            const auto urdf = t[1].cast<std::string>();
+            py::gil_scoped_release release;
+            if (!file.empty() && std::filesystem::exists(file))
+              return Robot{load_robot(file, load_options(false, {}))};
+            return Robot{load_urdf_string(urdf, "<pickled robot>", {}, load_options(false, {}))};
+          }))
       .def("__repr__", [](const Robot& r) {
         return "<armkit.Robot '" + r.model->name() + "' " +
                std::to_string(r.model->num_positions()) + " positions>";
@@ -264,6 +278,16 @@ void bind_model(py::module_& m) {
           },
           py::arg("q"), py::arg("frame") = "world",
           "Jacobians (N, 6, dof) of configurations (N, dof); releases the GIL.")
+      .def(py::pickle(
+          [](const Chain& c) {
+            return py::make_tuple(Robot{c.chain->model_ptr()}, c.chain->base_link(),
+                                  c.chain->tip_link(), pose_to_array(c.chain->X_tip_tcp()));
+          },
+          [](const py::tuple& t) {
+            return Chain(KinematicChain::extract(t[0].cast<Robot>().model, t[1].cast<std::string>(),
+                                                 t[2].cast<std::string>(),
+                                                 pose_from_array(t[3].cast<Array>())));
+          }))
       .def("__repr__", [](const Chain& c) {
         return "<armkit.Chain " + c.chain->base_link() + " -> " + c.chain->tip_link() + ", " +
                std::to_string(c.chain->dof()) + " dof>";

@@ -114,6 +114,6 @@ PYBIND11_MODULE(_armkit, m) {
   bind_trajectory(m);
   bind_task(m);
   auto bench =
-      m.def_submodule("bench", "The benchmarks as functions returning their JSON as dicts.");
+      m.def_submodule("_bench", "The benchmarks as functions returning their JSON as dicts.");
   bind_bench(bench);
 }
