@@ -27,6 +27,7 @@ IkBenchSettings = _bench.IkBenchSettings
 IkBenchResult = _bench.IkBenchResult
 PlanBenchSettings = _bench.PlanBenchSettings
 PlanBenchResult = _bench.PlanBenchResult
+ProblemFiles = _bench.ProblemFiles
 find_problems = _bench.find_problems
 merge_ik = _bench.merge_ik
 merge_plan = _bench.merge_plan

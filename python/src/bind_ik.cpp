@@ -27,11 +27,35 @@ py::dict result_dict(const IkResult& r) {
   return d;
 }
 
+/// Where a batch writes its answers: the numpy buffers (allocated under the GIL, written without
+/// it) and, for the modes that collect them, every solution.
+struct BatchOut {
+  int dof = 0;
+  double* q = nullptr;
+  bool* solved = nullptr;
+  int* status = nullptr;
+  int* iterations = nullptr;
+  double* elapsed = nullptr;
+  double* error = nullptr;
+  std::vector<std::vector<VecX>>* solutions = nullptr;
+};
+
 /// Solves poses[i] from seeds[i] (or the one seed) for i in [begin, end) with `solver`.
 void solve_range(IkSolver& solver, const std::vector<Pose>& poses, const std::vector<VecX>& seeds,
-                 const IkSettings& settings, size_t begin, size_t end, std::vector<IkResult>& out) {
-  for (size_t i = begin; i < end; ++i)
-    out[i] = solver.solve(poses[i], seeds.size() == 1 ? seeds[0] : seeds[i], settings);
+                 const IkSettings& settings, size_t begin, size_t end, const BatchOut& out) {
+  const auto dof = static_cast<size_t>(out.dof);
+  for (size_t i = begin; i < end; ++i) {
+    IkResult r = solver.solve(poses[i], seeds.size() == 1 ? seeds[0] : seeds[i], settings);
+    for (size_t j = 0; j < dof; ++j)
+      out.q[i * dof + j] =
+          r.solved() ? r.q[static_cast<Eigen::Index>(j)] : std::numeric_limits<double>::quiet_NaN();
+    out.solved[i] = r.solved();
+    out.status[i] = static_cast<int>(r.status);
+    out.iterations[i] = r.iterations;
+    out.elapsed[i] = r.elapsed_s;
+    for (int k = 0; k < 6; ++k) out.error[i * 6 + static_cast<size_t>(k)] = r.error[k];
+    if (out.solutions) (*out.solutions)[i] = std::move(r.solutions);
+  }
 }
 
 }  // namespace
@@ -132,14 +156,28 @@ void bind_ik(py::module_& m) {
               throw InvalidArgument("solve_batch: " + std::to_string(q0.size()) + " seeds for " +
                                     std::to_string(X.size()) + " poses");
             if (threads < 1) throw InvalidArgument("solve_batch: threads must be >= 1");
-            std::vector<IkResult> results(X.size());
+            const auto n = static_cast<py::ssize_t>(X.size());
+            Array q({n, py::ssize_t{dof}});
+            py::array_t<bool> solved(n);
+            py::array_t<int> status(n), iterations(n);
+            Array elapsed(n), error({n, py::ssize_t{6}});
+            std::vector<std::vector<VecX>> solutions(settings.mode == IkMode::kFirst ? 0
+                                                                                     : X.size());
+            const BatchOut out{dof,
+                               q.mutable_data(),
+                               solved.mutable_data(),
+                               status.mutable_data(),
+                               iterations.mutable_data(),
+                               elapsed.mutable_data(),
+                               error.mutable_data(),
+                               settings.mode == IkMode::kFirst ? nullptr : &solutions};
             {
               py::gil_scoped_release release;
               const size_t T =
                   std::min<size_t>(static_cast<size_t>(threads), std::max<size_t>(X.size(), 1));
               if (T <= 1) {
                 std::lock_guard lock(s.mutex);
-                solve_range(*s.solver, X, q0, settings, 0, X.size(), results);
+                solve_range(*s.solver, X, q0, settings, 0, X.size(), out);
               } else {
                 std::vector<std::thread> pool;
                 std::vector<std::exception_ptr> errors(T);
@@ -150,7 +188,7 @@ void bind_ik(py::module_& m) {
                   pool.emplace_back([&, t] {
                     try {
                       solve_range(*solvers[t], X, q0, settings, t * chunk,
-                                  std::min(X.size(), (t + 1) * chunk), results);
+                                  std::min(X.size(), (t + 1) * chunk), out);
                     } catch (...) {
                       errors[t] = std::current_exception();
                     }
@@ -159,22 +197,6 @@ void bind_ik(py::module_& m) {
                 for (auto& e : errors)
                   if (e) std::rethrow_exception(e);
               }
-            }
-            const auto n = static_cast<py::ssize_t>(X.size());
-            Array q({n, py::ssize_t{dof}});
-            py::array_t<bool> solved(n);
-            py::array_t<int> status(n), iterations(n);
-            Array elapsed(n), error({n, py::ssize_t{6}});
-            double* qd = q.mutable_data();
-            for (py::ssize_t i = 0; i < n; ++i) {
-              const IkResult& r = results[static_cast<size_t>(i)];
-              for (int j = 0; j < dof; ++j)
-                qd[i * dof + j] = r.solved() ? r.q[j] : std::numeric_limits<double>::quiet_NaN();
-              solved.mutable_data()[i] = r.solved();
-              status.mutable_data()[i] = static_cast<int>(r.status);
-              iterations.mutable_data()[i] = r.iterations;
-              elapsed.mutable_data()[i] = r.elapsed_s;
-              for (int k = 0; k < 6; ++k) error.mutable_data()[i * 6 + k] = r.error[k];
             }
             py::dict d;
             d["q"] = q;
@@ -185,7 +207,7 @@ void bind_ik(py::module_& m) {
             d["error"] = error;
             if (settings.mode != IkMode::kFirst) {
               py::list sols;
-              for (const auto& r : results) sols.append(configurations_to_array(r.solutions, dof));
+              for (const auto& found : solutions) sols.append(configurations_to_array(found, dof));
               d["solutions"] = sols;
             }
             return d;
