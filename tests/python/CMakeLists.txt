@@ -1,6 +1,6 @@
-# The Python module's pytest suites, one CTest test per file (label `python`; `shared-data` too
-# for those that read ARMKIT_SHARED_DIR). Without pybind11 the tests report "skipped: <why>";
-# run_pytest.py does the same when numpy or pytest is missing.
+# The Python module's pytest suites, one CTest test per file (label `python`; `shared` and
+# `shared-data` too for those that read ARMKIT_SHARED_DIR). Without pybind11 the tests report
+# "skipped: <why>"; run_pytest.py does the same when numpy or pytest is missing.
 set(py_tests model ik planning task bench)
 set(py_shared_tests dask)
 if(ARMKIT_PYTHON_MISSING)
@@ -17,7 +17,7 @@ foreach(t IN LISTS py_tests py_shared_tests)
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   set(labels python)
   if(t IN_LIST py_shared_tests)
-    list(APPEND labels shared-data)
+    list(APPEND labels shared shared-data)
   endif()
   set_tests_properties(python.${t} PROPERTIES LABELS "${labels}" SKIP_REGULAR_EXPRESSION "skipped:"
     ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;ARMKIT_SHARED_DIR=${ARMKIT_SHARED_DIR}"

@@ -1,5 +1,6 @@
 """The Dask scale-out: plan-bench and ik-bench sharded over a LocalCluster of two worker processes
-give the one-process results for the same seeds. Needs the shared data (ARMKIT_SHARED_DIR)."""
+give the one-process results for the same seeds; collision-bench. Needs the shared data
+(ARMKIT_SHARED_DIR)."""
 
 import os
 import pathlib
@@ -57,3 +58,10 @@ def test_ik_bench_on_two_workers_equals_one_process(client):
     keep = ("solver", "solve_rate", "wrong", "mean_attempts", "mean_iterations", "deterministic")
     assert [{k: r[k] for k in keep} for r in one["results"]] == [{k: r[k] for k in keep} for r in two["results"]]
     assert one["samples"] == two["samples"] == 300
+
+
+def test_collision_bench_returns_its_json():
+    d = armkit.bench.collision(str(UR5 / "ur5.urdf"), [str(PROBLEMS / "box_ur5")], srdf=str(UR5 / "ur5.srdf"),
+                               samples=200, max_per_dir=1)
+    assert d["problems"] == 1 and d["samples"] == 200 and d["disagreements"] == 0
+    assert [r["checker"] for r in d["results"]] == ["armkit", "fcl_broadphase", "fcl_all_pairs"]
