@@ -70,22 +70,32 @@ def dask_speedup(shared, repeats, seeds):
     root = os.path.join(shared, "problems/mbm/ur5")
     folders = sorted(os.path.join(root, f) for f in os.listdir(root))
     kw = dict(srdf=os.path.join(ur5, "ur5.srdf"), seeds=seeds, no_peer=True)
-    one_s, two_s, same = [], [], True
+    one_s, two_s, one_cpu, makespan_cpu, same = [], [], [], [], True
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
         for _ in range(repeats):
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             one, r1 = armkit.bench.plan(os.path.join(ur5, "ur5.urdf"), folders, return_result=True, **kw)
             one_s.append(time.perf_counter() - t)
+            one_cpu.append(time.process_time() - c)
+            # CPU seconds of each worker process during the sharded run: on a machine whose cores
+            # are shared with other work, the busiest worker's CPU time is the run's length on
+            # two free cores (the driver only waits).
+            before = client.run(time.process_time)
             t = time.perf_counter()
             two, r2 = armkit.bench.plan(os.path.join(ur5, "ur5.urdf"), folders, client=client,
                                         return_result=True, **kw)
             two_s.append(time.perf_counter() - t)
+            after = client.run(time.process_time)
+            makespan_cpu.append(max(after[w] - before[w] for w in after))
             same = same and armkit.bench.same_runs(r1, r2)
     a, b = statistics.median(one_s), statistics.median(two_s)
+    ca, cb = statistics.median(one_cpu), statistics.median(makespan_cpu)
     return {"dask_problems": one["problems"], "dask_seeds": seeds, "dask_one_process_s": a,
-            "dask_two_workers_s": b, "dask_speedup": a / b, "dask_identical_runs": same,
-            "dask_success_rate": one["results"][0]["success_rate"]}
+            "dask_two_workers_s": b, "dask_speedup": a / b, "dask_one_process_cpu_s": ca,
+            "dask_busiest_worker_cpu_s": cb, "dask_speedup_cpu": ca / cb,
+            "dask_identical_runs": same, "dask_success_rate": one["results"][0]["success_rate"],
+            "load_average": os.getloadavg()[0]}
 
 
 def main():
