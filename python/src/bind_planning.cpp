@@ -49,6 +49,14 @@ AllowedCollisionMatrix make_acm(const RobotModelPtr& model, const std::string& s
   throw InvalidArgument("CollisionModel: acm must be 'compute' or 'none', not '" + acm + "'");
 }
 
+/// Runs f(scene, context) on the scene's own context, under its lock and without the GIL.
+template <typename F>
+auto query(const Scene& s, F f) {
+  py::gil_scoped_release release;
+  std::lock_guard lock(*s.ctx_mutex);
+  return f(*s.scene, *s.ctx);
+}
+
 }  // namespace
 
 void bind_planning(py::module_& m) {
@@ -212,13 +220,17 @@ void bind_planning(py::module_& m) {
       .def(
           "in_collision",
           [](const Scene& s, const Eigen::Ref<const VecX>& q) {
-            return s.scene->in_collision(*s.ctx, q);
+            return query(s, [&](const CollisionScene& w, CollisionContext& c) {
+              return w.in_collision(c, q);
+            });
           },
           py::arg("q"), "True if the robot at q (model configuration) touches itself or the scene.")
       .def(
           "in_collision_exact",
           [](const Scene& s, const Eigen::Ref<const VecX>& q) {
-            return s.scene->in_collision_exact(*s.ctx, q);
+            return query(s, [&](const CollisionScene& w, CollisionContext& c) {
+              return w.in_collision_exact(c, q);
+            });
           },
           py::arg("q"))
       .def(
@@ -240,14 +252,18 @@ void bind_planning(py::module_& m) {
       .def(
           "motion_free",
           [](const Scene& s, const Eigen::Ref<const VecX>& a, const Eigen::Ref<const VecX>& b) {
-            return s.scene->motion_free(*s.ctx, a, b);
+            return query(s, [&](const CollisionScene& w, CollisionContext& c) {
+              return w.motion_free(c, a, b);
+            });
           },
           py::arg("q_a"), py::arg("q_b"))
       .def(
           "colliding_pairs",
           [](const Scene& s, const Eigen::Ref<const VecX>& q) {
             std::vector<std::tuple<std::string, std::string, bool>> out;
-            for (const auto& p : s.scene->colliding_pairs(*s.ctx, q))
+            for (const auto& p : query(s, [&](const CollisionScene&w, CollisionContext&c) {
+                   return w.colliding_pairs(c, q);
+                 }))
               out.emplace_back(p.first, p.second, p.with_scene);
             return out;
           },
@@ -255,10 +271,15 @@ void bind_planning(py::module_& m) {
       .def(
           "clearance",
           [](const Scene& s, const Eigen::Ref<const VecX>& q) {
-            return s.scene->scene_clearance(*s.ctx, q);
+            return query(s, [&](const CollisionScene& w, CollisionContext& c) {
+              return w.scene_clearance(c, q);
+            });
           },
           py::arg("q"), "Smallest distance (m) between the robot and the scene at q.")
-      .def_property_readonly("checks", [](const Scene& s) { return s.ctx->checks(); });
+      .def_property_readonly("checks", [](const Scene& s) {
+        std::lock_guard lock(*s.ctx_mutex);
+        return s.ctx->checks();
+      });
 
   py::class_<PlanningGroup>(m, "PlanningGroup", "The configuration entries a planner moves.")
       .def_readonly("name", &PlanningGroup::name)
