@@ -117,3 +117,27 @@ def test_velocity_ik_follows_a_twist(chain):
     # Damped least squares: the twist up to the damping near singularities.
     np.testing.assert_allclose(chain.jacobian(q) @ r["qdot"], twist, atol=5e-5)
     assert r["manipulability"] > 0
+
+
+def test_a_batch_releases_the_gil(chain):
+    """Python code runs on another thread while a batch solves (it could not if the GIL were held)."""
+    import time
+
+    _, poses = reachable(chain, 20000)
+    solver = armkit.IkSolver(chain, "armkit")
+    span = {}
+
+    def work():
+        span["start"] = time.perf_counter()
+        solver.solve_batch(poses)
+        span["end"] = time.perf_counter()
+
+    t = threading.Thread(target=work)
+    ticks = []
+    t.start()
+    while t.is_alive():
+        ticks.append(time.perf_counter())
+        time.sleep(0.001)
+    t.join()
+    inside = [x for x in ticks if span["start"] + 0.01 < x < span["end"] - 0.01]
+    assert span["end"] - span["start"] < 0.05 or len(inside) >= 3
