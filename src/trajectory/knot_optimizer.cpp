@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "spline_core.hpp"
@@ -95,6 +96,53 @@ double derivative(const Problem& p, const Constraint& c, int i) {
   return 0.0;
 }
 
+// A row's derivative as a linear form of the knot sensitivities: d(value)/dh_i =
+// a0·dM(j,k) + a1·dM(j,k+1) + b0·dV(j,k) + b1·dV(j,k+1) + e·[i = k] (the same as derivative(),
+// with the coefficients computed once per point instead of once per duration).
+struct Linear {
+  double a0 = 0.0, a1 = 0.0, b0 = 0.0, b1 = 0.0, e = 0.0;
+};
+
+Linear linear_form(const Problem& p, const Constraint& c) {
+  const RestSplineWork& w = p.w;
+  const double* h = p.h.data();
+  const int j = c.j, k = c.k;
+  Linear f;
+  switch (c.kind) {
+    case Kind::kAcceleration:
+      f.a0 = sign(w.M(j, k)) / p.L.acceleration[j];
+      break;
+    case Kind::kVelocity:
+      f.b0 = sign(w.V(j, k)) / p.L.velocity[j];
+      break;
+    case Kind::kInterior: {
+      const double m0 = w.M(j, k), m1 = w.M(j, k + 1);
+      const double s = sign(interior(w, h, j, k)) / p.L.velocity[j];
+      if (m0 * m1 < 0.0) {
+        const double e = m0 - m1;
+        f.b0 = s;
+        f.a0 = s * 0.5 * h[k] * (2.0 * m0 * e - m0 * m0) / (e * e);
+        f.a1 = s * 0.5 * h[k] * m0 * m0 / (e * e);
+        f.e = s * 0.5 * m0 * m0 / e;
+      } else if (std::abs(m0) > std::abs(m1)) {
+        f.b1 = s;
+      } else {
+        f.b0 = s;
+      }
+      break;
+    }
+    case Kind::kJerk: {
+      const double dm = w.M(j, k + 1) - w.M(j, k);
+      const double s = sign(dm) / p.L.jerk[j];
+      f.a0 = -s / h[k];
+      f.a1 = s / h[k];
+      f.e = -s * dm / (h[k] * h[k]);
+      break;
+    }
+  }
+  return f;
+}
+
 double objective(unsigned n, const double* x, double* grad, void* data) {
   const auto& p = *static_cast<const Problem*>(data);
   double f = 0.0;
@@ -125,6 +173,192 @@ void constraints(unsigned m, double* result, unsigned n, const double* x, double
           derivative(p, p.cons[c], static_cast<int>(i)) * p.h0[i];  // chain rule: dh/dx = h0
   }
 }
+
+// A symmetric positive definite band matrix, its lower band stored: a(d, c) = A(c + d, c) for
+// d = 0 … bw. Factored in place (Cholesky, L in the same band).
+struct Band {
+  int n = 0, bw = 0;
+  MatX a;
+  void reset(int size, int bandwidth) {
+    n = size;
+    bw = std::min(bandwidth, size - 1);
+    a.setZero(bw + 1, n);
+  }
+  void add(int r, int c, double v) { a(r - c, c) += v; }  // r ≥ c, r − c ≤ bw
+  bool factor() {
+    for (int j = 0; j < n; ++j) {
+      double s = a(0, j);
+      for (int k = std::max(0, j - bw); k < j; ++k) s -= a(j - k, k) * a(j - k, k);
+      if (!(s > 0.0)) return false;
+      const double d = std::sqrt(s);
+      a(0, j) = d;
+      for (int i = j + 1; i <= std::min(n - 1, j + bw); ++i) {
+        double t = a(i - j, j);
+        for (int k = std::max(0, i - bw); k < j; ++k) t -= a(i - k, k) * a(j - k, k);
+        a(i - j, j) = t / d;
+      }
+    }
+    return true;
+  }
+  void solve(VecX& x) const {
+    for (int i = 0; i < n; ++i) {
+      double s = x[i];
+      for (int k = std::max(0, i - bw); k < i; ++k) s -= a(i - k, k) * x[k];
+      x[i] = s / a(0, i);
+    }
+    for (int i = n - 1; i >= 0; --i) {
+      double s = x[i];
+      for (int k = i + 1; k <= std::min(n - 1, i + bw); ++k) s -= a(k - i, i) * x[k];
+      x[i] = s / a(0, i);
+    }
+  }
+};
+
+// Every limit row of the spline, ordered by knot (or segment) index.
+std::vector<Constraint> all_rows(int N, int dof, bool jerk) {
+  std::vector<Constraint> rows;
+  for (int k = 0; k < N; ++k)
+    for (int j = 0; j < dof; ++j) {
+      if (k >= 1) {
+        rows.push_back({Kind::kAcceleration, k, j});
+        rows.push_back({Kind::kVelocity, k, j});
+      }
+      rows.push_back({Kind::kInterior, k, j});
+      if (jerk) rows.push_back({Kind::kJerk, k, j});
+    }
+  return rows;
+}
+
+// The work of one interior-point run: the selected rows, their values, the band Jacobian in
+// log(h) (row c, column i at J(c, i − k_c + W)) and the Newton system.
+struct InteriorPoint {
+  Problem& p;
+  const InteriorPointOptions& o;
+  int W;
+  double T0;
+  std::vector<Constraint> all;
+  std::vector<unsigned char> selected;  // per row of `all`
+  std::vector<int> pick;                // row of `all` behind each selected row
+  std::vector<double> r;                // values of the selected rows at the current point
+  std::vector<double> now, trial;       // values of every row at the current and a trial point
+  std::vector<int> start, order;  // selected rows at knot k: order[start[k] … start[k+1]−1]
+  std::vector<Linear> lin;        // derivative forms of the selected rows
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J;
+  Band H;
+  VecX grad, step;
+
+  bool feasible() const {
+    return detail::feasibility_scale(p.w.ratios(p.h.data(), p.L)) < 1.0 - 1e-12;
+  }
+  void values(std::vector<double>& v) const {
+    v.resize(all.size());
+    for (size_t q = 0; q < all.size(); ++q) v[q] = value(p, all[q]);
+  }
+  // Selects the rows of `all` above `threshold` in `v` (values at the current point in `now`);
+  // returns how many were added.
+  size_t add_rows(const std::vector<double>& v, double threshold) {
+    selected.resize(all.size(), 0);
+    const size_t before = p.cons.size();
+    for (size_t q = 0; q < all.size(); ++q)
+      if (!selected[q] && v[q] > threshold) {
+        selected[q] = 1;
+        pick.push_back(static_cast<int>(q));
+        p.cons.push_back(all[q]);
+        r.push_back(now[q]);
+      }
+    if (p.cons.size() != before) index();
+    return p.cons.size() - before;
+  }
+  void index() {
+    start.assign(static_cast<size_t>(p.w.N) + 2, 0);
+    for (const Constraint& c : p.cons) ++start[static_cast<size_t>(c.k) + 1];
+    for (size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+    order.resize(p.cons.size());
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (size_t q = 0; q < p.cons.size(); ++q)
+      order[static_cast<size_t>(fill[static_cast<size_t>(p.cons[q].k)]++)] = static_cast<int>(q);
+  }
+  // The time scale that brings every row of v within its limit (feasibility_scale()).
+  double scale(const std::vector<double>& v) const {
+    double rv = 0.0, ra = 0.0, rj = 0.0;
+    for (size_t q = 0; q < all.size(); ++q) {
+      const Kind k = all[q].kind;
+      double& x = k == Kind::kAcceleration ? ra : k == Kind::kJerk ? rj : rv;
+      x = std::max(x, v[q]);
+    }
+    return std::max({rv, std::sqrt(ra), std::cbrt(rj)});
+  }
+  // Largest value over the rows not selected, in v.
+  double unselected_max(const std::vector<double>& v) const {
+    double m = 0.0;
+    for (size_t q = 0; q < all.size(); ++q)
+      if (!selected[q]) m = std::max(m, v[q]);
+    return m;
+  }
+  void jacobian() {
+    const int N = p.w.N;
+    const auto m = static_cast<Eigen::Index>(p.cons.size());
+    J.setZero(m, 2 * W + 1);
+    lin.resize(static_cast<size_t>(m));
+    for (size_t c = 0; c < p.cons.size(); ++c) lin[c] = linear_form(p, p.cons[c]);
+    int first = 0, last = -1;
+    for (int i = 0; i < N; ++i) {
+      p.w.local_sensitivities(p.h.data(), i, o.window, p.dM, p.dV, first, last);
+      const double hi = p.h[i];
+      for (int k = std::max(first, i - W); k <= std::min({last, N - 1, i + W}); ++k) {
+        const int kn = std::min(k + 1, last);  // segment rows need k + 1 inside the window
+        for (int q = start[static_cast<size_t>(k)]; q < start[static_cast<size_t>(k) + 1]; ++q) {
+          const int c = order[static_cast<size_t>(q)];
+          const Linear& f = lin[static_cast<size_t>(c)];
+          const int j = p.cons[static_cast<size_t>(c)].j;
+          if (kn == k && (f.a1 != 0.0 || f.b1 != 0.0)) continue;
+          double d = f.a0 * p.dM(j, k) + f.b0 * p.dV(j, k);
+          if (kn != k) d += f.a1 * p.dM(j, kn) + f.b1 * p.dV(j, kn);
+          if (i == k) d += f.e;
+          J(c, i - k + W) = hi * d;
+        }
+      }
+    }
+  }
+  // J·v for the selected rows.
+  void times(const VecX& v, VecX& out) const {
+    const int N = p.w.N;
+    out.resize(static_cast<Eigen::Index>(p.cons.size()));
+    for (size_t c = 0; c < p.cons.size(); ++c) {
+      const int k = p.cons[c].k;
+      double d = 0.0;
+      for (int i = std::max(0, k - W); i <= std::min(N - 1, k + W); ++i)
+        d += J(static_cast<Eigen::Index>(c), i - k + W) * v[i];
+      out[static_cast<Eigen::Index>(c)] = d;
+    }
+  }
+  // Primal-dual Newton direction for the rows r(y) − 1 + s = 0, s·z = mu (the curvature of the
+  // rows left out of the Hessian): (H + Jᵀ·D·J)·dy = −∇f − Jᵀ·(mu/s + D·(r − 1 + s)), D = z/s.
+  bool direction(const VecX& s, const VecX& z, double mu) {
+    const int N = p.w.N;
+    H.reset(N, 2 * W);
+    grad = p.h / T0;
+    for (int i = 0; i < N; ++i) H.add(i, i, p.h[i] / T0 + 1e-9);
+    for (size_t c = 0; c < p.cons.size(); ++c) {
+      const auto ci = static_cast<Eigen::Index>(c);
+      const int k = p.cons[c].k;
+      const double d = z[ci] / s[ci];
+      const double e = mu / s[ci] + d * (r[c] - 1.0 + s[ci]);
+      const int lo = std::max(0, k - W), hi = std::min(N - 1, k + W);
+      const auto row = J.row(ci);
+      for (int a = lo; a <= hi; ++a) {
+        const double ja = row[a - k + W];
+        if (ja == 0.0) continue;
+        grad[a] += e * ja;
+        for (int b = a; b <= hi; ++b) H.add(b, a, d * ja * row[b - k + W]);
+      }
+    }
+    if (!H.factor()) return false;
+    step = -grad;
+    H.solve(step);
+    return step.allFinite();
+  }
+};
 
 }  // namespace
 
@@ -171,6 +405,99 @@ bool optimize_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const Trajec
   if (r < 0 && r != NLOPT_ROUNDOFF_LIMITED) return false;
   if (p.singular) return false;
   for (unsigned i = 0; i < n; ++i) h[i] = p.h0[i] * x[i];
+  return std::isfinite(h.sum());
+}
+
+}  // namespace armkit::detail
+
+namespace armkit::detail {
+
+bool interior_point_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLimits& L,
+                               const InteriorPointOptions& o, int& evaluations) {
+  const int N = w.N;
+  Problem p{w, P, L, h, h, 1.0, {}, MatX(N - 1, w.dof), MatX(w.dof, N + 1), MatX(w.dof, N + 1)};
+  InteriorPoint b{p,  o,  o.window + 2, h.sum(), all_rows(N, w.dof, L.has_jerk()),
+                  {}, {}, {},           {},      {},
+                  {}, {}, {},           {},      {},
+                  {}, {}};
+  ++evaluations;
+  if (!w.solve(P, p.h.data())) return false;
+  b.values(b.now);
+  b.add_rows(b.now, o.row_threshold);
+  auto m = static_cast<Eigen::Index>(p.cons.size());
+  if (m == 0) return false;
+  VecX s(m), z(m), ds(m), dz(m), Jdy(m);
+  for (Eigen::Index c = 0; c < m; ++c) {
+    s[c] = std::max(1.0 - b.r[static_cast<size_t>(c)], 1e-2);
+    z[c] = 1.0 / static_cast<double>(m);
+  }
+  double mu = o.mu_start * s.dot(z) / static_cast<double>(m);
+  VecX y = p.h.array().log(), best = h;
+  double best_T = h.sum() * detail::feasibility_scale(w.ratios(h.data(), L));
+  const double T_start = best_T;
+  int used = 1;
+  const auto fraction = [](const VecX& v, const VecX& dv, double tau) {
+    double a = 1.0;
+    for (Eigen::Index c = 0; c < v.size(); ++c)
+      if (dv[c] < 0.0) a = std::min(a, -tau * v[c] / dv[c]);
+    return a;
+  };
+  while (used < o.max_evaluations) {
+    b.jacobian();
+    if (!b.direction(s, z, mu)) break;
+    b.times(b.step, Jdy);
+    for (Eigen::Index c = 0; c < m; ++c) {
+      ds[c] = -(b.r[static_cast<size_t>(c)] - 1.0 + s[c]) - Jdy[c];
+      dz[c] = mu / s[c] - z[c] - z[c] / s[c] * ds[c];
+    }
+    double ap = std::min(1.0, o.max_step / std::max(1e-300, b.step.cwiseAbs().maxCoeff()));
+    ap = std::min(ap, fraction(s, ds, 0.99));
+    const double ad = fraction(z, dz, 0.99);
+    ++used;
+    p.h = (y + ap * b.step).array().exp();
+    bool solved = w.solve(P, p.h.data());
+    if (solved) b.values(b.trial);
+    // A row outside the model that the step drove near its limit joins it, and the step is
+    // taken again from the same point.
+    if (solved && b.unselected_max(b.trial) > o.join_threshold) {
+      b.add_rows(b.trial, o.row_threshold);
+      const auto m2 = static_cast<Eigen::Index>(p.cons.size());
+      const double gap = s.dot(z) / static_cast<double>(m);
+      s.conservativeResize(m2);
+      z.conservativeResize(m2);
+      for (Eigen::Index c = m; c < m2; ++c) {
+        s[c] = std::max(1.0 - b.r[static_cast<size_t>(c)], 1e-2);
+        z[c] = gap / s[c];
+      }
+      m = m2;
+      ds.resize(m);
+      dz.resize(m);
+      solved = false;
+    }
+    if (!solved) {
+      p.h = y.array().exp();
+      ++used;
+      if (!w.solve(P, p.h.data())) break;
+      continue;
+    }
+    y += ap * b.step;
+    s += ap * ds;
+    z += ad * dz;
+    std::swap(b.now, b.trial);
+    for (Eigen::Index c = 0; c < m; ++c)
+      b.r[static_cast<size_t>(c)] = b.now[static_cast<size_t>(b.pick[static_cast<size_t>(c)])];
+    const double T = p.h.sum() * b.scale(b.now);
+    if (T < best_T) {
+      best_T = T;
+      best = p.h;
+    }
+    const double gap = s.dot(z) / static_cast<double>(m);
+    if (gap < o.mu_end / static_cast<double>(m)) break;
+    mu = o.mu_factor * gap;
+  }
+  evaluations += used - 1;
+  if (!(best_T < T_start)) return false;
+  h = best;
   return std::isfinite(h.sum());
 }
 

@@ -17,6 +17,9 @@ RestSplineWork::RestSplineWork(int dof_, int num_waypoints)
       sup_(static_cast<size_t>(num_waypoints)),
       du2_(static_cast<size_t>(num_waypoints)),
       pivot_(static_cast<size_t>(num_waypoints)),
+      a_diag_(static_cast<size_t>(num_waypoints)),
+      a_sub_(static_cast<size_t>(num_waypoints)),
+      a_sup_(static_cast<size_t>(num_waypoints)),
       B_(num_waypoints, dof_) {}
 
 // Unknowns: accelerations M_1 … M_{N−1} (M_0 = M_N = 0). The extra knots Q_1 and Q_{N−1} follow
@@ -59,6 +62,9 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
       }
     }
   }
+  a_diag_ = diag_;
+  a_sub_ = sub_;
+  a_sup_ = sup_;
   if (!factor()) return false;
   apply_inverse(B_);
   if (!B_.allFinite()) return false;
@@ -74,59 +80,66 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
   return true;
 }
 
-// dgttrf: sub_[r] is A[r][r−1], so the multiplier of row i + 1 goes to sub_[i + 1]; a row
-// interchange moves fill-in to the second superdiagonal du2_.
-bool RestSplineWork::factor() {
-  const int m = N - 1;
-  auto dl = [this](int i) -> double& { return sub_[static_cast<size_t>(i + 1)]; };
-  auto D = [this](int i) -> double& { return diag_[static_cast<size_t>(i)]; };
-  auto U = [this](int i) -> double& { return sup_[static_cast<size_t>(i)]; };
-  std::fill(du2_.begin(), du2_.end(), 0.0);
+namespace {
+
+// dgttrf on the m rows of a tridiagonal system: sub[r] is A[r][r−1], so the multiplier of row
+// i + 1 goes to sub[i + 1]; a row interchange moves fill-in to the second superdiagonal du2.
+bool tri_factor(int m, double* sub, double* diag, double* sup, double* du2, unsigned char* piv) {
+  auto dl = [sub](int i) -> double& { return sub[i + 1]; };
+  std::fill(du2, du2 + m, 0.0);
   for (int i = 0; i < m - 1; ++i) {
-    if (std::abs(D(i)) >= std::abs(dl(i))) {
-      if (D(i) == 0.0) return false;
-      const double fact = dl(i) / D(i);
+    if (std::abs(diag[i]) >= std::abs(dl(i))) {
+      if (diag[i] == 0.0) return false;
+      const double fact = dl(i) / diag[i];
       dl(i) = fact;
-      D(i + 1) -= fact * U(i);
-      pivot_[static_cast<size_t>(i)] = 0;
+      diag[i + 1] -= fact * sup[i];
+      piv[i] = 0;
     } else {
-      const double fact = D(i) / dl(i);
-      D(i) = dl(i);
+      const double fact = diag[i] / dl(i);
+      diag[i] = dl(i);
       dl(i) = fact;
-      const double temp = U(i);
-      U(i) = D(i + 1);
-      D(i + 1) = temp - fact * D(i + 1);
+      const double temp = sup[i];
+      sup[i] = diag[i + 1];
+      diag[i + 1] = temp - fact * diag[i + 1];
       if (i < m - 2) {
-        du2_[static_cast<size_t>(i)] = U(i + 1);
-        U(i + 1) = -fact * U(i + 1);
+        du2[i] = sup[i + 1];
+        sup[i + 1] = -fact * sup[i + 1];
       }
-      pivot_[static_cast<size_t>(i)] = 1;
+      piv[i] = 1;
     }
   }
-  return D(m - 1) != 0.0;
+  return diag[m - 1] != 0.0;
 }
 
-void RestSplineWork::apply_inverse(MatX& B) const {
-  const int m = N - 1;
-  auto dl = [this](int i) { return sub_[static_cast<size_t>(i + 1)]; };
+// Solves with the factors of tri_factor, B (m rows) in place.
+void tri_apply(int m, const double* sub, const double* diag, const double* sup, const double* du2,
+               const unsigned char* piv, Eigen::Ref<MatX> B) {
   for (int i = 0; i < m - 1; ++i) {
-    if (pivot_[static_cast<size_t>(i)] == 0) {
-      B.row(i + 1) -= dl(i) * B.row(i);
+    if (piv[i] == 0) {
+      B.row(i + 1) -= sub[i + 1] * B.row(i);
     } else {
       for (Eigen::Index c = 0; c < B.cols(); ++c) {
         const double temp = B(i, c);
         B(i, c) = B(i + 1, c);
-        B(i + 1, c) = temp - dl(i) * B(i, c);
+        B(i + 1, c) = temp - sub[i + 1] * B(i, c);
       }
     }
   }
-  const auto D = [this](int i) { return diag_[static_cast<size_t>(i)]; };
-  const auto U = [this](int i) { return sup_[static_cast<size_t>(i)]; };
-  B.row(m - 1) /= D(m - 1);
-  if (m >= 2) B.row(m - 2) = (B.row(m - 2) - U(m - 2) * B.row(m - 1)) / D(m - 2);
+  B.row(m - 1) /= diag[m - 1];
+  if (m >= 2) B.row(m - 2) = (B.row(m - 2) - sup[m - 2] * B.row(m - 1)) / diag[m - 2];
   for (int i = m - 3; i >= 0; --i)
-    B.row(i) =
-        (B.row(i) - U(i) * B.row(i + 1) - du2_[static_cast<size_t>(i)] * B.row(i + 2)) / D(i);
+    B.row(i) = (B.row(i) - sup[i] * B.row(i + 1) - du2[i] * B.row(i + 2)) / diag[i];
+}
+
+}  // namespace
+
+bool RestSplineWork::factor() {
+  return tri_factor(N - 1, sub_.data(), diag_.data(), sup_.data(), du2_.data(), pivot_.data());
+}
+
+void RestSplineWork::apply_inverse(MatX& B) const {
+  tri_apply(N - 1, sub_.data(), diag_.data(), sup_.data(), du2_.data(), pivot_.data(),
+            B.topRows(N - 1));
 }
 
 // dM/dh_i and dV/dh_i into dM, dV. The system F(z, h) = 0 of the knot accelerations
@@ -187,6 +200,111 @@ void RestSplineWork::sensitivities(const double* h, int i, MatX& G, MatX& dM, Ma
       out -= (Q.col(k + 1) - Q.col(k)) / (h[k] * h[k]) + (2.0 * M.col(k) + M.col(k + 1)) / 6.0;
   }
   dV.col(N).setZero();
+}
+
+// As sensitivities(), on the rows lo … hi of the system only: ∂F/∂h_i has its nonzero rows in
+// i − 2 … i + 1, and the window's sub-system (the couplings to rows outside dropped) stands for
+// A⁻¹, whose entries decay geometrically with the distance to the diagonal.
+void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX& dM, MatX& dV,
+                                         int& first, int& last) const {
+  const int lo = std::max(0, i - 2 - width), hi = std::min(N - 2, i + 1 + width);
+  const int m = hi - lo + 1;
+  const auto um = static_cast<size_t>(m);
+  w_diag_.resize(um);
+  w_sub_.resize(um);
+  w_sup_.resize(um);
+  w_du2_.resize(um);
+  w_pivot_.resize(um);
+  if (w_B_.rows() != dof || w_B_.cols() < m) w_B_.resize(dof, N);
+  double* B = w_B_.data();  // column r: the right-hand side of row lo + r (dof entries)
+  std::fill(B, B + static_cast<size_t>(m) * static_cast<size_t>(dof), 0.0);
+  for (int r = 0; r < m; ++r) {
+    const auto g = static_cast<size_t>(lo + r);
+    w_diag_[static_cast<size_t>(r)] = a_diag_[g];
+    w_sub_[static_cast<size_t>(r)] = a_sub_[g];
+    w_sup_[static_cast<size_t>(r)] = a_sup_[g];
+  }
+  // ∂F/∂h_i, row by row (row = equation k − 1 of knot k), in the window only.
+  auto add = [&](int row, double cm0, int k0, double cm1, int k1, double cq, int qa, int qb) {
+    if (row < lo || row > hi) return;
+    double* out = B + static_cast<size_t>(row - lo) * static_cast<size_t>(dof);
+    for (int j = 0; j < dof; ++j)
+      out[j] += cm0 * M(j, k0) + cm1 * M(j, k1) + cq * (Q(j, qa) - Q(j, qb));
+  };
+  if (i >= 1 && i <= N - 1) add(i - 1, 2.0, i, 1.0, i + 1, 6.0 / (h[i] * h[i]), i + 1, i);
+  if (i + 1 <= N - 1) add(i, 1.0, i, 2.0, i + 1, -6.0 / (h[i] * h[i]), i + 1, i);
+  if (i == 0) {  // Q_1 = Q_0 + h_0² M_1 / 6
+    const double c = h[0] / 3.0;
+    add(0, c * (6.0 / h[1] + 6.0 / h[0]), 1, 0.0, 1, 0.0, 0, 0);
+    if (N - 1 >= 2) add(1, c * (-6.0 / h[1]), 1, 0.0, 1, 0.0, 0, 0);
+  }
+  if (i == N - 1) {  // Q_{N−1} = Q_N + h_{N−1}² M_{N−1} / 6
+    const double c = h[N - 1] / 3.0;
+    add(N - 2, c * (6.0 / h[N - 1] + 6.0 / h[N - 2]), N - 1, 0.0, N - 1, 0.0, 0, 0);
+    if (N - 2 >= 1) add(N - 3, c * (-6.0 / h[N - 2]), N - 1, 0.0, N - 1, 0.0, 0, 0);
+  }
+  if (!tri_factor(m, w_sub_.data(), w_diag_.data(), w_sup_.data(), w_du2_.data(),
+                  w_pivot_.data())) {
+    first = 0;
+    last = -1;
+    return;
+  }
+  // Solve with the columns as the rows of the system (dgttrs on the transposed layout).
+  const auto col = [&](int r) { return B + static_cast<size_t>(r) * static_cast<size_t>(dof); };
+  for (int r = 0; r < m - 1; ++r) {
+    double *x = col(r), *y = col(r + 1);
+    const double l = w_sub_[static_cast<size_t>(r) + 1];
+    if (w_pivot_[static_cast<size_t>(r)] == 0) {
+      for (int j = 0; j < dof; ++j) y[j] -= l * x[j];
+    } else {
+      for (int j = 0; j < dof; ++j) {
+        const double t = x[j];
+        x[j] = y[j];
+        y[j] = t - l * y[j];
+      }
+    }
+  }
+  for (int r = m - 1; r >= 0; --r) {
+    double* x = col(r);
+    const double d = w_diag_[static_cast<size_t>(r)];
+    const double u = r + 1 < m ? w_sup_[static_cast<size_t>(r)] : 0.0;
+    const double u2 = r + 2 < m ? w_du2_[static_cast<size_t>(r)] : 0.0;
+    const double* x1 = r + 1 < m ? col(r + 1) : x;
+    const double* x2 = r + 2 < m ? col(r + 2) : x;
+    for (int j = 0; j < dof; ++j) x[j] = (x[j] - u * x1[j] - u2 * x2[j]) / d;
+  }
+  // Knot accelerations lo + 1 … hi + 1 from the window, the two beyond it taken as unmoved.
+  dM.col(lo).setZero();
+  for (int r = 0; r < m; ++r)
+    for (int j = 0; j < dof; ++j) dM(j, lo + 1 + r) = -col(r)[j];
+  if (hi + 2 <= N) dM.col(hi + 2).setZero();
+  first = lo;
+  last = hi + 1;
+  // V_k = (Q_{k+1} − Q_k)/h_k − h_k/6·(2M_k + M_{k+1}); the extra knots Q_1 (on h_0 and M_1)
+  // and Q_{N−1} (on h_{N−1} and M_{N−1}) move too.
+  const bool has1 = lo == 0, hasn = hi == N - 2;
+  for (int k = first; k <= last; ++k) {
+    const double hk = h[k], c6 = hk / 6.0;
+    for (int j = 0; j < dof; ++j) {
+      double v = -c6 * (2.0 * dM(j, k) + dM(j, k + 1));
+      if (k + 1 == 1 || k == 1) {
+        double dq1 = has1 ? (h[0] * h[0] / 6.0) * dM(j, 1) : 0.0;
+        if (i == 0) dq1 += h[0] / 3.0 * M(j, 1);
+        v += (k + 1 == 1 ? dq1 : -dq1) / hk;
+      }
+      if (k + 1 == N - 1 || k == N - 1) {
+        double dqn = hasn ? (h[N - 1] * h[N - 1] / 6.0) * dM(j, N - 1) : 0.0;
+        if (i == N - 1) dqn += h[N - 1] / 3.0 * M(j, N - 1);
+        v += (k + 1 == N - 1 ? dqn : -dqn) / hk;
+      }
+      if (k == i) v -= (Q(j, k + 1) - Q(j, k)) / (hk * hk) + (2.0 * M(j, k) + M(j, k + 1)) / 6.0;
+      dV(j, k) = v;
+    }
+  }
+  if (last == N - 1) {
+    dV.col(N).setZero();
+    last = N;
+  }
 }
 
 double interior_velocity(double v0, double m0, double m1, double h) {

@@ -35,6 +35,12 @@ class RestSplineWork {
   // segment duration h_i (h: the durations of that solve): dM, dV (dof × N+1) are resized and
   // filled; G ((N−1) × dof) is a work buffer.
   void sensitivities(const double* h, int i, MatX& G, MatX& dM, MatX& dV) const;
+  // The same derivatives, solved on the rows of knots i − width … i + width + 1 only (the
+  // inverse of the spline system decays geometrically away from the diagonal, ≈ 0.27 per knot
+  // for even durations): the columns first … last of dM and dV (dof × N+1, sized by the caller)
+  // are filled, the others are left untouched. O(width · dof) instead of O(N · dof).
+  void local_sensitivities(const double* h, int i, int width, MatX& dM, MatX& dV, int& first,
+                           int& last) const;
 
   int dof, n, N;
   MatX Q, M, V;
@@ -44,7 +50,12 @@ class RestSplineWork {
 
   std::vector<double> diag_, sub_, sup_, du2_;
   std::vector<unsigned char> pivot_;
-  MatX B_;  // (N−1) × dof right-hand sides
+  std::vector<double> a_diag_, a_sub_, a_sup_;  // the system matrix before factoring
+  MatX B_;                                      // (N−1) × dof right-hand sides
+  // Window solve of local_sensitivities: factors and right-hand sides of its rows.
+  mutable std::vector<double> w_diag_, w_sub_, w_sup_, w_du2_;
+  mutable std::vector<unsigned char> w_pivot_;
+  mutable MatX w_B_;
 };
 
 // Time scale λ ≥ 0 that brings ratios to ≤ 1: max(r_v, sqrt(r_a), cbrt(r_j)).
@@ -70,5 +81,29 @@ struct KnotOptimizerOptions {
 // to feasibility and keeps it only if shorter. Returns false (h unchanged) when NLopt fails.
 bool optimize_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLimits& L,
                          const KnotOptimizerOptions& options, int& evaluations);
+
+// Settings of interior_point_knot_times.
+struct InteriorPointOptions {
+  int max_evaluations = 10;     // spline solves (one per step, one more when rows join)
+  int window = 2;               // knots on each side of a duration whose sensitivities count
+  double row_threshold = 0.5;   // rows below this ratio stay out of the Newton system …
+  double join_threshold = 0.9;  // … until a step takes one of them above this ratio
+  double mu_start = 1e-2;       // first barrier weight, relative to the starting gap
+  double mu_end = 1e-8;         // stop when the gap (slack · multiplier) per row is below this
+  double mu_factor = 0.1;       // barrier weight of the next step: this times the current gap
+  double max_step = 1.0;        // largest change of log(h) per step
+};
+
+// Minimises Σ h over y = log(h) with a primal-dual interior-point method: the rows r_c(h) ≤ 1 are
+// the exact per-segment limits of optimize_knot_times; each step solves
+// (diag(h)/T + Jᵀ·(z/s)·J)·dy = −∇, banded because J is built from the local sensitivities
+// (`window` knots each side of a duration), so a step costs O(N·window² + rows·window²) where
+// SLSQP's dense subproblem costs O(N²·rows). Rows start in the system when above
+// `row_threshold` and join it when a step takes them above `join_threshold` (the step is then
+// taken again). Iterates may leave the limits; each one, scaled uniformly to feasibility, is a
+// candidate and the shortest replaces h (feasible on entry). Returns false (h unchanged) when no
+// candidate is shorter than h.
+bool interior_point_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLimits& L,
+                               const InteriorPointOptions& options, int& evaluations);
 
 }  // namespace armkit::detail

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <string>
 
@@ -193,7 +194,17 @@ bool local_retime(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLim
 // scaling. The work holds h's spline on return.
 void optimize(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLimits& L,
               const SplineTimingSettings& st, int& evaluations) {
-  if (w.N > st.nlopt_max_segments) return;
+  if (st.knot_optimizer == KnotTimeOptimizer::kInteriorPoint) {
+    VecX h2 = h;
+    detail::InteriorPointOptions o;
+    o.max_evaluations = st.interior_point_max_evaluations;
+    if (detail::interior_point_knot_times(w, P, h2, L, o, evaluations) &&
+        make_feasible(w, P, h2, L) > 0.0 && h2.sum() < h.sum())
+      h = h2;
+    w.solve(P, h.data());
+    return;
+  }
+  if (st.knot_optimizer != KnotTimeOptimizer::kSlsqp || w.N > st.nlopt_max_segments) return;
   VecX h2 = h;
   detail::KnotOptimizerOptions o;
   o.max_evaluations = st.nlopt_max_evaluations;
@@ -302,21 +313,30 @@ DenseKnots profile_knots(const CubicTrajectory& raw, const MatX& P, const VecX& 
 // Distance (max-norm over joints) of the dense curve from the raw curve: at three points inside
 // every segment between new waypoints i and i+1, the smallest distance to 9 samples of the raw
 // curve between the same two points (sigma_i … sigma_{i+1}). Sampling the raw stretch can only
-// overestimate the true distance, so the tolerance test is conservative.
-double deviation_from_raw(const CubicTrajectory& dense, const VecX& t2, const CubicTrajectory& raw,
-                          const VecX& sigma) {
+// overestimate the true distance, so the tolerance test is conservative. The raw samples are
+// taken once per set of new waypoints (RawSamples) and serve every dense curve through them.
+constexpr int kRawSamples = 9;
+struct RawSamples {
+  MatX q;  // dof × (9 · segments)
+  RawSamples(const CubicTrajectory& raw, const VecX& sigma)
+      : q(raw.dof(), kRawSamples * (sigma.size() - 1)) {
+    VecX v(raw.dof()), acc(raw.dof());
+    for (Eigen::Index i = 0; i + 1 < sigma.size(); ++i)
+      for (int k = 0; k < kRawSamples; ++k)
+        raw.evaluate(sigma[i] + (sigma[i + 1] - sigma[i]) * k / (kRawSamples - 1),
+                     q.col(kRawSamples * i + k), v, acc);
+  }
+};
+double deviation_from_raw(const CubicTrajectory& dense, const VecX& t2, const RawSamples& raw) {
   const int d = dense.dof();
-  VecX a(d), b(d), v(d), acc(d);
+  VecX a(d), v(d), acc(d);
   double dev = 0.0;
-  constexpr int kRawSamples = 9;
   for (Eigen::Index i = 0; i + 1 < t2.size(); ++i)
     for (double u : {0.25, 0.5, 0.75}) {
       dense.evaluate(t2[i] + u * (t2[i + 1] - t2[i]), a, v, acc);
       double best = std::numeric_limits<double>::infinity();
-      for (int k = 0; k < kRawSamples; ++k) {
-        raw.evaluate(sigma[i] + (sigma[i + 1] - sigma[i]) * k / (kRawSamples - 1), b, v, acc);
-        best = std::min(best, (a - b).cwiseAbs().maxCoeff());
-      }
+      for (int k = 0; k < kRawSamples; ++k)
+        best = std::min(best, (a - raw.q.col(kRawSamples * i + k)).cwiseAbs().maxCoeff());
       dev = std::max(dev, best);
     }
   return dev;
@@ -349,11 +369,12 @@ SplineTimeParameterizer::SplineTimeParameterizer(SplineTimingSettings settings)
   if (!(settings_.deviation_tolerance >= 0.0) || settings_.dense_segments < 1 ||
       settings_.max_knots_per_segment < 0 || settings_.profile_grid_points < 2 ||
       settings_.retime_iterations < 0 || settings_.nlopt_max_segments < 0 ||
-      settings_.nlopt_max_evaluations < 1)
+      settings_.nlopt_max_evaluations < 1 || settings_.interior_point_max_evaluations < 1)
     throw InvalidArgument(
         "SplineTimeParameterizer: expected deviation_tolerance >= 0, dense_segments >= 1, "
         "max_knots_per_segment >= 0, profile_grid_points >= 2, retime_iterations >= 0, "
-        "nlopt_max_segments >= 0 and nlopt_max_evaluations >= 1");
+        "nlopt_max_segments >= 0, nlopt_max_evaluations >= 1 and "
+        "interior_point_max_evaluations >= 1");
 }
 
 TimingResult SplineTimeParameterizer::do_compute(const MatX& P, const TrajectoryLimits& L) const {
@@ -384,18 +405,33 @@ TimingResult SplineTimeParameterizer::do_compute(const MatX& P, const Trajectory
       VecX h2 = split_durations(dk.T);
       RestSplineWork w2(d, static_cast<int>(dk.P.cols()));
       if (!local_retime(w2, dk.P, h2, L, st.retime_iterations, diag.evaluations)) continue;
-      optimize(w2, dk.P, h2, L, st, diag.evaluations);
-      CubicTrajectory dense = w2.trajectory(h2.data(), L.joint_names);
-      const double dev = deviation_from_raw(dense, waypoint_times(h2, dk.P.cols()), raw, dk.sigma);
-      diag.path_deviation = dev;
       ++diag.iterations;
-      if (dev <= settings_.deviation_tolerance) {
-        res.trajectory = std::move(dense);
-        dense_ok = true;
-      } else {
+      // The tolerance is checked on the locally re-timed curve first, so that the optimiser runs
+      // once; its result is checked again and dropped if it moved the curve too far.
+      const VecX t2 = waypoint_times(h2, dk.P.cols());
+      const RawSamples samples(raw, dk.sigma);
+      double dev = deviation_from_raw(w2.trajectory(h2.data(), {}), t2, samples);
+      diag.path_deviation = dev;
+      if (dev > settings_.deviation_tolerance) {
         note += "densified curve with " + std::to_string(dk.P.cols()) + " points moved " +
                 std::to_string(dev) + " rad (> tolerance); ";
+        continue;
       }
+      const VecX h_local = h2;
+      optimize(w2, dk.P, h2, L, st, diag.evaluations);
+      CubicTrajectory dense = w2.trajectory(h2.data(), L.joint_names);
+      const double dev_opt = deviation_from_raw(dense, waypoint_times(h2, dk.P.cols()), samples);
+      if (dev_opt <= settings_.deviation_tolerance) {
+        diag.path_deviation = dev_opt;
+      } else {
+        note += "optimised knot times moved the curve " + std::to_string(dev_opt) +
+                " rad (> tolerance), kept the local re-timing; ";
+        h2 = h_local;
+        w2.solve(dk.P, h2.data());
+        dense = w2.trajectory(h2.data(), L.joint_names);
+      }
+      res.trajectory = std::move(dense);
+      dense_ok = true;
     }
   }
   if (!dense_ok) {

@@ -203,6 +203,39 @@ TEST(RestSpline, SensitivitiesMatchFiniteDifferences) {
   }
 }
 
+// The windowed sensitivities (the barrier optimiser's Jacobian) equal the full ones when the
+// window covers the spline, and stay close on a long spline with a narrow window.
+TEST(RestSpline, LocalSensitivitiesMatchFullOnes) {
+  Rng rng{78};
+  for (int n : {2, 3, 5, 30}) {
+    const MatX P = random_path(rng, n);
+    VecX h(n + 1);
+    for (Eigen::Index k = 0; k < h.size(); ++k) h[k] = 0.2 + rng.uniform();
+    detail::RestSplineWork w(6, n);
+    ASSERT_TRUE(w.solve(P, h.data()));
+    MatX G, dM, dV, lM(6, n + 2), lV(6, n + 2);
+    for (int i = 0; i <= n; ++i) {
+      w.sensitivities(h.data(), i, G, dM, dV);
+      for (int width : {n + 2, 8}) {
+        int first = 0, last = -1;
+        lM.setConstant(1e9);
+        lV.setConstant(1e9);
+        w.local_sensitivities(h.data(), i, width, lM, lV, first, last);
+        ASSERT_LE(first, std::max(0, i - 2));
+        ASSERT_GE(last, std::min(n + 1, i + 2));
+        const double scale = 1.0 + dM.cwiseAbs().maxCoeff() + dV.cwiseAbs().maxCoeff();
+        const double tol = width > n ? 1e-9 : 1e-3;
+        for (int k = first; k <= last; ++k) {
+          EXPECT_LT((lM.col(k) - dM.col(k)).cwiseAbs().maxCoeff(), tol * scale)
+              << "n " << n << ", h_" << i << ", knot " << k << ", width " << width;
+          EXPECT_LT((lV.col(k) - dV.col(k)).cwiseAbs().maxCoeff(), tol * scale)
+              << "n " << n << ", h_" << i << ", knot " << k << ", width " << width;
+        }
+      }
+    }
+  }
+}
+
 TEST(Limits, AnalyticCheckBoundsDenseSampling) {
   Rng rng{3};
   const TrajectoryLimits L = mega6_limits();
@@ -325,9 +358,10 @@ TEST(Armkit, SingleJointNearClosedForm) {
   EXPECT_LE(r.diagnostics.max_violation, 1e-9);
 }
 
-// NLopt's knot-time optimisation: on short paths (few knots) it shortens the local re-timing's
-// result towards the time optimum, and the result stays within every limit.
-TEST(Armkit, NloptKnotTimesShortenShortPaths) {
+// Both knot-time optimisers (the interior point, the default, and NLopt's SLSQP): on short paths
+// (few knots) they shorten the local re-timing's result towards the time optimum, and the result
+// stays within every limit.
+TEST(Armkit, KnotTimeOptimisersShortenShortPaths) {
   struct Case {
     double d, v, a;
   };
@@ -337,15 +371,42 @@ TEST(Armkit, NloptKnotTimesShortenShortPaths) {
     const TrajectoryLimits L = one_joint(c.v, c.a);
     const double optimum = rest_to_rest_time(c.d, c.v, c.a);
     SplineTimingSettings without;
-    without.nlopt_max_segments = 0;
+    without.knot_optimizer = KnotTimeOptimizer::kNone;
     const TimingResult off = SplineTimeParameterizer(without).compute(P, L);
-    const TimingResult on = SplineTimeParameterizer().compute(P, L);
-    ASSERT_TRUE(off.ok() && on.ok());
-    EXPECT_LE(on.diagnostics.max_violation, 1e-9);
-    EXPECT_GE(on.trajectory.duration(), optimum - 1e-6);
-    EXPECT_LE(on.trajectory.duration(), 1.02 * optimum) << "d " << c.d;
-    EXPECT_LT(on.trajectory.duration(), off.trajectory.duration() - 0.01 * optimum) << "d " << c.d;
+    ASSERT_TRUE(off.ok());
+    for (KnotTimeOptimizer k : {KnotTimeOptimizer::kInteriorPoint, KnotTimeOptimizer::kSlsqp}) {
+      SplineTimingSettings with;
+      with.knot_optimizer = k;
+      const TimingResult on = SplineTimeParameterizer(with).compute(P, L);
+      ASSERT_TRUE(on.ok());
+      EXPECT_LE(on.diagnostics.max_violation, 1e-9);
+      EXPECT_GE(on.trajectory.duration(), optimum - 1e-6);
+      EXPECT_LE(on.trajectory.duration(), 1.02 * optimum) << "d " << c.d;
+      EXPECT_LT(on.trajectory.duration(), off.trajectory.duration() - 0.01 * optimum)
+          << "d " << c.d;
+    }
   }
+}
+
+// The interior point on a long spline (85 knots on a straight line, beyond SLSQP's reach):
+// within the limits and within 1 % of the time optimum of its own curve.
+TEST(Armkit, InteriorPointNearOptimalOnLongSplines) {
+  const TrajectoryLimits L = mega6_limits();
+  VecX a(6), b(6);
+  a << 0.1, -0.4, 0.3, 0.9, -1.0, 0.2;
+  b << 1.2, 0.5, -0.6, -0.3, 0.8, -1.1;
+  const int n = 37;
+  MatX P(6, n);
+  for (int i = 0; i < n; ++i) P.col(i) = a + (b - a) * (static_cast<double>(i) / (n - 1));
+  SplineTimingSettings none;
+  none.knot_optimizer = KnotTimeOptimizer::kNone;
+  const TimingResult off = SplineTimeParameterizer(none).compute(P, L);
+  const TimingResult on = SplineTimeParameterizer().compute(P, L);
+  ASSERT_TRUE(off.ok() && on.ok());
+  EXPECT_LE(on.diagnostics.max_violation, 1e-9);
+  const double ref = time_optimal_profile(on.trajectory, L, {2001}).duration;
+  EXPECT_LE(on.trajectory.duration(), 1.01 * ref);
+  EXPECT_LT(on.trajectory.duration(), 0.8 * off.trajectory.duration());
 }
 
 TEST(Armkit, BeatsNaiveBaseline) {

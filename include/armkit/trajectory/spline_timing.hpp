@@ -18,6 +18,13 @@ namespace armkit {
 CubicTrajectory rest_spline(const MatX& waypoints, const VecX& durations,
                             const std::vector<std::string>& joint_names = {});
 
+/// How the knot times of the spline are optimised after the local re-timing.
+enum class KnotTimeOptimizer {
+  kInteriorPoint,  ///< primal-dual interior point on log(h), banded local sensitivities (default)
+  kSlsqp,          ///< NLopt's SLSQP with dense gradients (up to `nlopt_max_segments` segments)
+  kNone,           ///< keep the local re-timing's result
+};
+
 /// Settings of armkit's spline timing (the "armkit" method).
 struct SplineTimingSettings {
   /// Re-knot the curve along its time-optimal profile before the final timing, so that the
@@ -42,22 +49,29 @@ struct SplineTimingSettings {
   int retime_iterations = 16;
   /// Optimise knot times (true) or only scale the initial per-segment timing to feasibility.
   bool optimize = true;
-  /// After the local re-timing, NLopt's SLSQP minimises the duration over the knot times with
-  /// the exact per-segment limits as constraints (analytic gradients), on splines of at most
-  /// this many segments. SLSQP's dense subproblem grows with segments² × constraints: on an
+  /// With `knot_optimizer = kSlsqp`: NLopt's SLSQP minimises the duration over the knot times
+  /// with the exact per-segment limits as constraints (analytic gradients), on splines of at
+  /// most this many segments. SLSQP's dense subproblem grows with segments² × constraints: on an
   /// 85-knot path it took 290 ms (against 0.5 ms without it), so longer splines keep the
   /// local re-timing's result.
   int nlopt_max_segments = 40;
   /// Most constraint evaluations (spline solves with gradients) of one SLSQP run (≥ 1).
   int nlopt_max_evaluations = 60;
+  /// The knot-time optimiser run after the local re-timing.
+  KnotTimeOptimizer knot_optimizer = KnotTimeOptimizer::kInteriorPoint;
+  /// Most spline solves of one interior-point run (one per step, ≥ 1). traj-bench, median / p95
+  /// duration ratio and median compute: 8 gives 1.0096 / 1.0227 / 0.85 ms, 10 gives 1.0071 /
+  /// 1.0206 / 0.94 ms, 16 gives 1.0055 / 1.0178 / 1.26 ms (2026-12-24, loaded machine).
+  int interior_point_max_evaluations = 10;
 };
 
 /// armkit's default timing: the rest-to-rest C2 cubic spline through the waypoints, re-knotted
 /// along the time-optimal profile of its raw curve (within `deviation_tolerance`), then re-timed
 /// locally so that every segment saturates a limit (velocity at the ends and at the interior
-/// extremum, acceleration at the knots, constant jerk), then (up to `nlopt_max_segments`) knot
-/// times optimised by NLopt's SLSQP against those limits. A final exact pass scales time so that
-/// the result never violates a limit. @throws InvalidArgument (constructor) for invalid settings.
+/// extremum, acceleration at the knots, constant jerk), then knot times optimised against those
+/// limits by a banded primal-dual interior-point method (`knot_optimizer`). A final exact pass
+/// scales time so that the result never violates a limit. @throws InvalidArgument (constructor) for
+/// invalid settings.
 class SplineTimeParameterizer : public TimeParameterizer {
  public:
   explicit SplineTimeParameterizer(SplineTimingSettings settings = {});
