@@ -273,7 +273,11 @@ json stats_json(const TrajSetStats& s, const std::string& method) {
   double total = 0.0;
   for (double d : s.durations) total += d;
   j["total_duration_s"] = total;
-  if (!s.ms20.empty()) j["median_compute_ms_20_waypoints"] = percentile(s.ms20, 0.5);
+  if (!s.ms20.empty()) {
+    j["median_compute_ms_20_waypoints"] = percentile(s.ms20, 0.5);
+    j["p99_compute_ms_20_waypoints"] = percentile(s.ms20, 0.99);
+  }
+  j["references_not_converged"] = s.reference_unconverged;
   for (auto& [k, v] : j.items())
     if (v.is_number_float() && !std::isfinite(v.get<double>())) v = nullptr;
   return j;
@@ -326,9 +330,27 @@ double closed_form_error(const std::vector<BenchPath>& paths, int grid_points) {
   return err;
 }
 
-/// One method on one path, `repeats` times: adds to `s`, or to `res.failures`.
-void measure(const TrajBenchSettings& opt, const BenchPath& p, const std::string& method,
-             const TimeParameterizer& param, int repeats, TrajSetStats& s, TrajBenchResult& res) {
+/// The reference duration of a result's curve and its change from doubling the grid: the
+/// velocity/acceleration reachability analysis, or (with jerk limits) the jerk-limited one.
+GridConvergence reference(const TrajBenchSettings& opt, const CubicTrajectory& traj,
+                          const TrajectoryLimits& limits, int& unconverged) {
+  if (!limits.has_jerk()) return time_optimal_convergence(traj, limits, opt.grid_points);
+  GridConvergence g;
+  const JerkTimeOptimalResult a = jerk_time_optimal_profile(traj, limits, {opt.jerk_grid_points});
+  const JerkTimeOptimalResult b =
+      jerk_time_optimal_profile(traj, limits, {2 * opt.jerk_grid_points});
+  unconverged += (a.converged ? 0 : 1) + (b.converged ? 0 : 1);
+  g.duration = a.duration;
+  g.duration_fine = b.duration;
+  g.relative_change = std::abs(a.duration - b.duration) / b.duration;
+  return g;
+}
+
+/// One method on one path, `repeats` times: adds to `s`, or to `res.failures`. Limits with jerk
+/// select the jerk-limited reference (closed forms ignore jerk, so they are not used then).
+void measure(const TrajBenchSettings& opt, const BenchPath& p, const TrajectoryLimits& limits,
+             const std::string& method, const TimeParameterizer& param, int repeats,
+             TrajSetStats& s, TrajBenchResult& res) {
   ++s.paths;
   TimingResult r;
   std::vector<double> times;
@@ -336,7 +358,7 @@ void measure(const TrajBenchSettings& opt, const BenchPath& p, const std::string
   for (int k = 0; k < repeats; ++k) {
     try {
       const auto t0 = std::chrono::steady_clock::now();
-      r = param.compute(p.waypoints, p.limits);
+      r = param.compute(p.waypoints, limits);
       times.push_back(
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     } catch (const std::exception& ex) {
@@ -358,10 +380,11 @@ void measure(const TrajBenchSettings& opt, const BenchPath& p, const std::string
   const double T = traj.duration();
   s.durations.push_back(T);
   double ref = 0.0, grid_change = 0.0;
-  if (p.closed_form >= 0.0) {
+  const int unconverged_before = s.reference_unconverged;
+  if (p.closed_form >= 0.0 && !limits.has_jerk()) {
     ref = p.closed_form;
   } else if (traj.num_segments() > 0) {
-    const GridConvergence g = time_optimal_convergence(traj, p.limits, opt.grid_points);
+    const GridConvergence g = reference(opt, traj, limits, s.reference_unconverged);
     ref = g.duration;
     grid_change = g.relative_change;
     s.max_grid_change = std::max(s.max_grid_change, g.relative_change);
@@ -372,11 +395,12 @@ void measure(const TrajBenchSettings& opt, const BenchPath& p, const std::string
     line << "  " << method << " " << p.set << "/" << p.name << ": ratio " << f(s.ratios.back(), 4)
          << ", T " << f(T, 4) << " s, " << f(ms, 3) << " ms, " << traj.num_knots()
          << " knots, path deviation " << f(r.diagnostics.path_deviation, 4)
-         << " rad, reference grid change " << e(grid_change) << " (" << r.diagnostics.message
-         << ")\n";
+         << " rad, reference grid change " << e(grid_change)
+         << (s.reference_unconverged > unconverged_before ? " (reference not converged)" : "")
+         << " (" << r.diagnostics.message << ")\n";
     res.per_path_lines.push_back(line.str());
   }
-  s.max_violation = std::max(s.max_violation, max_limit_violation(traj, p.limits));
+  s.max_violation = std::max(s.max_violation, max_limit_violation(traj, limits));
   s.max_deviation = std::max(s.max_deviation, deviation_from_polyline(traj, p.waypoints));
   s.max_path_deviation = std::max(s.max_path_deviation, r.diagnostics.path_deviation);
 }
@@ -394,6 +418,7 @@ void TrajSetStats::add(const TrajSetStats& o) {
   max_deviation = std::max(max_deviation, o.max_deviation);
   max_grid_change = std::max(max_grid_change, o.max_grid_change);
   max_path_deviation = std::max(max_path_deviation, o.max_path_deviation);
+  reference_unconverged += o.reference_unconverged;
 }
 
 TrajBenchResult run_traj_bench(const TrajBenchSettings& opt) {
@@ -414,11 +439,18 @@ TrajBenchResult run_traj_bench(const TrajBenchSettings& opt) {
     if (std::find(res.sets.begin(), res.sets.end(), p.set) == res.sets.end())
       res.sets.push_back(p.set);
   res.stats.assign(res.methods.size(), std::vector<TrajSetStats>(res.sets.size()));
+  // The jerk-limited method once more, with jerk limits, against the jerk-limited reference.
+  const JerkLimitedTimeParameterizer jerk;
+  res.jerk_per_acceleration = jerk.settings().jerk_per_acceleration;
+  if (opt.jerk) res.jerk_stats.assign(res.sets.size(), TrajSetStats{});
   for (const BenchPath& p : paths) {
     const auto si =
         static_cast<size_t>(std::find(res.sets.begin(), res.sets.end(), p.set) - res.sets.begin());
     for (size_t mi = 0; mi < res.methods.size(); ++mi)
-      measure(opt, p, res.methods[mi], *params[mi], res.repeats, res.stats[mi][si], res);
+      measure(opt, p, p.limits, res.methods[mi], *params[mi], res.repeats, res.stats[mi][si], res);
+    if (opt.jerk)
+      measure(opt, p, jerk.jerk_limits(p.limits), jerk.name(), jerk, res.repeats,
+              res.jerk_stats[si], res);
   }
   return res;
 }
@@ -455,6 +487,24 @@ void print_traj_bench(const TrajBenchSettings& opt, const TrajBenchResult& res) 
       std::cout << "    median compute for 20-waypoint raw paths: "
                 << f(percentile(all.ms20, 0.5), 3) << " ms\n";
   }
+  if (!res.jerk_stats.empty()) {
+    TrajSetStats all;
+    for (const auto& s : res.jerk_stats) all.add(s);
+    std::cout << "\n  jerk-limited (jerk limit = " << res.jerk_per_acceleration
+              << " x acceleration limit), against the jerk-limited reference on each result's "
+                 "own curve ("
+              << opt.jerk_grid_points << " grid points, checked against "
+              << 2 * opt.jerk_grid_points << ")\n";
+    print_row("armkit_jerk", all);
+    for (size_t si = 0; si < res.sets.size(); ++si)
+      print_row("  " + res.sets[si], res.jerk_stats[si]);
+    std::cout << "    reference grid change: max " << e(all.max_grid_change) << "; references "
+              << "not converged: " << all.reference_unconverged << " of " << 2 * all.paths << "\n";
+    if (!all.ms20.empty())
+      std::cout << "    compute for 20-waypoint raw paths: median "
+                << f(percentile(all.ms20, 0.5), 3) << " ms, p99 "
+                << f(percentile(all.ms20, 0.99), 3) << " ms\n";
+  }
   if (!res.failures.empty()) {
     std::cout << "\n  failures:\n";
     for (const auto& fl : res.failures)
@@ -479,6 +529,19 @@ std::string traj_bench_json(const TrajBenchSettings& opt, const TrajBenchResult&
     failures.push_back({{"method", fl.method}, {"path", fl.path}, {"reason", fl.reason}});
   json out;
   out["results"] = results;
+  if (!res.jerk_stats.empty()) {
+    TrajSetStats all;
+    for (const auto& s : res.jerk_stats) all.add(s);
+    json row = stats_json(all, "armkit_jerk");
+    json by = json::object();
+    for (size_t si = 0; si < res.sets.size(); ++si)
+      by[res.sets[si]] = stats_json(res.jerk_stats[si], "armkit_jerk");
+    row["by_path_set"] = by;
+    row["jerk_per_acceleration"] = res.jerk_per_acceleration;
+    row["reference"] = "jerk-limited interior point on each result's own curve";
+    row["reference_grid_points"] = opt.jerk_grid_points;
+    out["jerk_results"] = json::array({row});
+  }
   out["failures"] = failures;
   out["settings"] = {{"deviation_tolerance_rad", res.deviation_tolerance},
                      {"deviation_measure",
@@ -492,7 +555,8 @@ std::string traj_bench_json(const TrajBenchSettings& opt, const TrajBenchResult&
                      {"repeats", res.repeats},
                      {"smoke", opt.smoke},
                      {"hardware_threads", std::thread::hardware_concurrency()},
-                     {"jerk_limits", false}};
+                     {"jerk_limits", false},
+                     {"jerk_section", opt.jerk}};
   return out.dump(2) + "\n";
 }
 

@@ -449,6 +449,30 @@ TimingResult SplineTimeParameterizer::do_compute(const MatX& P, const Trajectory
   return res;
 }
 
+JerkLimitedTimeParameterizer::JerkLimitedTimeParameterizer(JerkTimingSettings settings)
+    : settings_(settings), spline_(settings.spline) {
+  if (!(std::isfinite(settings_.jerk_per_acceleration) && settings_.jerk_per_acceleration > 0.0))
+    throw InvalidArgument(
+        "JerkLimitedTimeParameterizer: jerk_per_acceleration must be finite "
+        "and > 0, found " +
+        std::to_string(settings_.jerk_per_acceleration));
+}
+
+TrajectoryLimits JerkLimitedTimeParameterizer::jerk_limits(const TrajectoryLimits& limits) const {
+  TrajectoryLimits L = limits;
+  if (!L.has_jerk()) L.jerk = settings_.jerk_per_acceleration * L.acceleration;
+  return L;
+}
+
+TimingResult JerkLimitedTimeParameterizer::do_compute(const MatX& P,
+                                                      const TrajectoryLimits& L) const {
+  TimingResult r = spline_.compute(P, jerk_limits(L));
+  if (!L.has_jerk() && r.ok())
+    r.diagnostics.message +=
+        "; jerk limit " + std::to_string(settings_.jerk_per_acceleration) + " x acceleration limit";
+  return r;
+}
+
 std::string NaiveSplineTimeParameterizer::name() const {
   return spacing_ == KnotSpacing::kUniform ? "spline_uniform" : "spline_chord";
 }

@@ -170,11 +170,13 @@ TimingResult TimeParameterizer::compute(const MatX& waypoints, const TrajectoryL
 }
 
 std::vector<std::string> time_parameterizer_names() {
-  return {"armkit", "spline_uniform", "spline_chord", "trapezoid_per_segment", "toppra_reference"};
+  return {"armkit",       "armkit_jerk",           "spline_uniform",
+          "spline_chord", "trapezoid_per_segment", "toppra_reference"};
 }
 
 TimeParameterizerPtr make_time_parameterizer(const std::string& name) {
   if (name == "armkit") return std::make_shared<SplineTimeParameterizer>();
+  if (name == "armkit_jerk") return std::make_shared<JerkLimitedTimeParameterizer>();
   if (name == "spline_uniform")
     return std::make_shared<NaiveSplineTimeParameterizer>(KnotSpacing::kUniform);
   if (name == "spline_chord")

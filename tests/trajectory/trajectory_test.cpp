@@ -446,6 +446,49 @@ TEST(Armkit, JerkLimit) {
   EXPECT_LE(max_limit_violation(r.trajectory, L), 1e-9);
 }
 
+// The jerk-limited reference on a straight single-joint move reproduces the closed-form
+// rest-to-rest optimum with velocity, acceleration and jerk limits: d = 2, v = 1.5, a = 5,
+// j = 50 gives ramps of a/j = 0.1 s, 0.2 s at constant acceleration and a cruise of 0.9333 s,
+// 1.7333 s in all.
+TEST(JerkReference, ClosedFormSingleJoint) {
+  TrajectoryLimits L = one_joint(1.5, 5.0);
+  L.jerk = VecX::Constant(1, 50.0);
+  MatX P(1, 2);
+  P << 0.0, 2.0;
+  const TimingResult r = JerkLimitedTimeParameterizer().compute(P, L);
+  ASSERT_TRUE(r.ok());
+  const JerkTimeOptimalResult ref = jerk_time_optimal_profile(r.trajectory, L);
+  EXPECT_TRUE(ref.converged) << ref.message;
+  EXPECT_NEAR(ref.duration, 0.8 + 1.4 / 1.5, 2e-3);
+  EXPECT_THROW(jerk_time_optimal_profile(r.trajectory, one_joint(1.5, 5.0)), InvalidArgument);
+}
+
+// The jerk-limited method: velocity, acceleration and jerk within their limits exactly (the
+// jerk derived from the acceleration when the limits carry none), and close to the jerk-limited
+// reference of its own curve.
+TEST(JerkLimited, WithinLimitsAndNearReference) {
+  Rng rng{21};
+  const TrajectoryLimits L = mega6_limits();
+  const JerkLimitedTimeParameterizer dut;
+  for (int n : {2, 5, 10}) {
+    const MatX P = random_path(rng, n);
+    const TimingResult r = dut.compute(P, L);
+    ASSERT_TRUE(r.ok()) << r.diagnostics.message;
+    const TrajectoryLimits LJ = dut.jerk_limits(L);
+    ASSERT_TRUE(LJ.has_jerk());
+    EXPECT_LE(max_limit_violation(r.trajectory, LJ), 1e-9);
+    const JerkTimeOptimalResult ref = jerk_time_optimal_profile(r.trajectory, LJ);
+    EXPECT_LE(r.trajectory.duration(), 1.15 * ref.duration) << "n " << n;
+    EXPECT_GE(r.trajectory.duration(), 0.98 * ref.duration) << "n " << n;
+    // Slower than the unlimited-jerk timing of the same waypoints.
+    EXPECT_GT(r.trajectory.duration(),
+              make_time_parameterizer("armkit")->compute(P, L).trajectory.duration());
+  }
+  JerkTimingSettings bad;
+  bad.jerk_per_acceleration = 0.0;
+  EXPECT_THROW(JerkLimitedTimeParameterizer{bad}, InvalidArgument);
+}
+
 TEST(EdgeCases, HandledWithoutViolation) {
   const TrajectoryLimits L = mega6_limits();
   VecX a(6), b(6), c(6);

@@ -85,6 +85,44 @@ class SplineTimeParameterizer : public TimeParameterizer {
   SplineTimingSettings settings_;
 };
 
+/// Settings of the jerk-limited timing ("armkit_jerk").
+struct JerkTimingSettings {
+  /// Jerk limit used for a joint whose limits carry none: this times its acceleration limit
+  /// (1/s; 10 means the acceleration can go from 0 to its limit in 0.1 s).
+  double jerk_per_acceleration = 10.0;
+  /// The spline timing underneath (its knot-time optimiser keeps the jerk rows too). The jerk
+  /// rows start further from their optimum, so the interior point gets more steps.
+  SplineTimingSettings spline = jerk_spline_settings();
+
+  /// The default spline settings of the jerk-limited timing.
+  static SplineTimingSettings jerk_spline_settings() {
+    SplineTimingSettings s;
+    s.interior_point_max_evaluations = 16;
+    return s;
+  }
+};
+
+/// Jerk-limited timing over the same waypoints: armkit's rest-to-rest C2 cubic spline, whose jerk
+/// is constant on every segment, timed with velocity, acceleration and jerk all within their
+/// limits (checked exactly per segment, like the other two). Without jerk limits in the input,
+/// each joint gets `jerk_per_acceleration` × its acceleration limit.
+/// @throws InvalidArgument (constructor) for a non-positive or non-finite jerk factor.
+class JerkLimitedTimeParameterizer : public TimeParameterizer {
+ public:
+  explicit JerkLimitedTimeParameterizer(JerkTimingSettings settings = {});
+  [[nodiscard]] std::string name() const override { return "armkit_jerk"; }
+  [[nodiscard]] const JerkTimingSettings& settings() const { return settings_; }
+  /// The limits the method times against: `limits` with jerk filled in when it has none.
+  [[nodiscard]] TrajectoryLimits jerk_limits(const TrajectoryLimits& limits) const;
+
+ protected:
+  TimingResult do_compute(const MatX& waypoints, const TrajectoryLimits& limits) const override;
+
+ private:
+  JerkTimingSettings settings_;
+  SplineTimeParameterizer spline_;
+};
+
 /// How a baseline spline distributes time over the waypoint segments before scaling.
 enum class KnotSpacing {
   kUniform,      ///< every waypoint segment gets the same duration

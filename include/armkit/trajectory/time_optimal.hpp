@@ -55,6 +55,38 @@ struct GridConvergence {
 GridConvergence time_optimal_convergence(const CubicTrajectory& path,
                                          const TrajectoryLimits& limits, int grid_points);
 
+/// Settings of the jerk-limited reference.
+struct JerkTimeOptimalSettings {
+  int grid_points = 1000;     ///< points of the uniform grid in the path parameter (≥ 10)
+  int max_iterations = 1000;  ///< interior-point steps (≥ 1)
+};
+
+/// Result of the jerk-limited reference on a path q(s), s ∈ [0, S].
+struct JerkTimeOptimalResult {
+  bool converged = false;   ///< the interior point met its tolerances (gap 1e-11, rows 1e-7)
+  double duration = 0.0;    ///< duration of the grid profile (s), after the uniform scaling
+                            ///< that makes every grid row hold
+  double max_excess = 0.0;  ///< largest row excess before that scaling (relative)
+  int iterations = 0;       ///< interior-point steps taken
+  std::string message;      ///< why it stopped early (empty when converged or out of steps)
+  VecX s;                   ///< grid (path parameter)
+  VecX sdot;                ///< ṡ at the grid points
+};
+
+/// Jerk-limited time-optimal timing of the geometric path traced by `path` (its own time is the
+/// path parameter s), written for armkit's benchmark independently of the spline timing: ṡ² on a
+/// uniform grid, every joint's velocity q'·ṡ, acceleration q''·ṡ² + q'·s̈ and jerk
+/// q'''·ṡ³ + 3·q''·ṡ·s̈ + q'·s⃛ bounded at every grid point, with s̈ = (ṡ²)'/2 and
+/// s⃛ = ṡ·(ṡ²)''/2 by central differences (one-sided at the ends); the duration
+/// Σ 2Δs/(ṡ_i + ṡ_{i+1}) is minimised by a primal-dual interior point on log ṡ² (banded Newton
+/// system, O(grid · dof) per step), started from the path's own timing scaled into the limits.
+/// The problem is not convex (the jerk), so the result is a local optimum. Where the path moves
+/// at an end (q' ≠ 0), ṡ² is held near 0 there. @throws InvalidArgument when the joint counts
+/// differ, jerk limits are missing, the path has no segment or the settings are out of range.
+JerkTimeOptimalResult jerk_time_optimal_profile(const CubicTrajectory& path,
+                                                const TrajectoryLimits& limits,
+                                                const JerkTimeOptimalSettings& settings = {});
+
 /// Closed-form time-optimal rest-to-rest duration of a single joint moving `distance` (rad or m)
 /// with limits `velocity` and `acceleration`: 2·sqrt(d/a) when acceleration-limited (d ≤ v²/a),
 /// otherwise d/v + v/a. @throws InvalidArgument for a non-positive limit or a non-finite distance.

@@ -107,7 +107,8 @@ double max_limit_violation(const CubicTrajectory& trajectory, const TrajectoryLi
 double max_limit_ratio(const CubicTrajectory& trajectory, const TrajectoryLimits& limits);
 
 /// Creates a parameteriser by name: "armkit" (the default profile-guided C2 spline),
-/// "spline_uniform", "spline_chord", "trapezoid_per_segment", "toppra_reference".
+/// "armkit_jerk" (the same spline, jerk-limited too), "spline_uniform", "spline_chord",
+/// "trapezoid_per_segment", "toppra_reference".
 /// @throws InvalidArgument for an unknown name (the message lists the known ones).
 TimeParameterizerPtr make_time_parameterizer(const std::string& name);
 

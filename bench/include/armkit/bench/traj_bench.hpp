@@ -17,6 +17,8 @@ struct TrajBenchSettings {
   int grid_points = 2001;                     ///< reference grid points
   int repeats = 3;                            ///< compute time = median of this many runs
   bool per_path = false;                      ///< keep one line per path and method
+  bool jerk = true;             ///< also the jerk-limited method against its jerk reference
+  int jerk_grid_points = 1000;  ///< jerk-limited reference grid points (checked against 2×)
 };
 
 /// One method on a set of paths.
@@ -30,6 +32,7 @@ struct TrajSetStats {
   double max_deviation = 0.0;       ///< worst distance from the waypoint polyline (rad)
   double max_grid_change = 0.0;     ///< reference change from doubling its grid (relative)
   double max_path_deviation = 0.0;  ///< method's own curve change (densified vs raw spline), rad
+  int reference_unconverged = 0;    ///< jerk-limited references that missed their tolerances
   /// Adds another set's numbers (for the totals over all sets).
   void add(const TrajSetStats& other);
 };
@@ -47,8 +50,10 @@ struct TrajBenchResult {
   std::vector<std::vector<TrajSetStats>> stats;  ///< stats[method][set]
   std::vector<TrajFailure> failures;
   std::vector<std::string> per_path_lines;  ///< with `per_path`: one line per path and method
-  double closed_form_error = 0.0;    ///< the reference against the closed forms: max error (s)
-  double deviation_tolerance = 0.0;  ///< armkit's densification tolerance (rad)
+  double closed_form_error = 0.0;        ///< the reference against the closed forms: max error (s)
+  double deviation_tolerance = 0.0;      ///< armkit's densification tolerance (rad)
+  std::vector<TrajSetStats> jerk_stats;  ///< armkit_jerk with jerk limits, per set
+  double jerk_per_acceleration = 0.0;    ///< jerk limit / acceleration limit used (1/s)
   int repeats = 0;
 };
 
