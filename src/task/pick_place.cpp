@@ -185,6 +185,7 @@ class Pipeline {
     if (allowed) seg.allowed = allowed_pairs(object);
     TimedPathSettings ts;
     ts.resolution_rad = s_.resolution_rad;
+    ts.parameterizer = s_.timing;
     const auto tt = Clock::now();
     const TimedPathResult r =
         time_path(planner_->scene(), planner_->group(), path, plan_.limits, ts);

@@ -1,5 +1,6 @@
 #include "armkit/task/scenario.hpp"
 
+#include <algorithm>
 #include <fstream>
 #include <functional>
 #include <set>
@@ -7,6 +8,7 @@
 
 #include "armkit/core/paths.hpp"
 #include "armkit/planning/planner.hpp"
+#include "armkit/trajectory/time_parameterization.hpp"
 #include "yaml.hpp"
 
 namespace armkit {
@@ -357,7 +359,16 @@ class ScenarioReader {
   }
 
   void read_limits(const YAML::Node& n, Scenario& s) {
-    check_keys(file_, n, "limits", {"velocity_scaling", "acceleration_scaling"});
+    check_keys(file_, n, "limits", {"velocity_scaling", "acceleration_scaling", "timing"});
+    if (n["timing"]) {
+      s.timing = yaml::string(file_, n["timing"], "limits.timing");
+      const auto names = time_parameterizer_names();
+      if (std::find(names.begin(), names.end(), s.timing) == names.end())
+        throw ParseError(where(file_, n["timing"]),
+                         "limits.timing: expected a timing method (armkit, armkit_jerk, ...), "
+                         "found '" +
+                             s.timing + "'");
+    }
     s.velocity_scaling = yaml::number_or(file_, n, "velocity_scaling", "limits", 1.0);
     s.acceleration_scaling = yaml::number_or(file_, n, "acceleration_scaling", "limits", 1.0);
     for (auto [key, v] : {std::pair<const char*, double>{"velocity_scaling", s.velocity_scaling},

@@ -87,6 +87,7 @@ struct Scenario {
   double resolution_rad = 0.01;
   double velocity_scaling = 1.0;
   double acceleration_scaling = 1.0;
+  std::string timing = "armkit";  ///< limits.timing: a make_time_parameterizer name
   std::uint64_t seed = 1;
   SourceLocation robot_where, start_where;
 };
