@@ -18,6 +18,13 @@ namespace armkit {
 CubicTrajectory rest_spline(const MatX& waypoints, const VecX& durations,
                             const std::vector<std::string>& joint_names = {});
 
+/// How the knot times of the spline are optimised after the local re-timing.
+enum class KnotTimeOptimizer {
+  kInteriorPoint,  ///< primal-dual interior point on log(h), banded local sensitivities (default)
+  kSlsqp,          ///< NLopt's SLSQP with dense gradients (up to `nlopt_max_segments` segments)
+  kNone,           ///< keep the local re-timing's result
+};
+
 /// Settings of armkit's spline timing (the "armkit" method).
 struct SplineTimingSettings {
   /// Re-knot the curve along its time-optimal profile before the final timing, so that the
@@ -42,22 +49,29 @@ struct SplineTimingSettings {
   int retime_iterations = 16;
   /// Optimise knot times (true) or only scale the initial per-segment timing to feasibility.
   bool optimize = true;
-  /// After the local re-timing, NLopt's SLSQP minimises the duration over the knot times with
-  /// the exact per-segment limits as constraints (analytic gradients), on splines of at most
-  /// this many segments. SLSQP's dense subproblem grows with segments² × constraints: on an
+  /// With `knot_optimizer = kSlsqp`: NLopt's SLSQP minimises the duration over the knot times
+  /// with the exact per-segment limits as constraints (analytic gradients), on splines of at
+  /// most this many segments. SLSQP's dense subproblem grows with segments² × constraints: on an
   /// 85-knot path it took 290 ms (against 0.5 ms without it), so longer splines keep the
   /// local re-timing's result.
   int nlopt_max_segments = 40;
   /// Most constraint evaluations (spline solves with gradients) of one SLSQP run (≥ 1).
   int nlopt_max_evaluations = 60;
+  /// The knot-time optimiser run after the local re-timing.
+  KnotTimeOptimizer knot_optimizer = KnotTimeOptimizer::kInteriorPoint;
+  /// Most spline solves of one interior-point run (one per step, ≥ 1). traj-bench, median / p95
+  /// duration ratio and median compute: 8 gives 1.0096 / 1.0227 / 0.85 ms, 10 gives 1.0071 /
+  /// 1.0206 / 0.94 ms, 16 gives 1.0055 / 1.0178 / 1.26 ms (2026-12-24, loaded machine).
+  int interior_point_max_evaluations = 10;
 };
 
 /// armkit's default timing: the rest-to-rest C2 cubic spline through the waypoints, re-knotted
 /// along the time-optimal profile of its raw curve (within `deviation_tolerance`), then re-timed
 /// locally so that every segment saturates a limit (velocity at the ends and at the interior
-/// extremum, acceleration at the knots, constant jerk), then (up to `nlopt_max_segments`) knot
-/// times optimised by NLopt's SLSQP against those limits. A final exact pass scales time so that
-/// the result never violates a limit. @throws InvalidArgument (constructor) for invalid settings.
+/// extremum, acceleration at the knots, constant jerk), then knot times optimised against those
+/// limits by a banded primal-dual interior-point method (`knot_optimizer`). A final exact pass
+/// scales time so that the result never violates a limit. @throws InvalidArgument (constructor) for
+/// invalid settings.
 class SplineTimeParameterizer : public TimeParameterizer {
  public:
   explicit SplineTimeParameterizer(SplineTimingSettings settings = {});
@@ -69,6 +83,44 @@ class SplineTimeParameterizer : public TimeParameterizer {
 
  private:
   SplineTimingSettings settings_;
+};
+
+/// Settings of the jerk-limited timing ("armkit_jerk").
+struct JerkTimingSettings {
+  /// Jerk limit used for a joint whose limits carry none: this times its acceleration limit
+  /// (1/s; 10 means the acceleration can go from 0 to its limit in 0.1 s).
+  double jerk_per_acceleration = 10.0;
+  /// The spline timing underneath (its knot-time optimiser keeps the jerk rows too). The jerk
+  /// rows start further from their optimum, so the interior point gets more steps.
+  SplineTimingSettings spline = jerk_spline_settings();
+
+  /// The default spline settings of the jerk-limited timing.
+  static SplineTimingSettings jerk_spline_settings() {
+    SplineTimingSettings s;
+    s.interior_point_max_evaluations = 16;
+    return s;
+  }
+};
+
+/// Jerk-limited timing over the same waypoints: armkit's rest-to-rest C2 cubic spline, whose jerk
+/// is constant on every segment, timed with velocity, acceleration and jerk all within their
+/// limits (checked exactly per segment, like the other two). Without jerk limits in the input,
+/// each joint gets `jerk_per_acceleration` × its acceleration limit.
+/// @throws InvalidArgument (constructor) for a non-positive or non-finite jerk factor.
+class JerkLimitedTimeParameterizer : public TimeParameterizer {
+ public:
+  explicit JerkLimitedTimeParameterizer(JerkTimingSettings settings = {});
+  [[nodiscard]] std::string name() const override { return "armkit_jerk"; }
+  [[nodiscard]] const JerkTimingSettings& settings() const { return settings_; }
+  /// The limits the method times against: `limits` with jerk filled in when it has none.
+  [[nodiscard]] TrajectoryLimits jerk_limits(const TrajectoryLimits& limits) const;
+
+ protected:
+  TimingResult do_compute(const MatX& waypoints, const TrajectoryLimits& limits) const override;
+
+ private:
+  JerkTimingSettings settings_;
+  SplineTimeParameterizer spline_;
 };
 
 /// How a baseline spline distributes time over the waypoint segments before scaling.
