@@ -316,6 +316,8 @@ armkit_cli_cases(60
     "ik_bench_threads_out_of_range_exit_2|2|--threads: must be in [1, 256], got 100000|ik-bench;--urdf;${MEGA6_URDF};--samples;30;--threads;100000"
     "ik_bench_samples_out_no_directory_exit_2|2|no_such_dir/s.txt: cannot write (no directory|ik-bench;--urdf;${MEGA6_URDF};--samples;30;--solvers;armkit;--quiet;--samples-out;${CMAKE_CURRENT_BINARY_DIR}/no_such_dir/s.txt"
     "ik_unknown_mode_exit_2|2|--mode: bogus not in {first,closest,all}|ik;mega6;--xyz;0.2,0,0.2;--mode;bogus"
+    "ik_bench_bad_scene_exit_2|2|bad_scene.yaml:6:29|ik-bench;--urdf;${MEGA6_URDF};--samples;10;--scene;${PROJECT_SOURCE_DIR}/tests/data/bad_scene.yaml"
+    "ik_bench_unknown_track_exit_2|2|--track: orbit not in|ik-bench;--urdf;${MEGA6_URDF};--track;orbit"
     "hil_negative_seconds_exit_2|2|--seconds: must be (0, 1e+06|hil;--seconds;-1"
     "hil_nan_seconds_exit_2|2|--seconds: expected a finite number (0, 1e+06|hil;--seconds;nan"
     "run_payload_nan_exit_2|2|--payload: expected a finite number [0, 10], got 'nan'|run;${PICK_PLACE};--payload;nan"
@@ -421,6 +423,19 @@ add_test(NAME cli.ik_bench_tracks COMMAND armkit ik-bench --urdf mega6 --base ba
   --threads 2 --budget-sweep)
 set_tests_properties(cli.ik_bench_tracks PROPERTIES LABELS "cli;files"
   PASS_REGULAR_EXPRESSION "thread scaling \\(armkit\\): 1: [0-9]+/s 2: [0-9]+/s")
+# The tracking track (issue 29): on an arm the analytic solver covers, every path is followed
+# without a failure or a branch change and no step moves a joint by 0.1 rad or more.
+add_test(NAME cli.ik_bench_tracking_mega6 COMMAND armkit ik-bench --urdf mega6 --base base_link
+  --tip tool0 --track tracking --paths 4 --solvers armkit --quiet)
+set_tests_properties(cli.ik_bench_tracking_mega6 PROPERTIES LABELS "cli;files"
+  PASS_REGULAR_EXPRESSION "armkit +all +20 +[0-9]+ +0 +0 +0\\.0[0-9]+ +0\\.0[0-9]+ +20 ")
+# The collision-aware track: a UR5 on the shipped table scene, every target collision-free.
+add_test(NAME bench.ik_scene_ur5_table COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=ik-bench\;--urdf\;${ARMKIT_SHARED_DIR}/robots/ur5/ur5.urdf\;--scene\;${PROJECT_SOURCE_DIR}/bench/data/ur5_table_scene.yaml\;--samples\;100\;--solvers\;armkit,lm\;--budget-ms\;50\;--quiet
+  -DEXPECT_RC=0 "-DEXPECT_TEXT=armkit       100.00%" -DREQUIRE=${ARMKIT_SHARED_DIR}/robots/ur5
+  -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+set_tests_properties(bench.ik_scene_ur5_table PROPERTIES LABELS "bench;shared"
+  SKIP_REGULAR_EXPRESSION "skipped:")
 add_test(NAME cli.ik_mega6 COMMAND armkit ik mega6 --xyz 0.3,0.05,0.2 --json)
 set_tests_properties(cli.ik_mega6 PROPERTIES LABELS "cli;files" PASS_REGULAR_EXPRESSION "\"solved\"")
 

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <memory>
 #include <numbers>
@@ -21,51 +22,20 @@
 #include "armkit/ik/ik.hpp"
 #include "armkit/model/load.hpp"
 #include "file.hpp"
+#include "ik_common.hpp"
+#include "ik_scene.hpp"
 #include "kdl_ik_peer.hpp"
 
 namespace armkit::bench {
 namespace {
 
-// An FK independent of the solvers' (the model's tree FK), for the success check.
-class Checker {
- public:
-  explicit Checker(const KinematicChain& chain)
-      : chain_(chain),
-        ws_(chain.model()),
-        base_(chain.model().link_index(chain.base_link())),
-        tip_(chain.model().link_index(chain.tip_link())),
-        qm_(chain.model().neutral_configuration()) {}
-  Pose fk(const VecX& q) {
-    chain_.write_into_model(q, qm_);
-    forward_kinematics(chain_.model(), ws_, qm_);
-    return ws_.X_RL[static_cast<size_t>(base_)].inverse() * ws_.X_RL[static_cast<size_t>(tip_)] *
-           chain_.X_tip_tcp();
-  }
-  bool ok(const Pose& target, const VecX& q, const Vec6& tol) {
-    if (q.size() != chain_.dof() || !chain_.within_limits(q)) return false;
-    return within_tolerance(pose_error(target, fk(q)), tol);
-  }
-
- private:
-  const KinematicChain& chain_;
-  TreeWorkspace ws_;
-  int base_, tip_;
-  VecX qm_;
-};
+using detail::Checker;
 
 std::vector<VecX> make_samples(const KinematicChain& chain, int n, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::vector<VecX> out;
   out.reserve(static_cast<size_t>(n));
-  for (int k = 0; k < n; ++k) {
-    VecX q(chain.dof());
-    for (int i = 0; i < chain.dof(); ++i) {
-      const double lo = chain.is_continuous(i) ? -std::numbers::pi : chain.lower()[i];
-      const double hi = chain.is_continuous(i) ? std::numbers::pi : chain.upper()[i];
-      q[i] = lo + static_cast<double>(rng() >> 11) * 0x1.0p-53 * (hi - lo);
-    }
-    out.push_back(q);
-  }
+  for (int k = 0; k < n; ++k) out.push_back(detail::random_configuration(chain, rng));
   return out;
 }
 
@@ -118,14 +88,42 @@ struct Queries {
   std::vector<Pose> targets;
   IkSettings settings;
   Vec6 tol;
+  const detail::IkScene* scene = nullptr;  ///< the collision-aware track's scene, or none
 };
 
-Queries make_queries(const IkBenchSettings& a, KinematicChainPtr chain) {
+// CPU time of the calling thread (s): beside the wall clock, what a query cost when the machine is
+// shared.
+double thread_cpu_s() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+// The collision-aware track's configurations: uniform ones the scene leaves free (exact check),
+// so that every target has a collision-free solution.
+std::vector<VecX> make_free_samples(const KinematicChain& c, const detail::IkScene& scene, int n,
+                                    std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<VecX> out;
+  for (long draws = 0; static_cast<int>(out.size()) < n; ++draws) {
+    if (draws > 1000L * n)
+      throw InvalidArgument("ik-bench --scene " + scene.name() + ": fewer than 1 in 1000 " +
+                            "random configurations is collision-free");
+    VecX q = detail::random_configuration(c, rng);
+    if (scene.free_exact(q)) out.push_back(std::move(q));
+  }
+  return out;
+}
+
+Queries make_queries(const IkBenchSettings& a, KinematicChainPtr chain,
+                     const detail::IkScene* scene) {
   Queries w;
   w.chain = std::move(chain);
+  w.scene = scene;
   const KinematicChain& c = *w.chain;
-  w.samples = a.samples_in.empty() ? make_samples(c, a.samples, a.seed)
-                                   : read_samples(a.samples_in, c.dof());
+  w.samples = !a.samples_in.empty() ? read_samples(a.samples_in, c.dof())
+              : scene               ? make_free_samples(c, *scene, a.samples, a.seed)
+                                    : make_samples(c, a.samples, a.seed);
   if (!a.samples_out.empty()) write_samples(a.samples_out, c, w.samples);
   Checker checker(c);
   for (const auto& q : w.samples) w.targets.push_back(checker.fk(q));
@@ -166,39 +164,58 @@ IkQueryRecord query_record(Checker& checker, const Queries& w, size_t k, const V
 }
 
 /// Every query to one solver (an armkit solver or a KDL peer), then the first ones again to
-/// check determinism.
+/// check determinism. With a scene, armkit's solvers get its collision test as their acceptance
+/// test; a solver that takes none (a KDL peer, a plugin) is re-seeded at random while its answer
+/// collides, within the same budget; only collision-free answers (exact meshes) count.
 IkSolverRow measure_solver(const IkBenchSettings& a, const Queries& w, const std::string& name,
                            IkSolver* solver, peers::KdlIkPeer* peer) {
   IkSolverRow row;
   row.solver = name;
   Checker checker(*w.chain);
   const size_t det_n = std::min<size_t>(w.samples.size(), 200);
-  std::mt19937_64 peer_rng(a.seed);
+  std::mt19937_64 peer_rng(a.seed), reseed_rng(a.seed + 3);
   std::vector<VecX> first_answers;
-  for (size_t k = 0; k < w.samples.size(); ++k) {
-    const auto t0 = std::chrono::steady_clock::now();
-    VecX q;
-    bool claimed = false;
-    if (solver) {
-      const IkResult r = solver->solve(w.targets[k], w.seeds[k], w.settings);
-      claimed = r.solved();
-      q = r.q;
-      row.attempts += r.attempts;
-      row.iterations += r.iterations;
-    } else {
-      q = peer->solve(w.targets[k], w.seeds[k], w.settings.budget_s,
-                      std::min(w.tol.head<3>().minCoeff(), w.tol.tail<3>().minCoeff()), peer_rng);
+  IkSettings s = w.settings;
+  if (w.scene) s.accept = w.scene->accept();
+  auto call = [&](const Pose& X, const VecX& seed, double budget_s, bool& claimed) {
+    if (!solver) {
       claimed = true;  // the peer's claim is the check below
+      return peer->solve(X, seed, budget_s,
+                         std::min(w.tol.head<3>().minCoeff(), w.tol.tail<3>().minCoeff()),
+                         peer_rng);
+    }
+    IkSettings si = s;
+    si.budget_s = budget_s;
+    IkResult r = solver->solve(X, seed, si);
+    claimed = r.solved();
+    row.attempts += r.attempts;
+    row.iterations += r.iterations;
+    row.rejected += r.rejected;
+    return std::move(r.q);
+  };
+  for (size_t k = 0; k < w.samples.size(); ++k) {
+    const double cpu0 = thread_cpu_s();
+    const auto t0 = std::chrono::steady_clock::now();
+    bool claimed = false;
+    VecX q = call(w.targets[k], w.seeds[k], s.budget_s, claimed);
+    while (w.scene && claimed && checker.ok(w.targets[k], q, w.tol) && !w.scene->free(q)) {
+      ++row.colliding;
+      const double left =
+          s.budget_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (left <= 0) break;
+      q = call(w.targets[k], detail::random_configuration(*w.chain, reseed_rng), left, claimed);
     }
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     row.ms.push_back(ms);
+    row.cpu_ms_sum += 1e3 * (thread_cpu_s() - cpu0);
     ++row.n;
-    const bool found = claimed && checker.ok(w.targets[k], q, w.tol);
+    const bool found =
+        claimed && checker.ok(w.targets[k], q, w.tol) && (!w.scene || w.scene->free_exact(q));
     if (found) {
       ++row.solved;
       row.joint_jump_sum += (q - w.seeds[k]).cwiseAbs().maxCoeff();
-    } else if (claimed && solver) {
+    } else if (claimed && solver && !checker.ok(w.targets[k], q, w.tol)) {
       ++row.wrong;
     }
     if (a.csv_format == "picknik")
@@ -209,7 +226,7 @@ IkSolverRow measure_solver(const IkBenchSettings& a, const Queries& w, const std
   // Determinism: the same queries again give bit-identical answers.
   if (solver) {
     for (size_t k = 0; k < det_n; ++k) {
-      const IkResult r = solver->solve(w.targets[k], w.seeds[k], w.settings);
+      const IkResult r = solver->solve(w.targets[k], w.seeds[k], s);
       const VecX& prev = first_answers[k];
       if (r.q.size() != prev.size() || (r.q.size() && r.q != prev)) row.deterministic = false;
     }
@@ -303,39 +320,64 @@ nlohmann::json row_json(const IkSolverRow& r) {
                       {"wrong", r.wrong},
                       {"mean_joint_jump_rad", jump},
                       {"mean_attempts", r.n ? r.attempts / r.n : 0.0},
-                      {"mean_iterations", r.n ? r.iterations / r.n : 0.0}};
+                      {"mean_iterations", r.n ? r.iterations / r.n : 0.0},
+                      {"colliding_answers", r.colliding},
+                      {"mean_rejected", r.n ? r.rejected / r.n : 0.0},
+                      {"mean_cpu_ms", r.n ? r.cpu_ms_sum / r.n : 0.0}};
   if (r.solver.rfind("kdl", 0) != 0) j["deterministic"] = r.deterministic;
   return j;
 }
 
 }  // namespace
 
-IkBenchResult run_ik_bench(const IkBenchSettings& a) {
+namespace detail {
+KinematicChainPtr load_bench_chain(const IkBenchSettings& a, bool meshes, std::string* file) {
   auto path = resolve_robot_argument(a.urdf);
   if (!path) throw FileError(a.urdf + ": no such file or shipped robot");
   LoadOptions opts;
-  opts.require_meshes = false;  // kinematics only
+  opts.require_meshes = meshes;
   const RobotModelPtr model = load_robot(*path, opts);
   const std::string base = a.base.empty() ? model->link(model->root_link()).name : a.base;
   const std::string tip = a.tip.empty() ? std::string("tool0") : a.tip;
-  KinematicChainPtr chain = KinematicChain::extract(model, base, tip);
+  if (file) *file = path->string();
+  return KinematicChain::extract(model, base, tip);
+}
+}  // namespace detail
+
+IkBenchResult run_ik_bench(const IkBenchSettings& a) {
+  std::string file;
+  // Kinematics only, but for the collision-aware track.
+  KinematicChainPtr chain = detail::load_bench_chain(a, !a.scene.empty(), &file);
+  const RobotModel* model = &chain->model();
+  std::unique_ptr<detail::IkScene> scene;
+  if (!a.scene.empty()) {
+    scene = std::make_unique<detail::IkScene>(chain, a.scene, a.srdf);
+    // The collision model fills its self-pair grids on first use: fill them before any solver is
+    // timed, so that every solver meets them alike, whatever its place in the run.
+    std::mt19937_64 rng(a.seed + 4);
+    for (int i = 0; i < 20000; ++i) (void)scene->free(detail::random_configuration(*chain, rng));
+  }
   if (a.samples <= 0 || !(a.budget_ms > 0) || !(a.tolerance > 0))
     throw InvalidArgument("ik-bench: --samples, --budget-ms and --tolerance must be > 0");
   if (a.seed_mode != "nominal" && a.seed_mode != "random" && a.seed_mode != "tracking")
     throw InvalidArgument("ik-bench: --seed-mode must be nominal, random or tracking");
   if (a.csv_format != "summary" && a.csv_format != "picknik")
     throw InvalidArgument("ik-bench: --csv-format must be summary or picknik");
-  const Queries w = make_queries(a, chain);
+  const Queries w = make_queries(a, chain, scene.get());
 
   IkBenchResult res;
   res.robot = model->name();
-  res.file = path->string();
+  res.file = file;
   res.base = chain->base_link();
   res.tip = chain->tip_link();
   res.dof = chain->dof();
   res.samples = w.samples.size();
   res.rotation_tolerance = w.tol[3];
   res.analytic_applies = analytic_ik_applies(*chain);
+  if (scene) {
+    res.scene = scene->name();
+    res.scene_objects = scene->objects();
+  }
   std::vector<std::string> names = a.solvers;
   if (names.empty()) {
     names = {"armkit", "lm", "lm_free", "slsqp"};
@@ -387,6 +429,11 @@ std::string ik_bench_json(const IkBenchSettings& a, const IkBenchResult& r) {
   out["rng_seed"] = a.seed;
   out["analytic_applies"] = r.analytic_applies;
   out["skipped"] = r.skipped;
+  if (!r.scene.empty()) {
+    out["track"] = "collision-aware";
+    out["scene"] = r.scene;
+    out["scene_objects"] = r.scene_objects;
+  }
   for (const auto& row : r.rows) out["results"].push_back(row_json(row));
   for (const auto& b : r.budget_sweep)
     out["budget_sweep"].push_back({{"budget_ms", b.budget_ms}, {"solve_rate", b.solve_rate}});

@@ -8,6 +8,7 @@
 
 #include "armkit/bench/ik_bench.hpp"
 #include "armkit/bench/ik_plugin.hpp"
+#include "armkit/bench/ik_tracking.hpp"
 #include "armkit/core/paths.hpp"
 #include "armkit/ik/ik.hpp"
 #include "armkit/model/load.hpp"
@@ -20,11 +21,19 @@ namespace armkit::cli {
 namespace {
 
 int ik_bench(bench::IkBenchSettings a, const std::vector<std::string>& plugins,
-             const std::string& json, const std::string& csv) {
+             const std::string& json, const std::string& csv, const std::string& track,
+             const bench::IkTrackingSettings& tracking) {
   check_writable(json);
   check_writable(csv);
   check_writable(a.samples_out);
   for (const auto& spec : plugins) a.extra_solvers.push_back(bench::load_ik_plugin_spec(spec));
+  if (track == "tracking") {
+    const bench::IkTrackingResult r = bench::run_ik_tracking(a, tracking);
+    bench::print_ik_tracking_table(tracking, r);
+    if (!json.empty()) write_file(json, bench::ik_tracking_json(a, tracking, r));
+    if (!csv.empty()) write_file(csv, bench::ik_tracking_csv(r));
+    return kOk;
+  }
   const bench::IkBenchResult r = bench::run_ik_bench(a);
   bench::print_ik_bench_table(a, r);
   if (!json.empty()) write_file(json, bench::ik_bench_json(a, r));
@@ -104,8 +113,9 @@ int ik_one(const IkArgs& a) {
 void add_ik_commands(CLI::App& app, std::function<int()>& run) {
   struct BenchArgs {
     bench::IkBenchSettings settings;
-    std::string json, csv;
+    std::string json, csv, track = "protocol-a";
     std::vector<std::string> plugins;
+    bench::IkTrackingSettings tracking;
   };
   auto args = std::make_shared<BenchArgs>();
   bench::IkBenchSettings* b = &args->settings;
@@ -126,6 +136,18 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
                   "LIB.so[:NAME]: an IK plugin (armkit/ik/plugin.h) measured beside the solvers, "
                   "NAME its row (repeatable)")
       ->allow_extra_args(false);
+  cmd->add_option("--track", args->track,
+                  "protocol-a (default) or tracking (continuous paths, each query seeded by the "
+                  "last answer: per-step joint jumps, branch changes)")
+      ->check(CLI::IsMember({"protocol-a", "tracking"}));
+  cmd->add_option("--paths", args->tracking.paths, "tracking: paths per family (default 20)")
+      ->check(whole_in(1, 100000));
+  cmd->add_option("--scene", b->scene,
+                  "collision-aware track: a MoveIt scene YAML; only collision-free answers (exact "
+                  "meshes) count")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--srdf", b->srdf, "with --scene: the SRDF's allowed-collision matrix")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--tolerance", b->tolerance,
                   "per-component pose tolerance (m and rad, default 1e-5)");
   cmd->add_option(
@@ -151,7 +173,10 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
                 "extension: analytic all-branch coverage and time");
   cmd->add_flag("--quiet", b->quiet, "no progress bar");
   cmd->callback([&run, args] {
-    run = [=] { return ik_bench(args->settings, args->plugins, args->json, args->csv); };
+    run = [=] {
+      return ik_bench(args->settings, args->plugins, args->json, args->csv, args->track,
+                      args->tracking);
+    };
   });
 
   auto i = std::make_shared<IkArgs>();

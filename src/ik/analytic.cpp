@@ -7,7 +7,9 @@
 //   R4·R5·R6 = W gives (q4, q5) from subproblem 2 (≤ 2 roots) and q6 by one rotation.
 // Up to 8 branches, then every ±2π variant that fits the limits.
 
+#include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -150,6 +152,17 @@ bool detect(const KinematicChain& chain, WristGeometry& g, std::string* why) {
   return false;
 }
 
+// Up to 8 branches, and near a wrist singularity a second value of the joint the singularity
+// leaves free (the seed's), for each.
+constexpr int kMaxBranches = 16;
+using Branches = std::array<std::array<double, 6>, kMaxBranches>;
+
+// Per joint, the ±2π variants of one branch that fit the limits.
+struct Variants {
+  std::array<std::array<double, 3>, 6> val{};
+  std::array<int, 6> n{};
+};
+
 class AnalyticSolver final : public IkSolver {
  public:
   explicit AnalyticSolver(KinematicChainPtr chain) : IkSolver(std::move(chain)) {
@@ -193,7 +206,7 @@ class AnalyticSolver final : public IkSolver {
   }
 
   /// All branches (before limits and 2π variants), each as 6 joint values in (−π, π].
-  int branches(const Pose& X, std::array<std::array<double, 6>, 8>& out, const VecX& seed) const {
+  int branches(const Pose& X, Branches& out, const VecX& seed) const {
     if (g_.family == Family::kThreeParallel) return branches_three_parallel(X, out, seed);
     const auto& a = g_.axis;
     const Vec3 ct = X * g_.c_T;
@@ -225,14 +238,20 @@ class AnalyticSolver final : public IkSolver {
         for (int iw = 0; iw < (g2 > 1e-20 ? 2 : 1); ++iw) {
           const Vec3 z = al * wa + be * wb + gs[iw] * x;
           const double q5 = sp1(wb, p, z);
-          const double q4 = sp1(wa, z, q);
-          const Mat3 R6 = (rot(wa, q4) * rot(wb, q5)).transpose() * W;
-          // Any vector perpendicular to w6 fixes q6.
-          const Vec3 w6 = a[5].w;
-          const Vec3 perp = (std::abs(w6.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(w6);
-          const double q6 = sp1(w6, perp, R6 * perp);
-          out[static_cast<size_t>(count++)] = {wrap(q1), wrap(q2), wrap(q3),
-                                               wrap(q4), wrap(q5), wrap(q6)};
+          // With axes 4 and 6 (nearly) aligned, q4 is (nearly) free: the seed's is tried too,
+          // so that a path through the singularity can keep its q4.
+          const bool near_singular = (z - wa * wa.dot(z)).norm() < 1e-6;
+          const double q4s[2] = {sp1(wa, z, q), seed[3]};
+          for (int i4 = 0; i4 < (near_singular ? 2 : 1) && count < kMaxBranches; ++i4) {
+            const double q4 = q4s[i4];
+            const Mat3 R6 = (rot(wa, q4) * rot(wb, q5)).transpose() * W;
+            // Any vector perpendicular to w6 fixes q6.
+            const Vec3 w6 = a[5].w;
+            const Vec3 perp = (std::abs(w6.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(w6);
+            const double q6 = sp1(w6, perp, R6 * perp);
+            out[static_cast<size_t>(count++)] = {wrap(q1), wrap(q2), wrap(q3),
+                                                 wrap(q4), wrap(q5), wrap(q6)};
+          }
         }
       }
     }
@@ -250,8 +269,7 @@ class AnalyticSolver final : public IkSolver {
   // The UR family. c = where axes 5 and 6 meet: fixed by joints 5 and 6, and joints 2–4 keep its
   // height along the common axis direction, so q1 comes from the same sinusoid as above. Then q5
   // from the height of the tool axis, q6 from one rotation, and joints 2–4 as a planar 3R problem.
-  int branches_three_parallel(const Pose& X, std::array<std::array<double, 6>, 8>& out,
-                              const VecX& seed) const {
+  int branches_three_parallel(const Pose& X, Branches& out, const VecX& seed) const {
     const auto& a = g_.axis;
     const Vec3 ct = X * g_.c_T;
     const Vec3 w1 = a[0].w, w = a[1].w, w5 = a[4].w, w6 = a[5].w;
@@ -268,21 +286,29 @@ class AnalyticSolver final : public IkSolver {
                               q5s, 1e-9);
       for (int i5 = 0; i5 < n5; ++i5) {
         const double q5 = q5s[i5];
-        // R6(q6)·(Mᵀ·w) = R5ᵀ·w; at sin(q5) = 0 joints 4 and 6 align and the seed's q6 is kept.
+        // R6(q6)·(Mᵀ·w) = R5ᵀ·w; at sin(q5) = 0 joints 4 and 6 align and the seed's q6 is kept;
+        // near it q6 is nearly free and the seed's is tried beside the computed one.
         const Vec3 from = M.transpose() * w, to = rot(w5, q5).transpose() * w;
-        const Vec3 fp = from - w6 * w6.dot(from);
-        const double q6 = fp.norm() < 1e-10 ? seed[5] : sp1(w6, from, to);
-        const Pose Y = about(a[0], -q1) * X * g_.X0.inverse() * about(a[5], -q6) * about(a[4], -q5);
-        const double phi = sp1(w, g_.e1, Y.linear() * g_.e1);
-        double q2s[2], th3[2];
-        const int n3 = planar_two_link(a[3].r, Y * a[3].r, q2s, th3);
-        for (int i3 = 0; i3 < n3; ++i3) {
-          const double q2 = q2s[i3];
-          const double q3 = g_.s3 * th3[i3];
-          const double q4 = g_.s4 * (phi - q2 - th3[i3]);
-          if (count < 8)
-            out[static_cast<size_t>(count++)] = {wrap(q1), wrap(q2), wrap(q3),
-                                                 wrap(q4), wrap(q5), wrap(q6)};
+        const double off = (from - w6 * w6.dot(from)).norm();
+        double q6s[2] = {seed[5], seed[5]};
+        int n6 = 1;
+        if (off >= 1e-10) q6s[0] = sp1(w6, from, to);
+        if (off >= 1e-10 && off < 1e-6) n6 = 2;
+        for (int i6 = 0; i6 < n6; ++i6) {
+          const double q6 = q6s[i6];
+          const Pose Y =
+              about(a[0], -q1) * X * g_.X0.inverse() * about(a[5], -q6) * about(a[4], -q5);
+          const double phi = sp1(w, g_.e1, Y.linear() * g_.e1);
+          double q2s[2], th3[2];
+          const int n3 = planar_two_link(a[3].r, Y * a[3].r, q2s, th3);
+          for (int i3 = 0; i3 < n3; ++i3) {
+            const double q2 = q2s[i3];
+            const double q3 = g_.s3 * th3[i3];
+            const double q4 = g_.s4 * (phi - q2 - th3[i3]);
+            if (count < kMaxBranches)
+              out[static_cast<size_t>(count++)] = {wrap(q1), wrap(q2), wrap(q3),
+                                                   wrap(q4), wrap(q5), wrap(q6)};
+          }
         }
       }
     }
@@ -290,75 +316,138 @@ class AnalyticSolver final : public IkSolver {
   }
 
  protected:
+  // The ±2π variants of branch b's joint values that fit the limits; false if a joint has none.
+  bool variants(const std::array<double, 6>& b, Variants& v) const {
+    const VecX& lo = chain_->lower();
+    const VecX& hi = chain_->upper();
+    v.n = {};
+    for (int j = 0; j < 6; ++j) {
+      const auto ju = static_cast<size_t>(j);
+      for (double shift : {0.0, -2 * std::numbers::pi, 2 * std::numbers::pi}) {
+        const double x = b[ju] + shift;
+        const bool inside =
+            chain_->is_continuous(j) ? shift == 0.0 : (x >= lo[j] - 1e-12 && x <= hi[j] + 1e-12);
+        if (inside)
+          v.val[ju][static_cast<size_t>(v.n[ju]++)] =
+              chain_->is_continuous(j) ? x : std::clamp(x, lo[j], hi[j]);
+      }
+      if (v.n[ju] == 0) return false;
+    }
+    return true;
+  }
+
+  // Keeps, per joint, only the variant closest to the seed (the distance is separable, in both
+  // metrics).
+  static void keep_closest(Variants& v, const VecX& seed) {
+    for (size_t j = 0; j < 6; ++j) {
+      auto& vj = v.val[j];
+      int bi = 0;
+      for (int m = 1; m < v.n[j]; ++m)
+        if (std::abs(vj[static_cast<size_t>(m)] - seed[static_cast<int>(j)]) <
+            std::abs(vj[static_cast<size_t>(bi)] - seed[static_cast<int>(j)]))
+          bi = m;
+      v.n[j] = 1;
+      vj[0] = vj[static_cast<size_t>(bi)];
+    }
+  }
+
+  // Calls f(q) for every combination of the variants; stops when f returns false.
+  template <typename F>
+  static void for_each_combination(const Variants& v, VecX& q, F&& f) {
+    std::array<int, 6> idx{};
+    while (true) {
+      for (size_t j = 0; j < 6; ++j) q[static_cast<int>(j)] = v.val[j][static_cast<size_t>(idx[j])];
+      if (!f(q)) return;
+      size_t j = 0;
+      while (j < 6 && ++idx[j] >= v.n[j]) idx[j++] = 0;
+      if (j == 6) return;
+    }
+  }
+
+  bool distinct_from(const IkResult& r, const VecX& q, double tol) const {
+    for (const auto& s : r.solutions)
+      if ((s - q).cwiseAbs().maxCoeff() <= tol) return false;
+    return true;
+  }
+
+  // With an acceptance test: every variant of every branch that meets the tolerance, tried closest
+  // to the seed first until one is accepted (kAll: all of them), within the budget. Returns false
+  // when the budget ran out first.
+  bool solve_with_accept(const Pose& X, const VecX& seed, const IkSettings& settings,
+                         const Branches& br, int nb, IkResult& r) {
+    using Clock = std::chrono::steady_clock;
+    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double>(settings.budget_s));
+    std::vector<std::pair<int, VecX>> cand;  // (branch, variant)
+    VecX q(6);
+    for (int b = 0; b < nb; ++b) {
+      Variants v;
+      if (!variants(br[static_cast<size_t>(b)], v)) continue;
+      // 2π shifts leave the pose alone: one FK check per branch.
+      for (size_t j = 0; j < 6; ++j) q[static_cast<int>(j)] = v.val[j][0];
+      forward_kinematics(*chain_, ws_, q);
+      if (!within_tolerance(pose_error(X, ws_.X_WT), settings.tolerance)) continue;
+      for_each_combination(v, q, [&](const VecX& c) {
+        cand.emplace_back(b, c);
+        return true;
+      });
+    }
+    std::stable_sort(cand.begin(), cand.end(), [&](const auto& a, const auto& b) {
+      return closer_to_seed(a.second, b.second, seed, settings.seed_distance);
+    });
+    // Per branch: 0 not asked yet, 1 accepted, -1 refused (a test of the poses alone answers
+    // alike for every variant of a branch).
+    std::array<int, kMaxBranches> verdict{};
+    for (const auto& [b, c] : cand) {
+      if (!distinct_from(r, c, settings.distinct)) continue;
+      int& v = verdict[static_cast<size_t>(b)];
+      if (v == 0 || !settings.accept_pose_only) {
+        if (Clock::now() >= deadline) return false;
+        v = settings.accept(c) ? 1 : -1;
+        r.rejected += v < 0;
+      }
+      if (v < 0) continue;
+      r.solutions.push_back(c);
+      if (settings.mode != IkMode::kAll ||
+          static_cast<int>(r.solutions.size()) >= settings.max_solutions)
+        break;
+    }
+    return true;
+  }
+
   IkResult do_solve(const Pose& X, const VecX& seed, const IkSettings& settings) override {
     IkResult r;
     r.attempts = 1;
-    std::array<std::array<double, 6>, 8> br;
+    Branches br;
     const int nb = branches(X, br, seed);
     r.iterations = nb;
-    const VecX& lo = chain_->lower();
-    const VecX& hi = chain_->upper();
-    VecX q(6);
-    for (int b = 0; b < nb; ++b) {
-      // Every combination of ±2π shifts that stays within the limits.
-      std::array<std::array<double, 3>, 6> vals;
-      std::array<int, 6> nv{};
-      bool any = true;
-      for (int j = 0; j < 6; ++j) {
-        const double v = br[static_cast<size_t>(b)][static_cast<size_t>(j)];
-        for (double shift : {0.0, -2 * std::numbers::pi, 2 * std::numbers::pi}) {
-          const double x = v + shift;
-          const bool inside =
-              chain_->is_continuous(j) ? shift == 0.0 : (x >= lo[j] - 1e-12 && x <= hi[j] + 1e-12);
-          if (inside)
-            vals[static_cast<size_t>(j)][static_cast<size_t>(nv[static_cast<size_t>(j)]++)] =
-                chain_->is_continuous(j) ? x : std::clamp(x, lo[j], hi[j]);
-        }
-        any = any && nv[static_cast<size_t>(j)] > 0;
-      }
-      if (!any) continue;
-      if (settings.mode != IkMode::kAll) {
-        // The distance to the seed is separable: per joint, the variant closest to the seed.
-        for (int j = 0; j < 6; ++j) {
-          const auto& vj = vals[static_cast<size_t>(j)];
-          int bi = 0;
-          for (int m = 1; m < nv[static_cast<size_t>(j)]; ++m)
-            if (std::abs(vj[static_cast<size_t>(m)] - seed[j]) <
-                std::abs(vj[static_cast<size_t>(bi)] - seed[j]))
-              bi = m;
-          nv[static_cast<size_t>(j)] = 1;
-          vals[static_cast<size_t>(j)][0] = vj[static_cast<size_t>(bi)];
-        }
-      }
-      std::array<int, 6> idx{};
-      while (true) {
-        for (int j = 0; j < 6; ++j)
-          q[j] = vals[static_cast<size_t>(j)][static_cast<size_t>(idx[static_cast<size_t>(j)])];
-        forward_kinematics(*chain_, ws_, q);
-        if (within_tolerance(pose_error(X, ws_.X_WT), settings.tolerance)) {
-          bool distinct = true;
-          for (const auto& s : r.solutions)
-            distinct = distinct && (s - q).cwiseAbs().maxCoeff() > settings.distinct;
-          if (distinct) r.solutions.push_back(q);
-        }
-        int j = 0;
-        while (j < 6 && ++idx[static_cast<size_t>(j)] >= nv[static_cast<size_t>(j)])
-          idx[static_cast<size_t>(j++)] = 0;
-        if (j == 6) break;
+    bool complete = true;
+    if (settings.accept) {
+      complete = solve_with_accept(X, seed, settings, br, nb, r);
+    } else {
+      VecX q(6);
+      for (int b = 0; b < nb; ++b) {
+        Variants v;
+        if (!variants(br[static_cast<size_t>(b)], v)) continue;
+        if (settings.mode != IkMode::kAll) keep_closest(v, seed);
+        for_each_combination(v, q, [&](const VecX& c) {
+          forward_kinematics(*chain_, ws_, c);
+          if (within_tolerance(pose_error(X, ws_.X_WT), settings.tolerance) &&
+              distinct_from(r, c, settings.distinct))
+            r.solutions.push_back(c);
+          return true;
+        });
       }
     }
     if (r.solutions.empty()) {
-      r.status = IkStatus::kUnreachable;
+      r.status = complete ? IkStatus::kUnreachable : IkStatus::kNoSolutionInBudget;
       return r;
     }
     r.status = IkStatus::kSolved;
     // Every mode gets the branch closest to the seed: it costs nothing here.
     size_t best = 0;
-    double best_d = std::numeric_limits<double>::infinity();
-    for (size_t i = 0; i < r.solutions.size(); ++i) {
-      const double dist = (r.solutions[i] - seed).squaredNorm();
-      if (dist < best_d) best_d = dist, best = i;
-    }
+    for (size_t i = 1; i < r.solutions.size(); ++i)
+      if (closer_to_seed(r.solutions[i], r.solutions[best], seed, settings.seed_distance)) best = i;
     r.q = r.solutions[best];
     if (settings.mode == IkMode::kFirst) r.solutions = {r.q};
     return r;

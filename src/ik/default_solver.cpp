@@ -28,6 +28,9 @@ class DefaultSolver final : public IkSolver {
     if (analytic_) {
       IkResult a = analytic_->solve(X_WT, seed, settings);
       if (a.solved()) return a;
+      // Every branch met the pose and the acceptance test refused them all: the branches are all
+      // the solutions there are, so the numerical stages would only spend the budget.
+      if (a.rejected > 0 && a.status == IkStatus::kUnreachable) return a;
       // Near a singularity the closed form can miss by rounding; the numerical method still tries,
       // but a miss then stays "unreachable".
       proven_unreachable = a.status == IkStatus::kUnreachable;
@@ -58,9 +61,11 @@ class DefaultSolver final : public IkSolver {
       IkResult r = stage.solver->solve(X_WT, seed, s);
       r.iterations += total.iterations;
       r.attempts += total.attempts;
+      r.rejected += total.rejected;
       if (r.solved()) return r;
       total.iterations = r.iterations;
       total.attempts = r.attempts;
+      total.rejected = r.rejected;
     }
     if (proven_unreachable) total.status = IkStatus::kUnreachable;
     return total;

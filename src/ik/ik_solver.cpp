@@ -30,6 +30,19 @@ Vec6 pose_error(const Pose& X_target, const Pose& X) {
   return e;
 }
 
+double seed_distance(const VecX& q, const VecX& seed, IkSeedDistance metric) {
+  return metric == IkSeedDistance::kEuclidean ? (q - seed).norm()
+                                              : (q - seed).cwiseAbs().maxCoeff();
+}
+
+bool closer_to_seed(const VecX& a, const VecX& b, const VecX& seed, IkSeedDistance metric) {
+  if (metric == IkSeedDistance::kLargestJointMove) {
+    const double da = (a - seed).cwiseAbs().maxCoeff(), db = (b - seed).cwiseAbs().maxCoeff();
+    if (std::abs(da - db) > 1e-12) return da < db;
+  }
+  return (a - seed).squaredNorm() < (b - seed).squaredNorm();
+}
+
 bool within_tolerance(const Vec6& e, const Vec6& tolerance) {
   for (int i = 0; i < 6; ++i)
     if (!(std::abs(e[i]) <= tolerance[i])) return false;

@@ -62,7 +62,11 @@ IkResult RestartingSolver::do_solve(const Pose& X_WT, const VecX& seed,
   VecX q = seed.cwiseMax(bound_lo_).cwiseMin(bound_hi_);
   while (true) {
     ++r.attempts;
-    const bool ok = descend(X_WT, q, settings, deadline, r.iterations, settings.max_iterations);
+    bool ok = descend(X_WT, q, settings, deadline, r.iterations, settings.max_iterations);
+    if (ok && settings.accept && !settings.accept(q)) {
+      ok = false;
+      ++r.rejected;
+    }
     if (ok && is_distinct(r.solutions, q, settings.distinct)) {
       r.solutions.push_back(q);
       if (settings.mode == IkMode::kFirst) break;
@@ -71,17 +75,21 @@ IkResult RestartingSolver::do_solve(const Pose& X_WT, const VecX& seed,
         break;
     }
     if (Clock::now() >= deadline || r.iterations >= settings.max_iterations) break;
-    random_configuration(rng, q);
+    if (r.attempts <= settings.local_restarts) {
+      const double radius = 0.02 * std::exp2(0.5 * (r.attempts - 1));
+      for (int i = 0; i < q.size(); ++i)
+        q[i] = seed[i] + radius * (2.0 * static_cast<double>(rng() >> 11) * 0x1.0p-53 - 1.0);
+      q = q.cwiseMax(bound_lo_).cwiseMin(bound_hi_);
+    } else {
+      random_configuration(rng, q);
+    }
   }
   if (r.solutions.empty()) return r;
   r.status = IkStatus::kSolved;
   size_t best = 0;
   if (settings.mode != IkMode::kFirst) {
-    double best_d = std::numeric_limits<double>::infinity();
-    for (size_t i = 0; i < r.solutions.size(); ++i) {
-      const double d = (r.solutions[i] - seed).squaredNorm();
-      if (d < best_d) best_d = d, best = i;
-    }
+    for (size_t i = 1; i < r.solutions.size(); ++i)
+      if (closer_to_seed(r.solutions[i], r.solutions[best], seed, settings.seed_distance)) best = i;
   }
   r.q = r.solutions[best];
   return r;

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 
 #include "armkit/ik/ik.hpp"
@@ -204,6 +205,109 @@ TEST(AnalyticIk, AllBranchesContainTheTruthAndEveryNumericalAnswer) {
       EXPECT_LE(a.solutions.size(), 8u * 64u);
     }
   }
+}
+
+// The wrist singularity (axes 4 and 6 aligned) leaves q4 − q6 (or q4 + q6) free: a path through
+// it must keep the seed's split, not jump to whatever the closed form picks.
+TEST(AnalyticIk, KeepsTheSeedsWristThroughTheSingularity) {
+  for (const char* dh : {kOpw, kUr}) {
+    const auto chain = chain_of(dh);
+    auto analytic = make_ik_solver("analytic", chain);
+    std::mt19937_64 rng(5);
+    int checked = 0;
+    for (int k = 0; k < 40; ++k) {
+      VecX truth = test::random_configuration(*chain, rng);
+      truth[4] = (k % 2) ? 0.0 : 3.141592653589793;  // sin(q5) = 0
+      if (!chain->within_limits(truth)) continue;
+      VecX seed = truth;
+      for (int i = 0; i < 6; ++i) seed[i] += (i % 2 ? 0.004 : -0.004);
+      IkSettings s;
+      s.seed_distance = IkSeedDistance::kLargestJointMove;
+      const IkResult r = analytic->solve(tree_fk(*chain, truth), seed, s);
+      ASSERT_TRUE(r.solved()) << truth.transpose();
+      EXPECT_LT((r.q - seed).cwiseAbs().maxCoeff(), 0.1)
+          << "truth " << truth.transpose() << "\nanswer " << r.q.transpose();
+      ++checked;
+    }
+    EXPECT_GE(checked, 20);
+  }
+}
+
+TEST(Ik, RanksBySmallestLargestJointMove) {
+  const VecX seed = VecX::Zero(2);
+  VecX a(2), b(2);
+  a << 0.3, 0.3;  // 2-norm 0.42, largest move 0.3
+  b << 0.4, 0.0;  // 2-norm 0.40, largest move 0.4
+  EXPECT_TRUE(closer_to_seed(b, a, seed, IkSeedDistance::kEuclidean));
+  EXPECT_TRUE(closer_to_seed(a, b, seed, IkSeedDistance::kLargestJointMove));
+  EXPECT_DOUBLE_EQ(seed_distance(a, seed, IkSeedDistance::kLargestJointMove), 0.3);
+  // The analytic solver's answer is the branch the metric ranks first among all of them.
+  const auto chain = chain_of(kUr);
+  auto analytic = make_ik_solver("analytic", chain);
+  std::mt19937_64 rng(6);
+  IkSettings s;
+  s.mode = IkMode::kAll;
+  s.seed_distance = IkSeedDistance::kLargestJointMove;
+  for (int k = 0; k < 50; ++k) {
+    const Pose X = tree_fk(*chain, test::random_configuration(*chain, rng));
+    const VecX seed6 = test::random_configuration(*chain, rng);
+    const IkResult r = analytic->solve(X, seed6, s);
+    ASSERT_TRUE(r.solved());
+    for (const auto& q : r.solutions)
+      EXPECT_LE((r.q - seed6).cwiseAbs().maxCoeff(), (q - seed6).cwiseAbs().maxCoeff() + 1e-12);
+  }
+}
+
+// The acceptance test (e.g. collision-free): the analytic solver moves on to the branches it
+// accepts, and reports "unreachable" when it accepts none; the default solver then gives up at
+// once instead of spending the budget; the numerical solvers restart.
+TEST(Ik, AcceptanceTestPicksAnotherBranchOrGivesUp) {
+  const auto chain = chain_of(kOpw);
+  std::mt19937_64 rng(9);
+  for (const char* name : {"analytic", "armkit"}) {
+    auto dut = make_ik_solver(name, chain);
+    int rejected = 0;
+    for (int k = 0; k < 30; ++k) {
+      const VecX truth = test::random_configuration(*chain, rng);
+      const Pose X = tree_fk(*chain, truth);
+      IkSettings s;
+      // Only the truth's branch (its elbow and wrist) is accepted.
+      s.accept = [&](const VecX& q) {
+        return (q.head<6>() - truth)
+                   .unaryExpr(
+                       [](double d) { return std::abs(std::remainder(d, 2 * 3.141592653589793)); })
+                   .maxCoeff() < 1e-6;
+      };
+      const IkResult r = dut->solve(X, chain->neutral(), s);
+      ASSERT_TRUE(r.solved()) << name << " " << truth.transpose();
+      EXPECT_TRUE(s.accept(r.q));
+      rejected += r.rejected;
+      s.accept = [](const VecX&) { return false; };
+      s.budget_s = 1.0;
+      const IkResult none = dut->solve(X, chain->neutral(), s);
+      EXPECT_EQ(none.status, IkStatus::kUnreachable) << name;
+      EXPECT_GT(none.rejected, 0);
+      EXPECT_LT(none.elapsed_s, 0.1) << name << ": spent the budget on a settled question";
+    }
+    EXPECT_GT(rejected, 0) << name << ": the neutral seed's branch was never the truth's?";
+  }
+  auto lm = make_ik_solver("lm", chain_of(k7r));
+  const auto seven = chain_of(k7r);
+  int solved = 0;
+  for (int k = 0; k < 20; ++k) {
+    VecX truth = test::random_configuration(*seven, rng);
+    truth[0] = -std::abs(truth[0]);
+    IkSettings s;
+    s.accept = [](const VecX& q) { return q[0] <= 0.0; };
+    VecX seed = seven->neutral();
+    seed[0] = 1.0;  // the seed's own answer is likely refused
+    const IkResult r = lm->solve(tree_fk(*seven, truth), seed, s);
+    if (r.solved()) {
+      ++solved;
+      EXPECT_LE(r.q[0], 0.0);
+    }
+  }
+  EXPECT_GE(solved, 18);
 }
 
 TEST(Ik, DeterministicForASeed) {

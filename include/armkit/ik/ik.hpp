@@ -6,6 +6,7 @@
 /// thread.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -18,7 +19,8 @@ namespace armkit {
 enum class IkStatus {
   kSolved,              ///< at least one solution within tolerance and limits
   kNoSolutionInBudget,  ///< none found before the time or iteration budget ran out
-  kUnreachable,         ///< shown to have no solution (analytic solvers only)
+  kUnreachable,  ///< shown to have no solution (analytic solvers only), or every solution the
+                 ///< analytic solver found was refused by `IkSettings::accept`
 };
 
 /// Which solutions to look for.
@@ -26,6 +28,15 @@ enum class IkMode {
   kFirst,          ///< stop at the first solution (speed)
   kClosestToSeed,  ///< use the budget, return the solution closest to the seed
   kAll,            ///< use the budget, return all distinct solutions found
+};
+
+/// How candidates are ranked against the seed (kClosestToSeed, and the analytic solver in every
+/// mode, since it has all branches at hand).
+enum class IkSeedDistance {
+  kEuclidean,         ///< the 2-norm of q − seed
+  kLargestJointMove,  ///< the ∞-norm of q − seed (the smallest largest single-joint move), ties
+                      ///< broken by the 2-norm: for tracking a path, where a flip of one joint
+                      ///< is what must not happen
 };
 
 /// Input of an IK call. Tolerances are per component of the pose error, in the chain's base frame:
@@ -38,6 +49,21 @@ struct IkSettings {
   std::uint64_t seed = 1;                 ///< RNG seed for restarts (same seed → same answer)
   double distinct = 1e-4;                 ///< solutions closer than this (rad, ∞-norm) are one
   int max_solutions = 64;                 ///< cap for kAll
+  IkSeedDistance seed_distance = IkSeedDistance::kEuclidean;
+  /// Restarts drawn near the seed (uniform within ±r per joint, r from 0.02 rad doubling every
+  /// second restart) before the uniform ones: for tracking, where an answer far from the seed is
+  /// a flip. 0: uniform restarts only.
+  int local_restarts = 0;
+  /// Optional acceptance test of a solution (chain variables), e.g. "collision-free": when set, a
+  /// solution counts only if it returns true; the numerical solvers then restart from new random
+  /// configurations and the analytic solver tries its other branches and 2π variants, closest to
+  /// the seed first, within the budget. Rejections are counted in `IkResult::rejected`. It runs
+  /// on the calling thread, only after the solution met the tolerance and the limits.
+  std::function<bool(const VecX&)> accept;
+  /// True: `accept` depends on the links' poses alone (a collision test does), so the analytic
+  /// solver asks it once per branch rather than once per ±2π variant of the same poses. False
+  /// for a test of the joint values themselves.
+  bool accept_pose_only = true;
 
   /// Position only: rotation tolerance +inf.
   [[nodiscard]] static Vec6 position_only(double tol_m = 1e-5);
@@ -51,9 +77,17 @@ struct IkResult {
   Vec6 error = Vec6::Zero();    ///< pose error of `q`, or of the best attempt (m, rad)
   int iterations = 0;           ///< solver iterations over all attempts
   int attempts = 0;             ///< starts: the seed plus random restarts
+  int rejected = 0;             ///< solutions refused by `IkSettings::accept`
   double elapsed_s = 0.0;       ///< wall-clock time (s)
   [[nodiscard]] bool solved() const { return status == IkStatus::kSolved; }
 };
+
+/// Distance of q from the seed as `metric` measures it: the 2-norm or the ∞-norm (rad, m).
+double seed_distance(const VecX& q, const VecX& seed, IkSeedDistance metric);
+
+/// True when a ranks before b against the seed under `metric` (kLargestJointMove: the ∞-norm,
+/// ties within 1e-12 broken by the 2-norm).
+bool closer_to_seed(const VecX& a, const VecX& b, const VecX& seed, IkSeedDistance metric);
 
 /// Pose error e = [p_target − p ; log(R_target · Rᵀ)] in the base frame (m, rad).
 Vec6 pose_error(const Pose& X_target, const Pose& X);

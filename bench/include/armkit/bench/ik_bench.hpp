@@ -44,6 +44,12 @@ struct IkBenchSettings {
   /// `ik_bench_csv`'s format: "summary" (a row per solver) or "picknik" (a row per query with the
   /// columns of PickNik's ik_benchmarking, see `ik_bench_csv`).
   std::string csv_format = "summary";
+  /// The collision-aware track: a MoveIt planning-scene file around the robot (loaded with its
+  /// meshes). The configurations are drawn among the collision-free ones, armkit's solvers get
+  /// the scene's collision test as `IkSettings::accept`, other solvers are re-seeded while their
+  /// answer collides, and only answers free of contact by the exact meshes count.
+  std::string scene;
+  std::string srdf;  ///< with `scene`: the allowed-collision matrix (empty: computed, cached)
 };
 
 /// One query's outcome, kept for the per-query CSV (`IkBenchSettings::csv_format` "picknik").
@@ -64,6 +70,9 @@ struct IkSolverRow {
   bool deterministic = true;            ///< the same queries again gave bit-identical answers
   double attempts = 0, iterations = 0;  ///< sums over queries (armkit solvers)
   std::vector<IkQueryRecord> queries;   ///< per query, when csv_format is "picknik"
+  int colliding = 0;                    ///< with a scene: answers that met the pose but collided
+  double rejected = 0;    ///< solutions armkit's solvers' acceptance test refused, summed
+  double cpu_ms_sum = 0;  ///< CPU time of the queries (ms, the thread's), summed
 };
 
 /// Success rate at one budget.
@@ -93,6 +102,8 @@ struct IkBenchResult {
   size_t samples = 0;
   double rotation_tolerance = 0.0;  ///< rad
   bool analytic_applies = false;
+  std::string scene;                       ///< the collision-aware track's scene name, or empty
+  std::vector<std::string> scene_objects;  ///< its objects
   std::vector<IkSolverRow> rows;
   std::vector<std::string> skipped;  ///< solvers that do not apply, with the reason
   std::vector<IkBudgetPoint> budget_sweep;

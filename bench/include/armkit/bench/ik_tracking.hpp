@@ -1,0 +1,89 @@
+#pragma once
+/// @file
+/// `ik-bench --track tracking`: continuous paths, each query seeded by the previous answer, the
+/// way an arm follows a Cartesian path. Every path is reachable and admits a continuous solution
+/// by construction: it comes with a *witness*, a joint path through all its poses whose steps are
+/// at most `IkTrackingSettings::witness_step` (∞-norm). Five families:
+///   - `joint`: the FK of a straight joint-space segment (the witness is the segment itself);
+///   - `joint_singular`: the same through a near-singular configuration (one joint moved to where
+///     the manipulability along it is smallest, the segment crossing that point);
+///   - `line`: a Cartesian straight line at a fixed orientation;
+///   - `arc`: a Cartesian circular arc, the orientation turning with it (a valve, a wipe);
+///   - `line_singular`: a Cartesian line starting at a near-singular configuration.
+/// The Cartesian families' witnesses come from a continuation (damped Newton steps from the last
+/// witness point over sub-steps of the path); a Cartesian path ends where its witness would leave
+/// the limits, fail to converge or need a larger step, so what remains admits a continuous
+/// solution.
+///
+/// Per solver: the per-step joint jump |q_k − q_{k−1}|∞ (q_{k−1} the last answer), its worst
+/// and p99, failures (the answer fails the independent FK check; the next query keeps the last
+/// good seed), and branch changes: a step whose jump exceeds 0.02 rad while the answer is more
+/// than 0.02 rad (∞-norm) away from where continuing from q_{k−1} along the path leads (the same
+/// continuation as the witness'); where that continuation fails, a jump above `jump_target`.
+
+#include <string>
+#include <vector>
+
+#include "armkit/bench/ik_bench.hpp"
+
+namespace armkit::bench {
+
+/// What the tracking track generates and measures (the robot, solvers, budget, tolerance and seed
+/// come from `IkBenchSettings`).
+struct IkTrackingSettings {
+  int paths = 20;              ///< paths per family
+  int points = 100;            ///< poses per path (at most: a Cartesian path may end earlier)
+  int min_points = 20;         ///< shorter Cartesian paths are dropped and drawn again
+  double step_m = 0.005;       ///< Cartesian step along lines and arcs (m)
+  double joint_step = 0.01;    ///< step of the joint-space families (rad, ∞-norm)
+  double witness_step = 0.05;  ///< largest step of a witness (rad, ∞-norm)
+  double jump_target = 0.1;    ///< the target: worst per-step jump (rad)
+};
+
+/// One family's share of a solver's row.
+struct IkTrackingFamily {
+  std::string family;
+  int paths = 0, steps = 0, failures = 0, branch_changes = 0;
+  double worst_jump = 0.0;  ///< rad, ∞-norm
+  double p99_jump = 0.0;    ///< rad
+  int clean_paths = 0;      ///< no failure, no branch change, every jump ≤ jump_target
+};
+
+/// One solver over every path.
+struct IkTrackingRow {
+  std::string solver;
+  int steps = 0, failures = 0, branch_changes = 0, clean_paths = 0, paths = 0;
+  double worst_jump = 0.0, p99_jump = 0.0, mean_jump = 0.0;  ///< rad, ∞-norm
+  double mean_ms = 0.0, p99_ms = 0.0;
+  std::vector<IkTrackingFamily> families;
+};
+
+/// What the tracking track measured.
+struct IkTrackingResult {
+  std::string robot, base, tip;
+  int dof = 0;
+  int paths = 0, steps = 0;       ///< generated paths, queries per solver
+  double witness_worst = 0.0;     ///< largest witness step over all paths (rad)
+  double min_manipulability = 0;  ///< smallest manipulability along the singular families
+  std::vector<IkTrackingRow> rows;
+  std::vector<std::string> skipped;
+};
+
+/// Runs the tracking track: `settings.solvers` (empty: armkit ranked by the largest joint move,
+/// armkit ranked by the 2-norm as `armkit_l2rank`, lm, the analytic solver where it applies,
+/// kdl_nr_jl, kdl_lma) and `settings.extra_solvers`, each query in `IkMode::kFirst` with
+/// `IkSeedDistance::kLargestJointMove` (but `armkit_l2rank`).
+/// @throws InvalidArgument for bad settings; FileError, ParseError for files.
+IkTrackingResult run_ik_tracking(const IkBenchSettings& settings,
+                                 const IkTrackingSettings& tracking);
+
+/// The results as JSON text.
+std::string ik_tracking_json(const IkBenchSettings& settings, const IkTrackingSettings& tracking,
+                             const IkTrackingResult& result);
+/// The results as CSV text: a row per solver and family (family "all" for the totals):
+/// solver,family,paths,steps,failures,branch_changes,worst_jump_rad,p99_jump_rad,clean_paths.
+std::string ik_tracking_csv(const IkTrackingResult& result);
+/// Prints the table to stdout.
+void print_ik_tracking_table(const IkTrackingSettings& tracking, const IkTrackingResult& result);
+
+}  // namespace armkit::bench
