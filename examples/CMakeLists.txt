@@ -36,3 +36,16 @@ add_test(NAME example.ik_plugin_in_ik_bench
                  -P ${PROJECT_SOURCE_DIR}/tests/ik_plugin/check_plugin_row.cmake
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(example.ik_plugin_in_ik_bench PROPERTIES LABELS example)
+# The same around KDL's LMA solver (KDL is a dependency of the benchmarks already).
+find_package(orocos_kdl REQUIRED)
+add_library(example_kdl_ik_plugin MODULE ik_plugin/kdl_plugin.cpp)
+target_include_directories(example_kdl_ik_plugin SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})
+target_link_libraries(example_kdl_ik_plugin PRIVATE armkit::armkit ${orocos_kdl_LIBRARIES})
+armkit_warnings(example_kdl_ik_plugin)
+add_test(NAME example.kdl_ik_plugin_in_ik_bench
+         COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+                 -DPLUGIN=$<TARGET_FILE:example_kdl_ik_plugin> -DROW=plugin_kdl_lma
+                 -DJSON=${CMAKE_CURRENT_BINARY_DIR}/kdl_ik_plugin_bench.json
+                 -P ${PROJECT_SOURCE_DIR}/tests/ik_plugin/check_plugin_row.cmake
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(example.kdl_ik_plugin_in_ik_bench PROPERTIES LABELS example)

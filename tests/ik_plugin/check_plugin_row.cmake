@@ -1,8 +1,11 @@
-# Runs `armkit ik-bench` with the example IK plugin (-DARMKIT, -DPLUGIN, -DJSON) and checks the
-# plugin's row in the JSON: present, solved > 0, wrong == 0; and the per-query CSV in PickNik's
-# columns beside it: the header, a row per query and solver.
+# Runs `armkit ik-bench` with an example IK plugin (-DARMKIT, -DPLUGIN, -DJSON, -DROW its row name,
+# default dls_example) and checks the plugin's row in the JSON: present, solved > 0, wrong == 0;
+# and the per-query CSV in PickNik's columns beside it: the header, a row per query and solver.
+if(NOT DEFINED ROW)
+  set(ROW dls_example)
+endif()
 set(CSV ${JSON}.csv)
-execute_process(COMMAND ${ARMKIT} ik-bench --urdf mega6 --plugin ${PLUGIN}:dls_example
+execute_process(COMMAND ${ARMKIT} ik-bench --urdf mega6 --plugin ${PLUGIN}:${ROW}
                         --samples 200 --solvers armkit --quiet --json ${JSON}
                         --csv ${CSV} --csv-format picknik
                 RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
@@ -16,7 +19,7 @@ set(found FALSE)
 math(EXPR last "${n} - 1")
 foreach(i RANGE ${last})
   string(JSON solver GET "${json}" results ${i} solver)
-  if(solver STREQUAL "dls_example")
+  if(solver STREQUAL "${ROW}")
     set(found TRUE)
     string(JSON rate GET "${json}" results ${i} solve_rate)
     string(JSON wrong GET "${json}" results ${i} wrong)
@@ -29,7 +32,7 @@ foreach(i RANGE ${last})
   endif()
 endforeach()
 if(NOT found)
-  message(FATAL_ERROR "no row 'dls_example' in ${JSON}")
+  message(FATAL_ERROR "no row '${ROW}' in ${JSON}")
 endif()
 file(STRINGS ${CSV} lines)
 list(LENGTH lines n_lines)
@@ -40,7 +43,7 @@ endif()
 if(NOT n_lines EQUAL 401)
   message(FATAL_ERROR "expected 400 CSV rows (200 queries, 2 solvers), got ${n_lines} lines")
 endif()
-list(FILTER lines INCLUDE REGEX "^[0-9]+,yes,[^,]+,[^,]+,[^,]+,[^,]+,dls_example$")
+list(FILTER lines INCLUDE REGEX "^[0-9]+,yes,[^,]+,[^,]+,[^,]+,[^,]+,${ROW}$")
 list(LENGTH lines n_found)
 if(NOT n_found GREATER 0)
   message(FATAL_ERROR "no found_ik=yes row of the plugin in ${CSV}")
