@@ -3,7 +3,7 @@
 # ik_plugin.cpp loads IK solver plugins (include/armkit/ik/plugin.h) with dlopen.
 find_package(Threads REQUIRED)
 add_library(armkit_bench STATIC plan_bench.cpp ik_bench.cpp ik_plugin.cpp ik_tracking.cpp
-  ik_scene.cpp traj_bench.cpp control_bench.cpp ompl_log.cpp svg_plot.cpp)
+  ik_completeness.cpp ik_scene.cpp traj_bench.cpp control_bench.cpp ompl_log.cpp svg_plot.cpp)
 target_include_directories(armkit_bench PUBLIC ${PROJECT_SOURCE_DIR}/bench/include)
 target_link_libraries(armkit_bench
   PUBLIC armkit::planning armkit::trajectory armkit::task armkit::plan armkit::control armkit::sim

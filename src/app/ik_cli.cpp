@@ -7,6 +7,7 @@
 #include "json.hpp"
 
 #include "armkit/bench/ik_bench.hpp"
+#include "armkit/bench/ik_completeness.hpp"
 #include "armkit/bench/ik_plugin.hpp"
 #include "armkit/bench/ik_tracking.hpp"
 #include "armkit/core/paths.hpp"
@@ -22,7 +23,8 @@ namespace {
 
 int ik_bench(bench::IkBenchSettings a, const std::vector<std::string>& plugins,
              const std::string& json, const std::string& csv, const std::string& track,
-             const bench::IkTrackingSettings& tracking) {
+             const bench::IkTrackingSettings& tracking,
+             const bench::IkCompletenessSettings& completeness) {
   check_writable(json);
   check_writable(csv);
   check_writable(a.samples_out);
@@ -32,6 +34,12 @@ int ik_bench(bench::IkBenchSettings a, const std::vector<std::string>& plugins,
     bench::print_ik_tracking_table(tracking, r);
     if (!json.empty()) write_file(json, bench::ik_tracking_json(a, tracking, r));
     if (!csv.empty()) write_file(csv, bench::ik_tracking_csv(r));
+    return kOk;
+  }
+  if (track == "completeness") {
+    const bench::IkCompletenessResult r = bench::run_ik_completeness(a, completeness);
+    bench::print_ik_completeness(r);
+    if (!json.empty()) write_file(json, bench::ik_completeness_json(r));
     return kOk;
   }
   const bench::IkBenchResult r = bench::run_ik_bench(a);
@@ -116,6 +124,7 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
     std::string json, csv, track = "protocol-a";
     std::vector<std::string> plugins;
     bench::IkTrackingSettings tracking;
+    bench::IkCompletenessSettings completeness;
   };
   auto args = std::make_shared<BenchArgs>();
   bench::IkBenchSettings* b = &args->settings;
@@ -137,9 +146,10 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
                   "NAME its row (repeatable)")
       ->allow_extra_args(false);
   cmd->add_option("--track", args->track,
-                  "protocol-a (default) or tracking (continuous paths, each query seeded by the "
-                  "last answer: per-step joint jumps, branch changes)")
-      ->check(CLI::IsMember({"protocol-a", "tracking"}));
+                  "protocol-a (default), tracking (continuous paths, each query seeded by the "
+                  "last answer: per-step joint jumps, branch changes) or completeness (the "
+                  "all-solutions solver against --restarts numerical runs on --poses poses)")
+      ->check(CLI::IsMember({"protocol-a", "tracking", "completeness"}));
   cmd->add_option("--paths", args->tracking.paths, "tracking: paths per family (default 20)")
       ->check(whole_in(1, 100000));
   cmd->add_option("--scene", b->scene,
@@ -148,6 +158,11 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--srdf", b->srdf, "with --scene: the SRDF's allowed-collision matrix")
       ->check(CLI::ExistingFile);
+  cmd->add_option("--poses", args->completeness.poses, "completeness: poses (default 20)")
+      ->check(whole_in(1, 100000));
+  cmd->add_option("--restarts", args->completeness.restarts,
+                  "completeness: numerical runs per pose (default 1000)")
+      ->check(whole_in(1, 10000000));
   cmd->add_option("--tolerance", b->tolerance,
                   "per-component pose tolerance (m and rad, default 1e-5)");
   cmd->add_option(
@@ -175,7 +190,7 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
   cmd->callback([&run, args] {
     run = [=] {
       return ik_bench(args->settings, args->plugins, args->json, args->csv, args->track,
-                      args->tracking);
+                      args->tracking, args->completeness);
     };
   });
 

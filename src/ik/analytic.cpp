@@ -58,6 +58,7 @@ double wrap(double t) {
 enum class Family {
   kSphericalWrist,  // axes 2 ∥ 3, axes 4–6 meet in a point (OPW and the like)
   kThreeParallel,   // axes 2 ∥ 3 ∥ 4, axes 5 and 6 meet (the UR family)
+  kSearch45,        // axes 2 ∥ 3, axes 4 and 5 meet, axis 6 apart: a 1-D search over q6
 };
 
 struct WristGeometry {
@@ -121,7 +122,8 @@ bool meet(const Line& a, const Line& b, Vec3& c) {
   return off_line(b, c) <= 1e-9;
 }
 
-bool detect(const KinematicChain& chain, WristGeometry& g, std::string* why) {
+bool detect(const KinematicChain& chain, WristGeometry& g, std::string* why,
+            bool allow_search = false) {
   if (!common_checks(chain, g, why)) return false;
   const auto& a = g.axis;
   Vec3 c;
@@ -145,10 +147,16 @@ bool detect(const KinematicChain& chain, WristGeometry& g, std::string* why) {
     g.c_T = g.X0.inverse() * c;
     return true;
   }
+  if (allow_search && meet(a[3], a[4], c) && off_line(a[2], c) > 1e-6) {
+    g.family = Family::kSearch45;
+    g.c0 = c;  // here: where axes 4 and 5 meet
+    return true;
+  }
   if (why)
-    *why =
-        "neither a spherical wrist (axes 4-6 meeting) nor the UR layout (axes 2-4 parallel, "
-        "axes 5 and 6 meeting)";
+    *why = allow_search
+               ? "axes 2 and 3 parallel but axes 4 and 5 do not meet (or meet on axis 3)"
+               : "neither a spherical wrist (axes 4-6 meeting) nor the UR layout (axes 2-4 "
+                 "parallel, axes 5 and 6 meeting)";
   return false;
 }
 
@@ -165,11 +173,13 @@ struct Variants {
 
 class AnalyticSolver final : public IkSolver {
  public:
-  explicit AnalyticSolver(KinematicChainPtr chain) : IkSolver(std::move(chain)) {
+  AnalyticSolver(KinematicChainPtr chain, bool search)
+      : IkSolver(std::move(chain)), search_(search) {
     std::string why;
-    if (!detect(*chain_, g_, &why)) throw InvalidArgument("analytic IK: " + why);
+    if (!detect(*chain_, g_, &why, search))
+      throw InvalidArgument(std::string(search ? "search" : "analytic") + " IK: " + why);
   }
-  [[nodiscard]] std::string name() const override { return "analytic"; }
+  [[nodiscard]] std::string name() const override { return search_ ? "search" : "analytic"; }
   [[nodiscard]] bool verifies_itself() const override { return true; }
 
   // q1 candidates: the point ct must end up in the plane that axes 2–3(–4) sweep around axis 1,
@@ -208,6 +218,7 @@ class AnalyticSolver final : public IkSolver {
   /// All branches (before limits and 2π variants), each as 6 joint values in (−π, π].
   int branches(const Pose& X, Branches& out, const VecX& seed) const {
     if (g_.family == Family::kThreeParallel) return branches_three_parallel(X, out, seed);
+    if (g_.family == Family::kSearch45) return branches_search(X, out, seed);
     const auto& a = g_.axis;
     const Vec3 ct = X * g_.c_T;
     const Vec3 w1 = a[0].w, w2 = a[1].w;
@@ -453,8 +464,82 @@ class AnalyticSolver final : public IkSolver {
     return r;
   }
 
+  // One way (q1 root i1, elbow root i3) of the search family at q6: joints 1–3 and the rotation
+  // M = R4·R5 that joints 4 and 5 must make; `e` the residual w4·(M·w5) − w4·w5, zero exactly
+  // when two rotations about axes 4 and 5 can make M.
+  struct SearchPoint {
+    bool ok = false;
+    double e = 0.0, q1 = 0.0, q2 = 0.0, q3 = 0.0;
+    Mat3 M = Mat3::Identity();
+  };
+  SearchPoint search_point(const Pose& Y, double q6, int i1, int i3, const VecX& seed) const {
+    const auto& a = g_.axis;
+    SearchPoint r;
+    const Pose Y6 = Y * about(a[5], -q6);  // M1···M5
+    const Vec3 c = Y6 * g_.c0;             // joints 4 and 5 leave their meeting point alone
+    double q1s[2], q2s[2], th3[2];
+    if (i1 >= solve_q1(c, seed, q1s)) return r;
+    const Mat3 R1 = rot(a[0].w, q1s[i1]);
+    if (i3 >= planar_two_link(g_.c0, a[0].r + R1.transpose() * (c - a[0].r), q2s, th3)) return r;
+    r.q1 = q1s[i1];
+    r.q2 = q2s[i3];
+    r.q3 = g_.s3 * th3[i3];
+    r.M = (R1 * rot(a[1].w, r.q2) * rot(a[2].w, r.q3)).transpose() * Y6.linear();
+    r.e = a[3].w.dot(r.M * a[4].w) - a[3].w.dot(a[4].w);
+    r.ok = true;
+    return r;
+  }
+
+  // Axes 2 ∥ 3 and axes 4, 5 meeting at c (axis 6 apart), in the spirit of IK-Geo: for a given
+  // q6, c = X·X0⁻¹·M6(q6)⁻¹·c0 is where joints 1–3 must put c (up to 4 ways, as for a wrist
+  // centre), and joints 4 and 5 then make R4·R5 = M if and only if the residual vanishes. The
+  // residual is scanned over q6 (720 steps) per way, each sign change bisected to 1e-13 rad, and
+  // q4, q5 follow from subproblem 1. Roots closer than a step apart can be missed.
+  int branches_search(const Pose& X, Branches& out, const VecX& seed) const {
+    constexpr int kSteps = 720;
+    const auto& a = g_.axis;
+    const Pose Y = X * g_.X0.inverse();
+    const Vec3 w5 = a[4].w;
+    const Vec3 perp = (std::abs(w5.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(w5);
+    int count = 0;
+    for (int way = 0; way < 4; ++way) {
+      const int i1 = way / 2, i3 = way % 2;
+      double t0 = -std::numbers::pi;
+      SearchPoint p0 = search_point(Y, t0, i1, i3, seed);
+      for (int k = 1; k <= kSteps && count < kMaxBranches; ++k) {
+        const double t1 = -std::numbers::pi + 2 * std::numbers::pi * k / kSteps;
+        const SearchPoint p1 = search_point(Y, t1, i1, i3, seed);
+        if (p0.ok && p1.ok && (p0.e < 0) != (p1.e < 0)) {
+          double lo = t0, hi = t1, elo = p0.e;
+          bool ok = true;
+          while (ok && hi - lo > 1e-13) {
+            const double mid = 0.5 * (lo + hi);
+            const SearchPoint pm = search_point(Y, mid, i1, i3, seed);
+            ok = pm.ok;
+            if ((pm.e < 0) == (elo < 0))
+              lo = mid, elo = pm.e;
+            else
+              hi = mid;
+          }
+          const double q6 = 0.5 * (lo + hi);
+          const SearchPoint r = search_point(Y, q6, i1, i3, seed);
+          if (ok && r.ok) {
+            const double q4 = sp1(a[3].w, w5, r.M * w5);
+            const double q5 = sp1(w5, perp, rot(a[3].w, q4).transpose() * r.M * perp);
+            out[static_cast<size_t>(count++)] = {wrap(r.q1), wrap(r.q2), wrap(r.q3),
+                                                 wrap(q4),   wrap(q5),   wrap(q6)};
+          }
+        }
+        t0 = t1;
+        p0 = p1;
+      }
+    }
+    return count;
+  }
+
  private:
   WristGeometry g_;
+  bool search_ = false;
 };
 
 }  // namespace
@@ -466,7 +551,10 @@ bool analytic_ik_applies(const KinematicChain& chain, std::string* why_not) {
 
 namespace detail {
 std::unique_ptr<IkSolver> make_analytic_solver(KinematicChainPtr chain) {
-  return std::make_unique<AnalyticSolver>(std::move(chain));
+  return std::make_unique<AnalyticSolver>(std::move(chain), false);
+}
+std::unique_ptr<IkSolver> make_search_solver(KinematicChainPtr chain) {
+  return std::make_unique<AnalyticSolver>(std::move(chain), true);
 }
 }  // namespace detail
 

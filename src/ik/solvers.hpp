@@ -13,6 +13,7 @@ std::unique_ptr<IkSolver> make_default_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_lm_solver(KinematicChainPtr chain, bool bounded = true);
 std::unique_ptr<IkSolver> make_slsqp_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_analytic_solver(KinematicChainPtr chain);
+std::unique_ptr<IkSolver> make_search_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_jt_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_pinv_solver(KinematicChainPtr chain);
 

@@ -43,6 +43,18 @@ joints:
   - {a: 0, alpha: 0, d: 0.1, lower: -3, upper: 3, velocity: 2}
 )";
 
+// A 6R arm outside the closed-form families: axes 2 ∥ 3, axes 4 and 5 meet, axis 6 offset (a5),
+// like an xArm6.
+const char* kOffsetWrist = R"(name: offset_wrist
+joints:
+  - {a: 0, alpha: -1.5707963267948966, d: 0.267, lower: -6.28, upper: 6.28, velocity: 3}
+  - {a: 0.289, alpha: 0, d: 0, lower: -2.0, upper: 2.0, velocity: 3}
+  - {a: 0.078, alpha: -1.5707963267948966, d: 0, lower: -3.9, upper: 0.19, velocity: 3}
+  - {a: 0, alpha: 1.5707963267948966, d: 0.343, lower: -6.28, upper: 6.28, velocity: 3}
+  - {a: 0.076, alpha: -1.5707963267948966, d: 0, lower: -1.69, upper: 3.14, velocity: 3}
+  - {a: 0, alpha: 0, d: 0.097, lower: -6.28, upper: 6.28, velocity: 3}
+)";
+
 KinematicChainPtr chain_of(const char* dh) {
   return KinematicChain::extract(load_dh_yaml_string(dh, "arm.yaml"), "base_link", "flange");
 }
@@ -308,6 +320,42 @@ TEST(Ik, AcceptanceTestPicksAnotherBranchOrGivesUp) {
     }
   }
   EXPECT_GE(solved, 18);
+}
+
+// The all-solutions search for 6R arms outside the closed-form families: every solution that
+// 1,000 independent numerical runs find is among its answers.
+TEST(SearchIk, FindsEverySolutionTheRestartsFind) {
+  const auto chain = chain_of(kOffsetWrist);
+  EXPECT_FALSE(analytic_ik_applies(*chain));
+  auto search = make_ik_solver("search", chain);
+  auto lm = make_ik_solver("lm", chain);
+  EXPECT_THROW((void)make_ik_solver("search", chain_of(k7r)), InvalidArgument);
+  std::mt19937_64 rng(12);
+  IkSettings all;
+  all.mode = IkMode::kAll;
+  all.max_solutions = 1024;
+  all.budget_s = 10.0;
+  for (int k = 0; k < 3; ++k) {
+    const VecX truth = test::random_configuration(*chain, rng);
+    const Pose X = tree_fk(*chain, truth);
+    const IkResult a = search->solve(X, chain->neutral(), all);
+    ASSERT_TRUE(a.solved());
+    auto contains = [&](const std::vector<VecX>& set, const VecX& q) {
+      for (const auto& s : set)
+        if ((s - q).cwiseAbs().maxCoeff() < 1e-3) return true;
+      return false;
+    };
+    EXPECT_TRUE(contains(a.solutions, truth)) << truth.transpose();
+    std::vector<VecX> found;
+    IkSettings one;
+    for (int i = 0; i < 1000; ++i) {
+      one.seed = static_cast<std::uint64_t>(i + 1);
+      const IkResult n = lm->solve(X, test::random_configuration(*chain, rng), one);
+      if (n.solved() && !contains(found, n.q)) found.push_back(n.q);
+    }
+    EXPECT_GE(found.size(), 2u);
+    for (const auto& q : found) EXPECT_TRUE(contains(a.solutions, q)) << q.transpose();
+  }
 }
 
 TEST(Ik, DeterministicForASeed) {

@@ -127,11 +127,14 @@ class IkSolver {
 /// Names accepted by `make_ik_solver`: "armkit" (the default combination), "lm" (damped least
 /// squares / Levenberg–Marquardt with bounded steps and restarts), "lm_free" (the same without
 /// bounds, answers folded by 2π into the limits), "slsqp" (NLopt), "analytic"
-/// (6R with spherical wrist and parallel axes 2–3), "jt" (Jacobian transpose), "pinv"
+/// (6R with spherical wrist and parallel axes 2–3, or the UR layout), "search" (all solutions of
+/// those and of 6R arms with axes 2 ∥ 3 and axes 4, 5 meeting, e.g. an offset wrist: a 1-D search
+/// over q6 with subproblems for the rest; about 1 ms a pose), "jt" (Jacobian transpose), "pinv"
 /// (pseudoinverse).
 std::vector<std::string> ik_solver_names();
 
-/// @throws InvalidArgument for an unknown name, or "analytic" on a chain it cannot solve.
+/// @throws InvalidArgument for an unknown name, or "analytic" or "search" on a chain it cannot
+/// solve.
 std::unique_ptr<IkSolver> make_ik_solver(const std::string& name, KinematicChainPtr chain);
 
 /// True when the analytic solver applies to the chain (detected from its geometry).

@@ -1,0 +1,46 @@
+#pragma once
+/// @file
+/// `ik-bench --track completeness`: is an all-solutions solver complete? For each of a few poses
+/// (the FK of uniform samples), the solver in `IkMode::kAll`, then many independent numerical runs
+/// (armkit's bounded Levenberg–Marquardt from uniform random seeds, each returning one solution);
+/// every distinct solution the runs find must be among the solver's (within 1e-3 rad, ∞-norm).
+
+#include <string>
+#include <vector>
+
+#include "armkit/bench/ik_bench.hpp"
+
+namespace armkit::bench {
+
+/// What the completeness track runs (robot, tolerance and seed from `IkBenchSettings`).
+struct IkCompletenessSettings {
+  int poses = 20;                 ///< poses checked
+  int restarts = 1000;            ///< numerical runs per pose
+  std::string solver = "search";  ///< the all-solutions solver ("search" or "analytic")
+};
+
+/// One pose's outcome.
+struct IkCompletenessPose {
+  int solutions = 0;          ///< the solver's, within the limits (±2π variants included)
+  int restart_solutions = 0;  ///< distinct solutions the runs found
+  int missing = 0;            ///< of those, not among the solver's
+  bool truth_found = false;   ///< the sampled configuration is among the solver's
+  double solver_ms = 0.0;     ///< the all-solutions call (ms)
+};
+
+/// What the completeness track measured.
+struct IkCompletenessResult {
+  std::string robot, base, tip, solver;
+  int dof = 0, restarts = 0;
+  std::vector<IkCompletenessPose> poses;
+};
+
+/// @throws InvalidArgument for bad settings or a solver that does not apply to the chain.
+IkCompletenessResult run_ik_completeness(const IkBenchSettings& settings,
+                                         const IkCompletenessSettings& completeness);
+/// The results as JSON text.
+std::string ik_completeness_json(const IkCompletenessResult& result);
+/// Prints the summary to stdout.
+void print_ik_completeness(const IkCompletenessResult& result);
+
+}  // namespace armkit::bench

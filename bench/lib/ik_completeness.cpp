@@ -1,0 +1,117 @@
+// `ik-bench --track completeness` (see ik_completeness.hpp).
+
+#include "armkit/bench/ik_completeness.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include "json.hpp"
+
+#include "armkit/core/error.hpp"
+#include "ik_common.hpp"
+
+namespace armkit::bench {
+
+namespace {
+constexpr double kSame = 1e-3;  // rad, ∞-norm: two answers are one solution
+
+bool among(const std::vector<VecX>& set, const VecX& q) {
+  for (const auto& s : set)
+    if ((s - q).cwiseAbs().maxCoeff() < kSame) return true;
+  return false;
+}
+}  // namespace
+
+IkCompletenessResult run_ik_completeness(const IkBenchSettings& a,
+                                         const IkCompletenessSettings& c) {
+  if (c.poses <= 0 || c.restarts <= 0)
+    throw InvalidArgument("ik-bench --track completeness: --poses and --restarts must be > 0");
+  const KinematicChainPtr chain = detail::load_bench_chain(a, false, nullptr);
+  auto all = make_ik_solver(c.solver, chain);
+  auto lm = make_ik_solver("lm", chain);
+  detail::Checker check(*chain);
+  IkCompletenessResult res;
+  res.robot = chain->model().name();
+  res.base = chain->base_link();
+  res.tip = chain->tip_link();
+  res.solver = all->name();
+  res.dof = chain->dof();
+  res.restarts = c.restarts;
+  std::mt19937_64 rng(a.seed);
+  IkSettings s_all;
+  s_all.mode = IkMode::kAll;
+  s_all.max_solutions = 4096;
+  s_all.budget_s = 10.0;
+  s_all.tolerance = Vec6::Constant(a.tolerance);
+  IkSettings s_run = s_all;
+  s_run.mode = IkMode::kFirst;
+  s_run.budget_s = a.budget_ms * 1e-3;
+  for (int k = 0; k < c.poses; ++k) {
+    const VecX truth = detail::random_configuration(*chain, rng);
+    const Pose X = check.fk(truth);
+    IkCompletenessPose p;
+    const auto t0 = std::chrono::steady_clock::now();
+    const IkResult r = all->solve(X, chain->neutral(), s_all);
+    p.solver_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    p.solutions = static_cast<int>(r.solutions.size());
+    p.truth_found = among(r.solutions, truth);
+    std::vector<VecX> found;
+    for (int i = 0; i < c.restarts; ++i) {
+      s_run.seed =
+          a.seed + 1000003ull * static_cast<std::uint64_t>(k) + static_cast<std::uint64_t>(i);
+      const IkResult n = lm->solve(X, detail::random_configuration(*chain, rng), s_run);
+      if (!n.solved() || !check.ok(X, n.q, s_run.tolerance) || among(found, n.q)) continue;
+      found.push_back(n.q);
+      p.missing += !among(r.solutions, n.q);
+    }
+    p.restart_solutions = static_cast<int>(found.size());
+    res.poses.push_back(p);
+    if (!a.quiet) std::fprintf(stderr, "\r  completeness: pose %d/%d", k + 1, c.poses);
+  }
+  if (!a.quiet) std::fprintf(stderr, "\n");
+  return res;
+}
+
+std::string ik_completeness_json(const IkCompletenessResult& r) {
+  nlohmann::json out = {{"track", "completeness"},
+                        {"robot", r.robot},
+                        {"base", r.base},
+                        {"tip", r.tip},
+                        {"dof", r.dof},
+                        {"solver", r.solver},
+                        {"restarts_per_pose", r.restarts}};
+  int missing = 0;
+  for (const auto& p : r.poses) {
+    missing += p.missing;
+    out["poses"].push_back({{"solutions", p.solutions},
+                            {"restart_solutions", p.restart_solutions},
+                            {"missing", p.missing},
+                            {"truth_found", p.truth_found},
+                            {"solver_ms", p.solver_ms}});
+  }
+  out["missing"] = missing;
+  return out.dump(2) + "\n";
+}
+
+void print_ik_completeness(const IkCompletenessResult& r) {
+  int sols = 0, runs = 0, missing = 0, truth = 0;
+  double ms = 0;
+  for (const auto& p : r.poses) {
+    sols += p.solutions;
+    runs += p.restart_solutions;
+    missing += p.missing;
+    truth += p.truth_found;
+    ms += p.solver_ms;
+  }
+  const double n = static_cast<double>(r.poses.size());
+  std::printf(
+      "ik-bench completeness %s: %s -> %s, %s, %zu poses, %d numerical runs each\n"
+      "  %s: %.2f solutions a pose (truth among them %d/%zu), %.3f ms a pose\n"
+      "  the runs: %.2f distinct solutions a pose; missing from %s: %d\n",
+      r.robot.c_str(), r.base.c_str(), r.tip.c_str(), r.solver.c_str(), r.poses.size(), r.restarts,
+      r.solver.c_str(), sols / n, truth, r.poses.size(), ms / n, runs / n, r.solver.c_str(),
+      missing);
+}
+
+}  // namespace armkit::bench
