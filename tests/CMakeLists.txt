@@ -429,6 +429,11 @@ add_test(NAME cli.ik_bench_tracking_mega6 COMMAND armkit ik-bench --urdf mega6 -
   --tip tool0 --track tracking --paths 4 --solvers armkit --quiet)
 set_tests_properties(cli.ik_bench_tracking_mega6 PROPERTIES LABELS "cli;files"
   PASS_REGULAR_EXPRESSION "armkit +all +20 +[0-9]+ +0 +0 +0\\.0[0-9]+ +0\\.0[0-9]+ +20 ")
+# The completeness track: no solution that independent numerical runs find is missing.
+add_test(NAME cli.ik_bench_completeness_mega6 COMMAND armkit ik-bench --urdf mega6 --base base_link
+  --tip tool0 --track completeness --poses 3 --restarts 100 --quiet)
+set_tests_properties(cli.ik_bench_completeness_mega6 PROPERTIES LABELS "cli;files"
+  PASS_REGULAR_EXPRESSION "truth among them 3/3.*missing from search: 0")
 # The collision-aware track: a UR5 on the shipped table scene, every target collision-free.
 add_test(NAME bench.ik_scene_ur5_table COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DARGS=ik-bench\;--urdf\;${ARMKIT_SHARED_DIR}/robots/ur5/ur5.urdf\;--scene\;${PROJECT_SOURCE_DIR}/bench/data/ur5_table_scene.yaml\;--samples\;100\;--solvers\;armkit,lm\;--budget-ms\;50\;--quiet

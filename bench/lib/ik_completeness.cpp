@@ -2,8 +2,10 @@
 
 #include "armkit/bench/ik_completeness.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include "json.hpp"
 
@@ -46,6 +48,9 @@ IkCompletenessResult run_ik_completeness(const IkBenchSettings& a,
   IkSettings s_run = s_all;
   s_run.mode = IkMode::kFirst;
   s_run.budget_s = a.budget_ms * 1e-3;
+  IkSettings s_polish = s_run;
+  s_polish.tolerance = Vec6::Constant(1e-12);
+  s_polish.max_iterations = 50;  // from the answer only, no restarts to speak of
   for (int k = 0; k < c.poses; ++k) {
     const VecX truth = detail::random_configuration(*chain, rng);
     const Pose X = check.fk(truth);
@@ -60,10 +65,20 @@ IkCompletenessResult run_ik_completeness(const IkBenchSettings& a,
     for (int i = 0; i < c.restarts; ++i) {
       s_run.seed =
           a.seed + 1000003ull * static_cast<std::uint64_t>(k) + static_cast<std::uint64_t>(i);
-      const IkResult n = lm->solve(X, detail::random_configuration(*chain, rng), s_run);
-      if (!n.solved() || !check.ok(X, n.q, s_run.tolerance) || among(found, n.q)) continue;
+      IkResult n = lm->solve(X, detail::random_configuration(*chain, rng), s_run);
+      if (!n.solved() || !check.ok(X, n.q, s_run.tolerance)) continue;
+      // Near a singularity a pose within 1e-5 can be 1e-3 rad from the exact solution: polish
+      // the answer to 1e-12 before telling solutions apart.
+      const IkResult polished = lm->solve(X, n.q, s_polish);
+      if (polished.solved() && (polished.q - n.q).cwiseAbs().maxCoeff() < 0.01) n.q = polished.q;
+      if (among(found, n.q)) continue;
       found.push_back(n.q);
-      p.missing += !among(r.solutions, n.q);
+      if (among(r.solutions, n.q)) continue;
+      ++p.missing;
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const auto& q : r.solutions)
+        nearest = std::min(nearest, (q - n.q).cwiseAbs().maxCoeff());
+      p.missing_distance.push_back(nearest);
     }
     p.restart_solutions = static_cast<int>(found.size());
     res.poses.push_back(p);
@@ -88,6 +103,7 @@ std::string ik_completeness_json(const IkCompletenessResult& r) {
                             {"restart_solutions", p.restart_solutions},
                             {"missing", p.missing},
                             {"truth_found", p.truth_found},
+                            {"missing_nearest_rad", p.missing_distance},
                             {"solver_ms", p.solver_ms}});
   }
   out["missing"] = missing;

@@ -490,46 +490,67 @@ class AnalyticSolver final : public IkSolver {
     return r;
   }
 
+  // A root of the residual of one way in [t0, t1] (the residual there p0.e, p1.e), appended to
+  // `out` as a branch. Where joints 1–3 or the residual change fast (near a shoulder
+  // singularity, where q1 swings), the interval is first cut in 8, down to 4 levels, so that
+  // roots close together are told apart.
+  void search_interval(const Pose& Y, int way, double t0, const SearchPoint& p0, double t1,
+                       const SearchPoint& p1, int depth, const VecX& seed, Branches& out,
+                       int& count) const {
+    if (!p0.ok || !p1.ok || count >= kMaxBranches) return;
+    const double swing = std::max({std::abs(wrap(p1.q1 - p0.q1)), std::abs(wrap(p1.q2 - p0.q2)),
+                                   std::abs(wrap(p1.q3 - p0.q3)), std::abs(p1.e - p0.e)});
+    if (swing > 0.05 && depth < 4) {
+      double ta = t0;
+      SearchPoint pa = p0;
+      for (int i = 1; i <= 8; ++i) {
+        const double tb = t0 + (t1 - t0) * i / 8;
+        const SearchPoint pb = i == 8 ? p1 : search_point(Y, tb, way / 2, way % 2, seed);
+        search_interval(Y, way, ta, pa, tb, pb, depth + 1, seed, out, count);
+        ta = tb;
+        pa = pb;
+      }
+      return;
+    }
+    if ((p0.e < 0) == (p1.e < 0)) return;
+    double lo = t0, hi = t1, elo = p0.e;
+    while (hi - lo > 1e-13) {
+      const double mid = 0.5 * (lo + hi);
+      const SearchPoint pm = search_point(Y, mid, way / 2, way % 2, seed);
+      if (!pm.ok) return;
+      if ((pm.e < 0) == (elo < 0))
+        lo = mid, elo = pm.e;
+      else
+        hi = mid;
+    }
+    const double q6 = 0.5 * (lo + hi);
+    const SearchPoint r = search_point(Y, q6, way / 2, way % 2, seed);
+    if (!r.ok) return;
+    const auto& a = g_.axis;
+    const Vec3 w5 = a[4].w;
+    const Vec3 perp = (std::abs(w5.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(w5);
+    const double q4 = sp1(a[3].w, w5, r.M * w5);
+    const double q5 = sp1(w5, perp, rot(a[3].w, q4).transpose() * r.M * perp);
+    out[static_cast<size_t>(count++)] = {wrap(r.q1), wrap(r.q2), wrap(r.q3),
+                                         wrap(q4),   wrap(q5),   wrap(q6)};
+  }
+
   // Axes 2 ∥ 3 and axes 4, 5 meeting at c (axis 6 apart), in the spirit of IK-Geo: for a given
   // q6, c = X·X0⁻¹·M6(q6)⁻¹·c0 is where joints 1–3 must put c (up to 4 ways, as for a wrist
   // centre), and joints 4 and 5 then make R4·R5 = M if and only if the residual vanishes. The
-  // residual is scanned over q6 (720 steps) per way, each sign change bisected to 1e-13 rad, and
-  // q4, q5 follow from subproblem 1. Roots closer than a step apart can be missed.
+  // residual is scanned over q6 (720 steps, finer where it changes fast) per way, each sign change
+  // bisected to 1e-13 rad, and q4, q5 follow from subproblem 1.
   int branches_search(const Pose& X, Branches& out, const VecX& seed) const {
     constexpr int kSteps = 720;
-    const auto& a = g_.axis;
     const Pose Y = X * g_.X0.inverse();
-    const Vec3 w5 = a[4].w;
-    const Vec3 perp = (std::abs(w5.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(w5);
     int count = 0;
     for (int way = 0; way < 4; ++way) {
-      const int i1 = way / 2, i3 = way % 2;
       double t0 = -std::numbers::pi;
-      SearchPoint p0 = search_point(Y, t0, i1, i3, seed);
-      for (int k = 1; k <= kSteps && count < kMaxBranches; ++k) {
+      SearchPoint p0 = search_point(Y, t0, way / 2, way % 2, seed);
+      for (int k = 1; k <= kSteps; ++k) {
         const double t1 = -std::numbers::pi + 2 * std::numbers::pi * k / kSteps;
-        const SearchPoint p1 = search_point(Y, t1, i1, i3, seed);
-        if (p0.ok && p1.ok && (p0.e < 0) != (p1.e < 0)) {
-          double lo = t0, hi = t1, elo = p0.e;
-          bool ok = true;
-          while (ok && hi - lo > 1e-13) {
-            const double mid = 0.5 * (lo + hi);
-            const SearchPoint pm = search_point(Y, mid, i1, i3, seed);
-            ok = pm.ok;
-            if ((pm.e < 0) == (elo < 0))
-              lo = mid, elo = pm.e;
-            else
-              hi = mid;
-          }
-          const double q6 = 0.5 * (lo + hi);
-          const SearchPoint r = search_point(Y, q6, i1, i3, seed);
-          if (ok && r.ok) {
-            const double q4 = sp1(a[3].w, w5, r.M * w5);
-            const double q5 = sp1(w5, perp, rot(a[3].w, q4).transpose() * r.M * perp);
-            out[static_cast<size_t>(count++)] = {wrap(r.q1), wrap(r.q2), wrap(r.q3),
-                                                 wrap(q4),   wrap(q5),   wrap(q6)};
-          }
-        }
+        const SearchPoint p1 = search_point(Y, t1, way / 2, way % 2, seed);
+        search_interval(Y, way, t0, p0, t1, p1, 0, seed, out, count);
         t0 = t1;
         p0 = p1;
       }

@@ -24,6 +24,7 @@ struct IkCompletenessPose {
   int solutions = 0;          ///< the solver's, within the limits (±2π variants included)
   int restart_solutions = 0;  ///< distinct solutions the runs found
   int missing = 0;            ///< of those, not among the solver's
+  std::vector<double> missing_distance;  ///< each missing one's distance to the nearest (rad)
   bool truth_found = false;   ///< the sampled configuration is among the solver's
   double solver_ms = 0.0;     ///< the all-solutions call (ms)
 };
