@@ -25,8 +25,8 @@ struct IkCompletenessPose {
   int restart_solutions = 0;  ///< distinct solutions the runs found
   int missing = 0;            ///< of those, not among the solver's
   std::vector<double> missing_distance;  ///< each missing one's distance to the nearest (rad)
-  bool truth_found = false;   ///< the sampled configuration is among the solver's
-  double solver_ms = 0.0;     ///< the all-solutions call (ms)
+  bool truth_found = false;              ///< the sampled configuration is among the solver's
+  double solver_ms = 0.0;                ///< the all-solutions call (ms)
 };
 
 /// What the completeness track measured.
