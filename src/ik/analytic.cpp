@@ -7,7 +7,9 @@
 //   R4·R5·R6 = W gives (q4, q5) from subproblem 2 (≤ 2 roots) and q6 by one rotation.
 // Up to 8 branches, then every ±2π variant that fits the limits.
 
+#include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -56,6 +58,7 @@ double wrap(double t) {
 enum class Family {
   kSphericalWrist,  // axes 2 ∥ 3, axes 4–6 meet in a point (OPW and the like)
   kThreeParallel,   // axes 2 ∥ 3 ∥ 4, axes 5 and 6 meet (the UR family)
+  kSearch45,        // axes 2 ∥ 3, axes 4 and 5 meet, axis 6 apart: a 1-D search over q6
 };
 
 struct WristGeometry {
@@ -119,7 +122,8 @@ bool meet(const Line& a, const Line& b, Vec3& c) {
   return off_line(b, c) <= 1e-9;
 }
 
-bool detect(const KinematicChain& chain, WristGeometry& g, std::string* why) {
+bool detect(const KinematicChain& chain, WristGeometry& g, std::string* why,
+            bool allow_search = false) {
   if (!common_checks(chain, g, why)) return false;
   const auto& a = g.axis;
   Vec3 c;
@@ -143,20 +147,39 @@ bool detect(const KinematicChain& chain, WristGeometry& g, std::string* why) {
     g.c_T = g.X0.inverse() * c;
     return true;
   }
+  if (allow_search && meet(a[3], a[4], c) && off_line(a[2], c) > 1e-6) {
+    g.family = Family::kSearch45;
+    g.c0 = c;  // here: where axes 4 and 5 meet
+    return true;
+  }
   if (why)
-    *why =
-        "neither a spherical wrist (axes 4-6 meeting) nor the UR layout (axes 2-4 parallel, "
-        "axes 5 and 6 meeting)";
+    *why = allow_search
+               ? "axes 2 and 3 parallel but axes 4 and 5 do not meet (or meet on axis 3)"
+               : "neither a spherical wrist (axes 4-6 meeting) nor the UR layout (axes 2-4 "
+                 "parallel, axes 5 and 6 meeting)";
   return false;
 }
 
+// Up to 8 branches, and near a wrist singularity a second value of the joint the singularity
+// leaves free (the seed's), for each.
+constexpr int kMaxBranches = 16;
+using Branches = std::array<std::array<double, 6>, kMaxBranches>;
+
+// Per joint, the ±2π variants of one branch that fit the limits.
+struct Variants {
+  std::array<std::array<double, 3>, 6> val{};
+  std::array<int, 6> n{};
+};
+
 class AnalyticSolver final : public IkSolver {
  public:
-  explicit AnalyticSolver(KinematicChainPtr chain) : IkSolver(std::move(chain)) {
+  AnalyticSolver(KinematicChainPtr chain, bool search)
+      : IkSolver(std::move(chain)), search_(search) {
     std::string why;
-    if (!detect(*chain_, g_, &why)) throw InvalidArgument("analytic IK: " + why);
+    if (!detect(*chain_, g_, &why, search))
+      throw InvalidArgument(std::string(search ? "search" : "analytic") + " IK: " + why);
   }
-  [[nodiscard]] std::string name() const override { return "analytic"; }
+  [[nodiscard]] std::string name() const override { return search_ ? "search" : "analytic"; }
   [[nodiscard]] bool verifies_itself() const override { return true; }
 
   // q1 candidates: the point ct must end up in the plane that axes 2–3(–4) sweep around axis 1,
@@ -193,8 +216,9 @@ class AnalyticSolver final : public IkSolver {
   }
 
   /// All branches (before limits and 2π variants), each as 6 joint values in (−π, π].
-  int branches(const Pose& X, std::array<std::array<double, 6>, 8>& out, const VecX& seed) const {
+  int branches(const Pose& X, Branches& out, const VecX& seed) const {
     if (g_.family == Family::kThreeParallel) return branches_three_parallel(X, out, seed);
+    if (g_.family == Family::kSearch45) return branches_search(X, out, seed);
     const auto& a = g_.axis;
     const Vec3 ct = X * g_.c_T;
     const Vec3 w1 = a[0].w, w2 = a[1].w;
@@ -225,14 +249,20 @@ class AnalyticSolver final : public IkSolver {
         for (int iw = 0; iw < (g2 > 1e-20 ? 2 : 1); ++iw) {
           const Vec3 z = al * wa + be * wb + gs[iw] * x;
           const double q5 = sp1(wb, p, z);
-          const double q4 = sp1(wa, z, q);
-          const Mat3 R6 = (rot(wa, q4) * rot(wb, q5)).transpose() * W;
-          // Any vector perpendicular to w6 fixes q6.
-          const Vec3 w6 = a[5].w;
-          const Vec3 perp = (std::abs(w6.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(w6);
-          const double q6 = sp1(w6, perp, R6 * perp);
-          out[static_cast<size_t>(count++)] = {wrap(q1), wrap(q2), wrap(q3),
-                                               wrap(q4), wrap(q5), wrap(q6)};
+          // With axes 4 and 6 (nearly) aligned, q4 is (nearly) free: the seed's is tried too,
+          // so that a path through the singularity can keep its q4.
+          const bool near_singular = (z - wa * wa.dot(z)).norm() < 1e-6;
+          const double q4s[2] = {sp1(wa, z, q), seed[3]};
+          for (int i4 = 0; i4 < (near_singular ? 2 : 1) && count < kMaxBranches; ++i4) {
+            const double q4 = q4s[i4];
+            const Mat3 R6 = (rot(wa, q4) * rot(wb, q5)).transpose() * W;
+            // Any vector perpendicular to w6 fixes q6.
+            const Vec3 w6 = a[5].w;
+            const Vec3 perp = (std::abs(w6.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(w6);
+            const double q6 = sp1(w6, perp, R6 * perp);
+            out[static_cast<size_t>(count++)] = {wrap(q1), wrap(q2), wrap(q3),
+                                                 wrap(q4), wrap(q5), wrap(q6)};
+          }
         }
       }
     }
@@ -250,8 +280,7 @@ class AnalyticSolver final : public IkSolver {
   // The UR family. c = where axes 5 and 6 meet: fixed by joints 5 and 6, and joints 2–4 keep its
   // height along the common axis direction, so q1 comes from the same sinusoid as above. Then q5
   // from the height of the tool axis, q6 from one rotation, and joints 2–4 as a planar 3R problem.
-  int branches_three_parallel(const Pose& X, std::array<std::array<double, 6>, 8>& out,
-                              const VecX& seed) const {
+  int branches_three_parallel(const Pose& X, Branches& out, const VecX& seed) const {
     const auto& a = g_.axis;
     const Vec3 ct = X * g_.c_T;
     const Vec3 w1 = a[0].w, w = a[1].w, w5 = a[4].w, w6 = a[5].w;
@@ -268,21 +297,29 @@ class AnalyticSolver final : public IkSolver {
                               q5s, 1e-9);
       for (int i5 = 0; i5 < n5; ++i5) {
         const double q5 = q5s[i5];
-        // R6(q6)·(Mᵀ·w) = R5ᵀ·w; at sin(q5) = 0 joints 4 and 6 align and the seed's q6 is kept.
+        // R6(q6)·(Mᵀ·w) = R5ᵀ·w; at sin(q5) = 0 joints 4 and 6 align and the seed's q6 is kept;
+        // near it q6 is nearly free and the seed's is tried beside the computed one.
         const Vec3 from = M.transpose() * w, to = rot(w5, q5).transpose() * w;
-        const Vec3 fp = from - w6 * w6.dot(from);
-        const double q6 = fp.norm() < 1e-10 ? seed[5] : sp1(w6, from, to);
-        const Pose Y = about(a[0], -q1) * X * g_.X0.inverse() * about(a[5], -q6) * about(a[4], -q5);
-        const double phi = sp1(w, g_.e1, Y.linear() * g_.e1);
-        double q2s[2], th3[2];
-        const int n3 = planar_two_link(a[3].r, Y * a[3].r, q2s, th3);
-        for (int i3 = 0; i3 < n3; ++i3) {
-          const double q2 = q2s[i3];
-          const double q3 = g_.s3 * th3[i3];
-          const double q4 = g_.s4 * (phi - q2 - th3[i3]);
-          if (count < 8)
-            out[static_cast<size_t>(count++)] = {wrap(q1), wrap(q2), wrap(q3),
-                                                 wrap(q4), wrap(q5), wrap(q6)};
+        const double off = (from - w6 * w6.dot(from)).norm();
+        double q6s[2] = {seed[5], seed[5]};
+        int n6 = 1;
+        if (off >= 1e-10) q6s[0] = sp1(w6, from, to);
+        if (off >= 1e-10 && off < 1e-6) n6 = 2;
+        for (int i6 = 0; i6 < n6; ++i6) {
+          const double q6 = q6s[i6];
+          const Pose Y =
+              about(a[0], -q1) * X * g_.X0.inverse() * about(a[5], -q6) * about(a[4], -q5);
+          const double phi = sp1(w, g_.e1, Y.linear() * g_.e1);
+          double q2s[2], th3[2];
+          const int n3 = planar_two_link(a[3].r, Y * a[3].r, q2s, th3);
+          for (int i3 = 0; i3 < n3; ++i3) {
+            const double q2 = q2s[i3];
+            const double q3 = g_.s3 * th3[i3];
+            const double q4 = g_.s4 * (phi - q2 - th3[i3]);
+            if (count < kMaxBranches)
+              out[static_cast<size_t>(count++)] = {wrap(q1), wrap(q2), wrap(q3),
+                                                   wrap(q4), wrap(q5), wrap(q6)};
+          }
         }
       }
     }
@@ -290,82 +327,240 @@ class AnalyticSolver final : public IkSolver {
   }
 
  protected:
+  // The ±2π variants of branch b's joint values that fit the limits; false if a joint has none.
+  bool variants(const std::array<double, 6>& b, Variants& v) const {
+    const VecX& lo = chain_->lower();
+    const VecX& hi = chain_->upper();
+    v.n = {};
+    for (int j = 0; j < 6; ++j) {
+      const auto ju = static_cast<size_t>(j);
+      for (double shift : {0.0, -2 * std::numbers::pi, 2 * std::numbers::pi}) {
+        const double x = b[ju] + shift;
+        const bool inside =
+            chain_->is_continuous(j) ? shift == 0.0 : (x >= lo[j] - 1e-12 && x <= hi[j] + 1e-12);
+        if (inside)
+          v.val[ju][static_cast<size_t>(v.n[ju]++)] =
+              chain_->is_continuous(j) ? x : std::clamp(x, lo[j], hi[j]);
+      }
+      if (v.n[ju] == 0) return false;
+    }
+    return true;
+  }
+
+  // Keeps, per joint, only the variant closest to the seed (the distance is separable, in both
+  // metrics).
+  static void keep_closest(Variants& v, const VecX& seed) {
+    for (size_t j = 0; j < 6; ++j) {
+      auto& vj = v.val[j];
+      int bi = 0;
+      for (int m = 1; m < v.n[j]; ++m)
+        if (std::abs(vj[static_cast<size_t>(m)] - seed[static_cast<int>(j)]) <
+            std::abs(vj[static_cast<size_t>(bi)] - seed[static_cast<int>(j)]))
+          bi = m;
+      v.n[j] = 1;
+      vj[0] = vj[static_cast<size_t>(bi)];
+    }
+  }
+
+  // Calls f(q) for every combination of the variants; stops when f returns false.
+  template <typename F>
+  static void for_each_combination(const Variants& v, VecX& q, F&& f) {
+    std::array<int, 6> idx{};
+    while (true) {
+      for (size_t j = 0; j < 6; ++j) q[static_cast<int>(j)] = v.val[j][static_cast<size_t>(idx[j])];
+      if (!f(q)) return;
+      size_t j = 0;
+      while (j < 6 && ++idx[j] >= v.n[j]) idx[j++] = 0;
+      if (j == 6) return;
+    }
+  }
+
+  bool distinct_from(const IkResult& r, const VecX& q, double tol) const {
+    for (const auto& s : r.solutions)
+      if ((s - q).cwiseAbs().maxCoeff() <= tol) return false;
+    return true;
+  }
+
+  // With an acceptance test: every variant of every branch that meets the tolerance, tried closest
+  // to the seed first until one is accepted (kAll: all of them), within the budget. Returns false
+  // when the budget ran out first.
+  bool solve_with_accept(const Pose& X, const VecX& seed, const IkSettings& settings,
+                         const Branches& br, int nb, IkResult& r) {
+    using Clock = std::chrono::steady_clock;
+    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double>(settings.budget_s));
+    std::vector<std::pair<int, VecX>> cand;  // (branch, variant)
+    VecX q(6);
+    for (int b = 0; b < nb; ++b) {
+      Variants v;
+      if (!variants(br[static_cast<size_t>(b)], v)) continue;
+      // 2π shifts leave the pose alone: one FK check per branch.
+      for (size_t j = 0; j < 6; ++j) q[static_cast<int>(j)] = v.val[j][0];
+      forward_kinematics(*chain_, ws_, q);
+      if (!within_tolerance(pose_error(X, ws_.X_WT), settings.tolerance)) continue;
+      for_each_combination(v, q, [&](const VecX& c) {
+        cand.emplace_back(b, c);
+        return true;
+      });
+    }
+    std::stable_sort(cand.begin(), cand.end(), [&](const auto& a, const auto& b) {
+      return closer_to_seed(a.second, b.second, seed, settings.seed_distance);
+    });
+    // Per branch: 0 not asked yet, 1 accepted, -1 refused (a test of the poses alone answers
+    // alike for every variant of a branch).
+    std::array<int, kMaxBranches> verdict{};
+    for (const auto& [b, c] : cand) {
+      if (!distinct_from(r, c, settings.distinct)) continue;
+      int& v = verdict[static_cast<size_t>(b)];
+      if (v == 0 || !settings.accept_pose_only) {
+        if (Clock::now() >= deadline) return false;
+        v = settings.accept(c) ? 1 : -1;
+        r.rejected += v < 0;
+      }
+      if (v < 0) continue;
+      r.solutions.push_back(c);
+      if (settings.mode != IkMode::kAll ||
+          static_cast<int>(r.solutions.size()) >= settings.max_solutions)
+        break;
+    }
+    return true;
+  }
+
   IkResult do_solve(const Pose& X, const VecX& seed, const IkSettings& settings) override {
     IkResult r;
     r.attempts = 1;
-    std::array<std::array<double, 6>, 8> br;
+    Branches br;
     const int nb = branches(X, br, seed);
     r.iterations = nb;
-    const VecX& lo = chain_->lower();
-    const VecX& hi = chain_->upper();
-    VecX q(6);
-    for (int b = 0; b < nb; ++b) {
-      // Every combination of ±2π shifts that stays within the limits.
-      std::array<std::array<double, 3>, 6> vals;
-      std::array<int, 6> nv{};
-      bool any = true;
-      for (int j = 0; j < 6; ++j) {
-        const double v = br[static_cast<size_t>(b)][static_cast<size_t>(j)];
-        for (double shift : {0.0, -2 * std::numbers::pi, 2 * std::numbers::pi}) {
-          const double x = v + shift;
-          const bool inside =
-              chain_->is_continuous(j) ? shift == 0.0 : (x >= lo[j] - 1e-12 && x <= hi[j] + 1e-12);
-          if (inside)
-            vals[static_cast<size_t>(j)][static_cast<size_t>(nv[static_cast<size_t>(j)]++)] =
-                chain_->is_continuous(j) ? x : std::clamp(x, lo[j], hi[j]);
-        }
-        any = any && nv[static_cast<size_t>(j)] > 0;
-      }
-      if (!any) continue;
-      if (settings.mode != IkMode::kAll) {
-        // The distance to the seed is separable: per joint, the variant closest to the seed.
-        for (int j = 0; j < 6; ++j) {
-          const auto& vj = vals[static_cast<size_t>(j)];
-          int bi = 0;
-          for (int m = 1; m < nv[static_cast<size_t>(j)]; ++m)
-            if (std::abs(vj[static_cast<size_t>(m)] - seed[j]) <
-                std::abs(vj[static_cast<size_t>(bi)] - seed[j]))
-              bi = m;
-          nv[static_cast<size_t>(j)] = 1;
-          vals[static_cast<size_t>(j)][0] = vj[static_cast<size_t>(bi)];
-        }
-      }
-      std::array<int, 6> idx{};
-      while (true) {
-        for (int j = 0; j < 6; ++j)
-          q[j] = vals[static_cast<size_t>(j)][static_cast<size_t>(idx[static_cast<size_t>(j)])];
-        forward_kinematics(*chain_, ws_, q);
-        if (within_tolerance(pose_error(X, ws_.X_WT), settings.tolerance)) {
-          bool distinct = true;
-          for (const auto& s : r.solutions)
-            distinct = distinct && (s - q).cwiseAbs().maxCoeff() > settings.distinct;
-          if (distinct) r.solutions.push_back(q);
-        }
-        int j = 0;
-        while (j < 6 && ++idx[static_cast<size_t>(j)] >= nv[static_cast<size_t>(j)])
-          idx[static_cast<size_t>(j++)] = 0;
-        if (j == 6) break;
+    bool complete = true;
+    if (settings.accept) {
+      complete = solve_with_accept(X, seed, settings, br, nb, r);
+    } else {
+      VecX q(6);
+      for (int b = 0; b < nb; ++b) {
+        Variants v;
+        if (!variants(br[static_cast<size_t>(b)], v)) continue;
+        if (settings.mode != IkMode::kAll) keep_closest(v, seed);
+        for_each_combination(v, q, [&](const VecX& c) {
+          forward_kinematics(*chain_, ws_, c);
+          if (within_tolerance(pose_error(X, ws_.X_WT), settings.tolerance) &&
+              distinct_from(r, c, settings.distinct))
+            r.solutions.push_back(c);
+          return true;
+        });
       }
     }
     if (r.solutions.empty()) {
-      r.status = IkStatus::kUnreachable;
+      r.status = complete ? IkStatus::kUnreachable : IkStatus::kNoSolutionInBudget;
       return r;
     }
     r.status = IkStatus::kSolved;
     // Every mode gets the branch closest to the seed: it costs nothing here.
     size_t best = 0;
-    double best_d = std::numeric_limits<double>::infinity();
-    for (size_t i = 0; i < r.solutions.size(); ++i) {
-      const double dist = (r.solutions[i] - seed).squaredNorm();
-      if (dist < best_d) best_d = dist, best = i;
-    }
+    for (size_t i = 1; i < r.solutions.size(); ++i)
+      if (closer_to_seed(r.solutions[i], r.solutions[best], seed, settings.seed_distance)) best = i;
     r.q = r.solutions[best];
     if (settings.mode == IkMode::kFirst) r.solutions = {r.q};
     return r;
   }
 
+  // One way (q1 root i1, elbow root i3) of the search family at q6: joints 1–3 and the rotation
+  // M = R4·R5 that joints 4 and 5 must make; `e` the residual w4·(M·w5) − w4·w5, zero exactly
+  // when two rotations about axes 4 and 5 can make M.
+  struct SearchPoint {
+    bool ok = false;
+    double e = 0.0, q1 = 0.0, q2 = 0.0, q3 = 0.0;
+    Mat3 M = Mat3::Identity();
+  };
+  SearchPoint search_point(const Pose& Y, double q6, int i1, int i3, const VecX& seed) const {
+    const auto& a = g_.axis;
+    SearchPoint r;
+    const Pose Y6 = Y * about(a[5], -q6);  // M1···M5
+    const Vec3 c = Y6 * g_.c0;             // joints 4 and 5 leave their meeting point alone
+    double q1s[2], q2s[2], th3[2];
+    if (i1 >= solve_q1(c, seed, q1s)) return r;
+    const Mat3 R1 = rot(a[0].w, q1s[i1]);
+    if (i3 >= planar_two_link(g_.c0, a[0].r + R1.transpose() * (c - a[0].r), q2s, th3)) return r;
+    r.q1 = q1s[i1];
+    r.q2 = q2s[i3];
+    r.q3 = g_.s3 * th3[i3];
+    r.M = (R1 * rot(a[1].w, r.q2) * rot(a[2].w, r.q3)).transpose() * Y6.linear();
+    r.e = a[3].w.dot(r.M * a[4].w) - a[3].w.dot(a[4].w);
+    r.ok = true;
+    return r;
+  }
+
+  // A root of the residual of one way in [t0, t1] (the residual there p0.e, p1.e), appended to
+  // `out` as a branch. Where joints 1–3 or the residual change fast (near a shoulder
+  // singularity, where q1 swings), the interval is first cut in 8, down to 4 levels, so that
+  // roots close together are told apart.
+  void search_interval(const Pose& Y, int way, double t0, const SearchPoint& p0, double t1,
+                       const SearchPoint& p1, int depth, const VecX& seed, Branches& out,
+                       int& count) const {
+    if (!p0.ok || !p1.ok || count >= kMaxBranches) return;
+    const double swing = std::max({std::abs(wrap(p1.q1 - p0.q1)), std::abs(wrap(p1.q2 - p0.q2)),
+                                   std::abs(wrap(p1.q3 - p0.q3)), std::abs(p1.e - p0.e)});
+    if (swing > 0.05 && depth < 4) {
+      double ta = t0;
+      SearchPoint pa = p0;
+      for (int i = 1; i <= 8; ++i) {
+        const double tb = t0 + (t1 - t0) * i / 8;
+        const SearchPoint pb = i == 8 ? p1 : search_point(Y, tb, way / 2, way % 2, seed);
+        search_interval(Y, way, ta, pa, tb, pb, depth + 1, seed, out, count);
+        ta = tb;
+        pa = pb;
+      }
+      return;
+    }
+    if ((p0.e < 0) == (p1.e < 0)) return;
+    double lo = t0, hi = t1, elo = p0.e;
+    while (hi - lo > 1e-13) {
+      const double mid = 0.5 * (lo + hi);
+      const SearchPoint pm = search_point(Y, mid, way / 2, way % 2, seed);
+      if (!pm.ok) return;
+      if ((pm.e < 0) == (elo < 0))
+        lo = mid, elo = pm.e;
+      else
+        hi = mid;
+    }
+    const double q6 = 0.5 * (lo + hi);
+    const SearchPoint r = search_point(Y, q6, way / 2, way % 2, seed);
+    if (!r.ok) return;
+    const auto& a = g_.axis;
+    const Vec3 w5 = a[4].w;
+    const Vec3 perp = (std::abs(w5.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(w5);
+    const double q4 = sp1(a[3].w, w5, r.M * w5);
+    const double q5 = sp1(w5, perp, rot(a[3].w, q4).transpose() * r.M * perp);
+    out[static_cast<size_t>(count++)] = {wrap(r.q1), wrap(r.q2), wrap(r.q3),
+                                         wrap(q4),   wrap(q5),   wrap(q6)};
+  }
+
+  // Axes 2 ∥ 3 and axes 4, 5 meeting at c (axis 6 apart), in the spirit of IK-Geo: for a given
+  // q6, c = X·X0⁻¹·M6(q6)⁻¹·c0 is where joints 1–3 must put c (up to 4 ways, as for a wrist
+  // centre), and joints 4 and 5 then make R4·R5 = M if and only if the residual vanishes. The
+  // residual is scanned over q6 (720 steps, finer where it changes fast) per way, each sign change
+  // bisected to 1e-13 rad, and q4, q5 follow from subproblem 1.
+  int branches_search(const Pose& X, Branches& out, const VecX& seed) const {
+    constexpr int kSteps = 720;
+    const Pose Y = X * g_.X0.inverse();
+    int count = 0;
+    for (int way = 0; way < 4; ++way) {
+      double t0 = -std::numbers::pi;
+      SearchPoint p0 = search_point(Y, t0, way / 2, way % 2, seed);
+      for (int k = 1; k <= kSteps; ++k) {
+        const double t1 = -std::numbers::pi + 2 * std::numbers::pi * k / kSteps;
+        const SearchPoint p1 = search_point(Y, t1, way / 2, way % 2, seed);
+        search_interval(Y, way, t0, p0, t1, p1, 0, seed, out, count);
+        t0 = t1;
+        p0 = p1;
+      }
+    }
+    return count;
+  }
+
  private:
   WristGeometry g_;
+  bool search_ = false;
 };
 
 }  // namespace
@@ -377,7 +572,10 @@ bool analytic_ik_applies(const KinematicChain& chain, std::string* why_not) {
 
 namespace detail {
 std::unique_ptr<IkSolver> make_analytic_solver(KinematicChainPtr chain) {
-  return std::make_unique<AnalyticSolver>(std::move(chain));
+  return std::make_unique<AnalyticSolver>(std::move(chain), false);
+}
+std::unique_ptr<IkSolver> make_search_solver(KinematicChainPtr chain) {
+  return std::make_unique<AnalyticSolver>(std::move(chain), true);
 }
 }  // namespace detail
 
