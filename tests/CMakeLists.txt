@@ -144,7 +144,7 @@ armkit_test(armkit_svg_plot_tests
   LIBS armkit_bench tinyxml2::tinyxml2)
 armkit_test(armkit_collision_tests
   SOURCES unit/collision_test.cpp unit/planning_test.cpp unit/timed_path_test.cpp
-          unit/connect_search_test.cpp unit/moveit_request_test.cpp
+          unit/connect_search_test.cpp unit/moveit_request_test.cpp unit/mesh_loading_test.cpp
   LABELS unit
   LIBS armkit::planning)
 # The exact triangle tests (a private header) are compared with FCL; the search is private too.
@@ -321,6 +321,16 @@ armkit_cli_cases(60
     "run_payload_nan_exit_2|2|--payload: expected a finite number [0, 10], got 'nan'|run;${PICK_PLACE};--payload;nan"
     "control_bench_payload_nan_exit_2|2|--payload: expected a finite number [0, 5], got 'nan'|control-bench;--quick;--payload;nan"
     "plan_check_huge_time_limit_exit_2|2|huge_time_limit.yaml:16:37: planner.time_limit: must be in (0, 3600|plan;${PROJECT_SOURCE_DIR}/tests/data/huge_time_limit.yaml;--check")
+# Broken meshes (issue 30): an assertion in assimp, NaN or far vertices, a file that makes assimp
+# allocate without bound, a scale of 1e300: each is exit 2 naming the line that names the mesh.
+set(MESH_DATA ${PROJECT_SOURCE_DIR}/tests/data/mesh)
+armkit_cli_cases(60
+    "model_check_mesh_assert_exit_2|2|dup_line.urdf:6: |model;check;${MESH_DATA}/dup_line.urdf"
+    "model_check_mesh_crash_text_exit_2|2|dup_line.dae: cannot read mesh: the mesh reader (assimp) crashed|model;check;${MESH_DATA}/dup_line.urdf"
+    "model_check_mesh_nan_vertex_exit_2|2|nan_vertex.dae: cannot read mesh: vertex 0 is (nan, nan, nan): not finite|model;check;${MESH_DATA}/nan_vertex.urdf"
+    "model_check_mesh_far_vertex_exit_2|2|far_vertex.urdf:6: |model;check;${MESH_DATA}/far_vertex.urdf"
+    "model_check_mesh_memory_bomb_exit_2|2|memory_bomb.dae: cannot read mesh: reading it needs more than|model;check;${MESH_DATA}/memory_bomb.urdf"
+    "plan_check_mesh_huge_scale_exit_2|2|huge_scale.yaml:8:23: |plan;${MESH_DATA}/huge_scale.yaml;--check")
 # Scenarios: every shipped one plans through the CLI; the shared-robot ones skip without ../shared.
 # Control (issue 7): plan then execute on the simulated arm; a bad plan file; the control bench.
 add_test(NAME cli.run_mega6_pick_place COMMAND armkit run ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml

@@ -2,42 +2,97 @@
 
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/mman.h>  // memfd_create
+#include <sys/resource.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <assimp/Importer.hpp>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
+#include <csignal>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
 #include <map>
 #include <mutex>
 #include <numbers>
+#include <optional>
 
 #include "armkit/core/error.hpp"
+#include "number.hpp"
 
 namespace armkit::collision_detail {
 namespace {
 
+// Bounds on what a mesh file may make the reader do (a mutated file can claim billions of
+// elements). A shipped arm's meshes are far inside them.
+constexpr std::uintmax_t kMaxMeshBytes = 256u << 20;
+constexpr std::size_t kMaxVertices = 4'000'000;
+constexpr std::size_t kMaxTriangles = 4'000'000;
+constexpr unsigned kMaxNodeDepth = 256;
+constexpr double kMaxCoordinate = 1e3;        // m, as every other length in robot and scene files
+constexpr rlim_t kReaderMemory = 768u << 20;  // bytes the reader may map beyond its parent's
+constexpr rlim_t kReaderCpuSeconds = 10;
+constexpr int kReaderWallSeconds = 15;
+
+// A mesh the reader rejects; its message names the reason, not the file.
+struct MeshRejected {
+  std::string reason;
+};
+
+std::string vec_text(double x, double y, double z) {
+  return "(" + detail::num_text(x) + ", " + detail::num_text(y) + ", " + detail::num_text(z) + ")";
+}
+
 void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, TriangleMesh& out,
-             const Vec3& scale) {
+             const Vec3& scale, unsigned depth) {
+  if (depth > kMaxNodeDepth)
+    throw MeshRejected{"node tree deeper than " + std::to_string(kMaxNodeDepth) + " levels"};
   const aiMatrix4x4 X = parent * node->mTransformation;
   for (unsigned i = 0; i < node->mNumMeshes; ++i) {
+    if (node->mMeshes[i] >= scene->mNumMeshes) throw MeshRejected{"a node names a missing mesh"};
     const aiMesh* m = scene->mMeshes[node->mMeshes[i]];
+    if (out.vertices.size() + m->mNumVertices > kMaxVertices ||
+        out.triangles.size() + m->mNumFaces > kMaxTriangles)
+      throw MeshRejected{"more than " + std::to_string(kMaxVertices) + " vertices or " +
+                         std::to_string(kMaxTriangles) + " triangles"};
     const int base = static_cast<int>(out.vertices.size());
     for (unsigned v = 0; v < m->mNumVertices; ++v) {
       const aiVector3D p = X * m->mVertices[v];
-      out.vertices.emplace_back(p.x * scale.x(), p.y * scale.y(), p.z * scale.z());
+      const Vec3 q(p.x * scale.x(), p.y * scale.y(), p.z * scale.z());
+      if (!q.allFinite())
+        throw MeshRejected{"vertex " + std::to_string(out.vertices.size()) + " is " +
+                           vec_text(q.x(), q.y(), q.z()) + ": not finite"};
+      if (q.cwiseAbs().maxCoeff() > kMaxCoordinate)
+        throw MeshRejected{"vertex " + std::to_string(out.vertices.size()) + " is " +
+                           vec_text(q.x(), q.y(), q.z()) + " m: beyond " +
+                           detail::num_text(kMaxCoordinate) + " m (wrong units or scale?)"};
+      out.vertices.push_back(q);
     }
     for (unsigned f = 0; f < m->mNumFaces; ++f) {
       const aiFace& face = m->mFaces[f];
       if (face.mNumIndices != 3) continue;  // points and lines carry no volume
+      for (int k = 0; k < 3; ++k)
+        if (face.mIndices[k] >= m->mNumVertices)
+          throw MeshRejected{"a triangle names vertex " + std::to_string(face.mIndices[k]) +
+                             " of a mesh of " + std::to_string(m->mNumVertices)};
       out.triangles.push_back({base + static_cast<int>(face.mIndices[0]),
                                base + static_cast<int>(face.mIndices[1]),
                                base + static_cast<int>(face.mIndices[2])});
     }
   }
   for (unsigned c = 0; c < node->mNumChildren; ++c)
-    collect(scene, node->mChildren[c], X, out, scale);
+    collect(scene, node->mChildren[c], X, out, scale, depth + 1);
 }
 
+// Reads the mesh in this process. @throws MeshRejected.
 TriangleMesh read_mesh(const std::string& path, const Vec3& scale) {
   Assimp::Importer importer;
   // Cameras and lights are dropped: one public Collada file fails validation on duplicate camera
@@ -48,24 +103,294 @@ TriangleMesh read_mesh(const std::string& path, const Vec3& scale) {
   const aiScene* scene =
       importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                                   aiProcess_RemoveComponent | aiProcess_SortByPType);
-  if (!scene || !scene->mRootNode)
-    throw FileError(path + ": cannot read mesh: " + importer.GetErrorString());
+  if (!scene || !scene->mRootNode) {
+    const std::string error = importer.GetErrorString();
+    if (error.find("bad_alloc") != std::string::npos) throw std::bad_alloc();
+    throw MeshRejected{error};
+  }
   TriangleMesh mesh;
   // Collada up-axis conversion lives in the root transform; RViz and MoveIt ignore it.
-  collect(scene, scene->mRootNode, aiMatrix4x4(), mesh, scale);
-  if (mesh.triangles.empty()) throw FileError(path + ": mesh has no triangles");
+  collect(scene, scene->mRootNode, aiMatrix4x4(), mesh, scale, 0);
+  if (mesh.triangles.empty()) throw MeshRejected{"mesh has no triangles"};
   return mesh;
+}
+
+// A request to the reader process: this header, then `path_bytes` of the mesh file's path.
+struct Request {
+  std::uint64_t path_bytes = 0;
+  double scale[3] = {1.0, 1.0, 1.0};
+};
+
+// What the reader process sends back: this header, then the vertices (3 doubles each) and the
+// triangles (3 ints each), or `count_a` bytes of the reason it rejected the mesh.
+struct Reply {
+  std::uint32_t magic = 0x4d455348;  // "MESH"
+  std::uint32_t ok = 0;
+  std::uint64_t count_a = 0, count_b = 0;
+};
+
+bool write_all(int fd, const void* data, std::size_t n) {
+  const char* p = static_cast<const char*>(data);
+  while (n > 0) {
+    const ssize_t w = ::send(fd, p, n, MSG_NOSIGNAL);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return false;
+    p += w;
+    n -= static_cast<std::size_t>(w);
+  }
+  return true;
+}
+
+// Reads exactly `n` bytes from `fd`, before `deadline` when one is given; false on the end of
+// the stream, an error or the deadline (then `late` is set).
+bool read_all(int fd, void* data, std::size_t n,
+              const std::optional<std::chrono::steady_clock::time_point>& deadline, bool& late) {
+  char* p = static_cast<char*>(data);
+  while (n > 0) {
+    if (deadline) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          *deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) {
+        late = true;
+        return false;
+      }
+      pollfd pfd{fd, POLLIN, 0};
+      const int rc = ::poll(&pfd, 1, static_cast<int>(left.count()) + 1);
+      if (rc < 0 && errno != EINTR) return false;
+      if (rc <= 0) continue;
+    }
+    const ssize_t r = ::read(fd, p, n);
+    if (r < 0 && errno == EINTR) continue;
+    if (r <= 0) return false;
+    p += r;
+    n -= static_cast<std::size_t>(r);
+  }
+  return true;
+}
+
+// Closes every descriptor but `keep` (sorted): the reader must not hold the parent's files,
+// pipes or ports open.
+void close_all_but(std::array<int, 2> keep) {
+  std::sort(keep.begin(), keep.end());
+  unsigned from = STDERR_FILENO + 1;
+  for (int k : keep) {
+    if (static_cast<unsigned>(k) > from) ::close_range(from, static_cast<unsigned>(k) - 1, 0);
+    from = std::max(from, static_cast<unsigned>(k) + 1);
+  }
+  ::close_range(from, ~0u, 0);
+}
+
+// The reader process: limits on its memory, its error output into `err_fd`, then one mesh (or
+// why not) per request on `fd`, each with its own CPU-time limit, until the parent closes the
+// socket. It ends after a mesh that exhausted its memory. Never returns.
+[[noreturn]] void reader_main(int fd, int err_fd) {
+  ::dup2(err_fd, STDERR_FILENO);
+  close_all_but({fd, err_fd});
+  long pages = 0;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld", &pages) != 1) pages = 0;
+    std::fclose(f);
+  }
+  const rlim_t mapped = static_cast<rlim_t>(pages) * static_cast<rlim_t>(::sysconf(_SC_PAGESIZE));
+  if (mapped > 0) {
+    const rlimit as{mapped + kReaderMemory, mapped + kReaderMemory};
+    ::setrlimit(RLIMIT_AS, &as);
+  }
+  for (;;) {
+    Request q;
+    bool late = false;
+    if (!read_all(fd, &q, sizeof q, std::nullopt, late) || q.path_bytes > 65536) ::_exit(0);
+    std::string path(q.path_bytes, '\0');
+    if (!read_all(fd, path.data(), path.size(), std::nullopt, late)) ::_exit(0);
+    rusage used{};
+    ::getrusage(RUSAGE_SELF, &used);
+    rlimit cpu{};
+    ::getrlimit(RLIMIT_CPU, &cpu);
+    cpu.rlim_cur =
+        static_cast<rlim_t>(used.ru_utime.tv_sec + used.ru_stime.tv_sec) + 1 + kReaderCpuSeconds;
+    if (cpu.rlim_max != RLIM_INFINITY) cpu.rlim_cur = std::min(cpu.rlim_cur, cpu.rlim_max);
+    ::setrlimit(RLIMIT_CPU, &cpu);
+    if (::ftruncate(err_fd, 0) == 0) ::lseek(err_fd, 0, SEEK_SET);
+    Reply h;
+    std::string reason;
+    bool out_of_memory = false;
+    try {
+      const TriangleMesh mesh = read_mesh(path, Vec3(q.scale[0], q.scale[1], q.scale[2]));
+      h.ok = 1;
+      h.count_a = mesh.vertices.size();
+      h.count_b = mesh.triangles.size();
+      if (!write_all(fd, &h, sizeof h) ||
+          !write_all(fd, mesh.vertices.data(), mesh.vertices.size() * sizeof(Vec3)) ||
+          !write_all(fd, mesh.triangles.data(), mesh.triangles.size() * sizeof(std::array<int, 3>)))
+        ::_exit(1);
+      continue;
+    } catch (const MeshRejected& e) {
+      reason = e.reason;
+    } catch (const std::bad_alloc&) {
+      reason =
+          "reading it needs more than " + std::to_string(kReaderMemory >> 20) + " MB of memory";
+      out_of_memory = true;
+    } catch (const std::exception& e) {
+      reason = e.what();
+    }
+    h.count_a = reason.size();
+    if (!write_all(fd, &h, sizeof h) || !write_all(fd, reason.data(), reason.size()) ||
+        out_of_memory)
+      ::_exit(1);
+  }
+}
+
+// The first line the reader wrote to its error output (assimp's assertion text), or "".
+std::string first_error_line(int err_fd) {
+  char buf[512] = {};
+  const ssize_t n = ::pread(err_fd, buf, sizeof buf - 1, 0);
+  if (n <= 0) return "";
+  std::string s(buf, static_cast<std::size_t>(n));
+  return s.substr(0, s.find('\n'));
+}
+
+// The process that reads meshes for this one, started on first use and again after it ended:
+// a hostile or broken file (assimp asserts, crashes or allocates without bound on some) ends
+// it, not this process. One for the process, its requests one at a time. Kept across meshes,
+// since every new process would make this one's pages copy-on-write again.
+class MeshReader {
+ public:
+  TriangleMesh read(const std::string& path, const Vec3& scale) {
+    std::lock_guard lock(mutex_);
+    if (pid_ >= 0 && owner_ != ::getpid()) {
+      // A child of the process that started the reader: the reader is not its to use.
+      ::close(fd_);
+      if (err_ >= 0) ::close(err_);
+      pid_ = fd_ = err_ = -1;
+    }
+    if (pid_ < 0) start();
+    Request q;
+    q.path_bytes = path.size();
+    for (int i = 0; i < 3; ++i) q.scale[i] = scale[i];
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::seconds(kReaderWallSeconds);
+    bool late = false;
+    Reply h;
+    TriangleMesh mesh;
+    std::string reason;
+    bool answered = write_all(fd_, &q, sizeof q) && write_all(fd_, path.data(), path.size()) &&
+                    read_all(fd_, &h, sizeof h, deadline, late) && h.magic == Reply{}.magic;
+    if (answered && h.ok == 1) {
+      answered = h.count_a <= kMaxVertices && h.count_b <= kMaxTriangles;
+      if (answered) {
+        mesh.vertices.resize(h.count_a);
+        mesh.triangles.resize(h.count_b);
+        answered = read_all(fd_, mesh.vertices.data(), mesh.vertices.size() * sizeof(Vec3),
+                            deadline, late) &&
+                   read_all(fd_, mesh.triangles.data(),
+                            mesh.triangles.size() * sizeof(std::array<int, 3>), deadline, late);
+      }
+    } else if (answered) {
+      reason.resize(std::min<std::uint64_t>(h.count_a, 4096));
+      answered = h.count_a <= 4096 && read_all(fd_, reason.data(), reason.size(), deadline, late);
+    }
+    if (!answered) throw MeshRejected{stop(late)};
+    if (h.ok != 1) throw MeshRejected{reason};
+    const int n = static_cast<int>(mesh.vertices.size());
+    for (const auto& t : mesh.triangles)
+      if (std::min({t[0], t[1], t[2]}) < 0 || std::max({t[0], t[1], t[2]}) >= n)
+        throw MeshRejected{"the mesh reader sent a triangle of a missing vertex"};
+    return mesh;
+  }
+
+ private:
+  void start() {
+    int sv[2];
+    if (::socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0)
+      throw MeshRejected{std::string("socketpair: ") + std::strerror(errno)};
+    const int err = ::memfd_create("armkit-mesh-reader", MFD_CLOEXEC);
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+      ::close(sv[0]);
+      reader_main(sv[1], err >= 0 ? err : ::open("/dev/null", O_WRONLY));
+    }
+    ::close(sv[1]);
+    if (pid < 0) {
+      const int e = errno;
+      ::close(sv[0]);
+      if (err >= 0) ::close(err);
+      throw MeshRejected{std::string("fork: ") + std::strerror(e)};
+    }
+    pid_ = pid;
+    owner_ = ::getpid();
+    fd_ = sv[0];
+    err_ = err;
+  }
+
+  // Ends the reader (killed when `late`) and says why it gave no answer.
+  std::string stop(bool late) {
+    if (late) ::kill(pid_, SIGKILL);
+    ::close(fd_);  // a reader waiting for a request ends
+    int status = 0;
+    pid_t rc = 0;
+    while ((rc = ::waitpid(pid_, &status, 0)) < 0 && errno == EINTR) {
+    }
+    std::string why = "the mesh reader ended without an answer";
+    if (late) {
+      why = "reading it took longer than " + std::to_string(kReaderWallSeconds) + " s";
+    } else if (rc == pid_ && WIFSIGNALED(status) && WTERMSIG(status) == SIGXCPU) {
+      why = "reading it took more than " + std::to_string(kReaderCpuSeconds) + " s of CPU time";
+    } else if (rc == pid_ && WIFSIGNALED(status)) {
+      const char* name = ::strsignal(WTERMSIG(status));
+      why = "the mesh reader (assimp) crashed on it (" + std::string(name ? name : "signal") + ")";
+      if (const std::string text = err_ >= 0 ? first_error_line(err_) : ""; !text.empty())
+        why += ": " + text;
+    }
+    if (err_ >= 0) ::close(err_);
+    pid_ = -1;
+    fd_ = err_ = -1;
+    return why;
+  }
+
+  std::mutex mutex_;
+  pid_t pid_ = -1, owner_ = -1;
+  int fd_ = -1, err_ = -1;
+};
+
+// Reads the mesh in the reader process, after the checks that need no reading.
+// @throws MeshRejected.
+TriangleMesh read_mesh_isolated(const std::string& path, const Vec3& scale) {
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(path, ec);
+  if (ec) throw MeshRejected{ec.message()};
+  if (bytes > kMaxMeshBytes)
+    throw MeshRejected{"the file is " + std::to_string(bytes >> 20) + " MB, more than the " +
+                       std::to_string(kMaxMeshBytes >> 20) + " MB a mesh may have"};
+  static MeshReader* const reader = new MeshReader;  // lives until the process ends
+  return reader->read(path, scale);
+}
+
+// "FILE:LINE: PATH" (where the mesh is named, then the mesh file), or PATH alone.
+std::string mesh_name(const Geometry& g) {
+  return g.mesh_source.empty() ? g.mesh_path : g.mesh_source + ": " + g.mesh_path;
 }
 
 }  // namespace
 
-const TriangleMesh& GeometryCache::mesh(const std::string& path, const Vec3& scale) {
-  const MeshKey key{path, {scale.x(), scale.y(), scale.z()}};
+const TriangleMesh& GeometryCache::mesh(const Geometry& g) {
+  const Vec3& scale = g.mesh_scale;
+  const MeshKey key{g.mesh_path, {scale.x(), scale.y(), scale.z()}};
   std::lock_guard lock(mesh_mutex_);
   auto it = meshes_.find(key);
-  if (it == meshes_.end())
-    it = meshes_.emplace(key, std::make_unique<TriangleMesh>(read_mesh(path, scale))).first;
-  return *it->second;
+  if (it != meshes_.end()) return *it->second;
+  if (g.mesh_path.empty())
+    throw FileError((g.mesh_source.empty() ? "" : g.mesh_source + ": ") + "mesh '" + g.mesh_uri +
+                    "': file not found");
+  if (!scale.allFinite() || (scale.cwiseAbs().array() < 1e-6).any() ||
+      (scale.cwiseAbs().array() > kMaxCoordinate).any())
+    throw FileError(mesh_name(g) + ": scale " + vec_text(scale.x(), scale.y(), scale.z()) +
+                    " is not in [1e-06, 1000] on every axis");
+  try {
+    auto mesh = std::make_unique<TriangleMesh>(read_mesh_isolated(g.mesh_path, scale));
+    return *meshes_.emplace(key, std::move(mesh)).first->second;
+  } catch (const MeshRejected& e) {
+    throw FileError(mesh_name(g) + ": cannot read mesh: " + e.reason);
+  }
 }
 
 namespace {
@@ -167,7 +492,7 @@ SphereTree compute_tree(GeometryCache& cache, const Geometry& g, double leaf_r) 
     build_volume_node(lo, hi, leaf_r, 8, tree);
     return tree;
   }
-  const TriangleMesh* mesh = &cache.mesh(g.mesh_path, g.mesh_scale);
+  const TriangleMesh* mesh = &cache.mesh(g);
   // Long thin triangles (a coarse cylinder's sides) would keep every part as long as the link:
   // split them at their longest edge first. The pieces are the same surface.
   TriangleMesh fine;
@@ -246,7 +571,7 @@ std::pair<Vec3, Vec3> local_bounds(GeometryCache& cache, const Geometry& g) {
     case GeometryType::kSphere:
       return {-Vec3::Constant(g.size.x()), Vec3::Constant(g.size.x())};
     case GeometryType::kMesh: {
-      const auto& m = cache.mesh(g.mesh_path, g.mesh_scale);
+      const auto& m = cache.mesh(g);
       Vec3 lo = m.vertices.front(), hi = lo;
       for (const auto& v : m.vertices) {
         lo = lo.cwiseMin(v);

@@ -47,10 +47,13 @@ struct SphereTree {
 /// (every member locks). What it returns lives as long as the cache.
 class GeometryCache {
  public:
-  /// Every triangle of a mesh file, node transforms applied below the root (whose own transform
-  /// is reset, as RViz and MoveIt do), scaled per axis; read once per (path, scale).
-  /// @throws FileError for an unreadable or empty mesh.
-  const TriangleMesh& mesh(const std::string& path, const Vec3& scale);
+  /// Every triangle of a mesh geometry's file, node transforms applied below the root (whose own
+  /// transform is reset, as RViz and MoveIt do), scaled per axis; read once per (path, scale), in
+  /// a child process with bounded memory and time (a broken file cannot crash this one). Every
+  /// vertex is finite and within 1000 m.
+  /// @throws FileError "WHERE: PATH: cannot read mesh: REASON" for an unreadable, empty, too big
+  /// or broken mesh or a scale outside [1e-6, 1000]; WHERE is `g.mesh_source` when set.
+  const TriangleMesh& mesh(const Geometry& g);
   /// The sphere tree of a geometry (primitives by type and size, meshes by file and scale):
   /// triangles are split at their longest edge until no edge is longer than a leaf, then split in
   /// two along the longest extent until a part's sphere is no bigger than `leaf_radius` (m) or 14
@@ -61,7 +64,7 @@ class GeometryCache {
   template <class Make>
   std::shared_ptr<fcl::CollisionGeometryd> bvh(const Geometry& g, int kind, const Make& make) {
     const BvhKey key{g.mesh_path, {g.mesh_scale.x(), g.mesh_scale.y(), g.mesh_scale.z()}, kind};
-    const TriangleMesh& m = mesh(g.mesh_path, g.mesh_scale);
+    const TriangleMesh& m = mesh(g);
     std::lock_guard lock(bvh_mutex_);
     if (auto it = bvhs_.find(key); it != bvhs_.end()) return it->second;
     return bvhs_.emplace(key, make(m)).first->second;

@@ -171,9 +171,9 @@ Geometry mesh(const std::string& file, const YAML::Node& n, const std::string& f
     if (s.IsSequence()) {
       g.mesh_scale = yaml::vec3(file, s, field + ".scale");
       for (int i = 0; i < 3; ++i)
-        if (g.mesh_scale[i] <= 0.0)
+        if (g.mesh_scale[i] <= 0.0 || g.mesh_scale[i] > detail::kMaxLength)
           throw ParseError(yaml::where(file, s[static_cast<size_t>(i)]),
-                           field + ".scale[" + std::to_string(i) + "]: must be > 0");
+                           field + ".scale[" + std::to_string(i) + "]: must be in (0, 1000]");
     } else {
       g.mesh_scale = Vec3::Constant(size(file, s, field + ".scale"));
     }
@@ -186,6 +186,7 @@ Geometry mesh(const std::string& file, const YAML::Node& n, const std::string& f
                                                                  : "'" + base_dir.string() + "'") +
                                                ")");
   g.mesh_path = fs::absolute(*path).lexically_normal().string();
+  g.mesh_source = yaml::where(file, r).str();
   return g;
 }
 

@@ -70,8 +70,9 @@ Geometry Geometry::sphere(double radius, const Pose& X_LG) {
 
 Geometry Geometry::mesh(const std::filesystem::path& file, const Vec3& scale, const Pose& X_LG) {
   if (file.empty()) throw InvalidArgument("Geometry::mesh: empty file name");
-  if (!scale.allFinite() || (scale.array() <= 0.0).any())
-    throw InvalidArgument("Geometry::mesh: scale must be positive and finite, found " +
+  if (!scale.allFinite() || (scale.array() <= 0.0).any() ||
+      (scale.array() > detail::kMaxLength).any())
+    throw InvalidArgument("Geometry::mesh: scale must be in (0, 1000] on every axis, found " +
                           vec_text(scale));
   Geometry g = posed("mesh", GeometryType::kMesh, X_LG);
   std::error_code ec;
@@ -197,6 +198,9 @@ void check_geometry(const Geometry& g, const std::string& what, const SourceLoca
       break;
     case GeometryType::kMesh:
       if (g.mesh_uri.empty()) throw ParseError(where, what + ": mesh without a filename");
+      if ((g.mesh_scale.array() <= 0.0).any() || (g.mesh_scale.array() > detail::kMaxLength).any())
+        throw ParseError(where, what + ": mesh scale " + vec_text(g.mesh_scale) +
+                                    " must be in (0, 1000] on every axis");
       break;
   }
 }

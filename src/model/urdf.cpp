@@ -310,6 +310,7 @@ void resolve_meshes(std::vector<Geometry>& geoms, const std::vector<int>& lines,
     Geometry& g = geoms[i];
     if (g.type != GeometryType::kMesh) continue;
     const int line = i < lines.size() ? lines[i] : 0;
+    g.mesh_source = SourceLocation{file, line, 0}.str();
     auto p = detail::resolve_mesh_uri(g.mesh_uri, base_dir, options.package_path);
     if (p) {
       std::ifstream probe(*p, std::ios::binary);

@@ -243,6 +243,7 @@ class ScenarioReader {
       if (!fs::exists(p))
         throw ParseError(where(file_, n["mesh"]), c + ".mesh: no file " + p.string());
       g.mesh_path = fs::weakly_canonical(p).string();
+      g.mesh_source = where(file_, n["mesh"]).str();
       if (n["scale"]) g.mesh_scale = vec3(file_, n["scale"], c + ".scale");
       if ((g.mesh_scale.array() <= 0).any())
         throw ParseError(where(file_, n["scale"]), c + ".scale: every factor must be > 0");

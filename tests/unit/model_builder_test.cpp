@@ -231,7 +231,7 @@ TEST(GeometryFactories, BadSizesAreClearErrors) {
   EXPECT_EQ(message_of<InvalidArgument>([] { (void)Geometry::mesh(""); }),
             "Geometry::mesh: empty file name");
   EXPECT_EQ(message_of<InvalidArgument>([] { (void)Geometry::mesh("arm.stl", Vec3(1, -1, 1)); }),
-            "Geometry::mesh: scale must be positive and finite, found (1, -1, 1)");
+            "Geometry::mesh: scale must be in (0, 1000] on every axis, found (1, -1, 1)");
   EXPECT_EQ(message_of<FileError>([] { (void)Geometry::mesh("no_such_dir/arm.stl"); }),
             "Geometry::mesh: no_such_dir/arm.stl: no such mesh file");
 }

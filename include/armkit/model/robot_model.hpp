@@ -62,7 +62,7 @@ struct Geometry {
   /// The triangle mesh in `file` (STL, OBJ, DAE: what the collision layer reads), its vertices
   /// multiplied by `scale` per axis, posed at `X_LG`. A relative path is taken from the current
   /// folder; `mesh_path` holds it made absolute.
-  /// @throws InvalidArgument for an empty path, a scale entry that is not positive and finite, or
+  /// @throws InvalidArgument for an empty path, a scale entry outside (0, 1000], or
   /// a non-finite X_LG; FileError when `file` is not an existing regular file.
   [[nodiscard]] static Geometry mesh(const std::filesystem::path& file,
                                      const Vec3& scale = Vec3::Ones(),
@@ -76,6 +76,9 @@ struct Geometry {
   std::string mesh_uri;            ///< mesh: the filename as written in the source file
   std::string mesh_path;           ///< mesh: resolved absolute path ("" if unresolved)
   Vec3 mesh_scale = Vec3::Ones();  ///< mesh: per-axis scale (dimensionless)
+  /// mesh: where the mesh is named ("robot.urdf:14"), for messages about the mesh file; "" when
+  /// the geometry is made in code.
+  std::string mesh_source;
 };
 
 /// Mass properties of a link.
