@@ -123,6 +123,11 @@ armkit_test(armkit_io_tests
   SOURCES unit/io_test.cpp
   LABELS unit
   LIBS armkit_io)
+# Input bounds of the readers (issue 30): the io wrapper and the model layer's readers.
+armkit_test(armkit_input_bounds_tests
+  SOURCES unit/input_bounds_test.cpp
+  LABELS unit
+  LIBS armkit_io armkit::model)
 
 armkit_test(armkit_ik_tests
   SOURCES unit/ik_test.cpp
@@ -321,6 +326,18 @@ armkit_cli_cases(60
     "run_payload_nan_exit_2|2|--payload: expected a finite number [0, 10], got 'nan'|run;${PICK_PLACE};--payload;nan"
     "control_bench_payload_nan_exit_2|2|--payload: expected a finite number [0, 5], got 'nan'|control-bench;--quick;--payload;nan"
     "plan_check_huge_time_limit_exit_2|2|huge_time_limit.yaml:16:37: planner.time_limit: must be in (0, 3600|plan;${PROJECT_SOURCE_DIR}/tests/data/huge_time_limit.yaml;--check")
+# Wrong exit codes and silently wrong data (issue 30): a list as a YAML key (in a scenario, in a
+# joint_limits.yaml found beside a URDF), a JSON number beyond a double, waypoint cells with
+# letters after the number, an unparsable first waypoint taken for a header, a waypoint outside
+# the limits: each once exited 1 with no file or was accepted; now exit 2 at the line.
+set(DATA ${PROJECT_SOURCE_DIR}/tests/data)
+armkit_cli_cases(0
+    "plan_check_list_key_exit_2|2|list_key_scenario.yaml:19:1: scenario: expected a name as key, found a list|plan;${DATA}/list_key_scenario.yaml;--check"
+    "model_check_limits_sidecar_list_key_exit_2|2|joint_limits.yaml:3:3: joint_limits: expected a name as key|model;check;${DATA}/limits_sidecar/arm.urdf"
+    "execute_plan_number_overflow_exit_2|2|plan_number_overflow.json:3: number 1e999 is beyond the range of a double|execute;${DATA}/plan_number_overflow.json"
+    "traj_time_number_prefix_exit_2|2|waypoints_number_prefix.csv:3: value 1: expected a number, found '0.2abc'|traj-time;${DATA}/waypoints_number_prefix.csv"
+    "traj_time_bad_first_row_exit_2|2|waypoints_bad_first_row.csv:2: value 1: expected a number, found 'zero'|traj-time;${DATA}/waypoints_bad_first_row.csv"
+    "traj_time_outside_limits_exit_2|2|waypoints_outside_limits.csv:3: joint 'base_yaw' at 3.5 is outside its limits|traj-time;${DATA}/waypoints_outside_limits.csv")
 # Broken meshes (issue 30): an assertion in assimp, NaN or far vertices, a file that makes assimp
 # allocate without bound, a scale of 1e300: each is exit 2 naming the line that names the mesh.
 set(MESH_DATA ${PROJECT_SOURCE_DIR}/tests/data/mesh)

@@ -39,6 +39,17 @@ inline YAML::Node load_file(const std::filesystem::path& file) {
   return load_text(read_file(file), file.string());
 }
 
+/// A mapping key as text. @throws ParseError "FILE:LINE:COL: CONTEXT: expected a name as key"
+/// for a list or a mapping used as a key (yaml-cpp would throw its own "bad conversion").
+inline std::string key(const std::string& file, const YAML::Node& k, const std::string& context) {
+  if (!k.IsScalar())
+    throw ParseError(where(file, k), context + ": expected a name as key, found a " +
+                                         (k.IsSequence() ? "list"
+                                          : k.IsMap()    ? "mapping"
+                                                         : "null"));
+  return k.Scalar();
+}
+
 /// Fails on keys not in `allowed` (typos are the commonest scenario error) and on a key given
 /// twice (YAML's reader would keep the first silently).
 inline void check_keys(const std::string& file, const YAML::Node& map, const std::string& context,
@@ -46,14 +57,14 @@ inline void check_keys(const std::string& file, const YAML::Node& map, const std
   if (!map.IsMap()) throw ParseError(where(file, map), context + ": expected a mapping");
   std::set<std::string> seen;
   for (const auto& kv : map) {
-    const auto key = kv.first.as<std::string>();
-    if (!seen.insert(key).second)
-      throw ParseError(where(file, kv.first), context + ": key '" + key + "' appears twice");
-    if (!allowed.count(key)) {
+    const std::string name = key(file, kv.first, context);
+    if (!seen.insert(name).second)
+      throw ParseError(where(file, kv.first), context + ": key '" + name + "' appears twice");
+    if (!allowed.count(name)) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
       throw ParseError(where(file, kv.first),
-                       context + ": unknown key '" + key + "' (expected one of: " + list + ")");
+                       context + ": unknown key '" + name + "' (expected one of: " + list + ")");
     }
   }
 }

@@ -120,8 +120,14 @@ RobotModelPtr load_dh_yaml_string(const std::string& text, const std::string& fi
     }
     j.limits.velocity = yaml::required_number(file, r, "velocity", ctx) * lin_or_ang;
     j.limits.effort = yaml::number_or(file, r, "effort", ctx, 0.0);
-    j.limits.acceleration = yaml::number_or(file, r, "acceleration", ctx, 0.0) * lin_or_ang;
-    if (j.limits.acceleration > 0.0) j.limits.acceleration_source = AccelerationSource::kDhTable;
+    if (const YAML::Node acc = r["acceleration"]) {
+      // Given: it must be a limit (> 0); only an absent one takes the default.
+      j.limits.acceleration = yaml::number(file, acc, ctx + ".acceleration") * lin_or_ang;
+      if (!(j.limits.acceleration > 0.0))
+        throw ParseError(yaml::where(file, acc),
+                         ctx + ".acceleration: must be > 0, found " + acc.Scalar());
+      j.limits.acceleration_source = AccelerationSource::kDhTable;
+    }
     j.damping = yaml::number_or(file, r, "damping", ctx, 0.0);
     j.friction = yaml::number_or(file, r, "friction", ctx, 0.0);
     if (j.limits.velocity <= 0.0)

@@ -63,7 +63,7 @@ std::vector<JointLimitOverride> read_joint_limits_yaml(const fs::path& file) {
   std::vector<JointLimitOverride> out;
   for (const auto& kv : limits) {
     JointLimitOverride o;
-    o.joint = kv.first.as<std::string>();
+    o.joint = yaml::key(name, kv.first, "joint_limits");
     o.where = yaml::where(name, kv.first);
     const YAML::Node& j = kv.second;
     const std::string ctx = "joint_limits." + o.joint;

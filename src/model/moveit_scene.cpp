@@ -69,9 +69,13 @@ Quat orientation(const std::string& file, const YAML::Node& n, const std::string
     for (size_t i = 0; i < 4; ++i)
       c[i] = yaml::number(file, n[i], field + "[" + std::to_string(i) + "]");
   }
-  Quat q(c[3], c[0], c[1], c[2]);
-  if (q.norm() < 1e-9)
+  // Scaled by its largest component first: the norm of components near 1e154 overflows, and
+  // dividing by an infinite norm would give the zero quaternion, which reads as no rotation.
+  double m = 0.0;
+  for (double v : c) m = std::max(m, std::abs(v));
+  if (m < 1e-9)
     throw ParseError(yaml::where(file, n), field + ": the quaternion [x, y, z, w] is zero");
+  Quat q(c[3] / m, c[0] / m, c[1] / m, c[2] / m);
   q.normalize();
   return q;
 }

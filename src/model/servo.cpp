@@ -35,7 +35,7 @@ ServoTable load_servo_table(const std::filesystem::path& path) {
   std::vector<ServoClass> parsed;
   for (const auto& kv : classes) {
     ServoClass c;
-    c.name = kv.first.as<std::string>();
+    c.name = yaml::key(file, kv.first, "classes");
     const YAML::Node& n = kv.second;
     const std::string ctx = "classes." + c.name;
     yaml::check_keys(
@@ -66,7 +66,7 @@ ServoTable load_servo_table(const std::filesystem::path& path) {
   table.source_file = file;
   for (const auto& kv : joints) {
     ServoJoint j;
-    j.joint = kv.first.as<std::string>();
+    j.joint = yaml::key(file, kv.first, "joints");
     const YAML::Node& n = kv.second;
     const std::string ctx = "joints." + j.joint;
     yaml::check_keys(file, n, ctx,
