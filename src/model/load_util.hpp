@@ -17,6 +17,10 @@ namespace armkit::detail {
 /// and sizes near the largest double overflow the collision checker's bounds.
 inline constexpr double kMaxLength = 1e3;
 
+/// At most this many shapes in a scene file: setting up the collision check of a scene grows with
+/// the square of its shapes (20,000 spheres took 92 s).
+inline constexpr std::size_t kMaxSceneShapes = 2000;
+
 /// The joint types by their URDF names, for `to_string(JointType)` and the loaders' parsers.
 inline constexpr EnumName<JointType> kJointTypeNames[] = {{JointType::kRevolute, "revolute"},
                                                           {JointType::kContinuous, "continuous"},

@@ -295,12 +295,18 @@ PlanningSceneDescription load_moveit_scene_string(const std::string& text,
     yaml::check_keys(file, world, "world", kWorldKeys);
     const YAML::Node objs = sequence(file, world, "collision_objects", "world.collision_objects");
     std::set<std::string> ids;
+    std::size_t shapes = 0;
     for (size_t i = 0; i < objs.size(); ++i) {
       SceneObjectDescription o = collision_object(
           file, objs[i], "world.collision_objects[" + std::to_string(i) + "]", base_dir);
       if (!ids.insert(o.id).second)
         throw ParseError(o.where, "world.collision_objects[" + std::to_string(i) + "]: id '" +
                                       o.id + "' is used by an earlier object");
+      shapes += o.shapes.size();
+      if (shapes > detail::kMaxSceneShapes)
+        throw ParseError(o.where, "world.collision_objects[" + std::to_string(i) + "]: more than " +
+                                      std::to_string(detail::kMaxSceneShapes) +
+                                      " shapes in the scene");
       scene.objects.push_back(std::move(o));
     }
   }

@@ -12,6 +12,40 @@
 
 namespace armkit::xml {
 
+/// At most this many attributes in one element: tinyxml2 (and urdfdom's reader after it) checks
+/// each new attribute against the element's others, so their cost grows with the square of the
+/// count (100,000 took over 20 s). Robot files have a handful.
+inline constexpr int kMaxAttributes = 1000;
+
+/// @throws ParseError at the element's line when one has more than kMaxAttributes attributes.
+/// Counts the '=' outside quotes in each start tag, in one pass over the text.
+inline void check_attribute_counts(const std::string& xml, const std::string& file) {
+  int line = 1, tag_line = 0, count = 0;
+  bool in_tag = false;
+  char quote = 0;
+  for (std::size_t i = 0; i < xml.size(); ++i) {
+    const char c = xml[i];
+    if (c == '\n') ++line;
+    if (!in_tag) {
+      if (c == '<' && i + 1 < xml.size() && xml[i + 1] != '!' && xml[i + 1] != '?') {
+        in_tag = true;
+        tag_line = line;
+        count = 0;
+      }
+    } else if (quote) {
+      if (c == quote) quote = 0;
+    } else if (c == '"' || c == '\'') {
+      quote = c;
+    } else if (c == '=') {
+      if (++count > kMaxAttributes)
+        throw ParseError({file, tag_line}, "an element with more than " +
+                                               std::to_string(kMaxAttributes) + " attributes");
+    } else if (c == '>') {
+      in_tag = false;
+    }
+  }
+}
+
 /// Parses `xml` into `doc`. @throws ParseError at the line of the fault for an empty file, a
 /// binary one, or malformed XML, in words rather than tinyxml2's error codes.
 inline void parse(tinyxml2::XMLDocument& doc, const std::string& xml, const std::string& file) {
@@ -23,6 +57,7 @@ inline void parse(tinyxml2::XMLDocument& doc, const std::string& xml, const std:
         1 + static_cast<int>(std::count(xml.begin(), xml.begin() + static_cast<long>(nul), '\n'));
     throw ParseError({file, line}, "binary data (a NUL byte): not an XML text file");
   }
+  check_attribute_counts(xml, file);
   if (doc.Parse(xml.c_str(), xml.size()) == tinyxml2::XML_SUCCESS) return;
   // tinyxml2's ErrorStr() is "Error=<name> ErrorID=<n> (0x..) Line number=<n>[: <detail>]"; the
   // detail (an element's name) is kept, the codes are put in words.

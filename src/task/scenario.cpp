@@ -271,6 +271,8 @@ class ScenarioReader {
       field([&] { throw ParseError(where(file_, list), ctx + ": expected a list"); });
       return;
     }
+    if (list.size() > 2000)  // the collision check's set-up grows with the square of the count
+      throw ParseError(where(file_, list), ctx + ": more than 2000 shapes");
     for (size_t i = 0; i < list.size(); ++i)
       field([&] {
         out.push_back(read_shape(list[i], ctx + "[" + std::to_string(i) + "]", objects));

@@ -2,11 +2,17 @@
 // library (issue 30): each is now a ParseError naming the file and line.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <string>
 
 #include "armkit/model/load.hpp"
 #include "armkit/model/moveit_scene.hpp"
+#include "armkit/task/scenario.hpp"
 #include "json.hpp"
 #include "test_support.hpp"
 #include "yaml.hpp"
@@ -50,6 +56,45 @@ joints:
 )";
   EXPECT_EQ(parse_error_of([&] { return load_dh_yaml_string(yaml, "arm.yaml"); }),
             "arm.yaml:4:20: joints[0].acceleration: must be > 0, found -5");
+}
+
+// Counts whose cost grows with their square are capped before the work starts.
+TEST(InputBounds, AnElementWithTooManyAttributesIsRefusedFast) {
+  std::string attrs;
+  for (int i = 0; i < 100000; ++i) attrs += " a" + std::to_string(i) + "=\"1\"";
+  const std::string urdf = "<?xml version=\"1.0\"?>\n<robot name=\"r\">\n  <link name=\"base\"" +
+                           attrs + "/>\n</robot>\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(parse_error_of([&] { return load_urdf_string(urdf, "r.urdf"); }),
+            "r.urdf:3: an element with more than 1000 attributes");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 2.0);
+}
+
+TEST(InputBounds, AMoveitSceneOfTooManyShapesIsRefused) {
+  std::string yaml = "world:\n  collision_objects:\n";
+  for (int i = 0; i < 2001; ++i)
+    yaml += "    - {id: s" + std::to_string(i) +
+            ", primitives: [{type: sphere, dimensions: [0.01]}], primitive_poses: [{position: "
+            "[1, 0, 0]}]}\n";
+  EXPECT_EQ(parse_error_of([&] { return load_moveit_scene_string(yaml, "scene.yaml"); }),
+            "scene.yaml:2003:7: world.collision_objects[2000]: more than 2000 shapes in the "
+            "scene");
+}
+
+TEST(InputBounds, AScenarioOfTooManyShapesIsRefused) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("armkit_input_bounds_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  std::string yaml = "name: many\nrobot: {file: mega6}\nscene:\n";
+  for (int i = 0; i < 2001; ++i) yaml += "  - {id: s" + std::to_string(i) + ", sphere: 0.01}\n";
+  yaml += "objects: []\ntasks: []\n";
+  const auto file = dir / "many.yaml";
+  std::ofstream(file) << yaml;
+  const std::vector<std::string> problems = check_scenario(file);
+  std::filesystem::remove_all(dir);
+  ASSERT_FALSE(problems.empty());
+  EXPECT_NE(problems.front().find("many.yaml:4:3: scene: more than 2000 shapes"), std::string::npos)
+      << problems.front();
 }
 
 }  // namespace
