@@ -127,7 +127,7 @@ armkit_test(armkit_io_tests
 armkit_test(armkit_input_bounds_tests
   SOURCES unit/input_bounds_test.cpp
   LABELS unit
-  LIBS armkit_io armkit::model armkit::task)
+  LIBS armkit_io armkit::model armkit::task armkit::plan)
 
 armkit_test(armkit_ik_tests
   SOURCES unit/ik_test.cpp

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <optional>
@@ -59,6 +60,9 @@ std::optional<double> csv_number(const std::string& cell) {
 // Waypoints from CSV: one waypoint per line, comma-separated numbers, every cell a whole finite
 // number; a first line of names only (no cell a number) is taken as joint names.
 Waypoints read_waypoints_csv(const std::string& file) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec))
+    throw FileError(file + ": cannot read (it is a directory)");
   std::ifstream in(file);
   if (!in) throw FileError(file + ": cannot open");
   Waypoints w;
@@ -149,15 +153,25 @@ int traj_time(const TimeOptions& o) {
   lo.require_meshes = false;
   check_not_input({path->string()}, {o.out, o.yaml, o.csv});
   const RobotModelPtr m = load_robot(*path, lo);
-  const auto chain = KinematicChain::extract(
-      m, m->link(m->root_link()).name, m->find_link("tool0") ? "tool0" : m->links().back().name);
+  std::shared_ptr<const KinematicChain> chain;
+  try {
+    chain = KinematicChain::extract(m, m->link(m->root_link()).name,
+                                    m->find_link("tool0") ? "tool0" : m->links().back().name);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(path->string() + ": " + e.what());
+  }
   check_waypoints(o.waypoints, w, *chain);
   TrajectoryLimits L = limits_from_chain(*chain);
   if (!names.empty() && static_cast<int>(names.size()) == L.dof()) L.joint_names = names;
   TimingSettings ts;
   ts.velocity_scaling = o.velocity_scaling;
   ts.acceleration_scaling = o.acceleration_scaling;
-  const TimingResult r = make_time_parameterizer(o.method)->compute(P, L, ts);
+  TimingResult r;
+  try {
+    r = make_time_parameterizer(o.method)->compute(P, L, ts);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(o.waypoints + ": " + e.what());
+  }
   std::printf("%s: %s, duration %.6f s, %d knots, max violation %.1e, %.3f ms (%s)\n",
               o.method.c_str(), to_string(r.status), r.trajectory.duration(),
               r.diagnostics.num_knots, r.diagnostics.max_violation, 1e3 * r.diagnostics.elapsed,

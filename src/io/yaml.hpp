@@ -22,8 +22,13 @@ inline SourceLocation where(const std::string& file, const YAML::Node& node) {
 }
 
 /// Parses YAML text; `file` names it in messages.
-/// @throws ParseError "FILE:LINE:COLUMN: invalid YAML: <the parser's message>".
+/// @throws ParseError "FILE:LINE:COLUMN: invalid YAML: <the parser's message>", and
+/// "FILE:LINE: binary data (a NUL byte)" for a NUL byte.
 inline YAML::Node load_text(const std::string& text, const std::string& file) {
+  // yaml-cpp stops at a NUL byte or calls it "unknown escape character": a binary file.
+  if (const auto nul = text.find('\0'); nul != std::string::npos)
+    throw ParseError({file, line_at(text, nul), 0},
+                     "binary data (a NUL byte): not a YAML text file");
   try {
     // A file written on Windows may end in a bare CR, which yaml-cpp takes for part of the last
     // value ("end of map not found"); it is a line end like any other.

@@ -7,16 +7,13 @@
 #include <unordered_map>
 
 #include "load_util.hpp"
+#include "number.hpp"
 
 namespace armkit {
 
 namespace {
 
-std::string num_text(double v) {
-  std::ostringstream os;
-  os << v;
-  return os.str();
-}
+using detail::num_text;
 
 std::string vec_text(const Vec3& v) {
   return "(" + num_text(v.x()) + ", " + num_text(v.y()) + ", " + num_text(v.z()) + ")";
@@ -211,7 +208,7 @@ void check_inertial(const Inertial& in, const std::string& link, const SourceLoc
   if (!std::isfinite(in.mass) || !in.com.allFinite() || !in.inertia.allFinite())
     throw ParseError(where, what + " is not finite (NaN or inf)");
   if (in.mass < 0.0)
-    throw ParseError(where, what + ": mass must be >= 0 kg, found " + std::to_string(in.mass));
+    throw ParseError(where, what + ": mass must be >= 0 kg, found " + num_text(in.mass));
   if (in.mass == 0.0) return;
   const Mat3 sym = 0.5 * (in.inertia + in.inertia.transpose());
   if ((in.inertia - sym).norm() > 1e-9 * (1.0 + in.inertia.norm()))
@@ -219,8 +216,8 @@ void check_inertial(const Inertial& in, const std::string& link, const SourceLoc
   Eigen::SelfAdjointEigenSolver<Mat3> es(sym, Eigen::EigenvaluesOnly);
   const Vec3 ev = es.eigenvalues();
   auto moments = [&] {
-    return "(principal moments " + std::to_string(ev[0]) + ", " + std::to_string(ev[1]) + ", " +
-           std::to_string(ev[2]) + " kg*m^2)";
+    return "(principal moments " + num_text(ev[0]) + ", " + num_text(ev[1]) + ", " +
+           num_text(ev[2]) + " kg*m^2)";
   };
   if (ev.cwiseAbs().maxCoeff() == 0.0) {
     // A point mass: common in public URDFs for frames that carry mass but no shape.
@@ -263,8 +260,8 @@ void check_joint_values(Joint& j, const std::string& what, const SourceLocation&
     if (!std::isfinite(lim.lower) || !std::isfinite(lim.upper))
       throw ParseError(where, what + ": position limits are not finite (NaN or inf)");
     if (lim.lower > lim.upper)
-      throw ParseError(where, what + ": lower limit " + std::to_string(lim.lower) +
-                                  " is greater than upper limit " + std::to_string(lim.upper));
+      throw ParseError(where, what + ": lower limit " + num_text(lim.lower) +
+                                  " is greater than upper limit " + num_text(lim.upper));
   }
   if (lim.acceleration < 0.0)
     throw ParseError(where, what + ": the acceleration limit must be >= 0");

@@ -245,6 +245,24 @@ class CaptureHandler : public console_bridge::OutputHandler {
   std::string first_error;
 };
 
+// The line urdfdom's message points at: its messages name the element as "[NAME]" (a link or a
+// joint), the line of the first name="NAME"; or quote a bad value as "(VALUE)", the line of the
+// first attribute of that value. 0 when the message names neither.
+int urdfdom_error_line(const std::string& xml, const std::string& message) {
+  for (const auto& [open_ch, close_ch, prefix] :
+       {std::tuple{'[', ']', std::string("name=")}, std::tuple{'(', ')', std::string("=")}}) {
+    const auto open = message.find(open_ch);
+    const auto close = open == std::string::npos ? open : message.find(close_ch, open + 1);
+    if (close == std::string::npos || close == open + 1) continue;
+    const std::string value = message.substr(open + 1, close - open - 1);
+    for (const char q : {'"', '\''}) {
+      const auto at = xml.find(prefix + q + value + q);
+      if (at != std::string::npos) return line_at(xml, at);
+    }
+  }
+  return 0;
+}
+
 urdf::ModelInterfaceSharedPtr parse_with_urdfdom(const std::string& xml, const std::string& file) {
   static std::mutex mutex;  // console_bridge's handler is process-global
   std::lock_guard<std::mutex> lock(mutex);
@@ -258,9 +276,10 @@ urdf::ModelInterfaceSharedPtr parse_with_urdfdom(const std::string& xml, const s
   }
   console_bridge::restorePreviousOutputHandler();
   if (!m)
-    throw ParseError({file}, "urdfdom rejected the file: " + (handler.first_error.empty()
-                                                                  ? std::string("no reason given")
-                                                                  : handler.first_error));
+    throw ParseError(
+        {file, urdfdom_error_line(xml, handler.first_error)},
+        "urdfdom rejected the file: " +
+            (handler.first_error.empty() ? std::string("no reason given") : handler.first_error));
   return m;
 }
 

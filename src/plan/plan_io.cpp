@@ -213,7 +213,11 @@ std::string plan_to_json(const Plan& plan) {
 
 Plan plan_from_json(const std::string& text, const std::string& source) {
   const json j = detail::parse_json(text, source);
-  auto fail = [&](const std::string& msg) -> ParseError { return ParseError({source, 0, 0}, msg); };
+  // Where the content being read is: errors name its line.
+  std::vector<detail::JsonStep> at;
+  auto fail = [&](const std::string& msg) -> ParseError {
+    return ParseError({source, detail::json_line(text, at), 0}, msg);
+  };
   if (!j.is_object() || j.value("format", "") != "armkit_plan")
     throw fail("not an armkit plan (expected \"format\": \"armkit_plan\")");
   if (j.value("version", 0) != 1)
@@ -221,16 +225,22 @@ Plan plan_from_json(const std::string& text, const std::string& source) {
   Plan plan;
   plan.source = source;
   try {
+    at = {"success"};
     plan.success = j.value("success", false);
     if (!plan.success)
       throw InvalidArgument("the plan did not succeed (\"success\": false); nothing to execute");
+    at = {"robot"};
     read_metadata(j, plan);
+    at = {"segments"};
     const json& segs = j.at("segments");
     if (!segs.is_array() || segs.empty())
       throw InvalidArgument("segments: expected a non-empty array");
-    for (std::size_t k = 0; k < segs.size(); ++k)
+    for (std::size_t k = 0; k < segs.size(); ++k) {
+      at = {"segments", k};
       plan.segments.push_back(
           segment_from_json(segs[k], "segment " + std::to_string(k), source, plan.limits));
+    }
+    at = {"segments"};
     check_plan(plan);
   } catch (const json::exception& e) {
     throw fail(std::string("unexpected content: ") + e.what());

@@ -71,14 +71,17 @@ std::string to_trajectory_json(const CubicTrajectory& t, const TrajectoryLimits&
 
 TrajectoryFile trajectory_from_json(const std::string& text, const std::string& source_name) {
   const json j = detail::parse_json(text, source_name);
+  // Where the content being read is: errors name its line.
+  std::vector<detail::JsonStep> at;
   auto fail = [&](const std::string& what) -> ParseError {
-    return ParseError({source_name, 0, 0}, what);
+    return ParseError({source_name, detail::json_line(text, at), 0}, what);
   };
   try {
     if (!j.is_object() || j.value("format", "") != "armkit_trajectory")
       throw fail("expected an object with \"format\": \"armkit_trajectory\"");
     if (j.value("version", 0) != 1)
       throw fail("unsupported version " + j.value("version", json(0)).dump() + " (expected 1)");
+    at = {"joint_names"};
     const auto names = j.at("joint_names").get<std::vector<std::string>>();
     const int dof = static_cast<int>(names.size());
     auto to_vec = [&](const json& a, const std::string& what) {
@@ -89,6 +92,7 @@ TrajectoryFile trajectory_from_json(const std::string& text, const std::string& 
       return VecX(Eigen::Map<const VecX>(v.data(), dof));
     };
     TrajectoryFile out;
+    at = {"limits"};
     const json& lim = j.at("limits");
     out.limits.joint_names = names;
     if (!lim.at("velocity").empty())
@@ -97,17 +101,23 @@ TrajectoryFile trajectory_from_json(const std::string& text, const std::string& 
       out.limits.acceleration = to_vec(lim.at("acceleration"), "limits.acceleration");
     if (lim.contains("jerk") && !lim.at("jerk").is_null())
       out.limits.jerk = to_vec(lim.at("jerk"), "limits.jerk");
+    at = {"knots"};
     const json& knots = j.at("knots");
+    at = {"segments"};
     const json& segs = j.at("segments");
+    at = {"knots"};
     if (knots.empty()) throw fail("expected at least one knot");
     if (segs.size() + 1 != knots.size())
       throw fail("expected " + std::to_string(knots.size() - 1) + " segments for " +
                  std::to_string(knots.size()) + " knots, found " + std::to_string(segs.size()));
     VecX times(static_cast<Eigen::Index>(knots.size()));
-    for (std::size_t k = 0; k < knots.size(); ++k)
+    for (std::size_t k = 0; k < knots.size(); ++k) {
+      at = {"knots", k};
       times[static_cast<Eigen::Index>(k)] = knots[k].at("time_from_start").get<double>();
+    }
     MatX c(dof, 4 * static_cast<Eigen::Index>(segs.size()));
     for (std::size_t k = 0; k < segs.size(); ++k) {
+      at = {"segments", k};
       const json& rows = segs[k].at("coefficients");
       if (static_cast<int>(rows.size()) != dof)
         throw fail("segment " + std::to_string(k) + ": expected " + std::to_string(dof) +
@@ -121,6 +131,7 @@ TrajectoryFile trajectory_from_json(const std::string& text, const std::string& 
           c(r, 4 * static_cast<Eigen::Index>(k) + p) = a[static_cast<std::size_t>(p)];
       }
     }
+    at = {"segments"};
     if (!c.allFinite()) throw fail("the segments' coefficients must be finite numbers");
     // The knots and durations repeat what the coefficients say; a file where they disagree has
     // been edited or damaged, and which of the two to trust cannot be known.
@@ -136,6 +147,7 @@ TrajectoryFile trajectory_from_json(const std::string& text, const std::string& 
     VecX hold;
     for (std::size_t k = 0; k < knots.size(); ++k) {
       const std::string what = "knot " + std::to_string(k);
+      at = {"knots", k};
       const VecX p = to_vec(knots[k].at("positions"), what + " positions");
       if (!p.allFinite()) throw fail(what + " positions: expected finite numbers");
       if (k == 0) hold = p;
@@ -156,6 +168,7 @@ TrajectoryFile trajectory_from_json(const std::string& text, const std::string& 
     }
     for (std::size_t k = 0; k < nseg; ++k)
       if (segs[k].contains("duration")) {
+        at = {"segments", k, "duration"};
         const auto kk = static_cast<Eigen::Index>(k);
         const double d = segs[k].at("duration").get<double>(), span = times[kk + 1] - times[kk];
         if (!same_span(d, span))
@@ -163,6 +176,7 @@ TrajectoryFile trajectory_from_json(const std::string& text, const std::string& 
                      " s, but its knots are " + num(span) + " s apart");
       }
     if (j.contains("duration")) {
+      at = {"duration"};
       const double d = j.at("duration").get<double>();
       const double span = times[times.size() - 1] - times[0];
       if (!same_span(d, span))

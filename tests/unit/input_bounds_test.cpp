@@ -12,6 +12,7 @@
 
 #include "armkit/model/load.hpp"
 #include "armkit/model/moveit_scene.hpp"
+#include "armkit/plan/plan_io.hpp"
 #include "armkit/task/scenario.hpp"
 #include "json.hpp"
 #include "test_support.hpp"
@@ -95,6 +96,59 @@ TEST(InputBounds, AScenarioOfTooManyShapesIsRefused) {
   ASSERT_FALSE(problems.empty());
   EXPECT_NE(problems.front().find("many.yaml:4:3: scene: more than 2000 shapes"), std::string::npos)
       << problems.front();
+}
+
+// ---- messages name the place, in short numbers -------------------------------------------------
+
+TEST(InputBounds, APlanErrorNamesTheLineOfItsSegment) {
+  const std::string text = R"({"format": "armkit_plan", "version": 1, "success": true,
+ "robot": {"file": "r.urdf", "base_link": "b", "tip_link": "t", "joint_names": ["j"]},
+ "segments": [
+  {"kind": "bogus"}
+ ]})";
+  EXPECT_EQ(parse_error_of([&] { return plan_from_json(text, "p.json"); }),
+            "p.json:4: segment 0: kind 'bogus': expected transit, approach, lift, place, retreat "
+            "or path");
+  EXPECT_EQ(detail::json_line(text, {"segments", std::size_t{0}, "kind"}), 4);
+  EXPECT_EQ(detail::json_line(text, {"robot", "tip_link"}), 2);
+}
+
+TEST(InputBounds, ANulByteInYamlIsBinaryData) {
+  EXPECT_EQ(parse_error_of([] {
+              return detail::yaml::load_text(std::string("a: 1\nb: x\0\n", 11), "f.yaml");
+            }),
+            "f.yaml:2: binary data (a NUL byte): not a YAML text file");
+}
+
+TEST(InputBounds, AUrdfdomRejectionNamesTheLineOfTheValue) {
+  const std::string urdf = R"(<?xml version="1.0"?>
+<robot name="r">
+  <link name="base"/>
+  <link name="arm"/>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <calibration rising="abc"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+</robot>
+)";
+  const std::string e = parse_error_of([&] { return load_urdf_string(urdf, "r.urdf"); });
+  EXPECT_EQ(e.rfind("r.urdf:7: urdfdom rejected the file: ", 0), 0u) << e;
+}
+
+TEST(InputBounds, NumbersInMessagesAreShort) {
+  const std::string urdf = R"(<?xml version="1.0"?>
+<robot name="r">
+  <link name="base"/>
+  <link name="arm"/>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="arm"/><axis xyz="0 0 1"/>
+    <limit lower="1e300" upper="-1" effort="1" velocity="1"/>
+  </joint>
+</robot>
+)";
+  EXPECT_EQ(parse_error_of([&] { return load_urdf_string(urdf, "r.urdf"); }),
+            "r.urdf:5: joint 'j1': lower limit 1e+300 is greater than upper limit -1");
 }
 
 }  // namespace
