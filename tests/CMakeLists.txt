@@ -337,7 +337,8 @@ armkit_cli_cases(0
     "execute_plan_number_overflow_exit_2|2|plan_number_overflow.json:3: number 1e999 is beyond the range of a double|execute;${DATA}/plan_number_overflow.json"
     "traj_time_number_prefix_exit_2|2|waypoints_number_prefix.csv:3: value 1: expected a number, found '0.2abc'|traj-time;${DATA}/waypoints_number_prefix.csv"
     "traj_time_bad_first_row_exit_2|2|waypoints_bad_first_row.csv:2: value 1: expected a number, found 'zero'|traj-time;${DATA}/waypoints_bad_first_row.csv"
-    "traj_time_outside_limits_exit_2|2|waypoints_outside_limits.csv:3: joint 'base_yaw' at 3.5 is outside its limits|traj-time;${DATA}/waypoints_outside_limits.csv")
+    "traj_time_outside_limits_exit_2|2|waypoints_outside_limits.csv:3: joint 'base_yaw' at 3.5 is outside its limits|traj-time;${DATA}/waypoints_outside_limits.csv"
+    "traj_time_directory_exit_2|2|data: cannot read (it is a directory)|traj-time;${DATA}")
 # Broken meshes (issue 30): an assertion in assimp, NaN or far vertices, a file that makes assimp
 # allocate without bound, a scale of 1e300: each is exit 2 naming the line that names the mesh.
 set(MESH_DATA ${PROJECT_SOURCE_DIR}/tests/data/mesh)
