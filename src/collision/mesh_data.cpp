@@ -186,6 +186,13 @@ void close_all_but(std::array<int, 2> keep) {
 [[noreturn]] void reader_main(int fd, int err_fd) {
   ::dup2(err_fd, STDERR_FILENO);
   close_all_but({fd, err_fd});
+  // The parent's signal handlers and mask are not the reader's: its limits' signals (SIGXCPU)
+  // must end it, and a handler of the parent's (stopping an arm on Ctrl-C) must not run here.
+  for (int sig = 1; sig < NSIG; ++sig)
+    if (sig != SIGKILL && sig != SIGSTOP) std::signal(sig, SIG_DFL);
+  sigset_t none;
+  sigemptyset(&none);
+  ::sigprocmask(SIG_SETMASK, &none, nullptr);
   long pages = 0;
   if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
     if (std::fscanf(f, "%ld", &pages) != 1) pages = 0;
