@@ -10,6 +10,8 @@
 #include <map>
 #include <mutex>
 #include <sstream>
+#include <string>
+#include <tuple>
 
 #include "armkit/model/load.hpp"
 #include "load_util.hpp"
