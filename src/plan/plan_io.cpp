@@ -124,7 +124,9 @@ PlanSegment segment_from_json(const json& s, const std::string& where, const std
   return seg;
 }
 
-void read_metadata(const json& j, Plan& plan) {
+// Reads the plan's robot, scenario, tool, failure and metrics; `at` follows the part being read.
+void read_metadata(const json& j, Plan& plan, std::vector<detail::JsonStep>& at) {
+  at = {"robot"};
   const json& robot = j.at("robot");
   plan.robot_name = robot.value("name", "");
   plan.robot_file = robot.at("file").get<std::string>();
@@ -133,12 +135,14 @@ void read_metadata(const json& j, Plan& plan) {
   plan.joint_names = robot.at("joint_names").get<std::vector<std::string>>();
   if (plan.joint_names.empty()) throw InvalidArgument("robot.joint_names: empty");
   if (j.contains("scenario")) {
+    at = {"scenario"};
     const json& sc = j["scenario"];
     plan.scenario_name = sc.value("name", "");
     plan.scenario_file = sc.value("file", "");
     plan.seed = sc.value("seed", std::uint64_t{0});
   }
   if (j.contains("tool")) {
+    at = {"tool"};
     const json& tool = j["tool"];
     const Vec3 xyz = vec3_of(tool.at("tcp_xyz"), "tool.tcp_xyz");
     const Vec3 rpy = vec3_of(tool.at("tcp_rpy"), "tool.tcp_rpy");
@@ -154,13 +158,16 @@ void read_metadata(const json& j, Plan& plan) {
     plan.closed_width = tool.value("closed_width", 0.0);
   }
   if (j.contains("failure")) {
+    at = {"failure"};
     const json& f = j["failure"];
     plan.failure = TaskFailure{f.value("task", -1), f.value("object", ""), f.value("stage", ""),
                                f.value("reason", "")};
   }
+  at = {"validation"};
   const std::string validation = j.value("validation", "");
   plan.validation = validation == "passed" || validation == "not run" ? "" : validation;
   if (j.contains("metrics")) {
+    at = {"metrics"};
     const json& m = j["metrics"];
     plan.setup_s = m.value("setup_ms", 0.0) / 1e3;
     plan.planning_s = m.value("planning_ms", 0.0) / 1e3;
@@ -229,8 +236,7 @@ Plan plan_from_json(const std::string& text, const std::string& source) {
     plan.success = j.value("success", false);
     if (!plan.success)
       throw InvalidArgument("the plan did not succeed (\"success\": false); nothing to execute");
-    at = {"robot"};
-    read_metadata(j, plan);
+    read_metadata(j, plan, at);
     at = {"segments"};
     const json& segs = j.at("segments");
     if (!segs.is_array() || segs.empty())

@@ -110,6 +110,12 @@ TEST(InputBounds, APlanErrorNamesTheLineOfItsSegment) {
             "p.json:4: segment 0: kind 'bogus': expected transit, approach, lift, place, retreat "
             "or path");
   EXPECT_EQ(detail::json_line(text, {"segments", std::size_t{0}, "kind"}), 4);
+  const std::string bad_tool = R"({"format": "armkit_plan", "version": 1, "success": true,
+ "robot": {"file": "r.urdf", "base_link": "b", "tip_link": "t", "joint_names": ["j"]},
+ "tool": {"tcp_xyz": [0, 0], "tcp_rpy": [0, 0, 0]},
+ "segments": [{"kind": "transit"}]})";
+  EXPECT_EQ(parse_error_of([&] { return plan_from_json(bad_tool, "p.json"); }),
+            "p.json:3: tool.tcp_xyz: expected an array of 3 numbers");
   EXPECT_EQ(detail::json_line(text, {"robot", "tip_link"}), 2);
 }
 
