@@ -69,9 +69,13 @@ Quat orientation(const std::string& file, const YAML::Node& n, const std::string
     for (size_t i = 0; i < 4; ++i)
       c[i] = yaml::number(file, n[i], field + "[" + std::to_string(i) + "]");
   }
-  Quat q(c[3], c[0], c[1], c[2]);
-  if (q.norm() < 1e-9)
+  // Scaled by its largest component first: the norm of components near 1e154 overflows, and
+  // dividing by an infinite norm would give the zero quaternion, which reads as no rotation.
+  double m = 0.0;
+  for (double v : c) m = std::max(m, std::abs(v));
+  if (m < 1e-9)
     throw ParseError(yaml::where(file, n), field + ": the quaternion [x, y, z, w] is zero");
+  Quat q(c[3] / m, c[0] / m, c[1] / m, c[2] / m);
   q.normalize();
   return q;
 }
@@ -171,9 +175,9 @@ Geometry mesh(const std::string& file, const YAML::Node& n, const std::string& f
     if (s.IsSequence()) {
       g.mesh_scale = yaml::vec3(file, s, field + ".scale");
       for (int i = 0; i < 3; ++i)
-        if (g.mesh_scale[i] <= 0.0)
+        if (g.mesh_scale[i] <= 0.0 || g.mesh_scale[i] > detail::kMaxLength)
           throw ParseError(yaml::where(file, s[static_cast<size_t>(i)]),
-                           field + ".scale[" + std::to_string(i) + "]: must be > 0");
+                           field + ".scale[" + std::to_string(i) + "]: must be in (0, 1000]");
     } else {
       g.mesh_scale = Vec3::Constant(size(file, s, field + ".scale"));
     }
@@ -186,6 +190,7 @@ Geometry mesh(const std::string& file, const YAML::Node& n, const std::string& f
                                                                  : "'" + base_dir.string() + "'") +
                                                ")");
   g.mesh_path = fs::absolute(*path).lexically_normal().string();
+  g.mesh_source = yaml::where(file, r).str();
   return g;
 }
 
@@ -290,12 +295,18 @@ PlanningSceneDescription load_moveit_scene_string(const std::string& text,
     yaml::check_keys(file, world, "world", kWorldKeys);
     const YAML::Node objs = sequence(file, world, "collision_objects", "world.collision_objects");
     std::set<std::string> ids;
+    std::size_t shapes = 0;
     for (size_t i = 0; i < objs.size(); ++i) {
       SceneObjectDescription o = collision_object(
           file, objs[i], "world.collision_objects[" + std::to_string(i) + "]", base_dir);
       if (!ids.insert(o.id).second)
         throw ParseError(o.where, "world.collision_objects[" + std::to_string(i) + "]: id '" +
                                       o.id + "' is used by an earlier object");
+      shapes += o.shapes.size();
+      if (shapes > detail::kMaxSceneShapes)
+        throw ParseError(o.where, "world.collision_objects[" + std::to_string(i) + "]: more than " +
+                                      std::to_string(detail::kMaxSceneShapes) +
+                                      " shapes in the scene");
       scene.objects.push_back(std::move(o));
     }
   }

@@ -341,6 +341,7 @@ class ScenarioReader {
       if (!fs::exists(p))
         throw ParseError(where(file_, n["mesh"]), c + ".mesh: no file " + p.string());
       g.mesh_path = fs::weakly_canonical(p).string();
+      g.mesh_source = where(file_, n["mesh"]).str();
       if (n["scale"]) g.mesh_scale = vec3(file_, n["scale"], c + ".scale");
       if ((g.mesh_scale.array() <= 0).any())
         throw ParseError(where(file_, n["scale"]), c + ".scale: every factor must be > 0");
@@ -372,6 +373,8 @@ class ScenarioReader {
       field([&] { throw ParseError(where(file_, list), ctx + ": expected a list"); });
       return;
     }
+    if (list.size() > 2000)  // the collision check's set-up grows with the square of the count
+      throw ParseError(where(file_, list), ctx + ": more than 2000 shapes");
     for (size_t i = 0; i < list.size(); ++i)
       if (!field([&] {
             out.push_back(read_shape(list[i], ctx + "[" + std::to_string(i) + "]", objects));
