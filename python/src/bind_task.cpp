@@ -247,7 +247,9 @@ void bind_task(py::module_& m) {
       });
   m.def("load_scenario", &load_scenario, py::arg("file"), py::call_guard<py::gil_scoped_release>());
   m.def(
-      "check_scenario", &check_scenario, py::arg("file"), py::call_guard<py::gil_scoped_release>(),
+      "check_scenario",
+      [](const std::filesystem::path& file) { return check_scenario(file, nullptr); },
+      py::arg("file"), py::call_guard<py::gil_scoped_release>(),
       "Every problem of a scenario file (\"file:line:column: message\"); empty when all is well.");
 
   py::class_<Plan>(m, "Plan", "A planned job: timed segments, gripper events, outcome, metadata.")

@@ -55,7 +55,9 @@ void collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
              const Vec3& scale, unsigned depth) {
   if (depth > kMaxNodeDepth)
     throw MeshRejected{"node tree deeper than " + std::to_string(kMaxNodeDepth) + " levels"};
-  const aiMatrix4x4 X = parent * node->mTransformation;
+  // The root node's transform is not applied: for Collada files it holds assimp's turn of a Z-up
+  // file to Y-up, which the URDF's origins do not expect (MoveIt and RViz drop it too).
+  const aiMatrix4x4 X = depth == 0 ? parent : parent * node->mTransformation;
   for (unsigned i = 0; i < node->mNumMeshes; ++i) {
     if (node->mMeshes[i] >= scene->mNumMeshes) throw MeshRejected{"a node names a missing mesh"};
     const aiMesh* m = scene->mMeshes[node->mMeshes[i]];
@@ -109,7 +111,6 @@ TriangleMesh read_mesh(const std::string& path, const Vec3& scale) {
     throw MeshRejected{error};
   }
   TriangleMesh mesh;
-  // Collada up-axis conversion lives in the root transform; RViz and MoveIt ignore it.
   collect(scene, scene->mRootNode, aiMatrix4x4(), mesh, scale, 0);
   if (mesh.triangles.empty()) throw MeshRejected{"mesh has no triangles"};
   return mesh;

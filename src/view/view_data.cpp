@@ -60,20 +60,6 @@ Pose translate(const Vec3& t) {
   return X;
 }
 
-// Whether `path` is a Collada file with a Z-up axis. The collision layer's reader keeps the
-// transform of the file's root node, where assimp turns Z-up files to Y-up (x, z, −y); RViz and
-// MoveIt ignore that conversion (the URDF's visual origins assume the file's own axes), so the
-// viewer undoes it. Reported to the collision layer's owner: once its reader resets the root
-// transform, this goes (view_test checks the UR5's visuals against its collision meshes).
-bool z_up_collada(const std::string& path) {
-  std::string ext = fs::path(path).extension().string();
-  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-  if (ext != ".dae") return false;
-  const std::string text = detail::read_file(path);
-  const std::size_t at = text.find("<up_axis>");
-  return at != std::string::npos && text.compare(at + 9, 4, "Z_UP") == 0;
-}
-
 // Meshes by file and scale, each packed once; shapes refer to them by index.
 class MeshTable {
  public:
@@ -98,14 +84,12 @@ class MeshTable {
     }
     return s;
   }
-  // A visual mesh as the URDF means it (see `z_up_collada`), read once.
+  // A visual mesh, read once.
   const view_detail::Mesh& mesh(const Geometry& g) {
     const auto key = key_of(g);
     if (auto it = visual_.find(key); it != visual_.end()) return it->second;
-    const auto& m = cache_.mesh(g.mesh_path, g.mesh_scale);
+    const auto& m = cache_.mesh(g);
     view_detail::Mesh v{m.vertices, m.triangles};
-    if (z_up_collada(g.mesh_path))
-      for (auto& p : v.vertices) p = Vec3(p.x(), -p.z(), p.y());
     return visual_.emplace(key, std::move(v)).first->second;
   }
   // Every mesh packed, decimated to its share of the budget (in proportion to its triangles).
