@@ -144,6 +144,7 @@ armkit_test(armkit_svg_plot_tests
   LIBS armkit_bench tinyxml2::tinyxml2)
 armkit_test(armkit_collision_tests
   SOURCES unit/collision_test.cpp unit/planning_test.cpp unit/timed_path_test.cpp
+          unit/certified_motion_test.cpp
           unit/connect_search_test.cpp unit/moveit_request_test.cpp
   LABELS unit
   LIBS armkit::planning)

@@ -13,6 +13,7 @@
 #include "armkit/core/error.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "mesh_data.hpp"
+#include "scene_context.hpp"
 #include "scene_data.hpp"
 
 namespace armkit {
@@ -189,45 +190,6 @@ SceneObject SceneData::make_object(const SceneObjectDescription& d) {
 // ---------------------------------------------------------------------------------------------
 // Context.
 
-struct CollisionContext::Impl {
-  explicit Impl(const RobotModel& model) : robot(&model), tree(model), cell_tree(model) {}
-  const RobotModel* robot;  // the model the workspaces were made for
-  TreeWorkspace tree;
-  const collision_detail::SceneData* scene = nullptr;  // the scene last synced to
-  std::uint64_t generation = ~0ull;
-  std::vector<Pose> X_WB;  // body reference frames
-  std::vector<Pose> X_WG;  // geometry poses (valid where stamp == current)
-  std::vector<std::uint32_t> stamp;
-  std::uint32_t current = 0;
-  std::uint64_t checks = 0;
-  std::uint64_t exact = 0;
-  std::uint64_t grid_skips = 0;  // pair tests a proven grid cell made unnecessary
-  std::uint64_t motions = 0;     // motion_free queries (each also counted in checks)
-  // motion_free: per joint its half change and axis at the middle (world); per body the world's
-  // pose in it and how far its bounding sphere can move in the world.
-  std::vector<double> joint_delta;
-  std::vector<Vec3> joint_w, joint_o;
-  std::vector<Pose> X_BW;
-  std::vector<double> body_growth;
-  std::array<Vec3, 32> ball_c;  // a run's bounding spheres (in_collision)
-  std::array<double, 32> ball_r{};
-  TreeWorkspace cell_tree;  // poses at a grid cell's centre
-  VecX q_cell;
-
-  void sync(const collision_detail::SceneData& d) {
-    if (scene == &d && generation == d.generation) return;
-    if (d.robot.get() != robot)
-      throw InvalidArgument("collision check: the context was made for the robot '" +
-                            robot->name() + "', the scene is of '" + d.robot->name() + "'");
-    scene = &d;
-    X_WB.assign(d.bodies.size(), Pose::Identity());
-    X_WG.assign(d.geoms.size(), Pose::Identity());
-    stamp.assign(d.geoms.size(), 0);
-    current = 0;
-    generation = d.generation;
-  }
-};
-
 CollisionContext::CollisionContext(const CollisionScene& scene)
     : impl_(std::make_unique<Impl>(scene.model())) {
   impl_->sync(scene.data());
@@ -383,10 +345,7 @@ bool shapes_touch(const Geometry& a, const Pose& X_Wa, const Geometry& b, const 
   return collision_detail::exact_pair(ga, X_Wa, gb, X_Wb, 0.0);
 }
 
-namespace {
-
-using collision_detail::exact_pair;
-using collision_detail::SceneData;
+namespace collision_detail {
 
 void prepare(const RobotModel& model, const SceneData& d, CollisionContext::Impl& c,
              const Eigen::Ref<const VecX>& q) {
@@ -412,6 +371,15 @@ const Pose& geom_pose(const SceneData& d, CollisionContext::Impl& c, int g) {
   }
   return c.X_WG[i];
 }
+
+}  // namespace collision_detail
+
+namespace {
+
+using collision_detail::exact_pair;
+using collision_detail::geom_pose;
+using collision_detail::prepare;
+using collision_detail::SceneData;
 
 bool exact_geom_shape(const SceneData& d, CollisionContext::Impl& c, int g,
                       const collision_detail::SceneShape& s, double pad) {
@@ -514,6 +482,17 @@ bool grid_free(const SceneData& d, CollisionContext::Impl& c, const collision_de
   return false;
 }
 
+bool may_touch_self(const SceneData& d, const CollisionContext::Impl& c, int i, int j, double pad) {
+  const auto& gi = d.geoms[static_cast<size_t>(i)];
+  const auto& gj = d.geoms[static_cast<size_t>(j)];
+  return collision_detail::trees_touch(gi, c.X_WB[static_cast<size_t>(gi.body)], gj,
+                                       c.X_WB[static_cast<size_t>(gj.body)], pad);
+}
+
+}  // namespace
+
+namespace collision_detail {
+
 /// Is the k-th pair of a body pair proven free in every grid cell the box between q_a and q_b
 /// meets (at most kMaxRangeCells of them, on one level)? Proves cells on their first use, coarse
 /// first; a level with an unprovable cell passes on to the finer one.
@@ -552,14 +531,9 @@ bool grid_range_free(const SceneData& d, CollisionContext::Impl& c,
   return false;
 }
 
-bool may_touch_self(const SceneData& d, const CollisionContext::Impl& c, int i, int j, double pad) {
-  const auto& gi = d.geoms[static_cast<size_t>(i)];
-  const auto& gj = d.geoms[static_cast<size_t>(j)];
-  return collision_detail::trees_touch(gi, c.X_WB[static_cast<size_t>(gi.body)], gj,
-                                       c.X_WB[static_cast<size_t>(gj.body)], pad);
-}
+}  // namespace collision_detail
 
-}  // namespace
+using collision_detail::grid_range_free;
 
 bool CollisionScene::in_collision(CollisionContext& ctx, const Eigen::Ref<const VecX>& q) const {
   return sphere_check(ctx, q, false);

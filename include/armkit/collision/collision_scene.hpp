@@ -63,6 +63,8 @@ class CollisionContext {
   [[nodiscard]] std::uint64_t motion_checks() const;
 
   struct Impl;  ///< defined in the implementation
+  /// The scratch space itself, for the collision layer's own queries (certified_motion.hpp).
+  [[nodiscard]] Impl& impl() { return *impl_; }
 
  private:
   friend class CollisionScene;

@@ -1,0 +1,422 @@
+// Certified motion checks: conservative advancement over the exact geometry (see
+// armkit/collision/certified_motion.hpp and docs/planning.md, "Certified motions").
+
+#include "armkit/collision/certified_motion.hpp"
+
+#include <fcl/fcl.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "armkit/core/error.hpp"
+#include "armkit/kinematics/forward_kinematics.hpp"
+#include "scene_context.hpp"
+#include "scene_data.hpp"
+
+namespace armkit {
+
+namespace {
+
+using collision_detail::AncestorJoint;
+using collision_detail::BodyPair;
+using collision_detail::FclGeometry;
+using collision_detail::SceneData;
+using collision_detail::Sphere;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// FCL's distances are iterative (GJK) on primitives: a reported distance is taken this much
+/// smaller (m).
+constexpr double kDistanceSlack = 1e-6;
+/// A pair the trees cannot rule out gets an exact distance only when its motion bound over the
+/// stretch is at most this (m); a longer stretch is split first (docs/benchmark-log.md,
+/// "Certified motions").
+constexpr double kMaxDistanceGrowth = 0.02;
+/// Straight motions start in stretches over which the joints turn this much together (rad).
+constexpr double kStretchTurn = 0.35;
+
+/// The travel (m) of a prismatic joint's child origin from its place at q0, over the limits.
+double prismatic_travel(const RobotModel& m, const Joint& j, const VecX& q0) {
+  const int p = j.is_mimic() ? m.joint(j.mimic.master).position_index : j.position_index;
+  const double mult = j.is_mimic() ? std::abs(j.mimic.multiplier) : 1.0;
+  if (p < 0) return 0.0;
+  const VecX lo = m.lower_limits(), hi = m.upper_limits();
+  const double t = std::max(hi[p] - q0[p], q0[p] - lo[p]) * mult;
+  return std::isfinite(t) ? std::max(t, 0.0) : kInf;
+}
+
+/// Per body and joint of its chain: the largest distance from the joint's axis to a point of the
+/// body in any configuration (1 for a prismatic joint, whose points move as it does). From the
+/// neutral configuration: the body's reach from its own joint (its leaves), then along the chain
+/// the distance from each axis to the next joint's origin and the fixed distances between them.
+void update_radii(const SceneData& d, CollisionContext::Impl& c) {
+  if (c.radii_scene == &d && c.radii_generation == d.generation) return;
+  const RobotModel& m = *d.robot;
+  TreeWorkspace ws(m);
+  const VecX q0 = m.neutral_configuration();
+  forward_kinematics(m, ws, q0);
+  c.chain_radii.assign(d.bodies.size(), {});
+  for (size_t b = 0; b < d.bodies.size(); ++b) {
+    const auto& body = d.bodies[b];
+    auto& R = c.chain_radii[b];
+    R.assign(body.chain.size(), 0.0);
+    if (body.geoms.empty()) continue;
+    const Pose& X_WB = ws.X_RL[static_cast<size_t>(body.ref_link)];
+    double reach = 0.0;  // from the previous joint's origin to the farthest point of the body
+    Vec3 o_prev = Vec3::Zero();
+    double slack = 0.0;  // the previous joint's travel, when prismatic
+    for (size_t k = 0; k < body.chain.size(); ++k) {
+      const Joint& j = m.joint(body.chain[k].joint);
+      const Pose& X = ws.X_RL[static_cast<size_t>(j.child_link)];
+      const Vec3 o = X.translation(), w = X.linear() * j.axis;
+      double from_axis = 0.0;
+      if (k == 0) {
+        for (int g : body.geoms)
+          for (const auto& n : d.geoms[static_cast<size_t>(g)].nodes) {
+            if (n.left >= 0) continue;
+            const Vec3 p = X_WB * n.s.c - o;
+            reach = std::max(reach, p.norm() + n.s.r);
+            from_axis = std::max(from_axis, w.cross(p).norm() + n.s.r);
+          }
+      } else {
+        from_axis = w.cross(o_prev - o).norm() + slack + reach;
+        reach += (o_prev - o).norm() + slack;
+      }
+      R[k] = j.type == JointType::kPrismatic ? 1.0 : from_axis;
+      slack = j.type == JointType::kPrismatic ? prismatic_travel(m, j, q0) : 0.0;
+      o_prev = o;
+    }
+  }
+  c.radii_scene = &d;
+  c.radii_generation = d.generation;
+}
+
+double chain_rate(const std::vector<double>& R, const AncestorJoint& a, size_t k,
+                  const VecX& rate) {
+  const double r = rate[a.position] * a.multiplier;
+  return r == 0.0 ? 0.0 : r * R[k];
+}
+
+double fcl_distance(const FclGeometry& a, const Pose& Xa, const FclGeometry& b, const Pose& Xb) {
+  fcl::CollisionRequestd creq;
+  fcl::CollisionResultd cres;
+  if (fcl::collide(a.collide.get(), Xa, b.collide.get(), Xb, creq, cres) > 0) return 0.0;
+  fcl::DistanceRequestd req;
+  fcl::DistanceResultd res;
+  const double dist = fcl::distance(a.distance.get(), Xa, b.distance.get(), Xb, req, res);
+  return std::max(dist - kDistanceSlack, 0.0);
+}
+
+/// One stretch's proof at its centre: `proven` is the half width (in the motion's parameter)
+/// around the centre over which every pair is proven; `contact` a centre closer than the padding.
+struct StretchProof {
+  double proven = kInf;
+  bool contact = false;
+  bool split = false;  // a pair needs a shorter stretch before its distance is worth measuring
+};
+
+class Certifier {
+ public:
+  Certifier(const CollisionScene& scene, CollisionContext::Impl& c, double pad,
+            MotionCertificate& out)
+      : scene_(scene), d_(scene.data()), c_(c), pad_(pad), out_(out) {}
+
+  /// Proves the stretch of half width h around the configuration c_.cert_q, the joints moving at
+  /// most at c_.cert_rate.
+  StretchProof prove(double h) {
+    StretchProof p;
+    collision_detail::prepare(scene_.model(), d_, c_, c_.cert_q);
+    const size_t nb = d_.bodies.size();
+    c_.cert_kappa.assign(nb, 0.0);
+    for (size_t b = 0; b < nb; ++b) {
+      const auto& chain = d_.bodies[b].chain;
+      for (size_t k = 0; k < chain.size(); ++k)
+        c_.cert_kappa[b] += chain_rate(c_.chain_radii[b], chain[k], k, c_.cert_rate);
+    }
+    for (size_t b = nb; b-- > 0;)
+      if (!scene_pairs(b, h, p)) return p;
+    for (const auto& bp : d_.body_pairs)
+      if (!self_pairs(bp, h, p)) return p;
+    return p;
+  }
+
+ private:
+  /// Takes a pair's exact distance into the proof; false when the stretch is settled (contact).
+  bool measured(double dist, double kappa, StretchProof& p) {
+    ++out_.distance_queries;
+    ++c_.distances;
+    out_.min_distance = std::min(out_.min_distance, dist);
+    if (dist <= pad_) {
+      p.contact = true;
+      return false;
+    }
+    if (kappa > 0.0) p.proven = std::min(p.proven, (dist - pad_) / kappa * (1.0 - 1e-9));
+    return true;
+  }
+
+  /// A pair the trees did not rule out: false when the proof of this stretch ends here.
+  bool unresolved(double growth, StretchProof& p) {
+    if (growth <= kMaxDistanceGrowth) return true;
+    p.split = true;
+    return false;
+  }
+
+  bool scene_pairs(size_t b, double h, StretchProof& p) {
+    const auto& body = d_.bodies[b];
+    if (body.geoms.empty()) return true;
+    const double kappa = c_.cert_kappa[b];
+    const double growth = kappa * h;
+    const Pose& X = c_.X_WB[b];
+    const Vec3 cb = X * body.bound.c;
+    const double rb = body.bound.r + pad_ + growth;
+    for (size_t o = 0; o < d_.objects.size(); ++o) {
+      const auto& obj = d_.objects[o];
+      const auto& gs = body.object_geoms[o];
+      if (gs.empty() || !collision_detail::spheres_overlap(cb, rb, obj.bound.c, obj.bound.r))
+        continue;
+      for (const auto& shape : obj.shapes) {
+        if (!collision_detail::sphere_touches_shape(shape, cb, rb)) continue;
+        const Pose X_SB = shape.X_SW * X;
+        for (int g : gs) {
+          const auto& geom = d_.geoms[static_cast<size_t>(g)];
+          if (!collision_detail::sphere_touches_shape_local(shape, X_SB * geom.bound.c,
+                                                            geom.bound.r + pad_ + growth) ||
+              !collision_detail::grown_tree_touches_shape_rel(
+                  geom, X_SB, shape, pad_, [&](const Sphere&) { return growth; }))
+            continue;
+          if (!unresolved(growth, p)) return false;
+          const double dist = fcl_distance(geom.geom, collision_detail::geom_pose(d_, c_, g),
+                                           shape.geom, shape.X_WS);
+          if (!measured(dist, kappa, p)) return false;
+        }
+      }
+    }
+    return true;
+  }
+
+  bool self_pairs(const BodyPair& bp, double h, StretchProof& p) {
+    const auto ia = static_cast<size_t>(bp.a), ib = static_cast<size_t>(bp.b);
+    double kappa = 0.0;  // the two bodies against each other: the joints above one of them
+    for (const auto& [side, e] : bp.joints) {
+      const size_t body = side == 0 ? ia : ib;
+      const auto k = static_cast<size_t>(e);
+      kappa += chain_rate(c_.chain_radii[body], d_.bodies[body].chain[k], k, c_.cert_rate);
+    }
+    const double growth = kappa * h;
+    const auto& ba = d_.bodies[ia];
+    const auto& bb = d_.bodies[ib];
+    const Pose& Xa = c_.X_WB[ia];
+    const Pose& Xb = c_.X_WB[ib];
+    if (!collision_detail::spheres_overlap(Xa * ba.bound.c, ba.bound.r + pad_ + growth,
+                                           Xb * bb.bound.c, bb.bound.r))
+      return true;
+    const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
+    // The grids' cells are proven at the scene's padding.
+    const bool grids = pad_ <= d_.padding;
+    for (size_t k = 0; k < bp.pairs.size(); ++k) {
+      const auto [i, j] = bp.pairs[k];
+      const bool swap = d_.geoms[static_cast<size_t>(i)].body != bp.a;
+      const int gi = swap ? j : i, gj = swap ? i : j;
+      const auto& ga = d_.geoms[static_cast<size_t>(gi)];
+      const auto& gb = d_.geoms[static_cast<size_t>(gj)];
+      if (!collision_detail::spheres_overlap(ga.bound.c, ga.bound.r + pad_ + growth,
+                                             X_ab * gb.bound.c, gb.bound.r))
+        continue;
+      if (grids && collision_detail::grid_range_free(d_, c_, bp, k, c_.cert_lo, c_.cert_hi))
+        continue;
+      if (!collision_detail::grown_trees_touch(
+              ga, gb, X_ab, pad_, [&](const Sphere&, const Sphere&) { return growth; }))
+        continue;
+      if (!unresolved(growth, p)) return false;
+      const double dist = fcl_distance(ga.geom, collision_detail::geom_pose(d_, c_, gi), gb.geom,
+                                       collision_detail::geom_pose(d_, c_, gj));
+      if (!measured(dist, kappa, p)) return false;
+    }
+    return true;
+  }
+
+  const CollisionScene& scene_;
+  const SceneData& d_;
+  CollisionContext::Impl& c_;
+  double pad_;
+  MotionCertificate& out_;
+};
+
+void check_settings(const CertifySettings& s) {
+  if (!(s.padding >= 0.0) || !std::isfinite(s.padding))
+    throw InvalidArgument("certify: padding " + std::to_string(s.padding) +
+                          " must be finite and >= 0");
+  if (!(s.min_step > 0.0) || !std::isfinite(s.min_step))
+    throw InvalidArgument("certify: min_step " + std::to_string(s.min_step) +
+                          " must be finite and > 0");
+}
+
+}  // namespace
+
+SegmentMotion::SegmentMotion(const VecX& a, const VecX& b) : a_(a), d_(b - a) {
+  if (a.size() != b.size())
+    throw InvalidArgument("certify: segment ends of " + std::to_string(a.size()) + " and " +
+                          std::to_string(b.size()) + " values");
+}
+
+void SegmentMotion::at(double s, Eigen::Ref<VecX> q) const {
+  q = a_ + s * d_;
+}
+
+void SegmentMotion::rate(double, double, Eigen::Ref<VecX> r) const {
+  r = d_.cwiseAbs();
+}
+
+MotionCertificate certify_motion(const CollisionScene& scene, CollisionContext& ctx,
+                                 const JointMotion& motion, const CertifySettings& settings) {
+  check_settings(settings);
+  auto& c = ctx.impl();
+  const SceneData& d = scene.data();
+  const int n = scene.model().num_positions();
+  c.sync(d);
+  update_radii(d, c);
+  c.cert_q.resize(n);
+  c.cert_rate.resize(n);
+  c.cert_lo.resize(n);
+  c.cert_hi.resize(n);
+  const double pad = std::max(settings.padding, d.padding);
+  MotionCertificate out;
+  Certifier certifier(scene, c, pad, out);
+  const double s_begin = motion.begin(), s_end = motion.end();
+  if (!(s_end >= s_begin) || !std::isfinite(s_begin) || !std::isfinite(s_end))
+    throw InvalidArgument("certify: the motion's interval [" + std::to_string(s_begin) + ", " +
+                          std::to_string(s_end) + "] is empty or not finite");
+  // The first stretches: the motion's breaks, and for a straight motion pieces of kStretchTurn.
+  auto& stack = c.cert_stack;
+  stack.clear();
+  {
+    std::vector<double> cuts{s_begin};
+    for (double s : motion.breaks())
+      if (s > s_begin && s < s_end) cuts.push_back(s);
+    cuts.push_back(s_end);
+    std::sort(cuts.begin(), cuts.end());
+    for (size_t i = cuts.size() - 1; i-- > 0;) {
+      int pieces = 1;
+      if (motion.straight()) {
+        motion.rate(cuts[i], cuts[i + 1], c.cert_rate);
+        const double turn = c.cert_rate.sum() * (cuts[i + 1] - cuts[i]);
+        if (!std::isfinite(turn)) return out;
+        pieces = std::max(1, static_cast<int>(std::ceil(turn / kStretchTurn)));
+        pieces = std::min(pieces, 1 << 20);
+      }
+      const double w = (cuts[i + 1] - cuts[i]) / pieces;
+      for (int k = pieces; k-- > 0;)
+        stack.emplace_back(cuts[i] + k * w, k + 1 == pieces ? cuts[i + 1] : cuts[i] + (k + 1) * w);
+    }
+  }
+  // motion_free proves at the scene's padding only.
+  const bool tree_motion = motion.straight() && pad <= d.padding;
+  VecX qa(n), qb(n);
+  auto fail = [&](double s, bool contact) {
+    out.certified = false;
+    out.fail_at = s;
+    out.contact = contact;
+    return out;
+  };
+  while (!stack.empty()) {
+    const auto [s0, s1] = stack.back();
+    stack.pop_back();
+    motion.rate(s0, s1, c.cert_rate);
+    if (!c.cert_rate.allFinite()) return fail(0.5 * (s0 + s1), false);
+    const double sc = 0.5 * (s0 + s1), h = 0.5 * (s1 - s0);
+    const double vmax = c.cert_rate.maxCoeff();
+    if (tree_motion && vmax > 0.0) {
+      motion.at(s0, qa);
+      motion.at(s1, qb);
+      if (scene.motion_free(ctx, qa, qb)) {
+        ++out.stretches;
+        continue;
+      }
+    }
+    motion.at(sc, c.cert_q);
+    c.cert_lo = c.cert_q - h * c.cert_rate;
+    c.cert_hi = c.cert_q + h * c.cert_rate;
+    const StretchProof p = certifier.prove(h);
+    if (p.contact) return fail(sc, true);
+    if (!p.split && p.proven >= h) {
+      ++out.stretches;
+      continue;
+    }
+    // Not proven at this size: too small to split is a rejection.
+    if (2.0 * h * vmax < settings.min_step) return fail(sc, false);
+    const double r = p.split ? 0.0 : p.proven;
+    if (r > 0.0 && 2.0 * r * vmax >= 0.5 * settings.min_step) {
+      ++out.stretches;  // the middle [sc - r, sc + r] is proven
+      stack.emplace_back(sc + r, s1);
+      stack.emplace_back(s0, sc - r);
+    } else {
+      stack.emplace_back(sc, s1);
+      stack.emplace_back(s0, sc);
+    }
+  }
+  out.certified = true;
+  return out;
+}
+
+MotionCertificate certify_segment(const CollisionScene& scene, CollisionContext& ctx, const VecX& a,
+                                  const VecX& b, const CertifySettings& settings) {
+  const int n = scene.model().num_positions();
+  if (a.size() != n || b.size() != n)
+    throw InvalidArgument("certify: expected " + std::to_string(n) +
+                          " joint values at each end, got " + std::to_string(a.size()) + " and " +
+                          std::to_string(b.size()));
+  if (!a.allFinite() || !b.allFinite())
+    throw InvalidArgument("certify: a segment end has NaN or inf");
+  return certify_motion(scene, ctx, SegmentMotion(a, b), settings);
+}
+
+MotionCertificate certify_path(const CollisionScene& scene, CollisionContext& ctx,
+                               const std::vector<VecX>& path, const CertifySettings& settings) {
+  MotionCertificate total;
+  total.certified = true;
+  if (path.size() == 1) return certify_segment(scene, ctx, path[0], path[0], settings);
+  for (size_t k = 1; k < path.size(); ++k) {
+    const MotionCertificate m = certify_segment(scene, ctx, path[k - 1], path[k], settings);
+    total.stretches += m.stretches;
+    total.distance_queries += m.distance_queries;
+    total.min_distance = std::min(total.min_distance, m.min_distance);
+    if (!m.certified) {
+      total.certified = false;
+      total.contact = m.contact;
+      total.fail_at = static_cast<double>(k - 1) + m.fail_at;
+      return total;
+    }
+  }
+  return total;
+}
+
+double certified_clearance(const CollisionScene& scene, CollisionContext& ctx,
+                           const std::vector<VecX>& path, double tolerance, double cap) {
+  if (!(tolerance > 0.0) || !(cap > 0.0))
+    throw InvalidArgument("certified_clearance: tolerance and cap must be > 0");
+  CertifySettings s;
+  s.padding = scene.data().padding;
+  MotionCertificate m = certify_path(scene, ctx, path, s);
+  if (!m.certified) return 0.0;
+  // Certified at lo; not at hi (or hi the cap). The measured distances bound the clearance from
+  // above.
+  double lo = s.padding;
+  double hi = std::min(cap, m.min_distance);
+  while (hi - lo > tolerance) {
+    s.padding = 0.5 * (lo + hi);
+    m = certify_path(scene, ctx, path, s);
+    if (m.certified) {
+      lo = s.padding;
+      hi = std::min(hi, m.min_distance);
+    } else {
+      hi = std::min(s.padding, m.min_distance);
+    }
+  }
+  if (hi >= cap && lo < cap) {
+    s.padding = cap;
+    if (certify_path(scene, ctx, path, s).certified) lo = cap;
+  }
+  return lo;
+}
+
+}  // namespace armkit

@@ -1,0 +1,79 @@
+#pragma once
+// Private: what a CollisionContext holds, and the steps of a check that the scene's queries and
+// the certified motion checks (certified_motion.cpp) share.
+
+#include <array>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "armkit/collision/collision_scene.hpp"
+#include "armkit/kinematics/forward_kinematics.hpp"
+#include "scene_data.hpp"
+
+namespace armkit {
+
+struct CollisionContext::Impl {
+  explicit Impl(const RobotModel& model) : robot(&model), tree(model), cell_tree(model) {}
+  const RobotModel* robot;  // the model the workspaces were made for
+  TreeWorkspace tree;
+  const collision_detail::SceneData* scene = nullptr;  // the scene last synced to
+  std::uint64_t generation = ~0ull;
+  std::vector<Pose> X_WB;  // body reference frames
+  std::vector<Pose> X_WG;  // geometry poses (valid where stamp == current)
+  std::vector<std::uint32_t> stamp;
+  std::uint32_t current = 0;
+  std::uint64_t checks = 0;
+  std::uint64_t exact = 0;
+  std::uint64_t grid_skips = 0;  // pair tests a proven grid cell made unnecessary
+  std::uint64_t motions = 0;     // motion_free queries (each also counted in checks)
+  // motion_free: per joint its half change and axis at the middle (world); per body the world's
+  // pose in it and how far its bounding sphere can move in the world.
+  std::vector<double> joint_delta;
+  std::vector<Vec3> joint_w, joint_o;
+  std::vector<Pose> X_BW;
+  std::vector<double> body_growth;
+  std::array<Vec3, 32> ball_c;  // a run's bounding spheres (in_collision)
+  std::array<double, 32> ball_r{};
+  TreeWorkspace cell_tree;  // poses at a grid cell's centre
+  VecX q_cell;
+  // Certified motion checks (certified_motion.cpp): per body, for each joint of its chain, how
+  // far a point of the body can move per unit turn of that joint, for the scene generation
+  // `radii_generation`; the configuration, rates and box of the stretch being proven.
+  std::vector<std::vector<double>> chain_radii;
+  const collision_detail::SceneData* radii_scene = nullptr;
+  std::uint64_t radii_generation = ~0ull;
+  VecX cert_q, cert_rate, cert_lo, cert_hi;
+  std::vector<double> cert_kappa;  // per body: m per unit of the motion's parameter
+  std::uint64_t distances = 0;     // FCL distance queries of certified checks
+  std::vector<std::pair<double, double>> cert_stack;  // stretches left to prove
+
+  void sync(const collision_detail::SceneData& d) {
+    if (scene == &d && generation == d.generation) return;
+    if (d.robot.get() != robot)
+      throw InvalidArgument("collision check: the context was made for the robot '" +
+                            robot->name() + "', the scene is of '" + d.robot->name() + "'");
+    scene = &d;
+    X_WB.assign(d.bodies.size(), Pose::Identity());
+    X_WG.assign(d.geoms.size(), Pose::Identity());
+    stamp.assign(d.geoms.size(), 0);
+    current = 0;
+    generation = d.generation;
+  }
+};
+
+namespace collision_detail {
+
+/// Poses the bodies at q (syncs the context to the scene first); counts one check.
+/// @throws InvalidArgument for a configuration of the wrong size.
+void prepare(const RobotModel& model, const SceneData& d, CollisionContext::Impl& c,
+             const Eigen::Ref<const VecX>& q);
+/// The world pose of geometry g at the configuration last prepared.
+const Pose& geom_pose(const SceneData& d, CollisionContext::Impl& c, int g);
+/// Is the k-th pair of a body pair proven free (at the scene's padding) in every grid cell that
+/// the box between q_a and q_b meets? Proves cells on their first use.
+bool grid_range_free(const SceneData& d, CollisionContext::Impl& c, const BodyPair& bp, size_t k,
+                     const Eigen::Ref<const VecX>& q_a, const Eigen::Ref<const VecX>& q_b);
+
+}  // namespace collision_detail
+}  // namespace armkit

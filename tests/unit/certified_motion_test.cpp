@@ -1,0 +1,232 @@
+// Certified motion checks against a dense sampling oracle that shares no code with them: plain
+// FCL (FclBaselineChecker, MoveIt's set-up) at 0.0005 rad steps.
+
+#include "armkit/collision/certified_motion.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "armkit/collision/collision_scene.hpp"
+#include "armkit/collision/fcl_baseline.hpp"
+#include "armkit/core/error.hpp"
+#include "collision_test_support.hpp"
+
+namespace armkit {
+namespace {
+
+using test::box;
+using test::cylinder;
+using test::object;
+using test::sphere;
+using test::translation;
+
+constexpr double kOracleStep = 0.0005;  // rad
+
+/// Does the straight segment touch anything at any of its points 0.0005 rad apart (∞-norm)?
+bool oracle_touches(FclBaselineChecker& fcl, const VecX& a, const VecX& b) {
+  const double dmax = (b - a).cwiseAbs().maxCoeff();
+  const int n = std::max(1, static_cast<int>(std::ceil(dmax / kOracleStep)));
+  for (int k = 0; k <= n; ++k)
+    if (fcl.in_collision(a + (static_cast<double>(k) / n) * (b - a))) return true;
+  return false;
+}
+
+/// One turning link: an arm (a thin box from the joint to 0.3 m) and, beyond its end, a ball of
+/// radius 1 mm at 0.32 m: at 0.01 rad steps the ball moves 3.2 mm, more than its width.
+RobotModelPtr wand() {
+  RobotModelBuilder b("wand", "code");
+  Link base;
+  base.name = "base";
+  base.collisions.push_back(box(Vec3(0.04, 0.04, 0.04), translation(Vec3(0, 0, -0.05))));
+  b.add_link(base);
+  Link arm;
+  arm.name = "arm";
+  arm.collisions.push_back(box(Vec3(0.3, 0.01, 0.01), translation(Vec3(0.15, 0, 0))));
+  arm.collisions.push_back(sphere(0.001, translation(Vec3(0.32, 0, 0))));
+  b.add_link(arm);
+  Joint j;
+  j.name = "j";
+  j.type = JointType::kRevolute;
+  j.axis = Vec3::UnitZ();
+  j.limits.lower = -std::numbers::pi;
+  j.limits.upper = std::numbers::pi;
+  j.limits.velocity = 1.0;
+  b.add_joint(j, "base", "arm");
+  return b.build();
+}
+
+TEST(CertifiedMotion, AThinObstacleBetweenTwoCheckPointsIsFound) {
+  const auto model = wand();
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
+  // The ball sweeps the circle of radius 0.32 m. The segment turns the joint from 0 to 0.2 rad:
+  // the 0.01 rad points are at k·0.01; a 0.4 mm post stands on the circle at 0.105 rad, halfway
+  // between two of them (1.6 mm from each), where the ball passes over it.
+  const double angle = 0.105;
+  const Vec3 p(0.32 * std::cos(angle), 0.32 * std::sin(angle), 0.0);
+  world.add_object(object("post", p, {cylinder(0.0002, 0.02)}));
+  CollisionContext ctx(world);
+  const VecX a = VecX::Constant(1, 0.0), b = VecX::Constant(1, 0.2);
+  // The sampled check at 0.01 rad finds nothing.
+  for (int k = 0; k <= 20; ++k)
+    EXPECT_FALSE(world.in_collision_exact(ctx, VecX::Constant(1, 0.01 * k))) << k;
+  FclBaselineChecker fcl(world);
+  EXPECT_TRUE(oracle_touches(fcl, a, b));
+  const MotionCertificate m = certify_segment(world, ctx, a, b);
+  EXPECT_FALSE(m.certified);
+  EXPECT_NEAR(m.fail_at * 0.2, angle, 0.01);
+  // Short of the post, and past it, the motion is certified.
+  EXPECT_TRUE(certify_segment(world, ctx, a, VecX::Constant(1, 0.08)).certified);
+  EXPECT_TRUE(certify_segment(world, ctx, VecX::Constant(1, 0.13), b).certified);
+  // A stationary motion away from it too, and a path through it is not.
+  EXPECT_TRUE(certify_path(world, ctx, {a}).certified);
+  const MotionCertificate path = certify_path(world, ctx, {VecX::Constant(1, -0.1), a, b});
+  EXPECT_FALSE(path.certified);
+  EXPECT_GT(path.fail_at, 1.0);
+}
+
+/// A spatial arm (turning joints about several axes, a mesh link, a held box) among objects.
+RobotModelPtr spatial_arm() {
+  RobotModelBuilder b("spatial", "code");
+  auto add_link = [&](const std::string& name, const Geometry& g) {
+    Link l;
+    l.name = name;
+    l.collisions.push_back(g);
+    b.add_link(l);
+  };
+  add_link("base", cylinder(0.06, 0.05, translation(Vec3(0, 0, 0.025))));
+  add_link("l1", cylinder(0.03, 0.2, translation(Vec3(0, 0, 0.1))));
+  add_link("l2", box(Vec3(0.3, 0.04, 0.04), translation(Vec3(0.15, 0, 0))));
+  add_link("l3", box(Vec3(0.25, 0.035, 0.035), translation(Vec3(0.125, 0, 0))));
+  add_link("l4", test::mesh(test::cube_stl(), Vec3(0.5, 0.3, 0.3), translation(Vec3(0.05, 0, 0))));
+  struct J {
+    const char* name;
+    const char* parent;
+    const char* child;
+    Vec3 axis;
+    Vec3 at;
+  };
+  const J joints[] = {
+      {"j1", "base", "l1", Vec3::UnitZ(), Vec3(0, 0, 0.05)},
+      {"j2", "l1", "l2", Vec3::UnitY(), Vec3(0, 0, 0.2)},
+      {"j3", "l2", "l3", Vec3(0.3, 1.0, 0.2).normalized(), Vec3(0.3, 0, 0)},
+      {"j4", "l3", "l4", Vec3::UnitX(), Vec3(0.25, 0, 0)},
+  };
+  for (const auto& d : joints) {
+    Joint j;
+    j.name = d.name;
+    j.type = JointType::kRevolute;
+    j.axis = d.axis;
+    j.X_PJ = translation(d.at);
+    j.limits.lower = -std::numbers::pi;
+    j.limits.upper = std::numbers::pi;
+    j.limits.velocity = 1.0;
+    b.add_joint(j, d.parent, d.child);
+  }
+  return b.build();
+}
+
+TEST(CertifiedMotion, ACertifiedSegmentTouchesNothingAtDenseSamples) {
+  const auto model = spatial_arm();
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 14; ++k) {
+    const Vec3 p(0.6 * u(rng), 0.6 * u(rng), 0.3 + 0.3 * u(rng));
+    world.add_object(object("o" + std::to_string(k), p,
+                            {k % 3 == 0   ? box(Vec3(0.08, 0.004, 0.12))
+                             : k % 3 == 1 ? sphere(0.03)
+                                          : cylinder(0.003, 0.2)}));
+  }
+  world.attach_object(object("held", Vec3::Zero(), {box(Vec3(0.04, 0.04, 0.04))}), "l4",
+                      translation(Vec3(0.12, 0.0, 0.0)));
+  CollisionContext ctx(world);
+  FclBaselineChecker fcl(world);
+  const int n = model->num_positions();
+  int certified = 0, free_ends = 0, wrong = 0, slipped = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    VecX a(n), dir(n);
+    for (int i = 0; i < n; ++i) {
+      a[i] = 3.0 * u(rng);
+      dir[i] = u(rng);
+    }
+    const double length = 0.02 + 0.4 * 0.5 * (u(rng) + 1.0);
+    const VecX b = a + length * dir / dir.cwiseAbs().maxCoeff();
+    if (world.in_collision_exact(ctx, a) || world.in_collision_exact(ctx, b)) continue;
+    ++free_ends;
+    const bool touches = oracle_touches(fcl, a, b);
+    // What the sampled check at 0.01 rad misses.
+    bool sampled_touch = false;
+    const int steps = static_cast<int>(std::ceil(length / 0.01));
+    for (int k = 0; k <= steps; ++k)
+      sampled_touch = sampled_touch ||
+                      world.in_collision_exact(ctx, a + (static_cast<double>(k) / steps) * (b - a));
+    slipped += touches && !sampled_touch;
+    const MotionCertificate m = certify_segment(world, ctx, a, b);
+    certified += m.certified;
+    wrong += m.certified && touches;
+  }
+  EXPECT_EQ(wrong, 0);
+  // Not vacuous: most segments with free ends are certified.
+  EXPECT_GT(certified, free_ends / 3) << free_ends;
+  EXPECT_GT(free_ends, 100);
+  RecordProperty("slipped_past_0.01_rad", slipped);
+}
+
+TEST(CertifiedMotion, SelfContactsBetweenCheckPointsAreFound) {
+  // A three-link planar arm folds its last link over its first: self pairs, no scene.
+  const auto model = test::planar_arm(3, 0.3);
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
+  CollisionContext ctx(world);
+  FclBaselineChecker fcl(world);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int certified = 0, touching = 0, wrong = 0;
+  for (int trial = 0; trial < 800; ++trial) {
+    const VecX a = (VecX(3) << u(rng), 2.4 + 0.4 * u(rng), 3.0 * u(rng)).finished();
+    const VecX b = a + (VecX(3) << 0.0, 0.2 * u(rng), 2.0 * u(rng)).finished();
+    if (world.in_collision_exact(ctx, a) || world.in_collision_exact(ctx, b)) continue;
+    const bool touches = oracle_touches(fcl, a, b);
+    touching += touches;
+    const MotionCertificate m = certify_segment(world, ctx, a, b);
+    certified += m.certified;
+    wrong += m.certified && touches;
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GE(touching, 5);
+  EXPECT_GT(certified, 100);
+}
+
+TEST(CertifiedMotion, ThePaddingIsKeptOverTheWholeMotion) {
+  const auto model = wand();
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
+  // A wall 1 cm beyond the ball's circle: the sweep passes it at 9 mm (wall face to ball).
+  world.add_object(object("wall", Vec3(0.34, 0.0, 0.0), {box(Vec3(0.02, 0.2, 0.2))}));
+  CollisionContext ctx(world);
+  const VecX a = VecX::Constant(1, -0.3), b = VecX::Constant(1, 0.3);
+  CertifySettings s;
+  s.padding = 0.007;
+  EXPECT_TRUE(certify_segment(world, ctx, a, b, s).certified);
+  s.padding = 0.0095;
+  const MotionCertificate m = certify_segment(world, ctx, a, b, s);
+  EXPECT_FALSE(m.certified);
+  EXPECT_TRUE(m.contact);
+  EXPECT_LE(m.min_distance, 0.0095);
+  EXPECT_GE(m.min_distance, 0.009 - 1e-6);
+  // The proven clearance is within the tolerance of the true one, and below it.
+  const double clearance = certified_clearance(world, ctx, {a, b}, 2e-4);
+  EXPECT_LE(clearance, 0.009);
+  EXPECT_GT(clearance, 0.0086);
+  // Bad settings.
+  s.padding = -1.0;
+  EXPECT_THROW((void)certify_segment(world, ctx, a, b, s), InvalidArgument);
+  s.padding = 0.0;
+  s.min_step = 0.0;
+  EXPECT_THROW((void)certify_segment(world, ctx, a, b, s), InvalidArgument);
+  EXPECT_THROW((void)certify_segment(world, ctx, a, VecX::Zero(2)), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace armkit
