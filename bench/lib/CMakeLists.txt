@@ -2,7 +2,7 @@
 # table and plot writers, for the `armkit` CLI's benchmark commands and the bench executables;
 # ik_plugin.cpp loads IK solver plugins (include/armkit/ik/plugin.h) with dlopen.
 find_package(Threads REQUIRED)
-add_library(armkit_bench STATIC plan_bench.cpp ik_bench.cpp ik_plugin.cpp traj_bench.cpp
+add_library(armkit_bench STATIC plan_bench.cpp collision_bench.cpp ik_bench.cpp ik_plugin.cpp traj_bench.cpp
   control_bench.cpp ompl_log.cpp svg_plot.cpp)
 target_include_directories(armkit_bench PUBLIC ${PROJECT_SOURCE_DIR}/bench/include)
 target_link_libraries(armkit_bench

@@ -1,4 +1,4 @@
-// `plan-bench` (BENCHMARKS.md §2) and `collision-bench`.
+// `plan-bench` (BENCHMARKS.md §2).
 
 #include "armkit/bench/plan_bench.hpp"
 
@@ -18,6 +18,7 @@
 
 #include "armkit/bench/ompl_log.hpp"
 #include "armkit/bench/stats.hpp"
+#include "armkit/collision/certified_motion.hpp"
 #include "armkit/collision/collision_scene.hpp"
 #include "armkit/collision/fcl_baseline.hpp"
 #include "armkit/core/error.hpp"
@@ -104,6 +105,9 @@ std::optional<InvalidProblem> invalid_start_or_goal(const CollisionScene& world,
   return bad;
 }
 
+/// The suffix of a configuration with the sampled final check (`--compare-sampled`).
+constexpr const char* kSampledSuffix = "_sampled";
+
 /// One run of planner `name` (seed index `s`) on a problem.
 PlanRun plan_once(MotionPlanner& planner, const std::string& name, const MoveItProblemFiles& pb,
                   int s, const VecX& start, const VecX& goal, const PlanBenchSettings& o,
@@ -115,7 +119,11 @@ PlanRun plan_once(MotionPlanner& planner, const std::string& name, const MoveItP
     ps.planner = "RRTConnect";
     ps.ompl_segment_fraction = kMoveItSegmentFraction;
   } else {
-    ps.planner = name;
+    const size_t cut = name.rfind(kSampledSuffix);
+    const bool sampled = o.compare_sampled && cut != std::string::npos &&
+                         cut + std::string(kSampledSuffix).size() == name.size();
+    ps.planner = sampled ? name.substr(0, cut) : name;
+    ps.certify = !sampled;
     ps.seed = problem_seed(s + 1, pb.name);
     ps.max_iterations = ~0ull >> 1;  // the time limit ends benchmark runs
   }
@@ -136,13 +144,16 @@ PlanRun plan_once(MotionPlanner& planner, const std::string& name, const MoveItP
   run.checks = r.checks;
   run.length = r.length;
   run.waypoints = r.path.size();
-  if (r.success()) run.recheck_ok = planner.path_valid_exact(r.path, o.resolution);
+  if (r.success()) {
+    run.recheck_ok = planner.path_valid_exact(r.path, o.resolution);
+    inspect_path(planner.scene(), r.path, o, run);
+  }
   return run;
 }
 
 json stats_json(const PlannerRuns& p, double resolution) {
-  std::vector<double> times, solve, simplify, verify, other, lengths;
-  size_t ok = 0, recheck_failures = 0;
+  std::vector<double> times, solve, simplify, verify, other, lengths, clearances;
+  size_t ok = 0, recheck_failures = 0, certified = 0, dense_checked = 0, dense_touching = 0;
   double total_time = 0.0;
   std::uint64_t checks = 0, exact = 0;
   std::map<std::string, size_t> statuses;
@@ -156,6 +167,12 @@ json stats_json(const PlannerRuns& p, double resolution) {
     verify.push_back(r.verify_s * 1e3);
     other.push_back((r.time_s - r.solve_s - r.simplify_s - r.verify_s) * 1e3);
     if (success) lengths.push_back(r.length);
+    if (r.status == PlanStatus::kSuccess) {
+      certified += r.certified;
+      if (r.certified) clearances.push_back(r.clearance_m);
+      dense_checked += r.dense_touch >= 0;
+      dense_touching += r.dense_touch > 0;
+    }
     total_time += r.time_s;
     checks += r.checks;
     exact += r.exact_tests;
@@ -186,6 +203,19 @@ json stats_json(const PlannerRuns& p, double resolution) {
       checks > 0 ? static_cast<double>(exact) / static_cast<double>(checks) : 0.0;
   j["recheck_failures"] = recheck_failures;
   j["recheck_resolution_rad"] = resolution;
+  // Of the returned paths: how many are certified over their whole motion, the certified
+  // clearance (m) of those, and how many a dense plain-FCL sampling finds touching.
+  size_t returned = 0;
+  for (const auto& r : p.runs) returned += r.status == PlanStatus::kSuccess;
+  j["returned_paths"] = returned;
+  j["certified_paths"] = certified;
+  j["min_clearance_m"] =
+      clearances.empty() ? 0.0 : *std::min_element(clearances.begin(), clearances.end());
+  j["median_clearance_m"] = percentile(clearances, 0.5);
+  if (dense_checked > 0) {
+    j["dense_checked_paths"] = dense_checked;
+    j["dense_touching_paths"] = dense_touching;
+  }
   j["statuses"] = statuses;
   return j;
 }
@@ -198,6 +228,38 @@ std::string peer_description(const PlanBenchSettings& o) {
 }
 
 }  // namespace
+
+void inspect_path(const CollisionScene& scene, const std::vector<VecX>& path,
+                  const PlanBenchSettings& o, PlanRun& run) {
+  CollisionContext ctx(scene);
+  run.certified = certify_path(scene, ctx, path).certified;
+  if (o.clearance && run.certified) run.clearance_m = certified_clearance(scene, ctx, path);
+  if (o.dense_step > 0.0) run.dense_touch = dense_touch(scene, path, o.dense_step).touches;
+}
+
+DenseTouch dense_touch(const CollisionScene& scene, const std::vector<VecX>& path, double step) {
+  if (!(step >= kMinResolution))
+    throw InvalidArgument("dense check: step " + std::to_string(step) + " below " +
+                          std::to_string(kMinResolution));
+  FclBaselineChecker fcl(scene);
+  DenseTouch t;
+  for (size_t k = 0; k < path.size(); ++k) {
+    const VecX& a = k == 0 ? path[0] : path[k - 1];
+    const VecX d = path[k] - a;
+    const double dmax = d.size() > 0 ? d.cwiseAbs().maxCoeff() : 0.0;
+    const int n = std::max(1, static_cast<int>(std::ceil(dmax / step)));
+    for (int i = k == 0 ? n : 1; i <= n; ++i) {
+      ++t.samples;
+      if (fcl.in_collision(a + (static_cast<double>(i) / n) * d)) {
+        t.touches = true;
+        t.segment = k == 0 ? 0 : k - 1;
+        t.fraction = static_cast<double>(i) / n;
+        return t;
+      }
+    }
+  }
+  return t;
+}
 
 MoveItRobot load_planning_robot(const std::string& urdf, const std::string& srdf_file) {
   MoveItRobot r;
@@ -222,7 +284,10 @@ PlanBenchResult run_plan_bench(const PlanBenchSettings& o) {
   PlanBenchResult res;
   res.robot = m.name();
   res.problems = problems.size();
-  for (const auto& p : planner_list(o.planners)) res.planners.push_back({p, {}});
+  for (const auto& p : planner_list(o.planners)) {
+    res.planners.push_back({p, {}});
+    if (o.compare_sampled) res.planners.push_back({p + kSampledSuffix, {}});
+  }
   if (!o.no_peer) res.planners.push_back({kPeerName, {}});
   if (o.fcl_peer) res.planners.push_back({kFclPeerName, {}});
 
@@ -360,80 +425,18 @@ std::string plan_bench_ompl_log(const PlanBenchSettings& o, const PlanBenchResul
 }
 
 void print_plan_bench_table(const PlanBenchSettings& o, const PlanBenchResult& res) {
-  std::printf("%-26s %8s %10s %10s %10s %12s %8s\n", "planner", "success", "median_ms", "p95_ms",
-              "p99_ms", "checks/s", "recheck");
+  std::printf("%-26s %8s %10s %10s %10s %12s %8s %10s\n", "planner", "success", "median_ms",
+              "p95_ms", "p99_ms", "checks/s", "recheck", "certified");
   for (const auto& st : res.planners) {
     const json r = stats_json(st, o.resolution);
-    std::printf("%-26s %8.4f %10.3f %10.3f %10.3f %12.0f %8d\n",
+    std::printf("%-26s %8.4f %10.3f %10.3f %10.3f %12.0f %8d %4zu/%-5zu\n",
                 r["planner"].get<std::string>().c_str(), r["success_rate"].get<double>(),
                 r["median_ms"].get<double>(), r["p95_ms"].get<double>(), r["p99_ms"].get<double>(),
-                r["checks_per_s"].get<double>(), r["recheck_failures"].get<int>());
+                r["checks_per_s"].get<double>(), r["recheck_failures"].get<int>(),
+                r["certified_paths"].get<size_t>(), r["returned_paths"].get<size_t>());
   }
   std::printf("problems %zu, valid %d, seeds %d, time limit %.3g s, resolution %.3g rad\n",
               res.problems, res.valid, o.seeds, o.time_limit, o.resolution);
-}
-
-CollisionBenchResult run_collision_bench(const CollisionBenchSettings& o) {
-  const MoveItRobot robot = load_planning_robot(o.robot, o.srdf);
-  const RobotModel& m = *robot.model;
-  const auto problems = find_moveit_problems(o.problems, o.max_per_dir);
-  const VecX lo = m.lower_limits(), hi = m.upper_limits();
-  CollisionBenchResult res;
-  res.robot = m.name();
-  res.problems = problems.size();
-  SplitMix64 rng{7};
-  for (const auto& pb : problems) {
-    auto world = std::make_shared<CollisionScene>(robot.collision);
-    world->add_scene(load_moveit_scene(pb.scene));
-    CollisionContext ctx(*world);
-    std::vector<VecX> qs;
-    for (int k = 0; k < o.samples; ++k) {
-      VecX q(m.num_positions());
-      for (int i = 0; i < q.size(); ++i) {
-        const double l = std::isfinite(lo[i]) ? lo[i] : -M_PI,
-                     h = std::isfinite(hi[i]) ? hi[i] : M_PI;
-        q[i] = l + (h - l) * rng.uniform();
-      }
-      qs.push_back(q);
-    }
-    std::vector<char> a(qs.size()), b(qs.size()), c(qs.size());
-    auto t0 = Clock::now();
-    for (size_t k = 0; k < qs.size(); ++k) a[k] = world->in_collision(ctx, qs[k]);
-    res.fast_s += std::chrono::duration<double>(Clock::now() - t0).count();
-    res.exact_tests += ctx.exact_tests();
-    t0 = Clock::now();
-    for (size_t k = 0; k < qs.size(); ++k) b[k] = world->in_collision_exact(ctx, qs[k]);
-    res.exact_s += std::chrono::duration<double>(Clock::now() - t0).count();
-    FclBaselineChecker fcl_checker(*world);
-    t0 = Clock::now();
-    for (size_t k = 0; k < qs.size(); ++k) c[k] = fcl_checker.in_collision(qs[k]);
-    res.broad_s += std::chrono::duration<double>(Clock::now() - t0).count();
-    for (size_t k = 0; k < qs.size(); ++k) {
-      res.colliding += b[k];
-      res.disagreements += (a[k] != b[k]) + (c[k] != b[k]);
-    }
-    res.samples += qs.size();
-  }
-  return res;
-}
-
-std::string collision_bench_json(const CollisionBenchResult& r) {
-  const auto n = static_cast<double>(r.samples);
-  json out;
-  out["robot"] = r.robot;
-  out["problems"] = r.problems;
-  out["samples"] = r.samples;
-  out["colliding_fraction"] = static_cast<double>(r.colliding) / n;
-  out["disagreements"] = r.disagreements;
-  out["results"] = json::array({{{"checker", "armkit"},
-                                 {"checks_per_s", n / r.fast_s},
-                                 {"exact_tests_per_check", static_cast<double>(r.exact_tests) / n}},
-                                {{"checker", "fcl_broadphase"}, {"checks_per_s", n / r.broad_s}},
-                                {{"checker", "fcl_all_pairs"}, {"checks_per_s", n / r.exact_s}}});
-  out["note"] =
-      "fcl_broadphase: MoveIt-style FCL (one object per geometry, dynamic AABB trees, ACM in the "
-      "callback); fcl_all_pairs: FCL on every checked pair, armkit's strict check";
-  return out.dump(2);
 }
 
 }  // namespace armkit::bench

@@ -57,8 +57,9 @@ int plan_bench(const PlanBenchOptions& o) {
 
 struct PlanRequestOptions {
   std::string robot, srdf, scene, request, planner = "armkit", json_out;
-  double time_limit = 1.0, resolution = 0.01;
+  double time_limit = 1.0, resolution = 0.01, dense_step = 0.0;
   std::int64_t seed = -1;
+  bool sampled_check = false;
 };
 
 int plan_request(const PlanRequestOptions& o) {
@@ -70,8 +71,14 @@ int plan_request(const PlanRequestOptions& o) {
   ps.planner = o.planner;
   ps.time_limit_s = o.time_limit;
   ps.resolution_rad = o.resolution;
+  ps.certify = !o.sampled_check;
   if (o.seed >= 0) ps.seed = static_cast<std::uint64_t>(o.seed);
   const PlanResult r = planner.plan(start, {goal}, ps);
+  // Whether the path is certified and the clearance it is proven to keep, checked afresh.
+  bench::PlanBenchSettings inspect;
+  inspect.dense_step = o.dense_step;
+  bench::PlanRun run;
+  if (r.success()) bench::inspect_path(*scene, r.path, inspect, run);
   json out;
   out["status"] = to_string(r.status);
   out["message"] = r.message;
@@ -88,10 +95,15 @@ int plan_request(const PlanRequestOptions& o) {
   for (const auto& q : r.path) path.push_back(std::vector<double>(q.data(), q.data() + q.size()));
   out["path"] = path;
   out["length_rad"] = r.length;
+  out["certified"] = run.certified;
+  out["min_clearance_m"] = run.clearance_m;
+  if (run.dense_touch >= 0) out["dense_touch"] = run.dense_touch > 0;
   if (!o.json_out.empty()) write_file(o.json_out, out.dump(2) + "\n");
-  std::printf("%s: %s in %.3f ms, %zu waypoints, length %.3f rad%s%s\n", o.request.c_str(),
-              to_string(r.status), r.total_s * 1e3, r.path.size(), r.length,
-              r.message.empty() ? "" : " — ", r.message.c_str());
+  std::printf("%s: %s in %.3f ms, %zu waypoints, length %.3f rad, %s, clearance %.4f m%s%s%s\n",
+              o.request.c_str(), to_string(r.status), r.total_s * 1e3, r.path.size(), r.length,
+              run.certified ? "certified" : "not certified", run.clearance_m,
+              run.dense_touch > 0 ? ", dense sampling touches" : "", r.message.empty() ? "" : " — ",
+              r.message.c_str());
   return r.success() ? kOk : kJobFailed;
 }
 
@@ -140,6 +152,11 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
   b->add_option("--ompl-log", o->ompl_log, "write OMPL's benchmark .log (Planner Arena)")
       ->check(file_name());
   b->add_flag("--quiet", ps.quiet, "no progress or table");
+  b->add_flag("--compare-sampled", ps.compare_sampled,
+              "also run each planner with the sampled final check (NAME_sampled)");
+  b->add_option("--dense-check", ps.dense_step, "sample every path with plain FCL at this step")
+      ->check(number_in(kMinResolution, 0.01));
+  b->add_flag("!--no-clearance", ps.clearance, "skip the certified clearance of each path");
   b->callback([o, &run] { run = [o] { return plan_bench(*o); }; });
 
   auto q = std::make_shared<PlanRequestOptions>();
@@ -159,6 +176,9 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
   pr->add_option("--seed", q->seed, "deterministic run with this seed")
       ->check(whole_in(0, std::numeric_limits<std::int64_t>::max()));
   pr->add_option("--json", q->json_out, "write the status and path as JSON")->check(file_name());
+  pr->add_flag("--sampled-check", q->sampled_check, "final check sampled, not certified");
+  pr->add_option("--dense-check", q->dense_step, "sample the path with plain FCL at this step")
+      ->check(number_in(kMinResolution, 0.01));
   pr->callback([q, &run] { run = [q] { return plan_request(*q); }; });
 
   auto c = std::make_shared<CollisionBenchOptions>();
@@ -171,6 +191,8 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
   cb->add_option("--samples", cs.samples, "random configurations per scene")
       ->check(whole_in(1, 10000000));
   cb->add_option("--max-problems", cs.max_per_dir, "scenes per folder (default 10; 0: all)")
+      ->check(whole_in(0, 1000000));
+  cb->add_option("--segments", cs.segments, "straight segments per scene, sampled and certified")
       ->check(whole_in(0, 1000000));
   cb->add_option("--json", c->json_out, "write results as JSON")->check(file_name());
   cb->add_flag("--quiet", c->quiet, "no output");

@@ -4,6 +4,7 @@
 #include "armkit/collision/certified_motion.hpp"
 
 #include <fcl/fcl.h>
+#include <fcl/narrowphase/detail/gjk_solver_indep.h>
 
 #include <algorithm>
 #include <cmath>
@@ -97,14 +98,78 @@ double chain_rate(const std::vector<double>& R, const AncestorJoint& a, size_t k
   return r == 0.0 ? 0.0 : r * R[k];
 }
 
-double fcl_distance(const FclGeometry& a, const Pose& Xa, const FclGeometry& b, const Pose& Xb) {
-  fcl::CollisionRequestd creq;
-  fcl::CollisionResultd cres;
-  if (fcl::collide(a.collide.get(), Xa, b.collide.get(), Xb, creq, cres) > 0) return 0.0;
+/// FCL's distance (OBBRSS trees) may stop early: a pair of bounding volumes at c from each other
+/// is passed over when c >= d − kAbsErr and c·(1 + kRelErr) >= d, d the best so far, so the true
+/// distance is at least max(d − kAbsErr, d / (1 + kRelErr)).
+constexpr double kAbsErr = 1e-3, kRelErr = 0.25;
+
+/// A lower bound of the exact distance between two geometries (0 when they touch); `a_mesh`,
+/// `b_mesh`: which are meshes. FCL's distance does not see into a primitive from inside: a
+/// contact test first where there is one.
+double fcl_distance(const FclGeometry& a, const Pose& Xa, bool a_mesh, const FclGeometry& b,
+                    const Pose& Xb, bool b_mesh) {
+  if (!a_mesh || !b_mesh) {
+    fcl::CollisionRequestd creq;
+    fcl::CollisionResultd cres;
+    if (fcl::collide(a.collide.get(), Xa, b.collide.get(), Xb, creq, cres) > 0) return 0.0;
+  }
   fcl::DistanceRequestd req;
+  const bool tree = a_mesh || b_mesh;  // a tree traversal, which may stop early
+  if (tree) {
+    req.rel_err = kRelErr;
+    req.abs_err = kAbsErr;
+  }
+  req.gjk_solver_type = fcl::GST_INDEP;
   fcl::DistanceResultd res;
   const double dist = fcl::distance(a.distance.get(), Xa, b.distance.get(), Xb, req, res);
-  return std::max(dist - kDistanceSlack, 0.0);
+  const double bound =
+      tree ? std::max(dist - kAbsErr, dist / (1.0 + kRelErr)) : dist * (1.0 - 1e-4);
+  return std::max(bound - kDistanceSlack, 0.0);
+}
+
+/// The exact distance from a triangle (in the shape's frame) to a scene primitive at the origin,
+/// GJK's answer taken a little smaller (its tolerance is relative); 0 when they meet.
+double triangle_distance(const collision_detail::SceneShape& shape, const Vec3& a, const Vec3& b,
+                         const Vec3& c) {
+  static const fcl::detail::GJKSolver_indep<double> solver;
+  const Pose I = Pose::Identity();
+  double dist = -1.0;
+  bool apart = false;
+  const auto* geometry = shape.geom.distance.get();
+  switch (geometry->getNodeType()) {
+    case fcl::GEOM_BOX:
+      apart =
+          solver.shapeTriangleDistance(*static_cast<const fcl::Boxd*>(geometry), I, a, b, c, &dist);
+      break;
+    case fcl::GEOM_CYLINDER:
+      apart = solver.shapeTriangleDistance(*static_cast<const fcl::Cylinderd*>(geometry), I, a, b,
+                                           c, &dist);
+      break;
+    case fcl::GEOM_SPHERE:
+      apart = solver.shapeTriangleDistance(*static_cast<const fcl::Sphered*>(geometry), I, a, b, c,
+                                           &dist);
+      break;
+    default:
+      return 0.0;
+  }
+  if (!apart || !(dist > 0.0)) return 0.0;
+  return std::max(dist * (1.0 - 1e-4) - kDistanceSlack, 0.0);
+}
+
+/// A lower bound of the distance from a point (in the shape's frame) to a scene primitive: to
+/// its analytic bound, 0 inside.
+double box_distance(const collision_detail::SceneShape& s, const Vec3& p_shape) {
+  const Vec3 p = p_shape - s.offset;
+  switch (s.kind) {
+    case collision_detail::SceneShape::Kind::kBox:
+      return (p.cwiseAbs() - s.half).cwiseMax(0.0).norm();
+    case collision_detail::SceneShape::Kind::kCylinder:
+      return std::hypot(std::max(std::hypot(p.x(), p.y()) - s.half.x(), 0.0),
+                        std::max(std::abs(p.z()) - s.half.z(), 0.0));
+    case collision_detail::SceneShape::Kind::kSphere:
+      return std::max(p.norm() - s.half.x(), 0.0);
+  }
+  return 0.0;
 }
 
 /// One stretch's proof at its centre: `proven` is the half width (in the motion's parameter)
@@ -122,8 +187,9 @@ class Certifier {
       : scene_(scene), d_(scene.data()), c_(c), pad_(pad), out_(out) {}
 
   /// Proves the stretch of half width h around the configuration c_.cert_q, the joints moving at
-  /// most at c_.cert_rate.
-  StretchProof prove(double h) {
+  /// most at c_.cert_rate; for a straight motion (`straight`, direction c_.cert_dir per unit of
+  /// the parameter) also with the velocity bound of `motion_free`.
+  StretchProof prove(double h, bool straight) {
     StretchProof p;
     collision_detail::prepare(scene_.model(), d_, c_, c_.cert_q);
     const size_t nb = d_.bodies.size();
@@ -133,6 +199,23 @@ class Certifier {
       for (size_t k = 0; k < chain.size(); ++k)
         c_.cert_kappa[b] += chain_rate(c_.chain_radii[b], chain[k], k, c_.cert_rate);
     }
+    tight_ = straight && straight_axes(h);
+    if (tight_) {
+      c_.cert_motion.resize(nb);
+      c_.cert_turn.resize(nb);
+      c_.X_BW.resize(nb);
+      for (size_t b = 0; b < nb; ++b) {
+        const auto& body = d_.bodies[b];
+        const Pose& X = c_.X_WB[b];
+        c_.X_BW[b] = X.inverse(Eigen::Isometry);
+        collision_detail::ChainMotion world;
+        for (const auto& a : body.chain) add(world, a.joint);
+        world.finish();
+        world.cap_for(X * body.bound.c, body.bound.r);
+        c_.cert_motion[b] = world.in_frame(c_.X_BW[b], X.translation());
+        c_.cert_turn[b] = world.S;
+      }
+    }
     for (size_t b = nb; b-- > 0;)
       if (!scene_pairs(b, h, p)) return p;
     for (const auto& bp : d_.body_pairs)
@@ -141,6 +224,35 @@ class Certifier {
   }
 
  private:
+  /// Each joint's signed half change over the stretch and its axis at the centre (world), as
+  /// `motion_free` takes them; false when a prismatic joint moves (the velocity bound is for
+  /// turning joints).
+  bool straight_axes(double h) {
+    const RobotModel& model = scene_.model();
+    const int nj = model.num_joints();
+    c_.joint_delta.assign(static_cast<size_t>(nj), 0.0);
+    c_.joint_w.resize(static_cast<size_t>(nj));
+    c_.joint_o.resize(static_cast<size_t>(nj));
+    for (int ji = 0; ji < nj; ++ji) {
+      const Joint& j = model.joint(ji);
+      const int pi = j.is_mimic() ? model.joint(j.mimic.master).position_index : j.position_index;
+      if (j.type == JointType::kFixed || pi < 0) continue;
+      const double delta = h * c_.cert_dir[pi] * (j.is_mimic() ? j.mimic.multiplier : 1.0);
+      if (delta == 0.0) continue;
+      if (j.type == JointType::kPrismatic) return false;
+      const auto u = static_cast<size_t>(ji);
+      const Pose& X = c_.tree.X_RL[static_cast<size_t>(j.child_link)];
+      c_.joint_delta[u] = delta;
+      c_.joint_w[u] = X.linear() * j.axis;
+      c_.joint_o[u] = X.translation();
+    }
+    return true;
+  }
+  void add(collision_detail::ChainMotion& m, int joint) const {
+    const auto u = static_cast<size_t>(joint);
+    if (c_.joint_delta[u] != 0.0) m.add(c_.joint_w[u], c_.joint_o[u], c_.joint_delta[u]);
+  }
+
   /// Takes a pair's exact distance into the proof; false when the stretch is settled (contact).
   bool measured(double dist, double kappa, StretchProof& p) {
     ++out_.distance_queries;
@@ -161,14 +273,79 @@ class Certifier {
     return false;
   }
 
+  /// A mesh against a scene primitive: the leaves of the mesh's tree that the primitive grown by
+  /// the padding and the leaf's motion bound touches, nearest first (by their balls), get the
+  /// exact distances of their triangles until a leaf's ball is farther than the nearest triangle
+  /// found; the stretch is proven over the nearest distance less the largest point motion of
+  /// those leaves. False when the stretch is settled.
+  template <class Grow, class PointGrow>
+  bool leaves_apart(const collision_detail::RobotGeom& g, const Pose& X_SB,
+                    const collision_detail::SceneShape& shape, double h, const Grow& grow,
+                    const PointGrow& point_grow, StretchProof& p) {
+    int stack[64];
+    int top = 0;
+    stack[top++] = 0;
+    auto& near = c_.cert_leaves;
+    near.clear();
+    double motion = 0.0;  // the largest point motion of the leaves within reach
+    while (top > 0) {
+      const int id = stack[--top];
+      const auto& n = g.nodes[static_cast<size_t>(id)];
+      const Vec3 centre = X_SB * n.s.c;
+      if (!collision_detail::sphere_touches_shape_local(shape, centre, n.s.r + pad_ + grow(n.s)))
+        continue;
+      if (n.left >= 0) {
+        stack[top++] = n.right;
+        stack[top++] = n.left;
+        continue;
+      }
+      near.emplace_back(box_distance(shape, centre) - n.s.r, id);
+      motion = std::max(motion, point_grow(n.s));
+    }
+    if (near.empty()) return true;
+    if (!unresolved(motion, p)) return false;
+    ++out_.distance_queries;
+    ++c_.distances;
+    std::sort(near.begin(), near.end());
+    const Pose X_SG = X_SB * g.X_BG;
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& [lower, id] : near) {
+      if (lower >= best) break;
+      const auto& n = g.nodes[static_cast<size_t>(id)];
+      for (int v = n.first; v < n.first + n.count; ++v) {
+        const auto& tv = (*g.triangles)[static_cast<size_t>(v)];
+        best = std::min(
+            best, triangle_distance(shape, X_SG * tv[0] - shape.offset, X_SG * tv[1] - shape.offset,
+                                    X_SG * tv[2] - shape.offset));
+      }
+    }
+    out_.min_distance = std::min(out_.min_distance, best);
+    if (best <= pad_) {
+      p.contact = true;
+      return false;
+    }
+    if (motion > 0.0) p.proven = std::min(p.proven, h * (best - pad_) / motion * (1.0 - 1e-9));
+    return true;
+  }
+
   bool scene_pairs(size_t b, double h, StretchProof& p) {
     const auto& body = d_.bodies[b];
     if (body.geoms.empty()) return true;
-    const double kappa = c_.cert_kappa[b];
-    const double growth = kappa * h;
+    const double chain_growth = c_.cert_kappa[b] * h;
+    const auto* m = tight_ ? &c_.cert_motion[b] : nullptr;
+    // A ball moves as its centre does (the trees' tests); a point of it up to the turn times
+    // the radius more (the measured distances).
+    auto growth_of = [&](const Sphere& n) {
+      return m ? std::min(chain_growth, m->of(n)) : chain_growth;
+    };
+    const double turn = m ? c_.cert_turn[b] : 0.0;
+    auto point_growth = [&](const Sphere& n) {
+      return m ? std::min(chain_growth, m->of(n) + turn * n.r) : chain_growth;
+    };
+    const double body_growth = growth_of(body.bound);
     const Pose& X = c_.X_WB[b];
     const Vec3 cb = X * body.bound.c;
-    const double rb = body.bound.r + pad_ + growth;
+    const double rb = body.bound.r + pad_ + body_growth;
     for (size_t o = 0; o < d_.objects.size(); ++o) {
       const auto& obj = d_.objects[o];
       const auto& gs = body.object_geoms[o];
@@ -179,15 +356,23 @@ class Certifier {
         const Pose X_SB = shape.X_SW * X;
         for (int g : gs) {
           const auto& geom = d_.geoms[static_cast<size_t>(g)];
+          const double growth = growth_of(geom.bound);
           if (!collision_detail::sphere_touches_shape_local(shape, X_SB * geom.bound.c,
-                                                            geom.bound.r + pad_ + growth) ||
-              !collision_detail::grown_tree_touches_shape_rel(
-                  geom, X_SB, shape, pad_, [&](const Sphere&) { return growth; }))
+                                                            geom.bound.r + pad_ + growth))
             continue;
+          // A tree grown by much visits most of its nodes: a shorter stretch first.
           if (!unresolved(growth, p)) return false;
-          const double dist = fcl_distance(geom.geom, collision_detail::geom_pose(d_, c_, g),
-                                           shape.geom, shape.X_WS);
-          if (!measured(dist, kappa, p)) return false;
+          if (geom.triangles && shape.primitive) {
+            // A mesh against a primitive: the triangles of the leaves within reach.
+            if (!leaves_apart(geom, X_SB, shape, h, growth_of, point_growth, p)) return false;
+            continue;
+          }
+          if (!collision_detail::grown_tree_touches_shape_rel(geom, X_SB, shape, pad_, growth_of))
+            continue;
+          const double dist =
+              fcl_distance(geom.geom, collision_detail::geom_pose(d_, c_, g), geom.triangles,
+                           shape.geom, shape.X_WS, !shape.primitive);
+          if (!measured(dist, point_growth(geom.bound) / h, p)) return false;
         }
       }
     }
@@ -197,19 +382,40 @@ class Certifier {
   bool self_pairs(const BodyPair& bp, double h, StretchProof& p) {
     const auto ia = static_cast<size_t>(bp.a), ib = static_cast<size_t>(bp.b);
     double kappa = 0.0;  // the two bodies against each other: the joints above one of them
-    for (const auto& [side, e] : bp.joints) {
-      const size_t body = side == 0 ? ia : ib;
+    collision_detail::ChainMotion side[2];
+    for (const auto& [s, e] : bp.joints) {
+      const size_t body = s == 0 ? ia : ib;
       const auto k = static_cast<size_t>(e);
-      kappa += chain_rate(c_.chain_radii[body], d_.bodies[body].chain[k], k, c_.cert_rate);
+      const auto& a = d_.bodies[body].chain[k];
+      kappa += chain_rate(c_.chain_radii[body], a, k, c_.cert_rate);
+      if (tight_) add(side[s], a.joint);
     }
-    const double growth = kappa * h;
+    const double chain_growth = kappa * h;
     const auto& ba = d_.bodies[ia];
     const auto& bb = d_.bodies[ib];
     const Pose& Xa = c_.X_WB[ia];
     const Pose& Xb = c_.X_WB[ib];
-    if (!collision_detail::spheres_overlap(Xa * ba.bound.c, ba.bound.r + pad_ + growth,
+    if (!collision_detail::spheres_overlap(Xa * ba.bound.c, ba.bound.r + pad_ + chain_growth,
                                            Xb * bb.bound.c, bb.bound.r))
       return true;
+    auto ma = collision_detail::ChainMotion{}.in_frame(Pose::Identity(), Vec3::Zero());
+    auto mb = ma;
+    if (tight_) {
+      side[0].finish();
+      side[1].finish();
+      side[0].cap_for(Xa * ba.bound.c, ba.bound.r);
+      side[1].cap_for(Xb * bb.bound.c, bb.bound.r);
+      ma = side[0].in_frame(c_.X_BW[ia], Xa.translation());
+      mb = side[1].in_frame(c_.X_BW[ib], Xb.translation());
+    }
+    auto growth_of = [&](const Sphere& sa, const Sphere& sb) {
+      return tight_ ? std::min(chain_growth, ma.of(sa) + mb.of(sb)) : chain_growth;
+    };
+    auto point_growth = [&](const Sphere& sa, const Sphere& sb) {
+      return tight_ ? std::min(chain_growth,
+                               ma.of(sa) + side[0].S * sa.r + mb.of(sb) + side[1].S * sb.r)
+                    : chain_growth;
+    };
     const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
     // The grids' cells are proven at the scene's padding.
     const bool grids = pad_ <= d_.padding;
@@ -219,18 +425,18 @@ class Certifier {
       const int gi = swap ? j : i, gj = swap ? i : j;
       const auto& ga = d_.geoms[static_cast<size_t>(gi)];
       const auto& gb = d_.geoms[static_cast<size_t>(gj)];
+      const double growth = growth_of(ga.bound, gb.bound);
       if (!collision_detail::spheres_overlap(ga.bound.c, ga.bound.r + pad_ + growth,
                                              X_ab * gb.bound.c, gb.bound.r))
         continue;
       if (grids && collision_detail::grid_range_free(d_, c_, bp, k, c_.cert_lo, c_.cert_hi))
         continue;
-      if (!collision_detail::grown_trees_touch(
-              ga, gb, X_ab, pad_, [&](const Sphere&, const Sphere&) { return growth; }))
-        continue;
       if (!unresolved(growth, p)) return false;
-      const double dist = fcl_distance(ga.geom, collision_detail::geom_pose(d_, c_, gi), gb.geom,
-                                       collision_detail::geom_pose(d_, c_, gj));
-      if (!measured(dist, kappa, p)) return false;
+      if (!collision_detail::grown_trees_touch(ga, gb, X_ab, pad_, growth_of)) continue;
+      const double dist =
+          fcl_distance(ga.geom, collision_detail::geom_pose(d_, c_, gi), ga.triangles, gb.geom,
+                       collision_detail::geom_pose(d_, c_, gj), gb.triangles);
+      if (!measured(dist, point_growth(ga.bound, gb.bound) / h, p)) return false;
     }
     return true;
   }
@@ -240,6 +446,7 @@ class Certifier {
   CollisionContext::Impl& c_;
   double pad_;
   MotionCertificate& out_;
+  bool tight_ = false;  // the velocity bound applies to this stretch
 };
 
 void check_settings(const CertifySettings& s) {
@@ -280,6 +487,13 @@ MotionCertificate certify_motion(const CollisionScene& scene, CollisionContext& 
   c.cert_lo.resize(n);
   c.cert_hi.resize(n);
   const double pad = std::max(settings.padding, d.padding);
+  c.cert_dir.resize(n);
+  if (motion.straight() && motion.end() > motion.begin()) {
+    VecX qa0(n), qb0(n);
+    motion.at(motion.begin(), qa0);
+    motion.at(motion.end(), qb0);
+    c.cert_dir = (qb0 - qa0) / (motion.end() - motion.begin());
+  }
   MotionCertificate out;
   Certifier certifier(scene, c, pad, out);
   const double s_begin = motion.begin(), s_end = motion.end();
@@ -336,7 +550,7 @@ MotionCertificate certify_motion(const CollisionScene& scene, CollisionContext& 
     motion.at(sc, c.cert_q);
     c.cert_lo = c.cert_q - h * c.cert_rate;
     c.cert_hi = c.cert_q + h * c.cert_rate;
-    const StretchProof p = certifier.prove(h);
+    const StretchProof p = certifier.prove(h, motion.straight());
     if (p.contact) return fail(sc, true);
     if (!p.split && p.proven >= h) {
       ++out.stretches;

@@ -43,7 +43,10 @@ struct CollisionContext::Impl {
   std::vector<std::vector<double>> chain_radii;
   const collision_detail::SceneData* radii_scene = nullptr;
   std::uint64_t radii_generation = ~0ull;
-  VecX cert_q, cert_rate, cert_lo, cert_hi;
+  VecX cert_q, cert_rate, cert_lo, cert_hi, cert_dir;
+  std::vector<collision_detail::ChainMotion::InFrame> cert_motion;  // per body, straight motions
+  std::vector<double> cert_turn;                                    // per body: Σ|δ| of its chain
+  std::vector<std::pair<double, int>> cert_leaves;  // leaves within reach, nearest first
   std::vector<double> cert_kappa;  // per body: m per unit of the motion's parameter
   std::uint64_t distances = 0;     // FCL distance queries of certified checks
   std::vector<std::pair<double, double>> cert_stack;  // stretches left to prove

@@ -21,7 +21,8 @@ std::vector<double> group_vector(const MotionPlanner::Impl& impl, const VecX& q)
 
 }  // namespace
 
-bool direct_motion(MotionPlanner::Impl& impl, const PlanProblem& problem, PlanResult& r) {
+bool direct_motion(MotionPlanner::Impl& impl, const PlanProblem& problem, bool certify,
+                   PlanResult& r) {
   const VecX& start = problem.start;
   const auto& goals = problem.goals;
   std::vector<size_t> order(goals.size());
@@ -30,11 +31,13 @@ bool direct_motion(MotionPlanner::Impl& impl, const PlanProblem& problem, PlanRe
     return (goals[a] - start).norm() < (goals[b] - start).norm();
   });
   // The coarse step first: it finds most blocked motions with a fifth of the checks, and the
-  // fine check then skips the points it covered.
+  // fine check then skips the points it covered; then the final check.
   for (size_t i : order)
     if (impl.edge_free(start, goals[i], problem.search_step) &&
-        impl.fine_edge_free(start, goals[i])) {
+        impl.fine_edge_free(start, goals[i]) &&
+        (!certify || impl.final_edge_free(start, goals[i], true))) {
       r.status = PlanStatus::kSuccess;
+      r.certified = certify && !impl.custom;
       r.path = {start, goals[i]};
       r.goal_index = problem.goal_ids[i];
       r.message = "direct motion";

@@ -232,7 +232,7 @@ PlanResult MotionPlanner::plan(const VecX& start, const std::vector<VecX>& goals
   };
   if (!set_up_problem(impl, *scene_, group_, start, goals, settings, problem, r)) return finish(r);
   // The armkit configuration tries the straight motion to each goal first, nearest first.
-  if (problem.armkit_config && direct_motion(impl, problem, r)) return finish(r);
+  if (problem.armkit_config && direct_motion(impl, problem, settings.certify, r)) return finish(r);
 
   // The search.
   impl.search_step = problem.search_step;
@@ -389,11 +389,17 @@ CartesianResult MotionPlanner::plan_cartesian(const VecX& start, const Kinematic
                     "% of the line: " + pairs_text(scene_->colliding_pairs(impl_->ctx, p));
         return r;
       }
+    if (cs.certify && !certify_segment(*scene_, impl_->ctx, r.path.back(), next).certified) {
+      r.message = "the step to " + std::to_string(100.0 * t) +
+                  "% of the line cannot be certified: it passes within reach of contact";
+      return r;
+    }
     r.path.push_back(next);
     r.fraction = t;
     q = res.q;
   }
   r.status = PlanStatus::kSuccess;
+  r.certified = cs.certify;
   r.message = "straight line in " + std::to_string(n) + " steps";
   return r;
 }

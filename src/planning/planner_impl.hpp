@@ -19,6 +19,7 @@
 #include <utility>
 #include <vector>
 
+#include "armkit/collision/certified_motion.hpp"
 #include "armkit/core/random.hpp"
 #include "armkit/planning/planner.hpp"
 
@@ -230,6 +231,15 @@ struct MotionPlanner::Impl {
     const VecX ga = group_of(a), gb = group_of(b);
     return fine_segment_free(ga.data(), gb.data(), static_cast<int>(positions.size()));
   }
+  /// The final check of a→b (full configurations): certified over the whole motion, or with
+  /// `certify` off, or a replaced state checker (which the certificate cannot see into), every
+  /// fine point.
+  bool final_edge_free(const VecX& a, const VecX& b, bool certify) {
+    if (!certify || custom) return fine_edge_free(a, b);
+    ++certificates;
+    return certify_segment(*scene, ctx, a, b).certified;
+  }
+  std::uint64_t certificates = 0;  // segments certified by the final checks
 
   /// OMPL's objects, one set per planner configuration, kept between this planner's calls.
   std::unique_ptr<planning_detail::OmplPool> ompl;
@@ -273,7 +283,9 @@ bool set_up_problem(MotionPlanner::Impl& impl, const CollisionScene& scene,
 
 /// The armkit configuration's first try: the straight motion to each goal, nearest first. True
 /// with `r` a success when one is free.
-bool direct_motion(MotionPlanner::Impl& impl, const PlanProblem& problem, PlanResult& r);
+/// The final check is the certificate when `certify` is set.
+bool direct_motion(MotionPlanner::Impl& impl, const PlanProblem& problem, bool certify,
+                   PlanResult& r);
 /// armkit's connect search with restarts; false with `r` a timeout when it finds no path.
 bool connect_plan(MotionPlanner::Impl& impl, const PlanProblem& problem,
                   const PlannerSettings& settings, PlanResult& r, std::vector<VecX>& path);

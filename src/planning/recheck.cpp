@@ -8,16 +8,18 @@ bool recheck_and_repair(MotionPlanner& planner, MotionPlanner::Impl& impl,
                         const PlanProblem& problem, const PlannerSettings& settings,
                         Clock::time_point t_simplify, std::vector<VecX>& path, PlanResult& r) {
   const auto t_verify = Clock::now();
-  // The fine re-check: every segment at the stated resolution. A segment found only by the
-  // coarse search step is repaired by planning it again at the fine step.
+  // The final check: every segment certified over its whole motion (or, with certification off,
+  // sampled at the stated resolution). A segment that fails it is repaired by planning it again
+  // at the fine step; the repair's own path is checked the same way.
   // Every segment, even when the search used the fine step: planners that keep the valid part
   // of a blocked motion (KPIECE, EST) hold edges checked at another motion's points.
   for (size_t k = 1; k < path.size(); ++k) {
-    if (impl.fine_edge_free(path[k - 1], path[k])) continue;
+    if (impl.final_edge_free(path[k - 1], path[k], settings.certify)) continue;
     // Repaired by the armkit configuration searching at the fine step; bounded depth.
     if (impl.repair_depth >= 3) {
       r.status = PlanStatus::kTimeout;
-      r.message = "a segment kept failing the fine re-check after repairs";
+      r.message = settings.certify ? "a segment kept failing certification after repairs"
+                                   : "a segment kept failing the fine re-check after repairs";
       return false;
     }
     PlannerSettings fine = settings;
@@ -25,7 +27,8 @@ bool recheck_and_repair(MotionPlanner& planner, MotionPlanner::Impl& impl,
     fine.params.clear();
     fine.coarse_resolution_rad = settings.resolution_rad;
     fine.time_limit_s = std::max(1e-3, problem.deadline - seconds_since(problem.t0));
-    fine.simplify = false;
+    // A certified repair is shortened too: its detour is a search path.
+    fine.simplify = settings.certify;
     ++impl.repair_depth;
     PlanResult sub = planner.plan(path[k - 1], {path[k]}, fine);
     --impl.repair_depth;
@@ -40,6 +43,7 @@ bool recheck_and_repair(MotionPlanner& planner, MotionPlanner::Impl& impl,
     k += sub.path.size() - 2;
   }
   r.verify_s = seconds_since(t_verify);
+  r.certified = settings.certify && !impl.custom;
   return true;
 }
 

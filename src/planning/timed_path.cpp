@@ -28,6 +28,73 @@ TrajectoryLimits group_limits(const RobotModel& m, const PlanningGroup& group) {
   return l;
 }
 
+TrajectoryMotion::TrajectoryMotion(const CubicTrajectory& trajectory,
+                                   const std::vector<int>& positions, const VecX& hold)
+    : trajectory_(trajectory), positions_(positions), hold_(hold) {
+  if (trajectory.dof() != static_cast<int>(positions.size()))
+    throw InvalidArgument("certify_trajectory: a trajectory of " +
+                          std::to_string(trajectory.dof()) + " joints for a group of " +
+                          std::to_string(positions.size()));
+  for (int p : positions)
+    if (p < 0 || p >= hold.size())
+      throw InvalidArgument("certify_trajectory: group position " + std::to_string(p) +
+                            ", the configuration has " + std::to_string(hold.size()) + " values");
+  g_.resize(trajectory.dof());
+  gd_.resize(trajectory.dof());
+  gdd_.resize(trajectory.dof());
+}
+
+void TrajectoryMotion::at(double t, Eigen::Ref<VecX> q) const {
+  q = hold_;
+  if (trajectory_.empty()) return;
+  trajectory_.evaluate(t, g_, gd_, gdd_);
+  for (size_t j = 0; j < positions_.size(); ++j)
+    q[positions_[j]] = g_[static_cast<Eigen::Index>(j)];
+}
+
+void TrajectoryMotion::rate(double t0, double t1, Eigen::Ref<VecX> r) const {
+  r.setZero();
+  if (trajectory_.num_segments() < 1) return;
+  const VecX& knots = trajectory_.knot_times();
+  const MatX& c = trajectory_.coefficients();
+  for (int k = trajectory_.segment_at(t0); k < trajectory_.num_segments(); ++k) {
+    const double tk = knots[k];
+    if (tk > t1) break;
+    // The piece's part of [t0, t1], as times from its knot.
+    const double lo = std::max(t0, tk) - tk, hi = std::min(t1, knots[k + 1]) - tk;
+    if (hi < lo) continue;
+    for (size_t j = 0; j < positions_.size(); ++j) {
+      const auto row = static_cast<Eigen::Index>(j);
+      const double a1 = c(row, 4 * k + 1), a2 = c(row, 4 * k + 2), a3 = c(row, 4 * k + 3);
+      auto v = [&](double tau) { return std::abs(a1 + tau * (2.0 * a2 + tau * 3.0 * a3)); };
+      double m = std::max(v(lo), v(hi));
+      // The speed's turning point, where the acceleration 2·a2 + 6·a3·τ is zero.
+      if (a3 != 0.0) {
+        const double tau = -a2 / (3.0 * a3);
+        if (tau > lo && tau < hi) m = std::max(m, v(tau));
+      }
+      double& out = r[positions_[j]];
+      out = std::max(out, m);
+    }
+  }
+}
+
+std::vector<double> TrajectoryMotion::breaks() const {
+  const VecX& knots = trajectory_.knot_times();
+  return std::vector<double>(knots.data(), knots.data() + knots.size());
+}
+
+MotionCertificate certify_trajectory(const CollisionScene& scene, CollisionContext& ctx,
+                                     const CubicTrajectory& trajectory,
+                                     const std::vector<int>& positions, const VecX& hold,
+                                     const CertifySettings& settings) {
+  if (hold.size() != scene.model().num_positions())
+    throw InvalidArgument("certify_trajectory: a configuration of " + std::to_string(hold.size()) +
+                          " values, the robot has " +
+                          std::to_string(scene.model().num_positions()));
+  return certify_motion(scene, ctx, TrajectoryMotion(trajectory, positions, hold), settings);
+}
+
 namespace {
 
 // Index of the waypoint segment nearest to q (group vectors), by distance to each straight piece.
@@ -123,8 +190,18 @@ TimedPathResult time_path(const CollisionScene& scene, const PlanningGroup& grou
         if (bad.empty() || bad.back() != seg) bad.push_back(seg);
       }
     }
+    if (bad.empty() && settings.certify) {
+      // The sampled check passed: certify the whole curve; where it cannot be, the nearest
+      // segment is pulled in as for a contact.
+      const MotionCertificate cert = certify_trajectory(scene, ctx, traj, pos, r.waypoints.front());
+      if (!cert.certified) {
+        const VecX gf = traj.position_at(cert.fail_at);
+        bad.push_back(W.cols() > 1 ? nearest_segment(W, gf) : 0);
+      }
+    }
     if (bad.empty()) {
       r.collision_free = true;
+      r.certified = settings.certify;
       return r;
     }
     if (W.cols() < 2) {

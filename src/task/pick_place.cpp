@@ -526,6 +526,10 @@ std::string task_detail::validate_plan_with(const Scenario& s, const Plan& plan,
         return where + ": collides at t = " + std::to_string(std::min(T, i * dt)) + " s:" + what;
       }
     }
+    const MotionCertificate cert = certify_trajectory(*st.world, ctx, tr, pos, full);
+    if (!cert.certified)
+      return where + ": not certified collision-free near t = " + std::to_string(cert.fail_at) +
+             " s (a contact between the sampled points, or within reach of one)";
     prev_end = tr.position_at(T);
     if (seg.event.type == GripperEvent::Type::kClose) {
       SceneObjectDescription o;

@@ -3,8 +3,11 @@
 /// Joint-space motion planning: OMPL planners over an armkit `CollisionScene`. The only layer that
 /// sees OMPL; none of its types appear here.
 ///
-/// Every path returned as a success has been checked state by state with the collision scene at
-/// no more than `PlannerSettings::resolution_rad` (∞-norm, rad or m) between checked states,
+/// Every path returned as a success is certified: the robot and what it holds are proven apart
+/// from the scene and from themselves, by more than the scene's padding, over the whole
+/// continuous motion of every segment on the exact geometry (`certify_segment`,
+/// certified_motion.hpp). With `PlannerSettings::certify` off it has been checked state by state
+/// at no more than `PlannerSettings::resolution_rad` (∞-norm, rad or m) between checked states,
 /// after simplification. A `MotionPlanner` holds scratch space: use one per thread; they may
 /// share one scene, and scenes share one `CollisionModel`.
 ///
@@ -88,6 +91,12 @@ struct PlannerSettings {
   /// start or goal that only the exact test calls free, and every restart of the search, use the
   /// exact check; the fine re-check always does.
   bool conservative_search = true;
+  /// The final check certifies every segment of the path over its whole continuous motion
+  /// (`certify_segment`, at the scene's padding) and repairs the segments it cannot certify; a
+  /// path is returned only when certified. false: the final check samples the segments at
+  /// `resolution_rad` (the check before certification, for comparisons); so it does with a
+  /// replaced state checker (`MotionPlanner::set_state_checker`). Peer mode has no final check.
+  bool certify = true;
   /// Peer mode: OMPL's own discrete motion validator at this fraction of the space's extent
   /// (MoveIt's `longest_valid_segment_fraction`, 0.005) and OMPL's path simplifier, for baselines.
   /// 0: armkit's validator at the resolutions above.
@@ -110,6 +119,8 @@ struct PlanResult {
   double length = 0.0;  ///< sum of Euclidean joint-space segment lengths (rad)
   int goal_index = -1;  ///< which goal of the set was reached
   int num_valid_goals = 0;
+  /// The returned path was certified over its whole continuous motion (`PlannerSettings::certify`).
+  bool certified = false;
   [[nodiscard]] bool success() const { return status == PlanStatus::kSuccess; }
 };
 
@@ -128,6 +139,9 @@ struct CartesianSettings {
   double max_joint_jump = 0.2;   ///< largest joint change between waypoints (∞-norm, rad or m)
   double resolution_rad = 0.01;  ///< collision checks between waypoints (∞-norm)
   double ik_tolerance_m = 1e-5;  ///< IK position tolerance (m); rotation: the same in rad
+  /// Every step between waypoints is also certified over its whole continuous motion
+  /// (`certify_segment`); a step that cannot be certified stops the motion like a collision.
+  bool certify = true;
 };
 
 /// Result of a straight tool motion.
@@ -136,6 +150,7 @@ struct CartesianResult {
   std::vector<VecX> path;  ///< full model configurations, start first (up to the failure)
   double fraction = 0.0;   ///< share of the line achieved, 0–1
   std::string message;
+  bool certified = false;  ///< every step of `path` was certified (`CartesianSettings::certify`)
   [[nodiscard]] bool success() const { return status == PlanStatus::kSuccess; }
 };
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "armkit/collision/certified_motion.hpp"
 #include "armkit/collision/collision_scene.hpp"
 #include "armkit/planning/planner.hpp"
 #include "armkit/trajectory/time_parameterization.hpp"
@@ -22,6 +23,10 @@ struct TimedPathSettings {
   /// Largest joint change between checked samples of the timed curve (∞-norm, rad or m).
   double resolution_rad = 0.01;
   int max_rounds = 8;  ///< densify-and-retime rounds before giving up
+  /// The timed curve is certified over its whole continuous motion (`certify_trajectory`) after
+  /// the sampled check; where it cannot be, the nearest segment's midpoint is added as for a
+  /// sampled contact. false: the sampled check alone.
+  bool certify = true;
 };
 
 /// A timed path and what it took.
@@ -31,9 +36,40 @@ struct TimedPathResult {
   int inserted = 0;             ///< midpoints added
   int rounds = 0;               ///< timings computed
   bool collision_free = false;  ///< the timed curve passed the check
+  bool certified = false;       ///< and was certified (`TimedPathSettings::certify`)
   std::string message;          ///< why it failed, in words
   [[nodiscard]] bool ok() const { return timing.ok() && collision_free; }
 };
+
+/// A timed trajectory over a group's joints as a motion for `certify_motion`: the configuration
+/// at time t is `hold` with the group's entries from the trajectory; the rates are the largest
+/// joint speeds of the cubic pieces over the stretch (exact for each piece).
+class TrajectoryMotion final : public JointMotion {
+ public:
+  /// @throws InvalidArgument for a trajectory whose joint count is not the group's, or a `hold`
+  /// without the group's positions.
+  TrajectoryMotion(const CubicTrajectory& trajectory, const std::vector<int>& positions,
+                   const VecX& hold);
+  [[nodiscard]] double begin() const override { return 0.0; }
+  [[nodiscard]] double end() const override { return trajectory_.duration(); }
+  void at(double t, Eigen::Ref<VecX> q) const override;
+  void rate(double t0, double t1, Eigen::Ref<VecX> r) const override;
+  [[nodiscard]] std::vector<double> breaks() const override;
+
+ private:
+  const CubicTrajectory& trajectory_;
+  std::vector<int> positions_;
+  VecX hold_;
+  mutable VecX g_, gd_, gdd_;
+};
+
+/// Certifies a timed trajectory (what the arm executes) in the scene: the robot at every instant
+/// of it is proven apart from the scene and from itself by more than the padding
+/// (certified_motion.hpp). `fail_at` is a time (s).
+MotionCertificate certify_trajectory(const CollisionScene& scene, CollisionContext& ctx,
+                                     const CubicTrajectory& trajectory,
+                                     const std::vector<int>& positions, const VecX& hold,
+                                     const CertifySettings& settings = {});
 
 /// Velocity and acceleration limits of a group's joints, from the model.
 /// @throws InvalidArgument when a group joint has no velocity limit (0 in the model) or a group

@@ -33,6 +33,14 @@ struct PlanBenchSettings {
   bool no_peer = false;               ///< leave out the OMPL RRTConnect peer
   bool fcl_peer = false;              ///< also run the peer on a plain FCL checker
   bool quiet = false;                 ///< no progress on stderr
+  /// Next to each armkit configuration, the same with the sampled final check
+  /// (`PlannerSettings::certify` off), named NAME_sampled, run after it on every problem.
+  bool compare_sampled = false;
+  /// Every returned path is also sampled at this joint step (rad, ∞-norm) by plain FCL
+  /// (`FclBaselineChecker`, which shares no code with the certificate); 0: not.
+  double dense_step = 0.0;
+  /// Report each path's certified clearance (`certified_clearance`, outside the timing).
+  bool clearance = true;
 };
 
 /// One planning run.
@@ -45,7 +53,27 @@ struct PlanRun {
   double length = 0.0;                                                   ///< rad
   std::uint64_t checks = 0, exact_tests = 0;
   size_t waypoints = 0;
+  bool certified = false;    ///< the path is certified over its whole motion (`certify_path`)
+  double clearance_m = 0.0;  ///< its certified clearance (m; `certified_clearance`), if measured
+  int dense_touch = -1;      ///< the dense FCL sampling found a contact (1), none (0), not run (-1)
 };
+
+/// Where a dense sampling of a path touched something.
+struct DenseTouch {
+  bool touches = false;
+  size_t segment = 0;     ///< the segment (from 0)
+  double fraction = 0.0;  ///< how far along it
+  std::uint64_t samples = 0;
+};
+
+/// Fills a run's `certified`, `clearance_m` (with `settings.clearance`) and `dense_touch` (with
+/// `settings.dense_step`) for a returned path.
+void inspect_path(const CollisionScene& scene, const std::vector<VecX>& path,
+                  const PlanBenchSettings& settings, PlanRun& run);
+
+/// Samples every segment of a path (full configurations) at `step` (∞-norm, rad) with a plain
+/// FCL checker (FclBaselineChecker) and stops at the first contact.
+DenseTouch dense_touch(const CollisionScene& scene, const std::vector<VecX>& path, double step);
 
 /// Every run of one planner (configuration).
 struct PlannerRuns {
@@ -91,6 +119,8 @@ struct CollisionBenchSettings {
   std::vector<std::string> problems;  ///< MotionBenchMaker folders (their scenes)
   int samples = 20000;                ///< random configurations per scene
   int max_per_dir = 10;               ///< scenes per folder (0: all)
+  int segments = 200;                 ///< random straight segments per scene (certified check)
+  double segment_rad = 0.2;           ///< their length (∞-norm, rad)
 };
 
 /// What `run_collision_bench` measured: armkit's check, FCL's broad phase (MoveIt's setup) and
@@ -101,6 +131,12 @@ struct CollisionBenchResult {
   std::uint64_t samples = 0, colliding = 0, exact_tests = 0;
   std::uint64_t disagreements = 0;              ///< answers that differ from the exact check
   double fast_s = 0, exact_s = 0, broad_s = 0;  ///< s spent by each checker
+  /// Segments with free ends: sampled at 0.01 rad (as the planner's re-check did) and
+  /// certified; `unsound` counts certified segments the sampling found in contact (must be 0).
+  std::uint64_t segments = 0, sampled_free = 0, certified = 0, unsound = 0;
+  double segment_rad = 0.0;  ///< their length (rad)
+  std::uint64_t sampled_checks = 0, certified_checks = 0, distance_queries = 0;
+  double sampled_s = 0, certified_s = 0;  ///< s
 };
 
 /// Checks the same seeded random configurations with each checker.
