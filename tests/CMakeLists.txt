@@ -255,6 +255,24 @@ add_test(NAME cli.collision_bench_ur5 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET
   -DEXPECT_RC=0 -DEXPECT_TEXT=fcl_all_pairs -DREQUIRE=${ARMKIT_SHARED_DIR}/problems/mbm/ur5
   -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
 set_tests_properties(cli.collision_bench_ur5 PROPERTIES LABELS "cli;shared" SKIP_REGULAR_EXPRESSION "skipped:")
+# Issue 32: the paths that touched between the 0.01 rad check points (plan-request, seed 1) are
+# certified and clean when plain FCL samples them at 0.0005 rad (--dense-check fails the run
+# otherwise).
+foreach(case "ur5;table_pick_ur5;0039" "ur5;bookshelf_small_ur5;0097"
+             "panda;bookshelf_small_panda;0002" "panda;bookshelf_small_panda;0077")
+  list(GET case 0 robot)
+  list(GET case 1 family)
+  list(GET case 2 number)
+  set(dir ${ARMKIT_SHARED_DIR}/problems/mbm/${robot}/${family})
+  set(model ${ARMKIT_SHARED_DIR}/robots/vamp_${robot}/${robot})
+  add_test(NAME cli.certified_${family}_${number} COMMAND ${CMAKE_COMMAND}
+    -DARMKIT=$<TARGET_FILE:armkit>
+    -DARGS=plan-request\;--robot\;${model}.urdf\;--srdf\;${model}.srdf\;--scene\;${dir}/scene${number}.yaml\;--request\;${dir}/request${number}.yaml\;--seed\;1\;--dense-check\;0.0005
+    "-DEXPECT_TEXT=rad, certified," -DEXPECT_RC=0 -DREQUIRE=${dir}
+    -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+  set_tests_properties(cli.certified_${family}_${number} PROPERTIES LABELS "cli;shared"
+    SKIP_REGULAR_EXPRESSION "skipped:" TIMEOUT 120)
+endforeach()
 add_test(NAME cli.plan_request_ur5 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DARGS=plan-request\;--robot\;${ARMKIT_SHARED_DIR}/robots/vamp_ur5/ur5.urdf\;--srdf\;${ARMKIT_SHARED_DIR}/robots/vamp_ur5/ur5.srdf\;--scene\;${ARMKIT_SHARED_DIR}/problems/mbm/ur5/box_ur5/scene0003.yaml\;--request\;${ARMKIT_SHARED_DIR}/problems/mbm/ur5/box_ur5/request0003.yaml\;--seed\;3
   -DEXPECT_RC=0 -DEXPECT_TEXT=success -DREQUIRE=${ARMKIT_SHARED_DIR}/problems/mbm/ur5

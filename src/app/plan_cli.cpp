@@ -104,7 +104,8 @@ int plan_request(const PlanRequestOptions& o) {
               run.certified ? "certified" : "not certified", run.clearance_m,
               run.dense_touch > 0 ? ", dense sampling touches" : "", r.message.empty() ? "" : " — ",
               r.message.c_str());
-  return r.success() ? kOk : kJobFailed;
+  // A path the dense check finds touching fails the run.
+  return r.success() && run.dense_touch <= 0 ? kOk : kJobFailed;
 }
 
 struct CollisionBenchOptions {
@@ -177,7 +178,8 @@ void add_planning_commands(CLI::App& app, std::function<int()>& run) {
       ->check(whole_in(0, std::numeric_limits<std::int64_t>::max()));
   pr->add_option("--json", q->json_out, "write the status and path as JSON")->check(file_name());
   pr->add_flag("--sampled-check", q->sampled_check, "final check sampled, not certified");
-  pr->add_option("--dense-check", q->dense_step, "sample the path with plain FCL at this step")
+  pr->add_option("--dense-check", q->dense_step,
+                 "sample the path with plain FCL at this step (a contact fails the run)")
       ->check(number_in(kMinResolution, 0.01));
   pr->callback([q, &run] { run = [q] { return plan_request(*q); }; });
 

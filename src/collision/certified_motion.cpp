@@ -33,6 +33,9 @@ constexpr double kDistanceSlack = 1e-6;
 /// stretch is at most this (m); a longer stretch is split first (docs/benchmark-log.md,
 /// "Certified motions").
 constexpr double kMaxDistanceGrowth = 0.02;
+/// The trees are grown by at most this much (m): a stretch with more motion near something is
+/// split first (a tree grown by much visits most of its nodes).
+constexpr double kMaxTreeGrowth = 0.06;
 /// Straight motions start in stretches over which the joints turn this much together (rad).
 constexpr double kStretchTurn = 0.35;
 
@@ -48,7 +51,7 @@ double prismatic_travel(const RobotModel& m, const Joint& j, const VecX& q0) {
 
 /// Per body and joint of its chain: the largest distance from the joint's axis to a point of the
 /// body in any configuration (1 for a prismatic joint, whose points move as it does). From the
-/// neutral configuration: the body's reach from its own joint (its leaves), then along the chain
+/// neutral configuration: the body's reach from its own joint (its trees), then along the chain
 /// the distance from each axis to the next joint's origin and the fixed distances between them.
 void update_radii(const SceneData& d, CollisionContext::Impl& c) {
   if (c.radii_scene == &d && c.radii_generation == d.generation) return;
@@ -72,13 +75,26 @@ void update_radii(const SceneData& d, CollisionContext::Impl& c) {
       const Vec3 o = X.translation(), w = X.linear() * j.axis;
       double from_axis = 0.0;
       if (k == 0) {
-        for (int g : body.geoms)
-          for (const auto& n : d.geoms[static_cast<size_t>(g)].nodes) {
-            if (n.left >= 0) continue;
+        // The tree's nodes kCut levels down hold all of it (a few dozen balls a geometry).
+        constexpr int kCut = 5;
+        for (int g : body.geoms) {
+          const auto& nodes = d.geoms[static_cast<size_t>(g)].nodes;
+          std::pair<int, int> stack[64];
+          int top = 0;
+          stack[top++] = {0, 0};
+          while (top > 0) {
+            const auto [i, depth] = stack[--top];
+            const auto& n = nodes[static_cast<size_t>(i)];
+            if (n.left >= 0 && depth < kCut) {
+              stack[top++] = {n.left, depth + 1};
+              stack[top++] = {n.right, depth + 1};
+              continue;
+            }
             const Vec3 p = X_WB * n.s.c - o;
             reach = std::max(reach, p.norm() + n.s.r);
             from_axis = std::max(from_axis, w.cross(p).norm() + n.s.r);
           }
+        }
       } else {
         from_axis = w.cross(o_prev - o).norm() + slack + reach;
         reach += (o_prev - o).norm() + slack;
@@ -267,8 +283,8 @@ class Certifier {
   }
 
   /// A pair the trees did not rule out: false when the proof of this stretch ends here.
-  bool unresolved(double growth, StretchProof& p) {
-    if (growth <= kMaxDistanceGrowth) return true;
+  bool unresolved(double growth, StretchProof& p, double cap = kMaxDistanceGrowth) {
+    if (growth <= cap) return true;
     p.split = true;
     return false;
   }
@@ -308,9 +324,15 @@ class Certifier {
     ++c_.distances;
     std::sort(near.begin(), near.end());
     const Pose X_SG = X_SB * g.X_BG;
+    // The leaves not visited are at least `rest` away: past the nearest triangle found, or
+    // past the padding and the motion, which proves the whole stretch.
     double best = std::numeric_limits<double>::infinity();
+    double rest = std::numeric_limits<double>::infinity();
     for (const auto& [lower, id] : near) {
-      if (lower >= best) break;
+      if (lower >= std::min(best, pad_ + motion)) {
+        rest = lower;
+        break;
+      }
       const auto& n = g.nodes[static_cast<size_t>(id)];
       for (int v = n.first; v < n.first + n.count; ++v) {
         const auto& tv = (*g.triangles)[static_cast<size_t>(v)];
@@ -324,7 +346,8 @@ class Certifier {
       p.contact = true;
       return false;
     }
-    if (motion > 0.0) p.proven = std::min(p.proven, h * (best - pad_) / motion * (1.0 - 1e-9));
+    const double dist = std::min(best, rest);
+    if (motion > 0.0) p.proven = std::min(p.proven, h * (dist - pad_) / motion * (1.0 - 1e-9));
     return true;
   }
 
@@ -360,15 +383,15 @@ class Certifier {
           if (!collision_detail::sphere_touches_shape_local(shape, X_SB * geom.bound.c,
                                                             geom.bound.r + pad_ + growth))
             continue;
-          // A tree grown by much visits most of its nodes: a shorter stretch first.
+          if (!unresolved(growth, p, kMaxTreeGrowth)) return false;
+          if (!collision_detail::grown_tree_touches_shape_rel(geom, X_SB, shape, pad_, growth_of))
+            continue;
           if (!unresolved(growth, p)) return false;
           if (geom.triangles && shape.primitive) {
             // A mesh against a primitive: the triangles of the leaves within reach.
             if (!leaves_apart(geom, X_SB, shape, h, growth_of, point_growth, p)) return false;
             continue;
           }
-          if (!collision_detail::grown_tree_touches_shape_rel(geom, X_SB, shape, pad_, growth_of))
-            continue;
           const double dist =
               fcl_distance(geom.geom, collision_detail::geom_pose(d_, c_, g), geom.triangles,
                            shape.geom, shape.X_WS, !shape.primitive);
@@ -431,8 +454,9 @@ class Certifier {
         continue;
       if (grids && collision_detail::grid_range_free(d_, c_, bp, k, c_.cert_lo, c_.cert_hi))
         continue;
-      if (!unresolved(growth, p)) return false;
+      if (!unresolved(growth, p, kMaxTreeGrowth)) return false;
       if (!collision_detail::grown_trees_touch(ga, gb, X_ab, pad_, growth_of)) continue;
+      if (!unresolved(growth, p)) return false;
       const double dist =
           fcl_distance(ga.geom, collision_detail::geom_pose(d_, c_, gi), ga.triangles, gb.geom,
                        collision_detail::geom_pose(d_, c_, gj), gb.triangles);

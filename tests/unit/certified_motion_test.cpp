@@ -12,6 +12,7 @@
 #include "armkit/collision/collision_scene.hpp"
 #include "armkit/collision/fcl_baseline.hpp"
 #include "armkit/core/error.hpp"
+#include "armkit/planning/timed_path.hpp"
 #include "collision_test_support.hpp"
 
 namespace armkit {
@@ -226,6 +227,42 @@ TEST(CertifiedMotion, ThePaddingIsKeptOverTheWholeMotion) {
   s.min_step = 0.0;
   EXPECT_THROW((void)certify_segment(world, ctx, a, b, s), InvalidArgument);
   EXPECT_THROW((void)certify_segment(world, ctx, a, VecX::Zero(2)), InvalidArgument);
+}
+
+TEST(CertifiedMotion, ATimedTrajectoryThroughAThinPostIsNotCertified) {
+  const auto model = wand();
+  CollisionScene world(std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
+  CollisionContext ctx(world);
+  const PlanningGroup group = PlanningGroup::all(*model);
+  TrajectoryLimits limits = group_limits(*model, group);
+  limits.acceleration.setConstant(2.0);
+  const std::vector<VecX> path{VecX::Constant(1, 0.0), VecX::Constant(1, 0.2)};
+  const TimingResult timed = time_path(group, path, limits);
+  ASSERT_TRUE(timed.ok());
+  const CubicTrajectory& tr = timed.trajectory;
+  // Free without the post.
+  EXPECT_TRUE(certify_trajectory(world, ctx, tr, group.positions, path[0]).certified);
+  // The post at 0.105 rad; the trajectory's samples 0.01 rad apart (time steps of 0.01 rad at
+  // the velocity limit) straddle it.
+  const double angle = 0.105;
+  world.add_object(object("post", Vec3(0.32 * std::cos(angle), 0.32 * std::sin(angle), 0.0),
+                          {cylinder(0.0002, 0.02)}));
+  CollisionContext ctx2(world);
+  const MotionCertificate m = certify_trajectory(world, ctx2, tr, group.positions, path[0]);
+  EXPECT_FALSE(m.certified);
+  EXPECT_NEAR(tr.position_at(m.fail_at)[0], angle, 0.01);
+  // The oracle: plain FCL at 0.0005 rad steps of the timed curve finds the contact.
+  FclBaselineChecker fcl(world);
+  bool touches = false;
+  const double T = tr.duration();
+  for (int k = 0; k <= 4000 && !touches; ++k)
+    touches = fcl.in_collision(tr.position_at(T * k / 4000.0));
+  EXPECT_TRUE(touches);
+  // time_path pulls the curve in where it is not certified, and fails here (the line itself
+  // crosses the post).
+  const TimedPathResult checked = time_path(world, group, path, limits);
+  EXPECT_FALSE(checked.ok());
+  EXPECT_THROW((void)certify_trajectory(world, ctx2, tr, {0, 1}, path[0]), InvalidArgument);
 }
 
 }  // namespace
