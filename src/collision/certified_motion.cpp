@@ -264,6 +264,18 @@ class Certifier {
     }
     return true;
   }
+  /// Does the stretch's box of joint values span more than 2 cells a side of the pair's finest
+  /// grid level?
+  bool wider_than_grid(const BodyPair& bp, size_t k) const {
+    const auto* grid = bp.grids[k].get();
+    if (!grid) return false;
+    const double cell = grid->levels.back().cell;
+    for (int u = 0; u < grid->dims; ++u) {
+      const int pos = grid->position[static_cast<size_t>(u)];
+      if (c_.cert_hi[pos] - c_.cert_lo[pos] > 2.0 * cell) return true;
+    }
+    return false;
+  }
   void add(collision_detail::ChainMotion& m, int joint) const {
     const auto u = static_cast<size_t>(joint);
     if (c_.joint_delta[u] != 0.0) m.add(c_.joint_w[u], c_.joint_o[u], c_.joint_delta[u]);
@@ -454,6 +466,13 @@ class Certifier {
         continue;
       if (grids && collision_detail::grid_range_free(d_, c_, bp, k, c_.cert_lo, c_.cert_hi))
         continue;
+      // A pair with a grid (two big links always near each other, a UR5's base and upper arm):
+      // a stretch wider than a few of its finest cells is split, which the grid proves, before
+      // any distance between the two meshes is measured.
+      if (grids && wider_than_grid(bp, k)) {
+        p.split = true;
+        return false;
+      }
       if (!unresolved(growth, p, kMaxTreeGrowth)) return false;
       if (!collision_detail::grown_trees_touch(ga, gb, X_ab, pad_, growth_of)) continue;
       if (!unresolved(growth, p)) return false;
