@@ -146,7 +146,23 @@ double fcl_distance(const FclGeometry& a, const Pose& Xa, bool a_mesh, const Fcl
 /// The exact distance from a triangle (in the shape's frame) to a scene primitive at the origin,
 /// GJK's answer taken a little smaller (its tolerance is relative); 0 when they meet.
 double triangle_distance(const collision_detail::SceneShape& shape, const Vec3& a, const Vec3& b,
-                         const Vec3& c) {
+                         const Vec3& c, double enough) {
+  // A box (a cylinder's caps) is inside each of its faces' half-spaces: the triangle's distance
+  // to one of them, the nearest vertex's, bounds its distance to the shape from below. Beyond
+  // `enough` (the padding and the stretch's motion: the triangle cannot shorten the stretch) it
+  // stands for GJK's answer.
+  {
+    using Kind = collision_detail::SceneShape::Kind;
+    double lower = 0.0;
+    const int axes = shape.kind == Kind::kBox ? 3 : shape.kind == Kind::kCylinder ? 1 : 0;
+    for (int k = 0; k < axes; ++k) {
+      const int i = shape.kind == Kind::kBox ? k : 2;
+      const double half = shape.exact_half[i];
+      lower = std::max(
+          {lower, std::min({a[i], b[i], c[i]}) - half, std::min({-a[i], -b[i], -c[i]}) - half});
+    }
+    if (lower - kDistanceSlack > enough) return lower - kDistanceSlack;
+  }
   static const fcl::detail::GJKSolver_indep<double> solver;
   const Pose I = Pose::Identity();
   double dist = -1.0;
@@ -350,7 +366,7 @@ class Certifier {
         const auto& tv = (*g.triangles)[static_cast<size_t>(v)];
         best = std::min(
             best, triangle_distance(shape, X_SG * tv[0] - shape.offset, X_SG * tv[1] - shape.offset,
-                                    X_SG * tv[2] - shape.offset));
+                                    X_SG * tv[2] - shape.offset, pad_ + motion));
       }
     }
     out_.min_distance = std::min(out_.min_distance, best);
