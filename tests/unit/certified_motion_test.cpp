@@ -258,10 +258,13 @@ TEST(CertifiedMotion, ATimedTrajectoryThroughAThinPostIsNotCertified) {
   for (int k = 0; k <= 4000 && !touches; ++k)
     touches = fcl.in_collision(tr.position_at(T * k / 4000.0));
   EXPECT_TRUE(touches);
-  // time_path pulls the curve in where it is not certified, and fails here (the line itself
-  // crosses the post).
-  const TimedPathResult checked = time_path(world, group, path, limits);
+  // Certified, time_path pulls the curve in where it is not certified and fails here (the line
+  // itself crosses the post).
+  TimedPathSettings certified;
+  certified.certify = true;
+  const TimedPathResult checked = time_path(world, group, path, limits, certified);
   EXPECT_FALSE(checked.ok());
+  EXPECT_FALSE(checked.certified);
   EXPECT_THROW((void)certify_trajectory(world, ctx2, tr, {0, 1}, path[0]), InvalidArgument);
 }
 

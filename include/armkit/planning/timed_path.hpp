@@ -23,10 +23,12 @@ struct TimedPathSettings {
   /// Largest joint change between checked samples of the timed curve (∞-norm, rad or m).
   double resolution_rad = 0.01;
   int max_rounds = 8;  ///< densify-and-retime rounds before giving up
-  /// The timed curve is certified over its whole continuous motion (`certify_trajectory`) after
-  /// the sampled check; where it cannot be, the nearest segment's midpoint is added as for a
-  /// sampled contact. false: the sampled check alone.
-  bool certify = true;
+  /// The timed curve is also certified over its whole continuous motion (`certify_trajectory`)
+  /// after the sampled check; where it cannot be, the nearest segment's midpoint is added as for
+  /// a sampled contact. Off by default: it about doubles a pick-and-place plan's time (a
+  /// trajectory has no straight stretch for the trees' velocity bound), and `validate_plan`
+  /// certifies the executed trajectories anyway.
+  bool certify = false;
 };
 
 /// A timed path and what it took.
