@@ -25,8 +25,8 @@ int view(const ViewOptions& o) {
   check_writable(o.out);
   if (!o.log.empty() && o.execution.empty())
     throw InvalidArgument("view: --log needs --execution (the report of the same run)");
-  viewer_script();  // says first what is missing when armkit was built without node
-  const Plan plan = read_plan_file(o.plan);
+  const Plan plan = read_plan_file(o.plan);  // bad input is said first
+  viewer_script();  // then what is missing when armkit was built without node
   ViewExecution ex;
   if (!o.execution.empty()) {
     ex.report_json = detail::read_file(o.execution);

@@ -38,9 +38,14 @@ add_test(NAME cli.view_log_without_report_exit_2 COMMAND ${CMAKE_COMMAND} -DARMK
 add_test(NAME cli.view_bad_plan_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DARGS=view\;${bad_plan}\;-o\;${out}/never.html -DEXPECT_RC=2 -DEXPECT_TEXT=bad_plan.json
   -P ${expect})
+# A good plan for the missing-script case (a bad one is said first).
+add_test(NAME cli.view_fixture_plan COMMAND armkit plan
+  ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml -o ${out}/view_fixture.plan.json --seed 1)
+set_tests_properties(cli.view_fixture_plan PROPERTIES FIXTURES_SETUP view_fixture_plan LABELS cli)
 add_test(NAME cli.view_missing_script_exit_2 COMMAND ${CMAKE_COMMAND}
   -DARMKIT=${CMAKE_COMMAND}\;-E\;env\;ARMKIT_VIEW_SCRIPT=${out}/no-such-script.js\;$<TARGET_FILE:armkit>
-  -DARGS=view\;${bad_plan}\;-o\;${out}/never.html -DEXPECT_RC=2 -DEXPECT_TEXT=no\ viewer\ script
+  -DARGS=view\;${out}/view_fixture.plan.json\;-o\;${out}/never.html -DEXPECT_RC=2 -DEXPECT_TEXT=no\ viewer\ script
   -P ${expect})
 set_tests_properties(cli.view_output_is_input_exit_2 cli.view_log_without_report_exit_2
   cli.view_bad_plan_exit_2 cli.view_missing_script_exit_2 PROPERTIES LABELS cli)
+set_tests_properties(cli.view_missing_script_exit_2 PROPERTIES FIXTURES_REQUIRED view_fixture_plan)

@@ -6,6 +6,7 @@
 #include <sys/resource.h>
 
 #include <chrono>
+#include <cmath>
 #include <string>
 #include <thread>
 #include <vector>
@@ -45,6 +46,19 @@ TEST(MeshLoading, ReadsAColladaCube) {
     EXPECT_NEAR(v.cwiseAbs().maxCoeff(), 0.05, 1e-7);  // assimp reads floats
 }
 
+// A Z-up Collada file keeps its own axes: assimp's turn to Y-up (in the root node) is not applied,
+// as the URDF's origins assume the file's axes.
+TEST(MeshLoading, AZUpColladaFileKeepsItsAxes) {
+  collision_detail::GeometryCache cache;
+  const auto& m = cache.mesh(Geometry::mesh(kDir + "tall_box_z_up.dae"));
+  ASSERT_EQ(m.vertices.size(), 8u);
+  for (const auto& v : m.vertices) {
+    EXPECT_NEAR(std::abs(v.x()), 0.05, 1e-7);
+    EXPECT_NEAR(std::abs(v.y()), 0.05, 1e-7);
+    EXPECT_NEAR(std::abs(v.z()), 0.2, 1e-7);
+  }
+}
+
 TEST(MeshLoading, AnAssertionInAssimpIsAnError) {
   const std::string e = read_error("dup_line.dae");
   EXPECT_NE(e.find("robot.urdf:7: "), std::string::npos) << e;
@@ -56,7 +70,7 @@ TEST(MeshLoading, AnAssertionInAssimpIsAnError) {
 TEST(MeshLoading, NonFiniteAndFarVerticesAreErrors) {
   EXPECT_NE(read_error("nan_vertex.dae").find("vertex 0 is (nan, nan, nan): not finite"),
             std::string::npos);
-  EXPECT_NE(read_error("far_vertex.dae").find("-5000, 0.05) m: beyond 1000 m"), std::string::npos);
+  EXPECT_NE(read_error("far_vertex.dae").find("(-0.05, -0.05, -5000) m: beyond 1000 m"), std::string::npos);
 }
 
 TEST(MeshLoading, AFileThatAllocatesWithoutBoundStopsUnderOneGigabyte) {
