@@ -2,14 +2,9 @@
 
 #include "traj_cli.hpp"
 
-#include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <optional>
-#include <sstream>
 
 #include "armkit/bench/traj_bench.hpp"
 #include "armkit/core/error.hpp"
@@ -18,122 +13,19 @@
 #include "armkit/model/load.hpp"
 #include "armkit/trajectory/time_parameterization.hpp"
 #include "armkit/trajectory/trajectory_io.hpp"
+#include "armkit/trajectory/waypoints_csv.hpp"
 #include "cli_checks.hpp"
-#include "number.hpp"
 #include "output_file.hpp"
 #include "robot_cli.hpp"
 
 namespace armkit::cli {
 namespace {
 
-using detail::num_text;
-
 int traj_bench(const bench::TrajBenchSettings& opt, const std::string& json_out) {
   const bench::TrajBenchResult r = bench::run_traj_bench(opt);
   bench::print_traj_bench(opt, r);
   if (!json_out.empty()) write_file(json_out, bench::traj_bench_json(opt, r));
   return kOk;
-}
-
-// Waypoints read from a CSV file, with the line of each.
-struct Waypoints {
-  MatX P;                  // one column per waypoint
-  std::vector<int> lines;  // the file line of each column
-  std::vector<std::string> names;
-};
-
-constexpr std::size_t kMaxWaypoints = 1000000;
-constexpr std::size_t kMaxColumns = 64;
-
-// `cell` (spaces around it ignored) as a whole number; nullopt when any of it is not a number.
-std::optional<double> csv_number(const std::string& cell) {
-  const auto first = cell.find_first_not_of(" \t\r");
-  if (first == std::string::npos) return std::nullopt;
-  const auto last = cell.find_last_not_of(" \t\r");
-  const std::string t = cell.substr(first, last - first + 1);
-  char* end = nullptr;
-  const double v = std::strtod(t.c_str(), &end);
-  if (end != t.c_str() + t.size()) return std::nullopt;
-  return v;
-}
-
-// Waypoints from CSV: one waypoint per line, comma-separated numbers, every cell a whole finite
-// number; a first line of names only (no cell a number) is taken as joint names.
-Waypoints read_waypoints_csv(const std::string& file) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(file, ec))
-    throw FileError(file + ": cannot read (it is a directory)");
-  std::ifstream in(file);
-  if (!in) throw FileError(file + ": cannot open");
-  Waypoints w;
-  std::vector<std::vector<double>> rows;
-  std::string line;
-  int lineno = 0;
-  while (std::getline(in, line)) {
-    ++lineno;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (cells.size() > kMaxColumns)
-      throw ParseError({file, lineno, 0}, "more than " + std::to_string(kMaxColumns) + " values");
-    std::vector<double> row;
-    std::size_t numbers = 0;
-    for (const auto& c : cells)
-      if (const auto v = csv_number(c)) {
-        row.push_back(*v);
-        ++numbers;
-      }
-    if (numbers == 0 && rows.empty() && w.names.empty()) {
-      w.names = cells;
-      continue;
-    }
-    for (std::size_t i = 0; i < cells.size(); ++i) {
-      const auto v = csv_number(cells[i]);
-      if (!v)
-        throw ParseError({file, lineno, 0}, "value " + std::to_string(i + 1) +
-                                                ": expected a number, found '" + cells[i] + "'");
-      if (!std::isfinite(*v))
-        throw ParseError({file, lineno, 0}, "value " + std::to_string(i + 1) +
-                                                ": expected a finite number, found '" + cells[i] +
-                                                "'");
-    }
-    if (!rows.empty() && row.size() != rows[0].size())
-      throw ParseError({file, lineno, 0}, "expected " + std::to_string(rows[0].size()) +
-                                              " values, found " + std::to_string(row.size()));
-    if (rows.size() == kMaxWaypoints)
-      throw ParseError({file, lineno, 0},
-                       "more than " + std::to_string(kMaxWaypoints) + " waypoints");
-    rows.push_back(row);
-    w.lines.push_back(lineno);
-  }
-  if (rows.empty()) throw ParseError({file, lineno, 0}, "no waypoints");
-  w.P.resize(static_cast<Eigen::Index>(rows[0].size()), static_cast<Eigen::Index>(rows.size()));
-  for (size_t c = 0; c < rows.size(); ++c)
-    for (size_t r = 0; r < rows[c].size(); ++r)
-      w.P(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[c][r];
-  return w;
-}
-
-// Every waypoint has one value per joint of `chain`, within the joint's limits.
-// @throws ParseError at the waypoint's line.
-void check_waypoints(const std::string& file, const Waypoints& w, const KinematicChain& chain) {
-  const std::vector<std::string> names = limits_from_chain(chain).joint_names;
-  if (w.P.rows() != chain.dof())
-    throw ParseError({file, w.lines.front(), 0}, "expected " + std::to_string(chain.dof()) +
-                                                     " values (one per joint), found " +
-                                                     std::to_string(w.P.rows()));
-  constexpr double kTolerance = 1e-9;  // rad or m: a limit written out and read back
-  for (Eigen::Index c = 0; c < w.P.cols(); ++c)
-    for (Eigen::Index j = 0; j < w.P.rows(); ++j) {
-      const double v = w.P(j, c), lo = chain.lower()[j], hi = chain.upper()[j];
-      if (v < lo - kTolerance || v > hi + kTolerance)
-        throw ParseError({file, w.lines[static_cast<size_t>(c)], 0},
-                         "joint '" + names[static_cast<size_t>(j)] + "' at " + num_text(v) +
-                             " is outside its limits [" + num_text(lo) + ", " + num_text(hi) + "]");
-    }
 }
 
 struct TimeOptions {
@@ -144,8 +36,8 @@ struct TimeOptions {
 int traj_time(const TimeOptions& o) {
   check_not_input({o.waypoints}, {o.out, o.yaml, o.csv});
   for (const auto& out : {o.out, o.yaml, o.csv}) check_writable(out);
-  const Waypoints w = read_waypoints_csv(o.waypoints);
-  const MatX& P = w.P;
+  const WaypointTable w = read_waypoints_csv(o.waypoints);
+  const MatX& P = w.positions;
   const std::vector<std::string>& names = w.names;
   const auto path = resolve_robot_argument(o.robot);
   if (!path) throw FileError(o.robot + ": no such file, and no shipped robot of that name");
