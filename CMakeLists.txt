@@ -38,6 +38,8 @@ find_package(ompl REQUIRED)
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(ArmkitLayer)
+# ARMKIT_SANITIZER (asan-ubsan, tsan) and ARMKIT_FUZZ: see cmake/ArmkitSanitizers.cmake.
+include(ArmkitSanitizers)
 
 add_subdirectory(src/core)
 add_subdirectory(src/io)
@@ -94,6 +96,9 @@ if(ARMKIT_BUILD_BENCH)
 endif()
 if(ARMKIT_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(ARMKIT_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 # After enable_testing(): the firmware directory registers the firmware.build test.
 if(ARMKIT_BUILD_FIRMWARE)

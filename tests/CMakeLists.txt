@@ -442,8 +442,11 @@ set_tests_properties(export.find_package PROPERTIES LABELS export TIMEOUT 300)
 
 add_subdirectory(trajectory)
 
-# Every public header compiles alone, and twice in a row (label unit).
-add_subdirectory(headers)
+# Every public header compiles alone, and twice in a row (label unit); a compile-time check, so
+# not repeated in the sanitizer builds.
+if(NOT ARMKIT_SANITIZER)
+  add_subdirectory(headers)
+endif()
 
 # The IK plugin loader's checks, against tiny plugins: one without the entry (in C: plugin.h is
 # plain C), one with a wrong ABI version, one with 3 joints, one that fits mega6 (6 joints).
@@ -471,3 +474,21 @@ target_compile_definitions(armkit_ik_plugin_tests PRIVATE
   IK_PLUGIN_6_JOINTS="$<TARGET_FILE:test_ik_plugin_6_joints>")
 add_dependencies(armkit_ik_plugin_tests test_ik_plugin_no_entry test_ik_plugin_abi_99
                  test_ik_plugin_3_joints test_ik_plugin_6_joints)
+
+# IK, collision and planning from several threads (files: the shipped mega6); scripts/dev.sh
+# also builds and runs it with ThreadSanitizer.
+find_package(Threads REQUIRED)
+armkit_test(armkit_threads_tests
+  SOURCES unit/threads_test.cpp
+  LABELS "files;threads"
+  LIBS armkit::planning armkit::ik Threads::Threads)
+
+# Soak runs (armkit soak): the return path and the report; a short soak on the simulated arm.
+armkit_test(armkit_soak_tests
+  SOURCES control/soak_test.cpp
+  LABELS unit
+  LIBS armkit::execution nlohmann_json::nlohmann_json)
+add_test(NAME cli.soak_mega6_short COMMAND armkit soak ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml
+  --cycles 3 --quiet --json ${CMAKE_CURRENT_BINARY_DIR}/soak_short.json)
+set_tests_properties(cli.soak_mega6_short PROPERTIES LABELS "cli;files"
+  PASS_REGULAR_EXPRESSION "3 cycles on the sim, 0 failed")

@@ -11,6 +11,7 @@
 #include "ik_cli.hpp"
 #include "plan_cli.hpp"
 #include "robot_cli.hpp"
+#include "soak_cli.hpp"
 #include "task_cli.hpp"
 #ifdef ARMKIT_WITH_HIL
 #include "link_cli.hpp"
@@ -28,6 +29,7 @@ int main(int argc, char** argv) {
   armkit::cli::add_planning_commands(app, run);
   armkit::cli::add_task_commands(app, run);
   armkit::cli::add_control_commands(app, run);
+  armkit::cli::add_soak_command(app, run);
   armkit::cli::add_firmware_commands(app, run);
 #ifdef ARMKIT_WITH_HIL
   armkit::cli::add_link_commands(app, run);

@@ -1,7 +1,7 @@
 # armkit::execution: the rig a plan executes on (model, servos, chain, hardware, controller,
 # safety monitor) built in one call, above the control layer and its drivers.
 armkit_layer(execution
-  SOURCES rig.cpp
+  SOURCES rig.cpp soak.cpp
   PUBLIC armkit::control
   PRIVATE armkit::sim armkit::drivers)
 # The emulator driver (the firmware in simavr on the simulated arm) when armkit::hil is built.
