@@ -45,14 +45,112 @@ main_job() {
     --json "$build/pick_place.execution.json" --log "$build/pick_place.execution.csv"
 }
 
+# The whole test suite, as CI runs it (.ci/run): the Release suite, then the sanitizer jobs
+# (docs/reliability.md), each timed: the suite under AddressSanitizer + UBSan (build-asan, clang),
+# IK, collision and planning from several threads under ThreadSanitizer (build-tsan), and every
+# fuzz target for ARMKIT_FUZZ_SECONDS (default 20) each. ARMKIT_SANITIZERS=0 runs the Release
+# suite alone; `dev.sh asan`, `dev.sh tsan` and `dev.sh fuzz` run one job.
 test_suite() {
   build
-  ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600
+  timed "Release suite" ctest --test-dir "$build" --output-on-failure -j "$jobs" --timeout 600
+  if [ "${ARMKIT_SANITIZERS:-1}" != 0 ]; then
+    timed "ASan+UBSan suite" asan_suite
+    timed "TSan threads test" tsan_test
+    timed "fuzz budgets" fuzz_budgets
+  fi
+}
+
+timed() {  # LABEL COMMAND...: runs the command and says how long it took
+  local label=$1 start=$SECONDS
+  shift
+  "$@"
+  echo "armkit: $label: $((SECONDS - start)) s" >&2
+}
+
+asan_build=${ARMKIT_ASAN_BUILD_DIR:-$root/build-asan}
+tsan_build=${ARMKIT_TSAN_BUILD_DIR:-$root/build-tsan}
+sanitizer_files=$root/cmake/sanitizers
+
+# sanitizer_configure DIR CMAKE-OPTIONS...: a clang build folder at -O1 with line tables (for
+# readable reports), warnings not errors (the Release build holds them).
+sanitizer_configure() {
+  deps
+  local dir=$1 shared=${ARMKIT_SHARED_DIR:-$root/../shared}
+  shift
+  cmake -S "$root" -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG" \
+    -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DARMKIT_WERROR=OFF \
+    -DARMKIT_SHARED_DIR="$shared" "$@" >/dev/null
+}
+
+# The suite with -fsanitize=address,undefined (ARMKIT_SANITIZER=asan-ubsan), the fuzz targets in
+# the same folder; every report fails its test. Label export (an installed consumer project) is
+# left out: it builds a project of its own without the sanitizers.
+asan_suite() {
+  sanitizer_configure "$asan_build" -DARMKIT_SANITIZER=asan-ubsan -DARMKIT_FUZZ=ON
+  cmake --build "$asan_build" -j "$jobs"
+  asan_env ctest --test-dir "$asan_build" --output-on-failure -j "$jobs" --timeout 900 -LE '^export$'
+}
+
+asan_env() {
+  ASAN_OPTIONS=detect_leaks=1:detect_stack_use_after_return=1:strict_string_checks=1 \
+  LSAN_OPTIONS=suppressions=$sanitizer_files/lsan.supp:print_suppressions=0 \
+  UBSAN_OPTIONS=suppressions=$sanitizer_files/ubsan.supp:print_stacktrace=1:halt_on_error=1 \
+    "$@"
+}
+
+# -fsanitize=thread on the libraries the threads test uses, and that test alone.
+tsan_test() {
+  sanitizer_configure "$tsan_build" -DARMKIT_SANITIZER=tsan -DARMKIT_BUILD_BENCH=OFF \
+    -DARMKIT_BUILD_EXAMPLES=OFF -DARMKIT_BUILD_FIRMWARE=OFF -DARMKIT_WITH_SIMAVR=OFF
+  cmake --build "$tsan_build" -j "$jobs" --target armkit_threads_tests
+  TSAN_OPTIONS="suppressions=$sanitizer_files/tsan.supp halt_on_error=1 second_deadlock_stack=1" \
+    "$tsan_build/tests/armkit_threads_tests"
+}
+
+# Every fuzz target for ARMKIT_FUZZ_SECONDS, $jobs at a time, from its seeds and kept crash
+# inputs; what it finds goes to build-asan/fuzz/artifacts/ (keep a crash input as a regression
+# case in fuzz/regressions/TARGET/ once fixed). Any crash, leak, timeout (20 s) or run over 1 GB
+# fails the job.
+fuzz_budgets() {
+  [ -f "$asan_build/fuzz/targets.txt" ] || { sanitizer_configure "$asan_build" \
+    -DARMKIT_SANITIZER=asan-ubsan -DARMKIT_FUZZ=ON; cmake --build "$asan_build" -j "$jobs"; }
+  local seconds=${ARMKIT_FUZZ_SECONDS:-20} out=$asan_build/fuzz/artifacts failed=0 t
+  mkdir -p "$out"
+  local -a running=()
+  while read -r t; do
+    [ -n "$t" ] || continue
+    local dirs=("$asan_build/fuzz/corpus/$t")
+    for d in seeds regressions; do [ -d "$root/fuzz/$d/$t" ] && dirs+=("$root/fuzz/$d/$t"); done
+    asan_env "$asan_build/fuzz/fuzz_$t" -max_total_time="$seconds" -rss_limit_mb=1024 -timeout=20 \
+      -print_final_stats=1 -artifact_prefix="$out/$t-" "${dirs[@]}" >"$out/$t.log" 2>&1 &
+    running+=("$!:$t")
+    if [ ${#running[@]} -ge "$jobs" ]; then
+      wait_fuzzer "${running[0]}" || failed=1
+      running=("${running[@]:1}")
+    fi
+  done <"$asan_build/fuzz/targets.txt"
+  for r in "${running[@]}"; do wait_fuzzer "$r" || failed=1; done
+  return $failed
+}
+
+wait_fuzzer() {  # PID:TARGET
+  local pid=${1%%:*} t=${1#*:}
+  if wait "$pid"; then
+    echo "fuzz $t: $(grep -Eo 'stat::number_of_executed_units: *[0-9]+' "$asan_build/fuzz/artifacts/$t.log" | grep -Eo '[0-9]+$') runs, no finding" >&2
+  else
+    echo "fuzz $t: FOUND A PROBLEM (log: $asan_build/fuzz/artifacts/$t.log)" >&2
+    grep -E "ERROR|SUMMARY|Test unit written" "$asan_build/fuzz/artifacts/$t.log" | head -5 >&2
+    return 1
+  fi
 }
 
 case "${1:-}" in
   main) main_job ;;
   test) test_suite ;;
+  asan) asan_suite ;;
+  tsan) tsan_test ;;
+  fuzz) fuzz_budgets ;;
   deps) deps ;;
   build) build ;;
   *) sed -n '2,8p' "$0" >&2; exit 2 ;;

@@ -733,5 +733,117 @@ TEST(HilRealFirmware, StalledJointTripsTheFollowingError) {
   for (int k = 0; k < 6; ++k) EXPECT_FALSE(dut.pulses().attached[static_cast<std::size_t>(k)]);
 }
 
+// --- Faults of the pots and the link with the real firmware (docs/reliability.md) ---
+
+void expect_all_detached(const HilRig& dut) {
+  for (int k = 0; k < 6; ++k) EXPECT_FALSE(dut.pulses().attached[static_cast<std::size_t>(k)]);
+}
+
+// An open (0 V) or shorted (AVcc) potentiometer latches the pot fault and detaches every servo.
+TEST(HilRealFirmware, AnOpenOrShortedPotLatchesThePotFaultAndDetaches) {
+  REQUIRE_REAL_FW();
+  for (const double volts : {0.0, 5.0}) {
+    auto arm = make_arm();
+    HilRig dut(elf, *arm);
+    FirmwareHost host(dut);
+    ASSERT_TRUE(host.run(0.05));
+    ASSERT_EQ(host.command(proto::kEnable, 0xFF).type, proto::kAck);
+    const std::int32_t hold[6] = {0, 0, 0, 0, 0, 0};
+    for (int k = 0; k < 20; ++k) {
+      host.setpoint(hold);
+      host.run(0.005);
+    }
+    ASSERT_EQ(host.state.mode, proto::kEnabled);
+    dut.force_pot(2, volts);
+    for (int k = 0; k < 40 && host.state.mode != proto::kFault; ++k) {
+      host.setpoint(hold);
+      host.run(0.005);
+    }
+    EXPECT_EQ(host.state.mode, proto::kFault) << volts << " V";
+    EXPECT_NE(host.state.faults & proto::kFaultPot, 0) << volts << " V";
+    host.run(0.01);
+    expect_all_detached(dut);
+  }
+}
+
+// Streams a ramp of joint 0 to `target_urad` at 200 Hz for `seconds`; `mangle` may change each
+// frame before it is sent. Returns the largest joint-0 angle seen (rad).
+template <class Mangle>
+double stream_ramp(HilRig& dut, FirmwareHost& host, const SimArm& arm, std::int32_t target_urad,
+                   double seconds, Mangle mangle) {
+  std::int32_t q[6] = {0, 0, 0, 0, 0, 0};
+  double peak = 0.0;
+  std::vector<std::vector<std::uint8_t>> frames;
+  for (int k = 0; k < static_cast<int>(seconds / 0.005); ++k) {
+    q[0] = std::min(target_urad, q[0] + 2000);
+    proto::Message m{};
+    m.type = proto::kSetpoint;
+    m.seq = host.seq++;
+    for (int j = 0; j < 6; ++j) m.body.setpoint.position[j] = q[j];
+    std::uint8_t f[proto::kMaxFrame];
+    frames.emplace_back(f, f + proto::encode(m, f));
+    mangle(k, frames);  // may hold frames back, swap them or change bytes
+    for (const auto& fr : frames) dut.send(fr.data(), fr.size());
+    frames.clear();
+    host.run(0.005);
+    peak = std::max(peak, truth_of(arm).position[0]);
+  }
+  return peak;
+}
+
+// 1 % of the host's bytes dropped, 1 % with a bit flipped and 1 % sent twice: the damaged frames
+// are dropped (counted in the firmware's rx_errors), the arm follows the intact ones to the
+// target, never past it, and the link watchdog does not trip.
+TEST(HilRealFirmware, CorruptedDroppedAndDuplicatedBytesOnlyDropFrames) {
+  REQUIRE_REAL_FW();
+  auto arm = make_arm();
+  HilRig dut(elf, *arm);
+  FirmwareHost host(dut);
+  ASSERT_TRUE(host.run(0.05));
+  ASSERT_EQ(host.command(proto::kEnable, 0xFF).type, proto::kAck);
+  LinkFaults faults;
+  faults.drop_probability = 0.01;
+  faults.corrupt_probability = 0.01;
+  faults.duplicate_probability = 0.01;
+  faults.seed = 3;
+  dut.set_link_faults(faults);
+  const double peak = stream_ramp(dut, host, *arm, 300000, 2.0, [](int, auto&) {});
+  EXPECT_EQ(host.state.mode, proto::kEnabled);
+  EXPECT_GT(host.state.rx_errors, 10u) << "damaged frames are counted";
+  EXPECT_NEAR(truth_of(*arm).position[0], 0.3, 0.02);
+  EXPECT_LT(peak, 0.3 + 0.02) << "no damaged frame moved the arm past the target";
+  EXPECT_GT(dut.stats().bytes_dropped + dut.stats().bytes_corrupted, 0u);
+}
+
+// Frames swapped in pairs (a late frame after a newer one) are each applied: the arm steps back
+// by one 5 ms setpoint at most and reaches the target; bytes swapped inside a frame fail its CRC
+// and the frame is dropped.
+TEST(HilRealFirmware, ReorderedFramesAreAppliedAndReorderedBytesDropTheFrame) {
+  REQUIRE_REAL_FW();
+  auto arm = make_arm();
+  HilRig dut(elf, *arm);
+  FirmwareHost host(dut);
+  ASSERT_TRUE(host.run(0.05));
+  ASSERT_EQ(host.command(proto::kEnable, 0xFF).type, proto::kAck);
+  std::vector<std::uint8_t> held;
+  const double peak = stream_ramp(
+      dut, host, *arm, 200000, 1.5, [&](int k, std::vector<std::vector<std::uint8_t>>& f) {
+        if (k % 10 == 3) {  // hold this frame back, send it after the next one
+          held = f.back();
+          f.clear();
+        } else if (k % 10 == 4) {
+          f.push_back(held);
+        } else if (k % 10 == 7) {  // two bytes of the body swapped
+          auto& fr = f.back();
+          std::size_t i = 2;
+          while (fr[i] == fr[i + 1]) ++i;  // two different bytes before the delimiter
+          std::swap(fr[i], fr[i + 1]);
+        }
+      });
+  EXPECT_EQ(host.state.mode, proto::kEnabled);
+  EXPECT_NEAR(truth_of(*arm).position[0], 0.2, 0.02);
+  EXPECT_LT(peak, 0.2 + 0.02);
+  EXPECT_GE(host.state.rx_errors, 12u) << "every frame with swapped bytes is dropped";
+}
 }  // namespace
 }  // namespace armkit
