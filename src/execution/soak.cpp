@@ -44,9 +44,25 @@ double worst_place_mm(const ExecutionReport& r) {
   return worst;
 }
 
+// The least-squares slope of the place error over the cycles (mm per cycle): drift shows here
+// rather than in two single cycles' noise.
+double place_error_slope(const SoakReport& r) {
+  const auto n = static_cast<double>(r.per_cycle.size());
+  if (n < 2) return 0.0;
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (size_t i = 0; i < r.per_cycle.size(); ++i) {
+    const double x = static_cast<double>(i), y = r.per_cycle[i].place_error_mm;
+    sx += x;
+    sy += y;
+    sxx += x * x;
+    sxy += x * y;
+  }
+  return (n * sxy - sx * sy) / (n * sxx - sx * sx);
+}
+
 std::string number(double v) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4f", v);
+  std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
 }
 
@@ -128,6 +144,7 @@ std::string soak_report_to_json(const SoakReport& r) {
   };
   j += "  \"peak_rss_mb\": " + at(&SoakCycle::peak_rss_mb) + ",\n";
   j += "  \"place_error_mm\": " + at(&SoakCycle::place_error_mm) + ",\n";
+  j += "  \"place_error_slope_mm_per_cycle\": " + number(place_error_slope(r)) + ",\n";
   j += "  \"per_cycle\": [";
   for (size_t i = 0; i < r.per_cycle.size(); ++i) {
     const SoakCycle& c = r.per_cycle[i];

@@ -93,6 +93,7 @@ TEST(Soak, ReportJsonHasFirstMiddleAndLast) {
   EXPECT_DOUBLE_EQ(j["peak_rss_mb"]["middle"].get<double>(), 52.0);
   EXPECT_DOUBLE_EQ(j["peak_rss_mb"]["last"].get<double>(), 54.0);
   EXPECT_NEAR(j["place_error_mm"]["last"].get<double>(), 0.4, 1e-9);
+  EXPECT_NEAR(j["place_error_slope_mm_per_cycle"].get<double>(), 0.1, 1e-9);
   EXPECT_EQ(j["per_cycle"].size(), 5u);
   EXPECT_EQ(j["per_cycle"][4]["fault"], "plan: safety: \"following\" error");
 }

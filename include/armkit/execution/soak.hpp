@@ -56,7 +56,8 @@ double peak_rss_mb();
 SoakReport soak(const Plan& plan, ExecutionRig& rig, const SoakSettings& settings);
 
 /// The report as JSON (format "armkit_soak" version 1): `cycles`, `failed`, `peak_rss_mb` and
-/// `place_error_mm` at the first, middle and last cycle, and every cycle's values.
+/// `place_error_mm` at the first, middle and last cycle, `place_error_slope_mm_per_cycle` (the
+/// least-squares trend of the place error: drift), and every cycle's values.
 std::string soak_report_to_json(const SoakReport& report);
 
 }  // namespace armkit
