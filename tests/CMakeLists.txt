@@ -485,8 +485,8 @@ armkit_test(armkit_threads_tests
 
 # Soak runs (armkit soak): the return path and the report; a short soak on the simulated arm.
 armkit_test(armkit_soak_tests
-  SOURCES control/soak_test.cpp
-  LABELS unit
+  SOURCES control/soak_test.cpp control/link_loss_test.cpp
+  LABELS files
   LIBS armkit::execution nlohmann_json::nlohmann_json)
 add_test(NAME cli.soak_mega6_short COMMAND armkit soak ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml
   --cycles 3 --quiet --json ${CMAKE_CURRENT_BINARY_DIR}/soak_short.json)
