@@ -492,3 +492,6 @@ add_test(NAME cli.soak_mega6_short COMMAND armkit soak ${PROJECT_SOURCE_DIR}/sce
   --cycles 3 --quiet --json ${CMAKE_CURRENT_BINARY_DIR}/soak_short.json)
 set_tests_properties(cli.soak_mega6_short PROPERTIES LABELS "cli;files"
   PASS_REGULAR_EXPRESSION "3 cycles on the sim, 0 failed")
+armkit_cli_cases(0
+    "soak_zero_cycles_exit_2|2|--cycles: must be in [1, 100000], got 0|soak;${PICK_PLACE};--cycles;0"
+    "soak_serial_driver_exit_2|2|soak --driver: 'serial': expected sim or hil|soak;${PICK_PLACE};--driver;serial")

@@ -28,9 +28,10 @@ int soak_command(const SoakOptions& o) {
   check_writable(o.json);
   check_not_input({o.scenario}, {o.json});
   RigSettings rs;
-  rs.driver = o.driver == "hil" ? RigDriver::kEmulator : rig_driver_from_string(o.driver);
-  if (rs.driver == RigDriver::kSerial)
-    throw InvalidArgument("soak --driver: sim or hil (the firmware in the emulator)");
+  if (o.driver != "sim" && o.driver != "hil" && o.driver != "emulator")
+    throw InvalidArgument("soak --driver: '" + o.driver +
+                          "': expected sim or hil (the firmware in the emulator)");
+  rs.driver = o.driver == "sim" ? RigDriver::kSim : RigDriver::kEmulator;
   if (rs.driver == RigDriver::kEmulator) rs.firmware = built_firmware(o.firmware, ".elf");
   const Scenario s = load_scenario(o.scenario);
   ScenarioPlanOptions po;
