@@ -30,7 +30,8 @@ function(armkit_fuzzer name)
   endforeach()
   add_test(NAME fuzz.${name} COMMAND fuzz_${name} -runs=0 -rss_limit_mb=1024 -timeout=20 ${dirs})
   set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz TIMEOUT 300
-    WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
+    WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}"
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${ARMKIT_SANITIZER_DIR}/lsan.supp")
   set(ARMKIT_FUZZ_TARGETS ${ARMKIT_FUZZ_TARGETS} ${name} PARENT_SCOPE)
 endfunction()
 
