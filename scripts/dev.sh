@@ -84,12 +84,15 @@ sanitizer_configure() {
 }
 
 # The suite with -fsanitize=address,undefined (ARMKIT_SANITIZER=asan-ubsan), the fuzz targets in
-# the same folder; every report fails its test. Label export (an installed consumer project) is
-# left out: it builds a project of its own without the sanitizers.
+# the same folder; every report fails its test. Left out: label export (an installed consumer
+# project, built without the sanitizers) and the tests that assert a wall-clock budget (planning
+# within 1 s), which the Release suite checks: the sanitized code runs 5-50x slower.
+asan_timed_tests='Scenario\.EveryShippedMega6ScenarioPlans|PlanningInvalid\.EnclosedGoalTimesOut'
 asan_suite() {
   sanitizer_configure "$asan_build" -DARMKIT_SANITIZER=asan-ubsan -DARMKIT_FUZZ=ON
   cmake --build "$asan_build" -j "$jobs"
-  asan_env ctest --test-dir "$asan_build" --output-on-failure -j "$jobs" --timeout 900 -LE '^export$'
+  asan_env ctest --test-dir "$asan_build" --output-on-failure -j "$jobs" --timeout 900 \
+    -LE '^export$' -E "$asan_timed_tests"
 }
 
 asan_env() {
