@@ -39,6 +39,8 @@ find_package(ompl REQUIRED)
 
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(ArmkitLayer)
+# ARMKIT_SANITIZER (asan-ubsan, tsan) and ARMKIT_FUZZ: see cmake/ArmkitSanitizers.cmake.
+include(ArmkitSanitizers)
 
 add_subdirectory(src/core)
 add_subdirectory(src/io)
@@ -102,6 +104,9 @@ endif()
 # The Python module `armkit` (pybind11; off with a message when pybind11 or Python is missing).
 if(ARMKIT_PYTHON)
   add_subdirectory(python)
+endif()
+if(ARMKIT_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 # After enable_testing(): the firmware directory registers the firmware.build test.
 if(ARMKIT_BUILD_FIRMWARE)
