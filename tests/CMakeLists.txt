@@ -421,6 +421,13 @@ add_test(NAME cli.execute_log_replaced_whole COMMAND ${CMAKE_COMMAND} -DARMKIT=$
   -DSCENARIO=${PICK_PLACE} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/execute_log_replaced
   -P ${PROJECT_SOURCE_DIR}/tests/cli/log_replaced.cmake)
 set_tests_properties(cli.execute_log_replaced_whole PROPERTIES LABELS "cli;files")
+# `kill -9` during `plan`, again and again at moments spread over the run, the write included:
+# the output is the previous plan or a complete new one, never a torn file.
+add_test(NAME cli.plan_killed_leaves_previous_or_new COMMAND bash
+  ${PROJECT_SOURCE_DIR}/tests/cli/kill_during_write.sh $<TARGET_FILE:armkit> ${PICK_PLACE}
+  ${CMAKE_CURRENT_BINARY_DIR}/plan_killed 12)
+set_tests_properties(cli.plan_killed_leaves_previous_or_new PROPERTIES LABELS "cli;files"
+  PASS_REGULAR_EXPRESSION "12 kills: ")
 add_test(NAME bench.control_smoke COMMAND armkit control-bench --quick --trials 2
   --json ${CMAKE_CURRENT_BINARY_DIR}/control_smoke.json)
 set_tests_properties(bench.control_smoke PROPERTIES LABELS "bench;files" PASS_REGULAR_EXPRESSION "Table 1")
