@@ -180,6 +180,7 @@ armkit_test(armkit_task_tests
   SOURCES task/task_test.cpp
   LABELS files
   LIBS armkit::task nlohmann_json::nlohmann_json)
+target_include_directories(armkit_task_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/task)
 armkit_test(armkit_task_shared_tests
   SOURCES task/task_shared_test.cpp
   LABELS shared

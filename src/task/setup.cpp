@@ -2,6 +2,11 @@
 // collision world with the scene, the objects and the gripper; and the start configuration.
 
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <sstream>
 
 #include "task_detail.hpp"
 
@@ -206,6 +211,61 @@ ScenarioJoints scenario_joints(const RobotModel& model, const std::string& tip) 
 
 namespace armkit {
 
+namespace {
+
+/// The nearest link at or above `tip` through fixed joints that has collision geometry (the
+/// robot's own gripper, a flange), with the tip's pose in its frame in `X_GT`; -1 when none.
+int geometry_link(const RobotModel& m, int tip, Pose& X_GT) {
+  X_GT = Pose::Identity();
+  for (int l = tip;;) {
+    if (!m.link(l).collisions.empty()) return l;
+    const int j = m.link(l).parent_joint;
+    if (j < 0 || m.joint(j).is_movable()) return -1;
+    X_GT = m.joint(j).X_PJ * X_GT;
+    l = m.joint(j).parent_link;
+  }
+}
+
+/// The points that bound a shape in its link's frame: a box's corners, the corners of a
+/// cylinder's or a sphere's bounding box, an STL mesh's vertices (ASCII or binary); none for
+/// other mesh formats.
+std::vector<Vec3> hull_points(const Geometry& g) {
+  std::vector<Vec3> local;
+  const auto corners = [&](const Vec3& half) {
+    for (int k = 0; k < 8; ++k)
+      local.emplace_back((k & 1 ? 1 : -1) * half.x(), (k & 2 ? 1 : -1) * half.y(),
+                         (k & 4 ? 1 : -1) * half.z());
+  };
+  if (g.type == GeometryType::kBox) corners(0.5 * g.size);
+  if (g.type == GeometryType::kCylinder) corners(Vec3(g.size.x(), g.size.x(), 0.5 * g.size.y()));
+  if (g.type == GeometryType::kSphere) corners(Vec3::Constant(g.size.x()));
+  if (g.type == GeometryType::kMesh) {
+    std::ifstream in(g.mesh_path, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::uint32_t n = 0;
+    if (bytes.size() >= 84) std::memcpy(&n, bytes.data() + 80, 4);
+    if (bytes.size() >= 84 && bytes.size() == 84 + 50 * static_cast<size_t>(n)) {
+      for (size_t t = 0; t < n; ++t)
+        for (size_t v = 0; v < 3; ++v) {
+          float xyz[3];
+          std::memcpy(xyz, bytes.data() + 84 + 50 * t + 12 * (v + 1), sizeof xyz);
+          local.emplace_back(xyz[0], xyz[1], xyz[2]);
+        }
+    } else if (bytes.rfind("solid", 0) == 0) {
+      std::istringstream text(bytes);
+      std::string word;
+      Vec3 p;
+      while (text >> word)
+        if (word == "vertex" && text >> p.x() >> p.y() >> p.z()) local.push_back(p);
+    }
+    for (Vec3& p : local) p = p.cwiseProduct(g.mesh_scale);
+  }
+  for (Vec3& p : local) p = g.X_LG * p;
+  return local;
+}
+
+}  // namespace
+
 std::string describe_tool(const Scenario& s) {
   const GripperSpec& g = s.gripper;
   char buf[512];
@@ -216,7 +276,41 @@ std::string describe_tool(const Scenario& s) {
   };
   const Vec3 t = s.X_tip_tcp.translation();
   const Vec3 r = rpy_from_rotation(s.X_tip_tcp.linear()) + Vec3::Zero();  // no "-0"
-  line("tool on %s\n", s.tip.empty() ? "the default tip" : s.tip.c_str());
+  std::string tip = s.tip;
+  RobotModelPtr m;
+  if (!s.robot_file.empty()) m = load_robot(s.robot_file, LoadOptions{});
+  if (m && tip.empty()) tip = task_detail::default_tip(*m);
+  line("tool on %s\n", tip.empty() ? "the default tip" : tip.c_str());
+  Pose X_GT;
+  const int gl = m && m->find_link(tip) ? geometry_link(*m, m->link_index(tip), X_GT) : -1;
+  if (gl >= 0 && m->link(gl).name != tip) {
+    // Where the tip (and the TCP) sit on the robot's own hardware at the end of the arm.
+    const Vec3 p = X_GT.translation();
+    const Vec3 c = (X_GT * s.X_tip_tcp).translation();
+    line(
+        "  tip       %s at [%.4g, %.4g, %.4g] m in the frame of %s (the link that carries the "
+        "hardware it is on: %zu collision shape(s)); the TCP at [%.4g, %.4g, %.4g] m there\n",
+        tip.c_str(), p.x(), p.y(), p.z(), m->link(gl).name.c_str(), m->link(gl).collisions.size(),
+        c.x(), c.y(), c.z());
+  } else if (gl >= 0) {
+    line("  tip       %s carries its own collision geometry\n", tip.c_str());
+  }
+  if (gl >= 0) {
+    // How far that hardware reaches along the TCP's z (out of the tool), from the TCP.
+    const Pose X_CG = (X_GT * s.X_tip_tcp).inverse();
+    double lo = 0.0, hi = 0.0;
+    bool any = false;
+    for (const Geometry& shape : m->link(gl).collisions)
+      for (const Vec3& p : hull_points(shape)) {
+        const double z = (X_CG * p).z();
+        lo = any ? std::min(lo, z) : z;
+        hi = any ? std::max(hi, z) : z;
+        any = true;
+      }
+    if (any)
+      line("  hardware  %s's geometry spans TCP z %.4g to %.4g m: it ends %.4g m %s the TCP\n",
+           m->link(gl).name.c_str(), lo, hi, std::abs(hi), hi >= 0 ? "beyond" : "short of");
+  }
   line("  TCP       xyz [%.4g, %.4g, %.4g] m, rpy [%.4g, %.4g, %.4g] rad in the tip link's frame\n",
        t.x(), t.y(), t.z(), r.x(), r.y(), r.z());
   line(

@@ -2,15 +2,20 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <sstream>
 #include <string>
 
+#include "armkit/collision/collision_scene.hpp"
 #include "armkit/plan/plan_io.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
+#include "task_detail.hpp"
 #include "test_support.hpp"
 
 namespace armkit {
@@ -483,6 +488,122 @@ TEST(ScenarioErrors, StartStateNeedsAnSrdfAndAStateItHas) {
   ASSERT_EQ(errors.size(), 1u) << ::testing::PrintToString(errors);
   EXPECT_NE(errors[0].find("start_state: a named state needs the robot's SRDF"), std::string::npos)
       << errors[0];
+}
+
+}  // namespace
+}  // namespace armkit
+
+namespace armkit {
+namespace {
+
+// The fingers are bodies at the opening's width, checked like links: a pin where the open left
+// finger is at the start (mid-length, 25.5 mm across from the TCP) and where the palm (behind the
+// fingers) is not puts the start in collision with that finger only. With a narrower opening, or
+// closed on the 20 mm part, the same finger clears it.
+TEST(ScenarioErrors, AnOpenFingerHitsWhatThePalmClears) {
+  const Scenario s = load_scenario(write_scenario("fingers.yaml", kGood));
+  task_detail::Setup st = task_detail::make_setup(s);
+  std::vector<std::string> errors;
+  const VecX q = task_detail::start_configuration(s, st, errors);
+  ASSERT_TRUE(errors.empty()) << ::testing::PrintToString(errors);
+  const Vec3 pin = st.link_pose(q, st.tip) * st.X_tip_tcp * Vec3(0, 0.0255, -0.0175);
+  char entry[160];
+  std::snprintf(entry, sizeof entry, "  - {id: pin, sphere: 0.002, xyz: [%.6f, %.6f, %.6f]}\n",
+                pin.x(), pin.y(), pin.z());
+  std::string text = kGood;
+  text.insert(text.find("scene:\n") + 7, entry);
+  const auto hit = check_scenario(write_scenario("finger_pin.yaml", text));
+  ASSERT_EQ(hit.size(), 1u) << ::testing::PrintToString(hit);
+  EXPECT_NE(hit[0].find("start configuration is in collision"), std::string::npos) << hit[0];
+  EXPECT_NE(hit[0].find("finger_left"), std::string::npos) << hit[0];
+  EXPECT_NE(hit[0].find("pin"), std::string::npos) << hit[0];
+  EXPECT_EQ(hit[0].find("palm"), std::string::npos) << hit[0];
+  EXPECT_EQ(hit[0].find("finger_right"), std::string::npos) << hit[0];
+  // Open to 30 mm the left finger spans 15 to 21 mm across: clear of the pin (23.5 to 27.5 mm).
+  std::string narrow = text;
+  narrow.replace(narrow.find("open_width: 0.045"), 17, "open_width: 0.030");
+  EXPECT_TRUE(check_scenario(write_scenario("finger_pin_narrow.yaml", narrow)).empty());
+  // In the pipeline's world: open the finger hits the pin, closed on the part it does not.
+  task_detail::Setup with_pin =
+      task_detail::make_setup(load_scenario(write_scenario("finger_pin.yaml", text)));
+  CollisionContext ctx(*with_pin.world);
+  with_pin.set_gap(s.gripper.open_width);
+  EXPECT_TRUE(with_pin.world->in_collision(ctx, q));
+  with_pin.set_gap(0.02);
+  EXPECT_FALSE(with_pin.world->in_collision(ctx, q));
+}
+
+// The corner-contact warning: every grasp the pipeline makes of a box or a cylinder closes square
+// (no warning); a closing turned off the faces makes the gap wider than the object across them,
+// which warns beyond 1 mm at the object's line.
+TEST(ScenarioErrors, AGraspThatClosesOnCornersWarns) {
+  const Scenario s = load_scenario(write_scenario("corner.yaml", kGood));
+  const ScenarioShape& part = s.objects.at(0);  // a 20 mm square box
+  const auto grasps = task_detail::grasp_candidates(part.geometry, part.geometry.X_LG,
+                                                    GraspStrategy::kTopDown, s.gripper);
+  ASSERT_FALSE(grasps.empty());
+  for (const auto& g : grasps) EXPECT_EQ(task_detail::gap_warning(part, g), "");
+  // The first grasp turned about the approach by `deg`: the fingers close on two corners.
+  auto turned = [&](double deg) {
+    task_detail::Grasp g = grasps[0];
+    g.X_WT.linear() =
+        g.X_WT.linear() * Eigen::AngleAxisd(deg * std::numbers::pi / 180, Vec3::UnitZ());
+    const Mat3 R = part.geometry.X_LG.linear();
+    g.width = task_detail::extent_along(part.geometry, R, g.X_WT.linear().col(1));
+    g.across = task_detail::thickness_across(part.geometry, R, g.X_WT.linear().col(1));
+    return task_detail::gap_warning(part, g);
+  };
+  // 1°: 20.35 mm, within the millimetre.
+  EXPECT_EQ(turned(1.0), "");
+  // 10°: 20 mm · (cos 10° + sin 10°) = 23.17 mm.
+  const std::string w = turned(10.0);
+  EXPECT_EQ(w, part.where.str() +
+                   ": warning: the fingers close on 'part' to 0.02317 m, wider than its 0.02 m "
+                   "across the faces they touch (corner contact: a real gripper may not hold it)");
+  EXPECT_NE(w.find(":" + std::to_string(line_of(kGood, "{id: part")) + ":"), std::string::npos)
+      << w;
+  // A lying cylinder (radius 10 mm, 40 mm long) closed 30° off square to its axis: 37.3 mm on a
+  // 20 mm diameter.
+  ScenarioShape rod = part;
+  rod.id = "rod";
+  rod.geometry = Geometry::cylinder(0.01, 0.04, part.geometry.X_LG);
+  rod.geometry.X_LG.linear() = Eigen::AngleAxisd(std::numbers::pi / 2, Vec3::UnitX()).matrix();
+  const auto rod_grasps = task_detail::grasp_candidates(rod.geometry, rod.geometry.X_LG,
+                                                        GraspStrategy::kTopDown, s.gripper);
+  ASSERT_FALSE(rod_grasps.empty());
+  for (const auto& g : rod_grasps) EXPECT_EQ(task_detail::gap_warning(rod, g), "");
+  task_detail::Grasp g = rod_grasps[0];
+  const Vec3 axis = rod.geometry.X_LG.linear().col(2);
+  const Vec3 y = g.X_WT.linear().col(1);
+  const Vec3 off = (std::cos(std::numbers::pi / 6) * (y - y.dot(axis) * axis).normalized() +
+                    std::sin(std::numbers::pi / 6) * axis);
+  g.width = task_detail::extent_along(rod.geometry, rod.geometry.X_LG.linear(), off);
+  g.across = task_detail::thickness_across(rod.geometry, rod.geometry.X_LG.linear(), off);
+  EXPECT_NE(task_detail::gap_warning(rod, g).find("close on 'rod' to 0.03732 m, wider than its "
+                                                  "0.02 m"),
+            std::string::npos)
+      << task_detail::gap_warning(rod, g);
+}
+
+}  // namespace
+}  // namespace armkit
+
+namespace armkit {
+namespace {
+
+// Where mega6's tool0 sits on its gripper: 75 mm beyond the flange link, whose collision mesh is
+// the physical palm and fingers (robots/mega6, tools/mega6gen), 10 mm short of the fingertips.
+TEST(Scenario, TheToolSaysWhereTheTipSitsOnTheRobotsHardware) {
+  const std::string d = describe_tool(load_scenario(write_scenario("tip.yaml", kGood)));
+  EXPECT_NE(d.find("tool on tool0\n"), std::string::npos) << d;
+  EXPECT_NE(d.find("tip       tool0 at [0, 0, 0.075] m in the frame of flange"), std::string::npos)
+      << d;
+  EXPECT_NE(d.find("the TCP at [0, 0, 0.075] m there"), std::string::npos) << d;
+  // The flange mesh reaches from the flange's face to the fingertips, 10 mm beyond tool0.
+  EXPECT_NE(d.find("hardware  flange's geometry spans TCP z -0.075 to 0.01 m: it ends 0.01 m "
+                   "beyond the TCP"),
+            std::string::npos)
+      << d;
 }
 
 }  // namespace
