@@ -608,3 +608,45 @@ TEST(Scenario, TheToolSaysWhereTheTipSitsOnTheRobotsHardware) {
 
 }  // namespace
 }  // namespace armkit
+
+namespace armkit {
+namespace {
+
+// The pipeline's collision checks see the fingers at each stage's opening: two pins beside the
+// part, 27 mm either side along the closing direction (y) and lower than the palm comes down, stand
+// where the open fingers reach on the approach: the grasp fails there, naming the fingers and the
+// pins (mega6 reaches this part top-down only closing along y). Opened to 30 mm (fingers 15 to
+// 21 mm across) the same job plans and validates: the fingers pass inside the pins, close on the
+// part and lift it.
+TEST(Scenario, TheOpenFingersHitPinsThePalmClears) {
+  std::string text = kGood;
+  text.insert(text.find("scene:\n") + 7,
+              "  - {id: pin_a, box: [0.002, 0.002, 0.03], xyz: [0.2, 0.177, 0.016]}\n"
+              "  - {id: pin_b, box: [0.002, 0.002, 0.03], xyz: [0.2, 0.123, 0.016]}\n");
+  const auto file = write_scenario("pins.yaml", text);
+  ASSERT_TRUE(check_scenario(file).empty()) << ::testing::PrintToString(check_scenario(file));
+  const Plan hit = plan_scenario(load_scenario(file));
+  ASSERT_FALSE(hit.success);
+  ASSERT_TRUE(hit.failure);
+  EXPECT_EQ(hit.failure->stage, "grasp");
+  const std::string& why = hit.failure->reason;
+  EXPECT_NE(why.find("approach: collision"), std::string::npos) << why;
+  EXPECT_NE(why.find("gripper/finger_left"), std::string::npos) << why;
+  EXPECT_NE(why.find("gripper/finger_right"), std::string::npos) << why;
+  EXPECT_NE(why.find("pin_a"), std::string::npos) << why;
+  EXPECT_EQ(why.find("palm"), std::string::npos) << why;
+  std::string narrow = text;
+  narrow.replace(narrow.find("open_width: 0.045"), 17, "open_width: 0.030");
+  const Plan plan = plan_scenario(load_scenario(write_scenario("pins_narrow.yaml", narrow)));
+  ASSERT_TRUE(plan.success) << (plan.failure ? plan.failure->stage + ": " + plan.failure->reason
+                                             : "");
+  EXPECT_EQ(plan.validation, "");
+  ASSERT_GE(plan.segments.size(), 3u);
+  EXPECT_EQ(plan.segments[1].kind, SegmentKind::kApproach);
+  EXPECT_NEAR(plan.segments[1].gap, 0.030, 1e-12);  // open
+  EXPECT_EQ(plan.segments[2].kind, SegmentKind::kLift);
+  EXPECT_NEAR(plan.segments[2].gap, 0.02, 1e-12);  // closed on the part
+}
+
+}  // namespace
+}  // namespace armkit
