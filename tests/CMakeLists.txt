@@ -235,6 +235,10 @@ add_test(NAME cli.version COMMAND armkit --version)
 set_tests_properties(cli.version PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION "armkit [0-9]+\\.[0-9]+")
 add_test(NAME cli.model_info_mega6 COMMAND armkit model info mega6 --torque-budget)
 set_tests_properties(cli.model_info_mega6 PROPERTIES LABELS "cli;files" PASS_REGULAR_EXPRESSION "torque budget")
+add_test(NAME cli.model_info_mega6_scenario_tool COMMAND armkit model info mega6 --scenario
+  ${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml)
+set_tests_properties(cli.model_info_mega6_scenario_tool PROPERTIES LABELS "cli;files"
+  PASS_REGULAR_EXPRESSION "tip       tool0 at \\[0, 0, 0.075\\] m in the frame of flange.*hardware  flange's geometry spans TCP z -0.075 to 0.01 m")
 add_test(NAME cli.fk_mega6 COMMAND armkit fk mega6 --joints 0,0,0,0,0,0 --json)
 set_tests_properties(cli.fk_mega6 PROPERTIES LABELS "cli;files" PASS_REGULAR_EXPRESSION "\"xyz\"")
 add_test(NAME cli.bad_file_exit_2 COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
