@@ -285,11 +285,16 @@ std::string describe_tool(const Scenario& s) {
   const int gl = m && m->find_link(tip) ? geometry_link(*m, m->link_index(tip), X_GT) : -1;
   if (gl >= 0 && m->link(gl).name != tip) {
     // Where the tip (and the TCP) sit on the robot's own hardware at the end of the arm.
-    const Vec3 p = X_GT.translation();
-    const Vec3 c = (X_GT * s.X_tip_tcp).translation();
+    // Values within a nanometre of zero print as 0 (no 1e-17 from the joints' rotations).
+    const auto clean = [](Vec3 v) {
+      for (int i = 0; i < 3; ++i) v[i] = std::abs(v[i]) < 1e-9 ? 0.0 : v[i];
+      return v;
+    };
+    const Vec3 p = clean(X_GT.translation());
+    const Vec3 c = clean((X_GT * s.X_tip_tcp).translation());
     line(
-        "  tip       %s at [%.4g, %.4g, %.4g] m in the frame of %s (the link that carries the "
-        "hardware it is on: %zu collision shape(s)); the TCP at [%.4g, %.4g, %.4g] m there\n",
+        "  tip       %s at [%.4g, %.4g, %.4g] m in the frame of %s (the nearest link with "
+        "collision geometry: %zu shape(s)); the TCP at [%.4g, %.4g, %.4g] m there\n",
         tip.c_str(), p.x(), p.y(), p.z(), m->link(gl).name.c_str(), m->link(gl).collisions.size(),
         c.x(), c.y(), c.z());
   } else if (gl >= 0) {
