@@ -13,7 +13,6 @@
 #include "armkit/collision/collision_model.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/paths.hpp"
-#include "armkit/core/random.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "armkit/kinematics/torque_budget.hpp"
 #include "armkit/model/load.hpp"
@@ -85,28 +84,7 @@ int model_info(const RobotArgs& a, bool budget, double payload, const std::strin
   if (!scenario.empty() && !json) std::cout << describe_tool(load_scenario(scenario)) << "\n";
   const RobotModelPtr m = load(a);
   const KinematicChainPtr chain = chain_of(m, a);
-  TreeWorkspace tws(*m);
-  ChainWorkspace cws(*chain);
-  // Reach: largest distance of the TCP from the first joint's axis over random samples (for an arm
-  // with a vertical base axis, the horizontal reach).
-  double reach = 0.0;
-  {
-    VecX q = chain->neutral();
-    SplitMix64 rng{1};
-    for (int k = 0; k < 20000; ++k) {
-      for (int i = 0; i < chain->dof(); ++i) {
-        const double u = rng.uniform();
-        const double lo = chain->is_continuous(i) ? -std::numbers::pi : chain->lower()[i];
-        const double hi = chain->is_continuous(i) ? std::numbers::pi : chain->upper()[i];
-        q[i] = lo + u * (hi - lo);
-      }
-      forward_kinematics(*chain, cws, q);
-      if (chain->elements().empty()) break;
-      const Vec3 d = cws.X_WT.translation() - cws.p_WE[0];
-      const Vec3 axis = cws.R_WE[0].col(2);
-      reach = std::max(reach, (d - d.dot(axis) * axis).norm());
-    }
-  }
+  const double reach = sampled_reach(*chain);
   nlohmann::json out;
   out["robot"] = m->name();
   out["file"] = m->provenance().source_file;

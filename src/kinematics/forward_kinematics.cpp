@@ -1,8 +1,10 @@
 #include "armkit/kinematics/forward_kinematics.hpp"
 
 #include <cmath>
+#include <numbers>
 
 #include "armkit/core/check.hpp"
+#include "armkit/core/random.hpp"
 #include "armkit/core/sincos.hpp"
 
 namespace armkit {
@@ -228,6 +230,27 @@ void forward_kinematics_rigid(const RobotModel& model, TreeWorkspace& ws,
                   ws.steps[static_cast<size_t>(rs.joint)], joint_value(joints, j, q),
                   ws.X_RL[static_cast<size_t>(j.child_link)]);
   }
+}
+
+double sampled_reach(const KinematicChain& chain, int samples, std::uint64_t seed) {
+  if (chain.elements().empty()) return 0.0;
+  ChainWorkspace ws(chain);
+  VecX q = chain.neutral();
+  SplitMix64 rng{seed};
+  double reach = 0.0;
+  for (int k = 0; k < samples; ++k) {
+    for (int i = 0; i < chain.dof(); ++i) {
+      const double u = rng.uniform();
+      const double lo = chain.is_continuous(i) ? -std::numbers::pi : chain.lower()[i];
+      const double hi = chain.is_continuous(i) ? std::numbers::pi : chain.upper()[i];
+      q[i] = lo + u * (hi - lo);
+    }
+    forward_kinematics(chain, ws, q);
+    const Vec3 d = ws.X_WT.translation() - ws.p_WE[0];
+    const Vec3 axis = ws.R_WE[0].col(2);
+    reach = std::max(reach, (d - d.dot(axis) * axis).norm());
+  }
+  return reach;
 }
 
 }  // namespace armkit

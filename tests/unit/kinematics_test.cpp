@@ -309,4 +309,24 @@ TEST(KinematicChain, BadLinksAreClearErrors) {
 }
 
 }  // namespace
+// A turntable (z) carrying a 0.3 m arm with an elbow (y) and a 0.2 m forearm: the TCP is at most
+// 0.3 + 0.2 cos(q2) from the base axis, 0.5 m at q2 = 0, which the samples come within 1e-6 of.
+TEST(SampledReach, IsTheLargestDistanceFromTheFirstAxis) {
+  const auto model = load_urdf_string(R"(<robot name="reach">
+  <link name="base"/><link name="arm"/><link name="forearm"/><link name="tcp"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" velocity="1" effort="1"/></joint>
+  <joint name="j2" type="revolute"><parent link="arm"/><child link="forearm"/>
+    <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" velocity="1" effort="1"/></joint>
+  <joint name="t" type="fixed"><parent link="forearm"/><child link="tcp"/><origin xyz="0.2 0 0"/></joint>
+</robot>)",
+                                      "reach.urdf");
+  const auto chain = KinematicChain::extract(model, "base", "tcp");
+  const double reach = sampled_reach(*chain);
+  EXPECT_LE(reach, 0.5 + 1e-12);
+  EXPECT_NEAR(reach, 0.5, 1e-6);
+  EXPECT_LE(sampled_reach(*chain, 100), reach);  // the first 100 of the same draws
+  EXPECT_EQ(sampled_reach(*chain, 0), 0.0);
+}
+
 }  // namespace armkit

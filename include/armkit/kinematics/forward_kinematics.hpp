@@ -43,6 +43,11 @@ void jacobian(const KinematicChain& chain, ChainWorkspace& ws, const Eigen::Ref<
 void jacobian_from_last_fk(const KinematicChain& chain, ChainWorkspace& ws,
                            JacobianFrame frame = JacobianFrame::kWorld);
 
+/// The chain's reach (m): the largest distance of the TCP from the first joint's axis over
+/// `samples` configurations drawn uniformly within the limits (continuous joints over ±π) from
+/// `seed`; for an arm with a vertical base axis, its horizontal reach. 0 for a chain of no joints.
+double sampled_reach(const KinematicChain& chain, int samples = 20000, std::uint64_t seed = 1);
+
 /// Per-thread scratch space for forward kinematics of every link of a model.
 struct TreeWorkspace {
   explicit TreeWorkspace(const RobotModel& model);
