@@ -24,7 +24,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const auto file = armkit::fuzz::write_input(data, size, name_for(data, size));
   armkit::fuzz::run_reader([&] {
     armkit::collision_detail::GeometryCache cache;
-    (void)cache.mesh(file.string(), armkit::Vec3::Ones());
+    (void)cache.mesh(armkit::Geometry::mesh(file.string()));
   });
   return 0;
 }
