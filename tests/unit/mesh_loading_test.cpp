@@ -70,16 +70,32 @@ TEST(MeshLoading, AnAssertionInAssimpIsAnError) {
 TEST(MeshLoading, NonFiniteAndFarVerticesAreErrors) {
   EXPECT_NE(read_error("nan_vertex.dae").find("vertex 0 is (nan, nan, nan): not finite"),
             std::string::npos);
-  EXPECT_NE(read_error("far_vertex.dae").find("(-0.05, -0.05, -5000) m: beyond 1000 m"), std::string::npos);
+  EXPECT_NE(read_error("far_vertex.dae").find("(-0.05, -0.05, -5000) m: beyond 1000 m"),
+            std::string::npos);
 }
+
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define ARMKIT_TEST_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define ARMKIT_TEST_ASAN 1
+#endif
 
 TEST(MeshLoading, AFileThatAllocatesWithoutBoundStopsUnderOneGigabyte) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string e = read_error("memory_bomb.dae");
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+#ifdef ARMKIT_TEST_ASAN
+  // Under AddressSanitizer the reader's address-space limit stops the sanitizer's own runtime
+  // first, so the reader ends without an answer: still a refusal that names the file.
+  EXPECT_NE(e.find("memory_bomb.dae: cannot read mesh: "), std::string::npos) << e;
+#else
   EXPECT_NE(e.find("memory_bomb.dae: cannot read mesh: reading it needs more than"),
             std::string::npos)
       << e;
+#endif
   EXPECT_LT(s, 20.0);
   rusage children{};
   ASSERT_EQ(getrusage(RUSAGE_CHILDREN, &children), 0);
