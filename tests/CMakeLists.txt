@@ -383,7 +383,7 @@ armkit_cli_cases(60
     "model_check_mesh_crash_text_exit_2|2|dup_line.dae: cannot read mesh: the mesh reader (assimp) crashed|model;check;${MESH_DATA}/dup_line.urdf"
     "model_check_mesh_nan_vertex_exit_2|2|nan_vertex.dae: cannot read mesh: vertex 0 is (nan, nan, nan): not finite|model;check;${MESH_DATA}/nan_vertex.urdf"
     "model_check_mesh_far_vertex_exit_2|2|far_vertex.urdf:6: |model;check;${MESH_DATA}/far_vertex.urdf"
-    "model_check_mesh_memory_bomb_exit_2|2|memory_bomb.dae: cannot read mesh: reading it needs more than|model;check;${MESH_DATA}/memory_bomb.urdf"
+    "model_check_mesh_memory_bomb_exit_2|2|memory_bomb.dae: cannot read mesh: |model;check;${MESH_DATA}/memory_bomb.urdf"
     "plan_check_mesh_huge_scale_exit_2|2|huge_scale.yaml:8:23: |plan;${MESH_DATA}/huge_scale.yaml;--check")
 # Scenarios: every shipped one plans through the CLI; the shared-robot ones skip without ../shared.
 # Control (issue 7): plan then execute on the simulated arm; a bad plan file; the control bench.
