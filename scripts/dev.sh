@@ -107,9 +107,10 @@ sanitizer_configure() {
 
 # The suite with -fsanitize=address,undefined (ARMKIT_SANITIZER=asan-ubsan), the fuzz targets in
 # the same folder; every report fails its test. Left out: label export (an installed consumer
-# project, built without the sanitizers) and the tests that assert a wall-clock budget (planning
-# within 1 s), which the Release suite checks: the sanitized code runs 5-50x slower.
-asan_timed_tests='Scenario\.EveryShippedMega6ScenarioPlans|PlanningInvalid\.EnclosedGoalTimesOut'
+# project, built without the sanitizers), the tests that assert a wall-clock budget (planning
+# within 1 s) and the kill -9 test (14 whole plans), which the Release suite runs: the sanitized
+# code runs 5-50x slower.
+asan_timed_tests='Scenario\.EveryShippedMega6ScenarioPlans|PlanningInvalid\.EnclosedGoalTimesOut|cli\.plan_killed_leaves_previous_or_new'
 asan_suite() {
   sanitizer_configure "$asan_build" -DARMKIT_SANITIZER=asan-ubsan -DARMKIT_FUZZ=ON
   cmake --build "$asan_build" -j "$jobs"
