@@ -106,16 +106,19 @@ sanitizer_configure() {
 }
 
 # The suite with -fsanitize=address,undefined (ARMKIT_SANITIZER=asan-ubsan), the fuzz targets in
-# the same folder; every report fails its test. Left out: label export (an installed consumer
-# project, built without the sanitizers), the tests that assert a wall-clock budget (planning
-# within 1 s) and the kill -9 test (14 whole plans), which the Release suite runs: the sanitized
-# code runs 5-50x slower.
+# the same folder; every report fails its test. The sanitized code runs 5-50x slower, so to keep
+# the whole CI run under 45 minutes on 2 cores this job leaves out what the Release suite runs on
+# the same code with bigger inputs or other programs: labels export (an installed consumer
+# project), shared (the UR5 and Panda jobs of ../shared, minutes each here; mega6 and the unit
+# robots take the same code paths), bench (benchmark smoke runs), python and browser (an
+# uninstrumented interpreter and browser), the tests that assert a wall-clock budget (planning
+# within 1 s) and the kill -9 test (14 whole plans).
 asan_timed_tests='Scenario\.EveryShippedMega6ScenarioPlans|PlanningInvalid\.EnclosedGoalTimesOut|cli\.plan_killed_leaves_previous_or_new'
 asan_suite() {
   sanitizer_configure "$asan_build" -DARMKIT_SANITIZER=asan-ubsan -DARMKIT_FUZZ=ON
   cmake --build "$asan_build" -j "$jobs"
   asan_env ctest --test-dir "$asan_build" --output-on-failure -j "$jobs" --timeout 900 \
-    -LE '^export$' -E "$asan_timed_tests"
+    -LE '^(export|shared|bench|python|browser)$' -E "$asan_timed_tests"
 }
 
 asan_env() {
