@@ -7,6 +7,7 @@
 
 #include "armkit/core/error.hpp"
 #include "armkit/core/paths.hpp"
+#include "armkit/core/text.hpp"
 #include "file.hpp"
 
 namespace armkit {
@@ -32,29 +33,6 @@ const std::string& script_checked(const std::string& script) {
       throw InvalidArgument("page_html: the script contains \"</script\"; it cannot be inlined");
   }
   return script;
-}
-
-std::string html_escape(const std::string& text) {
-  std::string out;
-  for (char ch : text) {
-    switch (ch) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += ch;
-    }
-  }
-  return out;
 }
 
 }  // namespace
@@ -86,7 +64,7 @@ std::string page_html(const std::string& title, const std::string& data_json,
       "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
       "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
       "<title>";
-  page += html_escape(title);
+  page += xml_escape(title);
   page += "</title>\n</head>\n<body>\n<script type=\"application/json\" id=\"armkit-data\">";
   page += json_safe(data_json);
   page += "</script>\n<script>\n";
