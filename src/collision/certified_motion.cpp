@@ -260,25 +260,8 @@ class Certifier {
   /// `motion_free` takes them; false when a prismatic joint moves (the velocity bound is for
   /// turning joints).
   bool straight_axes(double h) {
-    const RobotModel& model = scene_.model();
-    const int nj = model.num_joints();
-    c_.joint_delta.assign(static_cast<size_t>(nj), 0.0);
-    c_.joint_w.resize(static_cast<size_t>(nj));
-    c_.joint_o.resize(static_cast<size_t>(nj));
-    for (int ji = 0; ji < nj; ++ji) {
-      const Joint& j = model.joint(ji);
-      const int pi = j.is_mimic() ? model.joint(j.mimic.master).position_index : j.position_index;
-      if (j.type == JointType::kFixed || pi < 0) continue;
-      const double delta = h * c_.cert_dir[pi] * (j.is_mimic() ? j.mimic.multiplier : 1.0);
-      if (delta == 0.0) continue;
-      if (j.type == JointType::kPrismatic) return false;
-      const auto u = static_cast<size_t>(ji);
-      const Pose& X = c_.tree.X_RL[static_cast<size_t>(j.child_link)];
-      c_.joint_delta[u] = delta;
-      c_.joint_w[u] = X.linear() * j.axis;
-      c_.joint_o[u] = X.translation();
-    }
-    return true;
+    return collision_detail::set_joint_motion(scene_.model(), c_,
+                                              [&](int p) { return h * c_.cert_dir[p]; });
   }
   /// Does the stretch's box of joint values span more than 2 cells a side of the pair's finest
   /// grid level?

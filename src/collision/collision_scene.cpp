@@ -662,24 +662,8 @@ bool CollisionScene::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
   using collision_detail::ChainMotion;
   // Each moving joint's half change and axis (world frame, at the middle). The bound is for
   // turning joints: a prismatic joint that moves leaves the motion unproven.
-  const int nj = model.num_joints();
-  c.joint_delta.assign(static_cast<size_t>(nj), 0.0);
-  c.joint_w.resize(static_cast<size_t>(nj));
-  c.joint_o.resize(static_cast<size_t>(nj));
-  for (int ji = 0; ji < nj; ++ji) {
-    const Joint& j = model.joint(ji);
-    const int p = j.is_mimic() ? model.joint(j.mimic.master).position_index : j.position_index;
-    if (j.type == JointType::kFixed || p < 0) continue;
-    const double multiplier = j.is_mimic() ? j.mimic.multiplier : 1.0;
-    const double delta = 0.5 * (q_b[p] - q_a[p]) * multiplier;
-    if (delta == 0.0) continue;
-    if (j.type == JointType::kPrismatic) return false;
-    const auto u = static_cast<size_t>(ji);
-    const Pose& X = c.tree.X_RL[static_cast<size_t>(j.child_link)];
-    c.joint_delta[u] = delta;
-    c.joint_w[u] = X.linear() * j.axis;
-    c.joint_o[u] = X.translation();
-  }
+  if (!collision_detail::set_joint_motion(model, c, [&](int p) { return 0.5 * (q_b[p] - q_a[p]); }))
+    return false;
   auto add = [&](ChainMotion& m, const collision_detail::AncestorJoint& a) {
     const auto u = static_cast<size_t>(a.joint);
     if (c.joint_delta[u] != 0.0) m.add(c.joint_w[u], c.joint_o[u], c.joint_delta[u]);

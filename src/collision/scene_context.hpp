@@ -78,5 +78,31 @@ const Pose& geom_pose(const SceneData& d, CollisionContext::Impl& c, int g);
 bool grid_range_free(const SceneData& d, CollisionContext::Impl& c, const BodyPair& bp, size_t k,
                      const Eigen::Ref<const VecX>& q_a, const Eigen::Ref<const VecX>& q_b);
 
+/// Each moving joint's half change over a stretch (`half(p)` for the position p it follows, times
+/// a mimic's multiplier) and its axis and origin in the world frame at the poses in `c.tree`, into
+/// c.joint_delta, c.joint_w and c.joint_o; false when a prismatic joint moves (the motion bound is
+/// for turning joints).
+template <class HalfChange>
+bool set_joint_motion(const RobotModel& model, CollisionContext::Impl& c, HalfChange half) {
+  const int nj = model.num_joints();
+  c.joint_delta.assign(static_cast<size_t>(nj), 0.0);
+  c.joint_w.resize(static_cast<size_t>(nj));
+  c.joint_o.resize(static_cast<size_t>(nj));
+  for (int ji = 0; ji < nj; ++ji) {
+    const Joint& j = model.joint(ji);
+    const int p = j.is_mimic() ? model.joint(j.mimic.master).position_index : j.position_index;
+    if (j.type == JointType::kFixed || p < 0) continue;
+    const double delta = half(p) * (j.is_mimic() ? j.mimic.multiplier : 1.0);
+    if (delta == 0.0) continue;
+    if (j.type == JointType::kPrismatic) return false;
+    const auto u = static_cast<size_t>(ji);
+    const Pose& X = c.tree.X_RL[static_cast<size_t>(j.child_link)];
+    c.joint_delta[u] = delta;
+    c.joint_w[u] = X.linear() * j.axis;
+    c.joint_o[u] = X.translation();
+  }
+  return true;
+}
+
 }  // namespace collision_detail
 }  // namespace armkit
