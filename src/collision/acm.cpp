@@ -5,7 +5,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <sstream>
+#include <string_view>
 
 #include "armkit/collision/collision_scene.hpp"
 #include "armkit/core/enum_names.hpp"
@@ -231,6 +233,48 @@ std::uint64_t model_hash(const RobotModel& model, const AcmComputeOptions& o) {
   return h;
 }
 
+// A cache file as `compute_acm` writes it (`to_yaml`, then the end marker), read line by line: a
+// tenth of the YAML reader's time. Nothing when a line is not in that form, a name is quoted or
+// no link of `model`, or no pair is listed: the YAML reader then decides.
+std::optional<AllowedCollisionMatrix> read_cache_lines(const RobotModel& model,
+                                                       std::string_view text) {
+  constexpr std::string_view kHead = "# armkit allowed-collision matrix\ndisable_collisions:\n",
+                             kEnd = "# end\n",
+                             kL1 = "  - {link1: ", kL2 = ", link2: ", kR = ", reason: ";
+  if (!text.starts_with(kHead) || !text.ends_with(kEnd)) return std::nullopt;
+  text = text.substr(kHead.size(), text.size() - kHead.size() - kEnd.size());
+  auto field = [&text](std::string_view before, char stop, std::string_view& out) {
+    if (!text.starts_with(before)) return false;
+    text.remove_prefix(before.size());
+    const auto end = text.find(stop);
+    if (end == std::string_view::npos || end == 0) return false;
+    out = text.substr(0, end);
+    text.remove_prefix(end);
+    return true;
+  };
+  auto plain = [](std::string_view n) {
+    return std::all_of(n.begin(), n.end(), [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.' ||
+             c == '/';
+    });
+  };
+  AllowedCollisionMatrix acm(model);
+  int pairs = 0;
+  while (!text.empty()) {
+    std::string_view n1, n2, why;
+    if (!field(kL1, ',', n1) || !field(kL2, ',', n2) || !field(kR, '}', why) ||
+        !text.starts_with("}\n") || !plain(n1) || !plain(n2) || !plain(why))
+      return std::nullopt;
+    text.remove_prefix(2);
+    const auto a = model.find_link(std::string(n1)), b = model.find_link(std::string(n2));
+    if (!a || !b || *a == *b) return std::nullopt;
+    acm.set(*a, *b, reason_from(std::string(why)));
+    ++pairs;
+  }
+  if (pairs == 0) return std::nullopt;
+  return acm;
+}
+
 std::filesystem::path default_cache_dir() {
   if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x)
     return std::filesystem::path(x) / "armkit" / "acm";
@@ -260,6 +304,7 @@ AllowedCollisionMatrix compute_acm(const RobotModelPtr& model, const AcmComputeO
         ss << in.rdbuf();
         const std::string text = ss.str();
         const std::string end = "# end\n";
+        if (auto fast = read_cache_lines(*model, text)) return *std::move(fast);
         // Only a complete file (it ends with the marker written last) is used.
         try {
           if (text.size() >= end.size() &&

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cerrno>
 #include <cmath>
@@ -127,7 +128,20 @@ void ByteHasher::update(const void* data, std::size_t n) {
     rounds(block_);
     pending_ = 0;
   }
-  for (; n >= 32; p += 32, n -= 32) rounds(p);
+  // The lanes stay in registers over the whole blocks (the same rounds as `rounds`).
+  std::uint64_t l0 = lane_[0], l1 = lane_[1], l2 = lane_[2], l3 = lane_[3];
+  for (; n >= 32; p += 32, n -= 32) {
+    std::uint64_t w[4];
+    std::memcpy(w, p, 32);
+    l0 = round_of(l0, w[0]);
+    l1 = round_of(l1, w[1]);
+    l2 = round_of(l2, w[2]);
+    l3 = round_of(l3, w[3]);
+  }
+  lane_[0] = l0;
+  lane_[1] = l1;
+  lane_[2] = l2;
+  lane_[3] = l3;
   if (n > 0) std::memcpy(block_, p, n);
   pending_ = n;
 }
@@ -366,10 +380,20 @@ bool SetupCacheStore::read_tree(std::uint64_t key, SphereTree& out) {
   std::string nodes;
   if (ok) {
     nodes.resize(nn * 48);
-    out.triangles.resize(nt);  // Eigen vectors: not zeroed before the read fills them
-    ok = pull(fd, nodes.data(), nodes.size(), at, h) &&
-         pull(fd, static_cast<void*>(out.triangles.data()), nt * 72, at, h) &&
-         h.finish() == checksum && nodes_into(nodes, out);
+    ok = pull(fd, nodes.data(), nodes.size(), at, h);
+    // The triangles come in parts through a buffer small enough to stay in the processor's
+    // cache: the checksum reads each part there, and the tree's vector is written once (a
+    // `resize` would zero it first, a pass over 10^7 bytes for a big mesh).
+    constexpr std::uint64_t kPart = 4096;
+    const std::unique_ptr<std::array<Vec3, 3>[]> part(new std::array<Vec3, 3>[kPart]);
+    out.triangles.clear();
+    out.triangles.reserve(nt);
+    for (std::uint64_t done = 0; ok && done < nt; done += kPart) {
+      const std::uint64_t k = std::min(kPart, nt - done);
+      ok = pull(fd, static_cast<void*>(part.get()), k * 72, at, h);
+      if (ok) out.triangles.insert(out.triangles.end(), part.get(), part.get() + k);
+    }
+    ok = ok && h.finish() == checksum && nodes_into(nodes, out);
   }
   if (ok) ::futimens(fd, nullptr);  // recently used: trimmed last
   ::close(fd);

@@ -408,5 +408,60 @@ TEST(SetupCache, AcmKeyFollowsTheMeshContent) {
   fs::remove_all(dir);
 }
 
+// The ACM's cache file as compute_acm writes it is read line by line; a file edited into another
+// form, or naming a link the robot lacks, goes to the YAML reader, and one that reader refuses is
+// sampled again: every form gives what the YAML reader gives, or the sampled matrix.
+TEST(SetupCache, AcmFileReadLineByLineAsTheYamlReaderReadsIt) {
+  const auto dir = fresh("setup_cache_acm_lines");
+  const auto model = test::planar_arm(3);
+  AcmComputeOptions o;
+  o.samples = 200;
+  o.cache_dir = dir;
+  const auto sampled = compute_acm(model, o);
+  const auto files = files_in(dir);
+  ASSERT_EQ(files.size(), 1u);
+  auto same = [&](const AllowedCollisionMatrix& a, const AllowedCollisionMatrix& b) {
+    for (int i = 0; i < model->num_links(); ++i)
+      for (int k = 0; k < model->num_links(); ++k)
+        if (a.reason(i, k) != b.reason(i, k)) return false;
+    return true;
+  };
+  auto with_file = [&](const std::string& text) {
+    {
+      std::ofstream out(files[0], std::ios::binary | std::ios::trunc);
+      out << text;
+    }
+    return compute_acm(model, o);
+  };
+  const std::string head = "# armkit allowed-collision matrix\ndisable_collisions:\n";
+  // The written form, with a pair changed: read back as written (not sampled).
+  const std::string edited = head +
+                             "  - {link1: base, link2: link1, reason: Adjacent}\n"
+                             "  - {link1: link1, link2: link3, reason: Always}\n# end\n";
+  const auto a = with_file(edited);
+  EXPECT_EQ(a.reason(model->link_index("link1"), model->link_index("link3")),
+            AllowedReason::kAlways);
+  EXPECT_EQ(a.num_allowed(), 2);
+  EXPECT_TRUE(same(a, AllowedCollisionMatrix::from_yaml(*model, edited, "edited")));
+  // Other forms of the same YAML: the YAML reader's result.
+  for (const std::string& yaml :
+       {head + "  - {link2: link3, link1: link1, reason: Always}\n# end\n",
+        head + "  - {link1: \"link1\", link2: link3, reason: Always}\n# end\n",
+        head + "  - {link1: link1, link2: link3}\n# end\n",
+        head + "  - {link1: link1,  link2: link3, reason: Always}\n# end\n"}) {
+    EXPECT_TRUE(same(with_file(yaml), AllowedCollisionMatrix::from_yaml(*model, yaml, "y")))
+        << yaml;
+  }
+  // Damaged: an unknown link, a line cut short, bytes that are no YAML, no pair, no end marker.
+  for (const std::string& bad :
+       {head + "  - {link1: link1, link2: link9, reason: Always}\n# end\n",
+        head + "  - {link1: link1, link2: li\n# end\n", head + "  - {link1: [\x01\n# end\n",
+        head + "# end\n", head + "  - {link1: link1, link2: link3, reason: Always}\n"}) {
+    EXPECT_TRUE(same(with_file(bad), sampled)) << bad;
+    EXPECT_TRUE(same(compute_acm(model, o), sampled)) << bad;  // and rewritten
+  }
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace armkit
