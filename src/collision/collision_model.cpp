@@ -133,6 +133,7 @@ void SceneData::add_geom(int owner, int link, const Pose& X_LG, const Geometry& 
   rg.geom = make_fcl_geometry(*cache, g);
   const Pose X_BG = X_ref_link[static_cast<size_t>(link)] * X_LG;
   const auto& tree = cache->sphere_tree(g, kLeafRadius);
+  rg.nodes.reserve(tree.nodes.size());
   for (auto n : tree.nodes) {
     n.s.c = X_BG * n.s.c;
     rg.nodes.push_back(n);

@@ -1,6 +1,7 @@
 #include "setup_cache.hpp"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -331,6 +332,17 @@ int SetupCacheStore::open_checked(Kind kind, std::uint64_t key, std::uint64_t& b
 
 namespace {
 
+// Asks for the 2 MiB pages of the memory a big tree's triangles are about to fill (the whole
+// pages inside it): with 4 kB pages, faulting in the 10^8 bytes of a robot's trees is most of a
+// warm set-up's time. Only advice: the kernel may keep small pages.
+void prefer_huge_pages(void* data, std::size_t bytes) {
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto at = reinterpret_cast<std::uintptr_t>(data);
+  const std::uintptr_t first = (at + kHuge - 1) & ~(kHuge - 1), end = (at + bytes) & ~(kHuge - 1);
+  if (end > first)
+    (void)::madvise(reinterpret_cast<void*>(first), end - first, MADV_HUGEPAGE);  // NOLINT
+}
+
 // Reads exactly `n` bytes at `at` (then moved past them) into `dst`, hashed into `h`.
 bool pull(int fd, void* dst, std::size_t n, std::uint64_t& at, ByteHasher& h) {
   auto* p = static_cast<char*>(dst);
@@ -384,10 +396,11 @@ bool SetupCacheStore::read_tree(std::uint64_t key, SphereTree& out) {
     // The triangles come in parts through a buffer small enough to stay in the processor's
     // cache: the checksum reads each part there, and the tree's vector is written once (a
     // `resize` would zero it first, a pass over 10^7 bytes for a big mesh).
-    constexpr std::uint64_t kPart = 4096;
+    constexpr std::uint64_t kPart = 1024;  // 72 kB: from the heap, not a mapping of its own
     const std::unique_ptr<std::array<Vec3, 3>[]> part(new std::array<Vec3, 3>[kPart]);
     out.triangles.clear();
     out.triangles.reserve(nt);
+    prefer_huge_pages(out.triangles.data(), nt * 72);
     for (std::uint64_t done = 0; ok && done < nt; done += kPart) {
       const std::uint64_t k = std::min(kPart, nt - done);
       ok = pull(fd, static_cast<void*>(part.get()), k * 72, at, h);
