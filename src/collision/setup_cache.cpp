@@ -42,6 +42,14 @@ std::uint64_t round_of(std::uint64_t h, std::uint64_t w) {
   return std::rotl(h ^ (w * kP1), 29) * kP2;
 }
 
+// One 32-byte block's step of a lane: the two halves of the 128-bit product of two words, each
+// mixed with a constant or the lane, folded (one multiplication for 16 bytes).
+__extension__ using U128 = unsigned __int128;
+std::uint64_t fold_of(std::uint64_t a, std::uint64_t b) {
+  const U128 m = static_cast<U128>(a) * b;
+  return static_cast<std::uint64_t>(m) ^ static_cast<std::uint64_t>(m >> 64);
+}
+
 std::uint64_t avalanche(std::uint64_t h) {
   h = (h ^ (h >> 30)) * kP2;
   h = (h ^ (h >> 27)) * kP3;
@@ -114,7 +122,7 @@ std::filesystem::path default_dir() {
 }  // namespace
 
 ByteHasher::ByteHasher(std::uint64_t seed, std::size_t total)
-    : lane_{seed ^ kP1, seed ^ kP2, seed ^ kP3, seed + total}, total_(total) {}
+    : lane_{seed ^ kP1, seed ^ kP2}, total_(total) {}
 
 void ByteHasher::update(const void* data, std::size_t n) {
   const auto* p = static_cast<const unsigned char*>(data);
@@ -129,35 +137,29 @@ void ByteHasher::update(const void* data, std::size_t n) {
     rounds(block_);
     pending_ = 0;
   }
-  // The lanes stay in registers over the whole blocks (the same rounds as `rounds`).
-  std::uint64_t l0 = lane_[0], l1 = lane_[1], l2 = lane_[2], l3 = lane_[3];
+  // The lanes stay in registers over the whole blocks (the same steps as `rounds`).
+  std::uint64_t l0 = lane_[0], l1 = lane_[1];
   for (; n >= 32; p += 32, n -= 32) {
     std::uint64_t w[4];
     std::memcpy(w, p, 32);
-    l0 = round_of(l0, w[0]);
-    l1 = round_of(l1, w[1]);
-    l2 = round_of(l2, w[2]);
-    l3 = round_of(l3, w[3]);
+    l0 = fold_of(w[0] ^ kP1, w[1] ^ l0);
+    l1 = fold_of(w[2] ^ kP3, w[3] ^ l1);
   }
   lane_[0] = l0;
   lane_[1] = l1;
-  lane_[2] = l2;
-  lane_[3] = l3;
   if (n > 0) std::memcpy(block_, p, n);
   pending_ = n;
 }
 
 void ByteHasher::rounds(const unsigned char* p) {
-  for (int k = 0; k < 4; ++k) {
-    std::uint64_t w;
-    std::memcpy(&w, p + 8 * static_cast<std::size_t>(k), 8);
-    lane_[k] = round_of(lane_[k], w);
-  }
+  std::uint64_t w[4];
+  std::memcpy(w, p, 32);
+  lane_[0] = fold_of(w[0] ^ kP1, w[1] ^ lane_[0]);
+  lane_[1] = fold_of(w[2] ^ kP3, w[3] ^ lane_[1]);
 }
 
 std::uint64_t ByteHasher::finish() const {
-  std::uint64_t h = avalanche(lane_[0]) ^ std::rotl(avalanche(lane_[1]), 17) ^
-                    std::rotl(avalanche(lane_[2]), 34) ^ std::rotl(avalanche(lane_[3]), 51);
+  std::uint64_t h = avalanche(lane_[0]) ^ std::rotl(avalanche(lane_[1]), 29);
   for (std::size_t i = 0; i < pending_; ++i) h = round_of(h, block_[i]);
   return avalanche(h ^ total_);
 }

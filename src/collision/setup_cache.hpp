@@ -21,7 +21,8 @@ namespace armkit::collision_detail {
 struct TriangleMesh;
 struct SphereTree;
 
-/// A 64-bit hash of bytes (four lanes of 8-byte words, then the tail), seeded.
+/// A 64-bit hash of bytes (two lanes over 32-byte blocks, a 128-bit product per 16 bytes, then
+/// the tail), seeded.
 std::uint64_t hash_bytes(const void* data, std::size_t n, std::uint64_t seed);
 
 /// `hash_bytes` of `total` bytes given in parts (of any sizes, in order).
@@ -33,7 +34,7 @@ class ByteHasher {
 
  private:
   void rounds(const unsigned char* p);
-  std::uint64_t lane_[4];
+  std::uint64_t lane_[2];
   std::size_t total_;
   unsigned char block_[32] = {};
   std::size_t pending_ = 0;
@@ -41,7 +42,7 @@ class ByteHasher {
 
 /// Bumped whenever what a cache file holds, or how the mesh reader or the sphere-tree builder
 /// make it, changes: a file of another version is never read.
-inline constexpr std::uint32_t kSetupCacheFormat = 1;
+inline constexpr std::uint32_t kSetupCacheFormat = 2;
 
 /// The files of one cache folder.
 class SetupCacheStore {
