@@ -177,6 +177,8 @@ armkit_test(armkit_collision_tests
 # The exact triangle tests (a private header) are compared with FCL; the search is private too.
 target_include_directories(armkit_collision_tests PRIVATE ${PROJECT_SOURCE_DIR}/src/collision
                                                           ${PROJECT_SOURCE_DIR}/src/planning)
+# The set-up cache test compares FCL hierarchies node by node.
+target_link_libraries(armkit_collision_tests PRIVATE fcl)
 
 # armkit's search as an OMPL planner, run by OMPL's own Benchmark (the planner is private to the
 # planning layer, so the test sees its source folder and OMPL).

@@ -11,6 +11,7 @@
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "mesh_data.hpp"
 #include "scene_data.hpp"
+#include "setup_cache.hpp"
 
 namespace armkit {
 
@@ -39,6 +40,14 @@ FclRef make_bvh(GeometryCache& cache, const Geometry& g, int kind) {
   });
 }
 
+// The OBB hierarchy, its fitted volumes replayed from the set-up cache when it holds them.
+FclRef make_obb(GeometryCache& cache, const Geometry& g) {
+  const auto [disk, key] = cache.obb_place(g);
+  return cache.bvh(g, 0, [store = disk, file = key](const TriangleMesh& mesh) -> GeomPtr {
+    return build_obb_hierarchy(mesh, store, file);
+  });
+}
+
 }  // namespace
 
 FclGeometry make_fcl_geometry(GeometryCache& cache, const Geometry& g) {
@@ -58,7 +67,7 @@ FclGeometry make_fcl_geometry(GeometryCache& cache, const Geometry& g) {
     case GeometryType::kMesh:
       // OBB for contact tests: FCL bounds a box, cylinder or sphere in closed form for OBB but
       // fits an OBBRSS by an eigen-decomposition on every query. OBBRSS for distances.
-      return {make_bvh<fcl::OBBd>(cache, g, 0), make_bvh<fcl::OBBRSSd>(cache, g, 1)};
+      return {make_obb(cache, g), make_bvh<fcl::OBBRSSd>(cache, g, 1)};
   }
   return {};
 }

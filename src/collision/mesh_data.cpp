@@ -477,7 +477,17 @@ const TriangleMesh& GeometryCache::mesh(const Geometry& g) {
   return meshes_.emplace(key, std::move(read)).first->second->mesh;
 }
 
-namespace {}  // namespace
+std::pair<SetupCacheStore*, std::optional<std::uint64_t>> GeometryCache::obb_place(
+    const Geometry& g) {
+  (void)mesh(g);  // read (or found) first: its content hash keys the file
+  if (!disk_ || !disk_->enabled()) return {nullptr, std::nullopt};
+  std::lock_guard lock(mesh_mutex_);
+  const auto& content =
+      meshes_.at(MeshKey{g.mesh_path, {g.mesh_scale.x(), g.mesh_scale.y(), g.mesh_scale.z()}})
+          ->content;
+  if (!content) return {disk_.get(), std::nullopt};
+  return {disk_.get(), obb_key(*content, g.mesh_scale)};
+}
 
 namespace {
 

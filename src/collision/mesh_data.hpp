@@ -135,6 +135,10 @@ class GeometryCache {
     const TriangleMesh* mp = &m;
     return bvhs_.emplace(key, FclRef([mp, make] { return make(*mp); })).first->second;
   }
+  /// Where the fitted volumes of a mesh's OBB hierarchy are kept: the set-up cache on disk (null
+  /// without one) and the key of their file (none when the mesh's content is not known). The
+  /// mesh is read now.
+  std::pair<SetupCacheStore*, std::optional<std::uint64_t>> obb_place(const Geometry& g);
   /// How many mesh hierarchies were asked for, and how many of them are built so far.
   [[nodiscard]] std::pair<int, int> bvh_counts() const;
 

@@ -1,5 +1,10 @@
 #include "setup_cache.hpp"
 
+#include <fcl/config.h>
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/bvh/detail/BV_fitter.h>
+#include <fcl/math/bv/OBB.h>
+
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -187,6 +192,15 @@ std::uint64_t tree_key(std::uint64_t content, const Vec3& scale, double leaf_rad
   return hash_bytes(k.data(), k.size(), 2);
 }
 
+std::uint64_t obb_key(std::uint64_t content, const Vec3& scale) {
+  std::string k = "armkit-setup-obb";
+  put(k, kSetupCacheFormat);
+  put(k, content);
+  for (int i = 0; i < 3; ++i) put(k, scale[i]);
+  k += FCL_VERSION;
+  return hash_bytes(k.data(), k.size(), 3);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Content.
 
@@ -302,7 +316,9 @@ std::filesystem::path SetupCacheStore::file_of(Kind kind, std::uint64_t key) con
   // The name is the hash alone: no text of a robot or mesh file goes into the path.
   char name[40];
   std::snprintf(name, sizeof name, "%016llx.%s", static_cast<unsigned long long>(key),
-                kind == Kind::kMesh ? "mesh" : "tree");
+                kind == Kind::kMesh   ? "mesh"
+                : kind == Kind::kTree ? "tree"
+                                      : "obb");
   return dir_ / name;
 }
 
@@ -469,7 +485,7 @@ void SetupCacheStore::trim() {
       std::filesystem::remove(p, e2);
       continue;
     }
-    if ((ext != ".mesh" && ext != ".tree") || stem.size() != 16) continue;
+    if ((ext != ".mesh" && ext != ".tree" && ext != ".obb") || stem.size() != 16) continue;
     entries.push_back({used, bytes, p});
     total += bytes;
   }
@@ -481,6 +497,172 @@ void SetupCacheStore::trim() {
     std::filesystem::remove(e.path, ec);
     total -= e.bytes;
   }
+}
+
+}  // namespace armkit::collision_detail
+
+// ---------------------------------------------------------------------------------------------
+// OBB hierarchies.
+
+namespace armkit::collision_detail {
+
+namespace {
+
+// The volumes FCL fitted, in the order it asked for them, and each one's number of triangles.
+struct ObbFits {
+  std::vector<fcl::OBBd> boxes;
+  std::vector<std::int32_t> counts;
+};
+
+constexpr std::size_t kObbBytes = 4 + 15 * 8;  // a count, the axes, the centre, the extents
+
+std::string encode_obbs(const ObbFits& fits) {
+  std::string out;
+  put(out, static_cast<std::uint64_t>(fits.boxes.size()));
+  for (std::size_t i = 0; i < fits.boxes.size(); ++i) {
+    const fcl::OBBd& b = fits.boxes[i];
+    put(out, fits.counts[i]);
+    for (int c = 0; c < 3; ++c)
+      for (int r = 0; r < 3; ++r) put(out, b.axis(r, c));
+    for (int r = 0; r < 3; ++r) put(out, b.To[r]);
+    for (int r = 0; r < 3; ++r) put(out, b.extent[r]);
+  }
+  return out;
+}
+
+// False for what FCL never fits: counts below 1 or beyond the reader's limit, values not finite
+// or beyond 1000 m, axes not orthonormal (1e-9), negative extents.
+bool decode_obbs(std::string_view payload, ObbFits& out) {
+  Reader r{payload};
+  const auto n = r.get<std::uint64_t>();
+  if (!r.ok || n == 0 || n > 2 * kMaxMeshItems || (payload.size() - 8) != n * kObbBytes)
+    return false;
+  out.boxes.resize(n);
+  out.counts.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    fcl::OBBd& b = out.boxes[i];
+    out.counts[i] = r.get<std::int32_t>();
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < 3; ++k) b.axis(k, c) = r.get<double>();
+    for (int k = 0; k < 3; ++k) b.To[k] = r.get<double>();
+    for (int k = 0; k < 3; ++k) b.extent[k] = r.get<double>();
+    if (out.counts[i] < 1 || static_cast<std::uint64_t>(out.counts[i]) > kMaxMeshItems ||
+        !b.axis.allFinite() || !finite_within(b.To) || !b.extent.allFinite() ||
+        !(b.extent.minCoeff() >= 0.0 && b.extent.maxCoeff() <= 4 * kMaxCoordinate) ||
+        !((b.axis.transpose() * b.axis - Mat3::Identity()).cwiseAbs().maxCoeff() <= 1e-9))
+      return false;
+  }
+  return r.ok && r.at == payload.size();
+}
+
+// FCL's own fitter, but a recorded volume is given back while the build asks for the volumes in
+// the recorded order and each holds its triangles; every volume given is recorded.
+class ReplayingObbFitter final : public fcl::detail::BVFitter<fcl::OBBd> {
+ public:
+  using Base = fcl::detail::BVFitter<fcl::OBBd>;
+  using Base::set;
+  explicit ReplayingObbFitter(const ObbFits* replay) : replay_(replay) {}
+
+  void set(fcl::Vector3d* points, fcl::Triangle* faces, fcl::BVHModelType model) override {
+    vertices_ = points;
+    triangles_ = faces;
+    Base::set(points, faces, model);
+  }
+
+  fcl::OBBd fit(unsigned int* primitives, int count) override {
+    if (replay_ && next_ < replay_->boxes.size() && replay_->counts[next_] == count &&
+        holds(replay_->boxes[next_], primitives, count)) {
+      ++next_;
+      return replay_->boxes[next_ - 1];
+    }
+    if (replay_ && !stopped_) {
+      // From here on FCL fits: the volumes so far are kept for the file written after.
+      stopped_ = true;
+      fits_.boxes.assign(replay_->boxes.begin(),
+                         replay_->boxes.begin() + static_cast<std::ptrdiff_t>(next_));
+      fits_.counts.assign(replay_->counts.begin(),
+                          replay_->counts.begin() + static_cast<std::ptrdiff_t>(next_));
+      replay_ = nullptr;
+    }
+    const fcl::OBBd box = Base::fit(primitives, count);
+    fits_.boxes.push_back(box);
+    fits_.counts.push_back(count);
+    return box;
+  }
+
+  /// Whether every volume came from the file, and the file held no more.
+  [[nodiscard]] bool replayed_all() const {
+    return replay_ && !stopped_ && next_ == replay_->boxes.size();
+  }
+  /// The volumes of this build as far as it went with the file's (for writing it again).
+  [[nodiscard]] ObbFits record() const {
+    if (!replay_) return fits_;
+    const auto n = static_cast<std::ptrdiff_t>(next_);
+    return {{replay_->boxes.begin(), replay_->boxes.begin() + n},
+            {replay_->counts.begin(), replay_->counts.begin() + n}};
+  }
+
+ private:
+  bool holds(const fcl::OBBd& box, const unsigned int* primitives, int count) const {
+    Vec3 slack;
+    for (int k = 0; k < 3; ++k) slack[k] = box.extent[k] * (1.0 + 1e-9) + 1e-12;
+    for (int i = 0; i < count; ++i) {
+      const fcl::Triangle& t = triangles_[primitives[i]];
+      for (int v = 0; v < 3; ++v) {
+        const Vec3 d = box.axis.transpose() * (vertices_[t[v]] - box.To);
+        if (!(d.cwiseAbs().array() <= slack.array()).all()) return false;
+      }
+    }
+    return true;
+  }
+
+  const ObbFits* replay_;
+  std::size_t next_ = 0;
+  bool stopped_ = false;
+  ObbFits fits_;
+  const fcl::Vector3d* vertices_ = nullptr;
+  const fcl::Triangle* triangles_ = nullptr;
+};
+
+}  // namespace
+
+std::shared_ptr<fcl::CollisionGeometryd> build_obb_hierarchy(const TriangleMesh& mesh,
+                                                             SetupCacheStore* disk,
+                                                             std::optional<std::uint64_t> key) {
+  const bool cached = disk && disk->enabled() && key;
+  ObbFits recorded;
+  bool have = false;
+  if (cached) {
+    if (auto payload = disk->read(SetupCacheStore::Kind::kObb, *key)) {
+      have = decode_obbs(payload->bytes(), recorded);
+      if (!have) disk->count_rejected();
+    }
+  }
+  auto fitter = std::make_shared<ReplayingObbFitter>(have ? &recorded : nullptr);
+  auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBd>>();
+  bvh->bv_fitter = fitter;
+  std::vector<fcl::Triangle> tris;
+  tris.reserve(mesh.triangles.size());
+  for (const auto& t : mesh.triangles)
+    tris.emplace_back(static_cast<size_t>(t[0]), static_cast<size_t>(t[1]),
+                      static_cast<size_t>(t[2]));
+  bvh->beginModel(static_cast<int>(tris.size()), static_cast<int>(mesh.vertices.size()));
+  bvh->addSubModel(mesh.vertices, tris);
+  bvh->endModel();
+  bvh->computeLocalAABB();
+  if (cached) {
+    if (fitter->replayed_all()) {
+      disk->count_hit();
+    } else {
+      if (have) disk->count_rejected();  // read and valid, but not this build's volumes
+      disk->count_miss();
+      const ObbFits fits = fitter->record();
+      if (!fits.boxes.empty()) disk->write(SetupCacheStore::Kind::kObb, *key, encode_obbs(fits));
+    }
+  }
+  // No pointer to the recorded volumes stays behind them.
+  bvh->bv_fitter = std::make_shared<fcl::detail::BVFitter<fcl::OBBd>>();
+  return bvh;
 }
 
 }  // namespace armkit::collision_detail

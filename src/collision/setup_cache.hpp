@@ -6,6 +6,8 @@
 // counts, indices, finite values, the checksum of its content, the leaves' spheres around their
 // triangles); one that fails is built again and rewritten.
 
+#include <fcl/geometry/collision_geometry.h>
+
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -47,7 +49,7 @@ inline constexpr std::uint32_t kSetupCacheFormat = 2;
 /// The files of one cache folder.
 class SetupCacheStore {
  public:
-  enum class Kind : std::uint32_t { kMesh = 1, kTree = 2 };
+  enum class Kind : std::uint32_t { kMesh = 1, kTree = 2, kObb = 3 };
 
   explicit SetupCacheStore(SetupCacheOptions options);
 
@@ -90,6 +92,19 @@ class SetupCacheStore {
 /// same and the leaf radius).
 std::uint64_t mesh_key(std::uint64_t content, const Vec3& scale);
 std::uint64_t tree_key(std::uint64_t content, const Vec3& scale, double leaf_radius);
+
+/// The key of the fitted volumes of a mesh's OBB hierarchy (the mesh's content and scale, and
+/// FCL's version: its fitting order is its builder's).
+std::uint64_t obb_key(std::uint64_t content, const Vec3& scale);
+
+/// FCL's OBB hierarchy of `mesh`. With a `disk` that is on and a `key`, the fitted volumes are
+/// replayed from the file of `key`: each one only when FCL asks for a volume of as many triangles
+/// as it was fitted to and it holds every vertex of them (1e-9 relative); from the first that
+/// does not, FCL fits the rest. A file that is missing, damaged or not wholly replayed is written
+/// again with the volumes of this build. The hierarchy is the one FCL builds without the file.
+std::shared_ptr<fcl::CollisionGeometryd> build_obb_hierarchy(const TriangleMesh& mesh,
+                                                             SetupCacheStore* disk,
+                                                             std::optional<std::uint64_t> key);
 
 std::string encode_mesh(const TriangleMesh& mesh);
 /// False (and `out` unspecified) for anything a reader's reply could not be: counts beyond the

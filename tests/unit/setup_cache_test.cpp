@@ -1,5 +1,7 @@
 // The set-up cache on disk (issue 28): meshes and sphere trees read back exactly as they were
 // built; damaged, cut or forged files rebuilt and rewritten, never trusted; the folder bounded.
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/math/bv/OBB.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -460,6 +462,99 @@ TEST(SetupCache, AcmFileReadLineByLineAsTheYamlReaderReadsIt) {
     EXPECT_TRUE(same(with_file(bad), sampled)) << bad;
     EXPECT_TRUE(same(compute_acm(model, o), sampled)) << bad;  // and rewritten
   }
+  fs::remove_all(dir);
+}
+
+// A mesh of `n` triangles in code: a strip folded over a sphere of radius 0.1 m.
+TriangleMesh folded_strip(int n) {
+  TriangleMesh m;
+  for (int i = 0; i < n + 2; ++i) {
+    const double a = 0.37 * i, b = 0.11 * i + (i % 2) * 0.3;
+    m.vertices.emplace_back(0.1 * std::cos(a) * std::cos(b), 0.1 * std::sin(a) * std::cos(b),
+                            0.1 * std::sin(b));
+  }
+  for (int i = 0; i < n; ++i) m.triangles.push_back({i, i + 1, i + 2});
+  return m;
+}
+
+// Every node of two OBB hierarchies the same, bit for bit.
+bool same_obbs(const std::shared_ptr<fcl::CollisionGeometryd>& a,
+               const std::shared_ptr<fcl::CollisionGeometryd>& b) {
+  const auto& x = dynamic_cast<const fcl::BVHModel<fcl::OBBd>&>(*a);
+  const auto& y = dynamic_cast<const fcl::BVHModel<fcl::OBBd>&>(*b);
+  if (x.getNumBVs() != y.getNumBVs()) return false;
+  for (int i = 0; i < x.getNumBVs(); ++i) {
+    const auto &p = x.getBV(i), &q = y.getBV(i);
+    if (p.bv.axis != q.bv.axis || p.bv.To != q.bv.To || p.bv.extent != q.bv.extent ||
+        p.first_child != q.first_child || p.first_primitive != q.first_primitive ||
+        p.num_primitives != q.num_primitives)
+      return false;
+  }
+  return true;
+}
+
+// FCL's fitted OBBs are replayed from the set-up cache into the hierarchy FCL builds without it;
+// a damaged, cut, forged or other mesh's file is refitted (from the first volume that does not
+// hold its triangles) and written again, never trusted.
+TEST(SetupCache, ObbVolumesAreReplayedAndBadFilesRefitted) {
+  const auto dir = fresh("setup_cache_obb");
+  collision_detail::SetupCacheStore store(in_folder(dir));
+  const TriangleMesh mesh = folded_strip(300), other = folded_strip(280);
+  const std::uint64_t key = collision_detail::obb_key(77, Vec3::Ones());
+  const auto reference = collision_detail::build_obb_hierarchy(mesh, nullptr, std::nullopt);
+  auto build = [&](const TriangleMesh& m) {
+    return collision_detail::build_obb_hierarchy(m, &store, key);
+  };
+  EXPECT_TRUE(same_obbs(build(mesh), reference));  // fitted, written
+  EXPECT_EQ(store.stats().misses, 1);
+  ASSERT_EQ(store.stats().written, 1);
+  const auto files = files_in(dir);
+  ASSERT_EQ(files.size(), 1u);
+  EXPECT_EQ(files[0].extension(), ".obb");
+  EXPECT_TRUE(same_obbs(build(mesh), reference));  // replayed
+  EXPECT_EQ(store.stats().hits, 1);
+
+  auto expect_refitted = [&](const char* what) {
+    const auto before = store.stats();
+    EXPECT_TRUE(same_obbs(build(mesh), reference)) << what;
+    EXPECT_EQ(store.stats().rejected, before.rejected + 1) << what;
+    EXPECT_EQ(store.stats().written, before.written + 1) << what;
+    EXPECT_TRUE(same_obbs(build(mesh), reference)) << what;  // the rewritten file replays
+    EXPECT_EQ(store.stats().hits, before.hits + 1) << what;
+  };
+  std::string bytes;
+  {
+    std::ifstream in(files[0], std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  auto write_raw = [&](const std::string& b) {
+    std::ofstream out(files[0], std::ios::binary | std::ios::trunc);
+    out << b;
+  };
+  std::string flipped = bytes;
+  flipped[flipped.size() / 2] = static_cast<char>(flipped[flipped.size() / 2] ^ 0x10);
+  write_raw(flipped);
+  expect_refitted("a flipped byte");
+  write_raw(bytes.substr(0, bytes.size() - 100));
+  expect_refitted("a cut file");
+  write_raw("");
+  expect_refitted("an empty file");
+  // Forged: the right checksum, one volume's extent halved (the 11th volume; 40 header bytes, a
+  // count of 8, then 124 bytes a volume, its extents last).
+  auto content = store.read(collision_detail::SetupCacheStore::Kind::kObb, key);
+  ASSERT_TRUE(content);
+  std::string forged(content->bytes());
+  double extent = 0.0;
+  const std::size_t at = 8 + 10 * 124 + 4 + 12 * 8;
+  std::memcpy(&extent, forged.data() + at, 8);
+  ASSERT_GT(extent, 0.0);
+  extent *= 0.5;
+  std::memcpy(forged.data() + at, &extent, 8);
+  store.write(collision_detail::SetupCacheStore::Kind::kObb, key, forged);
+  expect_refitted("a forged volume");
+  // The file of another mesh under the same key: this mesh's own hierarchy.
+  EXPECT_TRUE(
+      same_obbs(build(other), collision_detail::build_obb_hierarchy(other, nullptr, std::nullopt)));
   fs::remove_all(dir);
 }
 
