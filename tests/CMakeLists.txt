@@ -158,6 +158,11 @@ armkit_test(armkit_ompl_log_tests
   SOURCES unit/ompl_log_test.cpp
   LABELS unit
   LIBS armkit_bench)
+# plan-bench's per-family table (search, simplification and final check apart).
+armkit_test(armkit_plan_bench_tests
+  SOURCES unit/plan_bench_table_test.cpp
+  LABELS unit
+  LIBS armkit_bench)
 find_package(Python3 COMPONENTS Interpreter QUIET)
 target_compile_definitions(armkit_ompl_log_tests PRIVATE
   ARMKIT_TEST_PYTHON="$<$<BOOL:${Python3_Interpreter_FOUND}>:${Python3_EXECUTABLE}>")

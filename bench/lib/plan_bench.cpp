@@ -440,6 +440,45 @@ std::string plan_bench_ompl_log(const PlanBenchSettings& o, const PlanBenchResul
   return text.str();
 }
 
+std::string plan_bench_family_table(const PlanBenchResult& res) {
+  std::string out;
+  char line[256];
+  std::snprintf(line, sizeof line, "%-24s %-22s %7s %9s %9s %9s %9s %9s %6s %6s %6s\n", "family",
+                "planner", "success", "median_us", "p95_us", "solve_us", "simpl_us", "verify_us",
+                "solve%", "simpl%", "verif%");
+  out += line;
+  for (const auto& st : res.planners) {
+    std::map<std::string, std::vector<const PlanRun*>> by;
+    for (const auto& r : st.runs) by[r.problem.substr(0, r.problem.find('/'))].push_back(&r);
+    for (const auto& [family, runs] : by) {
+      std::vector<double> total, solve, simplify, verify;
+      double sum_total = 0.0, sum_solve = 0.0, sum_simplify = 0.0, sum_verify = 0.0;
+      size_t ok = 0;
+      for (const PlanRun* r : runs) {
+        ok += r->status == PlanStatus::kSuccess && r->recheck_ok;
+        total.push_back(r->time_s * 1e6);
+        solve.push_back(r->solve_s * 1e6);
+        simplify.push_back(r->simplify_s * 1e6);
+        verify.push_back(r->verify_s * 1e6);
+        sum_total += r->time_s;
+        sum_solve += r->solve_s;
+        sum_simplify += r->simplify_s;
+        sum_verify += r->verify_s;
+      }
+      // Shares of the summed time of the family's runs (medians of parts do not add up).
+      const double share = sum_total > 0.0 ? 100.0 / sum_total : 0.0;
+      std::snprintf(
+          line, sizeof line, "%-24s %-22s %7.4f %9.0f %9.0f %9.0f %9.0f %9.0f %6.1f %6.1f %6.1f\n",
+          family.c_str(), st.name.c_str(),
+          static_cast<double>(ok) / static_cast<double>(runs.size()), percentile(total, 0.5),
+          percentile(total, 0.95), percentile(solve, 0.5), percentile(simplify, 0.5),
+          percentile(verify, 0.5), sum_solve * share, sum_simplify * share, sum_verify * share);
+      out += line;
+    }
+  }
+  return out;
+}
+
 void print_plan_bench_table(const PlanBenchSettings& o, const PlanBenchResult& res) {
   std::printf("%-26s %8s %10s %10s %10s %12s %8s %10s\n", "planner", "success", "median_ms",
               "p95_ms", "p99_ms", "checks/s", "recheck", "certified");
@@ -451,6 +490,7 @@ void print_plan_bench_table(const PlanBenchSettings& o, const PlanBenchResult& r
                 r["checks_per_s"].get<double>(), r["recheck_failures"].get<int>(),
                 r["certified_paths"].get<size_t>(), r["returned_paths"].get<size_t>());
   }
+  std::fputs(plan_bench_family_table(res).c_str(), stdout);
   std::printf("problems %zu, valid %d, seeds %d, time limit %.3g s, resolution %.3g rad\n",
               res.problems, res.valid, o.seeds, o.time_limit, o.resolution);
 }

@@ -449,24 +449,31 @@ bool prove_cell(const SceneData& d, CollisionContext::Impl& c, const collision_d
                                                motion[1 - sa], d.padding);
 }
 
-/// Is a grid cell proven free for the k-th pair of a body pair? Proves it on its first use (q:
-/// a configuration whose other entries pose the pair).
+/// Is a grid cell proven free for the k-th pair of a body pair? Proves it on its first use, or
+/// with `defer` on its PairGrid::kUsesBeforeProof-th (q: a configuration whose other entries pose
+/// the pair).
 bool cell_free(const SceneData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
                size_t k, const collision_detail::PairGrid& grid,
                const collision_detail::PairGrid::Level& level, long cell,
-               const Eigen::Ref<const VecX>& q) {
+               const Eigen::Ref<const VecX>& q, bool defer) {
   using collision_detail::PairGrid;
   std::atomic_ref<std::uint8_t> state(level.state[static_cast<size_t>(cell)]);
   std::uint8_t known = state.load(std::memory_order_relaxed);
-  if (known == PairGrid::kUnknown) {
-    known = prove_cell(d, c, bp, k, grid, level, cell, q) ? PairGrid::kFree : PairGrid::kTest;
-    state.store(known, std::memory_order_relaxed);
+  if (known == PairGrid::kFree) return true;
+  if (known == PairGrid::kTest) return false;
+  // Unknown, or seen by earlier point checks.
+  const int uses = known == PairGrid::kUnknown ? 0 : known - PairGrid::kSeen + 1;
+  if (defer && uses + 1 < PairGrid::kUsesBeforeProof) {
+    state.store(static_cast<std::uint8_t>(PairGrid::kSeen + uses), std::memory_order_relaxed);
+    return false;
   }
+  known = prove_cell(d, c, bp, k, grid, level, cell, q) ? PairGrid::kFree : PairGrid::kTest;
+  state.store(known, std::memory_order_relaxed);
   return known == PairGrid::kFree;
 }
 
 /// Is the k-th pair of a body pair proven free in a grid cell that holds q? Proves cells on
-/// their first use, coarse first.
+/// their PairGrid::kUsesBeforeProof-th use, coarse first.
 bool grid_free(const SceneData& d, CollisionContext::Impl& c, const collision_detail::BodyPair& bp,
                size_t k, const Eigen::Ref<const VecX>& q) {
   const auto* grid = bp.grids[k].get();
@@ -474,7 +481,7 @@ bool grid_free(const SceneData& d, CollisionContext::Impl& c, const collision_de
   for (const auto& level : grid->levels) {
     const long cell = grid->cell_of(level, q.data());
     if (cell < 0) return false;
-    if (cell_free(d, c, bp, k, *grid, level, cell, q)) {
+    if (cell_free(d, c, bp, k, *grid, level, cell, q, true)) {
       ++c.grid_skips;
       return true;
     }
@@ -521,7 +528,7 @@ bool grid_range_free(const SceneData& d, CollisionContext::Impl& c,
       for (long j = 0; j < count[1] && all_free; ++j) {
         const long cell =
             grid->dims == 1 ? first[0] + i : (first[0] + i) * level.cells[1] + first[1] + j;
-        all_free = cell_free(d, c, bp, k, *grid, level, cell, q_a);
+        all_free = cell_free(d, c, bp, k, *grid, level, cell, q_a, false);
       }
     if (all_free) {
       ++c.grid_skips;

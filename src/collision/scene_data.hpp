@@ -100,15 +100,20 @@ struct Body {
 };
 
 /// Grids over the one or two configuration entries that move two robot geometries against each
-/// other, from coarse to fine cells. A cell is proven free for the pair, on its first use, when
-/// the pair's sphere trees, each node grown by how far it can move within the cell, do not
-/// touch; a configuration in a proven cell needs no test of the pair at all. Where a cell cannot
-/// be proven, its finer cells are tried. Owned by the collision model, used by all its scenes
-/// (see ModelData::grid).
+/// other, from coarse to fine cells. A cell is proven free for the pair when the pair's sphere
+/// trees, each node grown by how far it can move within the cell, do not touch; a configuration
+/// in a proven cell needs no test of the pair at all. Where a cell cannot be proven, its finer
+/// cells are tried. A point check proves a cell on its kUsesBeforeProof-th use only (a proof costs
+/// about 15 plain tests of the pair, and most fine cells a search meets it never meets again;
+/// measured in docs/benchmark-log.md, "Deferred cell proofs"); a motion check proves the cells
+/// it meets at once, since it cannot test the pair otherwise. Owned by the collision model, used
+/// by all its scenes (see ModelData::grid).
 struct PairGrid {
   static constexpr double kCoarsestCell = 0.32;  // rad
   static constexpr int kLevels = 5;              // down to 0.02 rad
-  enum State : std::uint8_t { kUnknown = 0, kFree = 1, kTest = 2 };
+  /// kUnknown; after n uses by point checks and no proof yet, kSeen + n − 1.
+  enum State : std::uint8_t { kUnknown = 0, kFree = 1, kTest = 2, kSeen = 3 };
+  static constexpr int kUsesBeforeProof = 3;
   struct Level {
     double cell = 0.0;
     std::array<int, 2> cells{1, 1};

@@ -110,7 +110,12 @@ std::string plan_bench_json(const PlanBenchSettings& settings, const PlanBenchRe
 /// Every run in OMPL's benchmark log format (Planner Arena), one experiment over all problems.
 std::string plan_bench_ompl_log(const PlanBenchSettings& settings, const PlanBenchResult& result);
 
-/// Prints the summary table to stdout.
+/// Per folder (family) and planner, one line: success rate, median and p95 of the total time, the
+/// medians of the search, simplification and final check (µs), and each part's share (%) of the
+/// family's summed time (the rest: the start and goal checks and the direct motion).
+std::string plan_bench_family_table(const PlanBenchResult& result);
+
+/// Prints the summary table, then the per-family table, to stdout.
 void print_plan_bench_table(const PlanBenchSettings& settings, const PlanBenchResult& result);
 
 /// What `run_collision_bench` runs.
