@@ -113,7 +113,7 @@ struct PairGrid {
   static constexpr int kLevels = 5;              // down to 0.02 rad
   /// kUnknown; after n uses by point checks and no proof yet, kSeen + n − 1.
   enum State : std::uint8_t { kUnknown = 0, kFree = 1, kTest = 2, kSeen = 3 };
-  static constexpr int kUsesBeforeProof = 3;
+  static constexpr int kUsesBeforeProof = 8;
   struct Level {
     double cell = 0.0;
     std::array<int, 2> cells{1, 1};

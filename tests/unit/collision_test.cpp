@@ -472,14 +472,14 @@ TEST(CollisionSelfGrid, SkippedPairsNeverChangeAnAnswer) {
   EXPECT_EQ(disagree[0] + disagree[1], 0);
   EXPECT_GT(colliding[0] + colliding[1], 1000);
   EXPECT_LT(colliding[0] + colliding[1], 2 * kPerThread - 1000);
-  // Random states rarely meet a cell three times: a third of the checks still skip a pair.
-  EXPECT_GT(skips[0] + skips[1], static_cast<std::uint64_t>(2 * kPerThread / 3));
+  // Random states rarely meet a fine cell eight times, but the coarse cells are proven.
+  EXPECT_GT(skips[0] + skips[1], static_cast<std::uint64_t>(kPerThread / 6));
 }
 
-// A point check proves a grid cell on its third use only (most fine cells a search meets are
+// A point check proves a grid cell on its eighth use only (most fine cells a search meets are
 // never met again, and a proof costs many plain tests); a motion check proves the cells it
 // meets at once. The answers stay the exact check's.
-TEST(CollisionSelfGrid, PointChecksProveACellOnItsThirdUse) {
+TEST(CollisionSelfGrid, PointChecksProveACellOnItsEighthUse) {
   const auto model = test::planar_arm(3);
   // Folded: link3 near link1, but apart.
   const VecX a = (VecX(3) << 0.3, 1.3, 1.9).finished(), b = (VecX(3) << 0.3, 1.3, 1.91).finished();
@@ -487,10 +487,10 @@ TEST(CollisionSelfGrid, PointChecksProveACellOnItsThirdUse) {
   CollisionContext ctx(world);
   ASSERT_FALSE(world.in_collision_exact(ctx, a));
   ASSERT_FALSE(world.in_collision_exact(ctx, b));
-  EXPECT_FALSE(world.in_collision(ctx, a));
-  EXPECT_EQ(ctx.grid_skips(), 0u);
-  EXPECT_FALSE(world.in_collision(ctx, a));
-  EXPECT_EQ(ctx.grid_skips(), 0u);
+  for (int use = 1; use < 8; ++use) {
+    EXPECT_FALSE(world.in_collision(ctx, a));
+    EXPECT_EQ(ctx.grid_skips(), 0u) << "use " << use;
+  }
   EXPECT_FALSE(world.in_collision(ctx, a));
   EXPECT_GT(ctx.grid_skips(), 0u);
 
