@@ -214,6 +214,15 @@ FclGeometry make_fcl_geometry(GeometryCache& cache, const Geometry& g);
 bool exact_pair(const FclGeometry& a, const Pose& Xa, const FclGeometry& b, const Pose& Xb,
                 double padding);
 
+/// A pose as a rotation and a translation, applied inline in the descents' loops (a Pose's
+/// product with a point is an out-of-line call there: 7 % of a search's instructions).
+struct Frame {
+  Eigen::Matrix3d R;
+  Vec3 t;
+  explicit Frame(const Pose& X) : R(X.linear()), t(X.translation()) {}
+  [[nodiscard]] Vec3 operator*(const Vec3& p) const { return R * p + t; }
+};
+
 inline bool spheres_overlap(const Vec3& a, double ra, const Vec3& b, double rb) {
   const double r = ra + rb;
   return (a - b).squaredNorm() <= r * r;
@@ -294,12 +303,13 @@ template <class Grow>
 inline bool grown_tree_touches_shape_rel(const RobotGeom& g, const Pose& X_SB, const SceneShape& s,
                                          double pad, const Grow& grow) {
   // Node centres straight into the shape's frame: one transform per visit.
+  const Frame F(X_SB);
   int stack[64];
   int top = 0;
   stack[top++] = 0;
   while (top > 0) {
     const auto& n = g.nodes[static_cast<size_t>(stack[--top])];
-    if (!sphere_touches_shape_local(s, X_SB * n.s.c, n.s.r + pad + grow(n.s))) continue;
+    if (!sphere_touches_shape_local(s, F * n.s.c, n.s.r + pad + grow(n.s))) continue;
     if (n.left < 0) return true;
     prefetch_node(g, n.right);
     stack[top++] = n.right;
@@ -352,10 +362,11 @@ inline LeafContact mesh_meets_primitive(const RobotGeom& g, const Pose& X_SB, co
   const bool triangles = s.solid && pad == 0.0;
   if (!triangles) max_leaves = 0;
   bool undecided = false;
+  const Frame F(X_SB);
   while (top > 0) {
     const int id = stack[--top];
     const auto& n = g.nodes[static_cast<size_t>(id)];
-    const Vec3 p = X_SB * n.s.c;
+    const Vec3 p = F * n.s.c;
     if (!sphere_touches_shape_local(s, p, n.s.r + pad)) continue;
     if (sphere_inside_primitive_local(s, p - s.offset, n.s.r)) return LeafContact::kContact;
     if (n.left < 0) {
@@ -397,6 +408,7 @@ template <class Grow>
 inline bool grown_trees_touch(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad,
                               const Grow& grow) {
   // b's centres into a's body frame: one transform per visit.
+  const Frame F(X_ab);
   std::pair<int, int> stack[128];
   int top = 0;
   stack[top++] = {0, 0};
@@ -405,7 +417,7 @@ inline bool grown_trees_touch(const RobotGeom& a, const RobotGeom& b, const Pose
     const auto& na = a.nodes[static_cast<size_t>(i)];
     const auto& nb = b.nodes[static_cast<size_t>(j)];
     const double r = na.s.r + nb.s.r + pad + grow(na.s, nb.s);
-    if ((na.s.c - X_ab * nb.s.c).squaredNorm() > r * r) continue;
+    if ((na.s.c - F * nb.s.c).squaredNorm() > r * r) continue;
     const bool leaf_a = na.left < 0, leaf_b = nb.left < 0;
     if (leaf_a && leaf_b) return true;
     if (!leaf_a && (leaf_b || na.s.r >= nb.s.r)) {
