@@ -104,10 +104,10 @@ struct Body {
 /// trees, each node grown by how far it can move within the cell, do not touch; a configuration
 /// in a proven cell needs no test of the pair at all. Where a cell cannot be proven, its finer
 /// cells are tried. A point check proves a cell on its kUsesBeforeProof-th use only (a proof costs
-/// about 15 plain tests of the pair, and most fine cells a search meets it never meets again;
-/// measured in docs/benchmark-log.md, "Deferred cell proofs"); a motion check proves the cells
-/// it meets at once, since it cannot test the pair otherwise. Owned by the collision model, used
-/// by all its scenes (see ModelData::grid).
+/// about as much as four whole point checks, and most fine cells a search meets it never meets
+/// again; measured in docs/benchmark-log.md, "Deferred cell proofs"); a motion check proves the
+/// cells it meets at once, since it cannot test the pair otherwise. Owned by the collision model,
+/// used by all its scenes (see ModelData::grid).
 struct PairGrid {
   static constexpr double kCoarsestCell = 0.32;  // rad
   static constexpr int kLevels = 5;              // down to 0.02 rad
