@@ -571,6 +571,10 @@ bool analytic_ik_applies(const KinematicChain& chain, std::string* why_not) {
 }
 
 namespace detail {
+bool search_ik_applies(const KinematicChain& chain, std::string* why_not) {
+  WristGeometry g;
+  return detect(chain, g, why_not, true);
+}
 std::unique_ptr<IkSolver> make_analytic_solver(KinematicChainPtr chain) {
   return std::make_unique<AnalyticSolver>(std::move(chain), false);
 }

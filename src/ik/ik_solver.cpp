@@ -98,7 +98,7 @@ IkResult IkSolver::solve(const Pose& X_WT, const VecX& seed, const IkSettings& s
 }
 
 std::vector<std::string> ik_solver_names() {
-  return {"armkit", "lm", "slsqp", "analytic", "search", "jt", "pinv"};
+  return {"armkit", "lm", "slsqp", "analytic", "search", "general_6r", "jt", "pinv"};
 }
 
 std::unique_ptr<IkSolver> make_ik_solver(const std::string& name, KinematicChainPtr chain) {
@@ -114,7 +114,15 @@ std::unique_ptr<IkSolver> make_ik_solver(const std::string& name, KinematicChain
                             chain->tip_link() + ": " + why);
     return detail::make_analytic_solver(std::move(chain));
   }
-  if (name == "search") return detail::make_search_solver(std::move(chain));
+  if (name == "search" || name == "general_6r") {
+    std::string why;
+    if (name == "search" && detail::search_ik_applies(*chain))
+      return detail::make_search_solver(std::move(chain));
+    if (!detail::general_6r_applies(*chain, &why))
+      throw InvalidArgument(name + " IK does not apply to " + chain->base_link() + " -> " +
+                            chain->tip_link() + ": " + why);
+    return detail::make_general_6r_solver(std::move(chain));
+  }
   if (name == "jt") return detail::make_jt_solver(std::move(chain));
   if (name == "pinv") return detail::make_pinv_solver(std::move(chain));
   std::string known;

@@ -9,11 +9,21 @@
 
 namespace armkit::detail {
 
+/// Default grid of the general 6R search: steps of 2π/grid in q5 and q6.
+inline constexpr int kGeneral6rGrid = 96;
+
 std::unique_ptr<IkSolver> make_default_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_lm_solver(KinematicChainPtr chain, bool bounded = true);
 std::unique_ptr<IkSolver> make_slsqp_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_analytic_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_search_solver(KinematicChainPtr chain);
+/// True when the 1-D search of analytic.cpp (or a closed form) covers the chain.
+bool search_ik_applies(const KinematicChain& chain, std::string* why_not = nullptr);
+/// True for every 6R chain whose joints are its variables (general_6r.cpp applies).
+bool general_6r_applies(const KinematicChain& chain, std::string* why_not = nullptr);
+/// All solutions of a 6R arm by a grid × grid search over (q5, q6) (general_6r.cpp).
+std::unique_ptr<IkSolver> make_general_6r_solver(KinematicChainPtr chain,
+                                                 int grid = kGeneral6rGrid);
 std::unique_ptr<IkSolver> make_jt_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_pinv_solver(KinematicChainPtr chain);
 

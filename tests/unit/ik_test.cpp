@@ -55,6 +55,18 @@ joints:
   - {a: 0, alpha: 0, d: 0.097, lower: -6.28, upper: 6.28, velocity: 3}
 )";
 
+// A 6R arm with no pair of parallel and no pair of intersecting axes: every DH a and twist nonzero,
+// offsets everywhere (the same table as bench/data/general6r.yaml).
+const char* kGeneral = R"(name: general6r
+joints:
+  - {a: 0.12, alpha: 1.1, d: 0.33, lower: -6.28, upper: 6.28, velocity: 3}
+  - {a: 0.41, alpha: -0.45, d: 0.07, theta_offset: 0.3, lower: -2.6, upper: 2.6, velocity: 3}
+  - {a: 0.09, alpha: 1.35, d: -0.05, lower: -3.1, upper: 3.1, velocity: 3}
+  - {a: 0.06, alpha: -1.2, d: 0.36, lower: -3.1, upper: 3.1, velocity: 3}
+  - {a: 0.05, alpha: 0.9, d: 0.04, theta_offset: -0.2, lower: -2.4, upper: 2.4, velocity: 3}
+  - {a: 0.03, alpha: 0.4, d: 0.11, lower: -6.28, upper: 6.28, velocity: 3}
+)";
+
 KinematicChainPtr chain_of(const char* dh) {
   return KinematicChain::extract(load_dh_yaml_string(dh, "arm.yaml"), "base_link", "flange");
 }
@@ -360,6 +372,70 @@ TEST(SearchIk, FindsEverySolutionTheRestartsFind) {
     EXPECT_GE(found.size(), 2u);
     for (const auto& q : found) EXPECT_TRUE(contains(a.solutions, q)) << q.transpose();
   }
+}
+
+// The general 6R search: on an arm with no parallel and no intersecting axes, every solution it
+// returns meets the pose to 1e-9 by the tree FK, and every solution that 1,000 independent
+// numerical runs find (each polished to 1e-12) is among its answers, on 20 poses.
+TEST(General6rIk, FindsEverySolutionTheRestartsFind) {
+  const auto chain = chain_of(kGeneral);
+  {  // no two axes parallel or meeting, at the zero configuration (hence at every one)
+    ChainWorkspace ws(*chain);
+    forward_kinematics(*chain, ws, VecX::Zero(6));
+    for (size_t i = 0; i < 6; ++i)
+      for (size_t j = i + 1; j < 6; ++j) {
+        const Vec3 wi = ws.R_WE[i].col(2), wj = ws.R_WE[j].col(2), n = wi.cross(wj);
+        ASSERT_GT(n.norm(), 0.05) << i << " " << j;
+        EXPECT_GT(std::abs((ws.p_WE[j] - ws.p_WE[i]).dot(n)) / n.norm(), 0.005) << i << " " << j;
+      }
+  }
+  EXPECT_FALSE(analytic_ik_applies(*chain));
+  auto search = make_ik_solver("search", chain);
+  EXPECT_EQ(search->name(), "general_6r");
+  EXPECT_THROW((void)make_ik_solver("general_6r", chain_of(k7r)), InvalidArgument);
+  auto lm = make_ik_solver("lm", chain);
+  std::mt19937_64 rng(29);
+  IkSettings all;
+  all.mode = IkMode::kAll;
+  all.max_solutions = 1024;
+  all.budget_s = 10.0;
+  IkSettings one;
+  one.max_iterations = 400;
+  one.budget_s = 10.0;
+  IkSettings polish = one;
+  polish.tolerance = Vec6::Constant(1e-12);
+  polish.max_iterations = 50;
+  auto contains = [](const std::vector<VecX>& set, const VecX& q) {
+    for (const auto& s : set)
+      if ((s - q).cwiseAbs().maxCoeff() < 1e-3) return true;
+    return false;
+  };
+  int restart_solutions = 0;
+  for (int k = 0; k < 20; ++k) {
+    const VecX truth = test::random_configuration(*chain, rng);
+    const Pose X = tree_fk(*chain, truth);
+    const IkResult a = search->solve(X, chain->neutral(), all);
+    ASSERT_TRUE(a.solved());
+    EXPECT_TRUE(contains(a.solutions, truth)) << truth.transpose();
+    for (const auto& q : a.solutions) {
+      EXPECT_TRUE(chain->within_limits(q));
+      const Vec6 e = pose_error(X, tree_fk(*chain, q));
+      EXPECT_LE(e.cwiseAbs().maxCoeff(), 1e-9) << q.transpose();
+    }
+    std::vector<VecX> found;
+    for (int i = 0; i < 1000; ++i) {
+      one.seed = static_cast<std::uint64_t>(1000 * k + i + 1);
+      IkResult n = lm->solve(X, test::random_configuration(*chain, rng), one);
+      if (!n.solved()) continue;
+      const IkResult p = lm->solve(X, n.q, polish);
+      if (p.solved() && (p.q - n.q).cwiseAbs().maxCoeff() < 0.01) n.q = p.q;
+      if (contains(found, n.q)) continue;
+      found.push_back(n.q);
+      EXPECT_TRUE(contains(a.solutions, n.q)) << "pose " << k << ": " << n.q.transpose();
+    }
+    restart_solutions += static_cast<int>(found.size());
+  }
+  EXPECT_GE(restart_solutions, 40);
 }
 
 TEST(Ik, DeterministicForASeed) {
