@@ -4,10 +4,13 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <random>
 #include "json.hpp"
+
+#include <Eigen/Cholesky>
 
 #include "armkit/core/error.hpp"
 #include "ik_common.hpp"
@@ -20,6 +23,28 @@ constexpr double kSame = 1e-3;  // rad, ∞-norm: two answers are one solution
 bool among(const std::vector<VecX>& set, const VecX& q) {
   for (const auto& s : set)
     if ((s - q).cwiseAbs().maxCoeff() < kSame) return true;
+  return false;
+}
+
+// Gauss–Newton from a run's answer to a pose error below 1e-12 (up to 200 steps, each at most
+// 0.05 rad): between two solutions a fraction of a degree apart (near a singularity) an answer
+// within the 1e-5 tolerance can lie 0.01–0.02 rad from both, and the slow convergence there needs
+// more steps than a local descent of the numerical solvers takes. False when it does not converge
+// or leaves the limits.
+bool polish(const KinematicChain& chain, ChainWorkspace& ws, const Pose& X, VecX& q) {
+  const int n = chain.dof();
+  for (int it = 0; it < 200; ++it) {
+    forward_kinematics(chain, ws, q);
+    const Vec6 e = pose_error(X, ws.X_WT);
+    if (e.cwiseAbs().maxCoeff() < 1e-12) return chain.within_limits(q, 1e-9);
+    jacobian_from_last_fk(chain, ws);
+    const Eigen::MatrixXd A = ws.J.transpose() * ws.J + 1e-14 * Eigen::MatrixXd::Identity(n, n);
+    VecX dq = A.ldlt().solve(ws.J.transpose() * e);
+    const double big = dq.cwiseAbs().maxCoeff();
+    if (!std::isfinite(big)) return false;
+    if (big > 0.05) dq *= 0.05 / big;
+    q += dq;
+  }
   return false;
 }
 }  // namespace
@@ -48,9 +73,7 @@ IkCompletenessResult run_ik_completeness(const IkBenchSettings& a,
   IkSettings s_run = s_all;
   s_run.mode = IkMode::kFirst;
   s_run.budget_s = a.budget_ms * 1e-3;
-  IkSettings s_polish = s_run;
-  s_polish.tolerance = Vec6::Constant(1e-12);
-  s_polish.max_iterations = 50;  // from the answer only, no restarts to speak of
+  ChainWorkspace ws(*chain);
   for (int k = 0; k < c.poses; ++k) {
     const VecX truth = detail::random_configuration(*chain, rng);
     const Pose X = check.fk(truth);
@@ -69,8 +92,9 @@ IkCompletenessResult run_ik_completeness(const IkBenchSettings& a,
       if (!n.solved() || !check.ok(X, n.q, s_run.tolerance)) continue;
       // Near a singularity a pose within 1e-5 can be 1e-3 rad from the exact solution: polish
       // the answer to 1e-12 before telling solutions apart.
-      const IkResult polished = lm->solve(X, n.q, s_polish);
-      if (polished.solved() && (polished.q - n.q).cwiseAbs().maxCoeff() < 0.01) n.q = polished.q;
+      VecX polished = n.q;
+      if (polish(*chain, ws, X, polished) && (polished - n.q).cwiseAbs().maxCoeff() < 0.05)
+        n.q = polished;
       if (among(found, n.q)) continue;
       found.push_back(n.q);
       if (among(r.solutions, n.q)) continue;

@@ -21,6 +21,9 @@
 #include <numbers>
 #include <vector>
 
+#include <Eigen/Cholesky>
+#include <Eigen/SVD>
+
 #include "solvers.hpp"
 
 namespace armkit {
@@ -245,6 +248,11 @@ class General6rSolver final : public IkSolver {
   bool polish(const Pose& X, VecX& q);
   // The grid's local minima of the residual (as 6-joint starting points).
   void local_minima(std::vector<VecX>& starts) const;
+  // Polishes q and adds it to `roots` (joint values wrapped into (−π, π]) unless already there.
+  void add_root(const Pose& X, VecX q, std::vector<VecX>& roots, IkResult& r);
+  // Near a singular solution a second one can lie within a grid step: starts on both sides along
+  // the Jacobian's weakest direction.
+  void partners(const Pose& X, std::vector<VecX>& roots, IkResult& r);
   void add_variants(const VecX& q, const IkSettings& settings, IkResult& r) const;
 
   int grid_;
@@ -385,6 +393,32 @@ bool General6rSolver::polish(const Pose& X, VecX& q) {
   return err < 1e-10;
 }
 
+void General6rSolver::add_root(const Pose& X, VecX q, std::vector<VecX>& roots, IkResult& r) {
+  ++r.iterations;
+  if (!polish(X, q)) return;
+  for (int j = 0; j < 6; ++j) q[j] = wrap(q[j]);
+  for (const auto& s : roots) {
+    double dist = 0.0;
+    for (int j = 0; j < 6; ++j) dist = std::max(dist, std::abs(wrap(s[j] - q[j])));
+    if (dist < 1e-6) return;
+  }
+  roots.push_back(q);
+}
+
+void General6rSolver::partners(const Pose& X, std::vector<VecX>& roots, IkResult& r) {
+  using Mat6 = Eigen::Matrix<double, 6, 6>;
+  for (size_t i = 0; i < roots.size(); ++i) {  // new roots get their turn too
+    const VecX q = roots[i];
+    jacobian(*chain_, ws_, q);
+    const Eigen::JacobiSVD<Mat6> svd(Mat6(ws_.J), Eigen::ComputeFullV);
+    const auto& sv = svd.singularValues();
+    if (sv[5] > 0.05 * sv[0]) continue;
+    const Vec6 v = svd.matrixV().col(5);
+    for (double h : {0.004, 0.015, 0.05, 0.15})
+      for (double sign : {-1.0, 1.0}) add_root(X, q + sign * h * v, roots, r);
+  }
+}
+
 void General6rSolver::add_variants(const VecX& q, const IkSettings& settings, IkResult& r) const {
   const VecX& lo = chain_->lower();
   const VecX& hi = chain_->upper();
@@ -431,18 +465,8 @@ IkResult General6rSolver::do_solve(const Pose& X, const VecX& seed, const IkSett
   }
   std::vector<VecX> starts, roots;
   if (complete) local_minima(starts);
-  for (auto& q : starts) {
-    ++r.iterations;
-    if (!polish(X, q)) continue;
-    for (int j = 0; j < 6; ++j) q[j] = wrap(q[j]);
-    bool fresh = true;
-    for (const auto& s : roots) {
-      double dist = 0.0;
-      for (int j = 0; j < 6; ++j) dist = std::max(dist, std::abs(wrap(s[j] - q[j])));
-      if (dist < 1e-6) fresh = false;
-    }
-    if (fresh) roots.push_back(q);
-  }
+  for (const auto& q : starts) add_root(X, q, roots, r);
+  if (complete) partners(X, roots, r);
   for (const auto& q : roots) add_variants(q, settings, r);
   if (r.solutions.empty()) {
     r.status = IkStatus::kNoSolutionInBudget;
