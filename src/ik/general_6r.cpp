@@ -61,6 +61,12 @@ double wrap(double t) {
   return t <= -kPi ? t + 2.0 * kPi : t;
 }
 
+// |a − b| around the circle, for a and b in [−π, π].
+double circle_distance(double a, double b) {
+  const double d = std::abs(a - b);
+  return d > kPi ? 2.0 * kPi - d : d;
+}
+
 // A sinusoid f0 + f1·cos θ + f2·sin θ.
 using Trig = Eigen::Vector3d;
 
@@ -143,7 +149,8 @@ int roots_in(const Poly& p, double a, double b, double* out) {
     }
     const bool rising = fh > 0;
     double x = 0.5 * (lo + hi);
-    for (int it = 0; it < 60 && hi - lo > 1e-15; ++it) {
+    // Seeds for Newton's method on all six joints later: 1e-12 is plenty.
+    for (int it = 0; it < 60; ++it) {
       const double fx = p.at(x);
       if (fx == 0.0) break;
       if ((fx > 0) == rising)
@@ -153,11 +160,9 @@ int roots_in(const Poly& p, double a, double b, double* out) {
       const double dx = d.at(x);
       double xn = dx != 0.0 ? x - fx / dx : 0.5 * (lo + hi);
       if (!(xn > lo && xn < hi)) xn = 0.5 * (lo + hi);
-      if (std::abs(xn - x) < 1e-15) {
-        x = xn;
-        break;
-      }
+      const bool done = std::abs(xn - x) < 1e-12 || hi - lo < 1e-12;
       x = xn;
+      if (done) break;
     }
     out[count++] = x;
     fl = fh;
@@ -287,7 +292,7 @@ int General6rSolver::position_123(const Vec3& t,
     const int nx = roots_in(p, -1.0, 1.0, x);
     for (int i = 0; i < nx; ++i) {
       if (chart == 1 && std::abs(x[i]) >= 1.0) continue;
-      th[static_cast<size_t>(nth++)] = 2.0 * std::atan(x[i]) + (chart == 0 ? 0.0 : kPi);
+      th[static_cast<size_t>(nth++)] = wrap(2.0 * std::atan(x[i]) + (chart == 0 ? 0.0 : kPi));
     }
   }
   int count = 0;
@@ -308,8 +313,8 @@ int General6rSolver::position_123(const Vec3& t,
       const double rho = std::hypot(bb, cc);
       if (rho < 1e-14 || std::abs(aa) > rho * (1 + 1e-9)) continue;
       const double phi = std::atan2(cc, bb), dd = std::acos(std::clamp(-aa / rho, -1.0, 1.0));
-      q2s[n2++] = phi + dd;
-      q2s[n2++] = phi - dd;
+      q2s[n2++] = wrap(phi + dd);
+      q2s[n2++] = wrap(phi - dd);
     }
     for (int k = 0; k < n2 && count < kPerCell; ++k) {
       const Vec3 z = z0_ + c3 * z1_ + s3 * z2_;
@@ -357,7 +362,7 @@ void General6rSolver::local_minima(std::vector<VecX>& starts) const {
             for (int m = 0; m < nb.n; ++m) {
               const Candidate& o = nb.c[static_cast<size_t>(m)];
               double dist = 0.0;
-              for (size_t l = 0; l < 4; ++l) dist = std::max(dist, std::abs(wrap(o.q[l] - c.q[l])));
+              for (size_t l = 0; l < 4; ++l) dist = std::max(dist, circle_distance(o.q[l], c.q[l]));
               if (dist < best) best = dist, r = o.r, matched = true;
             }
             if (matched && r < c.r) minimum = false;
