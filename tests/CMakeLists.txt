@@ -621,6 +621,12 @@ add_test(NAME cli.ik_bench_completeness_mega6 COMMAND armkit ik-bench --urdf meg
   --tip tool0 --track completeness --poses 3 --restarts 100 --quiet)
 set_tests_properties(cli.ik_bench_completeness_mega6 PROPERTIES LABELS "cli;files"
   PASS_REGULAR_EXPRESSION "truth among them 3/3.*missing from search: 0")
+# The same on a 6R arm with no parallel and no intersecting axes: search falls back to general_6r.
+add_test(NAME cli.ik_bench_completeness_general6r COMMAND armkit ik-bench
+  --urdf ${PROJECT_SOURCE_DIR}/bench/data/general6r.yaml --base base_link --tip flange
+  --track completeness --poses 3 --restarts 100 --quiet)
+set_tests_properties(cli.ik_bench_completeness_general6r PROPERTIES LABELS "cli;files"
+  PASS_REGULAR_EXPRESSION "general_6r: .*truth among them 3/3.*missing from general_6r: 0")
 # The collision-aware track: a UR5 on the shipped table scene, every target collision-free.
 add_test(NAME bench.ik_scene_ur5_table COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
   -DARGS=ik-bench\;--urdf\;${ARMKIT_SHARED_DIR}/robots/ur5/ur5.urdf\;--scene\;${PROJECT_SOURCE_DIR}/bench/data/ur5_table_scene.yaml\;--samples\;100\;--solvers\;armkit,lm\;--budget-ms\;50\;--quiet
