@@ -129,12 +129,15 @@ class IkSolver {
 /// bounds, answers folded by 2π into the limits), "slsqp" (NLopt), "analytic"
 /// (6R with spherical wrist and parallel axes 2–3, or the UR layout), "search" (all solutions of
 /// those and of 6R arms with axes 2 ∥ 3 and axes 4, 5 meeting, e.g. an offset wrist: a 1-D search
-/// over q6 with subproblems for the rest; about 1 ms a pose), "jt" (Jacobian transpose), "pinv"
-/// (pseudoinverse).
+/// over q6 with subproblems for the rest; about 1 ms a pose; on any other 6R arm it is
+/// "general_6r"), "general_6r" (all solutions of any 6R arm, none of its axes need be parallel or
+/// meet: a 2-D search over q5, q6 with the 3R position problem of joints 1–3 in closed form, each
+/// candidate refined by Newton's method; 15–30 ms a pose, so give it a budget of 0.1 s or more),
+/// "jt" (Jacobian transpose), "pinv" (pseudoinverse).
 std::vector<std::string> ik_solver_names();
 
-/// @throws InvalidArgument for an unknown name, or "analytic" or "search" on a chain it cannot
-/// solve.
+/// @throws InvalidArgument for an unknown name, or "analytic", "search" or "general_6r" on a chain
+/// it cannot solve.
 std::unique_ptr<IkSolver> make_ik_solver(const std::string& name, KinematicChainPtr chain);
 
 /// True when the analytic solver applies to the chain (detected from its geometry).

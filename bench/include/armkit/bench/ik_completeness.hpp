@@ -3,7 +3,8 @@
 /// `ik-bench --track completeness`: is an all-solutions solver complete? For each of a few poses
 /// (the FK of uniform samples), the solver in `IkMode::kAll`, then many independent numerical runs
 /// (armkit's bounded Levenberg–Marquardt from uniform random seeds, each returning one solution);
-/// every distinct solution the runs find must be among the solver's (within 1e-3 rad, ∞-norm).
+/// every distinct solution the runs find must be among the solver's (within 1e-3 rad, ∞-norm),
+/// each run's answer first polished to a pose error of 1e-12 by Gauss–Newton steps.
 
 #include <string>
 #include <vector>
@@ -14,9 +15,11 @@ namespace armkit::bench {
 
 /// What the completeness track runs (robot, tolerance and seed from `IkBenchSettings`).
 struct IkCompletenessSettings {
-  int poses = 20;                 ///< poses checked
-  int restarts = 1000;            ///< numerical runs per pose
-  std::string solver = "search";  ///< the all-solutions solver ("search" or "analytic")
+  int poses = 20;       ///< poses checked
+  int restarts = 1000;  ///< numerical runs per pose
+  /// The all-solutions solver: "search" (the closed forms, the 1-D search, or general_6r on any
+  /// other 6R arm), "analytic" or "general_6r".
+  std::string solver = "search";
 };
 
 /// One pose's outcome.
