@@ -473,6 +473,16 @@ IkResult General6rSolver::do_solve(const Pose& X, const VecX& seed, const IkSett
   for (const auto& q : starts) add_root(X, q, roots, r);
   if (complete) partners(X, roots, r);
   for (const auto& q : roots) add_variants(q, settings, r);
+  if (settings.accept) {
+    std::vector<VecX> kept;
+    for (auto& q : r.solutions) {
+      if (settings.accept(q))
+        kept.push_back(std::move(q));
+      else
+        ++r.rejected;
+    }
+    r.solutions = std::move(kept);
+  }
   if (r.solutions.empty()) {
     r.status = IkStatus::kNoSolutionInBudget;
     return r;

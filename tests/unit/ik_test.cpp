@@ -436,6 +436,17 @@ TEST(General6rIk, FindsEverySolutionTheRestartsFind) {
     restart_solutions += static_cast<int>(found.size());
   }
   EXPECT_GE(restart_solutions, 40);
+  // An acceptance test keeps only the solutions it accepts.
+  const Pose X = tree_fk(*chain, test::random_configuration(*chain, rng));
+  const IkResult every = search->solve(X, chain->neutral(), all);
+  IkSettings picky = all;
+  picky.accept = [](const VecX& q) { return q[0] <= 0.0; };
+  const IkResult some = search->solve(X, chain->neutral(), picky);
+  int negative = 0;
+  for (const auto& q : every.solutions) negative += q[0] <= 0.0;
+  EXPECT_EQ(static_cast<int>(some.solutions.size()), negative);
+  EXPECT_EQ(some.rejected, static_cast<int>(every.solutions.size()) - negative);
+  for (const auto& q : some.solutions) EXPECT_LE(q[0], 0.0);
 }
 
 TEST(Ik, DeterministicForASeed) {
