@@ -447,6 +447,12 @@ TEST(General6rIk, FindsEverySolutionTheRestartsFind) {
   EXPECT_EQ(static_cast<int>(some.solutions.size()), negative);
   EXPECT_EQ(some.rejected, static_cast<int>(every.solutions.size()) - negative);
   for (const auto& q : some.solutions) EXPECT_LE(q[0], 0.0);
+  // Out of reach: no solution, and no claim of a proof either.
+  Pose far = X;
+  far.translation() = Vec3(3.0, 0.0, 0.0);
+  const IkResult none = search->solve(far, chain->neutral(), all);
+  EXPECT_EQ(none.status, IkStatus::kNoSolutionInBudget);
+  EXPECT_TRUE(none.solutions.empty());
 }
 
 TEST(Ik, DeterministicForASeed) {
