@@ -117,7 +117,7 @@ Poly half_angle(const Trig& f) {
 // The real roots of p in [a, b] (at most p.n, ascending): the roots of p′ cut [a, b] into pieces
 // where p is monotone, and each piece with a sign change holds one root, found by Newton's method
 // kept inside its bracket. A double root (p touching zero at a root of p′) counts once.
-int roots_in(const Poly& p, double a, double b, double* out) {
+int roots_in(const Poly& p, double a, double b, double* out, double tol = 1e-12) {
   if (p.n <= 0) return 0;
   if (p.n == 1) {
     if (p.c[1] == 0.0) return 0;
@@ -131,7 +131,7 @@ int roots_in(const Poly& p, double a, double b, double* out) {
   for (int i = 1; i <= p.n; ++i) d.c[static_cast<size_t>(i - 1)] = i * p.c[static_cast<size_t>(i)];
   std::array<double, 10> cut{};
   cut[0] = a;
-  const int nc = roots_in(d, a, b, cut.data() + 1);
+  const int nc = roots_in(d, a, b, cut.data() + 1, 1e-8);
   cut[static_cast<size_t>(nc + 1)] = b;
   double scale = 0.0;
   for (int i = 0; i <= p.n; ++i) scale += std::abs(p.c[static_cast<size_t>(i)]);
@@ -160,7 +160,7 @@ int roots_in(const Poly& p, double a, double b, double* out) {
       const double dx = d.at(x);
       double xn = dx != 0.0 ? x - fx / dx : 0.5 * (lo + hi);
       if (!(xn > lo && xn < hi)) xn = 0.5 * (lo + hi);
-      const bool done = std::abs(xn - x) < 1e-12 || hi - lo < 1e-12;
+      const bool done = std::abs(xn - x) < tol || hi - lo < tol;
       x = xn;
       if (done) break;
     }
