@@ -62,12 +62,14 @@ struct BenchSolver {
   std::unique_ptr<IkSolver> solver;        ///< armkit's or the caller's
   std::unique_ptr<peers::KdlIkPeer> peer;  ///< or a KDL peer
   std::mt19937_64 peer_rng{42};            ///< the peer's restarts
+  int last_attempts = 0;                   ///< starts of the last solve (0: a peer's)
 
   /// The answer (empty when none); `claimed` whether the solver said it solved the query.
   VecX solve(const Pose& X, const VecX& seed, const IkSettings& s, bool& claimed) {
     if (solver) {
       IkResult r = solver->solve(X, seed, s);
       claimed = r.solved();
+      last_attempts = r.attempts;
       return std::move(r.q);
     }
     claimed = true;  // the peer's claim is the independent check

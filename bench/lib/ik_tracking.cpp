@@ -7,7 +7,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <sstream>
 #include "json.hpp"
@@ -56,13 +58,15 @@ class Continuation {
  public:
   explicit Continuation(const KinematicChain& chain) : chain_(chain), ws_(chain) {}
 
-  bool follow(VecX& q, const Pose& X_from, const Pose& X_to) {
+  /// `residual`, when given, receives the last pose error (∞-norm, m or rad).
+  bool follow(VecX& q, const Pose& X_from, const Pose& X_to, double* residual = nullptr) {
     for (int s = 1; s <= kSubsteps; ++s) {
       const Pose X = interpolate(X_from, X_to, static_cast<double>(s) / kSubsteps);
       bool converged = false;
       for (int it = 0; it < 30 && !converged; ++it) {
         jacobian(chain_, ws_, q);
         const Vec6 e = pose_error(X, ws_.X_WT);
+        if (residual) *residual = e.cwiseAbs().maxCoeff();
         if (e.cwiseAbs().maxCoeff() < 1e-11) {
           converged = true;
           break;
@@ -238,6 +242,38 @@ std::vector<Path> make_paths(const KinematicChain& chain, const IkTrackingSettin
   return out;
 }
 
+/// Distance of joint j of q to its nearer limit (+inf for a continuous joint).
+double limit_distance(const KinematicChain& chain, const VecX& q, int j) {
+  if (chain.is_continuous(j)) return std::numeric_limits<double>::infinity();
+  return std::min(q[j] - chain.lower()[j], chain.upper()[j] - q[j]);
+}
+
+/// The worst step of a path that was not clean, with the local solve from its seed.
+IkTrackingMiss describe_miss(const KinematicChain& chain, Continuation& cont, const Path& p,
+                             int step, const VecX& seed, const VecX* answer, int attempts) {
+  IkTrackingMiss m;
+  m.family = kFamilies[p.family];
+  m.step = step;
+  m.failure = answer == nullptr;
+  m.attempts = attempts;
+  if (answer) {
+    (*answer - seed).cwiseAbs().maxCoeff(&m.joint);
+    m.jump = std::abs((*answer)[m.joint] - seed[m.joint]);
+    m.seed_limit = limit_distance(chain, seed, m.joint);
+    m.answer_limit = limit_distance(chain, *answer, m.joint);
+  }
+  m.nearest_limit = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < chain.dof(); ++j)
+    if (limit_distance(chain, seed, j) < m.nearest_limit)
+      m.nearest_limit = limit_distance(chain, seed, j), m.nearest_joint = j;
+  m.witness_jump = (p.witness[static_cast<size_t>(step)] - seed).cwiseAbs().maxCoeff();
+  VecX q = seed;
+  m.local_reached = cont.follow(q, cont.fk(seed), p.targets[static_cast<size_t>(step)],
+                                &m.local_residual);
+  m.local_jump = q.allFinite() ? (q - seed).cwiseAbs().maxCoeff() : 0.0;
+  return m;
+}
+
 struct Tally {
   std::vector<double> jumps;
   int paths = 0, steps = 0, failures = 0, branch_changes = 0, clean = 0;
@@ -250,10 +286,19 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
   std::vector<Tally> fam(5);
   Tally all;
   std::vector<double> ms;
-  for (const Path& p : paths) {
+  std::vector<IkTrackingMiss> misses;
+  for (size_t pi = 0; pi < paths.size(); ++pi) {
+    const Path& p = paths[pi];
     Tally& t = fam[static_cast<size_t>(p.family)];
     int fails = 0, branches = 0;
     double worst = 0;
+    // The first failure, else the largest jump: step, seed, answer (empty: failure), attempts.
+    struct Worst {
+      int step = 0;
+      VecX seed, answer;
+      int attempts = 0;
+    };
+    std::optional<Worst> miss;
     VecX prev = p.witness.front();
     for (size_t k = 1; k < p.targets.size(); ++k) {
       bool claimed = false;
@@ -262,7 +307,7 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
       ms.push_back(
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       if (!claimed || !check.ok(p.targets[k], q, s.tolerance)) {
-        ++fails;
+        if (fails++ == 0) miss = Worst{static_cast<int>(k), prev, VecX(), b.last_attempts};
         continue;
       }
       const double jump = (q - prev).cwiseAbs().maxCoeff();
@@ -271,6 +316,7 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
         const bool ok = cont.follow(follow, cont.fk(prev), p.targets[k]);
         if (ok ? (q - follow).cwiseAbs().maxCoeff() > kBranchJump : jump > jump_target) ++branches;
       }
+      if (jump > worst && fails == 0) miss = Worst{static_cast<int>(k), prev, q, b.last_attempts};
       worst = std::max(worst, jump);
       t.jumps.push_back(jump);
       all.jumps.push_back(jump);
@@ -278,6 +324,12 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
     }
     const int steps = static_cast<int>(p.targets.size()) - 1;
     const bool clean = fails == 0 && branches == 0 && worst <= jump_target;
+    if (!clean && miss) {
+      misses.push_back(describe_miss(chain, cont, p, miss->step, miss->seed,
+                                     miss->answer.size() ? &miss->answer : nullptr,
+                                     miss->attempts));
+      misses.back().path = static_cast<int>(pi);
+    }
     for (Tally* x : {&t, &all}) {
       ++x->paths;
       x->steps += steps;
@@ -293,6 +345,7 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
   row.failures = all.failures;
   row.branch_changes = all.branch_changes;
   row.clean_paths = all.clean;
+  row.misses = std::move(misses);
   row.worst_jump = percentile(all.jumps, 1.0, 0.0);
   row.p99_jump = percentile(all.jumps, 0.99, 0.0);
   double sum = 0;
@@ -352,6 +405,14 @@ IkTrackingResult run_ik_tracking(const IkBenchSettings& a, const IkTrackingSetti
   return res;
 }
 
+namespace {
+
+nlohmann::json finite_or_null(double x) {
+  return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr);
+}
+
+}  // namespace
+
 std::string ik_tracking_json(const IkBenchSettings& a, const IkTrackingSettings& t,
                              const IkTrackingResult& r) {
   nlohmann::json out = {{"track", "tracking"},
@@ -392,6 +453,23 @@ std::string ik_tracking_json(const IkBenchSettings& a, const IkTrackingSettings&
                                {"worst_jump_rad", f.worst_jump},
                                {"p99_jump_rad", f.p99_jump},
                                {"clean_paths", f.clean_paths}});
+    j["misses"] = nlohmann::json::array();
+    for (const auto& m : row.misses)
+      j["misses"].push_back({{"family", m.family},
+                             {"path", m.path},
+                             {"step", m.step},
+                             {"failure", m.failure},
+                             {"jump_rad", m.jump},
+                             {"joint", m.joint},
+                             {"seed_limit", finite_or_null(m.seed_limit)},
+                             {"answer_limit", finite_or_null(m.answer_limit)},
+                             {"nearest_joint", m.nearest_joint},
+                             {"nearest_limit", finite_or_null(m.nearest_limit)},
+                             {"witness_jump_rad", m.witness_jump},
+                             {"attempts", m.attempts},
+                             {"local_reached", m.local_reached},
+                             {"local_residual", m.local_residual},
+                             {"local_jump_rad", m.local_jump}});
     out["results"].push_back(j);
   }
   return out.dump(2) + "\n";
@@ -430,6 +508,23 @@ void print_ik_tracking_table(const IkTrackingSettings& t, const IkTrackingResult
       std::printf("  %-14s %-14s %6d %6d %8d %8d %9.4f %9.4f %7d\n", "", f.family.c_str(), f.paths,
                   f.steps, f.failures, f.branch_changes, f.worst_jump, f.p99_jump, f.clean_paths);
   }
+  for (const auto& row : r.rows)
+    for (const auto& m : row.misses) {
+      if (m.failure)
+        std::printf("  miss %s %s path %d step %d: failure (attempts %d)", row.solver.c_str(),
+                    m.family.c_str(), m.path, m.step, m.attempts);
+      else
+        std::printf(
+            "  miss %s %s path %d step %d: jump %.3f rad joint %d (attempts %d), its limit "
+            "distance %.3g -> %.3g",
+            row.solver.c_str(), m.family.c_str(), m.path, m.step, m.jump, m.joint, m.attempts,
+            m.seed_limit, m.answer_limit);
+      std::printf(
+          "; seed: joint %d %.3g from its limit, witness %.3f rad away; local solve %s, "
+          "residual %.1e, step %.3f rad\n",
+          m.nearest_joint, m.nearest_limit, m.witness_jump, m.local_reached ? "reaches" : "misses",
+          m.local_residual, m.local_jump);
+    }
   for (const auto& s : r.skipped) std::printf("  skipped %s\n", s.c_str());
   std::printf("  target: worst jump <= %.3g rad, no branch change, no failure (clean paths)\n",
               t.jump_target);

@@ -49,6 +49,28 @@ struct IkTrackingFamily {
   int clean_paths = 0;      ///< no failure, no branch change, every jump ≤ jump_target
 };
 
+/// What happened at the worst step of a path that was not clean: where the jump (or the failure)
+/// was, the joint that moved most, how close it was to a limit, and whether a local solve from the
+/// seed (damped Newton continuation, no restart) would have reached the pose within the limits.
+struct IkTrackingMiss {
+  std::string family;
+  int path = 0;                 ///< index among all generated paths
+  int step = 0;                 ///< query index along the path (1 = the first query)
+  bool failure = false;         ///< no accepted answer at this step (else: the largest jump)
+  double jump = 0.0;            ///< rad, ∞-norm (0 for a failure)
+  int joint = -1;               ///< the joint that moved most (-1 for a failure)
+  double seed_limit = 0.0;      ///< distance of that joint to its nearer limit at the seed
+  double answer_limit = 0.0;    ///< the same at the answer (0 for a failure)
+  int nearest_joint = 0;        ///< the joint nearest to a limit at the seed
+  double nearest_limit = 0.0;   ///< its distance to that limit (rad or m)
+  double witness_jump = 0.0;    ///< ∞-norm from the seed to the witness at this step (rad): a
+                                ///< small value means a close solution existed
+  int attempts = 0;             ///< starts the solver used (1: the seed's descent sufficed)
+  bool local_reached = false;   ///< the continuation from the seed met the pose within limits
+  double local_residual = 0.0;  ///< its pose error, ∞-norm (m, rad)
+  double local_jump = 0.0;      ///< its step, ∞-norm (rad)
+};
+
 /// One solver over every path.
 struct IkTrackingRow {
   std::string solver;
@@ -56,6 +78,7 @@ struct IkTrackingRow {
   double worst_jump = 0.0, p99_jump = 0.0, mean_jump = 0.0;  ///< rad, ∞-norm
   double mean_ms = 0.0, p99_ms = 0.0;
   std::vector<IkTrackingFamily> families;
+  std::vector<IkTrackingMiss> misses;  ///< one per path that was not clean
 };
 
 /// What the tracking track measured.
