@@ -268,8 +268,8 @@ IkTrackingMiss describe_miss(const KinematicChain& chain, Continuation& cont, co
       m.nearest_limit = limit_distance(chain, seed, j), m.nearest_joint = j;
   m.witness_jump = (p.witness[static_cast<size_t>(step)] - seed).cwiseAbs().maxCoeff();
   VecX q = seed;
-  m.local_reached = cont.follow(q, cont.fk(seed), p.targets[static_cast<size_t>(step)],
-                                &m.local_residual);
+  m.local_reached =
+      cont.follow(q, cont.fk(seed), p.targets[static_cast<size_t>(step)], &m.local_residual);
   m.local_jump = q.allFinite() ? (q - seed).cwiseAbs().maxCoeff() : 0.0;
   return m;
 }

@@ -61,7 +61,7 @@ IkResult RestartingSolver::do_solve(const Pose& X_WT, const VecX& seed,
   IkResult r;
   VecX q = seed.cwiseMax(bound_lo_).cwiseMin(bound_hi_);
   while (true) {
-    ++r.attempts;
+    from_seed_ = ++r.attempts == 1;
     bool ok = descend(X_WT, q, settings, deadline, r.iterations, settings.max_iterations);
     if (ok && settings.accept && !settings.accept(q)) {
       ok = false;
@@ -125,7 +125,9 @@ class LmSolver final : public RestartingSolver {
  protected:
   bool descend(const Pose& X_WT, VecX& q, const IkSettings& settings,
                std::chrono::steady_clock::time_point deadline, int& iterations, int cap) override {
-    const bool ok = descend_bounded(X_WT, q, settings, deadline, iterations, cap);
+    if (from_seed_) start_ = q;
+    const bool ok =
+        descend_bounded(X_WT, q, settings, deadline, iterations, cap, bound_lo_, bound_hi_);
     if (!ok || bounded_) return ok;
     const VecX& lo = chain_->lower();
     const VecX& hi = chain_->upper();
@@ -135,11 +137,19 @@ class LmSolver final : public RestartingSolver {
       if (q[i] < lo[i]) q[i] += two_pi * std::ceil((lo[i] - q[i]) / two_pi);
       if (q[i] > hi[i]) q[i] -= two_pi * std::ceil((q[i] - hi[i]) / two_pi);
     }
-    return chain_->within_limits(q);
+    if (chain_->within_limits(q)) return true;
+    if (!from_seed_) return false;
+    // The seed's descent met the pose beyond a limit: the seed is near that limit (a tracked
+    // path pushing a joint into it). The bounded descent from the seed stops that joint at its
+    // limit and moves the others, which keeps the answer next to the seed; a restart would not.
+    q = start_.cwiseMax(chain_->lower()).cwiseMin(chain_->upper());
+    return descend_bounded(X_WT, q, settings, deadline, iterations, cap, chain_->lower(),
+                           chain_->upper());
   }
 
   bool descend_bounded(const Pose& X_WT, VecX& q, const IkSettings& settings,
-                       std::chrono::steady_clock::time_point deadline, int& iterations, int cap) {
+                       std::chrono::steady_clock::time_point deadline, int& iterations, int cap,
+                       const VecX& bound_lo, const VecX& bound_hi) {
     constexpr int kMaxLocalIterations = 12;
     const int n = chain_->dof();
     const Vec6 w = weights_of(settings.tolerance);
@@ -163,34 +173,54 @@ class LmSolver final : public RestartingSolver {
       int free_idx[kMaxDof];
       int nf = 0;
       for (int i = 0; i < n; ++i) {
-        const bool at_lo = q[i] <= bound_lo_[i] && g[i] < 0;
-        const bool at_hi = q[i] >= bound_hi_[i] && g[i] > 0;
+        const bool at_lo = q[i] <= bound_lo[i] && g[i] < 0;
+        const bool at_hi = q[i] >= bound_hi[i] && g[i] > 0;
         if (!at_lo && !at_hi) free_idx[nf++] = i;
       }
+      Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, kMaxDof> Jf(6, n);
+      SmallMat A;
+      SmallVec b;
+      auto normal_equations = [&] {
+        Jf.resize(6, nf);
+        for (int k = 0; k < nf; ++k) Jf.col(k) = ws_.J.col(free_idx[k]);
+        A = Jf.transpose() * Jf;
+        b = Jf.transpose() * e;
+      };
       if (nf == 0) return false;
-      Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, kMaxDof> Jf(6, nf);
-      for (int k = 0; k < nf; ++k) Jf.col(k) = ws_.J.col(free_idx[k]);
-      SmallMat A = Jf.transpose() * Jf;
-      SmallVec b = Jf.transpose() * e;
+      normal_equations();
       bool accepted = false;
       while (!accepted && lambda < 1e8) {
         SmallMat Ad = A;
         Ad.diagonal().array() += lambda * (1.0 + A.diagonal().array());
         const SmallVec dq = Ad.ldlt().solve(b);
+        // A joint at a bound that the step (not only the gradient) pushes out of it joins the
+        // active set; without this the step would be cut to nothing at that joint.
+        int kept = 0;
+        for (int k = 0; k < nf; ++k) {
+          const int i = free_idx[k];
+          if (!((q[i] <= bound_lo[i] && dq[k] < 0) || (q[i] >= bound_hi[i] && dq[k] > 0)))
+            free_idx[kept++] = i;
+        }
+        if (kept < nf) {
+          nf = kept;
+          if (nf == 0) return false;
+          normal_equations();
+          continue;
+        }
         // Longest step along dq (≤ 1) that keeps the free joints within their bounds.
         double alpha = 1.0;
         for (int k = 0; k < nf; ++k) {
           const int i = free_idx[k];
-          if (dq[k] > 0 && std::isfinite(bound_hi_[i]))
-            alpha = std::min(alpha, (bound_hi_[i] - q[i]) / dq[k]);
-          if (dq[k] < 0 && std::isfinite(bound_lo_[i]))
-            alpha = std::min(alpha, (bound_lo_[i] - q[i]) / dq[k]);
+          if (dq[k] > 0 && std::isfinite(bound_hi[i]))
+            alpha = std::min(alpha, (bound_hi[i] - q[i]) / dq[k]);
+          if (dq[k] < 0 && std::isfinite(bound_lo[i]))
+            alpha = std::min(alpha, (bound_lo[i] - q[i]) / dq[k]);
         }
         alpha = std::max(alpha, 0.0);
         VecX& trial = trial_;
         trial = q;
         for (int k = 0; k < nf; ++k) trial[free_idx[k]] += alpha * dq[k];
-        trial = trial.cwiseMax(bound_lo_).cwiseMin(bound_hi_);
+        trial = trial.cwiseMax(bound_lo).cwiseMin(bound_hi);
         Vec6 e_new;
         const double err_new = weighted_error(X_WT, trial, w, e_new);
         if (err_new < err) {
@@ -214,7 +244,7 @@ class LmSolver final : public RestartingSolver {
 
  private:
   bool bounded_;
-  VecX trial_;
+  VecX trial_, start_;
 };
 
 // The related-work baselines: a fixed step rule on the weighted error, clamped to the limits.

@@ -40,6 +40,7 @@ class RestartingSolver : public IkSolver {
 
   VecX lo_, hi_;  // limits with continuous joints as ±π for sampling, ±inf for bounds
   VecX bound_lo_, bound_hi_;
+  bool from_seed_ = false;  // the descent under way starts at the seed (the first attempt)
 };
 
 }  // namespace armkit::detail

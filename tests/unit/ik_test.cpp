@@ -270,6 +270,35 @@ TEST(Ik, RanksBySmallestLargestJointMove) {
   }
 }
 
+// Tracking along a joint limit (issue 29): the seed has a joint at its limit, and the descent
+// from the seed meets the next pose with that joint beyond it. The answer must then come from the
+// bounded descent from the seed (that joint stopped, the others moving), not from a restart,
+// which lands anywhere on the self-motion manifold.
+TEST(Ik, SeedAtAJointLimitKeepsTheAnswerNextToTheSeed) {
+  const auto chain = chain_of(k7r);
+  auto dut = make_ik_solver("armkit", chain);
+  std::mt19937_64 rng(29);
+  std::uniform_real_distribution<double> u(-0.02, 0.02);
+  IkSettings s;
+  s.max_iterations = 5000;  // iteration-bounded: independent of the machine's speed
+  s.budget_s = 60.0;
+  int near = 0, n = 0;
+  for (int k = 0; k < 60; ++k) {
+    VecX seed = test::random_configuration(*chain, rng);
+    const int j = static_cast<int>(rng() % 7);
+    seed[j] = chain->upper()[j];
+    // The next pose has a solution 0.02 rad from the seed with joint j still at its limit; the
+    // minimum-norm step towards it moves joint j out for about half of them.
+    VecX next = seed;
+    for (int i = 0; i < 7; ++i)
+      if (i != j) next[i] += u(rng);
+    const IkResult r = dut->solve(tree_fk(*chain, next), seed, s);
+    ++n;
+    if (r.solved() && r.attempts == 1 && (r.q - seed).cwiseAbs().maxCoeff() <= 0.1) ++near;
+  }
+  EXPECT_GE(near, n * 9 / 10) << near << " of " << n << " answers within 0.1 rad of the seed";
+}
+
 // The acceptance test (e.g. collision-free): the analytic solver moves on to the branches it
 // accepts, and reports "unreachable" when it accepts none; the default solver then gives up at
 // once instead of spending the budget; the numerical solvers restart.
