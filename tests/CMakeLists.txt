@@ -616,6 +616,12 @@ add_test(NAME cli.ik_bench_tracking_mega6 COMMAND armkit ik-bench --urdf mega6 -
   --tip tool0 --track tracking --paths 4 --solvers armkit --quiet)
 set_tests_properties(cli.ik_bench_tracking_mega6 PROPERTIES LABELS "cli;files"
   PASS_REGULAR_EXPRESSION "armkit +all +20 +[0-9]+ +0 +0 +0\\.0[0-9]+ +0\\.0[0-9]+ +20 ")
+# A path that is not clean reports its worst step: the Jacobian transpose misses the first query
+# of the first path within 1 ms, while the local solve from the seed reaches it.
+add_test(NAME cli.ik_bench_tracking_misses COMMAND armkit ik-bench --urdf mega6 --base base_link
+  --tip tool0 --track tracking --paths 1 --budget-ms 1 --solvers jt --quiet)
+set_tests_properties(cli.ik_bench_tracking_misses PROPERTIES LABELS "cli;files"
+  PASS_REGULAR_EXPRESSION "miss jt joint path 0 step 1: failure \\(attempts [0-9]+\\); seed: joint [0-9] [0-9.e-]+ from its limit, witness [0-9.]+ rad away; local solve reaches")
 # The completeness track: no solution that independent numerical runs find is missing.
 add_test(NAME cli.ik_bench_completeness_mega6 COMMAND armkit ik-bench --urdf mega6 --base base_link
   --tip tool0 --track completeness --poses 3 --restarts 100 --quiet)
