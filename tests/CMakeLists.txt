@@ -254,6 +254,11 @@ if(TARGET armkit_hil)
   endif()
   target_compile_definitions(armkit_hil_tests PRIVATE ARMKIT_HIL_TEST_FW="${hil_test_fw}"
     ARMKIT_FIRMWARE_ELF="${PROJECT_BINARY_DIR}/firmware/armkit_mega.elf")
+  # The shipped pick-and-place on the firmware in lockstep (make_rig, HilLockstepDriver).
+  armkit_test(armkit_hil_lockstep_tests SOURCES hil/hil_lockstep_test.cpp LABELS "firmware;hil"
+    LIBS armkit::hil armkit::execution armkit::task armkit::model)
+  target_compile_definitions(armkit_hil_lockstep_tests PRIVATE
+    ARMKIT_FIRMWARE_ELF="${PROJECT_BINARY_DIR}/firmware/armkit_mega.elf")
 endif()
 
 # The control layer's servo thermal model and safety monitor.

@@ -51,7 +51,7 @@ constexpr uint8_t kStateEveryTicks = 10;
 
 /// Firmware version reported in HELLO.
 constexpr uint8_t kFwMajor = 0;
-constexpr uint8_t kFwMinor = 2;
+constexpr uint8_t kFwMinor = 3;
 
 }  // namespace firmware
 }  // namespace armkit

@@ -49,7 +49,7 @@ bool start_save(const proto::Calibration (&cal)[kJoints]);
 /// (the gains' image, gains_store.hpp); false when a save is already running.
 bool start_image_save(const uint8_t* image, uint8_t size, uint16_t address);
 /// The largest image start_image_save takes.
-constexpr uint8_t kMaxImage = 112;
+constexpr uint8_t kMaxImage = 196;
 /// Advances a running save by at most one byte, never waiting for the EEPROM. Main loop only.
 SaveStatus poll_save();
 

@@ -47,7 +47,8 @@ struct Joint {
   uint16_t pulse = 0;      // commanded pulse (ticks); 0 while detached
   PotScale pot;            // cal's adc_k, adc_d in the loop's form
   proto::Calibration cal;
-  proto::Gains given_gains;  // as GAINS_SET gave them
+  proto::Gains given_gains;    // as GAINS_SET gave them
+  proto::Following following;  // the following windows per controller, as FOLLOWING_SET gave them
 };
 static_assert(offsetof(Joint, limits) + offsetof(safety::JointLimits, window_travel_q16) < 64,
               "the loop's fields within reach of one pointer");
@@ -55,6 +56,8 @@ static_assert(offsetof(Joint, limits) + offsetof(safety::JointLimits, window_tra
 Joint g_joints[kJoints];
 volatile uint8_t g_mode = kModeDisabled;
 volatile uint8_t g_control = proto::kControlHybrid;
+// Bit j: joint j's following check warns (0x400) rather than faults under the controller in use.
+volatile uint8_t g_following_warn;
 volatile uint16_t g_faults;
 volatile uint32_t g_now_ms;
 uint8_t g_extrapolated_ms;   // ms the targets have moved along the velocities since the frame
@@ -223,9 +226,14 @@ uint16_t drive(uint8_t mode, bool brownout) {
       mode == kModeEnabled && !brownout && g_extrapolated_ms < kExtrapolationMaxMs;
   if (extrapolate) ++g_extrapolated_ms;
   const uint8_t control = g_control;
+  const uint8_t warn = g_following_warn;
   uint16_t faults = 0;
-  for (uint8_t j = 0; j < kJoints; ++j)
-    faults |= drive_joint(g_joints[j], extrapolate, new_pulses, control);
+  uint8_t bit = 1;
+  for (uint8_t j = 0; j < kJoints; ++j, bit = static_cast<uint8_t>(bit << 1)) {
+    uint16_t f = drive_joint(g_joints[j], extrapolate, new_pulses, control);
+    if ((f & kFaultFollowing) && (warn & bit)) f ^= kFaultFollowing | kFaultFollowingWarning;
+    faults |= f;
+  }
   return faults;
 }
 
@@ -307,10 +315,26 @@ void tick() {
   ++g_window_count;
 }
 
+// The loop's following window and reaction of every joint under controller `mode`, from the
+// joints' FOLLOWING_SET values. Main loop (64-bit conversions outside the lock).
+void apply_following(uint8_t mode) {
+  int32_t window[kJoints];
+  uint8_t warn = 0;
+  for (uint8_t j = 0; j < kJoints; ++j) {
+    window[j] = urad_to_q16(g_joints[j].following.window[mode]);
+    if (g_joints[j].following.warn_only & (1u << mode)) warn = static_cast<uint8_t>(warn | 1u << j);
+  }
+  ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
+    for (uint8_t j = 0; j < kJoints; ++j) g_joints[j].limits.following_q16 = window[j];
+    g_following_warn = warn;
+  }
+}
+
 }  // namespace
 
 void init(const proto::Calibration (&cal)[kJoints], const proto::Gains (&gains)[kJoints],
-          uint8_t control_mode, uint16_t boot_faults) {
+          const proto::Following (&following)[kJoints], uint8_t control_mode,
+          uint16_t boot_faults) {
   const safety::JointLimits limits = safety::make_limits(safety::default_limits());
   for (uint8_t j = 0; j < kJoints; ++j) {
     g_joints[j].cal = cal[j];
@@ -318,8 +342,10 @@ void init(const proto::Calibration (&cal)[kJoints], const proto::Gains (&gains)[
     g_joints[j].limits = limits;
     g_joints[j].given_gains = gains[j];
     g_joints[j].gains = gains_to_loop(gains[j]);
+    g_joints[j].following = following[j];
   }
   g_control = control_mode;
+  apply_following(control_mode);
   g_faults = boot_faults;
   g_mode = kModeDisabled;
   // E-stop: PE4 input with pull-up; INT4 on the rising edge (contacts opening) detaches without
@@ -409,7 +435,7 @@ Status disable() {
 Status clear_faults() {
   Status status = kOk;
   ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
-    uint16_t keep = kFaultCalibration | kFaultGains;
+    uint16_t keep = kFaultCalibration | kFaultGains;  // the warning 0x400 is cleared
     if (estop_pressed()) {
       keep |= kFaultEstop;
       status = kNotAllowed;
@@ -434,7 +460,14 @@ Status set_limits(uint8_t joint, const proto::Limits& limits) {
   const safety::JointLimits l = safety::make_limits(limits);
   ATOMIC_BLOCK(ATOMIC_RESTORESTATE) {
     for (uint8_t j = 0; j < kJoints; ++j) {
-      if (joint == 0xFF || joint == j) g_joints[j].limits = l;
+      if (joint != 0xFF && joint != j) continue;
+      const int32_t window = g_joints[j].limits.following_q16;
+      g_joints[j].limits = l;
+      if (limits.following == 0) {
+        g_joints[j].limits.following_q16 = window;  // the controller's window stays
+      } else {
+        for (uint8_t m = 0; m < 3; ++m) g_joints[j].following.window[m] = limits.following;
+      }
     }
   }
   return kOk;
@@ -483,9 +516,31 @@ Status set_control(uint8_t mode) {
     for (uint8_t j = 0; j < kJoints; ++j) {
       reset_control(g_joints[j].ctl, g_joints[j].measured_q16);
       g_joints[j].correction = 0;
+      g_joints[j].monitor.following_ms = 0;
     }
   }
+  apply_following(mode);
   return kOk;
+}
+
+Status set_following(uint8_t joint, const proto::Following& f) {
+  if (joint >= kJoints && joint != 0xFF) return kBadJoint;
+  if (!safety::following_valid(f)) return kBadArgument;
+  for (uint8_t j = 0; j < kJoints; ++j) {
+    if (joint == 0xFF || joint == j) g_joints[j].following = f;  // only the main loop reads it
+  }
+  apply_following(g_control);
+  return kOk;
+}
+
+Status get_following(uint8_t joint, proto::Following& f) {
+  if (joint >= kJoints) return kBadJoint;
+  f = g_joints[joint].following;
+  return kOk;
+}
+
+void following(proto::Following (&out)[kJoints]) {
+  for (uint8_t j = 0; j < kJoints; ++j) out[j] = g_joints[j].following;
 }
 
 uint8_t control_mode() {

@@ -57,7 +57,7 @@ constexpr Status kNotAllowed = proto::kNotAllowed;
 /// faults found at boot (watchdog reset, invalid EEPROM calibration or gains); configures the
 /// e-stop input. Interrupts disabled.
 void init(const proto::Calibration (&cal)[kJoints], const proto::Gains (&gains)[kJoints],
-          uint8_t control_mode, uint16_t boot_faults);
+          const proto::Following (&following)[kJoints], uint8_t control_mode, uint16_t boot_faults);
 /// Starts Timer 1: the loop runs from the next millisecond.
 void start();
 
@@ -77,7 +77,8 @@ Status disable();
 /// CLEAR_FAULT: clears every latched fault but 0x80 (calibration), the e-stop latch only when the
 /// input is released (else kNotAllowed, the rest cleared); mode fault → disabled.
 Status clear_faults();
-/// SET_LIMITS for joint (0..5, 0xFF all): kBadJoint, kBadArgument (safety::limits_valid).
+/// SET_LIMITS for joint (0..5, 0xFF all): kBadJoint, kBadArgument (safety::limits_valid). A
+/// following > 0 becomes every controller's window of the joint; 0 keeps them.
 Status set_limits(uint8_t joint, const proto::Limits& limits);
 /// CAL_GET of joint (0..5): kBadJoint otherwise.
 Status get_calibration(uint8_t joint, proto::Calibration& cal);
@@ -93,6 +94,13 @@ void clear_fault_bits(uint16_t bits);
 Status set_control(uint8_t mode);
 /// The controller mode in use.
 uint8_t control_mode();
+/// FOLLOWING_SET for joint (0..5, 0xFF all): the following window and reaction per controller;
+/// the one in use applies at once. kBadJoint, kBadArgument (safety::following_valid).
+Status set_following(uint8_t joint, const proto::Following& f);
+/// FOLLOWING_GET of joint (0..5): kBadJoint otherwise.
+Status get_following(uint8_t joint, proto::Following& f);
+/// The following windows of all joints (for GAINS_SAVE).
+void following(proto::Following (&out)[kJoints]);
 /// GAINS_SET for joint (0..5, 0xFF all): kBadJoint, kBadArgument (gains_valid).
 Status set_gains(uint8_t joint, const proto::Gains& gains);
 /// GAINS_GET of joint (0..5): kBadJoint otherwise.

@@ -7,11 +7,14 @@
 /// | 128 | 1 | layout version (kGainsVersion) |
 /// | 129 | 1 | control mode (proto::ControlMode) |
 /// | 130 | 6 × 16 | joints 0..5, each packed as in GAINS_GET/GAINS_SET (pack_gains) |
-/// | 226 | 2 | CRC-16/CCITT-FALSE of bytes 128..225, little-endian |
+/// | 226 | 6 × 16 | joints 0..5, the following windows as in FOLLOWING_GET (pack_following) |
+/// | 322 | 2 | CRC-16/CCITT-FALSE of bytes 128..321, little-endian |
 ///
-/// An erased or corrupt image (version, CRC, a mode or gain out of range) gives the defaults
-/// (joint_control.hpp's default_gains, hybrid) and fault 0x200 until a GAINS_SAVE succeeds. Saved
-/// one byte per write cycle from the main loop by calibration.hpp's writer.
+/// A version-1 image (no following windows, its CRC at 226) still gives its gains and mode, with
+/// the default following windows (safety::default_following). An erased or corrupt image
+/// (version, CRC, a mode, gain or window out of range) gives the defaults (joint_control.hpp's
+/// default_gains, hybrid) and fault 0x200 until a GAINS_SAVE succeeds. Saved one byte per write
+/// cycle from the main loop by calibration.hpp's writer.
 
 #include <stdint.h>
 
@@ -24,19 +27,27 @@ namespace gains_store {
 
 /// EEPROM address and layout version of the image.
 constexpr uint16_t kAddress = 128;
-constexpr uint8_t kGainsVersion = 1;
-/// Bytes of the image: version, mode, 6 joints × 16, CRC.
-constexpr uint8_t kImageSize = 2 + kJoints * 16 + 2;
+constexpr uint8_t kGainsVersion = 2;
+/// Bytes of the image: version, mode, 6 joints × 16 gains, 6 joints × 16 following, CRC.
+constexpr uint8_t kImageSize = 2 + kJoints * 32 + 2;
 
-/// The image of gains and mode, CRC included, into image (kImageSize bytes).
-void build_image(const proto::Gains (&gains)[kJoints], uint8_t mode, uint8_t* image);
-/// Parses an image: true with gains and mode filled when version, CRC and every value are valid;
-/// else the defaults and false.
-bool parse_image(const uint8_t* image, proto::Gains (&gains)[kJoints], uint8_t& mode);
+/// What the image holds.
+struct Settings {
+  proto::Gains gains[kJoints];
+  proto::Following following[kJoints];
+  uint8_t mode;
+};
+
+/// The image of `s`, CRC included, into image (kImageSize bytes).
+void build_image(const Settings& s, uint8_t* image);
+/// Parses an image (kImageSize bytes): true with `s` filled when version, CRC and every value are
+/// valid (a version-1 image: its gains and mode, the default following windows); else the
+/// defaults and false.
+bool parse_image(const uint8_t* image, Settings& s);
 /// Reads the EEPROM image (parse_image).
-bool load(proto::Gains (&gains)[kJoints], uint8_t& mode);
-/// Starts saving gains and mode (calibration::poll_save reports the end); false while a save runs.
-bool start_save(const proto::Gains (&gains)[kJoints], uint8_t mode);
+bool load(Settings& s);
+/// Starts saving `s` (calibration::poll_save reports the end); false while a save runs.
+bool start_save(const Settings& s);
 
 }  // namespace gains_store
 }  // namespace firmware

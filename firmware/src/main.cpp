@@ -142,9 +142,11 @@ void handle_command(uint8_t seq, const proto::Command& c) {
       return;
     }
     case proto::kGainsSave: {
-      proto::Gains g[fw::kJoints];
-      fw::control::gains(g);
-      if (g_save_pending || !fw::gains_store::start_save(g, fw::control::control_mode())) {
+      fw::gains_store::Settings g;
+      fw::control::gains(g.gains);
+      fw::control::following(g.following);
+      g.mode = fw::control::control_mode();
+      if (g_save_pending || !fw::gains_store::start_save(g)) {
         send_nack(seq, id, fw::control::kNotAllowed);
         return;
       }
@@ -156,6 +158,17 @@ void handle_command(uint8_t seq, const proto::Command& c) {
     case proto::kGripper:
       reply(seq, id, fw::control::set_gripper(proto::unpack_gripper(c.args)));
       return;
+    case proto::kFollowingSet:
+      reply(seq, id, fw::control::set_following(c.joint, proto::unpack_following(c.args)));
+      return;
+    case proto::kFollowingGet: {
+      proto::Following f;
+      uint8_t data[16] = {};
+      const fw::control::Status s = fw::control::get_following(c.joint, f);
+      if (s == fw::control::kOk) proto::pack_following(f, data);
+      reply(seq, id, s, data);
+      return;
+    }
   }
   send_nack(seq, id, proto::kUnknownCommand);
 }
@@ -213,14 +226,13 @@ int main() {
   if (g_reset_flags & _BV(WDRF)) boot_faults |= fw::kFaultWatchdogReset;
   proto::Calibration cal[fw::kJoints];
   if (!fw::calibration::load(cal)) boot_faults |= fw::kFaultCalibration;
-  proto::Gains gains[fw::kJoints];
-  uint8_t control_mode = proto::kControlHybrid;
-  if (!fw::gains_store::load(gains, control_mode)) boot_faults |= fw::kFaultGains;
+  fw::gains_store::Settings gains;
+  if (!fw::gains_store::load(gains)) boot_faults |= fw::kFaultGains;
 
   fw::servo_pwm::init();
   fw::adc::init();
   fw::uart::init();
-  fw::control::init(cal, gains, control_mode, boot_faults);
+  fw::control::init(cal, gains.gains, gains.following, gains.mode, boot_faults);
   wdt_enable(WDTO_60MS);
   fw::control::start();
   sei();

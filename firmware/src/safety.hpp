@@ -5,7 +5,9 @@
 /// the host tests run it too (tests/firmware/safety_test.cpp).
 ///
 /// Fault bits (STATE.faults, docs/protocol.md) and what sets them here:
-/// - 0x01 following error: |setpoint − measured| > following for 50 consecutive ms.
+/// - 0x01 following error: |setpoint − measured| > following for 50 consecutive ms (the window of
+///   the controller in use; control.cpp turns it into the warning 0x400 where that controller's
+///   reaction is a warning).
 /// - 0x02 position limit: measured beyond [min − 0.1 rad, max + 0.1 rad] for 20 consecutive ms.
 /// - 0x04 velocity limit: the pot's travel over 10 ms windows faster than
 ///   vmax + max(vmax/2, 0.5 rad/s) in 3 consecutive windows (one ADC count in 10 ms is already
@@ -31,6 +33,7 @@ constexpr uint16_t kFaultWatchdogReset = proto::kFaultWatchdogReset;
 constexpr uint16_t kFaultCalibration = proto::kFaultCalibration;
 constexpr uint16_t kFaultBrownout = proto::kFaultBrownout;
 constexpr uint16_t kFaultGains = proto::kFaultGains;
+constexpr uint16_t kFaultFollowingWarning = proto::kFaultFollowingWarning;
 /// Faults that detach the servos and put the device in mode 3 (fault) until CLEAR_FAULT. Link
 /// lost detaches too but leaves mode 0 (disabled); watchdog reset, calibration and gains are
 /// reports; a brown-out holds (control.hpp).
@@ -68,13 +71,22 @@ struct JointLimits {
 };
 
 /// The limits used until the host sets its own: ±90° (the nominal calibration's range), 6 rad/s
-/// (above every joint of robots/mega6), 0.3 rad following error.
+/// (above every joint of robots/mega6), following 0: the controllers' windows (default_following).
 proto::Limits default_limits();
 /// Whether SET_LIMITS may set l: −10 rad <= min < max <= 10 rad, 0 < vmax <= kVelocityMax,
-/// 0 < following <= 10 rad.
+/// 0 <= following <= 10 rad (0: the controllers' windows stay as FOLLOWING_SET gave them).
 bool limits_valid(const proto::Limits& l);
-/// l in the loop's units (l must be valid). 64-bit conversions: main loop only.
+/// l in the loop's units (l must be valid; a following of 0 leaves following_q16 0 for the caller
+/// to fill from the controller's window). 64-bit conversions: main loop only.
 JointLimits make_limits(const proto::Limits& l);
+
+/// The following check until the host sets its own (FOLLOWING_SET) or the EEPROM has one: PID and
+/// hybrid 10°, a fault; open loop 15°, a warning: open loop cannot correct what the servo's own
+/// loop leaves (its lag in motion and its droop under load are the servo's, not a fault of the
+/// board), so a wide window that only reports it.
+proto::Following default_following();
+/// Whether FOLLOWING_SET may set f: each window in (0, 10 rad], warn_only within bits 0..2.
+bool following_valid(const proto::Following& f);
 
 /// One joint's fault counters.
 struct JointMonitor {

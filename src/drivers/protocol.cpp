@@ -378,6 +378,21 @@ Gains unpack_gains(const uint8_t in[16]) {
   return unpack_i32x4(in, kGainsFields);
 }
 
+void pack_following(const Following& f, uint8_t out[16]) {
+  memset(out, 0, 16);
+  uint8_t* p = out;
+  for (uint8_t m = 0; m < 3; ++m) put_i32(p, f.window[m]);
+  *p = f.warn_only;
+}
+
+Following unpack_following(const uint8_t in[16]) {
+  const uint8_t* p = in;
+  Following f;
+  for (uint8_t m = 0; m < 3; ++m) f.window[m] = get_i32(p);
+  f.warn_only = *p;
+  return f;
+}
+
 void pack_gripper(const GripperCommand& g, uint8_t out[16]) {
   memset(out, 0, 16);
   uint8_t* p = out;

@@ -63,6 +63,20 @@ std::int16_t to_feedforward(double rad) {
   return static_cast<std::int16_t>(std::clamp(u, -32767.0, 32767.0));
 }
 
+// " (following error, e-stop)": the names of the blocking fault bits set in `faults`.
+std::string fault_names(unsigned faults) {
+  static const std::pair<unsigned, const char*> kNames[] = {
+      {proto::kFaultFollowing, "following error"},
+      {proto::kFaultPosition, "position limit"},
+      {proto::kFaultVelocity, "velocity limit"},
+      {proto::kFaultEstop, "e-stop"},
+      {proto::kFaultPot, "pot open or short"}};
+  std::string out;
+  for (const auto& [bit, name] : kNames)
+    if (faults & bit) out += (out.empty() ? " (" : ", ") + std::string(name);
+  return out.empty() ? out : out + ")";
+}
+
 std::string hex4(unsigned v) {
   char b[8];
   std::snprintf(b, sizeof b, "%04x", v & 0xFFFFu);
@@ -158,6 +172,19 @@ struct SerialDriver::Impl {
   Clock::time_point first_state{}, last_state{};
 };
 
+proto::Following following_args(const DeviceFollowing& f) {
+  proto::Following out{};
+  const DeviceFollowingWindow* w[3] = {&f.open_loop, &f.pid, &f.hybrid};
+  for (int m = 0; m < 3; ++m) {
+    if (!(w[m]->window_rad > 0 && w[m]->window_rad <= 10))
+      throw InvalidArgument("serial driver: following windows must be within (0, 10] rad, got " +
+                            std::to_string(w[m]->window_rad));
+    out.window[m] = static_cast<std::int32_t>(std::lround(w[m]->window_rad * 1e6));
+    if (w[m]->warn_only) out.warn_only = static_cast<std::uint8_t>(out.warn_only | (1u << m));
+  }
+  return out;
+}
+
 SerialDriver::SerialDriver(std::vector<std::string> joints, SerialDriverSettings settings,
                            TransportFactory open)
     : joints_(std::move(joints)),
@@ -185,6 +212,7 @@ SerialDriver::SerialDriver(std::vector<std::string> joints, SerialDriverSettings
     throw InvalidArgument(
         "serial driver: gripper openings must be within [0, 1] and its speed within (0, 6.5] "
         "travels per second");
+  if (settings_.following) (void)following_args(*settings_.following);
   if (!open_)
     open_ = [port = settings_.port, baud = settings_.baud]() -> std::unique_ptr<Transport> {
       return std::make_unique<SerialPort>(port, baud);
@@ -476,7 +504,10 @@ void SerialDriver::on_activate() {
   streaming_ = true;
   tx_ = std::thread([this] { tx_loop(); });
   std::uint8_t control[16] = {settings_.device_control};
-  if (!command(proto::kSetControl, 0xFF, control) || !command(proto::kEnable, 0xFF)) {
+  std::uint8_t following[16] = {};
+  if (settings_.following) proto::pack_following(following_args(*settings_.following), following);
+  if ((settings_.following && !command(proto::kFollowingSet, 0xFF, following)) ||
+      !command(proto::kSetControl, 0xFF, control) || !command(proto::kEnable, 0xFF)) {
     streaming_ = false;  // inactive again: activate() may be retried
     tx_.join();
     {
@@ -523,8 +554,10 @@ bool SerialDriver::on_read(JointState& state) {
     set_error(b + hex4(impl_->state.faults) + ")");
     return false;
   }
+  if (impl_->state.faults & proto::kFaultFollowingWarning) impl_->stats.following_warning = true;
   if (impl_->state.mode == proto::kFault) {
-    set_error("serial: firmware fault 0x" + hex4(impl_->state.faults));
+    set_error("serial: firmware fault 0x" + hex4(impl_->state.faults) +
+              fault_names(impl_->state.faults));
     return false;
   }
   state.time_s = 1e-3 * impl_->state.time_ms;

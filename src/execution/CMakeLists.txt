@@ -3,8 +3,8 @@
 # works among the objects of the scenario a plan was made from (armkit::task reads it).
 armkit_layer(execution
   SOURCES rig.cpp soak.cpp
-  PUBLIC armkit::control
-  PRIVATE armkit::sim armkit::drivers armkit::task armkit_io)
+  PUBLIC armkit::control armkit::drivers
+  PRIVATE armkit::sim armkit::task armkit_io)
 # The emulator driver (the firmware in simavr on the simulated arm) when armkit::hil is built.
 if(TARGET armkit_hil)
   target_link_libraries(armkit_execution PRIVATE armkit::hil)

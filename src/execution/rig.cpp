@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 #include <optional>
 #include <set>
@@ -19,6 +20,7 @@
 #include "yaml.hpp"
 #ifdef ARMKIT_EXECUTION_WITH_HIL
 #include "armkit/hil/avr_hil.hpp"
+#include "armkit/hil/hil_link.hpp"
 #endif
 
 namespace armkit {
@@ -83,7 +85,7 @@ struct Emulator {
 #ifdef ARMKIT_EXECUTION_WITH_HIL
   std::unique_ptr<HilRig> mcu;
 #endif
-  std::string pty;
+  std::string pty;  // real time: the emulator's pty; lockstep: ""
 };
 
 std::shared_ptr<Emulator> start_emulator(const ExecutionRig& rig, const Plan& plan,
@@ -94,8 +96,10 @@ std::shared_ptr<Emulator> start_emulator(const ExecutionRig& rig, const Plan& pl
     throw FileError(settings.firmware.string() +
                     ": no firmware image; run `armkit firmware build` first");
   auto emu = std::make_shared<Emulator>();
-  emu->arm = std::make_unique<SimArm>(rig.model, rig.servos, plan.joint_names, plan.tip_link,
-                                      SimSettings{}, world);
+  SimSettings ss;
+  if (settings.noise_seed) ss.noise_seed = *settings.noise_seed;
+  emu->arm =
+      std::make_unique<SimArm>(rig.model, rig.servos, plan.joint_names, plan.tip_link, ss, world);
   emu->arm->set_positions(plan.segments.front().trajectory.knot_position(0));
   emu->arm->configure();
   emu->arm->activate();
@@ -104,7 +108,7 @@ std::shared_ptr<Emulator> start_emulator(const ExecutionRig& rig, const Plan& pl
   HilSettings hs;
   hs.on_gripper = sim_arm_gripper(*emu->arm, hil_gripper_loads(plan));
   emu->mcu = std::make_unique<HilRig>(settings.firmware, *emu->arm, hs);
-  emu->pty = emu->mcu->start_realtime();
+  if (settings.emulator_realtime) emu->pty = emu->mcu->start_realtime();
   return emu;
 #else
   (void)rig;
@@ -195,6 +199,11 @@ SimWorld world_of(const Plan& plan, const fs::path& servo_file, bool servo_data,
 
 }  // namespace
 
+std::shared_ptr<DeviceFeedforward> make_model_feedforward(
+    std::shared_ptr<const KinematicChain> chain, const ServoTable& servos) {
+  return std::make_shared<ModelFeedforward>(std::move(chain), servos);
+}
+
 fs::path find_robot_file(const Plan& plan) {
   fs::path p(plan.robot_file);
   std::error_code ec;
@@ -280,8 +289,9 @@ ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
     ds.port = settings.port;
     ds.baud = settings.baud;
     ds.device_control = device_control(settings.controller);
+    ds.following = settings.device_following;
     if (settings.controller == ControllerKind::kHybrid)
-      ds.feedforward = std::make_shared<ModelFeedforward>(rig.chain, rig.servos);
+      ds.feedforward = make_model_feedforward(rig.chain, rig.servos);
     if (settings.driver == RigDriver::kEmulator) {
       // The emulator's arm works among the scenario's objects; the firmware's gripper pin drives
       // its fingers (sim_arm_gripper).
@@ -290,14 +300,33 @@ ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
       rig.simulated_arm = emu->arm.get();
       ds.port = emu->pty;
       rig.backend = emu;
+#ifdef ARMKIT_EXECUTION_WITH_HIL
+      if (!settings.emulator_realtime) {
+        HilLockstepSettings ls;
+        ls.setpoint_hz = ds.setpoint_hz;
+        ls.device_control = ds.device_control;
+        ls.feedforward = ds.feedforward;
+        ls.following = ds.following;
+        ls.gripper_closed = ds.gripper_closed;
+        ls.gripper_open = ds.gripper_open;
+        ls.gripper_speed = ds.gripper_speed;
+        rig.hardware =
+            std::make_unique<HilLockstepDriver>(plan.joint_names, *emu->mcu, *emu->arm, ls);
+      }
+#endif
     }
-    rig.hardware = std::make_unique<SerialDriver>(plan.joint_names, ds);
+    if (!rig.hardware) rig.hardware = std::make_unique<SerialDriver>(plan.joint_names, ds);
   }
   rig.driver = settings.driver;
   rig.controller_location = controller_location(settings.driver);
   rig.controller = std::make_unique<JointController>(rig.chain, rig.servos, cs);
   SafetyConfig sc = safety_config_for(*rig.model, rig.servos, plan.joint_names);
-  for (auto& j : sc.joints) j.velocity_max *= settings.velocity_margin;
+  for (auto& j : sc.joints) {
+    j.velocity_max *= settings.velocity_margin;
+    // On the device the firmware checks the following error (RigSettings::device_following).
+    if (settings.driver != RigDriver::kSim)
+      j.following_error_max = std::numeric_limits<double>::infinity();
+  }
   rig.monitor = std::make_unique<SafetyMonitor>(sc);
   return rig;
 }

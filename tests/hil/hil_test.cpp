@@ -748,6 +748,129 @@ TEST(HilRealFirmware, StalledJointTripsTheFollowingError) {
   for (int k = 0; k < 6; ++k) EXPECT_FALSE(dut.pulses().attached[static_cast<std::size_t>(k)]);
 }
 
+proto::Gains gains_of(double kp, double ki, double kd, double kv);
+
+// Runs a ramp on the stalled shoulder under `control` until the device faults or 1 s passed.
+void ramp_the_stalled_shoulder(HilRig& dut, FirmwareHost& host, std::uint8_t control) {
+  ASSERT_EQ(
+      host.command_with(proto::kSetControl, 0xFF, [&](std::uint8_t* a) { a[0] = control; }).type,
+      proto::kAck);
+  ASSERT_EQ(host.command(proto::kEnable, 0xFF).type, proto::kAck);
+  dut.stall_joint(1, true);
+  std::int32_t target[6] = {0, 0, 0, 0, 0, 0};
+  for (int k = 0; k < 200 && host.state.mode != proto::kFault; ++k) {
+    target[1] = std::min(400000, target[1] + 5000);
+    host.setpoint(target);
+    host.run(0.005);
+  }
+  dut.stall_joint(1, false);
+}
+
+// FOLLOWING_SET/GET: a window and a reaction per controller. By default open loop only warns
+// (0x400, the servos stay driven) where PID faults; a wider PID window lets the same ramp pass;
+// GAINS_SAVE keeps the windows and a version-1 image (gains only) still loads its gains.
+TEST(HilRealFirmware, TheFollowingWindowAndItsReactionArePerController) {
+  REQUIRE_REAL_FW();
+  std::vector<std::uint8_t> image;
+  {
+    auto arm = make_arm();
+    HilRig dut(elf, *arm);
+    FirmwareHost host(dut);
+    ASSERT_TRUE(host.run(0.05));
+    proto::Message r = host.command(proto::kFollowingGet, 1);
+    ASSERT_EQ(r.type, proto::kAck);
+    proto::Following f = proto::unpack_following(r.body.ack.data);
+    EXPECT_EQ(f.window[proto::kControlOpenLoop], 261799) << "15°";
+    EXPECT_EQ(f.window[proto::kControlPid], 174533) << "10°";
+    EXPECT_EQ(f.window[proto::kControlHybrid], 174533);
+    EXPECT_EQ(f.warn_only, 1u << proto::kControlOpenLoop);
+    EXPECT_EQ(host.command(proto::kFollowingGet, 6).type, proto::kNack);
+    EXPECT_EQ(host.command_with(proto::kFollowingSet, 0xFF,
+                                [](std::uint8_t* a) {
+                                  proto::pack_following({{0, 1000, 1000}, 0}, a);
+                                })
+                  .type,
+              proto::kNack)
+        << "a window of 0";
+    // Open loop: the ramp the stalled shoulder cannot follow only warns.
+    ramp_the_stalled_shoulder(dut, host, proto::kControlOpenLoop);
+    host.run(0.02);
+    EXPECT_EQ(host.state.mode, proto::kEnabled);
+    EXPECT_NE(host.state.faults & proto::kFaultFollowingWarning, 0);
+    EXPECT_EQ(host.state.faults & proto::kFaultFollowing, 0);
+    EXPECT_TRUE(dut.pulses().attached[1]);
+    ASSERT_EQ(host.command(proto::kClearFault, 0xFF).type, proto::kAck);
+    host.run(0.02);
+    EXPECT_EQ(host.state.faults & proto::kFaultFollowingWarning, 0) << "CLEAR_FAULT clears it";
+    ASSERT_EQ(host.command(proto::kDisable, 0xFF).type, proto::kAck);
+    const std::int32_t home[6] = {0, 0, 0, 0, 0, 0};
+    host.stream(home, 10);
+    // A PID window of 0.6 rad, saved: the same ramp under PID passes.
+    ASSERT_EQ(host.command_with(proto::kFollowingSet, 1,
+                                [](std::uint8_t* a) {
+                                  proto::pack_following({{261799, 600000, 174533}, 1}, a);
+                                })
+                  .type,
+              proto::kAck);
+    ramp_the_stalled_shoulder(dut, host, proto::kControlPid);
+    host.run(0.02);
+    EXPECT_EQ(host.state.mode, proto::kEnabled);
+    EXPECT_EQ(host.state.faults & (proto::kFaultFollowing | proto::kFaultFollowingWarning), 0);
+    r = host.command(proto::kGainsSave, 0xFF);
+    for (int k = 0; k < 60 && r.type == 0; ++k) {
+      host.run(0.01);
+      if (host.have_reply) r = host.reply;
+    }
+    ASSERT_EQ(r.type, proto::kAck);
+    image = dut.eeprom(128, 196);
+  }
+  {
+    auto arm = make_arm();
+    HilRig dut(elf, *arm);
+    dut.write_eeprom(128, image);
+    FirmwareHost host(dut);
+    ASSERT_TRUE(host.run(0.05));
+    const proto::Message r = host.command(proto::kFollowingGet, 1);
+    ASSERT_EQ(r.type, proto::kAck);
+    EXPECT_EQ(proto::unpack_following(r.body.ack.data).window[proto::kControlPid], 600000);
+    EXPECT_EQ(host.state.faults & proto::kFaultGains, 0);
+    // Back to the default 10° PID window: the stalled shoulder faults and detaches.
+    ASSERT_EQ(host.command_with(proto::kFollowingSet, 0xFF,
+                                [](std::uint8_t* a) {
+                                  proto::pack_following({{261799, 174533, 174533}, 1}, a);
+                                })
+                  .type,
+              proto::kAck);
+    ramp_the_stalled_shoulder(dut, host, proto::kControlPid);
+    EXPECT_EQ(host.state.mode, proto::kFault);
+    EXPECT_NE(host.state.faults & proto::kFaultFollowing, 0);
+    EXPECT_FALSE(dut.pulses().attached[1]);
+  }
+  {
+    // A version-1 image: version, mode, the gains, CRC; its gains load, the windows default.
+    std::vector<std::uint8_t> v1(100, 0);
+    v1[0] = 1;
+    v1[1] = proto::kControlPid;
+    for (int j = 0; j < 6; ++j) proto::pack_gains(gains_of(0.2, 3.0, 0.0, 0.01), &v1[2 + 16 * j]);
+    const std::uint16_t crc = proto::crc16(v1.data(), 98);
+    v1[98] = static_cast<std::uint8_t>(crc);
+    v1[99] = static_cast<std::uint8_t>(crc >> 8);
+    auto arm = make_arm();
+    HilRig dut(elf, *arm);
+    dut.write_eeprom(128, v1);
+    FirmwareHost host(dut);
+    ASSERT_TRUE(host.run(0.05));
+    EXPECT_EQ(host.state.faults & proto::kFaultGains, 0);
+    EXPECT_EQ(host.state.control, proto::kControlPid);
+    proto::Message r = host.command(proto::kGainsGet, 2);
+    ASSERT_EQ(r.type, proto::kAck);
+    EXPECT_EQ(proto::unpack_gains(r.body.ack.data).kp, gains_of(0.2, 3.0, 0.0, 0.01).kp);
+    r = host.command(proto::kFollowingGet, 2);
+    ASSERT_EQ(r.type, proto::kAck);
+    EXPECT_EQ(proto::unpack_following(r.body.ack.data).window[proto::kControlPid], 174533);
+  }
+}
+
 // --- Faults of the pots and the link with the real firmware (docs/reliability.md) ---
 
 void expect_all_detached(const HilRig& dut) {
@@ -1006,7 +1129,8 @@ TEST(HilRealFirmware, GainsRoundTripThroughTheEeprom) {
     ASSERT_EQ(r.type, proto::kAck);
     host.run(0.03);
     EXPECT_EQ(host.state.faults & proto::kFaultGains, 0);
-    image = dut.eeprom(128, 100);
+    image = dut.eeprom(128, 196);
+    EXPECT_EQ(image[0], 2) << "layout version 2: gains and following windows";
   }
   for (const bool corrupt : {false, true}) {
     auto arm = make_arm();
@@ -1074,6 +1198,50 @@ TEST(HilRealFirmware, TheGripperSlewsAndIsReported) {
   for (std::size_t i = 1; i < seen.size(); ++i) EXPECT_LE(seen[i], seen[i - 1]);
   EXPECT_NEAR(seen.back(), 0.0, 1e-3);
   EXPECT_NEAR(dut.gripper_opening(), 0.0, 1e-3);
+}
+
+// GRIPPER while the host streams SETPOINTs at 200 Hz and the gripper slews: every command is
+// answered by the first attempt, wherever in the stream it falls (the host's driver sends the
+// frames one after the other on one wire).
+TEST(HilRealFirmware, EveryGripperCommandInTheSetpointStreamIsAnswered) {
+  REQUIRE_REAL_FW();
+  auto arm = make_arm();
+  HilRig dut(elf, *arm);
+  FirmwareHost host(dut);
+  ASSERT_TRUE(host.run(0.05));
+  ASSERT_EQ(host.command(proto::kEnable, 0xFF).type, proto::kAck);
+  const std::int32_t q[6] = {0, 0, 0, 0, 0, 0};
+  host.stream(q, 10);
+  int unanswered = 0, sent = 0;
+  std::string late;
+  for (int k = 0; k < 60; ++k) {
+    // The command lands 0.1 ms · (k mod 50) after a SETPOINT.
+    host.setpoint(q, 100);
+    host.run(1e-4 * (k % 50) + 1e-9);
+    proto::Message m{};
+    m.type = proto::kCommand;
+    m.body.command.command = proto::kGripper;
+    m.body.command.joint = 0xFF;
+    proto::pack_gripper({static_cast<std::uint16_t>(k % 2 ? 10000 : 0), 50000},
+                        m.body.command.args);
+    const std::uint8_t want = host.seq;
+    host.have_reply = false;
+    host.send(m);
+    ++sent;
+    bool answered = false;
+    for (int t = 0; t < 50 && !answered; ++t) {  // 50 ms, the stream going on
+      if (t % 5 == 4) host.setpoint(q, 100);
+      host.run(1e-3);
+      answered = host.have_reply && host.reply.type == proto::kAck &&
+                 host.reply.body.ack.acked_seq == want;
+    }
+    if (!answered) {
+      ++unanswered;
+      late += " " + std::to_string(k);
+    }
+  }
+  EXPECT_EQ(unanswered, 0) << "of " << sent << " GRIPPER commands, unanswered:" << late
+                           << "; device rx errors " << host.state.rx_errors;
 }
 
 // A sagging servo rail latches fault 0x100: the outputs hold their pulses, setpoints are ignored,

@@ -46,11 +46,13 @@ enum CommandId : uint8_t {
   kCalGet = 5,     ///< ACK data: Calibration (pack_calibration)
   kCalSet = 6,     ///< args: Calibration (pack_calibration)
   kCalSave = 7,
-  kSetControl = 8,  ///< args[0]: ControlMode
-  kGainsSet = 9,    ///< args: Gains (pack_gains)
-  kGainsGet = 10,   ///< ACK data: Gains (pack_gains)
-  kGainsSave = 11,  ///< writes the gains and the control mode to EEPROM
-  kGripper = 12     ///< args: GripperCommand (pack_gripper)
+  kSetControl = 8,     ///< args[0]: ControlMode
+  kGainsSet = 9,       ///< args: Gains (pack_gains)
+  kGainsGet = 10,      ///< ACK data: Gains (pack_gains)
+  kGainsSave = 11,     ///< writes the gains and the control mode to EEPROM
+  kGripper = 12,       ///< args: GripperCommand (pack_gripper)
+  kFollowingSet = 13,  ///< args: Following (pack_following)
+  kFollowingGet = 14   ///< ACK data: Following (pack_following)
 };
 
 /// The device's joint controller (SET_CONTROL, State::control).
@@ -88,7 +90,10 @@ enum FaultBit : uint16_t {
   kFaultWatchdogReset = 0x40,  ///< the MCU was reset by its watchdog
   kFaultCalibration = 0x80,    ///< EEPROM calibration invalid, defaults in use
   kFaultBrownout = 0x100,      ///< a servo supply rail sagged below its threshold
-  kFaultGains = 0x200          ///< EEPROM gains invalid, defaults in use
+  kFaultGains = 0x200,         ///< EEPROM gains invalid, defaults in use
+  /// Following error beyond the window of a controller whose reaction is a warning (not
+  /// blocking; latched until CLEAR_FAULT)
+  kFaultFollowingWarning = 0x400
 };
 
 /// SETPOINT feedforward unit (µrad): Setpoint::feedforward counts 10 µrad (±0.327 rad).
@@ -182,7 +187,7 @@ struct Limits {
   int32_t min;        ///< lowest angle (µrad)
   int32_t max;        ///< highest angle (µrad)
   int32_t vmax;       ///< speed limit (µrad/s)
-  int32_t following;  ///< largest following error (µrad)
+  int32_t following;  ///< every controller's following window (µrad); 0 keeps FOLLOWING_SET's
 };
 
 /// Controller gains of one joint (16 bytes in Command::args / Ack::data), all Q16.16.
@@ -191,6 +196,14 @@ struct Gains {
   int32_t ki;  ///< 1/s, [0, 50]
   int32_t kd;  ///< s, on the filtered measurement, [0, 0.1]
   int32_t kv;  ///< s, hybrid velocity feedforward: kv·velocity added to the command, [0, 0.1]
+};
+
+/// The following-error check of one joint (16 bytes in Command::args / Ack::data of
+/// FOLLOWING_SET / FOLLOWING_GET): a window per controller, as a servo drive keeps one per gain
+/// set, and per controller whether exceeding it for 50 ms is a fault (detach) or a warning.
+struct Following {
+  int32_t window[3];  ///< largest |setpoint − measured| (µrad), per ControlMode, (0, 10 rad]
+  uint8_t warn_only;  ///< bit m set: in ControlMode m the check warns (0x400) instead of faulting
 };
 
 /// GRIPPER arguments (the first 4 of the 16 bytes).
@@ -210,6 +223,10 @@ Limits unpack_limits(const uint8_t in[16]);
 /// Gains ↔ 16 bytes: kp, ki, kd, kv, each i32 little-endian.
 void pack_gains(const Gains& gains, uint8_t out[16]);
 Gains unpack_gains(const uint8_t in[16]);
+
+/// Following ↔ 16 bytes: window[0..2] i32 little-endian, warn_only u8, then 3 zero bytes.
+void pack_following(const Following& f, uint8_t out[16]);
+Following unpack_following(const uint8_t in[16]);
 
 /// GripperCommand ↔ 16 bytes: target u16, speed u16, then 12 zero bytes.
 void pack_gripper(const GripperCommand& g, uint8_t out[16]);

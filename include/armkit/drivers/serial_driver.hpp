@@ -72,6 +72,9 @@ struct LinkStats {
   double supply_v[2] = {0.0, 0.0};  ///< the servo rails as the firmware senses them (V)
   std::uint32_t links_lost = 0;     ///< times the link went away (read error, port gone)
   std::uint32_t reconnects = 0;     ///< times it came back (port reopened, HELLO matched)
+  /// The firmware reported a following error beyond a window whose reaction is a warning (fault
+  /// bit 0x400, latched until CLEAR_FAULT) at some point since activate().
+  bool following_warning = false;
 };
 
 /// The host's share of the hybrid controller running on the device: the feedforward of each joint
@@ -86,6 +89,25 @@ class DeviceFeedforward {
   /// acceleration (rad, rad/s, rad/s²).
   virtual void compute(const VecX& q, const VecX& qd, const VecX& qdd, VecX& ff) = 0;
 };
+
+/// The firmware's following-error check under one controller: the window, and whether exceeding
+/// it for 50 ms is a fault (the servos detach, the execution stops) or a warning (STATE fault bit
+/// 0x400, `LinkStats::following_warning`).
+struct DeviceFollowingWindow {
+  double window_rad = 10.0 * 3.14159265358979323846 / 180.0;  ///< (0, 10] rad
+  bool warn_only = false;
+};
+/// The firmware's following-error check per controller (FOLLOWING_SET), as a servo drive keeps a
+/// following window and its reaction with each gain set. The defaults are the firmware's: PID and
+/// hybrid 10°, a fault; open loop 15°, a warning (open loop cannot correct the servo's own lag
+/// and droop, so exceeding a window is no fault of the board).
+struct DeviceFollowing {
+  DeviceFollowingWindow open_loop{15.0 * 3.14159265358979323846 / 180.0, true};
+  DeviceFollowingWindow pid{};
+  DeviceFollowingWindow hybrid{};
+};
+/// The FOLLOWING_SET arguments of `f`. @throws InvalidArgument for a window outside (0, 10] rad.
+proto::Following following_args(const DeviceFollowing& f);
 
 /// Driver settings.
 struct SerialDriverSettings {
@@ -105,6 +127,9 @@ struct SerialDriverSettings {
   double reconnect_interval_s = 0.2;  ///< (0, 60] s
   /// The controller the firmware runs (proto::ControlMode), set with SET_CONTROL at activate().
   std::uint8_t device_control = proto::kControlHybrid;
+  /// The firmware's following check, sent to every joint at activate() (FOLLOWING_SET) before
+  /// SET_CONTROL; unset leaves the firmware's own (its EEPROM image or its defaults).
+  std::optional<DeviceFollowing> following;
   /// Hybrid: the host's feedforward, sent in every SETPOINT; null sends none (0).
   std::shared_ptr<DeviceFeedforward> feedforward;
   /// Gripper: the openings (0 closed … 1 open) for a closed and an open gripper, and its slew

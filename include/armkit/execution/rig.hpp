@@ -19,6 +19,7 @@
 #include "armkit/control/executor.hpp"
 #include "armkit/control/hardware_interface.hpp"
 #include "armkit/control/safety.hpp"
+#include "armkit/drivers/serial_driver.hpp"
 #include "armkit/model/servo.hpp"
 #include "armkit/plan/plan.hpp"
 
@@ -51,7 +52,16 @@ struct RigSettings {
   /// The joint controller: on the host for the simulated arm, on the device (SET_CONTROL) over
   /// serial and in the emulator.
   ControllerKind controller = ControllerKind::kHybrid;
-  std::optional<std::uint64_t> noise_seed;  ///< sim: sensor-noise seed (unset: the simulator's)
+  /// Serial and emulator: the firmware's following-error window and reaction per controller, sent
+  /// at activation. The device checks it at 1 kHz on its own measurement, so the host's safety
+  /// monitor leaves the following error to it (position, velocity and thermal stay on the host).
+  DeviceFollowing device_following;
+  /// Emulator: in real time behind a pty, reached by the serial driver (true), or in lockstep
+  /// (`HilLockstepDriver`: each control period advances the MCU and the arm by the period, so the
+  /// result does not depend on how loaded the host is).
+  bool emulator_realtime = true;
+  /// Sim and emulator: the simulated arm's sensor-noise seed (unset: the simulator's).
+  std::optional<std::uint64_t> noise_seed;
   /// The safety monitor trips at this factor times the model's velocity limit (1.25: 25 % above
   /// the limit the planner timed against).
   double velocity_margin = 1.25;
@@ -83,6 +93,12 @@ struct ExecutionRig {
   /// drive and where its numbers come from), or why there are none; "" without a simulated arm.
   std::string world_note;
 };
+
+/// The host's share of the hybrid controller on a device: the model feedforward of the host's
+/// hybrid controller (`JointController::model_feedforward`) on `chain` with `servos`, the payload
+/// from the grasp on.
+std::shared_ptr<DeviceFeedforward> make_model_feedforward(
+    std::shared_ptr<const KinematicChain> chain, const ServoTable& servos);
 
 /// The robot file of `plan`: as written when it exists, else beside `plan.source` (the plan
 /// file). @throws FileError when neither exists.
