@@ -38,6 +38,10 @@ uint8_t g_last_seq;  // the host's latest
 bool g_save_pending;
 uint8_t g_save_seq;      // the CAL_SAVE or GAINS_SAVE to answer when the EEPROM write finishes
 uint8_t g_save_command;  // which of the two
+// The latest SETPOINT of the current batch of input: latest wins, so when frames queued up (a
+// burst from the host or its USB bridge), only the last one's conversions run.
+proto::Setpoint g_setpoint;
+bool g_setpoint_pending;
 
 void send(proto::Message& m) {
   m.seq = g_seq++;
@@ -173,6 +177,14 @@ void handle_command(uint8_t seq, const proto::Command& c) {
   send_nack(seq, id, proto::kUnknownCommand);
 }
 
+// The batch's latest SETPOINT to the loop, before a COMMAND is handled (so that a command sees
+// the setpoints sent before it) and at the end of the batch.
+void apply_setpoint() {
+  if (!g_setpoint_pending) return;
+  g_setpoint_pending = false;
+  fw::control::on_setpoint(g_setpoint);
+}
+
 void handle(const proto::Message& m) {
   g_last_seq = m.seq;
   switch (m.type) {
@@ -180,12 +192,14 @@ void handle(const proto::Message& m) {
       send_hello();
       break;
     case proto::kSetpoint:
-      fw::control::on_setpoint(m.body.setpoint);
+      g_setpoint = m.body.setpoint;  // applied after the batch (apply_setpoint)
+      g_setpoint_pending = true;
       break;
     case proto::kHeartbeat:
       fw::control::on_heartbeat();
       break;
     case proto::kCommand:
+      apply_setpoint();
       handle_command(m.seq, m.body.command);
       break;
     default:
@@ -245,6 +259,7 @@ int main() {
       proto::Message m;
       if (g_decoder.push(b, m) == proto::FrameDecoder::kMessage) handle(m);
     }
+    apply_setpoint();
     send_state();
     poll_save();
   }

@@ -9,14 +9,17 @@ namespace firmware {
 namespace uart {
 namespace {
 
-// Powers of two so that the uint8_t indices wrap with a mask. RX: 2.5 ms of continuous input at
-// 1 Mbaud, several SETPOINT frames; TX: four STATE frames.
-constexpr uint8_t kRxSize = 128;
+// Powers of two so that the uint8_t indices wrap with a mask (256: by themselves). RX: 2.5 ms of
+// continuous input at 1 Mbaud, almost four SETPOINT frames: at the full line rate the receive
+// interrupt and the 1 kHz loop leave the main loop too little time to keep up, so a burst (frames
+// that queued in a USB bridge or a pty while the reader was late) is absorbed here and worked off
+// in the gaps of the 200 Hz stream; TX: four STATE frames.
+constexpr uint16_t kRxSize = 256;
 constexpr uint16_t kTxSize = 256;
 static_assert((kRxSize & (kRxSize - 1)) == 0, "RX size: a power of two");
 
 uint8_t g_rx[kRxSize];
-volatile uint8_t g_rx_head;  // written by the RX interrupt
+volatile uint8_t g_rx_head;  // written by the RX interrupt; 256 entries: wraps by itself
 volatile uint8_t g_rx_tail;  // written by read()
 volatile uint16_t g_rx_dropped;
 uint8_t g_tx[kTxSize];
@@ -39,7 +42,7 @@ bool read(uint8_t& b) {
   const uint8_t tail = g_rx_tail;
   if (tail == g_rx_head) return false;
   b = g_rx[tail];
-  g_rx_tail = static_cast<uint8_t>((tail + 1) & (kRxSize - 1));
+  g_rx_tail = static_cast<uint8_t>(tail + 1);
   return true;
 }
 

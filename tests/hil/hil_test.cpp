@@ -1244,6 +1244,49 @@ TEST(HilRealFirmware, EveryGripperCommandInTheSetpointStreamIsAnswered) {
                            << "; device rx errors " << host.state.rx_errors;
 }
 
+// A burst on the wire, as a pty or a USB-serial bridge delivers what queued while the reader was
+// late (20 ms of the 200 Hz stream): four SETPOINT frames back to back at the full 1 Mbaud, then a
+// GRIPPER, then more SETPOINTs. At the full line rate the firmware cannot take every frame (the
+// receive interrupt and the 1 kHz loop leave the main loop too little time), but the command must
+// get through: before, a burst of three SETPOINTs in front of it lost it every time (the host saw
+// one GRIPPER in about 30 answered only on its retry).
+TEST(HilRealFirmware, ACommandBehindABurstOfSetpointsIsAnswered) {
+  REQUIRE_REAL_FW();
+  auto arm = make_arm();
+  HilRig dut(elf, *arm);
+  FirmwareHost host(dut);
+  ASSERT_TRUE(host.run(0.05));
+  ASSERT_EQ(host.command(proto::kEnable, 0xFF).type, proto::kAck);
+  const std::int32_t q[6] = {0, 0, 0, 0, 0, 0};
+  host.stream(q, 10);
+  int unanswered = 0;
+  for (int burst = 0; burst < 5; ++burst) {
+    for (int k = 0; k < 4; ++k) host.setpoint(q, 100);  // 4 × 66 bytes queued at once
+    proto::Message m{};
+    m.type = proto::kCommand;
+    m.body.command.command = proto::kGripper;
+    m.body.command.joint = 0xFF;
+    proto::pack_gripper({static_cast<std::uint16_t>(burst % 2 ? 10000 : 0), 50000},
+                        m.body.command.args);
+    const std::uint8_t want = host.seq;
+    host.have_reply = false;
+    host.send(m);
+    for (int k = 0; k < 4; ++k) host.setpoint(q, 100);
+    bool answered = false;
+    for (int t = 0; t < 60 && !answered; ++t) {
+      host.run(1e-3);
+      answered = host.have_reply && host.reply.type == proto::kAck &&
+                 host.reply.body.ack.acked_seq == want;
+    }
+    if (!answered) ++unanswered;
+    host.stream(q, 4);
+  }
+  host.run(0.02);
+  EXPECT_EQ(unanswered, 0) << "GRIPPER commands lost behind the bursts; frames taken "
+                           << host.state.rx_frames << ", dropped " << host.state.rx_errors;
+  EXPECT_EQ(host.state.mode, proto::kEnabled);
+}
+
 // A sagging servo rail latches fault 0x100: the outputs hold their pulses, setpoints are ignored,
 // CLEAR_FAULT is refused until the rail is back; then the device holds where the arm is.
 TEST(HilRealFirmware, BrownOutHoldsAndIsReported) {
