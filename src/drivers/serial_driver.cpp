@@ -401,6 +401,10 @@ void SerialDriver::tx_loop() {
       }
     }
     if (up) send_frame(msg);
+    // Late (the host was descheduled): go on from now, without a burst of the periods missed;
+    // their frames would carry the same latest reference, back to back at the full line rate.
+    const auto now = Clock::now();
+    if (next < now) next = now;
     std::this_thread::sleep_until(next);
   }
 }

@@ -12,6 +12,7 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <vector>
 
 #include "armkit/core/error.hpp"
 #include "armkit/drivers/protocol.hpp"
@@ -34,6 +35,8 @@ struct FakeDevice {
   std::atomic<int> control{-1}, gripper_target{-1}, gripper_speed{-1};
   std::int32_t last_position[6] = {};
   std::atomic<int> last_feedforward[6] = {};
+  std::mutex times_mutex;
+  std::vector<std::chrono::steady_clock::time_point> setpoint_times;  // when each arrived
   std::thread thread;
 
   FakeDevice() {
@@ -75,6 +78,10 @@ struct FakeDevice {
           send(r);
         } else if (m.type == proto::kSetpoint) {
           ++setpoints;
+          {
+            std::lock_guard<std::mutex> lock(times_mutex);
+            setpoint_times.push_back(std::chrono::steady_clock::now());
+          }
           for (int j = 0; j < 6; ++j) {
             last_position[j] = m.body.setpoint.position[j];
             last_feedforward[j] = m.body.setpoint.feedforward[j];
@@ -157,6 +164,46 @@ TEST(SerialDriver, DeviceControllerFeedforwardAndGripperGoOverTheLink) {
   for (int k = 0; k < 20; ++k) ASSERT_TRUE(dut.write(c, 0.005));
   EXPECT_EQ(dev.last_feedforward[0].load(), 100);
   dut.deactivate();
+}
+
+// A feedforward whose 20th computation stalls the transmit thread for 40 ms (the host descheduled).
+struct StallingFeedforward final : DeviceFeedforward {
+  std::atomic<int> calls{0};
+  void set_payload(double, const Vec3&) override {}
+  void compute(const VecX&, const VecX&, const VecX&, VecX& ff) override {
+    if (++calls == 20) std::this_thread::sleep_for(std::chrono::milliseconds(40));
+    ff.setZero();
+  }
+};
+
+// After a stall the stream goes on at its rate: no burst of the stale frames it missed (latest
+// wins, and a burst at the full line rate is more than the firmware's receiver keeps up with).
+TEST(SerialDriver, AStalledStreamDoesNotCatchUpInABurst) {
+  FakeDevice dev;
+  ASSERT_FALSE(dev.path.empty()) << "skipped: no pty";
+  SerialDriverSettings s;
+  s.port = dev.path;
+  s.real_time = false;
+  auto ff = std::make_shared<StallingFeedforward>();
+  s.feedforward = ff;
+  SerialDriver dut(kJoints, s);
+  dut.configure();
+  dut.activate();
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
+  dut.deactivate();
+  std::lock_guard<std::mutex> lock(dev.times_mutex);
+  ASSERT_GT(dev.setpoint_times.size(), 40u);
+  // The most SETPOINTs read within any 2 ms: one every 5 ms at 200 Hz, a few when the fake
+  // device's own thread was late on a loaded machine; the catch-up sent 8 at once.
+  std::size_t most = 0;
+  for (std::size_t i = 0; i < dev.setpoint_times.size(); ++i) {
+    std::size_t k = i;
+    while (k < dev.setpoint_times.size() &&
+           dev.setpoint_times[k] - dev.setpoint_times[i] < std::chrono::milliseconds(2))
+      ++k;
+    most = std::max(most, k - i);
+  }
+  EXPECT_LE(most, 4u);
 }
 
 TEST(SerialDriver, BrownOutStopsTheExecutionWithItsReason) {
