@@ -526,12 +526,14 @@ if(TARGET armkit_hil)
   set_tests_properties(hil.run_emulator PROPERTIES LABELS "firmware;hil" TIMEOUT 120 RUN_SERIAL TRUE
     PASS_REGULAR_EXPRESSION "pid controller \\(on the device\\) on the firmware in the emulator"
     FAIL_REGULAR_EXPRESSION "STOPPED")
-  # control-bench --driver hil: Table 1's place error with the firmware's controllers on the device
-  # in the emulator, beside the simulated host's (issue 23).
+  # control-bench --driver hil: Table 1 and Figures 2-4 with the firmware's controllers on the
+  # device in the emulator (lockstep), beside the simulated host's (issue 23); every controller's
+  # pick-and-place completes (open loop's too: its following error is a warning on the device).
   add_test(NAME hil.control_bench COMMAND armkit control-bench --quick --trials 1 --driver hil
     --json ${CMAKE_CURRENT_BINARY_DIR}/control_bench_hil.json)
   set_tests_properties(hil.control_bench PROPERTIES LABELS "bench;firmware;hil" TIMEOUT 300
-    RUN_SERIAL TRUE PASS_REGULAR_EXPRESSION "HIL Table 1")
+    RUN_SERIAL TRUE PASS_REGULAR_EXPRESSION "Figures 3 and 4 HIL hybrid"
+    FAIL_REGULAR_EXPRESSION "stopped:")
   # `--driver hil --controller hybrid`: the firmware's hybrid mode with the host's feedforward;
   # the report names the driver, the controller and where it ran, and the firmware's gripper pin
   # closes the simulated fingers: both cubes grasped by contact, placed within 3 mm, no drop

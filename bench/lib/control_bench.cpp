@@ -18,6 +18,7 @@
 
 #include "armkit/bench/control_bench.hpp"
 #include "control_bench_common.hpp"
+#include "control_bench_hil.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -395,26 +396,6 @@ ExecutionReport execute_holding(const Mega6Rig& rig, const BenchUnit& unit, cons
   return execute_plan(path, *chain, *arm, ctl, nullptr, es);
 }
 
-// Figure 4's path: six joint-space waypoints across the workspace, timed at half the limits.
-Plan tracking_plan(const Mega6Rig& rig) {
-  const int n = static_cast<int>(rig.joints.size());
-  MatX w(n, 6);
-  w.col(0) << 0.0, 0.3, 0.6, 0.0, 0.5, 0.0;
-  w.col(1) << 0.6, 0.7, 0.3, 0.4, 0.2, 0.5;
-  w.col(2) << 0.9, 0.2, 0.9, -0.3, 0.6, -0.4;
-  w.col(3) << 0.2, -0.1, 1.1, 0.2, -0.3, 0.3;
-  w.col(4) << -0.6, 0.5, 0.5, -0.5, 0.4, -0.2;
-  w.col(5) << 0.0, 0.3, 0.6, 0.0, 0.5, 0.0;
-  const SplineTimeParameterizer timing;
-  TimingSettings ts;
-  ts.velocity_scaling = 0.5;
-  ts.acceleration_scaling = 0.5;
-  TrajectoryLimits lim = limits_from_chain(*rig.chain);
-  const TimingResult tr = timing.compute(w, lim, ts);
-  if (!tr.ok()) throw Error("control-bench: the tracking path could not be timed");
-  return path_plan("control-bench tracking path", "base_link", rig.tip, rig.joints, tr.trajectory);
-}
-
 // Figure 4 on unit 1: every controller's worst error; PID's and hybrid's angles.
 void run_tracking(const Mega6Rig& rig, const BenchUnit& unit, const Plan& path, double payload,
                   ControlBenchResult& res) {
@@ -555,30 +536,6 @@ UnitPlans unit_plans(const Mega6Rig& rig, const BenchUnit& unit, const Plan& pp,
   return u;
 }
 
-// `--driver hil`: the shipped pick-and-place once per controller on the firmware in the emulator,
-// the controller on the device, the place errors on the simulator's truth.
-void run_hil_pick_place(const ControlBenchSettings& o, ControlBenchResult& res) {
-  res.hil_payload = "the scenario's objects, held by contact";
-  const Plan pp = shipped_pick_place_plan();
-  for (auto k : kKinds) {
-    RigSettings rs;
-    rs.driver = RigDriver::kEmulator;
-    rs.firmware = o.firmware;
-    rs.controller = k;
-    ExecutionRig rig = make_rig(pp, rs);
-    // The scenario's own objects, held by the fingers by contact (the firmware's gripper pin):
-    // at 0.85 kg a cube slips out of the printed fingers or the wrist falls behind by more than
-    // the host's following-error limit.
-    const ExecutionReport r = execute(pp, rig, {});
-    HilPickPlace& h = res.hil[k];
-    h.completed = r.completed;
-    h.fault = r.fault;
-    h.max_tcp_error_mm = r.ee_max_mm;
-    h.wall_s = r.wall_s;
-    for (const auto& pl : r.places) h.error_mm.push_back(1e3 * pl.error_m.norm());
-  }
-}
-
 CalibrationLevel calibration_level(const std::string& name) {
   if (name == "kinematic") return CalibrationLevel::kKinematic;
   if (name == "joints") return CalibrationLevel::kJoints;
@@ -588,6 +545,26 @@ CalibrationLevel calibration_level(const std::string& name) {
 }
 
 }  // namespace
+
+// Figure 4's path: six joint-space waypoints across the workspace, timed at half the limits.
+Plan control_detail::tracking_plan(const Mega6Rig& rig) {
+  const int n = static_cast<int>(rig.joints.size());
+  MatX w(n, 6);
+  w.col(0) << 0.0, 0.3, 0.6, 0.0, 0.5, 0.0;
+  w.col(1) << 0.6, 0.7, 0.3, 0.4, 0.2, 0.5;
+  w.col(2) << 0.9, 0.2, 0.9, -0.3, 0.6, -0.4;
+  w.col(3) << 0.2, -0.1, 1.1, 0.2, -0.3, 0.3;
+  w.col(4) << -0.6, 0.5, 0.5, -0.5, 0.4, -0.2;
+  w.col(5) << 0.0, 0.3, 0.6, 0.0, 0.5, 0.0;
+  const SplineTimeParameterizer timing;
+  TimingSettings ts;
+  ts.velocity_scaling = 0.5;
+  ts.acceleration_scaling = 0.5;
+  TrajectoryLimits lim = limits_from_chain(*rig.chain);
+  const TimingResult tr = timing.compute(w, lim, ts);
+  if (!tr.ok()) throw Error("control-bench: the tracking path could not be timed");
+  return path_plan("control-bench tracking path", "base_link", rig.tip, rig.joints, tr.trajectory);
+}
 
 void check_control_bench_settings(const ControlBenchSettings& o) {
   if (!(o.payload >= 0 && o.payload <= 5))
@@ -617,7 +594,7 @@ ControlBenchResult run_control_bench(const ControlBenchSettings& o) {
       check_execution_needs(data_dir() / "robots" / "mega6" / "mega6.urdf", rs);
     }
     ControlBenchResult res = run_control_bench(o, nominal_arm_factory(rig));
-    if (o.driver == "hil") run_hil_pick_place(o, res);
+    if (o.driver == "hil") run_hil_experiments(o, rig, res);
     return res;
   }
   const AsBuiltSpec spec =

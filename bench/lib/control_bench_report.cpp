@@ -81,6 +81,102 @@ json spread_json(const PositionSpread& s) {
           {"per_axis_mm", {{"x", axis(s.x)}, {"y", axis(s.y)}, {"z", axis(s.z)}}}};
 }
 
+// `--driver hil`: the place error over the HIL runs (cm), NaN when a run stopped.
+double hil_error_cm(const HilPickPlace& h) {
+  return h.completed ? mean(h.error_mm) / 10.0 : std::nan("");
+}
+
+void print_hil(const ControlBenchSettings& o, const ControlBenchResult& res) {
+  std::printf(
+      "\nHIL — the firmware's own controllers on the device, in the emulator in lockstep with the "
+      "nominal simulated arm (unit 1); the pick-and-place carrying %s, %d run(s) each; the step, "
+      "push and tracking path with %.2f kg; the simulated host's unit 1 beside it:\n",
+      res.hil_payload.c_str(), std::min(o.trials, kTable1Runs), o.payload);
+  std::printf("Table 1 HIL %-10s %22s %22s %22s   %s\n", "control", "error cm (sim; paper)",
+              "overshoot % (sim; p.)", "recovery s (sim; p.)", "push recovery s, worst TCP mm");
+  for (auto k : kKinds) {
+    const auto it = res.hil.find(k);
+    if (it == res.hil.end()) continue;
+    const HilPickPlace& h = it->second;
+    const ControlStepResult& st = res.hil_steps.at(k);
+    const auto& pa = kPaperTable1.at(k);
+    const ControlStepResult& sim_st = res.steps.at(k).front();
+    std::printf(
+        "            %-10s %7s (%5.3f; %4.1f) %7.2f (%5.2f; %4.1f) %7s (%5s; %4.1f)   %s, %.1f%s\n",
+        to_string(k), fixed(hil_error_cm(h), 3).c_str(),
+        mean(res.runs.at(k).front().error_mm) / 10.0, pa[0], st.step.overshoot_pct,
+        sim_st.step.overshoot_pct, pa[1], fixed(st.step.settling_s, 3).c_str(),
+        fixed(sim_st.step.settling_s, 3).c_str(), pa[2], fixed(st.push_recovery_s, 3).c_str(),
+        h.max_tcp_error_mm, h.following_warning ? " (following warning)" : "");
+    if (!h.completed) std::printf("              stopped: %s\n", h.fault.c_str());
+  }
+  const auto pid = res.hil.find(ControllerKind::kPid);
+  if (pid != res.hil.end() && !pid->second.place_error_m.empty()) {
+    const PositionSpread r = repeatability(pid->second.place_error_m);
+    std::printf(
+        "Figure 2 HIL (PID, %zu runs): mean deviation %.3f mm (X %.3f, Y %.3f, Z %.3f), max %.3f; "
+        "paper < %.0f mm\n",
+        pid->second.place_error_m.size(), 1e3 * r.mean, 1e3 * r.x.mean, 1e3 * r.y.mean,
+        1e3 * r.z.mean, 1e3 * r.max, kPaperRepeatMm);
+  }
+  for (auto k : kKinds) {
+    const auto st = res.hil_steps.find(k);
+    const auto tr = res.hil_tracking.find(k);
+    if (st == res.hil_steps.end() || tr == res.hil_tracking.end()) continue;
+    std::printf(
+        "Figures 3 and 4 HIL %-10s step overshoot %.2f %%, settling %s s; tracking worst %.2f° "
+        "(sim %.2f°; paper within %.0f°)\n",
+        to_string(k), st->second.step.overshoot_pct, fixed(st->second.step.settling_s, 3).c_str(),
+        tr->second.max_error_rad.maxCoeff() * kDeg, tracking_max_deg(res, k), kPaperTrackingDeg);
+  }
+}
+
+json hil_json(const ControlBenchSettings& o, const ControlBenchResult& res) {
+  json rows = json::array(), fig3 = json::object(), fig4 = json::object();
+  for (auto k : kKinds) {
+    const auto it = res.hil.find(k);
+    if (it == res.hil.end()) continue;
+    const HilPickPlace& h = it->second;
+    const ControlStepResult& st = res.hil_steps.at(k);
+    const auto& pa = kPaperTable1.at(k);
+    rows.push_back(
+        {{"controller", to_string(k)},
+         {"controller_location", "device"},
+         {"completed", h.completed},
+         {"fault", h.fault},
+         {"error_cm", num(hil_error_cm(h))},
+         {"overshoot_pct", st.step.overshoot_pct},
+         {"recovery_s", num(st.step.settling_s)},
+         {"push_recovery_s", num(st.push_recovery_s)},
+         {"places_mm", h.error_mm},
+         {"runs", h.place_error_m.size()},
+         {"max_tcp_error_mm", h.max_tcp_error_mm},
+         {"following_warning", h.following_warning},
+         {"sim_error_cm", mean(res.runs.at(k).front().error_mm) / 10.0},
+         {"sim_overshoot_pct", res.steps.at(k).front().step.overshoot_pct},
+         {"sim_recovery_s", num(res.steps.at(k).front().step.settling_s)},
+         {"paper", {{"error_cm", pa[0]}, {"overshoot_pct", pa[1]}, {"recovery_s", pa[2]}}},
+         {"wall_s", h.wall_s}});
+    fig3[to_string(k)] = {{"overshoot_pct", st.step.overshoot_pct},
+                          {"settling_s", num(st.step.settling_s)}};
+    const auto tr = res.hil_tracking.find(k);
+    if (tr != res.hil_tracking.end())
+      fig4[to_string(k)] = {{"max_error_deg", tr->second.max_error_rad.maxCoeff() * kDeg},
+                            {"sim_max_error_deg", tracking_max_deg(res, k)}};
+  }
+  json out = {{"table1", rows},
+              {"payload", res.hil_payload},
+              {"step_payload_kg", o.payload},
+              {"lockstep", true},
+              {"fig3", fig3},
+              {"fig4", fig4},
+              {"paper", {{"repeat_mm", kPaperRepeatMm}, {"tracking_deg", kPaperTrackingDeg}}}};
+  const auto pid = res.hil.find(ControllerKind::kPid);
+  if (pid != res.hil.end() && !pid->second.place_error_m.empty())
+    out["fig2"] = spread_json(repeatability(pid->second.place_error_m));
+  return out;
+}
+
 }  // namespace
 
 Table1Row table1_row(const ControlBenchResult& res, ControllerKind k) {
@@ -192,26 +288,7 @@ void print_control_bench(const ControlBenchSettings& o, const ControlBenchResult
   const double rtf = res.wall_s > 0 ? res.sim_s / res.wall_s : 0;
   std::printf("\nSimulation: %.1f s of arm time in %.2f s wall, %.0f× real time\n", res.sim_s,
               res.wall_s, rtf);
-  if (res.hil.empty()) return;
-  std::printf(
-      "\nHIL Table 1 (average error only) — the pick-and-place once on the firmware in the "
-      "emulator, the controller on the device, nominal arm, carrying %s (the simulated host's "
-      "unit 1 at %.2f kg beside it):\n",
-      res.hil_payload.c_str(), o.payload);
-  std::printf("  %-10s %16s %16s %8s   %s\n", "control", "HIL error cm", "sim error cm", "paper",
-              "HIL: worst TCP error in motion");
-  for (auto k : kKinds) {
-    const auto it = res.hil.find(k);
-    if (it == res.hil.end()) continue;
-    const HilPickPlace& h = it->second;
-    const double sim = mean(res.runs.at(k).front().error_mm) / 10.0;
-    if (h.completed)
-      std::printf("  %-10s %16.3f %16.3f %8.1f   %.1f mm\n", to_string(k), mean(h.error_mm) / 10.0,
-                  sim, kPaperTable1.at(k)[0], h.max_tcp_error_mm);
-    else
-      std::printf("  %-10s %16s %16.3f %8.1f   stopped: %s\n", to_string(k), "–", sim,
-                  kPaperTable1.at(k)[0], h.fault.c_str());
-  }
+  if (!res.hil.empty()) print_hil(o, res);
 }
 
 std::string control_bench_json(const ControlBenchSettings& o, const ControlBenchResult& res) {
@@ -325,25 +402,7 @@ std::string control_bench_json(const ControlBenchSettings& o, const ControlBench
                     {"temperatures_c", temps}};
   out["realtime_factor"] = res.wall_s > 0 ? res.sim_s / res.wall_s : 0;
   out["driver"] = o.driver;
-  if (!res.hil.empty()) {
-    json rows = json::array();
-    for (auto k : kKinds) {
-      const auto it = res.hil.find(k);
-      if (it == res.hil.end()) continue;
-      const HilPickPlace& h = it->second;
-      rows.push_back({{"controller", to_string(k)},
-                      {"controller_location", "device"},
-                      {"completed", h.completed},
-                      {"fault", h.fault},
-                      {"error_cm", h.completed ? num(mean(h.error_mm) / 10.0) : json(nullptr)},
-                      {"places_mm", h.error_mm},
-                      {"max_tcp_error_mm", h.max_tcp_error_mm},
-                      {"sim_error_cm", mean(res.runs.at(k).front().error_mm) / 10.0},
-                      {"paper", {{"error_cm", kPaperTable1.at(k)[0]}}},
-                      {"wall_s", h.wall_s}});
-    }
-    out["hil"] = {{"table1", rows}, {"payload", res.hil_payload}};
-  }
+  if (!res.hil.empty()) out["hil"] = hil_json(o, res);
   return out.dump(2) + "\n";
 }
 

@@ -82,8 +82,8 @@ struct ControlBenchSettings {
   /// As-built: how each unit is calibrated before the runs, "kinematic" or "joints" (or "none").
   std::string calibration = "kinematic";
   std::uint64_t seed = 1;  ///< as-built: the seed of the family the units are drawn from
-  /// "sim", or "hil": Table 1's place error also measured with the firmware's own controllers in
-  /// the emulator (the nominal arm only; `firmware` the ELF).
+  /// "sim", or "hil": Table 1 and Figures 2–4 also measured with the firmware's own controllers
+  /// in the emulator (the nominal arm only; `firmware` the ELF).
   std::string driver = "sim";
   std::filesystem::path firmware;
   bool quick = false;  ///< smoke mode: short payload sweep and soak
@@ -127,15 +127,19 @@ struct ControlPayloadPoint {
   double droop_deg = 0;                 ///< worst |mean error| of any joint in the hold (deg)
 };
 
-/// `--driver hil`: the shipped pick-and-place once on the firmware in the emulator (real time,
-/// the nominal simulated arm with the scenario's objects, the gripper driven by the firmware's
-/// gripper pin, not the 0.85 kg point mass of the simulated runs), the controller on the device.
+/// `--driver hil`: the shipped pick-and-place on the firmware in the emulator (in lockstep with
+/// the nominal simulated arm, which works among the scenario's objects, the gripper driven by the
+/// firmware's gripper pin, not the 0.85 kg point mass of the simulated runs), the controller on
+/// the device; `min(trials, kTable1Runs)` runs, each on a fresh emulator with its own noise seed.
 struct HilPickPlace {
-  bool completed = false;
-  std::string fault;              ///< why it stopped, "" when it completed
-  std::vector<double> error_mm;   ///< |actual − planned TCP| at each place (mm), simulator truth
-  double max_tcp_error_mm = 0.0;  ///< worst TCP error in motion (mm)
-  double wall_s = 0.0;
+  bool completed = false;        ///< every run completed
+  std::string fault;             ///< why a run stopped, "" when all completed
+  std::vector<double> error_mm;  ///< |actual − planned TCP| at each place (mm), simulator truth
+  /// Per completed run, per place: actual − planned TCP (m), for Figure 2's spread.
+  std::vector<std::vector<Vec3>> place_error_m;
+  double max_tcp_error_mm = 0.0;   ///< worst TCP error in motion (mm)
+  bool following_warning = false;  ///< the firmware warned of a following error (0x400)
+  double wall_s = 0.0, sim_s = 0.0;
 };
 
 /// What `run_control_bench` measured.
@@ -165,6 +169,10 @@ struct ControlBenchResult {
   /// `--driver hil`: per controller (open loop, PID, hybrid on the device); empty with "sim".
   std::map<ControllerKind, HilPickPlace> hil;
   std::string hil_payload;  ///< what the HIL arm carries
+  /// `--driver hil`: Table 1's step and push (Figure 3) and Figure 4 on the firmware, the
+  /// simulated experiments' sequences streamed to the device, per controller.
+  std::map<ControllerKind, ControlStepResult> hil_steps;
+  std::map<ControllerKind, TrackingRun> hil_tracking;
 };
 
 /// @throws InvalidArgument for a payload, trial or unit count out of range, an unknown arm or
