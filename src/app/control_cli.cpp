@@ -146,7 +146,7 @@ int run_command(const ExecuteOptions& o) {
 void add_execute_options(CLI::App* c, ExecuteOptions& o) {
   c->add_option("--driver", o.driver,
                 "hardware: sim (the simulated arm, default), serial, or hil (the firmware in "
-                "simavr on the simulated arm, real time; also called emulator)");
+                "simavr on the simulated arm, in lockstep; also called emulator)");
   c->add_option("--firmware", o.firmware, "emulator: the firmware ELF (default: the built one)");
   c->add_option("--port", o.port, "serial: the port (/dev/ttyACM0, or the pty of `armkit hil`)");
   c->add_option("--baud", o.baud, "serial: baud rate (default 1000000)");

@@ -31,8 +31,9 @@ class SimArm;
 enum class RigDriver {
   kSim,     ///< the simulated arm (MuJoCo and the servo model), started where the plan starts
   kSerial,  ///< the serial protocol to a board, or to the pty of `armkit hil` (the emulator)
-  /// The firmware in the emulator (simavr) on the simulated arm, in real time, driven through
-  /// the serial driver over the emulator's pty; only when armkit is built with armkit::hil.
+  /// The firmware in the emulator (simavr) on the simulated arm, in lockstep with the executor
+  /// (`HilLockstepDriver`) or in real time through the serial driver over the emulator's pty
+  /// (`RigSettings::emulator_realtime`); only when armkit is built with armkit::hil.
   kEmulator,
 };
 /// "sim", "serial" or "hil" (the emulator).
@@ -56,10 +57,13 @@ struct RigSettings {
   /// at activation. The device checks it at 1 kHz on its own measurement, so the host's safety
   /// monitor leaves the following error to it (position, velocity and thermal stay on the host).
   DeviceFollowing device_following;
-  /// Emulator: in real time behind a pty, reached by the serial driver (true), or in lockstep
-  /// (`HilLockstepDriver`: each control period advances the MCU and the arm by the period, so the
-  /// result does not depend on how loaded the host is).
-  bool emulator_realtime = true;
+  /// Emulator: in lockstep (false, the default: `HilLockstepDriver`, each control period
+  /// advances the MCU and the arm by exactly the period, so the result does not depend on how
+  /// loaded the host is), or in real time behind a pty, reached by the serial driver (true: its
+  /// threads and the pty in the loop too, the MCU falling behind the host's stream when the
+  /// host cannot emulate it in real time). The serial driver over a pty is also what
+  /// `armkit hil` and `--driver serial --port PTY` give.
+  bool emulator_realtime = false;
   /// Sim and emulator: the simulated arm's sensor-noise seed (unset: the simulator's).
   std::optional<std::uint64_t> noise_seed;
   /// The safety monitor trips at this factor times the model's velocity limit (1.25: 25 % above
