@@ -447,6 +447,19 @@ TEST(Protocol, GainsAndGripperPacking) {
   EXPECT_EQ(gc.speed, 50000);
 }
 
+// FOLLOWING_SET/GET's 16 bytes: three windows (µrad) little-endian, the warn bits, three zeros.
+TEST(Protocol, FollowingPacking) {
+  const Following f{{261799, 174533, -2}, 0x05};
+  uint8_t b[16];
+  std::memset(b, 0xAA, sizeof b);
+  pack_following(f, b);
+  EXPECT_EQ(Bytes(b, b + 16), (Bytes{0xA7, 0xFE, 0x03, 0x00, 0xC5, 0xA9, 0x02, 0x00, 0xFE, 0xFF,
+                                     0xFF, 0xFF, 0x05, 0, 0, 0}));
+  const Following back = unpack_following(b);
+  for (int m = 0; m < 3; ++m) EXPECT_EQ(back.window[m], f.window[m]);
+  EXPECT_EQ(back.warn_only, 0x05);
+}
+
 // Version 1's SETPOINT (48-byte body) and STATE (52) are refused: the host and the firmware ship
 // together and a mismatched pair must not half-work. So are one byte more or less than v2's.
 TEST(Protocol, VersionOneAndOffByOneLengthsAreRejected) {
