@@ -164,12 +164,36 @@ TEST(Safety, LimitsConvertToTheLoopUnits) {
   bad.vmax = kVelocityMax + 1;
   EXPECT_FALSE(safety::limits_valid(bad));
   bad = given;
-  bad.following = 0;
+  bad.following = -1;
   EXPECT_FALSE(safety::limits_valid(bad));
+  bad.following = 0;  // 0: the controllers' windows stay (FOLLOWING_SET)
+  EXPECT_TRUE(safety::limits_valid(bad));
+  EXPECT_EQ(safety::make_limits(bad).following_q16, 0) << "left for the caller to fill";
   bad = given;
   bad.min = -10000001;
   EXPECT_FALSE(safety::limits_valid(bad));
   EXPECT_TRUE(safety::limits_valid(safety::default_limits()));
+}
+
+// The following windows per controller (FOLLOWING_SET): each in (0, 10 rad], three warn bits.
+TEST(Safety, FollowingWindowsAreCheckedAndDefaultToAWarningInOpenLoop) {
+  const proto::Following d = safety::default_following();
+  EXPECT_TRUE(safety::following_valid(d));
+  EXPECT_EQ(d.window[proto::kControlOpenLoop], 261799);
+  EXPECT_EQ(d.window[proto::kControlPid], 174533);
+  EXPECT_EQ(d.window[proto::kControlHybrid], 174533);
+  EXPECT_EQ(d.warn_only, 1 << proto::kControlOpenLoop);
+  proto::Following bad = d;
+  bad.window[1] = 0;
+  EXPECT_FALSE(safety::following_valid(bad));
+  bad = d;
+  bad.window[2] = 10000001;
+  EXPECT_FALSE(safety::following_valid(bad));
+  bad = d;
+  bad.warn_only = 8;
+  EXPECT_FALSE(safety::following_valid(bad));
+  bad.warn_only = 7;
+  EXPECT_TRUE(safety::following_valid(bad));
 }
 
 TEST(Safety, TrackingFaultsAfterTheirPersistenceTimes) {
