@@ -348,8 +348,7 @@ ExecutionReport execute(const Plan& plan, ExecutionRig& rig, const ExecutorSetti
     double close_s = 0.5 * g.open_width / g.speed_m_s;
     if (rig.driver != RigDriver::kSim) {
       // Over the link the firmware slews the pin (its full travel in 1/gripper_speed s) and the
-      // command may need a second attempt (seen: one GRIPPER in about 30 unanswered for the
-      // attempt's 0.25 s, the fingers then still 4 mm from the part at the grasp check).
+      // command may need a second attempt when its frame is lost on the wire.
       const SerialDriverSettings link;
       close_s = std::max(close_s, 1.0 / link.gripper_speed) + link.ack_timeout_s;
     }
