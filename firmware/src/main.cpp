@@ -38,6 +38,10 @@ uint8_t g_last_seq;  // the host's latest
 bool g_save_pending;
 uint8_t g_save_seq;      // the CAL_SAVE or GAINS_SAVE to answer when the EEPROM write finishes
 uint8_t g_save_command;  // which of the two
+// The latest SETPOINT of the current batch of input: latest wins, so when frames queued up (a
+// burst from the host or its USB bridge), only the last one's conversions run.
+proto::Setpoint g_setpoint;
+bool g_setpoint_pending;
 
 void send(proto::Message& m) {
   m.seq = g_seq++;
@@ -142,9 +146,11 @@ void handle_command(uint8_t seq, const proto::Command& c) {
       return;
     }
     case proto::kGainsSave: {
-      proto::Gains g[fw::kJoints];
-      fw::control::gains(g);
-      if (g_save_pending || !fw::gains_store::start_save(g, fw::control::control_mode())) {
+      fw::gains_store::Settings g;
+      fw::control::gains(g.gains);
+      fw::control::following(g.following);
+      g.mode = fw::control::control_mode();
+      if (g_save_pending || !fw::gains_store::start_save(g)) {
         send_nack(seq, id, fw::control::kNotAllowed);
         return;
       }
@@ -156,8 +162,27 @@ void handle_command(uint8_t seq, const proto::Command& c) {
     case proto::kGripper:
       reply(seq, id, fw::control::set_gripper(proto::unpack_gripper(c.args)));
       return;
+    case proto::kFollowingSet:
+      reply(seq, id, fw::control::set_following(c.joint, proto::unpack_following(c.args)));
+      return;
+    case proto::kFollowingGet: {
+      proto::Following f;
+      uint8_t data[16] = {};
+      const fw::control::Status s = fw::control::get_following(c.joint, f);
+      if (s == fw::control::kOk) proto::pack_following(f, data);
+      reply(seq, id, s, data);
+      return;
+    }
   }
   send_nack(seq, id, proto::kUnknownCommand);
+}
+
+// The batch's latest SETPOINT to the loop, before a COMMAND is handled (so that a command sees
+// the setpoints sent before it) and at the end of the batch.
+void apply_setpoint() {
+  if (!g_setpoint_pending) return;
+  g_setpoint_pending = false;
+  fw::control::on_setpoint(g_setpoint);
 }
 
 void handle(const proto::Message& m) {
@@ -167,12 +192,14 @@ void handle(const proto::Message& m) {
       send_hello();
       break;
     case proto::kSetpoint:
-      fw::control::on_setpoint(m.body.setpoint);
+      g_setpoint = m.body.setpoint;  // applied after the batch (apply_setpoint)
+      g_setpoint_pending = true;
       break;
     case proto::kHeartbeat:
       fw::control::on_heartbeat();
       break;
     case proto::kCommand:
+      apply_setpoint();
       handle_command(m.seq, m.body.command);
       break;
     default:
@@ -213,14 +240,13 @@ int main() {
   if (g_reset_flags & _BV(WDRF)) boot_faults |= fw::kFaultWatchdogReset;
   proto::Calibration cal[fw::kJoints];
   if (!fw::calibration::load(cal)) boot_faults |= fw::kFaultCalibration;
-  proto::Gains gains[fw::kJoints];
-  uint8_t control_mode = proto::kControlHybrid;
-  if (!fw::gains_store::load(gains, control_mode)) boot_faults |= fw::kFaultGains;
+  fw::gains_store::Settings gains;
+  if (!fw::gains_store::load(gains)) boot_faults |= fw::kFaultGains;
 
   fw::servo_pwm::init();
   fw::adc::init();
   fw::uart::init();
-  fw::control::init(cal, gains, control_mode, boot_faults);
+  fw::control::init(cal, gains.gains, gains.following, gains.mode, boot_faults);
   wdt_enable(WDTO_60MS);
   fw::control::start();
   sei();
@@ -233,6 +259,7 @@ int main() {
       proto::Message m;
       if (g_decoder.push(b, m) == proto::FrameDecoder::kMessage) handle(m);
     }
+    apply_setpoint();
     send_state();
     poll_save();
   }

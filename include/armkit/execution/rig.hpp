@@ -19,6 +19,7 @@
 #include "armkit/control/executor.hpp"
 #include "armkit/control/hardware_interface.hpp"
 #include "armkit/control/safety.hpp"
+#include "armkit/drivers/serial_driver.hpp"
 #include "armkit/model/servo.hpp"
 #include "armkit/plan/plan.hpp"
 
@@ -30,8 +31,9 @@ class SimArm;
 enum class RigDriver {
   kSim,     ///< the simulated arm (MuJoCo and the servo model), started where the plan starts
   kSerial,  ///< the serial protocol to a board, or to the pty of `armkit hil` (the emulator)
-  /// The firmware in the emulator (simavr) on the simulated arm, in real time, driven through
-  /// the serial driver over the emulator's pty; only when armkit is built with armkit::hil.
+  /// The firmware in the emulator (simavr) on the simulated arm, in lockstep with the executor
+  /// (`HilLockstepDriver`) or in real time through the serial driver over the emulator's pty
+  /// (`RigSettings::emulator_realtime`); only when armkit is built with armkit::hil.
   kEmulator,
 };
 /// "sim", "serial" or "hil" (the emulator).
@@ -51,7 +53,19 @@ struct RigSettings {
   /// The joint controller: on the host for the simulated arm, on the device (SET_CONTROL) over
   /// serial and in the emulator.
   ControllerKind controller = ControllerKind::kHybrid;
-  std::optional<std::uint64_t> noise_seed;  ///< sim: sensor-noise seed (unset: the simulator's)
+  /// Serial and emulator: the firmware's following-error window and reaction per controller, sent
+  /// at activation. The device checks it at 1 kHz on its own measurement, so the host's safety
+  /// monitor leaves the following error to it (position, velocity and thermal stay on the host).
+  DeviceFollowing device_following;
+  /// Emulator: in lockstep (false, the default: `HilLockstepDriver`, each control period
+  /// advances the MCU and the arm by exactly the period, so the result does not depend on how
+  /// loaded the host is), or in real time behind a pty, reached by the serial driver (true: its
+  /// threads and the pty in the loop too, the MCU falling behind the host's stream when the
+  /// host cannot emulate it in real time). The serial driver over a pty is also what
+  /// `armkit hil` and `--driver serial --port PTY` give.
+  bool emulator_realtime = false;
+  /// Sim and emulator: the simulated arm's sensor-noise seed (unset: the simulator's).
+  std::optional<std::uint64_t> noise_seed;
   /// The safety monitor trips at this factor times the model's velocity limit (1.25: 25 % above
   /// the limit the planner timed against).
   double velocity_margin = 1.25;
@@ -83,6 +97,12 @@ struct ExecutionRig {
   /// drive and where its numbers come from), or why there are none; "" without a simulated arm.
   std::string world_note;
 };
+
+/// The host's share of the hybrid controller on a device: the model feedforward of the host's
+/// hybrid controller (`JointController::model_feedforward`) on `chain` with `servos`, the payload
+/// from the grasp on.
+std::shared_ptr<DeviceFeedforward> make_model_feedforward(
+    std::shared_ptr<const KinematicChain> chain, const ServoTable& servos);
 
 /// The robot file of `plan`: as written when it exists, else beside `plan.source` (the plan
 /// file). @throws FileError when neither exists.
