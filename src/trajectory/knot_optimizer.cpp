@@ -293,6 +293,21 @@ struct InteriorPoint {
       out[static_cast<Eigen::Index>(c)] = d;
     }
   }
+  // H(lo + u, lo + t) += d·row[t]·row[u] for t ≤ u < L and grad(lo + t) += e·row[t]: the
+  // update of one row whose L Jacobian entries (durations lo … lo + L − 1) are all inside the
+  // spline, column by column of the band (H's column lo + t from its diagonal down is contiguous).
+  template <int L>
+  void add_row(const double* row, int lo, double d, double e) {
+    const Eigen::Index ld = H.a.rows();
+    for (int t = 0; t < L; ++t) {
+      const double ja = row[t];
+      if (ja == 0.0) continue;
+      grad[lo + t] += e * ja;
+      const double f = d * ja;
+      double* col = H.a.data() + (lo + t) * ld;
+      for (int u = t; u < L; ++u) col[u - t] += f * row[u];
+    }
+  }
   // Primal-dual Newton direction for the rows r(y) − 1 + s = 0, s·z = mu (the curvature of the
   // rows left out of the Hessian): (H + Jᵀ·D·J)·dy = −∇f − Jᵀ·(mu/s + D·(r − 1 + s)), D = z/s.
   bool direction(const VecX& s, const VecX& z, double mu) {
@@ -307,6 +322,22 @@ struct InteriorPoint {
       const double e = mu / s[ci] + d * (r[c] - 1.0 + s[ci]);
       const int lo = std::max(0, k - W), hi = std::min(N - 1, k + W);
       const auto row = J.row(ci);
+      if (lo == k - W && hi == k + W) {
+        // A full row: the fixed-width update (the same operations, unrolled).
+        switch (W) {
+          case 2:
+            add_row<5>(row.data(), lo, d, e);
+            continue;
+          case 3:
+            add_row<7>(row.data(), lo, d, e);
+            continue;
+          case 4:
+            add_row<9>(row.data(), lo, d, e);
+            continue;
+          default:
+            break;
+        }
+      }
       for (int a = lo; a <= hi; ++a) {
         const double ja = row[a - k + W];
         if (ja == 0.0) continue;

@@ -19,8 +19,7 @@ RestSplineWork::RestSplineWork(int dof_, int num_waypoints)
       pivot_(static_cast<size_t>(num_waypoints)),
       a_diag_(static_cast<size_t>(num_waypoints)),
       a_sub_(static_cast<size_t>(num_waypoints)),
-      a_sup_(static_cast<size_t>(num_waypoints)),
-      B_(num_waypoints, dof_) {}
+      a_sup_(static_cast<size_t>(num_waypoints)) {}
 
 // Unknowns: accelerations M_1 … M_{N−1} (M_0 = M_N = 0). The extra knots Q_1 and Q_{N−1} follow
 // from zero end velocity: Q_1 = Q_0 + h_0²·M_1/6 and Q_{N−1} = Q_N + h_{N−1}²·M_{N−1}/6. Velocity
@@ -34,13 +33,17 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
   Q.col(0) = P.col(0);
   Q.col(N) = P.col(n - 1);
   for (int k = 2; k <= N - 2; ++k) Q.col(k) = P.col(k - 1);
+  // The right-hand side of equation r (all joints) goes straight into M.col(r + 1), where the
+  // solve leaves M_{r+1}: every row operation below is on contiguous dof-vectors.
+  const auto rhs = [this](int r) { return M.col(r + 1).data(); };
   for (int r = 0; r < m; ++r) {
     const int k = r + 1;
     const double hl = h[k - 1], hr = h[k];
     diag_[static_cast<size_t>(r)] = 2.0 * (hl + hr);
     sub_[static_cast<size_t>(r)] = (k - 1 >= 1) ? hl : 0.0;      // coefficient of M_{k−1}
     sup_[static_cast<size_t>(r)] = (k + 1 <= N - 1) ? hr : 0.0;  // coefficient of M_{k+1}
-    B_.row(r).setZero();
+    double* out = rhs(r);
+    std::fill(out, out + dof, 0.0);
     const int idx[3] = {k - 1, k, k + 1};
     const double w[3] = {6.0 / hl, -6.0 * (1.0 / hl + 1.0 / hr), 6.0 / hr};
     for (int t = 0; t < 3; ++t) {
@@ -48,7 +51,8 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
       if (j == 1 || j == N - 1) {
         const int base = (j == 1) ? 0 : N;
         const double hb = (j == 1) ? h[0] : h[N - 1];
-        B_.row(r) += w[t] * Q.col(base).transpose();
+        const double* q = Q.col(base).data();
+        for (int c = 0; c < dof; ++c) out[c] += w[t] * q[c];
         const double c = -w[t] * hb * hb / 6.0;  // moves to the left-hand side on M_j
         const int col = j - 1;                   // unknown index of M_j
         if (col == r)
@@ -58,7 +62,8 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
         else
           sup_[static_cast<size_t>(r)] += c;
       } else {
-        B_.row(r) += w[t] * Q.col(j).transpose();
+        const double* q = Q.col(j).data();
+        for (int c = 0; c < dof; ++c) out[c] += w[t] * q[c];
       }
     }
   }
@@ -66,12 +71,32 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
   a_sub_ = sub_;
   a_sup_ = sup_;
   if (!factor()) return false;
-  apply_inverse(B_);
-  if (!B_.allFinite()) return false;
-
+  // tri_apply's steps, on the columns of M.
+  for (int i = 0; i < m - 1; ++i) {
+    double *x = rhs(i), *y = rhs(i + 1);
+    const double l = sub_[static_cast<size_t>(i) + 1];
+    if (pivot_[static_cast<size_t>(i)] == 0) {
+      for (int c = 0; c < dof; ++c) y[c] -= l * x[c];
+    } else {
+      for (int c = 0; c < dof; ++c) {
+        const double t = x[c];
+        x[c] = y[c];
+        y[c] = t - l * y[c];
+      }
+    }
+  }
+  for (int i = m - 1; i >= 0; --i) {
+    double* x = rhs(i);
+    const double d = diag_[static_cast<size_t>(i)];
+    const double u = i + 1 < m ? sup_[static_cast<size_t>(i)] : 0.0;
+    const double u2 = i + 2 < m ? du2_[static_cast<size_t>(i)] : 0.0;
+    const double* x1 = i + 1 < m ? rhs(i + 1) : x;
+    const double* x2 = i + 2 < m ? rhs(i + 2) : x;
+    for (int c = 0; c < dof; ++c) x[c] = (x[c] - u * x1[c] - u2 * x2[c]) / d;
+  }
   M.col(0).setZero();
   M.col(N).setZero();
-  for (int k = 1; k <= N - 1; ++k) M.col(k) = B_.row(k - 1).transpose();
+  if (!M.allFinite()) return false;
   Q.col(1) = Q.col(0) + (h[0] * h[0] / 6.0) * M.col(1);
   Q.col(N - 1) = Q.col(N) + (h[N - 1] * h[N - 1] / 6.0) * M.col(N - 1);
   for (int k = 0; k < N; ++k)

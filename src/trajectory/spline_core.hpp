@@ -17,7 +17,7 @@ class RestSplineWork {
   RestSplineWork(int dof, int num_waypoints);
   // Solves for segment durations h (N entries, > 0) through P (dof × n). Fills Q (knot positions),
   // M (knot accelerations), V (knot velocities), all dof × (N+1). Returns false if the linear
-  // system is singular.
+  // system is singular (Q, M and V are then unspecified until the next solve that succeeds).
   bool solve(const MatX& P, const double* h);
   // Largest |v|/v_max, |a|/a_max, |jerk|/j_max over all segments (exact per segment).
   struct Ratios {
@@ -51,7 +51,6 @@ class RestSplineWork {
   std::vector<double> diag_, sub_, sup_, du2_;
   std::vector<unsigned char> pivot_;
   std::vector<double> a_diag_, a_sub_, a_sup_;  // the system matrix before factoring
-  MatX B_;                                      // (N−1) × dof right-hand sides
   // Window solve of local_sensitivities: factors and right-hand sides of its rows.
   mutable std::vector<double> w_diag_, w_sub_, w_sup_, w_du2_;
   mutable std::vector<unsigned char> w_pivot_;
