@@ -43,6 +43,10 @@ constexpr double kStretchTurn = 0.35;
 /// A self pair's leaf balls' gap is used instead of the meshes' distance when it proves at least
 /// this share of the stretch (docs/benchmark-log.md, "The certified check's measurement").
 constexpr double kGapShare = 0.4;
+/// A mesh's leaf balls are used instead of its triangles' distances to a primitive when they
+/// prove at least this share of the stretch (docs/benchmark-log.md, "Leaf balls before
+/// triangles").
+constexpr double kLeafShare = 0.1;
 
 /// The travel (m) of a prismatic joint's child origin from its place at q0, over the limits.
 double prismatic_travel(const RobotModel& m, const Joint& j, const VecX& q0) {
@@ -408,6 +412,23 @@ class Certifier {
       return true;
     }
     if (!unresolved(motion, p)) return false;
+    // The leaf balls alone first: every point of a leaf's triangles lies in its ball, so at the
+    // centre it is at least ℓ = min over the leaves within reach of (the ball centre's distance
+    // to the primitive's bound − the radius) from the primitive, and it moves at most `motion`
+    // over the half width h (the largest point motion of those leaves; the leaves out of reach
+    // stay clear over the whole stretch): the distance stays above the padding for |s − sc| <
+    // h·(ℓ − padding) / motion. Taken when that proves at least kLeafShare of the stretch; the
+    // pieces it leaves cost less than the triangles' distances.
+    if (motion > 0.0) {
+      double ball_gap = kInf;
+      for (const auto& leaf : near) ball_gap = std::min(ball_gap, leaf.first);
+      if (ball_gap - pad_ >= kLeafShare * motion) {
+        ++out_.ball_proofs;
+        lower_bound = std::min(ball_gap, outside);
+        p.proven = std::min(p.proven, h * (ball_gap - pad_) / motion * (1.0 - 1e-9));
+        return true;
+      }
+    }
     ++out_.distance_queries;
     ++c_.distances;
     // Nearest first from a heap: the search mostly stops after a few of them (a surface along
@@ -873,6 +894,7 @@ MotionCertificate certify_path(const CollisionScene& scene, CollisionContext& ct
     const MotionCertificate m = certify_segment(scene, ctx, path[k - 1], path[k], settings);
     total.stretches += m.stretches;
     total.distance_queries += m.distance_queries;
+    total.ball_proofs += m.ball_proofs;
     total.min_distance = std::min(total.min_distance, m.min_distance);
     if (!m.certified) {
       total.certified = false;

@@ -13,9 +13,10 @@
 /// reach from its own joint; a prismatic joint counts with R = 1 and widens the distances above
 /// it by its travel). At the stretch's centre the bodies' sphere trees, each grown by that bound
 /// and the padding, rule out the pairs they do not touch; a pair they cannot rule out gets a lower
-/// bound d of its exact distance there (closed-form triangle distances for a mesh against a box, a
-/// ball or a cylinder; for two robot meshes the gap between their sphere trees' leaf balls when
-/// that proves enough of the stretch, FCL's otherwise), which proves it over the part of the
+/// bound d of its exact distance there (for a mesh against a box, a ball or a cylinder the gap of
+/// its leaf balls when that proves enough of the stretch, closed-form triangle distances
+/// otherwise; for two robot meshes the gap between their sphere trees' leaf balls when that
+/// proves enough of the stretch, FCL's otherwise), which proves it over the part of the
 /// stretch where the bound stays below d − padding; within a motion, a pair's last d also proves
 /// any later stretch whose joint values stay within d − padding of where it was measured by the
 /// radii above. What is not proven is cut into pieces and proven again (only the pairs the parent
@@ -57,6 +58,9 @@ struct MotionCertificate {
   double min_distance = std::numeric_limits<double>::infinity();
   std::uint64_t stretches = 0;         ///< stretches proven
   std::uint64_t distance_queries = 0;  ///< FCL distance queries
+  /// Stretches a mesh was proven apart from a primitive over by its leaf balls alone (no
+  /// triangle distances).
+  std::uint64_t ball_proofs = 0;
 };
 
 /// A continuous joint-space motion over a parameter interval, for `certify_motion`.
