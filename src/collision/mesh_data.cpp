@@ -127,9 +127,11 @@ struct Request {
 // triangles (3 ints each), or `count_a` bytes of the reason it rejected the mesh.
 struct Reply {
   std::uint32_t magic = 0x4d455348;  // "MESH"
-  std::uint32_t ok = 0;
+  std::uint32_t ok = 0;  // 1: a mesh; 0: a reason; kReplyLast: a reason, and the reader ends
   std::uint64_t count_a = 0, count_b = 0;
 };
+
+constexpr std::uint32_t kReplyLast = 2;
 
 bool write_all(int fd, const void* data, std::size_t n) {
   const char* p = static_cast<const char*>(data);
@@ -243,6 +245,7 @@ void close_all_but(std::array<int, 2> keep) {
       reason = e.what();
     }
     h.count_a = reason.size();
+    if (out_of_memory) h.ok = kReplyLast;
     if (!write_all(fd, &h, sizeof h) || !write_all(fd, reason.data(), reason.size()) ||
         out_of_memory)
       ::_exit(1);
@@ -272,6 +275,7 @@ class MeshReader {
       if (err_ >= 0) ::close(err_);
       pid_ = fd_ = err_ = -1;
     }
+    if (pid_ >= 0) reap_if_ended();  // killed from outside since its last answer
     if (pid_ < 0) start();
     Request q;
     q.path_bytes = path.size();
@@ -299,6 +303,7 @@ class MeshReader {
       answered = h.count_a <= 4096 && read_all(fd_, reason.data(), reason.size(), deadline, late);
     }
     if (!answered) throw MeshRejected{stop(late)};
+    if (h.ok == kReplyLast) stop(false);  // the next mesh gets a new reader
     if (h.ok != 1) throw MeshRejected{reason};
     const int n = static_cast<int>(mesh.vertices.size());
     for (const auto& t : mesh.triangles)
@@ -329,6 +334,18 @@ class MeshReader {
     owner_ = ::getpid();
     fd_ = sv[0];
     err_ = err;
+  }
+
+  // Forgets the reader if it has ended, so that the next request starts a new one.
+  void reap_if_ended() {
+    int status = 0;
+    pid_t rc = 0;
+    while ((rc = ::waitpid(pid_, &status, WNOHANG)) < 0 && errno == EINTR) {
+    }
+    if (rc != pid_) return;
+    ::close(fd_);
+    if (err_ >= 0) ::close(err_);
+    pid_ = fd_ = err_ = -1;
   }
 
   // Ends the reader (killed when `late`) and says why it gave no answer.

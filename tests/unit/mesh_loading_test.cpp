@@ -105,6 +105,13 @@ TEST(MeshLoading, AFileThatAllocatesWithoutBoundStopsUnderOneGigabyte) {
   EXPECT_LT(self.ru_maxrss, 1L << 20) << "KB";
 }
 
+TEST(MeshLoading, AMeshAfterOneThatExhaustedTheReadersMemoryIsRead) {
+  // The reader ends after a mesh that exhausted its memory; the next mesh gets a new one.
+  read_error("memory_bomb.dae");
+  collision_detail::GeometryCache cache;
+  EXPECT_EQ(cache.mesh(mesh_named_at("cube.dae")).triangles.size(), 12u);
+}
+
 TEST(MeshLoading, ScalesOutsideTheirRangeAreErrors) {
   for (double s : {1e300, 1e-9}) {
     Geometry g = mesh_named_at("cube.dae");
