@@ -419,7 +419,14 @@ armkit_cli_cases(60
     "control_bench_unknown_arm_exit_2|2|--arm: expected nominal or as-built, got 'built'|control-bench;--quick;--arm;built"
     "control_bench_units_out_of_range_exit_2|2|--units in 1..100|control-bench;--quick;--units;0"
     "control_bench_hil_as_built_exit_2|2|--driver hil runs on the nominal arm only|control-bench;--quick;--arm;as-built;--driver;hil"
+    "run_as_built_unit_out_of_range_exit_2|2|--unit: expected 1..1000, got 0|run;${PICK_PLACE};--arm;as-built;--unit;0"
+    "run_unit_without_as_built_exit_2|2|--unit and --calibration need --arm as-built|run;${PICK_PLACE};--unit;3"
+    "run_as_built_unknown_calibration_exit_2|2|--calibration: expected kinematic, joints or none, got 'full'|run;${PICK_PLACE};--arm;as-built;--calibration;full"
+    "run_as_built_serial_exit_2|2|the serial driver has no as-built unit|run;${PICK_PLACE};--arm;as-built;--driver;serial;--port;/dev/null"
     "plan_check_huge_time_limit_exit_2|2|huge_time_limit.yaml:16:37: planner.time_limit: must be in (0, 3600|plan;${PROJECT_SOURCE_DIR}/tests/data/huge_time_limit.yaml;--check")
+# Issue 24: a scenario executed on a drawn as-built unit, calibrated as control-bench does.
+armkit_cli_cases(300
+    "run_as_built_unit|0|the simulated arm is as-built unit 2 of|run;${PICK_PLACE};--arm;as-built;--unit;2;--controller;pid")
 # Wrong exit codes and silently wrong data (issue 30): a list as a YAML key (in a scenario, in a
 # joint_limits.yaml found beside a URDF), a JSON number beyond a double, waypoint cells with
 # letters after the number, an unparsable first waypoint taken for a header, a waypoint outside

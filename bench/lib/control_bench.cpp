@@ -86,9 +86,7 @@ BenchArmFactory as_built_arm_factory(const Mega6Rig& rig, const AsBuiltSpec& spe
     const AsBuiltArm a =
         as_built_arm(spec, rig.model, rig.servos, rig.joints, rig.tip, seed, k, level);
     BenchUnit u;
-    u.calibration = level == CalibrationLevel::kKinematic ? "kinematic"
-                    : level == CalibrationLevel::kJoints  ? "joints"
-                                                          : "none";
+    u.calibration = to_string(level);
     u.label = "as built, unit " + std::to_string(k + 1) + " (calibration: " + u.calibration + ")";
     u.plant_model = a.plant_model;
     if (a.host_model != rig.model) u.host_model = a.host_model;
@@ -580,11 +578,11 @@ void run_hil_pick_place(const ControlBenchSettings& o, ControlBenchResult& res) 
 }
 
 CalibrationLevel calibration_level(const std::string& name) {
-  if (name == "kinematic") return CalibrationLevel::kKinematic;
-  if (name == "joints") return CalibrationLevel::kJoints;
-  if (name == "none") return CalibrationLevel::kNone;
-  throw InvalidArgument("control-bench: --calibration: expected kinematic, joints or none, got '" +
-                        name + "'");
+  try {
+    return calibration_level_from_string(name);
+  } catch (const InvalidArgument& e) {
+    throw InvalidArgument(std::string("control-bench: --") + e.what());
+  }
 }
 
 }  // namespace

@@ -29,48 +29,14 @@ struct ExecuteOptions {
   std::string port, firmware;
   int baud = 1000000;
   std::string controller = "hybrid";
+  std::string arm = "nominal";
+  std::optional<std::string> calibration;
+  std::optional<int> unit;
   std::optional<double> payload;
   std::string log, json;
   std::int64_t seed = -1;
   bool quiet = false;
 };
-
-void print_report(const ExecutionReport& r) {
-  constexpr double kDeg = 57.29577951308232;
-  std::printf("%s in %.2f s of arm time (%.3f s wall, %.0fx real time), %zu stops, %zu places\n",
-              r.completed ? "executed" : "STOPPED", r.duration_s, r.wall_s, r.realtime_factor,
-              r.stops.size(), r.places.size());
-  if (!r.completed) std::printf("  fault: %s\n", r.fault.c_str());
-  std::printf("  tracking error (%s):\n", r.truth ? "true shaft angles" : "potentiometers");
-  for (std::size_t i = 0; i < r.joints.size(); ++i) {
-    const auto k = static_cast<Eigen::Index>(i);
-    std::printf("    %-14s rms %6.3f deg  max %6.3f deg", r.joints[i].c_str(),
-                kDeg * r.rms_error_rad[k], kDeg * r.max_error_rad[k]);
-    if (r.max_temperature_c.size() > k && std::isfinite(r.max_temperature_c[k]))
-      std::printf("  servo %.1f °C", r.max_temperature_c[k]);
-    std::printf("\n");
-  }
-  std::printf("  end effector: rms %.2f mm, max %.2f mm during motion\n", r.ee_rms_mm, r.ee_max_mm);
-  for (const auto& p : r.places) {
-    std::printf("  place '%s' at %.2f s: TCP error %.2f mm (x %.2f, y %.2f, z %.2f)",
-                p.object.c_str(), p.time_s, 1e3 * p.error_m.norm(), 1e3 * p.error_m.x(),
-                1e3 * p.error_m.y(), 1e3 * p.error_m.z());
-    if (p.object_error_m)
-      std::printf("; the object (%s) %.2f mm from its place (x %.2f, y %.2f, z %.2f)",
-                  p.grasp.c_str(), 1e3 * p.object_error_m->norm(), 1e3 * p.object_error_m->x(),
-                  1e3 * p.object_error_m->y(), 1e3 * p.object_error_m->z());
-    std::printf("\n");
-  }
-  if (r.drops > 0) std::printf("  %d object(s) dropped\n", r.drops);
-  double worst_os = 0, worst_settle = 0;
-  for (const auto& s : r.stops) {
-    worst_os = std::max(worst_os, s.overshoot_pct.maxCoeff());
-    worst_settle = std::max(worst_settle, s.settling_s.maxCoeff());
-  }
-  std::printf("  stops: worst overshoot %.2f %%, worst settling %.3f s\n", worst_os, worst_settle);
-  if (r.min_speed_scale < 1.0)
-    std::printf("  thermal derating slowed the motion to %.0f %%\n", 100 * r.min_speed_scale);
-}
 
 RigSettings rig_settings(const ExecuteOptions& o) {
   RigSettings rs;
@@ -79,6 +45,12 @@ RigSettings rig_settings(const ExecuteOptions& o) {
   rs.baud = o.baud;
   rs.controller = controller_kind_from_string(o.controller);
   if (o.seed >= 0) rs.noise_seed = static_cast<std::uint64_t>(o.seed);
+  if (o.arm == "as-built")
+    rs.as_built = RigUnit{o.unit.value_or(1), 1, o.calibration.value_or("kinematic")};
+  else if (o.arm != "nominal")
+    throw InvalidArgument("execute: --arm: expected nominal or as-built, got '" + o.arm + "'");
+  else if (o.unit || o.calibration)
+    throw InvalidArgument("execute: --unit and --calibration need --arm as-built");
   if (rs.driver == RigDriver::kEmulator) rs.firmware = built_firmware(o.firmware, ".elf");
   return rs;
 }
@@ -90,6 +62,7 @@ int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) 
     throw InvalidArgument("execute: --payload must be within 0..10 kg");
   ExecutionRig rig = make_rig(plan, rs);
   if (!rig.drive_note.empty()) std::fprintf(stderr, "armkit: %s\n", rig.drive_note.c_str());
+  if (!rig.unit_note.empty()) std::fprintf(stderr, "armkit: %s\n", rig.unit_note.c_str());
   if (!rig.world_note.empty() && !o.quiet)
     std::fprintf(stderr, "armkit: %s\n", rig.world_note.c_str());
   ExecutorSettings es;
@@ -114,7 +87,7 @@ int execute(const Plan& plan, const std::string& name, const ExecuteOptions& o) 
                 : rs.driver == RigDriver::kEmulator ? "firmware in the emulator"
                                                     : o.port.c_str(),
                 o.payload ? (", payload " + std::to_string(*o.payload) + " kg").c_str() : "");
-    print_report(r);
+    std::fputs(report_summary(r).c_str(), stdout);
   }
   return r.completed ? kOk : kJobFailed;
 }
@@ -153,6 +126,10 @@ void add_execute_options(CLI::App* c, ExecuteOptions& o) {
   c->add_option("--controller", o.controller,
                 "open-loop, pid or hybrid (default); runs on the host for sim, on the device for "
                 "serial and hil");
+  c->add_option("--arm", o.arm,
+                "sim: nominal (default) or as-built (a drawn unit, as control-bench)");
+  c->add_option("--unit", o.unit, "as-built: which unit of control-bench's family (default 1)");
+  c->add_option("--calibration", o.calibration, "as-built: kinematic (default), joints or none");
   c->add_option("--payload", o.payload, "mass of every held object (kg), overriding the plan's")
       ->check(number_in(0.0, 10.0));
   c->add_option("--log", o.log, "CSV of every control period")->check(file_name());

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdarg>
+#include <cstdio>
 #include <ostream>
 
 #include "armkit/core/error.hpp"
@@ -643,6 +645,57 @@ std::string report_to_json(const ExecutionReport& r) {
   j["stops"] = stops;
   j["min_speed_scale"] = r.min_speed_scale;
   return j.dump(2) + "\n";
+}
+
+namespace {
+// printf into `out`.
+[[gnu::format(printf, 2, 3)]] void appendf(std::string& out, const char* format, ...) {
+  char line[512];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(line, sizeof line, format, args);
+  va_end(args);
+  out += line;
+}
+}  // namespace
+
+std::string report_summary(const ExecutionReport& r) {
+  constexpr double kDeg = 180.0 / 3.14159265358979323846;
+  std::string o;
+  appendf(o, "%s in %.2f s of arm time (%.3f s wall, %.0fx real time), %zu stops, %zu places\n",
+          r.completed ? "executed" : "STOPPED", r.duration_s, r.wall_s, r.realtime_factor,
+          r.stops.size(), r.places.size());
+  if (!r.completed) o += "  fault: " + r.fault + "\n";
+  appendf(o, "  tracking error (%s):\n", r.truth ? "true shaft angles" : "potentiometers");
+  for (std::size_t i = 0; i < r.joints.size(); ++i) {
+    const auto k = static_cast<Eigen::Index>(i);
+    appendf(o, "    %-14s rms %6.3f deg  max %6.3f deg", r.joints[i].c_str(),
+            kDeg * r.rms_error_rad[k], kDeg * r.max_error_rad[k]);
+    if (r.max_temperature_c.size() > k && std::isfinite(r.max_temperature_c[k]))
+      appendf(o, "  servo %.1f °C", r.max_temperature_c[k]);
+    o += "\n";
+  }
+  appendf(o, "  end effector: rms %.2f mm, max %.2f mm during motion\n", r.ee_rms_mm, r.ee_max_mm);
+  for (const auto& p : r.places) {
+    appendf(o, "  place '%s' at %.2f s: TCP error %.2f mm (x %.2f, y %.2f, z %.2f)",
+            p.object.c_str(), p.time_s, 1e3 * p.error_m.norm(), 1e3 * p.error_m.x(),
+            1e3 * p.error_m.y(), 1e3 * p.error_m.z());
+    if (p.object_error_m)
+      appendf(o, "; the object (%s) %.2f mm from its place (x %.2f, y %.2f, z %.2f)",
+              p.grasp.c_str(), 1e3 * p.object_error_m->norm(), 1e3 * p.object_error_m->x(),
+              1e3 * p.object_error_m->y(), 1e3 * p.object_error_m->z());
+    o += "\n";
+  }
+  if (r.drops > 0) appendf(o, "  %d object(s) dropped\n", r.drops);
+  double worst_os = 0, worst_settle = 0;
+  for (const auto& s : r.stops) {
+    worst_os = std::max(worst_os, s.overshoot_pct.maxCoeff());
+    worst_settle = std::max(worst_settle, s.settling_s.maxCoeff());
+  }
+  appendf(o, "  stops: worst overshoot %.2f %%, worst settling %.3f s\n", worst_os, worst_settle);
+  if (r.min_speed_scale < 1.0)
+    appendf(o, "  thermal derating slowed the motion to %.0f %%\n", 100 * r.min_speed_scale);
+  return o;
 }
 
 }  // namespace armkit

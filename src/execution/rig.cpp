@@ -13,9 +13,11 @@
 #include "armkit/core/error.hpp"
 #include "armkit/drivers/serial_driver.hpp"
 #include "armkit/model/load.hpp"
+#include "armkit/sim/calibration.hpp"
 #include "armkit/sim/grasp_monitor.hpp"
 #include "armkit/sim/sim_arm.hpp"
 #include "armkit/task/scenario.hpp"
+#include "as_built_rig.hpp"
 #include "yaml.hpp"
 #ifdef ARMKIT_EXECUTION_WITH_HIL
 #include "armkit/hil/avr_hil.hpp"
@@ -219,6 +221,7 @@ void check_execution_needs(const fs::path& robot_file, const RigSettings& settin
   if (settings.driver == RigDriver::kEmulator && !fs::is_regular_file(settings.firmware, ec))
     throw FileError(settings.firmware.string() +
                     ": no firmware image; run `armkit firmware build` first");
+  detail::check_rig_unit(robot_file, settings);
 }
 
 ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
@@ -229,6 +232,7 @@ ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
   if (plan.segments.empty()) throw InvalidArgument("make_rig: the plan has no segments");
   ExecutionRig rig;
   rig.robot_file = find_robot_file(plan);
+  detail::check_rig_unit(rig.robot_file, settings);
   rig.model = load_robot(rig.robot_file);
   const fs::path servo_file = rig.robot_file.parent_path() / "servos.yaml";
   std::error_code ec;
@@ -265,9 +269,11 @@ ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
       ss.unit_variation = 0.0;
       cs.kind = ControllerKind::kOpenLoop;
     }
+    VecX start = plan.segments.front().trajectory.knot_position(0);
+    if (settings.as_built) ss = detail::as_built_sim_settings(rig, plan, settings, ss, start);
     auto arm = std::make_unique<SimArm>(rig.model, rig.servos, plan.joint_names, plan.tip_link, ss,
                                         world_of(plan, servo_file, servo_data, rig.world_note));
-    arm->set_positions(plan.segments.front().trajectory.knot_position(0));
+    arm->set_positions(start);
     rig.simulated_arm = arm.get();
     rig.hardware = std::move(arm);
     rig.controller_kind = cs.kind;
@@ -326,8 +332,14 @@ ExecutionReport execute(const Plan& plan, ExecutionRig& rig, const ExecutorSetti
     }
     es.gripper_s = std::max(es.gripper_s, 2.0 * (close_s + 0.1));
   }
-  ExecutionReport report =
-      execute_plan(plan, *rig.chain, *rig.hardware, *rig.controller, rig.monitor.get(), es);
+  // An as-built unit: the true TCP on its own kinematics; after a kinematic calibration the host
+  // runs the plan's TCP poses on its fitted model.
+  if (rig.truth_chain && !es.truth_chain) es.truth_chain = rig.truth_chain;
+  es.start_tolerance_rad = std::max(es.start_tolerance_rad, rig.start_tolerance_rad);
+  std::optional<Plan> compensated;
+  if (rig.plan_chain) compensated = compensate_plan(plan, *rig.plan_chain, *rig.chain);
+  ExecutionReport report = execute_plan(compensated ? *compensated : plan, *rig.chain,
+                                        *rig.hardware, *rig.controller, rig.monitor.get(), es);
   report.driver = to_string(rig.driver);
   report.controller = to_string(rig.controller_kind);
   report.controller_location = rig.controller_location;

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "armkit/control/executor.hpp"
+#include "armkit/core/enum_names.hpp"
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
@@ -225,6 +226,21 @@ double mean_place_error_mm(SimArm& arm, const Plan& plan,
   double sum = 0.0;
   for (const auto& p : r.places) sum += 1e3 * p.error_m.norm();
   return sum / static_cast<double>(r.places.size());
+}
+
+constexpr EnumName<CalibrationLevel> kCalibrationLevelNames[] = {
+    {CalibrationLevel::kKinematic, "kinematic"},
+    {CalibrationLevel::kJoints, "joints"},
+    {CalibrationLevel::kNone, "none"}};
+
+const char* to_string(CalibrationLevel level) {
+  return enum_name(kCalibrationLevelNames, level, "?");
+}
+
+CalibrationLevel calibration_level_from_string(const std::string& name) {
+  if (const auto level = enum_from_name(kCalibrationLevelNames, name)) return *level;
+  throw InvalidArgument("calibration: expected " + enum_names_text(kCalibrationLevelNames) +
+                        ", got '" + name + "'");
 }
 
 AsBuiltArm as_built_arm(const AsBuiltSpec& spec, const RobotModelPtr& model,

@@ -16,7 +16,10 @@
 #include "armkit/execution/rig.hpp"
 #include "armkit/kinematics/statics.hpp"
 #include "armkit/model/load.hpp"
+#include "armkit/plan/plan.hpp"
 #include "armkit/plan/plan_io.hpp"
+#include "armkit/sim/as_built.hpp"
+#include "armkit/sim/calibration.hpp"
 #include "armkit/sim/sim_arm.hpp"
 #include "armkit/task/pick_place.hpp"
 #include "armkit/task/scenario.hpp"
@@ -611,6 +614,66 @@ TEST(Execution, APlanThatCannotRunIsRefusedWithTheReason) {
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("give the port"), std::string::npos);
   }
+}
+
+TEST(Execution, AnAsBuiltUnitRunsOnItsOwnKinematicsCalibratedAsControlBenchDoes) {
+  Plan plan = pick_place();  // the bare arm: the payload a point mass at the tip
+  plan.scenario_file.clear();
+  RigSettings rs;
+  rs.controller = ControllerKind::kPid;
+  rs.as_built = RigUnit{2, 1, "kinematic"};
+  ExecutionRig rig = make_rig(plan, rs);
+  ASSERT_TRUE(rig.truth_chain && rig.plan_chain);
+  EXPECT_NE(rig.unit_note.find("as-built unit 2 of"), std::string::npos) << rig.unit_note;
+  EXPECT_NE(&rig.chain->model(), rig.model.get());  // the host has the fitted model
+  // The truth is control-bench's unit 2 (0-based 1) of seed 1: the same plant.
+  const auto& m = mega6();
+  const AsBuiltSpec spec =
+      load_as_built_spec(test::source_dir() / "robots" / "mega6" / "as_built.yaml", m.servos);
+  const AsBuiltArm a = as_built_arm(spec, m.model, m.servos, plan.joint_names, plan.tip_link, 1, 1,
+                                    CalibrationLevel::kNone);
+  const auto plant = KinematicChain::extract(a.plant_model, plan.base_link, plan.tip_link);
+  const VecX q = plan.segments[0].trajectory.knot_position(1);
+  ChainWorkspace w1(*plant), w2(*rig.truth_chain), w3(*rig.plan_chain);
+  const Vec3 p_unit = tcp_pose(*plant, w1, q).translation();
+  EXPECT_LT((tcp_pose(*rig.truth_chain, w2, q).translation() - p_unit).norm(), 1e-12);
+  EXPECT_GT((tcp_pose(*rig.plan_chain, w3, q).translation() - p_unit).norm(), 1e-4);
+  const ExecutionReport r = execute(plan, rig);
+  ASSERT_TRUE(r.completed) << r.fault;
+  ASSERT_EQ(r.places.size(), 2u);
+  EXPECT_LT(r.places[0].error_m.norm(), 0.01);
+  // Uncalibrated, the unit's horn offsets and geometry stay at the tool.
+  rs.as_built->calibration = "none";
+  ExecutionRig raw = make_rig(plan, rs);
+  EXPECT_FALSE(raw.plan_chain);
+  const ExecutionReport u = execute(plan, raw);
+  ASSERT_TRUE(u.completed) << u.fault;
+  ASSERT_EQ(u.places.size(), 2u);
+  EXPECT_GT(u.places[0].error_m.norm(), 2 * r.places[0].error_m.norm());
+  // What it needs is checked before anything runs.
+  auto message = [&](const std::filesystem::path& robot, RigSettings s) {
+    try {
+      check_execution_needs(robot, s);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const auto urdf = test::source_dir() / "robots" / "mega6" / "mega6.urdf";
+  RigSettings bad = rs;
+  bad.as_built->unit = 0;
+  EXPECT_NE(message(urdf, bad).find("--unit: expected 1..1000, got 0"), std::string::npos);
+  bad = rs;
+  bad.as_built->calibration = "full";
+  EXPECT_NE(message(urdf, bad).find("expected kinematic, joints or none, got 'full'"),
+            std::string::npos);
+  bad = rs;
+  bad.driver = RigDriver::kSerial;
+  bad.port = "/dev/null";
+  EXPECT_NE(message(urdf, bad).find("the serial driver has no as-built unit"), std::string::npos);
+  EXPECT_NE(message(test::source_dir() / "tests" / "data" / "limits_sidecar" / "arm.urdf", rs)
+                .find("an as-built unit is drawn from the robot's as_built.yaml"),
+            std::string::npos);
 }
 
 TEST(Execution, TheRigExecutesAsTheHandBuiltOneDoes) {

@@ -191,5 +191,9 @@ ExecutionReport execute_plan(const Plan& plan, const KinematicChain& chain, Hard
 /// Each place's `error_mm` is the object's error when measured (`object_error_m`), else the TCP's;
 /// `tcp_error_mm` is always the TCP's, `error_measured_on` says which, `grasp` how it was held.
 std::string report_to_json(const ExecutionReport& report);
+/// The report as the lines `armkit execute` and `armkit run` print: the outcome, each joint's
+/// RMS and worst error (and hottest servo), the TCP error, each place's error, the drops, the
+/// stops' worst overshoot and settling, the derating.
+std::string report_summary(const ExecutionReport& report);
 
 }  // namespace armkit

@@ -42,6 +42,18 @@ RigDriver rig_driver_from_string(const std::string& name);
 /// Where the joint controller of `driver` runs: "host" (the simulated arm) or "device".
 const char* controller_location(RigDriver driver);
 
+/// The simulated arm as one drawn as-built unit instead of the nominal arm: unit `unit` of the
+/// family drawn from `seed` out of the distributions in `as_built.yaml` beside the robot file
+/// (`as_built_arm`), calibrated as `armkit control-bench --arm as-built` calibrates its units.
+struct RigUnit {
+  int unit = 1;            ///< which unit, from 1 (control-bench's "unit K"), 1..1000
+  std::uint64_t seed = 1;  ///< the family's seed (control-bench's units are drawn from seed 1)
+  /// What the host knows of the unit: "kinematic" (the joint calibration, then the kinematic
+  /// one: the host has the fitted model and the plan runs as `compensate_plan` of itself),
+  /// "joints" (the joint calibration only) or "none" (the datasheet calibration).
+  std::string calibration = "kinematic";
+};
+
 /// How to build the rig.
 struct RigSettings {
   RigDriver driver = RigDriver::kSim;
@@ -55,6 +67,9 @@ struct RigSettings {
   /// The safety monitor trips at this factor times the model's velocity limit (1.25: 25 % above
   /// the limit the planner timed against).
   double velocity_margin = 1.25;
+  /// sim: run on this as-built unit (needs servos.yaml and as_built.yaml beside the robot file);
+  /// unset: the nominal arm.
+  std::optional<RigUnit> as_built;
 };
 
 /// Everything an execution needs, owned together. Move-only.
@@ -82,6 +97,19 @@ struct ExecutionRig {
   /// What the simulated arm works among: the scenario's scene and objects and the gripper (its
   /// drive and where its numbers come from), or why there are none; "" without a simulated arm.
   std::string world_note;
+  /// An as-built unit (`RigSettings::as_built`): the unit's own kinematics, on which the true TCP
+  /// is computed (`ExecutorSettings::truth_chain`); null on the nominal arm.
+  std::shared_ptr<const KinematicChain> truth_chain;
+  /// An as-built unit calibrated kinematically: the nominal chain the plan was made on. `chain`
+  /// is then the fitted model's, and `execute` runs `compensate_plan(plan, *plan_chain, *chain)`
+  /// (the fitted model's configurations with the plan's TCP poses). Null otherwise.
+  std::shared_ptr<const KinematicChain> plan_chain;
+  /// Which unit the simulated arm is and how it was calibrated; "" on the nominal arm.
+  std::string unit_note;
+  /// The start check's tolerance when the rig needs a wider one than `ExecutorSettings`' (rad):
+  /// an uncalibrated as-built unit reads a few degrees off where it stands (10°, as the
+  /// calibration study allows); 0 otherwise.
+  double start_tolerance_rad = 0.0;
 };
 
 /// The robot file of `plan`: as written when it exists, else beside `plan.source` (the plan
@@ -90,7 +118,9 @@ std::filesystem::path find_robot_file(const Plan& plan);
 
 /// What executing on `robot_file` with `settings` needs, checked before any planning: the servo
 /// data (servos.yaml beside the robot file) for the serial and emulator drivers, the firmware for
-/// the emulator, a port for serial. @throws FileError or InvalidArgument as `make_rig` would.
+/// the emulator, a port for serial; for an as-built unit the sim driver, servos.yaml and
+/// as_built.yaml, a unit in 1..1000 and a known calibration. @throws FileError or InvalidArgument
+/// as `make_rig` would.
 void check_execution_needs(const std::filesystem::path& robot_file, const RigSettings& settings);
 
 /// Builds the rig for `plan`. The serial driver connects when the execution activates it.

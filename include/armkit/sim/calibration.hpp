@@ -117,6 +117,11 @@ enum class CalibrationLevel {
   kJoints,     ///< `calibrate_joints`
   kKinematic,  ///< `calibrate_joints`, then `calibrate_kinematics`: the host's model is fitted
 };
+/// "none", "joints" or "kinematic".
+const char* to_string(CalibrationLevel level);
+/// The level named "kinematic", "joints" or "none". @throws InvalidArgument naming the accepted
+/// values for any other name.
+CalibrationLevel calibration_level_from_string(const std::string& name);
 
 /// One as-built unit ready to run.
 struct AsBuiltArm {
