@@ -11,6 +11,16 @@ const RobotModel& model_of(const std::shared_ptr<const KinematicChain>& chain) {
   if (!chain) throw InvalidArgument("JointController: null chain");
   return chain->model();
 }
+
+// The gain of Kd·θ̇_ref fed forward on a joint driven by `unit` (s).
+double reference_rate_gain(const ControllerSettings& settings, const ServoUnit& unit) {
+  // PID: on every joint, for the servo's own loop trails a moving command by a lag that grows
+  // with the speed. Hybrid: its model feedforward already carries that lag (ServoUnit::error_for),
+  // so the reference half only goes where the measurement half would brake the motion.
+  const bool measured = unit.armature >= settings.derivative_min_armature;
+  return settings.kind == ControllerKind::kPid || measured ? settings.kd : 0.0;
+}
+
 }  // namespace
 
 constexpr EnumName<ControllerKind> kControllerKindNames[] = {
@@ -60,7 +70,6 @@ JointController::JointController(std::shared_ptr<const KinematicChain> chain,
     const auto& u = units_[static_cast<size_t>(i)];
     if (u.armature < settings_.derivative_min_armature) pj.kd = 0;
     error_deadband_.push_back(settings_.error_deadband_fraction * 0.5 * (u.backlash + u.deadband));
-    kd_.push_back(pj.kd);
     pid_.emplace_back(pj);
   }
   // Which links each joint moves: the subtree below its child link.
@@ -176,8 +185,9 @@ const VecX& JointController::update(const Eigen::Ref<const VecX>& q_ref,
                             : 0.0;
       // The PID corrects around the reference (and the feedforward); its output is the
       // correction, limited, with the feedforward outside the integrator.
-      // The derivative acts on the measurement (no kick on a setpoint step); its reference part,
-      // Kd·θ̇_ref, enters as feedforward so that a moving reference is not braked.
+      // Kd·de/dt = Kd·θ̇_ref − Kd·θ̇_meas: the reference's half, known exactly from the plan,
+      // enters as feedforward (reference_rate_gain); the measurement's half runs through the
+      // PID's filtered derivative (no kick on a setpoint step), on the heavy servos only.
       // The pot reading is low-pass filtered (its lag compensated along the reference), and
       // errors the servo cannot resolve, within its backlash and dead band, are not corrected:
       // chasing them makes the loop hunt.
@@ -186,7 +196,8 @@ const VecX& JointController::update(const Eigen::Ref<const VecX>& q_ref,
       const double dz = error_deadband_[k];
       double e = q_ref_at_reading[i] - (filtered_[i] + settings_.measurement_filter_s * qd_ref[i]);
       e = e > dz ? e - dz : (e < -dz ? e + dz : 0.0);
-      cmd += ff + pid_[k].step(q_ref[i], q_ref[i] - e, kd_[k] * qd_ref[i]);
+      cmd += ff + pid_[k].step(q_ref[i], q_ref[i] - e,
+                               reference_rate_gain(settings_, units_[k]) * qd_ref[i]);
     }
     command_[i] = cmd;
   }

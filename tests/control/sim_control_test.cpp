@@ -616,6 +616,61 @@ TEST(Execution, APlanThatCannotRunIsRefusedWithTheReason) {
   }
 }
 
+// Figure 4 of control-bench on the nominal arm: six joint-space waypoints timed by the spline at
+// half the limits, 0.85 kg held from the start; the worst joint error of each controller (deg).
+double figure4_worst_deg(ControllerKind kind) {
+  const auto& m = mega6();
+  MatX w(6, 6);
+  w.col(0) << 0.0, 0.3, 0.6, 0.0, 0.5, 0.0;
+  w.col(1) << 0.6, 0.7, 0.3, 0.4, 0.2, 0.5;
+  w.col(2) << 0.9, 0.2, 0.9, -0.3, 0.6, -0.4;
+  w.col(3) << 0.2, -0.1, 1.1, 0.2, -0.3, 0.3;
+  w.col(4) << -0.6, 0.5, 0.5, -0.5, 0.4, -0.2;
+  w.col(5) << 0.0, 0.3, 0.6, 0.0, 0.5, 0.0;
+  TimingSettings ts;
+  ts.velocity_scaling = 0.5;
+  ts.acceleration_scaling = 0.5;
+  const TimingResult tr = SplineTimeParameterizer().compute(w, limits_from_chain(*m.chain), ts);
+  EXPECT_TRUE(tr.ok());
+  const Plan path = path_plan("figure 4", "base_link", "tool0", m.joints, tr.trajectory);
+  SimArm arm(m.model, m.servos, m.joints, "tool0");
+  arm.set_positions(tr.trajectory.knot_position(0));
+  arm.configure();
+  arm.activate();
+  arm.set_gripper(true, 0.85, Vec3::Zero());
+  ControllerSettings cs;
+  cs.kind = kind;
+  JointController ctl(m.chain, m.servos, cs);
+  ctl.set_payload(0.85, Vec3::Zero());
+  ExecutorSettings es;
+  es.preroll_s = 1.0;
+  const ExecutionReport r = execute_plan(path, *m.chain, arm, ctl, nullptr, es);
+  EXPECT_TRUE(r.completed) << r.fault;
+  return r.max_error_rad.maxCoeff() / kDeg;
+}
+
+TEST(Control, ThePidFeedsTheReferenceHalfOfItsDerivativeForwardOnEveryJoint) {
+  const auto& m = mega6();
+  ControllerSettings cs;
+  cs.kind = ControllerKind::kPid;
+  cs.error_deadband_fraction = 100.0;  // no error the loop acts on: only the feedforward is left
+  JointController ctl(m.chain, m.servos, cs);
+  const auto n = static_cast<Eigen::Index>(m.joints.size());
+  const VecX q = VecX::Constant(n, 0.2), qd = VecX::LinSpaced(n, -1.0, 1.5);
+  ctl.reset(q);
+  const VecX cmd = ctl.update(q, qd, VecX::Zero(n), q);
+  // Light wrist servos (no measurement derivative) and heavy ones alike: Kd·θ̇_ref.
+  for (Eigen::Index i = 0; i < n; ++i)
+    EXPECT_NEAR(cmd[i], q[i] + cs.kd * qd[i], 1e-12) << m.joints[static_cast<std::size_t>(i)];
+}
+
+TEST(Control, PidTracksTheMultiPointPathWithinHalfThePapersFiveDegrees) {
+  // With the reference half of Kd·de/dt on the heavy servos only, the light joints kept their
+  // servos' own lag behind the moving reference: 3.1° at base_yaw. Hybrid stays below 1.5°.
+  EXPECT_LT(figure4_worst_deg(ControllerKind::kPid), 2.5);
+  EXPECT_LT(figure4_worst_deg(ControllerKind::kHybrid), 1.5);
+}
+
 TEST(Execution, AnAsBuiltUnitRunsOnItsOwnKinematicsCalibratedAsControlBenchDoes) {
   Plan plan = pick_place();  // the bare arm: the payload a point mass at the tip
   plan.scenario_file.clear();

@@ -32,14 +32,18 @@ ControllerKind controller_kind_from_string(const std::string& name);
 /// angle (rad) per rad of tracking error.
 struct ControllerSettings {
   ControllerKind kind = ControllerKind::kHybrid;
-  double rate_hz = 1000.0;            ///< control rate (Hz)
-  double kp = 0.3;                    ///< rad of command per rad of error
-  double ki = 6.0;                    ///< 1/s
-  double kd = 0.02;                   ///< s (on the measurement; Kd·θ̇_ref is fed forward)
+  double rate_hz = 1000.0;  ///< control rate (Hz)
+  double kp = 0.3;          ///< rad of command per rad of error
+  double ki = 6.0;          ///< 1/s
+  /// s. Kd·de/dt = Kd·θ̇_ref − Kd·θ̇_meas: the reference half is fed forward (PID: on every joint;
+  /// hybrid, whose model feedforward carries the servo's lag: where the measurement half acts),
+  /// the measurement half goes through the filtered derivative (see derivative_min_armature).
+  double kd = 0.02;
   double derivative_filter_s = 0.02;  ///< s
-  /// The derivative acts only on joints whose servo's reflected rotor inertia is at least this
-  /// (kg·m²): the heavy shoulder and elbow servos. On light wrist servos the derivative of the
-  /// quantised pot reading (0.2° steps every few ms) costs more tracking than its damping gives.
+  /// The measurement's derivative acts only on joints whose servo's reflected rotor inertia is at
+  /// least this (kg·m²): the heavy shoulder and elbow servos. On light wrist servos the derivative
+  /// of the quantised pot reading (0.2° steps every few ms) costs more tracking than its damping
+  /// gives.
   double derivative_min_armature = 0.01;
   double setpoint_weight = 1.0;         ///< b of the proportional term
   double max_correction_rad = 0.26;     ///< |PID output| limit (rad), 15°
@@ -108,7 +112,6 @@ class JointController {
   std::vector<ServoUnit> units_;
   std::vector<Pid<double>> pid_;
   std::vector<std::vector<int>> outboard_links_;  // links moved by each joint
-  std::vector<double> kd_;                        // derivative gain per joint (s)
   std::vector<double> error_deadband_;            // rad, per joint
   std::vector<double> damping_;     // joint viscous damping from the model (N·m·s/rad)
   std::vector<PointMass> payload_;  // 0 or 1 entries
