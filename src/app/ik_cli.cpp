@@ -139,7 +139,8 @@ void add_ik_commands(CLI::App& app, std::function<int()>& run) {
                   "nominal (mid-limits), random or tracking (truth + 0.05 rad)");
   cmd->add_option(
          "--solvers", b->solvers,
-         "comma-separated subset (armkit,lm,lm_free,slsqp,analytic,pinv,jt,kdl_nr_jl,kdl_lma)")
+         "comma-separated subset (armkit,lm,lm_free,slsqp,analytic,search,general_6r,pinv,jt,"
+         "kdl_nr_jl,kdl_lma)")
       ->delimiter(',');
   cmd->add_option("--plugin", args->plugins,
                   "LIB.so[:NAME]: an IK plugin (armkit/ik/plugin.h) measured beside the solvers, "
