@@ -106,11 +106,6 @@ BenchArmFactory as_built_arm_factory(const Mega6Rig& rig, const AsBuiltSpec& spe
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kStepDeg = 30.0;     // Figure 3's step
-constexpr double kStepRecordS = 3.0;  // recorded after the step (s)
-constexpr double kPushS = 0.3;        // the push's length (s)
-constexpr double kPushRecordS = 3.0;  // recorded after the push (s)
-constexpr double kPushBandDeg = 0.5;  // back "for good" within this of where it held
 constexpr double kHoldSettleS = 1.5;  // payload hold: settling before the record (s)
 constexpr double kHoldRecordS = 2.0;  // payload hold: recorded (s)
 constexpr int kUptimeCycles = 10;     // the paper's count
@@ -240,39 +235,8 @@ ControlStepResult step_experiment(const Mega6Rig& rig, const BenchUnit& unit, Co
   const auto wall0 = std::chrono::steady_clock::now();
   const VecX q0 = extended_pose(rig, q_h);
   HeldArm h(rig, unit, kind, payload, q0);
-  double q_now = q0[1];
-  auto track = [&](double, const VecX& q) { q_now = q[1]; };
-  h.run(1.0, track);  // settle under load
-  const double start = q_now;
-  const double target = q0[1] + kStepDeg * kRad;
-  h.reference()[1] = target;
-  ControlStepResult r;
-  std::vector<double> q_rad;
-  h.run(kStepRecordS, [&](double t, const VecX& q) {
-    r.t.push_back(t);
-    q_rad.push_back(q[1]);
-    r.q.push_back((q[1] - q0[1]) * kDeg);
-    q_now = q[1];
-  });
-  r.step = step_metrics(r.t, q_rad, start, target);
-  r.final_error_deg = (q_now - target) * kDeg;
-  // armkit's own: recovery from a push, timed from its end.
-  const double held = q_now;
-  VecX push = VecX::Zero(q0.size());
-  push[1] = -0.5 * h.arm().units()[1].stall_torque;
-  h.arm().set_external_torque(push);
-  std::vector<double> pt, pq;
-  auto record = [&](double offset) {
-    return [&, offset](double t, const VecX& q) {
-      pt.push_back(offset + t);
-      pq.push_back(q[1]);
-      r.push_deflection_deg = std::max(r.push_deflection_deg, std::abs(q[1] - held) * kDeg);
-    };
-  };
-  h.run(kPushS, record(0.0));
-  h.arm().set_external_torque(VecX::Zero(q0.size()));
-  h.run(kPushRecordS, record(kPushS));
-  r.push_recovery_s = recovery_after(pt, pq, held, kPushBandDeg * kRad, kPushS);
+  ControlStepResult r =
+      step_and_push(h, q0, [&](const VecX& torque) { h.arm().set_external_torque(torque); });
   res.sim_s += h.sim_s();
   res.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return r;

@@ -28,11 +28,6 @@ namespace armkit::bench::control_detail {
 
 namespace {
 
-constexpr double kStepDeg = 30.0;           // Figure 3's step, as the simulated experiment's
-constexpr double kStepRecordS = 3.0;        // recorded after the step (s)
-constexpr double kPushS = 0.3;              // the push's length (s)
-constexpr double kPushRecordS = 3.0;        // recorded after the push (s)
-constexpr double kPushBandDeg = 0.5;        // back "for good" within this of where it held
 constexpr double kStepTestWindowRad = 1.0;  // the device's following window in the held tests
 
 #ifdef ARMKIT_BENCH_WITH_HIL
@@ -118,37 +113,8 @@ ControlStepResult hil_step(const ControlBenchSettings& o, const Mega6Rig& rig, C
   const auto wall0 = std::chrono::steady_clock::now();
   const VecX q0 = extended(res);
   HilHeldArm h(o, rig, kind, o.payload, q0, 1);
-  double q_now = q0[1];
-  h.run(1.0, [&](double, const VecX& q) { q_now = q[1]; });  // settle under load
-  const double start = q_now;
-  const double target = q0[1] + kStepDeg * kRad;
-  h.reference()[1] = target;
-  ControlStepResult r;
-  std::vector<double> q_rad;
-  h.run(kStepRecordS, [&](double t, const VecX& q) {
-    r.t.push_back(t);
-    q_rad.push_back(q[1]);
-    r.q.push_back((q[1] - q0[1]) * kDeg);
-    q_now = q[1];
-  });
-  r.step = step_metrics(r.t, q_rad, start, target);
-  r.final_error_deg = (q_now - target) * kDeg;
-  const double held = q_now;
-  VecX push = VecX::Zero(q0.size());
-  push[1] = -0.5 * h.arm().units()[1].stall_torque;
-  h.mcu().set_external_torque(push);
-  std::vector<double> pt, pq;
-  auto record = [&](double offset) {
-    return [&, offset](double t, const VecX& q) {
-      pt.push_back(offset + t);
-      pq.push_back(q[1]);
-      r.push_deflection_deg = std::max(r.push_deflection_deg, std::abs(q[1] - held) * kDeg);
-    };
-  };
-  h.run(kPushS, record(0.0));
-  h.mcu().set_external_torque(VecX::Zero(q0.size()));
-  h.run(kPushRecordS, record(kPushS));
-  r.push_recovery_s = recovery_after(pt, pq, held, kPushBandDeg * kRad, kPushS);
+  ControlStepResult r =
+      step_and_push(h, q0, [&](const VecX& torque) { h.mcu().set_external_torque(torque); });
   res.sim_s += h.sim_s();
   res.wall_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return r;
