@@ -27,15 +27,7 @@ FclRef make_bvh(GeometryCache& cache, const Geometry& g, int kind) {
   // built when a query first needs it.
   return cache.bvh(g, kind, [](const TriangleMesh& mesh) -> GeomPtr {
     auto bvh = std::make_shared<fcl::BVHModel<BV>>();
-    std::vector<fcl::Triangle> tris;
-    tris.reserve(mesh.triangles.size());
-    for (const auto& t : mesh.triangles)
-      tris.emplace_back(static_cast<size_t>(t[0]), static_cast<size_t>(t[1]),
-                        static_cast<size_t>(t[2]));
-    bvh->beginModel(static_cast<int>(tris.size()), static_cast<int>(mesh.vertices.size()));
-    bvh->addSubModel(mesh.vertices, tris);
-    bvh->endModel();
-    bvh->computeLocalAABB();
+    fill_bvh(*bvh, mesh);
     return bvh;
   });
 }

@@ -641,15 +641,7 @@ std::shared_ptr<fcl::CollisionGeometryd> build_obb_hierarchy(const TriangleMesh&
   auto fitter = std::make_shared<ReplayingObbFitter>(have ? &recorded : nullptr);
   auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBd>>();
   bvh->bv_fitter = fitter;
-  std::vector<fcl::Triangle> tris;
-  tris.reserve(mesh.triangles.size());
-  for (const auto& t : mesh.triangles)
-    tris.emplace_back(static_cast<size_t>(t[0]), static_cast<size_t>(t[1]),
-                      static_cast<size_t>(t[2]));
-  bvh->beginModel(static_cast<int>(tris.size()), static_cast<int>(mesh.vertices.size()));
-  bvh->addSubModel(mesh.vertices, tris);
-  bvh->endModel();
-  bvh->computeLocalAABB();
+  fill_bvh(*bvh, mesh);
   if (cached) {
     if (fitter->replayed_all()) {
       disk->count_hit();

@@ -6,6 +6,7 @@
 // counts, indices, finite values, the checksum of its content, the leaves' spheres around their
 // triangles); one that fails is built again and rewritten.
 
+#include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/collision_geometry.h>
 
 #include <atomic>
@@ -15,6 +16,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "armkit/collision/collision_model.hpp"
 
@@ -96,6 +98,20 @@ std::uint64_t tree_key(std::uint64_t content, const Vec3& scale, double leaf_rad
 /// The key of the fitted volumes of a mesh's OBB hierarchy (the mesh's content and scale, and
 /// FCL's version: its fitting order is its builder's).
 std::uint64_t obb_key(std::uint64_t content, const Vec3& scale);
+
+/// Builds `bvh` over the triangles of `mesh` with the bounding-volume fitter `bvh` has.
+template <class BV, class Mesh>
+void fill_bvh(fcl::BVHModel<BV>& bvh, const Mesh& mesh) {  // Mesh: a TriangleMesh
+  std::vector<fcl::Triangle> tris;
+  tris.reserve(mesh.triangles.size());
+  for (const auto& t : mesh.triangles)
+    tris.emplace_back(static_cast<size_t>(t[0]), static_cast<size_t>(t[1]),
+                      static_cast<size_t>(t[2]));
+  bvh.beginModel(static_cast<int>(tris.size()), static_cast<int>(mesh.vertices.size()));
+  bvh.addSubModel(mesh.vertices, tris);
+  bvh.endModel();
+  bvh.computeLocalAABB();
+}
 
 /// FCL's OBB hierarchy of `mesh`. With a `disk` that is on and a `key`, the fitted volumes are
 /// replayed from the file of `key`: each one only when FCL asks for a volume of as many triangles

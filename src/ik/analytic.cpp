@@ -79,13 +79,7 @@ bool common_checks(const KinematicChain& chain, WristGeometry& g, std::string* w
     if (why) *why = m;
     return false;
   };
-  if (chain.dof() != 6 || chain.elements().size() != 6) return fail("needs exactly 6 joints");
-  for (int i = 0; i < 6; ++i) {
-    const auto& e = chain.elements()[static_cast<size_t>(i)];
-    if (e.prismatic) return fail("joint " + std::to_string(i + 1) + " is prismatic");
-    if (e.variable != i || std::abs(std::abs(e.scale) - 1.0) > 0 || e.offset != 0.0)
-      return fail("mimic or coupled joints");
-  }
+  if (!detail::plain_6r_joints(chain, why)) return false;
   ChainWorkspace ws(chain);
   forward_kinematics(chain, ws, VecX::Zero(6));
   for (int i = 0; i < 6; ++i) {
@@ -571,6 +565,21 @@ bool analytic_ik_applies(const KinematicChain& chain, std::string* why_not) {
 }
 
 namespace detail {
+bool plain_6r_joints(const KinematicChain& chain, std::string* why) {
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (chain.dof() != 6 || chain.elements().size() != 6) return fail("needs exactly 6 joints");
+  for (int i = 0; i < 6; ++i) {
+    const auto& e = chain.elements()[static_cast<size_t>(i)];
+    if (e.prismatic) return fail("joint " + std::to_string(i + 1) + " is prismatic");
+    if (e.variable != i || std::abs(std::abs(e.scale) - 1.0) > 0 || e.offset != 0.0)
+      return fail("mimic or coupled joints");
+  }
+  return true;
+}
+
 bool search_ik_applies(const KinematicChain& chain, std::string* why_not) {
   WristGeometry g;
   return detect(chain, g, why_not, true);

@@ -185,17 +185,7 @@ struct Cell {
 
 bool general_checks(const KinematicChain& chain, std::array<Line, 6>& axis, Pose& X0,
                     std::string* why) {
-  auto fail = [&](const std::string& m) {
-    if (why) *why = m;
-    return false;
-  };
-  if (chain.dof() != 6 || chain.elements().size() != 6) return fail("needs exactly 6 joints");
-  for (int i = 0; i < 6; ++i) {
-    const auto& e = chain.elements()[static_cast<size_t>(i)];
-    if (e.prismatic) return fail("joint " + std::to_string(i + 1) + " is prismatic");
-    if (e.variable != i || std::abs(std::abs(e.scale) - 1.0) > 0 || e.offset != 0.0)
-      return fail("mimic or coupled joints");
-  }
+  if (!detail::plain_6r_joints(chain, why)) return false;
   ChainWorkspace ws(chain);
   forward_kinematics(chain, ws, VecX::Zero(6));
   for (size_t i = 0; i < 6; ++i)

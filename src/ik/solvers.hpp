@@ -18,6 +18,9 @@ std::unique_ptr<IkSolver> make_slsqp_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_analytic_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_search_solver(KinematicChainPtr chain);
 /// True when the 1-D search of analytic.cpp (or a closed form) covers the chain.
+/// Whether `chain` has exactly six revolute joints, each its own variable with unit scale and no
+/// offset (no mimic or coupled joints); if not, `why` says which.
+bool plain_6r_joints(const KinematicChain& chain, std::string* why);
 bool search_ik_applies(const KinematicChain& chain, std::string* why_not = nullptr);
 /// True for every 6R chain whose joints are its variables (general_6r.cpp applies).
 bool general_6r_applies(const KinematicChain& chain, std::string* why_not = nullptr);
