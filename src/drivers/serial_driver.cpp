@@ -172,6 +172,13 @@ struct SerialDriver::Impl {
   Clock::time_point first_state{}, last_state{};
 };
 
+void gripper_args(double opening, double speed, std::uint8_t out[16]) {
+  proto::GripperCommand g{};
+  g.target = static_cast<std::uint16_t>(std::lround(opening * proto::kGripperFull));
+  g.speed = static_cast<std::uint16_t>(std::lround(speed * proto::kGripperFull));
+  proto::pack_gripper(g, out);
+}
+
 proto::Following following_args(const DeviceFollowing& f) {
   proto::Following out{};
   const DeviceFollowingWindow* w[3] = {&f.open_loop, &f.pid, &f.hybrid};
@@ -598,12 +605,9 @@ bool SerialDriver::on_write(const JointCommand& command, double period_s) {
 }
 
 bool SerialDriver::on_set_gripper(bool closed, double mass_kg, const Vec3& p_tip_com) {
-  proto::GripperCommand g{};
-  const double opening = closed ? settings_.gripper_closed : settings_.gripper_open;
-  g.target = static_cast<std::uint16_t>(std::lround(opening * proto::kGripperFull));
-  g.speed = static_cast<std::uint16_t>(std::lround(settings_.gripper_speed * proto::kGripperFull));
   std::uint8_t args[16];
-  proto::pack_gripper(g, args);
+  gripper_args(closed ? settings_.gripper_closed : settings_.gripper_open, settings_.gripper_speed,
+               args);
   if (!command(proto::kGripper, 0xFF, args)) return false;
   if (settings_.feedforward) {
     std::lock_guard<std::mutex> fl(impl_->ff_mutex);

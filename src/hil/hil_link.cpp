@@ -177,12 +177,9 @@ bool HilLockstepDriver::on_write(const JointCommand& command, double period_s) {
 }
 
 bool HilLockstepDriver::on_set_gripper(bool closed, double mass_kg, const Vec3& p_tip_com) {
-  proto::GripperCommand g{};
-  const double opening = closed ? settings_.gripper_closed : settings_.gripper_open;
-  g.target = static_cast<std::uint16_t>(std::lround(opening * proto::kGripperFull));
-  g.speed = static_cast<std::uint16_t>(std::lround(settings_.gripper_speed * proto::kGripperFull));
   std::uint8_t args[16];
-  proto::pack_gripper(g, args);
+  gripper_args(closed ? settings_.gripper_closed : settings_.gripper_open, settings_.gripper_speed,
+               args);
   if (!link_.command(proto::kGripper, 0xFF, args)) {
     set_error("hil: GRIPPER not answered within 0.1 s (NACK " + std::to_string(link_.last_nack()) +
               ")");

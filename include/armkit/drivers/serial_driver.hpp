@@ -109,6 +109,10 @@ struct DeviceFollowing {
 /// The FOLLOWING_SET arguments of `f`. @throws InvalidArgument for a window outside (0, 10] rad.
 proto::Following following_args(const DeviceFollowing& f);
 
+/// The GRIPPER command's 16 argument bytes for an opening (0 closed … 1 open) reached at `speed`
+/// (openings a second).
+void gripper_args(double opening, double speed, std::uint8_t out[16]);
+
 /// Driver settings.
 struct SerialDriverSettings {
   std::string port;  ///< device path, e.g. /dev/ttyACM0 or the HIL pty
