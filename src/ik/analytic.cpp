@@ -448,13 +448,8 @@ class AnalyticSolver final : public IkSolver {
       r.status = complete ? IkStatus::kUnreachable : IkStatus::kNoSolutionInBudget;
       return r;
     }
-    r.status = IkStatus::kSolved;
     // Every mode gets the branch closest to the seed: it costs nothing here.
-    size_t best = 0;
-    for (size_t i = 1; i < r.solutions.size(); ++i)
-      if (closer_to_seed(r.solutions[i], r.solutions[best], seed, settings.seed_distance)) best = i;
-    r.q = r.solutions[best];
-    if (settings.mode == IkMode::kFirst) r.solutions = {r.q};
+    detail::answer_closest_to_seed(r, seed, settings);
     return r;
   }
 
@@ -565,6 +560,15 @@ bool analytic_ik_applies(const KinematicChain& chain, std::string* why_not) {
 }
 
 namespace detail {
+void answer_closest_to_seed(IkResult& r, const VecX& seed, const IkSettings& settings) {
+  r.status = IkStatus::kSolved;
+  size_t best = 0;
+  for (size_t i = 1; i < r.solutions.size(); ++i)
+    if (closer_to_seed(r.solutions[i], r.solutions[best], seed, settings.seed_distance)) best = i;
+  r.q = r.solutions[best];
+  if (settings.mode == IkMode::kFirst) r.solutions = {r.q};
+}
+
 bool plain_6r_joints(const KinematicChain& chain, std::string* why) {
   auto fail = [&](const std::string& m) {
     if (why) *why = m;

@@ -477,12 +477,7 @@ IkResult General6rSolver::do_solve(const Pose& X, const VecX& seed, const IkSett
     r.status = IkStatus::kNoSolutionInBudget;
     return r;
   }
-  r.status = IkStatus::kSolved;
-  size_t best = 0;
-  for (size_t i = 1; i < r.solutions.size(); ++i)
-    if (closer_to_seed(r.solutions[i], r.solutions[best], seed, settings.seed_distance)) best = i;
-  r.q = r.solutions[best];
-  if (settings.mode == IkMode::kFirst) r.solutions = {r.q};
+  detail::answer_closest_to_seed(r, seed, settings);
   return r;
 }
 

@@ -18,6 +18,9 @@ std::unique_ptr<IkSolver> make_slsqp_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_analytic_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_search_solver(KinematicChainPtr chain);
 /// True when the 1-D search of analytic.cpp (or a closed form) covers the chain.
+/// Marks `r` (with at least one solution) solved, its answer the solution closest to `seed`
+/// by `settings.seed_distance`; in kFirst mode that answer is the only solution kept.
+void answer_closest_to_seed(IkResult& r, const VecX& seed, const IkSettings& settings);
 /// Whether `chain` has exactly six revolute joints, each its own variable with unit scale and no
 /// offset (no mimic or coupled joints); if not, `why` says which.
 bool plain_6r_joints(const KinematicChain& chain, std::string* why);
