@@ -172,6 +172,20 @@ struct SerialDriver::Impl {
   Clock::time_point first_state{}, last_state{};
 };
 
+void check_device_settings(const SerialDriverSettings& s, const std::string& who) {
+  if (s.device_control > proto::kControlHybrid)
+    throw InvalidArgument(who +
+                          ": device_control must be 0 (open loop), 1 (PID) or 2 (hybrid), got " +
+                          std::to_string(s.device_control));
+  if (!(s.gripper_closed >= 0 && s.gripper_closed <= 1) ||
+      !(s.gripper_open >= 0 && s.gripper_open <= 1) ||
+      !(s.gripper_speed > 0 && s.gripper_speed <= 6.5))
+    throw InvalidArgument(who +
+                          ": gripper openings must be within [0, 1] and its speed within (0, 6.5] "
+                          "travels per second");
+  if (s.following) (void)following_args(*s.following);
+}
+
 void gripper_args(double opening, double speed, std::uint8_t out[16]) {
   proto::GripperCommand g{};
   g.target = static_cast<std::uint16_t>(std::lround(opening * proto::kGripperFull));
@@ -208,18 +222,7 @@ SerialDriver::SerialDriver(std::vector<std::string> joints, SerialDriverSettings
     throw InvalidArgument(
         "serial driver: rates, timeouts and attempts must be positive, reconnect_interval_s in "
         "(0, 60] s");
-  if (settings_.device_control > proto::kControlHybrid)
-    throw InvalidArgument(
-        "serial driver: device_control must be 0 (open loop), 1 (PID) or 2 "
-        "(hybrid), got " +
-        std::to_string(settings_.device_control));
-  if (!(settings_.gripper_closed >= 0 && settings_.gripper_closed <= 1) ||
-      !(settings_.gripper_open >= 0 && settings_.gripper_open <= 1) ||
-      !(settings_.gripper_speed > 0 && settings_.gripper_speed <= 6.5))
-    throw InvalidArgument(
-        "serial driver: gripper openings must be within [0, 1] and its speed within (0, 6.5] "
-        "travels per second");
-  if (settings_.following) (void)following_args(*settings_.following);
+  check_device_settings(settings_, "serial driver");
   if (!open_)
     open_ = [port = settings_.port, baud = settings_.baud]() -> std::unique_ptr<Transport> {
       return std::make_unique<SerialPort>(port, baud);

@@ -308,16 +308,8 @@ ExecutionRig make_rig(const Plan& plan, const RigSettings& settings) {
       rig.backend = emu;
 #ifdef ARMKIT_EXECUTION_WITH_HIL
       if (!settings.emulator_realtime) {
-        HilLockstepSettings ls;
-        ls.setpoint_hz = ds.setpoint_hz;
-        ls.device_control = ds.device_control;
-        ls.feedforward = ds.feedforward;
-        ls.following = ds.following;
-        ls.gripper_closed = ds.gripper_closed;
-        ls.gripper_open = ds.gripper_open;
-        ls.gripper_speed = ds.gripper_speed;
         rig.hardware =
-            std::make_unique<HilLockstepDriver>(plan.joint_names, *emu->mcu, *emu->arm, ls);
+            std::make_unique<HilLockstepDriver>(plan.joint_names, *emu->mcu, *emu->arm, ds);
       }
 #endif
     }

@@ -96,15 +96,9 @@ HilLockstepDriver::HilLockstepDriver(std::vector<std::string> joints, HilRig& ri
   if (joints_.size() != proto::kJoints)
     throw InvalidArgument("HilLockstepDriver: the firmware drives 6 joints, got " +
                           std::to_string(joints_.size()));
-  if (!(settings_.setpoint_hz > 0 && settings_.setpoint_hz <= 1000) ||
-      settings_.device_control > proto::kControlHybrid ||
-      !(settings_.gripper_speed > 0 && settings_.gripper_speed <= 6.5) ||
-      !(settings_.gripper_closed >= 0 && settings_.gripper_closed <= 1) ||
-      !(settings_.gripper_open >= 0 && settings_.gripper_open <= 1))
-    throw InvalidArgument(
-        "HilLockstepDriver: setpoint_hz in (0, 1000], device_control 0..2, gripper openings in "
-        "[0, 1], speed in (0, 6.5]");
-  if (settings_.following) (void)following_args(*settings_.following);
+  if (!(settings_.setpoint_hz > 0 && settings_.setpoint_hz <= 1000))
+    throw InvalidArgument("HilLockstepDriver: setpoint_hz in (0, 1000]");
+  check_device_settings(settings_, "HilLockstepDriver");
   q_ = qd_ = qdd_ = ff_ = VecX::Zero(proto::kJoints);
 }
 

@@ -143,6 +143,10 @@ struct SerialDriverSettings {
   double gripper_speed = 5.0;
 };
 
+/// Checks the device-side settings (device_control, the gripper's openings and speed, the
+/// following windows). @throws InvalidArgument naming `who` and the field.
+void check_device_settings(const SerialDriverSettings& s, const std::string& who);
+
 /// The serial hardware interface. Joint names come from the plan/model; the firmware must report
 /// the same joint count.
 class SerialDriver final : public HardwareInterface {

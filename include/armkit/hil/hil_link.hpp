@@ -60,18 +60,10 @@ class HilLink {
   std::uint8_t ack_data_[16] = {};
 };
 
-/// Settings of `HilLockstepDriver`.
-struct HilLockstepSettings {
-  double setpoint_hz = 200.0;  ///< SETPOINT stream rate in MCU time, as the serial driver's
-  /// The controller the firmware runs (proto::ControlMode), set with SET_CONTROL at activate().
-  std::uint8_t device_control = proto::kControlHybrid;
-  /// Hybrid: the host's feedforward in every SETPOINT; null sends none.
-  std::shared_ptr<DeviceFeedforward> feedforward;
-  /// The firmware's following check, sent at activate(); unset leaves the firmware's.
-  std::optional<DeviceFollowing> following;
-  double gripper_closed = 0.0, gripper_open = 1.0;  ///< openings (0 closed … 1 open)
-  double gripper_speed = 5.0;                       ///< travel per second, (0, 6.5]
-};
+/// Settings of `HilLockstepDriver`: the serial driver's device-side fields (setpoint_hz in MCU
+/// time, at most 1000 Hz; device_control, feedforward, following, the gripper's openings and
+/// speed). Its link fields (port, timeouts, reconnection, real time) are not used.
+using HilLockstepSettings = SerialDriverSettings;
 
 /// The firmware in the emulator as the executor's hardware, in lockstep: every write() streams
 /// the reference (a SETPOINT at `setpoint_hz`, the velocity and acceleration from the commands as
