@@ -133,13 +133,13 @@ void SceneData::add_geom(int owner, int link, const Pose& X_LG, const Geometry& 
   rg.X_LG = X_LG;
   rg.geom = make_fcl_geometry(*cache, g);
   const Pose X_BG = X_ref_link[static_cast<size_t>(link)] * X_LG;
-  const auto& tree = cache->sphere_tree(g, kLeafRadius);
-  rg.nodes.reserve(tree.nodes.size());
-  for (auto n : tree.nodes) {
+  const auto [tree, triangles] = cache->scene_tree(g, kLeafRadius);
+  rg.nodes.reserve(tree->nodes.size());
+  for (auto n : tree->nodes) {
     n.s.c = X_BG * n.s.c;
     rg.nodes.push_back(n);
   }
-  if (!tree.triangles.empty()) rg.triangles = &tree.triangles;
+  rg.triangles = triangles;
   rg.X_BG = X_BG;
   rg.bound = rg.nodes.front().s;
   geoms.push_back(std::move(rg));

@@ -644,7 +644,44 @@ SphereTree compute_tree(GeometryCache& cache, const Geometry& g, double leaf_r) 
 
 }  // namespace
 
-const SphereTree& GeometryCache::sphere_tree(const Geometry& g, double leaf_radius) {
+const std::array<Vec3, 3>* LeafTriangles::load() const {
+  std::lock_guard lock(mutex_);
+  if (ready_.load(std::memory_order_acquire)) return data_;
+  if (error_.empty()) {
+    // A loader that throws for another reason (out of memory) leaves them unread: the next use
+    // tries again.
+    try {
+      const auto& v = load_();
+      if (v.size() != size_)
+        throw FileError("sphere tree: " + std::to_string(v.size()) + " triangles read, " +
+                        std::to_string(size_) + " expected");
+      data_ = v.data();
+      ready_.store(true, std::memory_order_release);
+      return data_;
+    } catch (const FileError& e) {
+      error_ = e.what();
+    }
+  }
+  throw FileError(error_);
+}
+
+namespace {
+
+bool same_nodes(const std::vector<SphereTree::Node>& a, const std::vector<SphereTree::Node>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const auto &x = a[i], &y = b[i];
+    if (!(x.s.c == y.s.c && x.s.r == y.s.r && x.left == y.left && x.right == y.right &&
+          x.first == y.first && x.count == y.count))
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+GeometryCache::TreeEntry& GeometryCache::tree_entry(const Geometry& g, double leaf_radius,
+                                                    bool defer) {
   // Keyed by everything the tree depends on; primitives by type and size.
   const TreeKey key = std::make_tuple(
       g.type == GeometryType::kMesh ? g.mesh_path : std::string(),
@@ -655,14 +692,30 @@ const SphereTree& GeometryCache::sphere_tree(const Geometry& g, double leaf_radi
     std::lock_guard lock(tree_mutex_);
     if (auto it = trees_.find(key); it != trees_.end()) return *it->second;
   }
-  auto tree = std::make_unique<SphereTree>(g.type == GeometryType::kMesh
-                                               ? mesh_tree(g, leaf_radius)
-                                               : compute_tree(*this, g, leaf_radius));
+  std::unique_ptr<TreeEntry> entry;
+  if (g.type == GeometryType::kMesh) {
+    entry = mesh_tree(g, leaf_radius, defer);
+  } else {
+    entry = std::make_unique<TreeEntry>();
+    entry->tree = compute_tree(*this, g, leaf_radius);
+  }
   std::lock_guard lock(tree_mutex_);
-  return *trees_.emplace(key, std::move(tree)).first->second;
+  return *trees_.emplace(key, std::move(entry)).first->second;
 }
 
-SphereTree GeometryCache::mesh_tree(const Geometry& g, double leaf_radius) {
+const SphereTree& GeometryCache::sphere_tree(const Geometry& g, double leaf_radius) {
+  TreeEntry& e = tree_entry(g, leaf_radius, false);
+  if (e.triangles) (void)e.triangles->data();  // a scene's entry made first: read them now
+  return e.tree;
+}
+
+GeometryCache::SceneTree GeometryCache::scene_tree(const Geometry& g, double leaf_radius) {
+  TreeEntry& e = tree_entry(g, leaf_radius, true);
+  return {&e.tree, e.triangles.get()};
+}
+
+std::unique_ptr<GeometryCache::TreeEntry> GeometryCache::mesh_tree(const Geometry& g,
+                                                                   double leaf_radius, bool defer) {
   (void)mesh(g);  // read (or found) first: its content hash keys the tree
   std::optional<std::uint64_t> content;
   {
@@ -670,17 +723,46 @@ SphereTree GeometryCache::mesh_tree(const Geometry& g, double leaf_radius) {
     const MeshKey key{g.mesh_path, {g.mesh_scale.x(), g.mesh_scale.y(), g.mesh_scale.z()}};
     content = meshes_.at(key)->content;
   }
-  if (!content) return compute_tree(*this, g, leaf_radius);
+  auto e = std::make_unique<TreeEntry>();
+  auto held = [&] {
+    e->triangles = std::make_unique<LeafTriangles>(&e->tree.triangles);
+    return std::move(e);
+  };
+  if (!content) {
+    e->tree = compute_tree(*this, g, leaf_radius);
+    return held();
+  }
   const std::uint64_t k = tree_key(*content, g.mesh_scale, leaf_radius);
-  SphereTree tree;
-  if (disk_->read_tree(k, tree)) {
+  if (defer) {
+    if (const auto at = disk_->read_tree_nodes(k, e->tree)) {
+      disk_->count_hit();
+      // The entry's address is stable (the map holds it by pointer); the cache outlives it.
+      TreeEntry* entry = e.get();
+      e->triangles = std::make_unique<LeafTriangles>(
+          static_cast<std::size_t>(at->triangles),
+          [this, entry, g, leaf_radius, file = *at]() -> const std::vector<std::array<Vec3, 3>>& {
+            if (disk_->read_tree_triangles(file, entry->tree)) return entry->tree.triangles;
+            // Damaged, cut or replaced since its nodes were read: built again and rewritten.
+            disk_->count_miss();
+            SphereTree built = compute_tree(*this, g, leaf_radius);
+            disk_->write(SetupCacheStore::Kind::kTree, file.key, encode_tree(built));
+            if (!same_nodes(built.nodes, entry->tree.nodes))
+              throw FileError(mesh_name(g) +
+                              ": the set-up cache's sphere tree of this mesh does not hold its "
+                              "triangles (a changed cache file); it is built again: run again");
+            entry->tree.triangles = std::move(built.triangles);
+            return entry->tree.triangles;
+          });
+      return e;
+    }
+  } else if (disk_->read_tree(k, e->tree)) {
     disk_->count_hit();
-    return tree;
+    return held();
   }
   disk_->count_miss();
-  tree = compute_tree(*this, g, leaf_radius);
-  disk_->write(SetupCacheStore::Kind::kTree, k, encode_tree(tree));
-  return tree;
+  e->tree = compute_tree(*this, g, leaf_radius);
+  disk_->write(SetupCacheStore::Kind::kTree, k, encode_tree(e->tree));
+  return held();
 }
 
 Sphere enclosing_sphere(const std::vector<Sphere>& spheres) {

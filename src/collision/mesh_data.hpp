@@ -48,6 +48,48 @@ struct SphereTree {
   std::vector<std::array<Vec3, 3>> triangles;
 };
 
+/// The triangles of a mesh's sphere tree as collision queries read them (leaf by leaf, as
+/// `SphereTree::triangles`): either held from the start (a tree built, or read whole), or read
+/// from the set-up cache when a query first asks for one (most of a robot's meshes never have a
+/// leaf's triangles tested, and their triangles are most of a warm set-up's bytes). Any number of
+/// threads may ask (the first reads, the others wait). A read that fails builds the tree again;
+/// when the tree built is not the one whose nodes the scenes already use (a cache file changed to
+/// a wrong tree with right checksums), every use throws `FileError` (the file is rewritten, so
+/// the next process reads the right tree).
+class LeafTriangles {
+ public:
+  /// Triangles held in `held` (which outlives this).
+  explicit LeafTriangles(const std::vector<std::array<Vec3, 3>>* held)
+      : data_(held->data()), size_(held->size()) {
+    ready_.store(true, std::memory_order_release);
+  }
+  /// `count` triangles that `load` puts into its tree's vector on the first use and returns.
+  LeafTriangles(std::size_t count, std::function<const std::vector<std::array<Vec3, 3>>&()> load)
+      : size_(count), load_(std::move(load)) {}
+  LeafTriangles(const LeafTriangles&) = delete;
+  LeafTriangles& operator=(const LeafTriangles&) = delete;
+
+  [[nodiscard]] const std::array<Vec3, 3>& operator[](std::size_t i) const { return data()[i]; }
+  /// The first triangle (read now when they are not yet). @throws FileError (see the class).
+  [[nodiscard]] const std::array<Vec3, 3>* data() const {
+    if (ready_.load(std::memory_order_acquire)) return data_;
+    return load();
+  }
+  [[nodiscard]] std::size_t size() const { return size_; }
+  /// Whether the triangles are in memory.
+  [[nodiscard]] bool loaded() const { return ready_.load(std::memory_order_acquire); }
+
+ private:
+  const std::array<Vec3, 3>* load() const;
+
+  mutable std::mutex mutex_;
+  mutable std::atomic<bool> ready_{false};
+  mutable const std::array<Vec3, 3>* data_ = nullptr;
+  mutable std::string error_;  // why they cannot be given, once known
+  std::size_t size_ = 0;
+  std::function<const std::vector<std::array<Vec3, 3>>&()> load_;
+};
+
 /// An FCL geometry that a mesh's hierarchy is built into on its first use: collision checking
 /// decides most pairs from the sphere trees and never asks FCL about most meshes, so set-up does
 /// not build their OBB and OBBRSS hierarchies (FCL's fitting is most of a warm set-up on meshes of
@@ -123,6 +165,15 @@ class GeometryCache {
   /// two along the longest extent until a part's sphere is no bigger than `leaf_radius` (m) or 14
   /// levels deep.
   const SphereTree& sphere_tree(const Geometry& g, double leaf_radius);
+  /// The same tree for a collision scene: its nodes now, its triangles (`triangles`, null for a
+  /// primitive) when first used. From the set-up cache, `tree->triangles` stays empty until
+  /// then; read the triangles through `triangles` alone. @throws FileError from `triangles`'
+  /// first use (see `LeafTriangles`).
+  struct SceneTree {
+    const SphereTree* tree = nullptr;
+    const LeafTriangles* triangles = nullptr;
+  };
+  SceneTree scene_tree(const Geometry& g, double leaf_radius);
   /// A mesh's FCL hierarchy of one bounding-volume kind (`kind` tells them apart), made by
   /// `make(mesh)` on its first use (see `FclRef`), once per (path, scale, kind). The mesh is read
   /// now (its errors are thrown here).
@@ -150,14 +201,21 @@ class GeometryCache {
     TriangleMesh mesh;
     std::optional<std::uint64_t> content;  // the hash of the bytes it was read from
   };
-  /// The tree of a mesh from the disk cache, or built and written there.
-  SphereTree mesh_tree(const Geometry& g, double leaf_radius);
+  struct TreeEntry {
+    SphereTree tree;
+    std::unique_ptr<LeafTriangles> triangles;  // null for a primitive
+  };
+  /// The tree of a mesh from the disk cache, or built and written there; with `defer`, a tree
+  /// from the disk has its nodes alone, its triangles read on their first use.
+  std::unique_ptr<TreeEntry> mesh_tree(const Geometry& g, double leaf_radius, bool defer);
+  /// The entry of a geometry's tree, made now when there is none (see `mesh_tree`).
+  TreeEntry& tree_entry(const Geometry& g, double leaf_radius, bool defer);
 
   std::unique_ptr<SetupCacheStore> disk_;
   std::mutex mesh_mutex_, tree_mutex_;
   mutable std::mutex bvh_mutex_;
   std::map<MeshKey, std::unique_ptr<ReadMesh>> meshes_;
-  std::map<TreeKey, std::unique_ptr<SphereTree>> trees_;
+  std::map<TreeKey, std::unique_ptr<TreeEntry>> trees_;
   std::map<BvhKey, FclRef> bvhs_;
 };
 

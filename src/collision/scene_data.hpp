@@ -75,9 +75,10 @@ struct RobotGeom {
   Pose X_LG = Pose::Identity();
   FclGeometry geom;
   std::vector<SphereTree::Node> nodes;  // the geometry's sphere tree, centres in the body frame
-  /// A mesh's triangles, leaf by leaf, in the geometry's frame (the cached tree's); null for a
-  /// primitive. X_BG: the geometry's frame in its body's.
-  const std::vector<Triangle>* triangles = nullptr;
+  /// A mesh's triangles, leaf by leaf, in the geometry's frame (the cached tree's, read from the
+  /// set-up cache on their first use); null for a primitive. X_BG: the geometry's frame in its
+  /// body's.
+  const LeafTriangles* triangles = nullptr;
   Pose X_BG = Pose::Identity();
   Sphere bound;                    // the root
   std::vector<int> scene_objects;  // objects to check against, ascending
@@ -382,11 +383,12 @@ inline LeafContact mesh_meets_primitive(const RobotGeom& g, const Pose& X_SB, co
   }
   if (n_leaves == 0) return undecided ? LeafContact::kUndecided : LeafContact::kNone;
   const Pose X_SG = X_SB * g.X_BG;
+  const Triangle* triangles_of = g.triangles->data();
   for (int k = 0; k < n_leaves; ++k) {
     const auto& n = g.nodes[static_cast<size_t>(leaves[k])];
     ++tests;
     for (int v = n.first; v < n.first + n.count; ++v) {
-      const auto& tv = (*g.triangles)[static_cast<size_t>(v)];
+      const auto& tv = triangles_of[v];
       const Triangle t{X_SG * tv[0] - s.offset, X_SG * tv[1] - s.offset, X_SG * tv[2] - s.offset};
       if (s.kind == SceneShape::Kind::kBox ? triangle_meets_box(t, s.exact_half)
                                            : triangle_meets_ball(t, s.exact_half.x()))

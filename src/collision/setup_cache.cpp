@@ -234,10 +234,21 @@ bool decode_mesh(std::string_view payload, TriangleMesh& out) {
   return true;
 }
 
+namespace {
+
+// The seed of a tree's triangle checksum (the file's header checksum, seeded by the key, covers
+// it).
+constexpr std::uint64_t kTriangleSeed = 4;
+constexpr std::size_t kTreeTable = 32;  // the counts, the triangles' checksum, a zero
+
+}  // namespace
+
 std::string encode_tree(const SphereTree& tree) {
   std::string out;
   put(out, static_cast<std::uint64_t>(tree.nodes.size()));
   put(out, static_cast<std::uint64_t>(tree.triangles.size()));
+  put(out, hash_bytes(tree.triangles.data(), tree.triangles.size() * 72, kTriangleSeed));
+  put(out, std::uint64_t{0});
   for (const auto& n : tree.nodes) {
     for (int i = 0; i < 3; ++i) put(out, n.s.c[i]);
     put(out, n.s.r);
@@ -249,10 +260,10 @@ std::string encode_tree(const SphereTree& tree) {
 
 namespace {
 
-// The tree's nodes from `bytes` (48 each) into `out.nodes`, checked against `out.triangles`.
-bool nodes_into(std::string_view bytes, SphereTree& out) {
+// The tree's nodes from `bytes` (48 each) into `out.nodes`, checked to be a tree whose leaves'
+// ranges follow each other and cover `nt` triangles.
+bool nodes_into(std::string_view bytes, std::uint64_t nt, SphereTree& out) {
   const std::size_t nn = bytes.size() / 48;
-  const std::uint64_t nt = out.triangles.size();
   out.nodes.resize(nn);
   Reader nr{bytes};
   const int count = static_cast<int>(nn);
@@ -276,15 +287,47 @@ bool nodes_into(std::string_view bytes, SphereTree& out) {
         static_cast<std::uint64_t>(n.first) + static_cast<std::uint64_t>(n.count) > nt)
       return false;
     next_first += n.count;
-    // The leaf's sphere holds its triangles (the property every "no leaf touches" proof uses):
-    // within a finite sphere, so finite and within 5000 m. Squared: the builder's margin (1e-9
-    // relative and absolute) is far above the rounding of either form.
-    const double r2 = n.s.r * n.s.r;
-    for (int t = n.first; t < n.first + n.count; ++t)
-      for (const Vec3& p : out.triangles[static_cast<std::size_t>(t)])
-        if (!((p - n.s.c).squaredNorm() <= r2)) return false;
   }
   return nr.ok && static_cast<std::uint64_t>(next_first) == nt;
+}
+
+// Whether every leaf's sphere holds its triangles (the property every "no leaf touches" proof
+// uses): within a finite sphere, so finite and within 5000 m. Squared: the builder's margin (1e-9
+// relative and absolute) is far above the rounding of either form. The nodes are checked by
+// `nodes_into` first.
+bool leaves_hold_triangles(const SphereTree& tree) {
+  for (const auto& n : tree.nodes) {
+    if (n.left >= 0) continue;
+    if (static_cast<std::uint64_t>(n.first) + static_cast<std::uint64_t>(n.count) >
+        tree.triangles.size())
+      return false;
+    const double r2 = n.s.r * n.s.r;
+    for (int t = n.first; t < n.first + n.count; ++t)
+      for (const Vec3& p : tree.triangles[static_cast<std::size_t>(t)])
+        if (!((p - n.s.c).squaredNorm() <= r2)) return false;
+  }
+  return true;
+}
+
+// The counts of a tree's content and the checksum of its triangles, checked against the
+// content's size and the limits.
+struct TreeCounts {
+  std::uint64_t nodes = 0, triangles = 0, triangle_checksum = 0, zero = 0;
+  [[nodiscard]] bool fit(std::uint64_t content_bytes) const {
+    return nodes > 0 && nodes <= kMaxTreeNodes && triangles <= kMaxTreeTriangles && zero == 0 &&
+           content_bytes == kTreeTable + nodes * 48 + triangles * 72;
+  }
+};
+static_assert(sizeof(TreeCounts) == kTreeTable);
+
+// How many bytes from the start of a payload of `kind` its header's checksum covers: a tree's
+// counts and nodes, anything else whole.
+std::size_t checked_bytes(SetupCacheStore::Kind kind, std::string_view payload) {
+  if (kind != SetupCacheStore::Kind::kTree || payload.size() < kTreeTable) return payload.size();
+  TreeCounts c;
+  std::memcpy(&c, payload.data(), sizeof c);
+  if (c.nodes > kMaxTreeNodes) return payload.size();
+  return std::min<std::size_t>(payload.size(), kTreeTable + c.nodes * 48);
 }
 
 }  // namespace
@@ -292,14 +335,17 @@ bool nodes_into(std::string_view bytes, SphereTree& out) {
 bool decode_tree(std::string_view payload, SphereTree& out) {
   static_assert(sizeof(std::array<Vec3, 3>) == 72);
   Reader r{payload};
-  const auto nn = r.get<std::uint64_t>(), nt = r.get<std::uint64_t>();
-  if (!r.ok || nn == 0 || nn > kMaxTreeNodes || nt > kMaxTreeTriangles) return false;
-  const char* nodes = r.span(nn, 48);
-  const char* tris = r.span(nt, 72);
-  if (!r.ok || r.at != payload.size()) return false;
-  out.triangles.resize(nt);
-  std::memcpy(static_cast<void*>(out.triangles.data()), tris, nt * 72);
-  return nodes_into(std::string_view(nodes, nn * 48), out);
+  const auto c = r.get<TreeCounts>();
+  if (!r.ok || !c.fit(payload.size())) return false;
+  const char* nodes = r.span(c.nodes, 48);
+  const char* tris = r.span(c.triangles, 72);
+  if (!r.ok || r.at != payload.size() ||
+      hash_bytes(tris, c.triangles * 72, kTriangleSeed) != c.triangle_checksum)
+    return false;
+  out.triangles.resize(c.triangles);
+  std::memcpy(static_cast<void*>(out.triangles.data()), tris, c.triangles * 72);
+  return nodes_into(std::string_view(nodes, c.nodes * 48), c.triangles, out) &&
+         leaves_hold_triangles(out);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -361,8 +407,8 @@ void prefer_huge_pages(void* data, std::size_t bytes) {
     (void)::madvise(reinterpret_cast<void*>(first), end - first, MADV_HUGEPAGE);  // NOLINT
 }
 
-// Reads exactly `n` bytes at `at` (then moved past them) into `dst`, hashed into `h`.
-bool pull(int fd, void* dst, std::size_t n, std::uint64_t& at, ByteHasher& h) {
+// Reads exactly `n` bytes at `at` (then moved past them) into `dst`, hashed into `h` (when given).
+bool pull(int fd, void* dst, std::size_t n, std::uint64_t& at, ByteHasher* h) {
   auto* p = static_cast<char*>(dst);
   std::size_t got = 0;
   while (got < n) {
@@ -371,7 +417,7 @@ bool pull(int fd, void* dst, std::size_t n, std::uint64_t& at, ByteHasher& h) {
     if (r <= 0) return false;
     got += static_cast<std::size_t>(r);
   }
-  h.update(dst, n);
+  if (h) h->update(dst, n);
   at += n;
   return true;
 }
@@ -387,7 +433,7 @@ std::optional<SetupCacheStore::Content> SetupCacheStore::read(Kind kind, std::ui
   content.data.reset(new char[content.size]);  // uninitialised: the read fills it
   ByteHasher h(key, content.size);
   std::uint64_t at = sizeof(Header);
-  const bool ok = pull(fd, content.data.get(), content.size, at, h) && h.finish() == checksum;
+  const bool ok = pull(fd, content.data.get(), content.size, at, &h) && h.finish() == checksum;
   if (ok) ::futimens(fd, nullptr);  // recently used: trimmed last
   ::close(fd);
   if (!ok) {
@@ -397,35 +443,85 @@ std::optional<SetupCacheStore::Content> SetupCacheStore::read(Kind kind, std::ui
   return content;
 }
 
+std::optional<SetupCacheStore::TreeFile> SetupCacheStore::tree_nodes_from(int fd, std::uint64_t key,
+                                                                          std::uint64_t bytes,
+                                                                          std::uint64_t checksum,
+                                                                          SphereTree& out) {
+  TreeCounts c;
+  std::uint64_t at = sizeof(Header);
+  if (bytes < sizeof c || !pull(fd, &c, sizeof c, at, nullptr) || !c.fit(bytes))
+    return std::nullopt;
+  ByteHasher h(key, kTreeTable + c.nodes * 48);
+  h.update(&c, sizeof c);
+  std::string nodes(c.nodes * 48, '\0');
+  if (!pull(fd, nodes.data(), nodes.size(), at, &h) || h.finish() != checksum ||
+      !nodes_into(nodes, c.triangles, out))
+    return std::nullopt;
+  return TreeFile{key, checksum, c.nodes, c.triangles, c.triangle_checksum};
+}
+
+bool SetupCacheStore::tree_triangles_from(int fd, const TreeFile& at, SphereTree& out) {
+  // The triangles come in parts through a buffer small enough to stay in the processor's cache:
+  // the checksum reads each part there, and the tree's vector is written once (a `resize` would
+  // zero it first, a pass over 10^7 bytes for a big mesh).
+  constexpr std::uint64_t kPart = 1024;  // 72 kB: from the heap, not a mapping of its own
+  const std::unique_ptr<std::array<Vec3, 3>[]> part(new std::array<Vec3, 3>[kPart]);
+  const std::uint64_t nt = at.triangles;
+  std::uint64_t offset = sizeof(Header) + kTreeTable + at.nodes * 48;
+  ByteHasher h(kTriangleSeed, nt * 72);
+  out.triangles.clear();
+  out.triangles.reserve(nt);
+  prefer_huge_pages(out.triangles.data(), nt * 72);
+  bool ok = true;
+  for (std::uint64_t done = 0; ok && done < nt; done += kPart) {
+    const std::uint64_t k = std::min(kPart, nt - done);
+    ok = pull(fd, static_cast<void*>(part.get()), k * 72, offset, &h);
+    if (ok) out.triangles.insert(out.triangles.end(), part.get(), part.get() + k);
+  }
+  ok = ok && h.finish() == at.triangle_checksum && leaves_hold_triangles(out);
+  if (!ok) std::vector<std::array<Vec3, 3>>().swap(out.triangles);
+  return ok;
+}
+
+std::optional<SetupCacheStore::TreeFile> SetupCacheStore::read_tree_nodes(std::uint64_t key,
+                                                                          SphereTree& out) {
+  std::uint64_t bytes = 0, checksum = 0;
+  const int fd = open_checked(Kind::kTree, key, bytes, checksum);
+  if (fd < 0) return std::nullopt;
+  out.triangles.clear();
+  auto found = tree_nodes_from(fd, key, bytes, checksum, out);
+  if (found) ::futimens(fd, nullptr);  // recently used: trimmed last
+  ::close(fd);
+  if (!found) ++rejected_;
+  return found;
+}
+
+bool SetupCacheStore::read_tree_triangles(const TreeFile& at, SphereTree& out) {
+  std::uint64_t bytes = 0, checksum = 0;
+  const int fd = open_checked(Kind::kTree, at.key, bytes, checksum);
+  if (fd < 0) {
+    // Gone (trimmed) since the nodes were read: built again by the caller.
+    std::vector<std::array<Vec3, 3>>().swap(out.triangles);
+    return false;
+  }
+  // Another file than the nodes' (rewritten meanwhile) is not read into them.
+  const bool ok = checksum == at.header_checksum &&
+                  bytes == kTreeTable + at.nodes * 48 + at.triangles * 72 &&
+                  tree_triangles_from(fd, at, out);
+  ::close(fd);
+  if (!ok) {
+    std::vector<std::array<Vec3, 3>>().swap(out.triangles);
+    ++rejected_;
+  }
+  return ok;
+}
+
 bool SetupCacheStore::read_tree(std::uint64_t key, SphereTree& out) {
   std::uint64_t bytes = 0, checksum = 0;
   const int fd = open_checked(Kind::kTree, key, bytes, checksum);
   if (fd < 0) return false;
-  ByteHasher h(key, static_cast<std::size_t>(bytes));
-  std::uint64_t at = sizeof(Header), counts[2] = {0, 0};
-  bool ok = bytes >= sizeof counts && pull(fd, counts, sizeof counts, at, h);
-  const std::uint64_t nn = counts[0], nt = counts[1];
-  ok = ok && nn > 0 && nn <= kMaxTreeNodes && nt <= kMaxTreeTriangles &&
-       bytes == sizeof counts + nn * 48 + nt * 72;
-  std::string nodes;
-  if (ok) {
-    nodes.resize(nn * 48);
-    ok = pull(fd, nodes.data(), nodes.size(), at, h);
-    // The triangles come in parts through a buffer small enough to stay in the processor's
-    // cache: the checksum reads each part there, and the tree's vector is written once (a
-    // `resize` would zero it first, a pass over 10^7 bytes for a big mesh).
-    constexpr std::uint64_t kPart = 1024;  // 72 kB: from the heap, not a mapping of its own
-    const std::unique_ptr<std::array<Vec3, 3>[]> part(new std::array<Vec3, 3>[kPart]);
-    out.triangles.clear();
-    out.triangles.reserve(nt);
-    prefer_huge_pages(out.triangles.data(), nt * 72);
-    for (std::uint64_t done = 0; ok && done < nt; done += kPart) {
-      const std::uint64_t k = std::min(kPart, nt - done);
-      ok = pull(fd, static_cast<void*>(part.get()), k * 72, at, h);
-      if (ok) out.triangles.insert(out.triangles.end(), part.get(), part.get() + k);
-    }
-    ok = ok && h.finish() == checksum && nodes_into(nodes, out);
-  }
+  const auto found = tree_nodes_from(fd, key, bytes, checksum, out);
+  const bool ok = found && tree_triangles_from(fd, *found, out);
   if (ok) ::futimens(fd, nullptr);  // recently used: trimmed last
   ::close(fd);
   if (!ok) ++rejected_;
@@ -442,7 +538,7 @@ void SetupCacheStore::write(Kind kind, std::uint64_t key, const std::string& pay
   h.kind = static_cast<std::uint32_t>(kind);
   h.key = key;
   h.bytes = payload.size();
-  h.checksum = hash_bytes(payload.data(), payload.size(), key);
+  h.checksum = hash_bytes(payload.data(), checked_bytes(kind, payload), key);
   // No fsync: a file the disk lost half of fails validation and is rebuilt, and the set-up
   // must not wait for the disk.
   std::FILE* f = std::fopen(tmp.c_str(), "wb");

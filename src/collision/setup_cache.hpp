@@ -4,7 +4,9 @@
 // named by a hash of the mesh file's content and of everything else the item depends on, so that
 // the next process finds it instead of building it. Every file is validated when read (sizes,
 // counts, indices, finite values, the checksum of its content, the leaves' spheres around their
-// triangles); one that fails is built again and rewritten.
+// triangles); one that fails is built again and rewritten. A sphere tree's file is read in two
+// sections, each with its own checksum: the nodes, and the triangles (most of its bytes), which a
+// collision scene reads only when a query first needs them.
 
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/collision_geometry.h>
@@ -46,7 +48,7 @@ class ByteHasher {
 
 /// Bumped whenever what a cache file holds, or how the mesh reader or the sphere-tree builder
 /// make it, changes: a file of another version is never read.
-inline constexpr std::uint32_t kSetupCacheFormat = 2;
+inline constexpr std::uint32_t kSetupCacheFormat = 3;
 
 /// The files of one cache folder.
 class SetupCacheStore {
@@ -70,6 +72,21 @@ class SetupCacheStore {
   /// A sphere tree read straight into `out` (its triangles never copied), then validated as
   /// `decode_tree` does; false (a damaged file counted) when there is none or it fails.
   bool read_tree(std::uint64_t key, SphereTree& out);
+  /// Where a tree file's triangles are, once its nodes are read: the file's key, the checksum of
+  /// its header (which covers the counts, the triangles' checksum and the nodes), the counts.
+  struct TreeFile {
+    std::uint64_t key = 0, header_checksum = 0, nodes = 0, triangles = 0, triangle_checksum = 0;
+  };
+  /// The nodes of the tree file of `key` into `out.nodes` (`out.triangles` left empty), validated
+  /// as `decode_tree` validates them without the triangles (checksum, structure, finite values,
+  /// leaf ranges that cover the triangles); nothing (a damaged file counted) when there is none or
+  /// it fails.
+  std::optional<TreeFile> read_tree_nodes(std::uint64_t key, SphereTree& out);
+  /// The triangles of the tree file `at` into `out.triangles`, when the file is still the one
+  /// `out.nodes` were read from (the same header checksum), the triangles hash to the checksum
+  /// its header covers, and every leaf of `out.nodes` holds its triangles. False (`out.triangles`
+  /// empty, a damaged file counted) otherwise.
+  bool read_tree_triangles(const TreeFile& at, SphereTree& out);
   /// Writes the file of `key` whole (a temporary beside it, renamed), then removes the least
   /// recently used files while the folder holds more than the bound. A failure is no error.
   void write(Kind kind, std::uint64_t key, const std::string& payload);
@@ -83,6 +100,12 @@ class SetupCacheStore {
   [[nodiscard]] std::filesystem::path file_of(Kind kind, std::uint64_t key) const;
   /// The open file of `key` (-1 when none) and its header, checked against the file's size.
   int open_checked(Kind kind, std::uint64_t key, std::uint64_t& bytes, std::uint64_t& checksum);
+  /// `read_tree_nodes` on an open file (closed by the caller).
+  std::optional<TreeFile> tree_nodes_from(int fd, std::uint64_t key, std::uint64_t bytes,
+                                          std::uint64_t checksum, SphereTree& out);
+  /// The triangles `at` names from an open file into `out.triangles`, checked (see
+  /// `read_tree_triangles`).
+  static bool tree_triangles_from(int fd, const TreeFile& at, SphereTree& out);
   void trim();
 
   SetupCacheOptions options_;
@@ -127,10 +150,12 @@ std::string encode_mesh(const TriangleMesh& mesh);
 /// reader's limits, a size that does not match them, vertices not finite or beyond 1000 m,
 /// triangles naming missing vertices, no triangle.
 bool decode_mesh(std::string_view payload, TriangleMesh& out);
+/// A tree's content: its counts and the checksum of its triangles (32 bytes), its nodes (48 bytes
+/// each), its triangles (72 bytes each). The file's header checksum covers the first two parts.
 std::string encode_tree(const SphereTree& tree);
 /// False for a tree that is not one the builder makes: children after their parent, leaves whose
 /// triangle ranges follow each other and cover every triangle, finite spheres that hold each
-/// leaf's triangles, at most 2^15 - 1 nodes.
+/// leaf's triangles, at most 2^15 - 1 nodes, triangles that hash to their checksum.
 bool decode_tree(std::string_view payload, SphereTree& out);
 
 }  // namespace armkit::collision_detail

@@ -18,6 +18,7 @@
 #include "armkit/collision/acm.hpp"
 #include "armkit/collision/collision_model.hpp"
 #include "armkit/collision/collision_scene.hpp"
+#include "armkit/core/error.hpp"
 #include "collision_test_support.hpp"
 #include "mesh_data.hpp"
 #include "scene_data.hpp"
@@ -237,6 +238,120 @@ TEST(SetupCache, AForgedFileWithARightChecksumIsRebuilt) {
   GeometryCache again(in_folder(dir));
   expect_same(again.sphere_tree(g, collision_detail::kLeafRadius), built);
   EXPECT_EQ(again.disk_stats().rejected, 1);
+  fs::remove_all(dir);
+}
+
+// The tree file of a folder holding one mesh's cache files.
+fs::path tree_file_in(const fs::path& dir) {
+  for (const auto& f : files_in(dir))
+    if (f.extension() == ".tree") return f;
+  return {};
+}
+
+// A scene's tree from the set-up cache has its nodes at once and its triangles on their first
+// use, the same as the built tree's; the eager tree of the same cache reads them too.
+TEST(SetupCache, SceneTreesReadTheirTrianglesOnFirstUse) {
+  const auto dir = fresh("setup_cache_deferred");
+  const Geometry g = cube_link(test::cube_stl());
+  SphereTree built;
+  {
+    GeometryCache first(in_folder(dir));
+    const auto fresh_tree = first.scene_tree(g, collision_detail::kLeafRadius);
+    ASSERT_NE(fresh_tree.triangles, nullptr);
+    EXPECT_TRUE(fresh_tree.triangles->loaded());  // built: held from the start
+    built = first.sphere_tree(g, collision_detail::kLeafRadius);
+  }
+  GeometryCache second(in_folder(dir));
+  const auto st = second.scene_tree(g, collision_detail::kLeafRadius);
+  ASSERT_NE(st.triangles, nullptr);
+  EXPECT_FALSE(st.triangles->loaded());
+  EXPECT_TRUE(st.tree->triangles.empty());
+  ASSERT_EQ(st.triangles->size(), built.triangles.size());
+  EXPECT_EQ(second.disk_stats().hits, 2);
+  const auto& t0 = (*st.triangles)[0];
+  EXPECT_TRUE(st.triangles->loaded());
+  EXPECT_EQ(t0[1], built.triangles[0][1]);
+  expect_same(second.sphere_tree(g, collision_detail::kLeafRadius), built);
+  EXPECT_EQ(second.disk_stats().rejected, 0);
+  // A primitive has no triangles.
+  EXPECT_EQ(
+      second.scene_tree(test::box(Vec3(0.1, 0.2, 0.3)), collision_detail::kLeafRadius).triangles,
+      nullptr);
+  fs::remove_all(dir);
+}
+
+// A tree file damaged, cut or removed after its nodes were read: the first use of its triangles
+// builds the tree again (the same nodes, so the scene goes on) and rewrites the file.
+TEST(SetupCache, TrianglesDamagedAfterTheNodesWereReadAreRebuilt) {
+  const auto dir = fresh("setup_cache_deferred_damaged");
+  const Geometry g = cube_link(test::cube_stl());
+  SphereTree built;
+  {
+    GeometryCache first(in_folder(dir));
+    built = first.sphere_tree(g, collision_detail::kLeafRadius);
+  }
+  const std::vector<std::function<void(const fs::path&)>> damage = {
+      [](const fs::path& f) {
+        std::fstream io(f, std::ios::in | std::ios::out | std::ios::binary);
+        io.seekp(static_cast<std::streamoff>(fs::file_size(f) - 5));
+        io.put('\x7f');
+      },
+      [](const fs::path& f) { fs::resize_file(f, fs::file_size(f) - 72); },
+      [](const fs::path& f) { fs::remove(f); },
+  };
+  for (size_t d = 0; d < damage.size(); ++d) {
+    GeometryCache again(in_folder(dir));
+    const auto st = again.scene_tree(g, collision_detail::kLeafRadius);
+    ASSERT_FALSE(st.triangles->loaded()) << "damage " << d;
+    const auto file = tree_file_in(dir);
+    ASSERT_FALSE(file.empty());
+    damage[d](file);
+    ASSERT_EQ(st.triangles->size(), built.triangles.size());
+    for (size_t i = 0; i < built.triangles.size(); ++i)
+      ASSERT_EQ((*st.triangles)[i], built.triangles[i]) << "damage " << d << " triangle " << i;
+    EXPECT_EQ(again.disk_stats().rejected, d < 2 ? 1 : 0) << "damage " << d;
+    EXPECT_EQ(again.disk_stats().written, 1) << "damage " << d;
+    GeometryCache next(in_folder(dir));
+    expect_same(next.sphere_tree(g, collision_detail::kLeafRadius), built);
+    EXPECT_EQ(next.disk_stats().hits, 2) << "damage " << d;
+  }
+  fs::remove_all(dir);
+}
+
+// A forged tree file (right checksums, a leaf sphere that does not hold its triangles) passes
+// the nodes' checks: the first use of its triangles finds it, throws (every use, since the
+// scene's nodes are the forged ones) and rewrites the file, which the next cache reads.
+TEST(SetupCache, AForgedTreeFoundOnFirstUseThrowsAndIsRewritten) {
+  const auto dir = fresh("setup_cache_deferred_forged");
+  const Geometry g = cube_link(test::cube_stl());
+  SphereTree built;
+  {
+    GeometryCache first(in_folder(dir));
+    built = first.sphere_tree(g, collision_detail::kLeafRadius);
+  }
+  SphereTree forged = built;
+  size_t leaf = 0;
+  while (forged.nodes[leaf].left >= 0) ++leaf;
+  forged.nodes[leaf].s.r *= 0.25;
+  const auto file = tree_file_in(dir);
+  ASSERT_FALSE(file.empty());
+  const std::uint64_t key = std::stoull(file.stem().string(), nullptr, 16);
+  collision_detail::SetupCacheStore store(in_folder(dir));
+  store.write(collision_detail::SetupCacheStore::Kind::kTree, key,
+              collision_detail::encode_tree(forged));
+  {
+    GeometryCache again(in_folder(dir));
+    const auto st = again.scene_tree(g, collision_detail::kLeafRadius);
+    EXPECT_EQ(st.tree->nodes[leaf].s.r, forged.nodes[leaf].s.r);
+    EXPECT_THROW((void)st.triangles->data(), FileError);
+    EXPECT_THROW((void)st.triangles->data(), FileError);
+    EXPECT_FALSE(st.triangles->loaded());
+    EXPECT_EQ(again.disk_stats().rejected, 1);
+    EXPECT_EQ(again.disk_stats().written, 1);
+  }
+  GeometryCache next(in_folder(dir));
+  expect_same(next.sphere_tree(g, collision_detail::kLeafRadius), built);
+  EXPECT_EQ(next.disk_stats().hits, 2);
   fs::remove_all(dir);
 }
 
