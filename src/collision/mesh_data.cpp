@@ -404,19 +404,24 @@ std::optional<std::uint64_t> content_hash(const std::string& path) {
   if (ec || bytes > kMaxMeshBytes) return std::nullopt;
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return std::nullopt;
-  std::string data(bytes, '\0');
-  std::size_t got = 0;
-  while (got < data.size()) {
-    const ssize_t n = ::pread(fd, data.data() + got, data.size() - got, static_cast<off_t>(got));
+  // Hashed in parts through a buffer that stays in the processor's cache (no copy of the file).
+  constexpr std::size_t kPart = 64 << 10;
+  const std::unique_ptr<char[]> part(new char[kPart]);
+  ByteHasher h(0, static_cast<std::size_t>(bytes));
+  std::uintmax_t got = 0;
+  while (got < bytes) {
+    const std::size_t want = static_cast<std::size_t>(std::min<std::uintmax_t>(kPart, bytes - got));
+    const ssize_t n = ::pread(fd, part.get(), want, static_cast<off_t>(got));
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
-    got += static_cast<std::size_t>(n);
+    h.update(part.get(), static_cast<std::size_t>(n));
+    got += static_cast<std::uintmax_t>(n);
   }
   char extra = 0;
-  const bool whole = got == data.size() && ::pread(fd, &extra, 1, static_cast<off_t>(got)) == 0;
+  const bool whole = got == bytes && ::pread(fd, &extra, 1, static_cast<off_t>(got)) == 0;
   ::close(fd);
   if (!whole) return std::nullopt;
-  return hash_bytes(data.data(), data.size(), 0);
+  return h.finish();
 }
 
 }  // namespace

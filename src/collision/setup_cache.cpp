@@ -112,8 +112,10 @@ constexpr std::uint64_t kMaxTreeNodes = (1u << 15) - 1;  // 14 levels below the 
 constexpr std::uint64_t kMaxTreeTriangles = 8'000'000;
 constexpr double kMaxCoordinate = 1e3;  // m, as the mesh reader
 
+// Finite and within 1000 m on every axis (false for NaN).
 bool finite_within(const Vec3& v) {
-  return v.allFinite() && v.cwiseAbs().maxCoeff() <= kMaxCoordinate;
+  return std::abs(v.x()) <= kMaxCoordinate && std::abs(v.y()) <= kMaxCoordinate &&
+         std::abs(v.z()) <= kMaxCoordinate;
 }
 
 std::filesystem::path default_dir() {
@@ -260,23 +262,21 @@ std::string encode_tree(const SphereTree& tree) {
 
 namespace {
 
-// The tree's nodes from `bytes` (48 each) into `out.nodes`, checked to be a tree whose leaves'
-// ranges follow each other and cover `nt` triangles.
-bool nodes_into(std::string_view bytes, std::uint64_t nt, SphereTree& out) {
-  const std::size_t nn = bytes.size() / 48;
-  out.nodes.resize(nn);
-  Reader nr{bytes};
-  const int count = static_cast<int>(nn);
+// A node in memory is its 48 bytes in a file (the centre, the radius, left, right, first,
+// count; no padding): nodes are read straight into place.
+static_assert(sizeof(Sphere) == 32 && sizeof(SphereTree::Node) == 48);
+
+// Whether `nodes` make a tree whose leaves' ranges follow each other and cover `nt` triangles,
+// with finite spheres within reach.
+bool nodes_valid(const std::vector<SphereTree::Node>& nodes, std::uint64_t nt) {
+  const int count = static_cast<int>(nodes.size());
   int next_first = 0;  // the leaves' ranges follow each other in node order
   for (int id = 0; id < count; ++id) {
-    auto& n = out.nodes[static_cast<std::size_t>(id)];
-    for (int i = 0; i < 3; ++i) n.s.c[i] = nr.get<double>();
-    n.s.r = nr.get<double>();
-    n.left = nr.get<std::int32_t>();
-    n.right = nr.get<std::int32_t>();
-    n.first = nr.get<std::int32_t>();
-    n.count = nr.get<std::int32_t>();
-    if (!finite_within(n.s.c) || !(n.s.r >= 0.0 && n.s.r <= 4 * kMaxCoordinate)) return false;
+    const auto& n = nodes[static_cast<std::size_t>(id)];
+    // Within 1000 m (false for NaN and infinities too).
+    if (!(std::abs(n.s.c.x()) <= kMaxCoordinate && std::abs(n.s.c.y()) <= kMaxCoordinate &&
+          std::abs(n.s.c.z()) <= kMaxCoordinate && n.s.r >= 0.0 && n.s.r <= 4 * kMaxCoordinate))
+      return false;
     if (n.left >= 0) {
       // Children come after their parent, the left one first: no cycle, every index in range.
       if (n.left <= id || n.right <= n.left || n.right >= count || n.first != 0 || n.count != 0)
@@ -288,13 +288,13 @@ bool nodes_into(std::string_view bytes, std::uint64_t nt, SphereTree& out) {
       return false;
     next_first += n.count;
   }
-  return nr.ok && static_cast<std::uint64_t>(next_first) == nt;
+  return static_cast<std::uint64_t>(next_first) == nt;
 }
 
 // Whether every leaf's sphere holds its triangles (the property every "no leaf touches" proof
 // uses): within a finite sphere, so finite and within 5000 m. Squared: the builder's margin (1e-9
 // relative and absolute) is far above the rounding of either form. The nodes are checked by
-// `nodes_into` first.
+// `nodes_valid` first.
 bool leaves_hold_triangles(const SphereTree& tree) {
   for (const auto& n : tree.nodes) {
     if (n.left >= 0) continue;
@@ -344,8 +344,9 @@ bool decode_tree(std::string_view payload, SphereTree& out) {
     return false;
   out.triangles.resize(c.triangles);
   std::memcpy(static_cast<void*>(out.triangles.data()), tris, c.triangles * 72);
-  return nodes_into(std::string_view(nodes, c.nodes * 48), c.triangles, out) &&
-         leaves_hold_triangles(out);
+  out.nodes.resize(c.nodes);
+  std::memcpy(static_cast<void*>(out.nodes.data()), nodes, c.nodes * 48);
+  return nodes_valid(out.nodes, c.triangles) && leaves_hold_triangles(out);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -453,9 +454,9 @@ std::optional<SetupCacheStore::TreeFile> SetupCacheStore::tree_nodes_from(int fd
     return std::nullopt;
   ByteHasher h(key, kTreeTable + c.nodes * 48);
   h.update(&c, sizeof c);
-  std::string nodes(c.nodes * 48, '\0');
-  if (!pull(fd, nodes.data(), nodes.size(), at, &h) || h.finish() != checksum ||
-      !nodes_into(nodes, c.triangles, out))
+  out.nodes.resize(c.nodes);
+  if (!pull(fd, static_cast<void*>(out.nodes.data()), c.nodes * 48, at, &h) ||
+      h.finish() != checksum || !nodes_valid(out.nodes, c.triangles))
     return std::nullopt;
   return TreeFile{key, checksum, c.nodes, c.triangles, c.triangle_checksum};
 }
