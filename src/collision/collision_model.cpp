@@ -134,9 +134,10 @@ void SceneData::add_geom(int owner, int link, const Pose& X_LG, const Geometry& 
   rg.geom = make_fcl_geometry(*cache, g);
   const Pose X_BG = X_ref_link[static_cast<size_t>(link)] * X_LG;
   const auto [tree, triangles] = cache->scene_tree(g, kLeafRadius);
-  rg.nodes = tree->nodes;
+  std::vector<SphereTree::Node> nodes = tree->nodes;
   const Frame F(X_BG);  // inline: a Pose's product with a point is an out-of-line call
-  for (auto& n : rg.nodes) n.s.c = F * n.s.c;
+  for (auto& n : nodes) n.s.c = F * n.s.c;
+  rg.nodes = SharedNodes(std::move(nodes));
   rg.triangles = triangles;
   rg.X_BG = X_BG;
   rg.bound = rg.nodes.front().s;

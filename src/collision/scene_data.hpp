@@ -66,6 +66,27 @@ struct Owner {
   std::set<std::string> touch;
 };
 
+/// A robot geometry's sphere-tree nodes (centres in its body's frame), made once by `add_geom`
+/// and shared by every copy of the geometry: each scene starts from a copy of its model's robot
+/// part, and the nodes of a robot with meshes are megabytes. Read-only; read as a vector is.
+class SharedNodes {
+ public:
+  SharedNodes() = default;
+  explicit SharedNodes(std::vector<SphereTree::Node> nodes)
+      : owner_(std::make_shared<const std::vector<SphereTree::Node>>(std::move(nodes))),
+        data_(owner_->data()),
+        size_(owner_->size()) {}
+  [[nodiscard]] const SphereTree::Node& operator[](std::size_t i) const { return data_[i]; }
+  [[nodiscard]] const SphereTree::Node* data() const { return data_; }
+  [[nodiscard]] std::size_t size() const { return size_; }
+  [[nodiscard]] const SphereTree::Node& front() const { return data_[0]; }
+
+ private:
+  std::shared_ptr<const std::vector<SphereTree::Node>> owner_;
+  const SphereTree::Node* data_ = nullptr;  // owner_'s, kept here: no extra load in descents
+  std::size_t size_ = 0;
+};
+
 /// A geometry that moves with the robot. Spheres are in its body's reference frame.
 struct RobotGeom {
   int owner = -1;
@@ -74,7 +95,7 @@ struct RobotGeom {
   int body = -1;
   Pose X_LG = Pose::Identity();
   FclGeometry geom;
-  std::vector<SphereTree::Node> nodes;  // the geometry's sphere tree, centres in the body frame
+  SharedNodes nodes;  // the geometry's sphere tree, centres in the body frame
   /// A mesh's triangles, leaf by leaf, in the geometry's frame (the cached tree's, read from the
   /// set-up cache on their first use); null for a primitive. X_BG: the geometry's frame in its
   /// body's.
