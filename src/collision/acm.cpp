@@ -14,6 +14,8 @@
 #include "armkit/core/error.hpp"
 #include "armkit/core/random.hpp"
 #include "file.hpp"
+#include "mesh_data.hpp"
+#include "scene_data.hpp"
 #include "setup_cache.hpp"
 #include "yaml.hpp"
 
@@ -211,14 +213,15 @@ std::uint64_t model_hash(const RobotModel& model, const AcmComputeOptions& o) {
       for (int i = 0; i < 3; ++i) h = fnv(fnv(h, g.size[i]), g.mesh_scale[i]);
       h = fnv(h, g.mesh_path);
       // The mesh file's content: a mesh edited in place (even to the same size) is a new model.
+      // Hashed once for the set-up cache's keys too (the model's MeshCache keeps it); a file
+      // that cannot be read counts as empty.
       if (!g.mesh_path.empty()) {
-        std::string bytes;
-        try {
-          bytes = detail::read_file(g.mesh_path);
-        } catch (const FileError&) {
-        }
-        const std::uint64_t c = collision_detail::hash_bytes(bytes.data(), bytes.size(), 0);
-        h = fnv(fnv(h, &c, sizeof c), static_cast<double>(bytes.size()));
+        const auto content = o.meshes ? o.meshes->impl().content_of(g.mesh_path)
+                                      : collision_detail::file_content_hash(g.mesh_path);
+        std::error_code ec;
+        const auto size = content ? std::filesystem::file_size(g.mesh_path, ec) : 0;
+        const std::uint64_t c = content ? *content : collision_detail::hash_bytes(nullptr, 0, 0);
+        h = fnv(fnv(h, &c, sizeof c), static_cast<double>(ec ? 0 : size));
       }
     }
   }

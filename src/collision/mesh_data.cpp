@@ -396,9 +396,11 @@ std::string mesh_name(const Geometry& g) {
   return g.mesh_source.empty() ? g.mesh_path : g.mesh_source + ": " + g.mesh_path;
 }
 
-// The hash of a mesh file's bytes, for the set-up cache's keys; none when it cannot be read or
-// is bigger than a mesh may be (the reader then says why).
-std::optional<std::uint64_t> content_hash(const std::string& path) {
+}  // namespace
+
+// For the set-up cache's keys: a mesh that cannot be hashed is read by the reader, which then
+// says why.
+std::optional<std::uint64_t> file_content_hash(const std::string& path) {
   std::error_code ec;
   const auto bytes = std::filesystem::file_size(path, ec);
   if (ec || bytes > kMaxMeshBytes) return std::nullopt;
@@ -424,8 +426,6 @@ std::optional<std::uint64_t> content_hash(const std::string& path) {
   return h.finish();
 }
 
-}  // namespace
-
 FclRef::FclRef(std::function<std::shared_ptr<fcl::CollisionGeometryd>()> make)
     : lazy_(std::make_shared<Lazy>()) {
   lazy_->make = std::move(make);
@@ -447,6 +447,16 @@ GeometryCache::~GeometryCache() = default;
 
 SetupCacheStats GeometryCache::disk_stats() const {
   return disk_ ? disk_->stats() : SetupCacheStats{};
+}
+
+std::optional<std::uint64_t> GeometryCache::content_of(const std::string& path) {
+  {
+    std::lock_guard lock(content_mutex_);
+    if (auto it = contents_.find(path); it != contents_.end()) return it->second;
+  }
+  const auto c = file_content_hash(path);
+  std::lock_guard lock(content_mutex_);
+  return contents_.emplace(path, c).first->second;
 }
 
 std::pair<int, int> GeometryCache::bvh_counts() const {
@@ -471,7 +481,7 @@ const TriangleMesh& GeometryCache::mesh(const Geometry& g) {
                     " is not in [1e-06, 1000] on every axis");
   auto read = std::make_unique<ReadMesh>();
   const bool disk = disk_ && disk_->enabled();
-  if (disk) read->content = content_hash(g.mesh_path);
+  if (disk) read->content = content_of(g.mesh_path);
   if (read->content) {
     // The cached mesh is checked as the reader's reply is, and more (finite, within 1000 m).
     const std::uint64_t k = mesh_key(*read->content, scale);
@@ -491,7 +501,7 @@ const TriangleMesh& GeometryCache::mesh(const Geometry& g) {
   if (disk) {
     disk_->count_miss();
     // Kept only when the file did not change while it was read.
-    if (read->content && content_hash(g.mesh_path) != read->content) read->content.reset();
+    if (read->content && file_content_hash(g.mesh_path) != read->content) read->content.reset();
     if (read->content)
       disk_->write(SetupCacheStore::Kind::kMesh, mesh_key(*read->content, scale),
                    encode_mesh(read->mesh));

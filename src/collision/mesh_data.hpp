@@ -160,6 +160,9 @@ class GeometryCache {
   const TriangleMesh& mesh(const Geometry& g);
   /// What the set-up cache on disk did so far.
   [[nodiscard]] SetupCacheStats disk_stats() const;
+  /// `file_content_hash` of a file, read once per cache (the ACM's key and the set-up cache's
+  /// keys read each mesh file's bytes: a robot's are megabytes).
+  std::optional<std::uint64_t> content_of(const std::string& path);
   /// The sphere tree of a geometry (primitives by type and size, meshes by file and scale):
   /// triangles are split at their longest edge until no edge is longer than a leaf, then split in
   /// two along the longest extent until a part's sphere is no bigger than `leaf_radius` (m) or 14
@@ -217,7 +220,13 @@ class GeometryCache {
   std::map<MeshKey, std::unique_ptr<ReadMesh>> meshes_;
   std::map<TreeKey, std::unique_ptr<TreeEntry>> trees_;
   std::map<BvhKey, FclRef> bvhs_;
+  std::mutex content_mutex_;
+  std::map<std::string, std::optional<std::uint64_t>> contents_;
 };
+
+/// The hash (`hash_bytes`, seed 0) of a file's bytes; none when it cannot be read whole or is
+/// bigger than a mesh may be (256 MiB).
+std::optional<std::uint64_t> file_content_hash(const std::string& path);
 
 /// One sphere containing all the given spheres.
 Sphere enclosing_sphere(const std::vector<Sphere>& spheres);
