@@ -266,6 +266,12 @@ if(TARGET armkit_hil)
     LIBS armkit::hil armkit::execution armkit::task armkit::model)
   target_compile_definitions(armkit_hil_lockstep_tests PRIVATE
     ARMKIT_FIRMWARE_ELF="${PROJECT_BINARY_DIR}/firmware/armkit_mega.elf")
+  # Issue 24: `calibrate_device` on the firmware driving a drawn as-built unit, errors before and
+  # after (calibrate_on_emulator).
+  armkit_test(armkit_hil_calibration_tests SOURCES hil/hil_calibration_test.cpp
+    LABELS "firmware;hil" LIBS armkit::execution)
+  target_compile_definitions(armkit_hil_calibration_tests PRIVATE
+    ARMKIT_FIRMWARE_ELF="${PROJECT_BINARY_DIR}/firmware/armkit_mega.elf")
 endif()
 
 # The control layer's servo thermal model and safety monitor.

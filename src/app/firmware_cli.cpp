@@ -1,4 +1,4 @@
-// `armkit firmware build|flash`, `armkit calibrate --port P | --sim ROBOT`.
+// `armkit firmware build|flash`, `armkit calibrate --port P | --sim ROBOT | --hil ROBOT`.
 
 #include "firmware_cli.hpp"
 
@@ -11,6 +11,8 @@
 
 #include "armkit/core/error.hpp"
 #include "armkit/drivers/device_calibration.hpp"
+#include "armkit/drivers/serial_driver.hpp"
+#include "armkit/execution/emulator_calibration.hpp"
 #include "armkit/sim/calibration.hpp"
 #include "output_file.hpp"
 #include "robot_cli.hpp"
@@ -72,35 +74,46 @@ struct CalibrateOptions {
   int points = 7;
   double settle_s = 0.6;
   bool save = true;
-  std::string sim, json, save_dir, plan;  // the study on simulated as-built units
-  int units = 5, poses = 10;
+  std::string sim, hil, firmware, json, save_dir, plan;  // drawn as-built units
+  int units = 5, poses = 10, unit = 1;
   std::uint64_t seed = 1;
 };
 
-// The calibration procedure run on N simulated as-built units, errors before and after.
-int calibrate_sim(const CalibrateOptions& o) {
+// --sim: the procedure on N simulated as-built units; --hil: one unit on the firmware in the
+// emulator. Errors before and after.
+int calibrate_drawn(const CalibrateOptions& o, const DeviceCalibrationSettings& cs) {
   if (!o.json.empty()) check_writable(o.json);
-  const CalibrationStudy st =
-      calibration_study(o.sim, o.units, o.seed, o.poses, o.save_dir, {}, o.plan);
-  std::fputs(st.table().c_str(), stdout);
-  if (!o.json.empty()) write_file(o.json, st.json());
+  std::string text, json;
+  if (!o.hil.empty()) {
+    const EmulatorCalibration r =
+        calibrate_on_emulator({.robot_file = o.hil,
+                               .firmware = built_firmware(o.firmware, ".elf"),
+                               .unit = o.unit,
+                               .seed = o.seed,
+                               .poses = o.poses,
+                               .sweep = cs});
+    text = r.table(), json = r.json();
+  } else {
+    const CalibrationStudy st =
+        calibration_study(o.sim, o.units, o.seed, o.poses, o.save_dir, {}, o.plan);
+    text = st.table(), json = st.json();
+  }
+  std::fputs(text.c_str(), stdout);
+  if (!o.json.empty()) write_file(o.json, json);
   return kOk;
 }
 
 // The seed paper's calibration on the board (calibrate_device), its fits printed.
 int calibrate(const CalibrateOptions& o) {
-  if (!o.sim.empty()) return calibrate_sim(o);
+  const DeviceCalibrationSettings cs{
+      o.range_deg * std::numbers::pi / 180.0, o.points, o.settle_s, o.save, {}};
+  if (!o.sim.empty() || !o.hil.empty()) return calibrate_drawn(o, cs);
   if (o.port.empty())
-    throw InvalidArgument("calibrate: give the port, --port /dev/ttyACM0, or --sim ROBOT");
+    throw InvalidArgument("calibrate: give the port, --port /dev/ttyACM0, --sim or --hil ROBOT");
   SerialDriverSettings ds;
   ds.port = o.port;
   ds.baud = o.baud;
   SerialDriver drv({"j0", "j1", "j2", "j3", "j4", "j5"}, ds);
-  DeviceCalibrationSettings cs;
-  cs.range_rad = o.range_deg * std::numbers::pi / 180.0;
-  cs.points = o.points;
-  cs.settle_s = o.settle_s;
-  cs.save = o.save;
   const std::vector<DeviceJointFit> fits = calibrate_device(drv, cs);
   for (std::size_t j = 0; j < fits.size(); ++j)
     std::printf("joint %zu: pulse = %.2f ticks/rad · θ + %.2f ticks (was %.2f, %.2f)\n", j,
@@ -138,11 +151,17 @@ void add_firmware_commands(CLI::App& app, std::function<int()>& run) {
   auto co = std::make_shared<CalibrateOptions>();
   CLI::App* c = app.add_subcommand("calibrate", "fit each joint's PWM = m·θ + c and save it");
   c->add_option("--port", co->port, "the board's port (or a HIL pty)");
-  c->add_option("--sim", co->sim, "instead: calibrate simulated as-built units of this robot");
+  auto* sim = c->add_option("--sim", co->sim, "instead: calibrate simulated as-built units");
+  c->add_option("--hil", co->hil,
+                "instead: calibrate a drawn unit of this robot on the firmware "
+                "in the emulator")
+      ->excludes(sim);
+  c->add_option("--unit", co->unit, "--hil: which unit of the family, from 1 (default 1)");
+  c->add_option("--firmware", co->firmware, "--hil: the firmware's ELF (default: the built one)");
   c->add_option("--units", co->units, "--sim: units drawn (default 5)");
-  c->add_option("--seed", co->seed, "--sim: the units' seed (default 1)");
-  c->add_option("--poses", co->poses, "--sim: test poses per unit (default 10)");
-  c->add_option("--json", co->json, "--sim: write the results as JSON");
+  c->add_option("--seed", co->seed, "--sim, --hil: the units' seed (default 1)");
+  c->add_option("--poses", co->poses, "--sim, --hil: test poses per unit (default 10)");
+  c->add_option("--json", co->json, "--sim, --hil: write the results as JSON");
   c->add_option("--plan", co->plan, "--sim: also execute this plan file for the place errors");
   c->add_option("--save-dir", co->save_dir, "--sim: write each unit's calibration file here");
   c->add_option("--baud", co->baud, "baud rate (1000000)");

@@ -646,6 +646,11 @@ std::uint16_t SerialDriver::last_pulse(int j) const {
   return impl_->state.joints[j].pulse;
 }
 
+DeviceStatus SerialDriver::device_status() const {
+  std::lock_guard<std::mutex> lock(impl_->m);
+  return {impl_->state.mode, impl_->state.faults};
+}
+
 bool SerialDriver::connected() const {
   std::lock_guard<std::mutex> lock(impl_->m);
   return impl_->have_hello && !impl_->link_lost;

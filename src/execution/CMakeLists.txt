@@ -2,7 +2,7 @@
 # safety monitor) built in one call, above the control layer and its drivers; the simulated arm
 # works among the objects of the scenario a plan was made from (armkit::task reads it).
 armkit_layer(execution
-  SOURCES rig.cpp soak.cpp as_built_rig.cpp
+  SOURCES rig.cpp soak.cpp as_built_rig.cpp emulator_calibration.cpp
   PUBLIC armkit::control armkit::drivers
   PRIVATE armkit::sim armkit::task armkit_io)
 # The emulator driver (the firmware in simavr on the simulated arm) when armkit::hil is built.

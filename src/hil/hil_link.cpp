@@ -170,6 +170,29 @@ bool HilLockstepDriver::on_write(const JointCommand& command, double period_s) {
   return true;
 }
 
+std::optional<std::vector<std::uint8_t>> HilLockstepDriver::command(std::uint8_t id,
+                                                                    std::uint8_t joint,
+                                                                    const std::uint8_t* args) {
+  std::vector<std::uint8_t> data(16);
+  if (link_.command(id, joint, args, data.data(),
+                    settings_.ack_timeout_s * settings_.command_attempts))
+    return data;
+  set_error("hil: COMMAND " + std::to_string(id) + " " +
+            (link_.last_nack() != 0 ? "refused (NACK " + std::to_string(link_.last_nack()) + ")"
+                                    : std::string("not answered")));
+  return std::nullopt;
+}
+
+std::uint16_t HilLockstepDriver::last_pulse(int j) const {
+  if (j < 0 || j >= proto::kJoints)
+    throw InvalidArgument("HilLockstepDriver::last_pulse: bad joint index");
+  return link_.state().joints[j].pulse;
+}
+
+DeviceStatus HilLockstepDriver::device_status() const {
+  return {link_.state().mode, link_.state().faults};
+}
+
 bool HilLockstepDriver::on_set_gripper(bool closed, double mass_kg, const Vec3& p_tip_com) {
   std::uint8_t args[16];
   gripper_args(closed ? settings_.gripper_closed : settings_.gripper_open, settings_.gripper_speed,

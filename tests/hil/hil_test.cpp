@@ -19,6 +19,7 @@
 #include "armkit/core/error.hpp"
 #include "armkit/drivers/device_calibration.hpp"
 #include "armkit/drivers/protocol.hpp"
+#include "armkit/drivers/serial_driver.hpp"
 #include "armkit/hil/avr_hil.hpp"
 #include "armkit/kinematics/chain.hpp"
 #include "armkit/model/load.hpp"
@@ -1337,7 +1338,7 @@ TEST(RealFirmware, CalibrationOverTheLinkFitsEachJoint) {
   cs.points = 3;
   cs.settle_s = 0.3;
   cs.save = false;
-  EXPECT_THROW(calibrate_device(drv, DeviceCalibrationSettings{0.35, 2, 0.3, false}),
+  EXPECT_THROW(calibrate_device(drv, DeviceCalibrationSettings{0.35, 2, 0.3, false, {}}),
                InvalidArgument);
   const std::vector<DeviceJointFit> fits = calibrate_device(drv, cs);
   ASSERT_EQ(fits.size(), 6u);

@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "armkit/control/hardware_interface.hpp"
+#include "armkit/drivers/device_driver.hpp"
 #include "armkit/drivers/protocol.hpp"
 
 namespace armkit {
@@ -149,7 +150,7 @@ void check_device_settings(const SerialDriverSettings& s, const std::string& who
 
 /// The serial hardware interface. Joint names come from the plan/model; the firmware must report
 /// the same joint count.
-class SerialDriver final : public HardwareInterface {
+class SerialDriver final : public DeviceDriver {
  public:
   /// `open`: how to open the link; empty opens `settings.port` as a SerialPort at `settings.baud`.
   SerialDriver(std::vector<std::string> joints, SerialDriverSettings settings,
@@ -160,12 +161,14 @@ class SerialDriver final : public HardwareInterface {
   /// Sends a COMMAND and waits for its ACK (retrying); returns the ACK data, or nullopt with
   /// last_error() set on NACK or timeout.
   std::optional<std::vector<std::uint8_t>> command(std::uint8_t command, std::uint8_t joint,
-                                                   const std::uint8_t* args = nullptr);
+                                                   const std::uint8_t* args) override;
+  using DeviceDriver::command;
   /// Sends HEARTBEATs only (no setpoints) — used to test the stream-loss behaviour.
   void pause_setpoints(bool paused) { paused_ = paused; }
   [[nodiscard]] LinkStats stats() const;
   /// The pulse width the firmware commands on joint j in the latest telemetry (0.5 µs ticks).
-  [[nodiscard]] std::uint16_t last_pulse(int j) const;
+  [[nodiscard]] std::uint16_t last_pulse(int j) const override;
+  [[nodiscard]] DeviceStatus device_status() const override;
   /// Latest telemetry age (s).
   [[nodiscard]] double telemetry_age_s() const;
   /// True while the link is up and the firmware has answered HELLO (false after a loss until a

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "armkit/control/hardware_interface.hpp"
+#include "armkit/drivers/device_driver.hpp"
 #include "armkit/drivers/protocol.hpp"
 #include "armkit/drivers/serial_driver.hpp"
 #include "armkit/hil/avr_hil.hpp"
@@ -70,7 +71,7 @@ using HilLockstepSettings = SerialDriverSettings;
 /// `SerialDriver` has them) and advances the MCU and the simulated arm by the period; read()
 /// gives the latest STATE's positions; truth() the simulated arm's. The rig and the arm are
 /// borrowed.
-class HilLockstepDriver final : public HardwareInterface {
+class HilLockstepDriver final : public DeviceDriver {
  public:
   /// @throws InvalidArgument unless `joints` has 6 names and the settings are in range.
   HilLockstepDriver(std::vector<std::string> joints, HilRig& rig, SimArm& arm,
@@ -78,6 +79,13 @@ class HilLockstepDriver final : public HardwareInterface {
   [[nodiscard]] const std::vector<std::string>& joint_names() const override { return joints_; }
   bool truth(TruthState& out) const override { return arm_.truth(out); }
   [[nodiscard]] HilLink& link() { return link_; }
+  /// COMMAND over the link, answered within `ack_timeout_s · command_attempts` of MCU time
+  /// (one attempt: the lockstep wire loses nothing unless `HilRig::set_link_faults` says so).
+  std::optional<std::vector<std::uint8_t>> command(std::uint8_t command, std::uint8_t joint,
+                                                   const std::uint8_t* args) override;
+  using DeviceDriver::command;
+  [[nodiscard]] std::uint16_t last_pulse(int j) const override;
+  [[nodiscard]] DeviceStatus device_status() const override;
   /// The firmware reported a following warning (0x400) since activate().
   [[nodiscard]] bool following_warning() const { return following_warning_; }
 
