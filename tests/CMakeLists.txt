@@ -442,6 +442,11 @@ armkit_cli_cases(60
     "run_as_built_unknown_calibration_exit_2|2|--calibration: expected kinematic, joints or none, got 'full'|run;${PICK_PLACE};--arm;as-built;--calibration;full"
     "run_as_built_serial_exit_2|2|the serial driver has no as-built unit|run;${PICK_PLACE};--arm;as-built;--driver;serial;--port;/dev/null"
     "plan_check_huge_time_limit_exit_2|2|huge_time_limit.yaml:16:37: planner.time_limit: must be in (0, 3600|plan;${PROJECT_SOURCE_DIR}/tests/data/huge_time_limit.yaml;--check")
+# Issue 24: `armkit calibrate --hil` (a drawn unit on the emulator) with bad options.
+armkit_cli_cases(0
+    "calibrate_hil_and_sim_exit_2|2|--sim excludes --hil|calibrate;--sim;${MEGA6_URDF};--hil;${MEGA6_URDF}"
+    "calibrate_hil_no_firmware_exit_2|2|no_such.elf: no firmware image|calibrate;--hil;${MEGA6_URDF};--firmware;${CMAKE_CURRENT_BINARY_DIR}/no_such.elf"
+    "calibrate_hil_no_servo_data_exit_2|2|no servos.yaml beside it|calibrate;--hil;${PROJECT_SOURCE_DIR}/tests/data/bad_parent.urdf;--firmware;${MEGA6_URDF}")
 # Issue 24: a scenario executed on a drawn as-built unit, calibrated as control-bench does.
 armkit_cli_cases(300
     "run_as_built_unit|0|the simulated arm is as-built unit 2 of|run;${PICK_PLACE};--arm;as-built;--unit;2;--controller;pid")
@@ -575,6 +580,15 @@ if(TARGET armkit_hil)
     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/hil_calibrate -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_calibrate.cmake)
   set_tests_properties(hil.calibrate PROPERTIES LABELS "firmware;hil" TIMEOUT 90 RUN_SERIAL TRUE
     PASS_REGULAR_EXPRESSION "fits within tolerance" FAIL_REGULAR_EXPRESSION "CMake Error")
+  # Issue 24: `armkit calibrate --hil` on a drawn unit, its JSON's errors before and after.
+  add_test(NAME hil.calibrate_unit COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+    -DROBOT=${PROJECT_SOURCE_DIR}/robots/mega6/mega6.urdf
+    -DFIRMWARE=${PROJECT_BINARY_DIR}/firmware/armkit_mega.elf
+    -DJSON=${CMAKE_CURRENT_BINARY_DIR}/hil_calibrate_unit.json
+    -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_calibrate_unit.cmake)
+  set_tests_properties(hil.calibrate_unit PROPERTIES LABELS "firmware;hil" TIMEOUT 240 RUN_SERIAL TRUE
+    PASS_REGULAR_EXPRESSION "calibrate --hil: PASS;skipped:" SKIP_REGULAR_EXPRESSION "skipped:"
+    FAIL_REGULAR_EXPRESSION "CMake Error")
   add_test(NAME hil.link_bench_port COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
     -DWORK=${CMAKE_CURRENT_BINARY_DIR}/hil_link_port -P ${PROJECT_SOURCE_DIR}/tests/cli/hil_link_bench.cmake)
   set_tests_properties(hil.link_bench_port PROPERTIES LABELS "bench;firmware;hil" TIMEOUT 90 RUN_SERIAL TRUE

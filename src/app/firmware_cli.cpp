@@ -7,13 +7,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <numbers>
 
 #include "armkit/core/error.hpp"
-#include "armkit/drivers/device_calibration.hpp"
-#include "armkit/drivers/serial_driver.hpp"
 #include "armkit/execution/emulator_calibration.hpp"
-#include "armkit/sim/calibration.hpp"
 #include "output_file.hpp"
 #include "robot_cli.hpp"
 
@@ -67,59 +63,13 @@ int firmware_flash(const FirmwareOptions& o) {
              : kJobFailed;
 }
 
-struct CalibrateOptions {
-  std::string port;
-  int baud = 1000000;
-  double range_deg = 60.0;
-  int points = 7;
-  double settle_s = 0.6;
-  bool save = true;
-  std::string sim, hil, firmware, json, save_dir, plan;  // drawn as-built units
-  int units = 5, poses = 10, unit = 1;
-  std::uint64_t seed = 1;
-};
-
-// --sim: the procedure on N simulated as-built units; --hil: one unit on the firmware in the
-// emulator. Errors before and after.
-int calibrate_drawn(const CalibrateOptions& o, const DeviceCalibrationSettings& cs) {
-  if (!o.json.empty()) check_writable(o.json);
-  std::string text, json;
-  if (!o.hil.empty()) {
-    const EmulatorCalibration r =
-        calibrate_on_emulator({.robot_file = o.hil,
-                               .firmware = built_firmware(o.firmware, ".elf"),
-                               .unit = o.unit,
-                               .seed = o.seed,
-                               .poses = o.poses,
-                               .sweep = cs});
-    text = r.table(), json = r.json();
-  } else {
-    const CalibrationStudy st =
-        calibration_study(o.sim, o.units, o.seed, o.poses, o.save_dir, {}, o.plan);
-    text = st.table(), json = st.json();
-  }
-  std::fputs(text.c_str(), stdout);
-  if (!o.json.empty()) write_file(o.json, json);
-  return kOk;
-}
-
-// The seed paper's calibration on the board (calibrate_device), its fits printed.
-int calibrate(const CalibrateOptions& o) {
-  const DeviceCalibrationSettings cs{
-      o.range_deg * std::numbers::pi / 180.0, o.points, o.settle_s, o.save, {}};
-  if (!o.sim.empty() || !o.hil.empty()) return calibrate_drawn(o, cs);
-  if (o.port.empty())
-    throw InvalidArgument("calibrate: give the port, --port /dev/ttyACM0, --sim or --hil ROBOT");
-  SerialDriverSettings ds;
-  ds.port = o.port;
-  ds.baud = o.baud;
-  SerialDriver drv({"j0", "j1", "j2", "j3", "j4", "j5"}, ds);
-  const std::vector<DeviceJointFit> fits = calibrate_device(drv, cs);
-  for (std::size_t j = 0; j < fits.size(); ++j)
-    std::printf("joint %zu: pulse = %.2f ticks/rad · θ + %.2f ticks (was %.2f, %.2f)\n", j,
-                fits[j].m, fits[j].c, fits[j].m_before, fits[j].c_before);
-  std::printf("calibrated 6 joints%s; servos released\n",
-              o.save ? ", saved to EEPROM" : " (not saved)");
+// `armkit calibrate`: the library's run_calibration, its text printed, its JSON written.
+int calibrate(CalibrationRequest q, const std::string& json) {
+  if (!json.empty()) check_writable(json);
+  if (!q.hil.empty()) q.firmware = built_firmware(q.firmware.string(), ".elf");
+  const CalibrationReport r = run_calibration(q);
+  std::fputs(r.text.c_str(), stdout);
+  if (!json.empty()) write_file(json, r.json);
   return kOk;
 }
 
@@ -148,7 +98,8 @@ void add_firmware_commands(CLI::App& app, std::function<int()>& run) {
   f->add_option("--programmer", fo->programmer, "avrdude programmer (wiring)");
   f->callback([fo, &run] { run = [fo] { return firmware_flash(*fo); }; });
 
-  auto co = std::make_shared<CalibrateOptions>();
+  auto co = std::make_shared<CalibrationRequest>();
+  auto json = std::make_shared<std::string>();
   CLI::App* c = app.add_subcommand("calibrate", "fit each joint's PWM = m·θ + c and save it");
   c->add_option("--port", co->port, "the board's port (or a HIL pty)");
   auto* sim = c->add_option("--sim", co->sim, "instead: calibrate simulated as-built units");
@@ -161,7 +112,7 @@ void add_firmware_commands(CLI::App& app, std::function<int()>& run) {
   c->add_option("--units", co->units, "--sim: units drawn (default 5)");
   c->add_option("--seed", co->seed, "--sim, --hil: the units' seed (default 1)");
   c->add_option("--poses", co->poses, "--sim, --hil: test poses per unit (default 10)");
-  c->add_option("--json", co->json, "--sim, --hil: write the results as JSON");
+  c->add_option("--json", *json, "--sim, --hil: write the results as JSON");
   c->add_option("--plan", co->plan, "--sim: also execute this plan file for the place errors");
   c->add_option("--save-dir", co->save_dir, "--sim: write each unit's calibration file here");
   c->add_option("--baud", co->baud, "baud rate (1000000)");
@@ -169,7 +120,7 @@ void add_firmware_commands(CLI::App& app, std::function<int()>& run) {
   c->add_option("--points", co->points, "setpoints per joint (default 7)");
   c->add_option("--settle", co->settle_s, "hold per setpoint before reading (s, default 0.6)");
   c->add_flag("!--no-save", co->save, "do not write the EEPROM");
-  c->callback([co, &run] { run = [co] { return calibrate(*co); }; });
+  c->callback([co, json, &run] { run = [co, json] { return calibrate(*co, *json); }; });
 }
 
 }  // namespace armkit::cli

@@ -10,6 +10,8 @@
 #include <system_error>
 
 #include "armkit/core/error.hpp"
+#include "armkit/drivers/serial_driver.hpp"
+#include "armkit/sim/calibration.hpp"
 #include "json.hpp"
 #ifdef ARMKIT_EXECUTION_WITH_HIL
 #include "armkit/core/random.hpp"
@@ -17,7 +19,6 @@
 #include "armkit/hil/hil_link.hpp"
 #include "armkit/kinematics/forward_kinematics.hpp"
 #include "armkit/model/load.hpp"
-#include "armkit/sim/calibration.hpp"
 #endif
 
 namespace armkit {
@@ -176,6 +177,44 @@ EmulatorCalibration calibrate_on_emulator(const EmulatorCalibrationSettings& set
   check_settings(settings);
   throw InvalidArgument("calibrate --hil: this armkit is built without armkit::hil");
 #endif
+}
+
+CalibrationReport run_calibration(const CalibrationRequest& q) {
+  const DeviceCalibrationSettings cs{q.range_deg * kDeg, q.points, q.settle_s, q.save, {}};
+  CalibrationReport out;
+  if (!q.hil.empty()) {
+    EmulatorCalibrationSettings es;
+    es.robot_file = q.hil;
+    es.firmware = q.firmware;
+    es.unit = q.unit;
+    es.seed = q.seed;
+    es.poses = q.poses;
+    es.sweep = cs;
+    const EmulatorCalibration r = calibrate_on_emulator(es);
+    return {r.table(), r.json()};
+  }
+  if (!q.sim.empty()) {
+    const CalibrationStudy st =
+        calibration_study(q.sim, q.units, q.seed, q.poses, q.save_dir, {}, q.plan);
+    return {st.table(), st.json()};
+  }
+  if (q.port.empty())
+    throw InvalidArgument("calibrate: give the port, --port /dev/ttyACM0, --sim or --hil ROBOT");
+  SerialDriverSettings ds;
+  ds.port = q.port;
+  ds.baud = q.baud;
+  SerialDriver drv({"j0", "j1", "j2", "j3", "j4", "j5"}, ds);
+  const std::vector<DeviceJointFit> fits = calibrate_device(drv, cs);
+  char buf[160];
+  for (std::size_t j = 0; j < fits.size(); ++j) {
+    std::snprintf(buf, sizeof buf,
+                  "joint %zu: pulse = %.2f ticks/rad · θ + %.2f ticks (was %.2f, %.2f)\n", j,
+                  fits[j].m, fits[j].c, fits[j].m_before, fits[j].c_before);
+    out.text += buf;
+  }
+  out.text += std::string("calibrated 6 joints") + (q.save ? ", saved to EEPROM" : " (not saved)") +
+              "; servos released\n";
+  return out;
 }
 
 std::string EmulatorCalibration::table() const {

@@ -62,6 +62,33 @@ struct EmulatorCalibration {
   [[nodiscard]] std::string json() const;
 };
 
+/// What `armkit calibrate` is asked: the board's calibration over a port, the calibration study
+/// on simulated units (`sim`, calibration_study in sim/calibration.hpp) or the calibration of one
+/// drawn unit on the firmware in the emulator (`hil`, `calibrate_on_emulator`).
+struct CalibrationRequest {
+  std::string port;                      ///< the board's port or a pty
+  int baud = 1000000;                    ///< with `port`
+  double range_deg = 60.0;               ///< the sweep's width per joint (port and hil)
+  int points = 7;                        ///< the sweep's stops per joint
+  double settle_s = 0.6;                 ///< hold at each stop (s)
+  bool save = true;                      ///< CAL_SAVE after CAL_SET (port and hil)
+  std::filesystem::path sim;             ///< the robot whose units the study draws
+  std::filesystem::path hil;             ///< the robot whose unit the emulator's arm is
+  std::filesystem::path firmware;        ///< hil: the firmware's ELF
+  std::filesystem::path save_dir, plan;  ///< sim: the calibration files' folder, a plan to run
+  int units = 5, poses = 10, unit = 1;   ///< sim: units; sim and hil: test poses; hil: the unit
+  std::uint64_t seed = 1;                ///< sim and hil: the family's seed
+};
+
+/// What a calibration printed and, for sim and hil, its JSON ("" over a port).
+struct CalibrationReport {
+  std::string text, json;
+};
+
+/// Runs `request`: over the port the fits (each joint's pulse line, new and as it was) are the
+/// text. @throws InvalidArgument without a port, sim or hil, and what the calibration throws.
+CalibrationReport run_calibration(const CalibrationRequest& request);
+
 /// Draws the unit, boots the firmware on it in the emulator (lockstep), measures the errors,
 /// calibrates (`calibrate_device` with the gauge) and measures them again.
 /// @throws InvalidArgument for settings out of range or a build without armkit::hil; FileError
