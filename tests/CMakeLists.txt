@@ -269,7 +269,7 @@ if(TARGET armkit_hil)
   # Issue 24: `calibrate_device` on the firmware driving a drawn as-built unit, errors before and
   # after (calibrate_on_emulator).
   armkit_test(armkit_hil_calibration_tests SOURCES hil/hil_calibration_test.cpp
-    LABELS "firmware;hil" LIBS armkit::execution)
+    LABELS "firmware;hil" LIBS armkit::execution armkit::task)
   target_compile_definitions(armkit_hil_calibration_tests PRIVATE
     ARMKIT_FIRMWARE_ELF="${PROJECT_BINARY_DIR}/firmware/armkit_mega.elf")
 endif()
@@ -446,7 +446,8 @@ armkit_cli_cases(60
 armkit_cli_cases(0
     "calibrate_hil_and_sim_exit_2|2|--sim excludes --hil|calibrate;--sim;${MEGA6_URDF};--hil;${MEGA6_URDF}"
     "calibrate_hil_no_firmware_exit_2|2|no_such.elf: no firmware image|calibrate;--hil;${MEGA6_URDF};--firmware;${CMAKE_CURRENT_BINARY_DIR}/no_such.elf"
-    "calibrate_hil_no_servo_data_exit_2|2|no servos.yaml beside it|calibrate;--hil;${PROJECT_SOURCE_DIR}/tests/data/bad_parent.urdf;--firmware;${MEGA6_URDF}")
+    "calibrate_hil_no_servo_data_exit_2|2|no servos.yaml beside it|calibrate;--hil;${PROJECT_SOURCE_DIR}/tests/data/bad_parent.urdf;--firmware;${MEGA6_URDF}"
+    "run_as_built_hil_kinematic_exit_2|2|the kinematic calibration needs --driver sim|run;${PROJECT_SOURCE_DIR}/scenarios/mega6/pick_place.yaml;--arm;as-built;--driver;hil;--calibration;kinematic;--firmware;${MEGA6_URDF}")
 # Issue 24: a scenario executed on a drawn as-built unit, calibrated as control-bench does.
 armkit_cli_cases(300
     "run_as_built_unit|0|the simulated arm is as-built unit 2 of|run;${PICK_PLACE};--arm;as-built;--unit;2;--controller;pid")

@@ -45,8 +45,10 @@ RigSettings rig_settings(const ExecuteOptions& o) {
   rs.baud = o.baud;
   rs.controller = controller_kind_from_string(o.controller);
   if (o.seed >= 0) rs.noise_seed = static_cast<std::uint64_t>(o.seed);
+  const bool hil = rs.driver == RigDriver::kEmulator;  // the firmware's sweep: joints at most
   if (o.arm == "as-built")
-    rs.as_built = RigUnit{o.unit.value_or(1), 1, o.calibration.value_or("kinematic")};
+    rs.as_built =
+        RigUnit{o.unit.value_or(1), 1, o.calibration.value_or(hil ? "joints" : "kinematic")};
   else if (o.arm != "nominal")
     throw InvalidArgument("execute: --arm: expected nominal or as-built, got '" + o.arm + "'");
   else if (o.unit || o.calibration)

@@ -15,16 +15,21 @@ namespace fs = std::filesystem;
 void check_rig_unit(const fs::path& robot_file, const RigSettings& settings) {
   if (!settings.as_built) return;
   const RigUnit& u = *settings.as_built;
-  if (settings.driver != RigDriver::kSim)
-    throw InvalidArgument(std::string("execute --arm as-built: the ") + to_string(settings.driver) +
-                          " driver has no as-built unit; use --driver sim");
+  if (settings.driver == RigDriver::kSerial)
+    throw InvalidArgument(
+        "execute --arm as-built: the serial driver has no as-built unit; use --driver sim or hil");
   if (u.unit < 1 || u.unit > 1000)
     throw InvalidArgument("execute --unit: expected 1..1000, got " + std::to_string(u.unit));
+  CalibrationLevel level = CalibrationLevel::kNone;
   try {
-    calibration_level_from_string(u.calibration);
+    level = calibration_level_from_string(u.calibration);
   } catch (const InvalidArgument& e) {
     throw InvalidArgument(std::string("execute --") + e.what());
   }
+  if (settings.driver == RigDriver::kEmulator && level == CalibrationLevel::kKinematic)
+    throw InvalidArgument(
+        "execute --arm as-built --driver hil: --calibration joints (the firmware's sweep, "
+        "calibrate_device) or none; the kinematic calibration needs --driver sim");
   std::error_code ec;
   for (const char* need : {"servos.yaml", "as_built.yaml"})
     if (!fs::is_regular_file(robot_file.parent_path() / need, ec))
@@ -60,6 +65,29 @@ SimSettings as_built_sim_settings(ExecutionRig& rig, const Plan& plan, const Rig
                 level == CalibrationLevel::kKinematic
                     ? " (the host runs the plan on its fitted model, compensated)"
                     : "");
+  rig.unit_note = note;
+  return a.settings;
+}
+
+SimSettings as_built_emulator_settings(ExecutionRig& rig, const Plan& plan,
+                                       const RigSettings& settings, const SimSettings& base) {
+  check_rig_unit(rig.robot_file, settings);
+  const RigUnit& u = *settings.as_built;
+  const fs::path spec_file = rig.robot_file.parent_path() / "as_built.yaml";
+  const AsBuiltSpec spec = load_as_built_spec(spec_file, rig.servos);
+  const AsBuiltArm a = as_built_arm(spec, rig.model, rig.servos, plan.joint_names, plan.tip_link,
+                                    u.seed, u.unit - 1, CalibrationLevel::kNone, base);
+  rig.truth_chain =
+      KinematicChain::extract(a.plant_model, plan.base_link, plan.tip_link, plan.X_tip_tcp);
+  const bool joints = calibration_level_from_string(u.calibration) == CalibrationLevel::kJoints;
+  if (!joints) rig.start_tolerance_rad = 10.0 * std::numbers::pi / 180.0;
+  char note[512];
+  std::snprintf(note, sizeof note,
+                "the emulator's simulated arm is as-built unit %d of %s (seed %llu), calibration: "
+                "%s",
+                u.unit, spec_file.string().c_str(), static_cast<unsigned long long>(u.seed),
+                joints ? "joints (the firmware's sweep with an angle gauge, written with CAL_SET)"
+                       : "none (the firmware's nominal calibration)");
   rig.unit_note = note;
   return a.settings;
 }

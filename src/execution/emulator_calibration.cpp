@@ -12,6 +12,7 @@
 #include "armkit/core/error.hpp"
 #include "armkit/drivers/serial_driver.hpp"
 #include "armkit/sim/calibration.hpp"
+#include "as_built_rig.hpp"
 #include "json.hpp"
 #ifdef ARMKIT_EXECUTION_WITH_HIL
 #include "armkit/core/random.hpp"
@@ -58,6 +59,53 @@ double normal(SplitMix64& rng) {
   return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
 }
 
+// Ramps the setpoint from `from` to `q` (smoothstep at 0.6 rad/s at most, at least 0.5 s) and
+// holds `q` for `hold_s`; `what` names the move in an error.
+void ramp_and_hold(HilLockstepDriver& drv, const VecX& from, const VecX& q, double hold_s,
+                   const std::string& what) {
+  constexpr double dt = 0.01;
+  const double ramp_s = std::max(0.5, (q - from).cwiseAbs().maxCoeff() / 0.6);
+  JointState js;
+  JointCommand cmd;
+  for (double t = dt; t < ramp_s + hold_s; t += dt) {
+    const double s = std::min(1.0, t / ramp_s);
+    cmd.position = from + (s * s * (3.0 - 2.0 * s)) * (q - from);
+    if (!drv.read(js) || !drv.write(cmd, dt)) throw Error(what + ": " + drv.last_error());
+  }
+}
+
+}  // namespace
+
+std::vector<DeviceJointFit> detail::calibrate_with_gauge(HilRig& mcu, SimArm& arm,
+                                                         const std::vector<std::string>& joints,
+                                                         DeviceCalibrationSettings sweep,
+                                                         double gauge_sd_deg,
+                                                         std::uint64_t gauge_seed) {
+  HilLockstepDriver drv(joints, mcu, arm);
+  SplitMix64 rng{gauge_seed * 0x9e3779b97f4a7c15ull + 11};
+  TruthState truth;
+  sweep.reference = [&](int j) {
+    arm.truth(truth);
+    return truth.position[j] + gauge_sd_deg * kDeg * normal(rng);
+  };
+  return calibrate_device(drv, sweep);
+}
+
+void detail::move_emulated_arm(HilRig& mcu, SimArm& arm, const std::vector<std::string>& joints,
+                               const VecX& q) {
+  HilLockstepSettings ds;
+  ds.device_control = proto::kControlPid;
+  HilLockstepDriver drv(joints, mcu, arm, ds);
+  drv.configure();
+  drv.activate();
+  JointState js;
+  if (!drv.read(js)) throw Error("hil: " + drv.last_error());
+  ramp_and_hold(drv, js.position, q, 0.5, "moving to the start");
+  drv.deactivate();
+}
+
+namespace {
+
 // The arm, the firmware and the chains the errors are computed on.
 struct Bench {
   std::vector<std::string> joints;
@@ -74,25 +122,18 @@ DevicePoseErrors measure(HilRig& mcu, SimArm& arm, const Bench& b, std::uint8_t 
   HilLockstepDriver drv(b.joints, mcu, arm, ds);
   drv.configure();
   drv.activate();
-  constexpr double dt = 0.01;
   JointState js;
   if (!drv.read(js)) throw Error("calibrate --hil: " + drv.last_error());
   VecX from = js.position;
-  JointCommand cmd;
   TruthState truth;
   ChainWorkspace ws_nom(*b.nominal), ws_plant(*b.plant);
   DevicePoseErrors e;
   double sq = 0.0;
   for (const VecX& q : b.poses) {
-    const double ramp_s = std::max(0.5, (q - from).cwiseAbs().maxCoeff() / 0.6);
-    for (double t = dt; t < ramp_s + b.hold_s; t += dt) {
-      const double s = std::min(1.0, t / ramp_s);
-      cmd.position = from + (s * s * (3.0 - 2.0 * s)) * (q - from);
-      if (!drv.read(js) || !drv.write(cmd, dt))
-        throw Error("calibrate --hil: test pose " + std::to_string(&q - b.poses.data() + 1) +
-                    " under " + (control == proto::kControlPid ? "PID" : "open loop") + ": " +
-                    drv.last_error());
-    }
+    const std::string what = "calibrate --hil: test pose " +
+                             std::to_string(&q - b.poses.data() + 1) + " under " +
+                             (control == proto::kControlPid ? "PID" : "open loop");
+    ramp_and_hold(drv, from, q, b.hold_s, what);
     arm.truth(truth);
     const VecX err = truth.position - q;
     sq += err.squaredNorm();
@@ -140,22 +181,13 @@ EmulatorCalibration run(const EmulatorCalibrationSettings& s) {
   HilRig mcu(s.firmware, arm);
   r.open_before = measure(mcu, arm, b, proto::kControlOpenLoop);
   r.pid_before = measure(mcu, arm, b, proto::kControlPid);
-  {
-    HilLockstepDriver drv(b.joints, mcu, arm);
-    DeviceCalibrationSettings cs = s.sweep;
-    SplitMix64 rng{s.gauge_seed * 0x9e3779b97f4a7c15ull + 11};
-    TruthState truth;
-    cs.reference = [&](int j) {
-      arm.truth(truth);
-      return truth.position[j] + s.gauge_sd_deg * kDeg * normal(rng);
-    };
-    try {
-      r.fits = calibrate_device(drv, cs);
-    } catch (const InvalidArgument&) {
-      throw;
-    } catch (const Error& e) {
-      throw Error(std::string("calibrate --hil: the sweep: ") + e.what());
-    }
+  try {
+    r.fits =
+        detail::calibrate_with_gauge(mcu, arm, b.joints, s.sweep, s.gauge_sd_deg, s.gauge_seed);
+  } catch (const InvalidArgument&) {
+    throw;
+  } catch (const Error& e) {
+    throw Error(std::string("calibrate --hil: the sweep: ") + e.what());
   }
   r.open_after = measure(mcu, arm, b, proto::kControlOpenLoop);
   r.pid_after = measure(mcu, arm, b, proto::kControlPid);

@@ -90,7 +90,7 @@ struct Emulator {
   std::string pty;  // real time: the emulator's pty; lockstep: ""
 };
 
-std::shared_ptr<Emulator> start_emulator(const ExecutionRig& rig, const Plan& plan,
+std::shared_ptr<Emulator> start_emulator(ExecutionRig& rig, const Plan& plan,
                                          const RigSettings& settings, const SimWorld& world) {
 #ifdef ARMKIT_EXECUTION_WITH_HIL
   std::error_code ec;
@@ -100,6 +100,7 @@ std::shared_ptr<Emulator> start_emulator(const ExecutionRig& rig, const Plan& pl
   auto emu = std::make_shared<Emulator>();
   SimSettings ss;
   if (settings.noise_seed) ss.noise_seed = *settings.noise_seed;
+  if (settings.as_built) ss = detail::as_built_emulator_settings(rig, plan, settings, ss);
   emu->arm =
       std::make_unique<SimArm>(rig.model, rig.servos, plan.joint_names, plan.tip_link, ss, world);
   emu->arm->set_positions(plan.segments.front().trajectory.knot_position(0));
@@ -110,6 +111,15 @@ std::shared_ptr<Emulator> start_emulator(const ExecutionRig& rig, const Plan& pl
   HilSettings hs;
   hs.on_gripper = sim_arm_gripper(*emu->arm, hil_gripper_loads(plan));
   emu->mcu = std::make_unique<HilRig>(settings.firmware, *emu->arm, hs);
+  // A drawn unit calibrated on the firmware before anything runs (not saved to the EEPROM).
+  if (settings.as_built && settings.as_built->calibration == "joints") {
+    DeviceCalibrationSettings cs;
+    cs.save = false;
+    detail::calibrate_with_gauge(*emu->mcu, *emu->arm, plan.joint_names, cs, 0.2, 1);
+    // The unit stands where the nominal pulses put it: back to the start, as now calibrated.
+    detail::move_emulated_arm(*emu->mcu, *emu->arm, plan.joint_names,
+                              plan.segments.front().trajectory.knot_position(0));
+  }
   if (settings.emulator_realtime) emu->pty = emu->mcu->start_realtime();
   return emu;
 #else

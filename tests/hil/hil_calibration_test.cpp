@@ -9,10 +9,15 @@
 
 #include "armkit/core/error.hpp"
 #include "armkit/execution/emulator_calibration.hpp"
+#include "armkit/execution/rig.hpp"
+#include "armkit/task/pick_place.hpp"
+#include "armkit/task/scenario.hpp"
 #include "test_support.hpp"
 
 namespace armkit {
 namespace {
+
+constexpr double kPi = 3.14159265358979323846;
 
 #define REQUIRE_REAL_FW()                                \
   const std::filesystem::path elf = ARMKIT_FIRMWARE_ELF; \
@@ -52,6 +57,41 @@ TEST(HilCalibration, TheFitOnTheFirmwareCutsTheDrawnUnitsJointError) {
     if (std::abs(f.adc_d - f.adc_d_before) > 2.0) ++pot_lines_moved;
   EXPECT_GE(pot_lines_moved, 3);  // the horn offsets move the pots' zeros
   EXPECT_NE(r.json().find("\"armkit_emulator_calibration\""), std::string::npos);
+}
+
+// make_rig on the emulator with a drawn unit, calibrated on the firmware (--calibration joints):
+// the unit first stands where the nominal pulses put it (several degrees off the plan's start);
+// after the sweep the rig moves it back, so that the execution's start check passes and the
+// firmware's reading agrees with the truth.
+TEST(HilCalibration, TheEmulatorsArmIsTheDrawnUnitCalibratedAtThePlansStart) {
+  REQUIRE_REAL_FW();
+  const auto file = test::source_dir() / "scenarios/mega6/pick_place.yaml";
+  Plan plan = plan_scenario(load_scenario(file), {});
+  plan.source = file.string();
+  RigSettings rs;
+  rs.driver = RigDriver::kEmulator;
+  rs.firmware = elf;
+  rs.controller = ControllerKind::kPid;
+  rs.as_built = RigUnit{2, 1, "joints"};
+  ExecutionRig rig = make_rig(plan, rs);
+  EXPECT_NE(rig.unit_note.find("as-built unit 2"), std::string::npos) << rig.unit_note;
+  ASSERT_TRUE(rig.truth_chain);
+  ASSERT_NE(rig.simulated_arm, nullptr);
+  rig.hardware->configure();
+  rig.hardware->activate();
+  JointState js;
+  ASSERT_TRUE(rig.hardware->read(js)) << rig.hardware->last_error();
+  TruthState truth;
+  ASSERT_TRUE(rig.hardware->truth(truth));
+  const VecX start = plan.segments.front().trajectory.knot_position(0);
+  for (int j = 0; j < 6; ++j) {
+    EXPECT_NEAR(truth.position[j], start[j], 1.5 * kPi / 180) << "joint " << j;
+    EXPECT_NEAR(js.position[j], truth.position[j], 1.5 * kPi / 180) << "joint " << j;
+  }
+  rig.hardware->deactivate();
+  RigSettings kinematic = rs;
+  kinematic.as_built->calibration = "kinematic";
+  EXPECT_THROW(make_rig(plan, kinematic), InvalidArgument);
 }
 
 TEST(HilCalibration, BadSettingsAreRefused) {

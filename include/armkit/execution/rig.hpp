@@ -81,8 +81,11 @@ struct RigSettings {
   /// The safety monitor trips at this factor times the model's velocity limit (1.25: 25 % above
   /// the limit the planner timed against).
   double velocity_margin = 1.25;
-  /// sim: run on this as-built unit (needs servos.yaml and as_built.yaml beside the robot file);
-  /// unset: the nominal arm.
+  /// Sim and emulator: run on this as-built unit (needs servos.yaml and as_built.yaml beside the
+  /// robot file); unset: the nominal arm. In the emulator the firmware converts with its own
+  /// calibration: "none" leaves its nominal one, "joints" runs `calibrate_device` on the unit
+  /// first (an angle gauge on each link as the reference, not saved to the EEPROM); "kinematic"
+  /// needs the sim driver.
   std::optional<RigUnit> as_built;
 };
 
@@ -138,9 +141,9 @@ std::filesystem::path find_robot_file(const Plan& plan);
 
 /// What executing on `robot_file` with `settings` needs, checked before any planning: the servo
 /// data (servos.yaml beside the robot file) for the serial and emulator drivers, the firmware for
-/// the emulator, a port for serial; for an as-built unit the sim driver, servos.yaml and
-/// as_built.yaml, a unit in 1..1000 and a known calibration. @throws FileError or InvalidArgument
-/// as `make_rig` would.
+/// the emulator, a port for serial; for an as-built unit the sim or the emulator driver,
+/// servos.yaml and as_built.yaml, a unit in 1..1000 and a known calibration (not kinematic in the
+/// emulator). @throws FileError or InvalidArgument as `make_rig` would.
 void check_execution_needs(const std::filesystem::path& robot_file, const RigSettings& settings);
 
 /// Builds the rig for `plan`. The serial driver connects when the execution activates it.
