@@ -1,4 +1,4 @@
-// `armkit firmware build|flash`, `armkit calibrate --port P | --sim ROBOT`.
+// `armkit firmware build|flash`, `armkit calibrate --port P | --sim ROBOT | --hil ROBOT`.
 
 #include "firmware_cli.hpp"
 
@@ -7,11 +7,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <numbers>
 
 #include "armkit/core/error.hpp"
-#include "armkit/drivers/device_calibration.hpp"
-#include "armkit/sim/calibration.hpp"
+#include "armkit/execution/emulator_calibration.hpp"
 #include "output_file.hpp"
 #include "robot_cli.hpp"
 
@@ -65,48 +63,13 @@ int firmware_flash(const FirmwareOptions& o) {
              : kJobFailed;
 }
 
-struct CalibrateOptions {
-  std::string port;
-  int baud = 1000000;
-  double range_deg = 60.0;
-  int points = 7;
-  double settle_s = 0.6;
-  bool save = true;
-  std::string sim, json, save_dir, plan;  // the study on simulated as-built units
-  int units = 5, poses = 10;
-  std::uint64_t seed = 1;
-};
-
-// The calibration procedure run on N simulated as-built units, errors before and after.
-int calibrate_sim(const CalibrateOptions& o) {
-  if (!o.json.empty()) check_writable(o.json);
-  const CalibrationStudy st =
-      calibration_study(o.sim, o.units, o.seed, o.poses, o.save_dir, {}, o.plan);
-  std::fputs(st.table().c_str(), stdout);
-  if (!o.json.empty()) write_file(o.json, st.json());
-  return kOk;
-}
-
-// The seed paper's calibration on the board (calibrate_device), its fits printed.
-int calibrate(const CalibrateOptions& o) {
-  if (!o.sim.empty()) return calibrate_sim(o);
-  if (o.port.empty())
-    throw InvalidArgument("calibrate: give the port, --port /dev/ttyACM0, or --sim ROBOT");
-  SerialDriverSettings ds;
-  ds.port = o.port;
-  ds.baud = o.baud;
-  SerialDriver drv({"j0", "j1", "j2", "j3", "j4", "j5"}, ds);
-  DeviceCalibrationSettings cs;
-  cs.range_rad = o.range_deg * std::numbers::pi / 180.0;
-  cs.points = o.points;
-  cs.settle_s = o.settle_s;
-  cs.save = o.save;
-  const std::vector<DeviceJointFit> fits = calibrate_device(drv, cs);
-  for (std::size_t j = 0; j < fits.size(); ++j)
-    std::printf("joint %zu: pulse = %.2f ticks/rad · θ + %.2f ticks (was %.2f, %.2f)\n", j,
-                fits[j].m, fits[j].c, fits[j].m_before, fits[j].c_before);
-  std::printf("calibrated 6 joints%s; servos released\n",
-              o.save ? ", saved to EEPROM" : " (not saved)");
+// `armkit calibrate`: the library's run_calibration, its text printed, its JSON written.
+int calibrate(CalibrationRequest q, const std::string& json) {
+  if (!json.empty()) check_writable(json);
+  if (!q.hil.empty()) q.firmware = built_firmware(q.firmware.string(), ".elf");
+  const CalibrationReport r = run_calibration(q);
+  std::fputs(r.text.c_str(), stdout);
+  if (!json.empty()) write_file(json, r.json);
   return kOk;
 }
 
@@ -135,14 +98,21 @@ void add_firmware_commands(CLI::App& app, std::function<int()>& run) {
   f->add_option("--programmer", fo->programmer, "avrdude programmer (wiring)");
   f->callback([fo, &run] { run = [fo] { return firmware_flash(*fo); }; });
 
-  auto co = std::make_shared<CalibrateOptions>();
+  auto co = std::make_shared<CalibrationRequest>();
+  auto json = std::make_shared<std::string>();
   CLI::App* c = app.add_subcommand("calibrate", "fit each joint's PWM = m·θ + c and save it");
   c->add_option("--port", co->port, "the board's port (or a HIL pty)");
-  c->add_option("--sim", co->sim, "instead: calibrate simulated as-built units of this robot");
+  auto* sim = c->add_option("--sim", co->sim, "instead: calibrate simulated as-built units");
+  c->add_option("--hil", co->hil,
+                "instead: calibrate a drawn unit of this robot on the firmware "
+                "in the emulator")
+      ->excludes(sim);
+  c->add_option("--unit", co->unit, "--hil: which unit of the family, from 1 (default 1)");
+  c->add_option("--firmware", co->firmware, "--hil: the firmware's ELF (default: the built one)");
   c->add_option("--units", co->units, "--sim: units drawn (default 5)");
-  c->add_option("--seed", co->seed, "--sim: the units' seed (default 1)");
-  c->add_option("--poses", co->poses, "--sim: test poses per unit (default 10)");
-  c->add_option("--json", co->json, "--sim: write the results as JSON");
+  c->add_option("--seed", co->seed, "--sim, --hil: the units' seed (default 1)");
+  c->add_option("--poses", co->poses, "--sim, --hil: test poses per unit (default 10)");
+  c->add_option("--json", *json, "--sim, --hil: write the results as JSON");
   c->add_option("--plan", co->plan, "--sim: also execute this plan file for the place errors");
   c->add_option("--save-dir", co->save_dir, "--sim: write each unit's calibration file here");
   c->add_option("--baud", co->baud, "baud rate (1000000)");
@@ -150,7 +120,7 @@ void add_firmware_commands(CLI::App& app, std::function<int()>& run) {
   c->add_option("--points", co->points, "setpoints per joint (default 7)");
   c->add_option("--settle", co->settle_s, "hold per setpoint before reading (s, default 0.6)");
   c->add_flag("!--no-save", co->save, "do not write the EEPROM");
-  c->callback([co, &run] { run = [co] { return calibrate(*co); }; });
+  c->callback([co, json, &run] { run = [co, json] { return calibrate(*co, *json); }; });
 }
 
 }  // namespace armkit::cli
