@@ -46,10 +46,13 @@ void build_image(const Settings& s, uint8_t* image) {
 
 bool parse_image(const uint8_t* image, Settings& s) {
   const bool v1 = image[0] == 1 && crc_matches(image, kV1CrcOffset);
-  bool ok = (v1 || (image[0] == kGainsVersion && crc_matches(image, kCrcOffset))) &&
+  // Versions 1 and 2 kept kv as an i32, whose upper half (kr's place now) was 0.
+  const bool v2 = image[0] == 2 && crc_matches(image, kCrcOffset);
+  bool ok = (v1 || v2 || (image[0] == kGainsVersion && crc_matches(image, kCrcOffset))) &&
             image[1] <= proto::kControlHybrid;
   for (uint8_t j = 0; ok && j < kJoints; ++j) {
     s.gains[j] = proto::unpack_gains(&image[2 + 16 * j]);
+    if (v1 || v2) s.gains[j].kr = default_gains(j).kr;
     s.following[j] = v1 ? safety::default_following()
                         : proto::unpack_following(&image[kFollowingOffset + 16 * j]);
     ok = gains_valid(s.gains[j]) && safety::following_valid(s.following[j]);

@@ -11,7 +11,9 @@
 /// | 322 | 2 | CRC-16/CCITT-FALSE of bytes 128..321, little-endian |
 ///
 /// A version-1 image (no following windows, its CRC at 226) still gives its gains and mode, with
-/// the default following windows (safety::default_following). An erased or corrupt image
+/// the default following windows (safety::default_following). Version 3 added kr (the PID's
+/// reference half of Kd·de/dt) in the upper half of version 2's i32 kv: a version-1 or -2 image
+/// gives its gains with the default kr. An erased or corrupt image
 /// (version, CRC, a mode, gain or window out of range) gives the defaults (joint_control.hpp's
 /// default_gains, hybrid) and fault 0x200 until a GAINS_SAVE succeeds. Saved one byte per write
 /// cycle from the main loop by calibration.hpp's writer.
@@ -27,7 +29,7 @@ namespace gains_store {
 
 /// EEPROM address and layout version of the image.
 constexpr uint16_t kAddress = 128;
-constexpr uint8_t kGainsVersion = 2;
+constexpr uint8_t kGainsVersion = 3;
 /// Bytes of the image: version, mode, 6 joints × 16 gains, 6 joints × 16 following, CRC.
 constexpr uint8_t kImageSize = 2 + kJoints * 32 + 2;
 

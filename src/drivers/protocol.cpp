@@ -336,7 +336,6 @@ int32_t Calibration::*const kCalibrationFields[4] = {&Calibration::pwm_m, &Calib
                                                      &Calibration::adc_k, &Calibration::adc_d};
 int32_t Limits::*const kLimitsFields[4] = {&Limits::min, &Limits::max, &Limits::vmax,
                                            &Limits::following};
-int32_t Gains::*const kGainsFields[4] = {&Gains::kp, &Gains::ki, &Gains::kd, &Gains::kv};
 
 template <class Record>
 void pack_i32x4(const Record& record, int32_t Record::*const (&fields)[4], uint8_t out[16]) {
@@ -370,12 +369,30 @@ Limits unpack_limits(const uint8_t in[16]) {
   return unpack_i32x4(in, kLimitsFields);
 }
 
+namespace {
+int16_t saturate_i16(int32_t v) {
+  return static_cast<int16_t>(v < -32768 ? -32768 : (v > 32767 ? 32767 : v));
+}
+}  // namespace
+
 void pack_gains(const Gains& gains, uint8_t out[16]) {
-  pack_i32x4(gains, kGainsFields, out);
+  uint8_t* p = out;
+  put_i32(p, gains.kp);
+  put_i32(p, gains.ki);
+  put_i32(p, gains.kd);
+  put_i16(p, saturate_i16(gains.kv));
+  put_i16(p, saturate_i16(gains.kr));
 }
 
 Gains unpack_gains(const uint8_t in[16]) {
-  return unpack_i32x4(in, kGainsFields);
+  const uint8_t* p = in;
+  Gains g;
+  g.kp = get_i32(p);
+  g.ki = get_i32(p);
+  g.kd = get_i32(p);
+  g.kv = get_i16(p);
+  g.kr = get_i16(p);
+  return g;
 }
 
 void pack_following(const Following& f, uint8_t out[16]) {

@@ -428,16 +428,25 @@ TEST(Protocol, EmptyAndSmallBodies) {
 }
 
 TEST(Protocol, GainsAndGripperPacking) {
-  const Gains g{19661, 6 * 65536, -1311, 0x7FFFFFFF};
+  const Gains g{19661, 6 * 65536, -1311, 655, 1311};
   uint8_t b[16];
   pack_gains(g, b);
   EXPECT_EQ(Bytes(b, b + 16), (Bytes{0xCD, 0x4C, 0x00, 0x00, 0x00, 0x00, 0x06, 0x00, 0xE1, 0xFA,
-                                     0xFF, 0xFF, 0xFF, 0xFF, 0xFF, 0x7F}));
+                                     0xFF, 0xFF, 0x8F, 0x02, 0x1F, 0x05}));
   const Gains back = unpack_gains(b);
   EXPECT_EQ(back.kp, g.kp);
   EXPECT_EQ(back.ki, g.ki);
   EXPECT_EQ(back.kd, g.kd);
   EXPECT_EQ(back.kv, g.kv);
+  EXPECT_EQ(back.kr, g.kr);
+  // kv and kr are 16 bits: beyond that they saturate, so an invalid gain stays invalid.
+  pack_gains(Gains{0, 0, 0, 0x7FFFFFFF, -100000}, b);
+  EXPECT_EQ(unpack_gains(b).kv, 32767);
+  EXPECT_EQ(unpack_gains(b).kr, -32768);
+  // The 4-field layout (kv an i32): a kv within its range reads the same, with kr 0.
+  const Bytes old{0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0x8F, 0x02, 0x00, 0x00};
+  EXPECT_EQ(unpack_gains(old.data()).kv, 655);
+  EXPECT_EQ(unpack_gains(old.data()).kr, 0);
   std::memset(b, 0xAA, sizeof b);
   pack_gripper(GripperCommand{10000, 50000}, b);
   EXPECT_EQ(Bytes(b, b + 16), (Bytes{0x10, 0x27, 0x50, 0xC3, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0}))

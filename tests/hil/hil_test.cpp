@@ -869,6 +869,33 @@ TEST(HilRealFirmware, TheFollowingWindowAndItsReactionArePerController) {
     ASSERT_EQ(r.type, proto::kAck);
     EXPECT_EQ(proto::unpack_following(r.body.ack.data).window[proto::kControlPid], 174533);
   }
+  {
+    // A version-2 image (kv an i32, no kr): its gains load with the default kr, the PID's
+    // reference half of Kd·de/dt.
+    std::vector<std::uint8_t> v2(196, 0);
+    v2[0] = 2;
+    v2[1] = proto::kControlPid;
+    for (int j = 0; j < 6; ++j) {
+      proto::pack_gains(gains_of(0.2, 3.0, 0.0, 0.01), &v2[2 + 16 * j]);
+      proto::pack_following({{261799, 174533, 174533}, 1}, &v2[98 + 16 * j]);
+    }
+    const std::uint16_t crc = proto::crc16(v2.data(), 194);
+    v2[194] = static_cast<std::uint8_t>(crc);
+    v2[195] = static_cast<std::uint8_t>(crc >> 8);
+    auto arm = make_arm();
+    HilRig dut(elf, *arm);
+    dut.write_eeprom(128, v2);
+    FirmwareHost host(dut);
+    ASSERT_TRUE(host.run(0.05));
+    EXPECT_EQ(host.state.faults & proto::kFaultGains, 0);
+    EXPECT_EQ(host.state.control, proto::kControlPid);
+    const proto::Message r = host.command(proto::kGainsGet, 4);
+    ASSERT_EQ(r.type, proto::kAck);
+    const proto::Gains g = proto::unpack_gains(r.body.ack.data);
+    EXPECT_EQ(g.kp, gains_of(0.2, 3.0, 0.0, 0.01).kp);
+    EXPECT_EQ(g.kv, gains_of(0.2, 3.0, 0.0, 0.01).kv);
+    EXPECT_EQ(g.kr, 1311) << "0.02 s";
+  }
 }
 
 // --- Faults of the pots and the link with the real firmware (docs/reliability.md) ---
@@ -992,7 +1019,7 @@ proto::Gains gains_of(double kp, double ki, double kd, double kv) {
   return proto::Gains{static_cast<std::int32_t>(std::lround(kp * 65536)),
                       static_cast<std::int32_t>(std::lround(ki * 65536)),
                       static_cast<std::int32_t>(std::lround(kd * 65536)),
-                      static_cast<std::int32_t>(std::lround(kv * 65536))};
+                      static_cast<std::int32_t>(std::lround(kv * 65536)), 0};
 }
 
 // Holds every joint at 0.1 rad for 1.5 s with 6 N·m of load on the shoulder; returns the
@@ -1091,7 +1118,8 @@ TEST(HilRealFirmware, TheDerivativeActsOnTheFilteredMeasurement) {
 // saved EEPROM), and a corrupted image gives the defaults and fault 0x200.
 TEST(HilRealFirmware, GainsRoundTripThroughTheEeprom) {
   REQUIRE_REAL_FW();
-  const proto::Gains mine = gains_of(0.25, 4.0, 0.01, 0.02);
+  proto::Gains mine = gains_of(0.25, 4.0, 0.01, 0.02);
+  mine.kr = 983;  // 0.015 s
   std::vector<std::uint8_t> image;
   {
     auto arm = make_arm();
@@ -1105,6 +1133,7 @@ TEST(HilRealFirmware, GainsRoundTripThroughTheEeprom) {
     const proto::Gains d = proto::unpack_gains(r.body.ack.data);
     EXPECT_EQ(d.kp, 19661);  // 0.3
     EXPECT_EQ(d.kd, 1311);   // 0.02 s on the shoulder
+    EXPECT_EQ(d.kr, 1311);   // and the PID's reference half, 0.02 s
     EXPECT_EQ(
         host.command_with(proto::kGainsSet, 3,
                           [](std::uint8_t* a) { proto::pack_gains(gains_of(1.5, 0, 0, 0), a); })
@@ -1130,7 +1159,7 @@ TEST(HilRealFirmware, GainsRoundTripThroughTheEeprom) {
     host.run(0.03);
     EXPECT_EQ(host.state.faults & proto::kFaultGains, 0);
     image = dut.eeprom(128, 196);
-    EXPECT_EQ(image[0], 2) << "layout version 2: gains and following windows";
+    EXPECT_EQ(image[0], 3) << "layout version 3: gains with kr and following windows";
   }
   for (const bool corrupt : {false, true}) {
     auto arm = make_arm();
@@ -1148,6 +1177,7 @@ TEST(HilRealFirmware, GainsRoundTripThroughTheEeprom) {
       EXPECT_EQ(g.ki, mine.ki);
       EXPECT_EQ(g.kd, mine.kd);
       EXPECT_EQ(g.kv, mine.kv);
+      EXPECT_EQ(g.kr, mine.kr);
       EXPECT_EQ(host.state.control, proto::kControlPid);
       EXPECT_EQ(host.state.faults & proto::kFaultGains, 0);
     } else {

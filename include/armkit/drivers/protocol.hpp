@@ -194,8 +194,11 @@ struct Limits {
 struct Gains {
   int32_t kp;  ///< rad of command per rad of error, [0, 1)
   int32_t ki;  ///< 1/s, [0, 50]
-  int32_t kd;  ///< s, on the filtered measurement, [0, 0.1]
+  /// s, [0, 0.1]: Kd·de/dt's measurement half on the filtered measurement (PID and hybrid), and
+  /// its reference half kd·velocity in hybrid
+  int32_t kd;
   int32_t kv;  ///< s, hybrid velocity feedforward: kv·velocity added to the command, [0, 0.1]
+  int32_t kr;  ///< s, PID: Kd·de/dt's reference half, kr·velocity, [0, 0.1]
 };
 
 /// The following-error check of one joint (16 bytes in Command::args / Ack::data of
@@ -220,7 +223,9 @@ Calibration unpack_calibration(const uint8_t in[16]);
 void pack_limits(const Limits& limits, uint8_t out[16]);
 Limits unpack_limits(const uint8_t in[16]);
 
-/// Gains ↔ 16 bytes: kp, ki, kd, kv, each i32 little-endian.
+/// Gains ↔ 16 bytes: kp, ki, kd i32 little-endian, then kv, kr i16 little-endian (saturated:
+/// a value beyond the range stays beyond it). A valid kv of the 4-field layout (kv i32) reads
+/// the same, with kr 0.
 void pack_gains(const Gains& gains, uint8_t out[16]);
 Gains unpack_gains(const uint8_t in[16]);
 
