@@ -161,12 +161,14 @@ class BenchLink {
       }
     }
   }
-  // Sends a command and runs until it is acknowledged; returns the latency (s) or NaN.
-  double command(std::uint8_t cmd, std::uint8_t joint = 0xFF) {
+  // Sends a command (its first argument byte `arg0`) and runs until it is acknowledged; returns
+  // the latency (s) or NaN.
+  double command(std::uint8_t cmd, std::uint8_t joint = 0xFF, std::uint8_t arg0 = 0) {
     proto::Message m{};
     m.type = proto::kCommand;
     m.body.command.command = cmd;
     m.body.command.joint = joint;
+    m.body.command.args[0] = arg0;
     const std::uint8_t want = seq_;
     acked_ = false;
     const double t0 = now();
@@ -204,7 +206,8 @@ class BenchLink {
   std::uint64_t rx_frames_total_ = 0, rx_errors_total_ = 0;
 };
 
-// A lockstep hardware interface over the rig: the firmware closes the loop; SETPOINTs go out at
+// A lockstep hardware interface over the rig: the firmware closes the loop with its PID (the
+// host's law, compared with the host's PID on the simulated arm); SETPOINTs go out at
 // `setpoint_hz` of MCU time.
 class HilLockstepDriver final : public HardwareInterface {
  public:
@@ -234,6 +237,9 @@ class HilLockstepDriver final : public HardwareInterface {
     q_ = VecX(6);
     for (int i = 0; i < 6; ++i) q_[i] = 1e-6 * link_.state_.joints[i].position;
     qd_ = VecX::Zero(6);
+    // Not the firmware's default (hybrid), whose feedforward this driver does not send.
+    if (std::isnan(link_.command(proto::kSetControl, 0xFF, proto::kControlPid)))
+      throw Error("hil: SET_CONTROL not acknowledged");
     if (std::isnan(link_.command(proto::kEnable))) throw Error("hil: ENABLE not acknowledged");
   }
   void on_deactivate() override { link_.command(proto::kDisable); }
