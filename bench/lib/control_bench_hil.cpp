@@ -2,9 +2,9 @@
 // loop, PID, hybrid on the device) in the emulator, the MCU in lockstep with the simulated arm
 // (`HilLockstepDriver`), so that the figures do not depend on how loaded the host is:
 //  - Table 1's error: the shipped pick-and-place with the scenario's objects held by contact (the
-//    firmware's gripper pin drives the fingers), min(trials, kTable1Runs) runs per controller, each
-//    on a fresh emulator whose arm draws its sensor noise from another seed; the place errors on
-//    the simulator's truth; Figure 2's spread from those runs;
+//    firmware's gripper pin drives the fingers), min(trials, kHilTable1Runs) runs per controller,
+//    each on a fresh emulator whose arm draws its sensor noise from another seed; the place errors
+//    on the simulator's truth; Figure 2's spread from those runs;
 //  - Table 1's overshoot and recovery, Figure 3: the simulated experiment's 30° step of joint 2 at
 //    full extension with the payload, the reference streamed at 200 Hz to the device, then the
 //    push;
@@ -195,7 +195,7 @@ void run_hil_experiments(const ControlBenchSettings& o, const Mega6Rig& rig,
   res.hil_payload = "the scenario's objects, held by contact";
   const Plan pp = shipped_pick_place_plan();
   const Plan path = tracking_plan(rig);
-  const int runs = std::min(o.trials, kTable1Runs);
+  const int runs = std::min(o.trials, kHilTable1Runs);
   for (auto k : kKinds) {
     res.hil[k] = hil_pick_place(o, pp, k, runs);
     res.sim_s += res.hil[k].sim_s;

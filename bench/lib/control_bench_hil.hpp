@@ -10,7 +10,7 @@ namespace armkit::bench::control_detail {
 Plan tracking_plan(const Mega6Rig& rig);
 
 /// `--driver hil`, after the simulated runs (`res.extended_deg` known): Table 1 (the pick-and-place
-/// `min(trials, kTable1Runs)` times per controller with the scenario's objects, the step and the
+/// `min(trials, kHilTable1Runs)` times per controller with the scenario's objects, the step and the
 /// push), Figure 3 (the step) and Figure 4 (the tracking path), each controller on the device, the
 /// emulator in lockstep with the simulated arm. @throws Error when the emulator cannot start.
 void run_hil_experiments(const ControlBenchSettings& settings, const Mega6Rig& rig,

@@ -91,7 +91,7 @@ void print_hil(const ControlBenchSettings& o, const ControlBenchResult& res) {
       "\nHIL — the firmware's own controllers on the device, in the emulator in lockstep with the "
       "nominal simulated arm (unit 1); the pick-and-place carrying %s, %d run(s) each; the step, "
       "push and tracking path with %.2f kg; the simulated host's unit 1 beside it:\n",
-      res.hil_payload.c_str(), std::min(o.trials, kTable1Runs), o.payload);
+      res.hil_payload.c_str(), std::min(o.trials, kHilTable1Runs), o.payload);
   std::printf("Table 1 HIL %-10s %22s %22s %22s   %s\n", "control", "error cm (sim; paper)",
               "overshoot % (sim; p.)", "recovery s (sim; p.)", "push recovery s, worst TCP mm");
   for (auto k : kKinds) {

@@ -91,6 +91,11 @@ struct ControlBenchSettings {
 
 /// Runs of the pick-and-place on Table 1's other units and for open loop.
 inline constexpr int kTable1Runs = 3;
+/// `--driver hil`: runs of the pick-and-place per controller on the device (up to 40 places). Under
+/// PID and hybrid a place's error spreads with the sensor noise by about as much as the
+/// controllers' means differ: 3 runs (6 places) do not order them (docs/benchmark-log.md,
+/// 2026-12-24, issue 23).
+inline constexpr int kHilTable1Runs = 20;
 /// The payload limit's criterion: holding at full extension, joints 4 and 5 (wrist_roll,
 /// wrist_pitch) oscillate by more than this peak to peak (deg) …
 inline constexpr double kOscillationThresholdDeg = 0.5;
@@ -130,7 +135,8 @@ struct ControlPayloadPoint {
 /// `--driver hil`: the shipped pick-and-place on the firmware in the emulator (in lockstep with
 /// the nominal simulated arm, which works among the scenario's objects, the gripper driven by the
 /// firmware's gripper pin, not the 0.85 kg point mass of the simulated runs), the controller on
-/// the device; `min(trials, kTable1Runs)` runs, each on a fresh emulator with its own noise seed.
+/// the device; `min(trials, kHilTable1Runs)` runs, each on a fresh emulator with its own noise
+/// seed.
 struct HilPickPlace {
   bool completed = false;        ///< every run completed
   std::string fault;             ///< why a run stopped, "" when all completed
