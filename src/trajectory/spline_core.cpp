@@ -228,8 +228,11 @@ void RestSplineWork::sensitivities(const double* h, int i, MatX& G, MatX& dM, Ma
 }
 
 // As sensitivities(), on the rows lo … hi of the system only: ∂F/∂h_i has its nonzero rows in
-// i − 2 … i + 1, and the window's sub-system (the couplings to rows outside dropped) stands for
-// A⁻¹, whose entries decay geometrically with the distance to the diagonal.
+// two neighbouring rows a, a + 1 (i − 1 and i inside, 0 and 1 or N − 3 and N − 2 at the ends,
+// where the extra knots move), and the window's sub-system (the couplings to rows outside
+// dropped) stands for A⁻¹, whose entries decay geometrically with the distance to the diagonal.
+// The window is solved for the two unit vectors e_a, e_{a+1} (scalars), and every joint's
+// derivative is their combination with its two entries of ∂F/∂h_i.
 void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX& dM, MatX& dV,
                                          int& first, int& last) const {
   const int lo = std::max(0, i - 2 - width), hi = std::min(N - 2, i + 1 + width);
@@ -240,19 +243,18 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
   w_sup_.resize(um);
   w_du2_.resize(um);
   w_pivot_.resize(um);
-  if (w_B_.rows() != dof || w_B_.cols() < m) w_B_.resize(dof, N);
-  double* B = w_B_.data();  // column r: the right-hand side of row lo + r (dof entries)
-  std::fill(B, B + static_cast<size_t>(m) * static_cast<size_t>(dof), 0.0);
-  for (int r = 0; r < m; ++r) {
-    const auto g = static_cast<size_t>(lo + r);
-    w_diag_[static_cast<size_t>(r)] = a_diag_[g];
-    w_sub_[static_cast<size_t>(r)] = a_sub_[g];
-    w_sup_[static_cast<size_t>(r)] = a_sup_[g];
-  }
-  // ∂F/∂h_i, row by row (row = equation k − 1 of knot k), in the window only.
+  std::copy(a_diag_.begin() + lo, a_diag_.begin() + lo + m, w_diag_.begin());
+  std::copy(a_sub_.begin() + lo, a_sub_.begin() + lo + m, w_sub_.begin());
+  std::copy(a_sup_.begin() + lo, a_sup_.begin() + lo + m, w_sup_.begin());
+  // The two rows of ∂F/∂h_i (row = equation k − 1 of knot k), g0 on row a and g1 on row a + 1.
+  const int a = std::max(0, std::min(i - 1, N - 3));
+  if (w_B_.rows() != dof || w_B_.cols() < std::max(N, 2)) w_B_.resize(dof, std::max(N, 2));
+  double* g0 = w_B_.col(0).data();
+  double* g1 = w_B_.col(1).data();
+  std::fill(g0, g0 + dof, 0.0);
+  std::fill(g1, g1 + dof, 0.0);
   auto add = [&](int row, double cm0, int k0, double cm1, int k1, double cq, int qa, int qb) {
-    if (row < lo || row > hi) return;
-    double* out = B + static_cast<size_t>(row - lo) * static_cast<size_t>(dof);
+    double* out = row == a ? g0 : g1;
     for (int j = 0; j < dof; ++j)
       out[j] += cm0 * M(j, k0) + cm1 * M(j, k1) + cq * (Q(j, qa) - Q(j, qb));
   };
@@ -274,34 +276,43 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
     last = -1;
     return;
   }
-  // Solve with the columns as the rows of the system (dgttrs on the transposed layout).
-  const auto col = [&](int r) { return B + static_cast<size_t>(r) * static_cast<size_t>(dof); };
-  for (int r = 0; r < m - 1; ++r) {
-    double *x = col(r), *y = col(r + 1);
+  // x (window row r: x[2r], x[2r+1]) solves the window for e_{a−lo} and e_{a+1−lo}: dgttrs
+  // on two right-hand sides. Both are zero above row a − lo, so the forward sweep starts at
+  // its step a − lo − 1 (the first that can move a nonzero entry, by a row interchange).
+  w_x_.assign(2 * um, 0.0);
+  double* x = w_x_.data();
+  x[2 * (a - lo)] = 1.0;
+  if (a + 1 <= hi) x[2 * (a + 1 - lo) + 1] = 1.0;
+  for (int r = std::max(0, a - lo - 1); r < m - 1; ++r) {
+    double *u = x + 2 * r, *v = x + 2 * r + 2;
     const double l = w_sub_[static_cast<size_t>(r) + 1];
     if (w_pivot_[static_cast<size_t>(r)] == 0) {
-      for (int j = 0; j < dof; ++j) y[j] -= l * x[j];
+      v[0] -= l * u[0];
+      v[1] -= l * u[1];
     } else {
-      for (int j = 0; j < dof; ++j) {
-        const double t = x[j];
-        x[j] = y[j];
-        y[j] = t - l * y[j];
+      for (int c = 0; c < 2; ++c) {
+        const double t = u[c];
+        u[c] = v[c];
+        v[c] = t - l * v[c];
       }
     }
   }
   for (int r = m - 1; r >= 0; --r) {
-    double* x = col(r);
+    double* u = x + 2 * r;
     const double d = w_diag_[static_cast<size_t>(r)];
-    const double u = r + 1 < m ? w_sup_[static_cast<size_t>(r)] : 0.0;
-    const double u2 = r + 2 < m ? w_du2_[static_cast<size_t>(r)] : 0.0;
-    const double* x1 = r + 1 < m ? col(r + 1) : x;
-    const double* x2 = r + 2 < m ? col(r + 2) : x;
-    for (int j = 0; j < dof; ++j) x[j] = (x[j] - u * x1[j] - u2 * x2[j]) / d;
+    const double s1 = r + 1 < m ? w_sup_[static_cast<size_t>(r)] : 0.0;
+    const double s2 = r + 2 < m ? w_du2_[static_cast<size_t>(r)] : 0.0;
+    const double* u1 = r + 1 < m ? u + 2 : u;
+    const double* u2 = r + 2 < m ? u + 4 : u;
+    for (int c = 0; c < 2; ++c) u[c] = (u[c] - s1 * u1[c] - s2 * u2[c]) / d;
   }
   // Knot accelerations lo + 1 … hi + 1 from the window, the two beyond it taken as unmoved.
   dM.col(lo).setZero();
-  for (int r = 0; r < m; ++r)
-    for (int j = 0; j < dof; ++j) dM(j, lo + 1 + r) = -col(r)[j];
+  for (int r = 0; r < m; ++r) {
+    const double x0 = x[2 * r], x1 = x[2 * r + 1];
+    double* out = dM.col(lo + 1 + r).data();
+    for (int j = 0; j < dof; ++j) out[j] = -(x0 * g0[j] + x1 * g1[j]);
+  }
   if (hi + 2 <= N) dM.col(hi + 2).setZero();
   first = lo;
   last = hi + 1;
@@ -310,21 +321,25 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
   const bool has1 = lo == 0, hasn = hi == N - 2;
   for (int k = first; k <= last; ++k) {
     const double hk = h[k], c6 = hk / 6.0;
-    for (int j = 0; j < dof; ++j) {
-      double v = -c6 * (2.0 * dM(j, k) + dM(j, k + 1));
-      if (k + 1 == 1 || k == 1) {
+    const double* m0 = dM.col(k).data();
+    const double* m1 = dM.col(k + 1).data();
+    double* v = dV.col(k).data();
+    for (int j = 0; j < dof; ++j) v[j] = -c6 * (2.0 * m0[j] + m1[j]);
+    if (k + 1 == 1 || k == 1)
+      for (int j = 0; j < dof; ++j) {
         double dq1 = has1 ? (h[0] * h[0] / 6.0) * dM(j, 1) : 0.0;
         if (i == 0) dq1 += h[0] / 3.0 * M(j, 1);
-        v += (k + 1 == 1 ? dq1 : -dq1) / hk;
+        v[j] += (k + 1 == 1 ? dq1 : -dq1) / hk;
       }
-      if (k + 1 == N - 1 || k == N - 1) {
+    if (k + 1 == N - 1 || k == N - 1)
+      for (int j = 0; j < dof; ++j) {
         double dqn = hasn ? (h[N - 1] * h[N - 1] / 6.0) * dM(j, N - 1) : 0.0;
         if (i == N - 1) dqn += h[N - 1] / 3.0 * M(j, N - 1);
-        v += (k + 1 == N - 1 ? dqn : -dqn) / hk;
+        v[j] += (k + 1 == N - 1 ? dqn : -dqn) / hk;
       }
-      if (k == i) v -= (Q(j, k + 1) - Q(j, k)) / (hk * hk) + (2.0 * M(j, k) + M(j, k + 1)) / 6.0;
-      dV(j, k) = v;
-    }
+    if (k == i)
+      for (int j = 0; j < dof; ++j)
+        v[j] -= (Q(j, k + 1) - Q(j, k)) / (hk * hk) + (2.0 * M(j, k) + M(j, k + 1)) / 6.0;
   }
   if (last == N - 1) {
     dV.col(N).setZero();

@@ -51,8 +51,9 @@ class RestSplineWork {
   std::vector<double> diag_, sub_, sup_, du2_;
   std::vector<unsigned char> pivot_;
   std::vector<double> a_diag_, a_sub_, a_sup_;  // the system matrix before factoring
-  // Window solve of local_sensitivities: factors and right-hand sides of its rows.
-  mutable std::vector<double> w_diag_, w_sub_, w_sup_, w_du2_;
+  // Window solve of local_sensitivities: factors of its rows, the two rows of ∂F/∂h_i (in w_B_)
+  // and the window's solutions for their two unit vectors (w_x_, interleaved).
+  mutable std::vector<double> w_diag_, w_sub_, w_sup_, w_du2_, w_x_;
   mutable std::vector<unsigned char> w_pivot_;
   mutable MatX w_B_;
 };
