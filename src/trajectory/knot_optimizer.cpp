@@ -211,9 +211,22 @@ struct InteriorPoint {
   bool feasible() const {
     return detail::feasibility_scale(p.w.ratios(p.h.data(), p.L)) < 1.0 - 1e-12;
   }
+  // value() of every row of `all`, in all_rows' order, without the dispatch per row.
   void values(std::vector<double>& v) const {
     v.resize(all.size());
-    for (size_t q = 0; q < all.size(); ++q) v[q] = value(p, all[q]);
+    const RestSplineWork& w = p.w;
+    const double* h = p.h.data();
+    const bool jerk = p.L.has_jerk();
+    size_t q = 0;
+    for (int k = 0; k < w.N; ++k)
+      for (int j = 0; j < w.dof; ++j) {
+        if (k >= 1) {
+          v[q++] = std::abs(w.M(j, k)) / p.L.acceleration[j];
+          v[q++] = std::abs(w.V(j, k)) / p.L.velocity[j];
+        }
+        v[q++] = std::abs(interior(w, h, j, k)) / p.L.velocity[j];
+        if (jerk) v[q++] = std::abs(w.M(j, k + 1) - w.M(j, k)) / h[k] / p.L.jerk[j];
+      }
   }
   // Selects the rows of `all` above `threshold` in `v` (values at the current point in `now`);
   // returns how many were added.
