@@ -312,13 +312,18 @@ struct InteriorPoint {
   template <int L>
   void add_row(const double* row, int lo, double d, double e) {
     const Eigen::Index ld = H.a.rows();
+    double jr[L];  // a copy, so that the band's updates cannot alias it and vectorise
+    for (int t = 0; t < L; ++t) jr[t] = row[t];
+    double* g = grad.data() + lo;
+    double* band = H.a.data() + lo * ld;
+#pragma GCC unroll 16
     for (int t = 0; t < L; ++t) {
-      const double ja = row[t];
-      if (ja == 0.0) continue;
-      grad[lo + t] += e * ja;
+      const double ja = jr[t];
+      g[t] += e * ja;
       const double f = d * ja;
-      double* col = H.a.data() + (lo + t) * ld;
-      for (int u = t; u < L; ++u) col[u - t] += f * row[u];
+      double* col = band + t * ld;
+#pragma GCC unroll 16
+      for (int u = t; u < L; ++u) col[u - t] += f * jr[u];
     }
   }
   // Primal-dual Newton direction for the rows r(y) − 1 + s = 0, s·z = mu (the curvature of the
