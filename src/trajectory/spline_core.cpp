@@ -43,9 +43,14 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
     sub_[static_cast<size_t>(r)] = (k - 1 >= 1) ? hl : 0.0;      // coefficient of M_{k−1}
     sup_[static_cast<size_t>(r)] = (k + 1 <= N - 1) ? hr : 0.0;  // coefficient of M_{k+1}
     double* out = rhs(r);
-    std::fill(out, out + dof, 0.0);
     const int idx[3] = {k - 1, k, k + 1};
     const double w[3] = {6.0 / hl, -6.0 * (1.0 / hl + 1.0 / hr), 6.0 / hr};
+    if (k - 1 > 1 && k + 1 < N - 1) {  // no extra knot in this row: the three terms at once
+      const double *q0 = Q.col(k - 1).data(), *q1 = Q.col(k).data(), *q2 = Q.col(k + 1).data();
+      for (int c = 0; c < dof; ++c) out[c] = w[0] * q0[c] + w[1] * q1[c] + w[2] * q2[c];
+      continue;
+    }
+    std::fill(out, out + dof, 0.0);
     for (int t = 0; t < 3; ++t) {
       const int j = idx[t];
       if (j == 1 || j == N - 1) {
