@@ -204,6 +204,14 @@ struct InteriorPoint {
   std::vector<double> now, trial;       // values of every row at the current and a trial point
   std::vector<int> start, order;  // selected rows at knot k: order[start[k] … start[k+1]−1]
   std::vector<Linear> lin;        // derivative forms of the selected rows
+  // A selected row as the Jacobian assembly reads it: its form, index, joint, and whether it
+  // needs knot k + 1 (segment rows).
+  struct SortedRow {
+    Linear f;
+    int c, j;
+    bool next;
+  };
+  std::vector<SortedRow> sorted;  // the selected rows in knot order (order[])
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J;
   Band H;
   VecX grad, step;
@@ -275,21 +283,34 @@ struct InteriorPoint {
     J.setZero(m, 2 * W + 1);
     lin.resize(static_cast<size_t>(m));
     for (size_t c = 0; c < p.cons.size(); ++c) lin[c] = linear_form(p, p.cons[c]);
+    // The rows in knot order with what their entries need, read in sequence below; the
+    // sensitivities and J through plain pointers (their addresses do not change in the loop).
+    sorted.resize(static_cast<size_t>(m));
+    for (size_t q = 0; q < sorted.size(); ++q) {
+      const int c = order[q];
+      const Linear& f = lin[static_cast<size_t>(c)];
+      sorted[q] = {f, c, p.cons[static_cast<size_t>(c)].j, f.a1 != 0.0 || f.b1 != 0.0};
+    }
+    const Eigen::Index ld = p.dM.rows(), jw = J.cols();
+    const double *dM = p.dM.data(), *dV = p.dV.data();
+    double* Jd = J.data();
+    const int* st = start.data();
     int first = 0, last = -1;
     for (int i = 0; i < N; ++i) {
       p.w.local_sensitivities(p.h.data(), i, o.window, p.dM, p.dV, first, last);
       const double hi = p.h[i];
       for (int k = std::max(first, i - W); k <= std::min({last, N - 1, i + W}); ++k) {
         const int kn = std::min(k + 1, last);  // segment rows need k + 1 inside the window
-        for (int q = start[static_cast<size_t>(k)]; q < start[static_cast<size_t>(k) + 1]; ++q) {
-          const int c = order[static_cast<size_t>(q)];
-          const Linear& f = lin[static_cast<size_t>(c)];
-          const int j = p.cons[static_cast<size_t>(c)].j;
-          if (kn == k && (f.a1 != 0.0 || f.b1 != 0.0)) continue;
-          double d = f.a0 * p.dM(j, k) + f.b0 * p.dV(j, k);
-          if (kn != k) d += f.a1 * p.dM(j, kn) + f.b1 * p.dV(j, kn);
+        const double *mk = dM + k * ld, *vk = dV + k * ld, *mn = dM + kn * ld, *vn = dV + kn * ld;
+        for (int q = st[k]; q < st[k + 1]; ++q) {
+          const SortedRow& sr = sorted[static_cast<size_t>(q)];
+          const Linear& f = sr.f;
+          const int j = sr.j;
+          if (kn == k && sr.next) continue;
+          double d = f.a0 * mk[j] + f.b0 * vk[j];
+          if (kn != k) d += f.a1 * mn[j] + f.b1 * vn[j];
           if (i == k) d += f.e;
-          J(c, i - k + W) = hi * d;
+          Jd[sr.c * jw + i - k + W] = hi * d;
         }
       }
     }
@@ -298,11 +319,13 @@ struct InteriorPoint {
   void times(const VecX& v, VecX& out) const {
     const int N = p.w.N;
     out.resize(static_cast<Eigen::Index>(p.cons.size()));
+    const double* vd = v.data();
     for (size_t c = 0; c < p.cons.size(); ++c) {
       const int k = p.cons[c].k;
+      const double* row = J.data() + static_cast<Eigen::Index>(c) * J.cols();
       double d = 0.0;
       for (int i = std::max(0, k - W); i <= std::min(N - 1, k + W); ++i)
-        d += J(static_cast<Eigen::Index>(c), i - k + W) * v[i];
+        d += row[i - k + W] * vd[i];
       out[static_cast<Eigen::Index>(c)] = d;
     }
   }
@@ -426,10 +449,24 @@ bool interior_point_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const 
                                const InteriorPointOptions& o, int& evaluations) {
   const int N = w.N;
   Problem p{w, P, L, h, h, 1.0, {}, MatX(N - 1, w.dof), MatX(w.dof, N + 1), MatX(w.dof, N + 1)};
-  InteriorPoint b{p,  o,  o.window + 2, h.sum(), all_rows(N, w.dof, L.has_jerk()),
-                  {}, {}, {},           {},      {},
-                  {}, {}, {},           {},      {},
-                  {}, {}};
+  InteriorPoint b{p,
+                  o,
+                  o.window + 2,
+                  h.sum(),
+                  all_rows(N, w.dof, L.has_jerk()),
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {}};
   ++evaluations;
   if (!w.solve(P, p.h.data())) return false;
   b.values(b.now);
