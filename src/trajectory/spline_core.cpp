@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 namespace armkit::detail {
 
@@ -161,6 +162,33 @@ void tri_apply(int m, const double* sub, const double* diag, const double* sup, 
     B.row(i) = (B.row(i) - sup[i] * B.row(i + 1) - du2[i] * B.row(i + 2)) / diag[i];
 }
 
+// dM's columns 0 … m − 1 (from `out`, dof entries each) from the window's solutions x (two per
+// row, interleaved) and the two rows g0, g1 of ∂F/∂h_i: dM = −(x0·g0 + x1·g1). D = dof, or 0
+// for any dof (the loops then run to `dof`).
+template <int D>
+void window_accelerations(int m, int dof, const double* x, const double* g0, const double* g1,
+                          double* out) {
+  const int d = D > 0 ? D : dof;
+  for (int r = 0; r < m; ++r, out += d) {
+    const double x0 = x[2 * r], x1 = x[2 * r + 1];
+    for (int j = 0; j < d; ++j) out[j] = -(x0 * g0[j] + x1 * g1[j]);
+  }
+}
+
+// The curvature part of dV_k = −h_k/6·(2·dM_k + dM_{k+1}) for k = first … last (column-major,
+// dof rows), D as in window_accelerations.
+template <int D>
+void window_curvature(int first, int last, int dof, const double* h, const double* dM, double* dV) {
+  const int d = D > 0 ? D : dof;
+  for (int k = first; k <= last; ++k) {
+    const double c6 = h[k] / 6.0;
+    const double* m0 = dM + static_cast<std::ptrdiff_t>(k) * d;
+    const double* m1 = m0 + d;
+    double* v = dV + static_cast<std::ptrdiff_t>(k) * d;
+    for (int j = 0; j < d; ++j) v[j] = -c6 * (2.0 * m0[j] + m1[j]);
+  }
+}
+
 }  // namespace
 
 bool RestSplineWork::factor() {
@@ -313,10 +341,15 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
   }
   // Knot accelerations lo + 1 … hi + 1 from the window, the two beyond it taken as unmoved.
   dM.col(lo).setZero();
-  for (int r = 0; r < m; ++r) {
-    const double x0 = x[2 * r], x1 = x[2 * r + 1];
-    double* out = dM.col(lo + 1 + r).data();
-    for (int j = 0; j < dof; ++j) out[j] = -(x0 * g0[j] + x1 * g1[j]);
+  switch (dof) {  // fixed joint counts get unrolled loops
+    case 6:
+      window_accelerations<6>(m, dof, x, g0, g1, dM.col(lo + 1).data());
+      break;
+    case 7:
+      window_accelerations<7>(m, dof, x, g0, g1, dM.col(lo + 1).data());
+      break;
+    default:
+      window_accelerations<0>(m, dof, x, g0, g1, dM.col(lo + 1).data());
   }
   if (hi + 2 <= N) dM.col(hi + 2).setZero();
   first = lo;
@@ -324,12 +357,19 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
   // V_k = (Q_{k+1} − Q_k)/h_k − h_k/6·(2M_k + M_{k+1}); the extra knots Q_1 (on h_0 and M_1)
   // and Q_{N−1} (on h_{N−1} and M_{N−1}) move too.
   const bool has1 = lo == 0, hasn = hi == N - 2;
+  switch (dof) {
+    case 6:
+      window_curvature<6>(first, last, dof, h, dM.data(), dV.data());
+      break;
+    case 7:
+      window_curvature<7>(first, last, dof, h, dM.data(), dV.data());
+      break;
+    default:
+      window_curvature<0>(first, last, dof, h, dM.data(), dV.data());
+  }
   for (int k = first; k <= last; ++k) {
-    const double hk = h[k], c6 = hk / 6.0;
-    const double* m0 = dM.col(k).data();
-    const double* m1 = dM.col(k + 1).data();
+    const double hk = h[k];
     double* v = dV.col(k).data();
-    for (int j = 0; j < dof; ++j) v[j] = -c6 * (2.0 * m0[j] + m1[j]);
     if (k + 1 == 1 || k == 1)
       for (int j = 0; j < dof; ++j) {
         double dq1 = has1 ? (h[0] * h[0] / 6.0) * dM(j, 1) : 0.0;
