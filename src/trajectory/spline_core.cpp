@@ -404,14 +404,17 @@ RestSplineWork::Ratios RestSplineWork::ratios(const double* h,
                                               const TrajectoryLimits& limits) const {
   Ratios r;
   const bool jerk = limits.has_jerk();
-  for (int k = 0; k < N; ++k) {
-    for (int j = 0; j < dof; ++j) {
-      const double iv = 1.0 / limits.velocity[j], ia = 1.0 / limits.acceleration[j];
+  // Joint by joint, so that each joint's limits are inverted once (the maxima do not depend on
+  // the order).
+  for (int j = 0; j < dof; ++j) {
+    const double iv = 1.0 / limits.velocity[j], ia = 1.0 / limits.acceleration[j];
+    const double jl = jerk ? limits.jerk[j] : 1.0;
+    for (int k = 0; k < N; ++k) {
       const double m0 = M(j, k), m1 = M(j, k + 1);
       r.velocity = std::max(r.velocity, std::abs(V(j, k)) * iv);
       r.velocity = std::max(r.velocity, std::abs(interior_velocity(V(j, k), m0, m1, h[k])) * iv);
       r.acceleration = std::max(r.acceleration, std::abs(m0) * ia);
-      if (jerk) r.jerk = std::max(r.jerk, std::abs(m1 - m0) / h[k] / limits.jerk[j]);
+      if (jerk) r.jerk = std::max(r.jerk, std::abs(m1 - m0) / h[k] / jl);
     }
   }
   // Final knot: V = M = 0 by construction, nothing to add.

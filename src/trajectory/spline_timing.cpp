@@ -137,12 +137,16 @@ struct ProfileMap {
 // Time scale each segment needs to just saturate its own limits: the largest over joints of the
 // velocity ratio (ends and interior extremum), the square root of the acceleration ratio at its
 // two knots and the cube root of the jerk ratio. 1 = saturated, < 1 = slack, > 1 = violated.
-void segment_scales(const RestSplineWork& w, const double* h, const TrajectoryLimits& L, VecX& s) {
+// inv_v, inv_a: 1 / the velocity and acceleration limits. Returns the largest, which equals
+// detail::feasibility_scale(w.ratios(h, L)) (the same maxima, grouped by segment).
+double segment_scales(const RestSplineWork& w, const double* h, const TrajectoryLimits& L,
+                      const VecX& inv_v, const VecX& inv_a, VecX& s) {
   const bool jerk = L.has_jerk();
+  double all = 0.0;
   for (int k = 0; k < w.N; ++k) {
     double rv = 0.0, ra = 0.0, rj = 0.0;
     for (int j = 0; j < w.dof; ++j) {
-      const double iv = 1.0 / L.velocity[j], ia = 1.0 / L.acceleration[j];
+      const double iv = inv_v[j], ia = inv_a[j];
       const double m0 = w.M(j, k), m1 = w.M(j, k + 1);
       rv = std::max({rv, std::abs(w.V(j, k)) * iv, std::abs(w.V(j, k + 1)) * iv,
                      std::abs(detail::interior_velocity(w.V(j, k), m0, m1, h[k])) * iv});
@@ -150,7 +154,9 @@ void segment_scales(const RestSplineWork& w, const double* h, const TrajectoryLi
       if (jerk) rj = std::max(rj, std::abs(m1 - m0) / h[k] / L.jerk[j]);
     }
     s[k] = std::max({rv, std::sqrt(ra), std::cbrt(rj)});
+    all = std::max(all, s[k]);
   }
+  return all;
 }
 
 // Local re-timing: every segment is stretched or shrunk by (its own needed scale)^α, so that in
@@ -163,19 +169,19 @@ bool local_retime(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLim
   // benchmark's random sets (larger steps oscillate through the spline's global coupling).
   constexpr double kAlpha = 0.6;
   VecX s(h.size()), best = h;
+  const VecX inv_v = L.velocity.cwiseInverse(), inv_a = L.acceleration.cwiseInverse();
   double best_T = std::numeric_limits<double>::infinity();
   const double floor = 1e-12 * h.sum();
   for (int it = 0; it <= iterations; ++it) {
     ++evaluations;
     if (!w.solve(P, h.data())) break;
-    const double g = detail::feasibility_scale(w.ratios(h.data(), L));
+    const double g = segment_scales(w, h.data(), L, inv_v, inv_a, s);
     if (!(g > 0.0) || !std::isfinite(g)) break;
     if (g * h.sum() < best_T) {
       best_T = g * h.sum();
       best = h * g;
     }
     if (it == iterations) break;
-    segment_scales(w, h.data(), L, s);
     double spread = 0.0;
     for (Eigen::Index k = 0; k < h.size(); ++k) {
       const double f = std::clamp(s[k] / g, 0.6, 1.6);
