@@ -335,18 +335,20 @@ struct InteriorPoint {
   template <int L>
   void add_row(const double* row, int lo, double d, double e) {
     const Eigen::Index ld = H.a.rows();
-    double jr[L];  // a copy, so that the band's updates cannot alias it and vectorise
+    double jr[L];  // a copy, so that the band's updates cannot alias it
     for (int t = 0; t < L; ++t) jr[t] = row[t];
-    double* g = grad.data() + lo;
-    double* band = H.a.data() + lo * ld;
-#pragma GCC unroll 16
-    for (int t = 0; t < L; ++t) {
-      const double ja = jr[t];
-      g[t] += e * ja;
-      const double f = d * ja;
-      double* col = band + t * ld;
-#pragma GCC unroll 16
-      for (int u = t; u < L; ++u) col[u - t] += f * jr[u];
+    band_columns<L, 0>(H.a.data() + lo * ld, ld, jr, grad.data() + lo, d, e);
+  }
+  // Column t … L − 1 of add_row's update, each a fixed-length vector operation.
+  template <int L, int T>
+  static void band_columns(double* band, Eigen::Index ld, const double* jr, double* g, double d,
+                           double e) {
+    if constexpr (T < L) {
+      const double ja = jr[T];
+      g[T] += e * ja;
+      Eigen::Map<Eigen::Matrix<double, L - T, 1>>(band + T * ld) +=
+          (d * ja) * Eigen::Map<const Eigen::Matrix<double, L - T, 1>>(jr + T);
+      band_columns<L, T + 1>(band, ld, jr, g, d, e);
     }
   }
   // Primal-dual Newton direction for the rows r(y) − 1 + s = 0, s·z = mu (the curvature of the
