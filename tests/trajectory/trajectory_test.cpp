@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -14,6 +16,7 @@
 #include "armkit/trajectory/spline_timing.hpp"
 #include "armkit/trajectory/time_optimal.hpp"
 #include "armkit/trajectory/trajectory_io.hpp"
+#include "band_matrix.hpp"  // src/trajectory: the band Cholesky of the interior points
 #include "spline_core.hpp"  // src/trajectory: the spline solve and its sensitivities
 
 namespace armkit {
@@ -201,6 +204,41 @@ TEST(RestSpline, SensitivitiesMatchFiniteDifferences) {
       EXPECT_LT((dV - fdV).cwiseAbs().maxCoeff(), 1e-5 * scale) << "n " << n << ", h_" << i;
     }
   }
+}
+
+// The band Cholesky factor and solve (the interior points' Newton systems) against a dense
+// solve, for several sizes and bandwidths (the bandwidth clipped to the size); a matrix that is
+// not positive definite is refused.
+TEST(BandMatrix, SolvesLikeDenseCholesky) {
+  Rng rng{79};
+  for (int n : {1, 2, 5, 17}) {
+    for (int bw : {0, 1, 3, 8}) {
+      detail::Band b;
+      b.reset(n, bw);
+      MatX A = MatX::Zero(n, n);
+      for (int c = 0; c < n; ++c)
+        for (int r = c; r <= std::min(n - 1, c + b.bw); ++r) {
+          const double v = r == c ? 4.0 + 2.0 * bw + rng.uniform() : 2.0 * rng.uniform() - 1.0;
+          b.add(r, c, v);
+          A(r, c) = A(c, r) = v;
+        }
+      VecX rhs(n);
+      for (int i = 0; i < n; ++i) rhs[i] = 2.0 * rng.uniform() - 1.0;
+      ASSERT_TRUE(b.factor()) << "n " << n << ", bw " << bw;
+      VecX x = rhs;
+      b.solve(x);
+      const VecX ref = A.llt().solve(rhs);
+      EXPECT_LT((x - ref).cwiseAbs().maxCoeff(), 1e-12) << "n " << n << ", bw " << bw;
+      EXPECT_LT((A * x - rhs).cwiseAbs().maxCoeff(), 1e-12) << "n " << n << ", bw " << bw;
+    }
+  }
+  detail::Band bad;
+  bad.reset(3, 1);
+  bad.add(0, 0, 1.0);
+  bad.add(1, 0, 2.0);  // A = [1 2; 2 1] in the leading block: indefinite
+  bad.add(1, 1, 1.0);
+  bad.add(2, 2, 1.0);
+  EXPECT_FALSE(bad.factor());
 }
 
 // The windowed sensitivities (the barrier optimiser's Jacobian) equal the full ones when the
