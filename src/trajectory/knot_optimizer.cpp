@@ -299,19 +299,30 @@ struct InteriorPoint {
     for (int i = 0; i < N; ++i) {
       p.w.local_sensitivities(p.h.data(), i, o.window, p.dM, p.dV, first, last);
       const double hi = p.h[i];
-      for (int k = std::max(first, i - W); k <= std::min({last, N - 1, i + W}); ++k) {
-        const int kn = std::min(k + 1, last);  // segment rows need k + 1 inside the window
-        const double *mk = dM + k * ld, *vk = dV + k * ld, *mn = dM + kn * ld, *vn = dV + kn * ld;
+      // The rows of knot k: with knot k + 1 (next) or without it (at the window's end, where
+      // segment rows are left out), and with the direct term when k = i (diag); each case is
+      // its own loop without tests per entry.
+      const auto knot = [&](int k, bool next, bool diag) {
+        const double *mk = dM + k * ld, *vk = dV + k * ld;
+        const double *mn = dM + (k + 1) * ld, *vn = dV + (k + 1) * ld;
         for (int q = st[k]; q < st[k + 1]; ++q) {
           const SortedRow& sr = sorted[static_cast<size_t>(q)];
           const Linear& f = sr.f;
           const int j = sr.j;
-          if (kn == k && sr.next) continue;
+          if (!next && sr.next) continue;
           double d = f.a0 * mk[j] + f.b0 * vk[j];
-          if (kn != k) d += f.a1 * mn[j] + f.b1 * vn[j];
-          if (i == k) d += f.e;
+          if (next) d += f.a1 * mn[j] + f.b1 * vn[j];
+          if (diag) d += f.e;
           Jd[sr.c * jw + i - k + W] = hi * d;
         }
+      };
+      const int kb = std::max(first, i - W), ke = std::min({last, N - 1, i + W});
+      for (int k = kb; k <= ke; ++k) {
+        const bool next = k + 1 <= last;  // segment rows need k + 1 inside the window
+        if (k == i)
+          next ? knot(k, true, true) : knot(k, false, true);
+        else
+          next ? knot(k, true, false) : knot(k, false, false);
       }
     }
   }
