@@ -105,8 +105,15 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
   if (!M.allFinite()) return false;
   Q.col(1) = Q.col(0) + (h[0] * h[0] / 6.0) * M.col(1);
   Q.col(N - 1) = Q.col(N) + (h[N - 1] * h[N - 1] / 6.0) * M.col(N - 1);
-  for (int k = 0; k < N; ++k)
-    V.col(k) = (Q.col(k + 1) - Q.col(k)) / h[k] - (h[k] / 6.0) * (2.0 * M.col(k) + M.col(k + 1));
+  // V_k = (Q_{k+1} − Q_k)/h_k − h_k/6·(2M_k + M_{k+1}), column by column through pointers (an
+  // Eigen expression per column costs more than its dof operations).
+  for (int k = 0; k < N; ++k) {
+    const double hk = h[k], c6 = hk / 6.0;
+    const double *q0 = Q.col(k).data(), *q1 = Q.col(k + 1).data();
+    const double *m0 = M.col(k).data(), *m1 = M.col(k + 1).data();
+    double* v = V.col(k).data();
+    for (int c = 0; c < dof; ++c) v[c] = (q1[c] - q0[c]) / hk - c6 * (2.0 * m0[c] + m1[c]);
+  }
   V.col(N).setZero();
   return true;
 }
