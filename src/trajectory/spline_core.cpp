@@ -175,10 +175,24 @@ void tri_apply(int m, const double* sub, const double* diag, const double* sup, 
 template <int D>
 void window_accelerations(int m, int dof, const double* x, const double* g0, const double* g1,
                           double* out) {
-  const int d = D > 0 ? D : dof;
-  for (int r = 0; r < m; ++r, out += d) {
-    const double x0 = x[2 * r], x1 = x[2 * r + 1];
-    for (int j = 0; j < d; ++j) out[j] = -(x0 * g0[j] + x1 * g1[j]);
+  if constexpr (D > 0) {
+    // Local copies, which the stores into dM cannot alias: they stay in registers.
+    double a[D], b[D];
+    for (int j = 0; j < D; ++j) {
+      a[j] = g0[j];
+      b[j] = g1[j];
+    }
+    for (int r = 0; r < m; ++r, out += D) {
+      const double x0 = x[2 * r], x1 = x[2 * r + 1];
+      double o[D];
+      for (int j = 0; j < D; ++j) o[j] = -(x0 * a[j] + x1 * b[j]);
+      for (int j = 0; j < D; ++j) out[j] = o[j];
+    }
+  } else {
+    for (int r = 0; r < m; ++r, out += dof) {
+      const double x0 = x[2 * r], x1 = x[2 * r + 1];
+      for (int j = 0; j < dof; ++j) out[j] = -(x0 * g0[j] + x1 * g1[j]);
+    }
   }
 }
 
@@ -192,7 +206,13 @@ void window_curvature(int first, int last, int dof, const double* h, const doubl
     const double* m0 = dM + static_cast<std::ptrdiff_t>(k) * d;
     const double* m1 = m0 + d;
     double* v = dV + static_cast<std::ptrdiff_t>(k) * d;
-    for (int j = 0; j < d; ++j) v[j] = -c6 * (2.0 * m0[j] + m1[j]);
+    if constexpr (D > 0) {
+      double o[D];  // computed before the stores, which cannot then alias dM
+      for (int j = 0; j < D; ++j) o[j] = -c6 * (2.0 * m0[j] + m1[j]);
+      for (int j = 0; j < D; ++j) v[j] = o[j];
+    } else {
+      for (int j = 0; j < d; ++j) v[j] = -c6 * (2.0 * m0[j] + m1[j]);
+    }
   }
 }
 
