@@ -29,6 +29,59 @@ RestSplineWork::RestSplineWork(int dof_, int num_waypoints)
 //   (Q_k−Q_{k−1})/h_{k−1}]
 // with the extra knots substituted. Factored with partial pivoting (LAPACK dgttrf's scheme),
 // since the substitution can break diagonal dominance; the factors stay for apply_inverse().
+namespace {
+
+// out = a·x + b·y + c·z over n = D entries (D > 0: unrolled, computed before the stores so that
+// they vectorise; D = 0: n entries).
+template <int D>
+void combine3(int n, double a, const double* x, double b, const double* y, double c,
+              const double* z, double* out) {
+  if constexpr (D > 0) {
+    double o[D];
+    for (int j = 0; j < D; ++j) o[j] = a * x[j] + b * y[j] + c * z[j];
+    for (int j = 0; j < D; ++j) out[j] = o[j];
+  } else {
+    for (int j = 0; j < n; ++j) out[j] = a * x[j] + b * y[j] + c * z[j];
+  }
+}
+void combine3(int n, double a, const double* x, double b, const double* y, double c,
+              const double* z, double* out) {
+  switch (n) {
+    case 6:
+      return combine3<6>(n, a, x, b, y, c, z, out);
+    case 7:
+      return combine3<7>(n, a, x, b, y, c, z, out);
+    default:
+      return combine3<0>(n, a, x, b, y, c, z, out);
+  }
+}
+
+// v = (q1 − q0)/h − c6·(2·m0 + m1) over n = D entries, as combine3.
+template <int D>
+void knot_velocity(int n, double h, double c6, const double* q0, const double* q1, const double* m0,
+                   const double* m1, double* v) {
+  if constexpr (D > 0) {
+    double o[D];
+    for (int j = 0; j < D; ++j) o[j] = (q1[j] - q0[j]) / h - c6 * (2.0 * m0[j] + m1[j]);
+    for (int j = 0; j < D; ++j) v[j] = o[j];
+  } else {
+    for (int j = 0; j < n; ++j) v[j] = (q1[j] - q0[j]) / h - c6 * (2.0 * m0[j] + m1[j]);
+  }
+}
+void knot_velocity(int n, double h, double c6, const double* q0, const double* q1, const double* m0,
+                   const double* m1, double* v) {
+  switch (n) {
+    case 6:
+      return knot_velocity<6>(n, h, c6, q0, q1, m0, m1, v);
+    case 7:
+      return knot_velocity<7>(n, h, c6, q0, q1, m0, m1, v);
+    default:
+      return knot_velocity<0>(n, h, c6, q0, q1, m0, m1, v);
+  }
+}
+
+}  // namespace
+
 bool RestSplineWork::solve(const MatX& P, const double* h) {
   const int m = N - 1;  // equations
   Q.col(0) = P.col(0);
@@ -48,7 +101,7 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
     const double w[3] = {6.0 / hl, -6.0 * (1.0 / hl + 1.0 / hr), 6.0 / hr};
     if (k - 1 > 1 && k + 1 < N - 1) {  // no extra knot in this row: the three terms at once
       const double *q0 = Q.col(k - 1).data(), *q1 = Q.col(k).data(), *q2 = Q.col(k + 1).data();
-      for (int c = 0; c < dof; ++c) out[c] = w[0] * q0[c] + w[1] * q1[c] + w[2] * q2[c];
+      combine3(dof, w[0], q0, w[1], q1, w[2], q2, out);
       continue;
     }
     std::fill(out, out + dof, 0.0);
@@ -111,8 +164,7 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
     const double hk = h[k], c6 = hk / 6.0;
     const double *q0 = Q.col(k).data(), *q1 = Q.col(k + 1).data();
     const double *m0 = M.col(k).data(), *m1 = M.col(k + 1).data();
-    double* v = V.col(k).data();
-    for (int c = 0; c < dof; ++c) v[c] = (q1[c] - q0[c]) / hk - c6 * (2.0 * m0[c] + m1[c]);
+    knot_velocity(dof, hk, c6, q0, q1, m0, m1, V.col(k).data());
   }
   V.col(N).setZero();
   return true;
