@@ -80,6 +80,51 @@ void knot_velocity(int n, double h, double c6, const double* q0, const double* q
   }
 }
 
+// y = y − l·x, and x = (x − u·x1 − u2·x2) / d (x1, x2 may be x), over n = D entries, as
+// combine3.
+template <int D>
+void eliminate(int n, double l, const double* x, double* y) {
+  if constexpr (D > 0) {
+    double o[D];
+    for (int j = 0; j < D; ++j) o[j] = y[j] - l * x[j];
+    for (int j = 0; j < D; ++j) y[j] = o[j];
+  } else {
+    for (int j = 0; j < n; ++j) y[j] -= l * x[j];
+  }
+}
+void eliminate(int n, double l, const double* x, double* y) {
+  switch (n) {
+    case 6:
+      return eliminate<6>(n, l, x, y);
+    case 7:
+      return eliminate<7>(n, l, x, y);
+    default:
+      return eliminate<0>(n, l, x, y);
+  }
+}
+template <int D>
+void back_substitute(int n, double d, double u, const double* x1, double u2, const double* x2,
+                     double* x) {
+  if constexpr (D > 0) {
+    double o[D];
+    for (int j = 0; j < D; ++j) o[j] = (x[j] - u * x1[j] - u2 * x2[j]) / d;
+    for (int j = 0; j < D; ++j) x[j] = o[j];
+  } else {
+    for (int j = 0; j < n; ++j) x[j] = (x[j] - u * x1[j] - u2 * x2[j]) / d;
+  }
+}
+void back_substitute(int n, double d, double u, const double* x1, double u2, const double* x2,
+                     double* x) {
+  switch (n) {
+    case 6:
+      return back_substitute<6>(n, d, u, x1, u2, x2, x);
+    case 7:
+      return back_substitute<7>(n, d, u, x1, u2, x2, x);
+    default:
+      return back_substitute<0>(n, d, u, x1, u2, x2, x);
+  }
+}
+
 }  // namespace
 
 bool RestSplineWork::solve(const MatX& P, const double* h) {
@@ -135,7 +180,7 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
     double *x = rhs(i), *y = rhs(i + 1);
     const double l = sub_[static_cast<size_t>(i) + 1];
     if (pivot_[static_cast<size_t>(i)] == 0) {
-      for (int c = 0; c < dof; ++c) y[c] -= l * x[c];
+      eliminate(dof, l, x, y);
     } else {
       for (int c = 0; c < dof; ++c) {
         const double t = x[c];
@@ -151,7 +196,7 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
     const double u2 = i + 2 < m ? du2_[static_cast<size_t>(i)] : 0.0;
     const double* x1 = i + 1 < m ? rhs(i + 1) : x;
     const double* x2 = i + 2 < m ? rhs(i + 2) : x;
-    for (int c = 0; c < dof; ++c) x[c] = (x[c] - u * x1[c] - u2 * x2[c]) / d;
+    back_substitute(dof, d, u, x1, u2, x2, x);
   }
   M.col(0).setZero();
   M.col(N).setZero();
