@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
+#include <span>
 #include <string>
 
 #include "armkit/core/error.hpp"
@@ -134,7 +136,7 @@ struct YRange {
   double lo, hi, dlo, dhi;
   bool x_ok;
 };
-YRange y_range(const std::vector<Row>& rows, double x, double ymax) {
+YRange y_range(std::span<const Row> rows, double x, double ymax) {
   YRange r{0.0, ymax, 0.0, 0.0, true};
   for (const Row& w : rows) {
     if (w.q == 0.0) {
@@ -158,7 +160,7 @@ YRange y_range(const std::vector<Row>& rows, double x, double ymax) {
 // Largest x ∈ [0, xmax] with a feasible y ∈ [0, ymax]. hi(x) − lo(x) is concave and ≥ 0 at x = 0
 // (x = y = 0 satisfies every row), so Newton's method from the right lands on its root in finitely
 // many steps (one linear piece per step).
-double max_feasible_x(const std::vector<Row>& rows, double xmax, double ymax) {
+double max_feasible_x(std::span<const Row> rows, double xmax, double ymax) {
   // A first bound: every row with p > 0 at its most favourable y.
   double x = xmax;
   for (const Row& w : rows)
@@ -345,22 +347,31 @@ TimeOptimalResult profile_interpolation(const CubicTrajectory& path, const Traje
   // Backward pass: K_i = [0, Ku_i] of ṡ_i² from which rest at the end is reachable.
   VecX Ku(G);
   Ku[G - 1] = end_bound(dB.col(n - 1), ddB.col(n - 1));
+  // Every interval's rows, kept from the backward pass for the forward one: at most 4 per joint
+  // each, interval i's from stored[i · 4d], count[i] of them.
   std::vector<Row> rows;
   rows.reserve(4 * static_cast<size_t>(d));
+  const size_t per = 4 * static_cast<size_t>(d);
+  std::vector<Row> stored(per * static_cast<size_t>(n));
+  std::vector<int> count(static_cast<size_t>(n));
+  const auto interval = [&](int i) {
+    return std::span<const Row>(stored.data() + per * static_cast<size_t>(i),
+                                static_cast<size_t>(count[static_cast<size_t>(i)]));
+  };
   for (int i = G - 2; i >= 0; --i) {
     load(i);
     interval_rows(D, L, out.s[i + 1] - out.s[i], rows);
-    Ku[i] = max_feasible_x(rows, velocity_bound(dA.col(i), L), Ku[i + 1]);
+    std::copy(rows.begin(), rows.end(), stored.begin() + static_cast<std::ptrdiff_t>(per) * i);
+    count[static_cast<size_t>(i)] = static_cast<int>(rows.size());
+    Ku[i] = max_feasible_x(interval(i), velocity_bound(dA.col(i), L), Ku[i + 1]);
   }
   // Forward pass: from rest, the largest next ṡ² that stays controllable.
   VecX x(G);
   x[0] = std::min(end_bound(dA.col(0), ddA.col(0)), Ku[0]);
   for (int i = 0; i + 1 < G; ++i) {
-    load(i);
-    interval_rows(D, L, out.s[i + 1] - out.s[i], rows);
     const double xi = std::min(x[i], Ku[i]);
     x[i] = xi;
-    const YRange r = y_range(rows, xi, Ku[i + 1]);
+    const YRange r = y_range(interval(i), xi, Ku[i + 1]);
     x[i + 1] = std::clamp(r.hi, 0.0, Ku[i + 1]);
   }
   integrate_times(x, out);
