@@ -204,6 +204,14 @@ struct InteriorPoint {
   std::vector<double> now, trial;       // values of every row at the current and a trial point
   std::vector<int> start, order;  // selected rows at knot k: order[start[k] … start[k+1]−1]
   std::vector<Linear> lin;        // derivative forms of the selected rows
+  // A selected row as the Jacobian assembly reads it: its form, index, joint, and whether it
+  // needs knot k + 1 (segment rows).
+  struct SortedRow {
+    Linear f;
+    int c, j;
+    bool next;
+  };
+  std::vector<SortedRow> sorted;  // the selected rows in knot order (order[])
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J;
   Band H;
   VecX grad, step;
@@ -211,9 +219,22 @@ struct InteriorPoint {
   bool feasible() const {
     return detail::feasibility_scale(p.w.ratios(p.h.data(), p.L)) < 1.0 - 1e-12;
   }
+  // value() of every row of `all`, in all_rows' order, without the dispatch per row.
   void values(std::vector<double>& v) const {
     v.resize(all.size());
-    for (size_t q = 0; q < all.size(); ++q) v[q] = value(p, all[q]);
+    const RestSplineWork& w = p.w;
+    const double* h = p.h.data();
+    const bool jerk = p.L.has_jerk();
+    size_t q = 0;
+    for (int k = 0; k < w.N; ++k)
+      for (int j = 0; j < w.dof; ++j) {
+        if (k >= 1) {
+          v[q++] = std::abs(w.M(j, k)) / p.L.acceleration[j];
+          v[q++] = std::abs(w.V(j, k)) / p.L.velocity[j];
+        }
+        v[q++] = std::abs(interior(w, h, j, k)) / p.L.velocity[j];
+        if (jerk) v[q++] = std::abs(w.M(j, k + 1) - w.M(j, k)) / h[k] / p.L.jerk[j];
+      }
   }
   // Selects the rows of `all` above `threshold` in `v` (values at the current point in `now`);
   // returns how many were added.
@@ -262,22 +283,46 @@ struct InteriorPoint {
     J.setZero(m, 2 * W + 1);
     lin.resize(static_cast<size_t>(m));
     for (size_t c = 0; c < p.cons.size(); ++c) lin[c] = linear_form(p, p.cons[c]);
+    // The rows in knot order with what their entries need, read in sequence below; the
+    // sensitivities and J through plain pointers (their addresses do not change in the loop).
+    sorted.resize(static_cast<size_t>(m));
+    for (size_t q = 0; q < sorted.size(); ++q) {
+      const int c = order[q];
+      const Linear& f = lin[static_cast<size_t>(c)];
+      sorted[q] = {f, c, p.cons[static_cast<size_t>(c)].j, f.a1 != 0.0 || f.b1 != 0.0};
+    }
+    const Eigen::Index ld = p.dM.rows(), jw = J.cols();
+    const double *dM = p.dM.data(), *dV = p.dV.data();
+    double* Jd = J.data();
+    const int* st = start.data();
     int first = 0, last = -1;
     for (int i = 0; i < N; ++i) {
       p.w.local_sensitivities(p.h.data(), i, o.window, p.dM, p.dV, first, last);
       const double hi = p.h[i];
-      for (int k = std::max(first, i - W); k <= std::min({last, N - 1, i + W}); ++k) {
-        const int kn = std::min(k + 1, last);  // segment rows need k + 1 inside the window
-        for (int q = start[static_cast<size_t>(k)]; q < start[static_cast<size_t>(k) + 1]; ++q) {
-          const int c = order[static_cast<size_t>(q)];
-          const Linear& f = lin[static_cast<size_t>(c)];
-          const int j = p.cons[static_cast<size_t>(c)].j;
-          if (kn == k && (f.a1 != 0.0 || f.b1 != 0.0)) continue;
-          double d = f.a0 * p.dM(j, k) + f.b0 * p.dV(j, k);
-          if (kn != k) d += f.a1 * p.dM(j, kn) + f.b1 * p.dV(j, kn);
-          if (i == k) d += f.e;
-          J(c, i - k + W) = hi * d;
+      // The rows of knot k: with knot k + 1 (next) or without it (at the window's end, where
+      // segment rows are left out), and with the direct term when k = i (diag); each case is
+      // its own loop without tests per entry.
+      const auto knot = [&](int k, bool next, bool diag) {
+        const double *mk = dM + k * ld, *vk = dV + k * ld;
+        const double *mn = dM + (k + 1) * ld, *vn = dV + (k + 1) * ld;
+        for (int q = st[k]; q < st[k + 1]; ++q) {
+          const SortedRow& sr = sorted[static_cast<size_t>(q)];
+          const Linear& f = sr.f;
+          const int j = sr.j;
+          if (!next && sr.next) continue;
+          double d = f.a0 * mk[j] + f.b0 * vk[j];
+          if (next) d += f.a1 * mn[j] + f.b1 * vn[j];
+          if (diag) d += f.e;
+          Jd[sr.c * jw + i - k + W] = hi * d;
         }
+      };
+      const int kb = std::max(first, i - W), ke = std::min({last, N - 1, i + W});
+      for (int k = kb; k <= ke; ++k) {
+        const bool next = k + 1 <= last;  // segment rows need k + 1 inside the window
+        if (k == i)
+          next ? knot(k, true, true) : knot(k, false, true);
+        else
+          next ? knot(k, true, false) : knot(k, false, false);
       }
     }
   }
@@ -285,11 +330,13 @@ struct InteriorPoint {
   void times(const VecX& v, VecX& out) const {
     const int N = p.w.N;
     out.resize(static_cast<Eigen::Index>(p.cons.size()));
+    const double* vd = v.data();
     for (size_t c = 0; c < p.cons.size(); ++c) {
       const int k = p.cons[c].k;
+      const double* row = J.data() + static_cast<Eigen::Index>(c) * J.cols();
       double d = 0.0;
       for (int i = std::max(0, k - W); i <= std::min(N - 1, k + W); ++i)
-        d += J(static_cast<Eigen::Index>(c), i - k + W) * v[i];
+        d += row[i - k + W] * vd[i];
       out[static_cast<Eigen::Index>(c)] = d;
     }
   }
@@ -299,13 +346,20 @@ struct InteriorPoint {
   template <int L>
   void add_row(const double* row, int lo, double d, double e) {
     const Eigen::Index ld = H.a.rows();
-    for (int t = 0; t < L; ++t) {
-      const double ja = row[t];
-      if (ja == 0.0) continue;
-      grad[lo + t] += e * ja;
-      const double f = d * ja;
-      double* col = H.a.data() + (lo + t) * ld;
-      for (int u = t; u < L; ++u) col[u - t] += f * row[u];
+    double jr[L];  // a copy, so that the band's updates cannot alias it
+    for (int t = 0; t < L; ++t) jr[t] = row[t];
+    band_columns<L, 0>(H.a.data() + lo * ld, ld, jr, grad.data() + lo, d, e);
+  }
+  // Column t … L − 1 of add_row's update, each a fixed-length vector operation.
+  template <int L, int T>
+  static void band_columns(double* band, Eigen::Index ld, const double* jr, double* g, double d,
+                           double e) {
+    if constexpr (T < L) {
+      const double ja = jr[T];
+      g[T] += e * ja;
+      Eigen::Map<Eigen::Matrix<double, L - T, 1>>(band + T * ld) +=
+          (d * ja) * Eigen::Map<const Eigen::Matrix<double, L - T, 1>>(jr + T);
+      band_columns<L, T + 1>(band, ld, jr, g, d, e);
     }
   }
   // Primal-dual Newton direction for the rows r(y) − 1 + s = 0, s·z = mu (the curvature of the
@@ -408,10 +462,24 @@ bool interior_point_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const 
                                const InteriorPointOptions& o, int& evaluations) {
   const int N = w.N;
   Problem p{w, P, L, h, h, 1.0, {}, MatX(N - 1, w.dof), MatX(w.dof, N + 1), MatX(w.dof, N + 1)};
-  InteriorPoint b{p,  o,  o.window + 2, h.sum(), all_rows(N, w.dof, L.has_jerk()),
-                  {}, {}, {},           {},      {},
-                  {}, {}, {},           {},      {},
-                  {}, {}};
+  InteriorPoint b{p,
+                  o,
+                  o.window + 2,
+                  h.sum(),
+                  all_rows(N, w.dof, L.has_jerk()),
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {},
+                  {}};
   ++evaluations;
   if (!w.solve(P, p.h.data())) return false;
   b.values(b.now);

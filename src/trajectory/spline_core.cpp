@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 namespace armkit::detail {
 
@@ -28,6 +29,104 @@ RestSplineWork::RestSplineWork(int dof_, int num_waypoints)
 //   (Q_k−Q_{k−1})/h_{k−1}]
 // with the extra knots substituted. Factored with partial pivoting (LAPACK dgttrf's scheme),
 // since the substitution can break diagonal dominance; the factors stay for apply_inverse().
+namespace {
+
+// out = a·x + b·y + c·z over n = D entries (D > 0: unrolled, computed before the stores so that
+// they vectorise; D = 0: n entries).
+template <int D>
+void combine3(int n, double a, const double* x, double b, const double* y, double c,
+              const double* z, double* out) {
+  if constexpr (D > 0) {
+    double o[D];
+    for (int j = 0; j < D; ++j) o[j] = a * x[j] + b * y[j] + c * z[j];
+    for (int j = 0; j < D; ++j) out[j] = o[j];
+  } else {
+    for (int j = 0; j < n; ++j) out[j] = a * x[j] + b * y[j] + c * z[j];
+  }
+}
+void combine3(int n, double a, const double* x, double b, const double* y, double c,
+              const double* z, double* out) {
+  switch (n) {
+    case 6:
+      return combine3<6>(n, a, x, b, y, c, z, out);
+    case 7:
+      return combine3<7>(n, a, x, b, y, c, z, out);
+    default:
+      return combine3<0>(n, a, x, b, y, c, z, out);
+  }
+}
+
+// v = (q1 − q0)/h − c6·(2·m0 + m1) over n = D entries, as combine3.
+template <int D>
+void knot_velocity(int n, double h, double c6, const double* q0, const double* q1, const double* m0,
+                   const double* m1, double* v) {
+  if constexpr (D > 0) {
+    double o[D];
+    for (int j = 0; j < D; ++j) o[j] = (q1[j] - q0[j]) / h - c6 * (2.0 * m0[j] + m1[j]);
+    for (int j = 0; j < D; ++j) v[j] = o[j];
+  } else {
+    for (int j = 0; j < n; ++j) v[j] = (q1[j] - q0[j]) / h - c6 * (2.0 * m0[j] + m1[j]);
+  }
+}
+void knot_velocity(int n, double h, double c6, const double* q0, const double* q1, const double* m0,
+                   const double* m1, double* v) {
+  switch (n) {
+    case 6:
+      return knot_velocity<6>(n, h, c6, q0, q1, m0, m1, v);
+    case 7:
+      return knot_velocity<7>(n, h, c6, q0, q1, m0, m1, v);
+    default:
+      return knot_velocity<0>(n, h, c6, q0, q1, m0, m1, v);
+  }
+}
+
+// y = y − l·x, and x = (x − u·x1 − u2·x2) / d (x1, x2 may be x), over n = D entries, as
+// combine3.
+template <int D>
+void eliminate(int n, double l, const double* x, double* y) {
+  if constexpr (D > 0) {
+    double o[D];
+    for (int j = 0; j < D; ++j) o[j] = y[j] - l * x[j];
+    for (int j = 0; j < D; ++j) y[j] = o[j];
+  } else {
+    for (int j = 0; j < n; ++j) y[j] -= l * x[j];
+  }
+}
+void eliminate(int n, double l, const double* x, double* y) {
+  switch (n) {
+    case 6:
+      return eliminate<6>(n, l, x, y);
+    case 7:
+      return eliminate<7>(n, l, x, y);
+    default:
+      return eliminate<0>(n, l, x, y);
+  }
+}
+template <int D>
+void back_substitute(int n, double d, double u, const double* x1, double u2, const double* x2,
+                     double* x) {
+  if constexpr (D > 0) {
+    double o[D];
+    for (int j = 0; j < D; ++j) o[j] = (x[j] - u * x1[j] - u2 * x2[j]) / d;
+    for (int j = 0; j < D; ++j) x[j] = o[j];
+  } else {
+    for (int j = 0; j < n; ++j) x[j] = (x[j] - u * x1[j] - u2 * x2[j]) / d;
+  }
+}
+void back_substitute(int n, double d, double u, const double* x1, double u2, const double* x2,
+                     double* x) {
+  switch (n) {
+    case 6:
+      return back_substitute<6>(n, d, u, x1, u2, x2, x);
+    case 7:
+      return back_substitute<7>(n, d, u, x1, u2, x2, x);
+    default:
+      return back_substitute<0>(n, d, u, x1, u2, x2, x);
+  }
+}
+
+}  // namespace
+
 bool RestSplineWork::solve(const MatX& P, const double* h) {
   const int m = N - 1;  // equations
   Q.col(0) = P.col(0);
@@ -43,9 +142,14 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
     sub_[static_cast<size_t>(r)] = (k - 1 >= 1) ? hl : 0.0;      // coefficient of M_{k−1}
     sup_[static_cast<size_t>(r)] = (k + 1 <= N - 1) ? hr : 0.0;  // coefficient of M_{k+1}
     double* out = rhs(r);
-    std::fill(out, out + dof, 0.0);
     const int idx[3] = {k - 1, k, k + 1};
     const double w[3] = {6.0 / hl, -6.0 * (1.0 / hl + 1.0 / hr), 6.0 / hr};
+    if (k - 1 > 1 && k + 1 < N - 1) {  // no extra knot in this row: the three terms at once
+      const double *q0 = Q.col(k - 1).data(), *q1 = Q.col(k).data(), *q2 = Q.col(k + 1).data();
+      combine3(dof, w[0], q0, w[1], q1, w[2], q2, out);
+      continue;
+    }
+    std::fill(out, out + dof, 0.0);
     for (int t = 0; t < 3; ++t) {
       const int j = idx[t];
       if (j == 1 || j == N - 1) {
@@ -76,7 +180,7 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
     double *x = rhs(i), *y = rhs(i + 1);
     const double l = sub_[static_cast<size_t>(i) + 1];
     if (pivot_[static_cast<size_t>(i)] == 0) {
-      for (int c = 0; c < dof; ++c) y[c] -= l * x[c];
+      eliminate(dof, l, x, y);
     } else {
       for (int c = 0; c < dof; ++c) {
         const double t = x[c];
@@ -92,15 +196,21 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
     const double u2 = i + 2 < m ? du2_[static_cast<size_t>(i)] : 0.0;
     const double* x1 = i + 1 < m ? rhs(i + 1) : x;
     const double* x2 = i + 2 < m ? rhs(i + 2) : x;
-    for (int c = 0; c < dof; ++c) x[c] = (x[c] - u * x1[c] - u2 * x2[c]) / d;
+    back_substitute(dof, d, u, x1, u2, x2, x);
   }
   M.col(0).setZero();
   M.col(N).setZero();
   if (!M.allFinite()) return false;
   Q.col(1) = Q.col(0) + (h[0] * h[0] / 6.0) * M.col(1);
   Q.col(N - 1) = Q.col(N) + (h[N - 1] * h[N - 1] / 6.0) * M.col(N - 1);
-  for (int k = 0; k < N; ++k)
-    V.col(k) = (Q.col(k + 1) - Q.col(k)) / h[k] - (h[k] / 6.0) * (2.0 * M.col(k) + M.col(k + 1));
+  // V_k = (Q_{k+1} − Q_k)/h_k − h_k/6·(2M_k + M_{k+1}), column by column through pointers (an
+  // Eigen expression per column costs more than its dof operations).
+  for (int k = 0; k < N; ++k) {
+    const double hk = h[k], c6 = hk / 6.0;
+    const double *q0 = Q.col(k).data(), *q1 = Q.col(k + 1).data();
+    const double *m0 = M.col(k).data(), *m1 = M.col(k + 1).data();
+    knot_velocity(dof, hk, c6, q0, q1, m0, m1, V.col(k).data());
+  }
   V.col(N).setZero();
   return true;
 }
@@ -154,6 +264,53 @@ void tri_apply(int m, const double* sub, const double* diag, const double* sup, 
   if (m >= 2) B.row(m - 2) = (B.row(m - 2) - sup[m - 2] * B.row(m - 1)) / diag[m - 2];
   for (int i = m - 3; i >= 0; --i)
     B.row(i) = (B.row(i) - sup[i] * B.row(i + 1) - du2[i] * B.row(i + 2)) / diag[i];
+}
+
+// dM's columns 0 … m − 1 (from `out`, dof entries each) from the window's solutions x (two per
+// row, interleaved) and the two rows g0, g1 of ∂F/∂h_i: dM = −(x0·g0 + x1·g1). D = dof, or 0
+// for any dof (the loops then run to `dof`).
+template <int D>
+void window_accelerations(int m, int dof, const double* x, const double* g0, const double* g1,
+                          double* out) {
+  if constexpr (D > 0) {
+    // Local copies, which the stores into dM cannot alias: they stay in registers.
+    double a[D], b[D];
+    for (int j = 0; j < D; ++j) {
+      a[j] = g0[j];
+      b[j] = g1[j];
+    }
+    for (int r = 0; r < m; ++r, out += D) {
+      const double x0 = x[2 * r], x1 = x[2 * r + 1];
+      double o[D];
+      for (int j = 0; j < D; ++j) o[j] = -(x0 * a[j] + x1 * b[j]);
+      for (int j = 0; j < D; ++j) out[j] = o[j];
+    }
+  } else {
+    for (int r = 0; r < m; ++r, out += dof) {
+      const double x0 = x[2 * r], x1 = x[2 * r + 1];
+      for (int j = 0; j < dof; ++j) out[j] = -(x0 * g0[j] + x1 * g1[j]);
+    }
+  }
+}
+
+// The curvature part of dV_k = −h_k/6·(2·dM_k + dM_{k+1}) for k = first … last (column-major,
+// dof rows), D as in window_accelerations.
+template <int D>
+void window_curvature(int first, int last, int dof, const double* h, const double* dM, double* dV) {
+  const int d = D > 0 ? D : dof;
+  for (int k = first; k <= last; ++k) {
+    const double c6 = h[k] / 6.0;
+    const double* m0 = dM + static_cast<std::ptrdiff_t>(k) * d;
+    const double* m1 = m0 + d;
+    double* v = dV + static_cast<std::ptrdiff_t>(k) * d;
+    if constexpr (D > 0) {
+      double o[D];  // computed before the stores, which cannot then alias dM
+      for (int j = 0; j < D; ++j) o[j] = -c6 * (2.0 * m0[j] + m1[j]);
+      for (int j = 0; j < D; ++j) v[j] = o[j];
+    } else {
+      for (int j = 0; j < d; ++j) v[j] = -c6 * (2.0 * m0[j] + m1[j]);
+    }
+  }
 }
 
 }  // namespace
@@ -228,8 +385,11 @@ void RestSplineWork::sensitivities(const double* h, int i, MatX& G, MatX& dM, Ma
 }
 
 // As sensitivities(), on the rows lo … hi of the system only: ∂F/∂h_i has its nonzero rows in
-// i − 2 … i + 1, and the window's sub-system (the couplings to rows outside dropped) stands for
-// A⁻¹, whose entries decay geometrically with the distance to the diagonal.
+// two neighbouring rows a, a + 1 (i − 1 and i inside, 0 and 1 or N − 3 and N − 2 at the ends,
+// where the extra knots move), and the window's sub-system (the couplings to rows outside
+// dropped) stands for A⁻¹, whose entries decay geometrically with the distance to the diagonal.
+// The window is solved for the two unit vectors e_a, e_{a+1} (scalars), and every joint's
+// derivative is their combination with its two entries of ∂F/∂h_i.
 void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX& dM, MatX& dV,
                                          int& first, int& last) const {
   const int lo = std::max(0, i - 2 - width), hi = std::min(N - 2, i + 1 + width);
@@ -240,19 +400,18 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
   w_sup_.resize(um);
   w_du2_.resize(um);
   w_pivot_.resize(um);
-  if (w_B_.rows() != dof || w_B_.cols() < m) w_B_.resize(dof, N);
-  double* B = w_B_.data();  // column r: the right-hand side of row lo + r (dof entries)
-  std::fill(B, B + static_cast<size_t>(m) * static_cast<size_t>(dof), 0.0);
-  for (int r = 0; r < m; ++r) {
-    const auto g = static_cast<size_t>(lo + r);
-    w_diag_[static_cast<size_t>(r)] = a_diag_[g];
-    w_sub_[static_cast<size_t>(r)] = a_sub_[g];
-    w_sup_[static_cast<size_t>(r)] = a_sup_[g];
-  }
-  // ∂F/∂h_i, row by row (row = equation k − 1 of knot k), in the window only.
+  std::copy(a_diag_.begin() + lo, a_diag_.begin() + lo + m, w_diag_.begin());
+  std::copy(a_sub_.begin() + lo, a_sub_.begin() + lo + m, w_sub_.begin());
+  std::copy(a_sup_.begin() + lo, a_sup_.begin() + lo + m, w_sup_.begin());
+  // The two rows of ∂F/∂h_i (row = equation k − 1 of knot k), g0 on row a and g1 on row a + 1.
+  const int a = std::max(0, std::min(i - 1, N - 3));
+  if (w_B_.rows() != dof || w_B_.cols() < std::max(N, 2)) w_B_.resize(dof, std::max(N, 2));
+  double* g0 = w_B_.col(0).data();
+  double* g1 = w_B_.col(1).data();
+  std::fill(g0, g0 + dof, 0.0);
+  std::fill(g1, g1 + dof, 0.0);
   auto add = [&](int row, double cm0, int k0, double cm1, int k1, double cq, int qa, int qb) {
-    if (row < lo || row > hi) return;
-    double* out = B + static_cast<size_t>(row - lo) * static_cast<size_t>(dof);
+    double* out = row == a ? g0 : g1;
     for (int j = 0; j < dof; ++j)
       out[j] += cm0 * M(j, k0) + cm1 * M(j, k1) + cq * (Q(j, qa) - Q(j, qb));
   };
@@ -274,57 +433,82 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
     last = -1;
     return;
   }
-  // Solve with the columns as the rows of the system (dgttrs on the transposed layout).
-  const auto col = [&](int r) { return B + static_cast<size_t>(r) * static_cast<size_t>(dof); };
-  for (int r = 0; r < m - 1; ++r) {
-    double *x = col(r), *y = col(r + 1);
+  // x (window row r: x[2r], x[2r+1]) solves the window for e_{a−lo} and e_{a+1−lo}: dgttrs
+  // on two right-hand sides. Both are zero above row a − lo, so the forward sweep starts at
+  // its step a − lo − 1 (the first that can move a nonzero entry, by a row interchange).
+  w_x_.assign(2 * um, 0.0);
+  double* x = w_x_.data();
+  x[2 * (a - lo)] = 1.0;
+  if (a + 1 <= hi) x[2 * (a + 1 - lo) + 1] = 1.0;
+  for (int r = std::max(0, a - lo - 1); r < m - 1; ++r) {
+    double *u = x + 2 * r, *v = x + 2 * r + 2;
     const double l = w_sub_[static_cast<size_t>(r) + 1];
     if (w_pivot_[static_cast<size_t>(r)] == 0) {
-      for (int j = 0; j < dof; ++j) y[j] -= l * x[j];
+      v[0] -= l * u[0];
+      v[1] -= l * u[1];
     } else {
-      for (int j = 0; j < dof; ++j) {
-        const double t = x[j];
-        x[j] = y[j];
-        y[j] = t - l * y[j];
+      for (int c = 0; c < 2; ++c) {
+        const double t = u[c];
+        u[c] = v[c];
+        v[c] = t - l * v[c];
       }
     }
   }
   for (int r = m - 1; r >= 0; --r) {
-    double* x = col(r);
+    double* u = x + 2 * r;
     const double d = w_diag_[static_cast<size_t>(r)];
-    const double u = r + 1 < m ? w_sup_[static_cast<size_t>(r)] : 0.0;
-    const double u2 = r + 2 < m ? w_du2_[static_cast<size_t>(r)] : 0.0;
-    const double* x1 = r + 1 < m ? col(r + 1) : x;
-    const double* x2 = r + 2 < m ? col(r + 2) : x;
-    for (int j = 0; j < dof; ++j) x[j] = (x[j] - u * x1[j] - u2 * x2[j]) / d;
+    const double s1 = r + 1 < m ? w_sup_[static_cast<size_t>(r)] : 0.0;
+    const double s2 = r + 2 < m ? w_du2_[static_cast<size_t>(r)] : 0.0;
+    const double* u1 = r + 1 < m ? u + 2 : u;
+    const double* u2 = r + 2 < m ? u + 4 : u;
+    for (int c = 0; c < 2; ++c) u[c] = (u[c] - s1 * u1[c] - s2 * u2[c]) / d;
   }
   // Knot accelerations lo + 1 … hi + 1 from the window, the two beyond it taken as unmoved.
   dM.col(lo).setZero();
-  for (int r = 0; r < m; ++r)
-    for (int j = 0; j < dof; ++j) dM(j, lo + 1 + r) = -col(r)[j];
+  switch (dof) {  // fixed joint counts get unrolled loops
+    case 6:
+      window_accelerations<6>(m, dof, x, g0, g1, dM.col(lo + 1).data());
+      break;
+    case 7:
+      window_accelerations<7>(m, dof, x, g0, g1, dM.col(lo + 1).data());
+      break;
+    default:
+      window_accelerations<0>(m, dof, x, g0, g1, dM.col(lo + 1).data());
+  }
   if (hi + 2 <= N) dM.col(hi + 2).setZero();
   first = lo;
   last = hi + 1;
   // V_k = (Q_{k+1} − Q_k)/h_k − h_k/6·(2M_k + M_{k+1}); the extra knots Q_1 (on h_0 and M_1)
   // and Q_{N−1} (on h_{N−1} and M_{N−1}) move too.
   const bool has1 = lo == 0, hasn = hi == N - 2;
+  switch (dof) {
+    case 6:
+      window_curvature<6>(first, last, dof, h, dM.data(), dV.data());
+      break;
+    case 7:
+      window_curvature<7>(first, last, dof, h, dM.data(), dV.data());
+      break;
+    default:
+      window_curvature<0>(first, last, dof, h, dM.data(), dV.data());
+  }
   for (int k = first; k <= last; ++k) {
-    const double hk = h[k], c6 = hk / 6.0;
-    for (int j = 0; j < dof; ++j) {
-      double v = -c6 * (2.0 * dM(j, k) + dM(j, k + 1));
-      if (k + 1 == 1 || k == 1) {
+    const double hk = h[k];
+    double* v = dV.col(k).data();
+    if (k + 1 == 1 || k == 1)
+      for (int j = 0; j < dof; ++j) {
         double dq1 = has1 ? (h[0] * h[0] / 6.0) * dM(j, 1) : 0.0;
         if (i == 0) dq1 += h[0] / 3.0 * M(j, 1);
-        v += (k + 1 == 1 ? dq1 : -dq1) / hk;
+        v[j] += (k + 1 == 1 ? dq1 : -dq1) / hk;
       }
-      if (k + 1 == N - 1 || k == N - 1) {
+    if (k + 1 == N - 1 || k == N - 1)
+      for (int j = 0; j < dof; ++j) {
         double dqn = hasn ? (h[N - 1] * h[N - 1] / 6.0) * dM(j, N - 1) : 0.0;
         if (i == N - 1) dqn += h[N - 1] / 3.0 * M(j, N - 1);
-        v += (k + 1 == N - 1 ? dqn : -dqn) / hk;
+        v[j] += (k + 1 == N - 1 ? dqn : -dqn) / hk;
       }
-      if (k == i) v -= (Q(j, k + 1) - Q(j, k)) / (hk * hk) + (2.0 * M(j, k) + M(j, k + 1)) / 6.0;
-      dV(j, k) = v;
-    }
+    if (k == i)
+      for (int j = 0; j < dof; ++j)
+        v[j] -= (Q(j, k + 1) - Q(j, k)) / (hk * hk) + (2.0 * M(j, k) + M(j, k + 1)) / 6.0;
   }
   if (last == N - 1) {
     dV.col(N).setZero();
@@ -344,14 +528,17 @@ RestSplineWork::Ratios RestSplineWork::ratios(const double* h,
                                               const TrajectoryLimits& limits) const {
   Ratios r;
   const bool jerk = limits.has_jerk();
-  for (int k = 0; k < N; ++k) {
-    for (int j = 0; j < dof; ++j) {
-      const double iv = 1.0 / limits.velocity[j], ia = 1.0 / limits.acceleration[j];
+  // Joint by joint, so that each joint's limits are inverted once (the maxima do not depend on
+  // the order).
+  for (int j = 0; j < dof; ++j) {
+    const double iv = 1.0 / limits.velocity[j], ia = 1.0 / limits.acceleration[j];
+    const double jl = jerk ? limits.jerk[j] : 1.0;
+    for (int k = 0; k < N; ++k) {
       const double m0 = M(j, k), m1 = M(j, k + 1);
       r.velocity = std::max(r.velocity, std::abs(V(j, k)) * iv);
       r.velocity = std::max(r.velocity, std::abs(interior_velocity(V(j, k), m0, m1, h[k])) * iv);
       r.acceleration = std::max(r.acceleration, std::abs(m0) * ia);
-      if (jerk) r.jerk = std::max(r.jerk, std::abs(m1 - m0) / h[k] / limits.jerk[j]);
+      if (jerk) r.jerk = std::max(r.jerk, std::abs(m1 - m0) / h[k] / jl);
     }
   }
   // Final knot: V = M = 0 by construction, nothing to add.
