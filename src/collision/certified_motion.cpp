@@ -38,8 +38,10 @@ constexpr double kMaxDistanceGrowth = 0.02;
 /// The trees are grown by at most this much (m): a stretch with more motion near something is
 /// split first (a tree grown by much visits most of its nodes).
 constexpr double kMaxTreeGrowth = 0.06;
-/// Straight motions start in stretches over which the joints turn this much together (rad).
-constexpr double kStretchTurn = 0.35;
+/// Straight motions start in stretches over which the joints turn this much together (rad); a
+/// first stretch that `motion_free` does not clear is halved before anything else is tried
+/// (docs/benchmark-log.md, "Supporting planes and halved first stretches").
+constexpr double kStretchTurn = 0.7;
 /// A self pair's leaf balls' gap is used instead of the meshes' distance when it proves at least
 /// this share of the stretch (docs/benchmark-log.md, "The certified check's measurement").
 constexpr double kGapShare = 0.4;
@@ -191,6 +193,34 @@ double box_distance(const collision_detail::SceneShape& s, const Vec3& p_shape) 
       return std::max(p.norm() - s.half.x(), 0.0);
   }
   return 0.0;
+}
+
+/// The unit normal of the supporting plane of a scene primitive's analytic bound (in the shape's
+/// frame) nearest a point outside it: from the bound's nearest point to the point. False inside.
+bool support_normal(const collision_detail::SceneShape& s, const Vec3& p_shape, Vec3& n) {
+  const Vec3 p = p_shape - s.offset;
+  Vec3 nearest = p;
+  switch (s.kind) {
+    case collision_detail::SceneShape::Kind::kBox:
+      nearest = p.cwiseMax(-s.half).cwiseMin(s.half);
+      break;
+    case collision_detail::SceneShape::Kind::kCylinder: {
+      const double rho = std::hypot(p.x(), p.y());
+      const double k = rho > s.half.x() ? s.half.x() / rho : 1.0;
+      nearest = Vec3(p.x() * k, p.y() * k, std::clamp(p.z(), -s.half.z(), s.half.z()));
+      break;
+    }
+    case collision_detail::SceneShape::Kind::kSphere: {
+      const double r = p.norm();
+      nearest = r > s.half.x() ? Vec3(p * (s.half.x() / r)) : p;
+      break;
+    }
+  }
+  const Vec3 d = p - nearest;
+  const double len = d.norm();
+  if (!(len > 0.0)) return false;
+  n = d / len;
+  return true;
 }
 
 /// A lower bound of the distance between two robot geometries (their sphere trees, centres in
@@ -373,21 +403,63 @@ class Certifier {
     return false;
   }
 
+  /// A body's motion over a straight stretch in its own frame (the velocity bound), for the
+  /// supporting-plane bound of `leaves_apart`; `rotation` turns the body's frame into the
+  /// shape's.
+  struct PlaneMotion {
+    const collision_detail::ChainMotion::InFrame* m = nullptr;
+    double turn = 0.0;
+    Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+    /// How far any point of the ball s moves along the unit `normal` (shape frame) over the
+    /// half width: the centre's first-order motion along it, the ball's turn and the
+    /// second-order term.
+    [[nodiscard]] double along(const Sphere& s, const Vec3& normal) const {
+      return collision_detail::motion_along(*m, turn, rotation, s.c, s.r, normal);
+    }
+  };
+  /// Per leaf within reach of `leaves_apart`: its ball's gap to the primitive, its points'
+  /// largest motion, and their largest motion along the supporting plane's normal (∞ without a
+  /// plane).
+  struct LeafBound {
+    double gap, motion, along;
+  };
+  /// The half width (in units of the stretch's half width) over which every leaf in `bounds`
+  /// keeps more than the padding from the primitive, each leaf at least `floor` from it: a leaf
+  /// moves toward the primitive by at most its motion (the distance) or its motion along the
+  /// normal (the supporting plane: the primitive lies on the far side of the plane through
+  /// the bound's point nearest the ball's centre, normal to the line between them).
+  [[nodiscard]] double leaf_share(const std::vector<LeafBound>& bounds, double floor,
+                                  bool planes = true) const {
+    double share = kInf;
+    for (const auto& l : bounds) {
+      const double gap = std::max(l.gap, floor) - pad_;
+      if (!(gap > 0.0)) return 0.0;
+      double best = l.motion > 0.0 ? gap / l.motion : kInf;
+      if (planes && l.gap > pad_ && l.along < kInf)
+        best = std::max(best, l.along > 0.0 ? (l.gap - pad_) / l.along : kInf);
+      share = std::min(share, best);
+    }
+    return share * (1.0 - 1e-9);
+  }
+
   /// A mesh against a scene primitive: the leaves of the mesh's tree that the primitive grown by
   /// the padding and the leaf's motion bound touches, nearest first (by their balls), get the
   /// exact distances of their triangles until a leaf's ball is farther than the nearest triangle
-  /// found; the stretch is proven over the nearest distance less the largest point motion of
-  /// those leaves. False when the stretch is settled.
+  /// found; each leaf is proven over its distance less its point motion, or (straight
+  /// stretches) its ball's gap less its motion along the supporting plane's normal. False when
+  /// the stretch is settled.
   template <class Grow, class PointGrow>
   bool leaves_apart(const collision_detail::RobotGeom& g, const Pose& X_SB,
                     const collision_detail::SceneShape& shape, double h, const Grow& grow,
-                    const PointGrow& point_grow, StretchProof& p, bool& cleared,
-                    double& lower_bound) {
+                    const PointGrow& point_grow, const PlaneMotion* plane, StretchProof& p,
+                    bool& cleared, double& lower_bound) {
     int stack[64];
     int top = 0;
     stack[top++] = 0;
     auto& near = c_.cert_leaves;
     near.clear();
+    thread_local std::vector<LeafBound> bounds;
+    bounds.clear();
     double motion = 0.0;    // the largest point motion of the leaves within reach
     double outside = kInf;  // a lower bound of the distance of the nodes passed over
     while (top > 0) {
@@ -403,8 +475,15 @@ class Certifier {
         stack[top++] = n.left;
         continue;
       }
-      near.emplace_back(box_distance(shape, centre) - n.s.r, id);
-      motion = std::max(motion, point_grow(n.s));
+      const double gap = box_distance(shape, centre) - n.s.r;
+      near.emplace_back(gap, id);
+      const double pm = point_grow(n.s);
+      motion = std::max(motion, pm);
+      Vec3 normal;
+      const double along = plane && gap > pad_ && support_normal(shape, centre, normal)
+                               ? std::min(pm, plane->along(n.s, normal))
+                               : kInf;
+      bounds.push_back({gap, pm, along});
     }
     cleared = near.empty();
     if (cleared) {
@@ -412,20 +491,19 @@ class Certifier {
       return true;
     }
     if (!unresolved(motion, p)) return false;
-    // The leaf balls alone first: every point of a leaf's triangles lies in its ball, so at the
-    // centre it is at least ℓ = min over the leaves within reach of (the ball centre's distance
-    // to the primitive's bound − the radius) from the primitive, and it moves at most `motion`
-    // over the half width h (the largest point motion of those leaves; the leaves out of reach
-    // stay clear over the whole stretch): the distance stays above the padding for |s − sc| <
-    // h·(ℓ − padding) / motion. Taken when that proves at least kLeafShare of the stretch; the
-    // pieces it leaves cost less than the triangles' distances.
+    // The leaf balls alone first: every point of a leaf's triangles lies in its ball, at least
+    // its gap from the primitive at the centre (the leaves out of reach stay clear over the
+    // whole stretch). Taken when that proves at least kLeafShare of the stretch; the pieces it
+    // leaves cost less than the triangles' distances.
+    double ball_gap = kInf;
+    for (const auto& leaf : near) ball_gap = std::min(ball_gap, leaf.first);
     if (motion > 0.0) {
-      double ball_gap = kInf;
-      for (const auto& leaf : near) ball_gap = std::min(ball_gap, leaf.first);
-      if (ball_gap - pad_ >= kLeafShare * motion) {
+      const double share = leaf_share(bounds, -kInf);
+      if (share >= kLeafShare) {
         ++out_.ball_proofs;
+        if (leaf_share(bounds, -kInf, false) < kLeafShare) ++out_.plane_proofs;
         lower_bound = std::min(ball_gap, outside);
-        p.proven = std::min(p.proven, h * (ball_gap - pad_) / motion * (1.0 - 1e-9));
+        p.proven = std::min(p.proven, h * share);
         return true;
       }
     }
@@ -473,9 +551,10 @@ class Certifier {
       p.contact = true;
       return false;
     }
+    // Every leaf within reach is at least `dist` away (and at least its ball's gap).
     const double dist = std::min({best, rest, skipped});
     lower_bound = std::min(dist, outside);
-    if (motion > 0.0) p.proven = std::min(p.proven, h * (dist - pad_) / motion * (1.0 - 1e-9));
+    if (motion > 0.0) p.proven = std::min(p.proven, h * leaf_share(bounds, dist));
     return true;
   }
 
@@ -494,6 +573,7 @@ class Certifier {
       return m ? std::min(chain_growth, m->of(n) + turn * n.r) : chain_growth;
     };
     const double body_growth = growth_of(body.bound);
+    PlaneMotion plane;
     const Pose& X = c_.X_WB[b];
     const Vec3 cb = X * body.bound.c;
     const double rb = body.bound.r + pad_ + body_growth;
@@ -506,6 +586,7 @@ class Certifier {
         const auto& shape = obj.shapes[si];
         if (!collision_detail::sphere_touches_shape(shape, cb, rb)) continue;
         const Pose X_SB = shape.X_SW * X;
+        if (m) plane = {m, turn, X_SB.linear()};
         for (int g : gs) {
           const auto& geom = d_.geoms[static_cast<size_t>(g)];
           const double growth = growth_of(geom.bound);
@@ -531,8 +612,8 @@ class Certifier {
           if (leaves) {
             bool cleared = false;
             double lower_bound = -kInf;
-            const bool ok = leaves_apart(geom, X_SB, shape, h, growth_of, point_growth, p, cleared,
-                                         lower_bound);
+            const bool ok = leaves_apart(geom, X_SB, shape, h, growth_of, point_growth,
+                                         m ? &plane : nullptr, p, cleared, lower_bound);
             if (lower_bound > -kInf) remember(slot, lower_bound);
             if (!ok) return false;
             if (cleared) touched_ = touched_before;
@@ -844,6 +925,12 @@ MotionCertificate certify_motion(const CollisionScene& scene, CollisionContext& 
         ++out.stretches;
         continue;
       }
+      // A first stretch is halved at once: `motion_free` clears most halves for less than the
+      // certifier's set-up, which on a stretch this long mostly only asks for a split.
+      if (initial) {
+        pending.push_pieces(s0, s1, h * (1.0 + 1e-6), open);
+        continue;
+      }
     }
     motion.at(sc, c.cert_q);
     c.cert_lo = c.cert_q - h * c.cert_rate;
@@ -895,6 +982,7 @@ MotionCertificate certify_path(const CollisionScene& scene, CollisionContext& ct
     total.stretches += m.stretches;
     total.distance_queries += m.distance_queries;
     total.ball_proofs += m.ball_proofs;
+    total.plane_proofs += m.plane_proofs;
     total.min_distance = std::min(total.min_distance, m.min_distance);
     if (!m.certified) {
       total.certified = false;

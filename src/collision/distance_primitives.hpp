@@ -12,6 +12,21 @@
 
 namespace armkit::collision_detail {
 
+/// How far any point of the ball (centre c, radius r; the body's frame) moves along the unit
+/// vector n (another frame, `rotation` turning the body's frame into it) over a straight joint
+/// motion at most |t| of its half width from its middle, per unit of |t|: `m` the motion's
+/// velocity bound in the body's frame (ChainMotion::InFrame, its second-order term set for a
+/// ball holding this one) and `turn` the joints' summed half change. The centre's first-order
+/// motion along n, plus the ball's turn, plus the second-order term.
+template <class Motion>
+double motion_along(const Motion& m, double turn, const Eigen::Matrix3d& rotation, const Vec3& c,
+                    double r, const Vec3& n) {
+  if (!m.any) return 0.0;
+  const Vec3 v = rotation * (m.omega.cross(c) - m.k);
+  const double second = std::min(m.cap, m.quad * ((c - m.o_ref).norm() + m.rho));
+  return std::abs(n.dot(v)) + turn * r + second;
+}
+
 /// The nearest points of two segments p1q1 and p2q2 (Ericson, Real-Time Collision Detection,
 /// 5.1.9): their parameters s, t in [0, 1]; the squared distance is returned. Segments closer to
 /// parallel than about 1e-6 rad are taken as parallel (the distance along them then changes by

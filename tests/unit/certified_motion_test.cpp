@@ -18,6 +18,7 @@
 #include "armkit/planning/timed_path.hpp"
 #include "collision_test_support.hpp"
 #include "distance_primitives.hpp"
+#include "scene_data.hpp"
 
 namespace armkit {
 namespace {
@@ -101,6 +102,62 @@ TEST(DistancePrimitives, TriangleDistancesAgreeWithADenseSamplingOfTheTriangle) 
   EXPECT_GT(box_contacts, 50);
   EXPECT_GT(near_edges, 100);
   EXPECT_GT(cylinder_exact, trials / 3);
+}
+
+/// The supporting-plane bound (motion_along) against the exact motion of points of a ball on a
+/// chain of turning joints: every point of the ball, at every instant of the straight joint
+/// motion, has moved toward the plane by at most |t| times the bound. Normals across the
+/// centre's velocity, where only the ball's turn and the second-order term count, and along it.
+TEST(DistancePrimitives, MotionAlongANormalBoundsEveryPointOfABallOnAChain) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  auto unit = [&] { return Vec3(u(rng), u(rng), u(rng)).normalized(); };
+  double tightest = 0.0;  // the largest share of the bound a point used
+  for (int trial = 0; trial < 3000; ++trial) {
+    const int joints = 1 + trial % 6;
+    std::vector<Vec3> w, o;
+    std::vector<double> delta;
+    collision_detail::ChainMotion chain;
+    double turn = 0.0;
+    // Nearest the body first, as the certificate adds a body's chain.
+    for (int i = 0; i < joints; ++i) {
+      w.push_back(unit());
+      o.push_back(0.3 * Vec3(u(rng), u(rng), u(rng)));
+      delta.push_back(0.25 * u(rng));
+      chain.add(w.back(), o.back(), delta.back());
+      turn += std::abs(delta.back());
+    }
+    chain.finish();
+    const Vec3 c = 0.4 * Vec3(u(rng), u(rng), u(rng));
+    const double r = trial % 3 == 0 ? 0.0 : 0.02 * (1.0 + u(rng));
+    chain.cap_for(c, r);
+    const auto m = chain.in_frame(Pose::Identity(), Vec3::Zero());
+    const Vec3 v = m.omega.cross(c) - m.k;
+    const Vec3 n = trial % 2 == 0 && v.norm() > 1e-9 ? Vec3(v.cross(unit()).normalized())
+                   : trial % 4 == 1                  ? Vec3(v.normalized())
+                                                     : unit();
+    const double bound =
+        collision_detail::motion_along(m, turn, Eigen::Matrix3d::Identity(), c, r, n);
+    for (int k = 0; k < 8; ++k) {
+      const Vec3 p0 = k == 0 ? c : Vec3(c + r * unit());
+      for (int step = -64; step <= 64; ++step) {
+        if (step == 0) continue;
+        const double t = step / 64.0;
+        // The body's pose at t: the turns about the middle's axes, the base's last.
+        Vec3 p = p0;
+        for (int i = 0; i < joints; ++i)
+          p = o[static_cast<size_t>(i)] +
+              Eigen::AngleAxisd(t * delta[static_cast<size_t>(i)], w[static_cast<size_t>(i)]) *
+                  (p - o[static_cast<size_t>(i)]);
+        const double toward = -n.dot(p - p0);
+        ASSERT_LE(toward, std::abs(t) * bound + 1e-12)
+            << "trial " << trial << " t " << t << " bound " << bound;
+        if (bound > 0.0) tightest = std::max(tightest, toward / (std::abs(t) * bound));
+      }
+    }
+  }
+  // Not vacuous: some points use most of the bound.
+  EXPECT_GT(tightest, 0.9);
 }
 
 /// One turning link: an arm (a thin box from the joint to 0.3 m) and, beyond its end, a ball of
@@ -387,6 +444,65 @@ TEST(CertifiedMotion, LeafBallProofsOfAFineMeshTouchNothingAtDenseSamples) {
   EXPECT_GT(measured, 10) << measured;
   RecordProperty("by_balls", by_balls);
   RecordProperty("measured", measured);
+  RecordProperty("certified", certified);
+  RecordProperty("free_ends", free_ends);
+}
+
+TEST(CertifiedMotion, SupportingPlaneProofsOfAMeshSlidingAlongPrimitivesTouchNothing) {
+  // The ball mesh slides past a board, a big ball and a big cylinder near the point of its
+  // sphere of motion (radius 0.3 m) nearest each, moving mostly along their surfaces, some
+  // millimetres off or into them: stretches proven by each leaf's motion along its supporting
+  // plane's normal, against plain FCL at 0.0005 rad. A bound that drops the leaf's turn, the
+  // second-order term or the normal's sign certifies some of the touching motions.
+  const auto model = ball_mesh_arm();
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  // The poles of the sphere of motion: the direction and the joint values that point the link
+  // there (j2 about y turns x toward −z).
+  const std::array<std::pair<Vec3, std::array<double, 2>>, 5> poles{{
+      {Vec3::UnitX(), {0.0, 0.0}},
+      {-Vec3::UnitX(), {std::numbers::pi, 0.0}},
+      {Vec3::UnitY(), {std::numbers::pi / 2, 0.0}},
+      {-Vec3::UnitZ(), {0.0, std::numbers::pi / 2}},
+      {Vec3::UnitZ(), {0.0, -std::numbers::pi / 2}},
+  }};
+  int certified = 0, free_ends = 0, touching = 0, wrong = 0, by_planes = 0;
+  for (int scene = 0; scene < 30; ++scene) {
+    const auto& [e, q_pole] = poles[static_cast<size_t>(scene) % poles.size()];
+    // The primitive's near side 0.3 m + 2–7 cm out along e: the mesh reaches 3–5 cm out.
+    const double near = 0.3 + 0.04 + 0.015 * u(rng);
+    const int kind = scene / static_cast<int>(poles.size()) % 3;
+    Geometry g = kind == 0   ? box(Vec3::Constant(0.4) - 0.38 * e.cwiseAbs())
+                 : kind == 1 ? sphere(0.2)
+                             : cylinder(0.2, 0.4);
+    const double depth = kind == 0 ? 0.01 : 0.2;
+    CollisionScene world(
+        std::make_shared<const CollisionModel>(model, test::structural_acm(*model)));
+    world.add_object(object("o", (near + depth) * e, {g}));
+    CollisionContext ctx(world);
+    FclBaselineChecker fcl(world);
+    for (int trial = 0; trial < 30; ++trial) {
+      VecX a(2), b(2);
+      a << q_pole[0] + 0.25 * u(rng), q_pole[1] + 0.25 * u(rng);
+      b << a[0] + 0.4 * u(rng), a[1] + 0.15 * u(rng);
+      if (world.in_collision_exact(ctx, a) || world.in_collision_exact(ctx, b)) continue;
+      ++free_ends;
+      const bool touches = oracle_touches(fcl, a, b);
+      touching += touches;
+      const MotionCertificate m = certify_segment(world, ctx, a, b);
+      certified += m.certified;
+      by_planes += m.certified && m.plane_proofs > 0;
+      wrong += m.certified && touches;
+    }
+  }
+  EXPECT_EQ(wrong, 0);
+  EXPECT_GT(free_ends, 150);
+  // Not vacuous: motions that touch between free ends, and proofs only the planes make.
+  EXPECT_GT(touching, 10) << touching;
+  EXPECT_GT(certified, free_ends / 3) << free_ends;
+  EXPECT_GT(by_planes, 20) << by_planes;
+  RecordProperty("by_planes", by_planes);
+  RecordProperty("touching", touching);
   RecordProperty("certified", certified);
   RecordProperty("free_ends", free_ends);
 }

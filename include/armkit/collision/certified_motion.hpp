@@ -19,10 +19,13 @@
 /// proves enough of the stretch, FCL's otherwise), which proves it over the part of the
 /// stretch where the bound stays below d − padding; within a motion, a pair's last d also proves
 /// any later stretch whose joint values stay within d − padding of where it was measured by the
-/// radii above. What is not proven is cut into pieces and proven again (only the pairs the parent
-/// stretch left open), down to `min_step`; a stretch that cannot be proven at that size, or a
-/// centre closer than the padding, rejects the motion. Straight stretches are first tried with
-/// `CollisionScene::motion_free` (the trees grown by the velocity bound at the stretch's middle).
+/// radii above. On a straight stretch a mesh's leaf near a primitive is also proven by the
+/// supporting plane through the primitive's point nearest the leaf's centre: the leaf stays clear
+/// while its gap shrinks by less than its motion along the plane's normal. What is not proven is
+/// cut into pieces and proven again (only the pairs the parent stretch left open), down to
+/// `min_step`; a stretch that cannot be proven at that size, or a centre closer than the padding,
+/// rejects the motion. Straight stretches are first tried with `CollisionScene::motion_free` (the
+/// trees grown by the velocity bound at the stretch's middle).
 
 #include <cstdint>
 #include <limits>
@@ -61,6 +64,9 @@ struct MotionCertificate {
   /// Stretches a mesh was proven apart from a primitive over by its leaf balls alone (no
   /// triangle distances).
   std::uint64_t ball_proofs = 0;
+  /// Of those, the stretches only the supporting planes' bound proved (each leaf's motion along
+  /// the normal of a plane between it and the primitive, not its whole motion).
+  std::uint64_t plane_proofs = 0;
 };
 
 /// A continuous joint-space motion over a parameter interval, for `certify_motion`.
