@@ -479,6 +479,31 @@ class AnalyticSolver final : public IkSolver {
     return r;
   }
 
+  // All four ways at q6 at once (way = 2·i1 + i3), sharing the wrist point and q1.
+  void search_points(const Pose& Y, double q6, const VecX& seed, SearchPoint p[4]) const {
+    const auto& a = g_.axis;
+    for (int w = 0; w < 4; ++w) p[w].ok = false;
+    const Pose Y6 = Y * about(a[5], -q6);
+    const Vec3 c = Y6 * g_.c0;
+    double q1s[2];
+    const int n1 = solve_q1(c, seed, q1s);
+    for (int i1 = 0; i1 < n1; ++i1) {
+      const Mat3 R1 = rot(a[0].w, q1s[i1]);
+      double q2s[2], th3[2];
+      const int n3 = planar_two_link(g_.c0, a[0].r + R1.transpose() * (c - a[0].r), q2s, th3);
+      for (int i3 = 0; i3 < n3; ++i3) {
+        SearchPoint& r = p[2 * i1 + i3];
+        r.q1 = q1s[i1];
+        r.q2 = q2s[i3];
+        r.q3 = g_.s3 * th3[i3];
+        // Axes 2 and 3 are parallel: their two rotations are one by q2 + θ3 about axis 2.
+        r.M = (R1 * rot(a[1].w, r.q2 + th3[i3])).transpose() * Y6.linear();
+        r.e = a[3].w.dot(r.M * a[4].w) - a[3].w.dot(a[4].w);
+        r.ok = true;
+      }
+    }
+  }
+
   // A root of the residual of one way in [t0, t1] (the residual there p0.e, p1.e), appended to
   // `out` as a branch. Where joints 1–3 or the residual change fast (near a shoulder
   // singularity, where q1 swings), the interval is first cut in 8, down to 4 levels, so that
@@ -515,15 +540,82 @@ class AnalyticSolver final : public IkSolver {
     const double q6 = 0.5 * (lo + hi);
     const SearchPoint r = search_point(Y, q6, way / 2, way % 2, seed);
     if (!r.ok) return;
+    out[static_cast<size_t>(count++)] = branch_at(r, q6);
+  }
+
+  // The branch of search point r at q6: q4 and q5 from M = R4·R5 by subproblem 1.
+  std::array<double, 6> branch_at(const SearchPoint& r, double q6) const {
     const auto& a = g_.axis;
     const Vec3 w5 = a[4].w;
     const Vec3 perp = (std::abs(w5.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY()).cross(w5);
     const double q4 = sp1(a[3].w, w5, r.M * w5);
     const double q5 = sp1(w5, perp, rot(a[3].w, q4).transpose() * r.M * perp);
-    out[static_cast<size_t>(count++)] = {wrap(r.q1), wrap(r.q2), wrap(r.q3),
-                                         wrap(q4),   wrap(q5),   wrap(q6)};
+    return {wrap(r.q1), wrap(r.q2), wrap(r.q3), wrap(q4), wrap(q5), wrap(q6)};
   }
 
+ public:
+  // Approximate branches of the search family, as starting points for a local method: the
+  // residual at `steps` values of q6 per way, each sign change narrowed by 3 steps of regula
+  // falsi (no finer scan, no bisection to the end), each branch moved by 2π to the variant
+  // closest to the seed within the limits (0.1 rad of slack, then clamped), nearest to the seed
+  // first. Returns how many it wrote to out[0, n).
+  int start_guesses(const Pose& X, const VecX& seed, int steps, std::vector<VecX>& out) const {
+    const Pose Y = X * g_.X0.inverse();
+    Branches br;
+    int count = 0;
+    SearchPoint p0[4], p1[4];
+    double t0 = -std::numbers::pi;
+    search_points(Y, t0, seed, p0);
+    for (int k = 1; k <= steps; ++k) {
+      const double t1 = -std::numbers::pi + 2 * std::numbers::pi * k / steps;
+      search_points(Y, t1, seed, p1);
+      for (int way = 0; way < 4 && count < kMaxBranches; ++way) {
+        if (p0[way].ok && p1[way].ok && (p0[way].e < 0) != (p1[way].e < 0)) {
+          double ta = t0, tb = t1, t = t0;
+          SearchPoint pa = p0[way], pb = p1[way], pm = p0[way];
+          for (int i = 0; i < 3 && pm.ok; ++i) {
+            t = ta - pa.e * (tb - ta) / (pb.e - pa.e);
+            pm = search_point(Y, t, way / 2, way % 2, seed);
+            if ((pm.e < 0) == (pa.e < 0))
+              ta = t, pa = pm;
+            else
+              tb = t, pb = pm;
+          }
+          if (pm.ok) br[static_cast<size_t>(count++)] = branch_at(pm, t);
+        }
+      }
+      t0 = t1;
+      std::copy(p1, p1 + 4, p0);
+    }
+    const VecX& lo = chain_->lower();
+    const VecX& hi = chain_->upper();
+    constexpr double kSlack = 0.1;  // rad: a guess this far out may still lead inside
+    int n = 0;
+    for (int b = 0; b < count; ++b) {
+      if (static_cast<int>(out.size()) <= n) out.emplace_back(6);
+      VecX& q = out[static_cast<size_t>(n)];
+      bool inside = true;
+      for (int j = 0; j < 6 && inside; ++j) {
+        const double v = br[static_cast<size_t>(b)][static_cast<size_t>(j)];
+        double best = std::numeric_limits<double>::infinity();
+        for (double shift : {0.0, -2 * std::numbers::pi, 2 * std::numbers::pi}) {
+          const double x = v + shift;
+          if (x >= lo[j] - kSlack && x <= hi[j] + kSlack &&
+              std::abs(x - seed[j]) < std::abs(best - seed[j]))
+            best = x;
+        }
+        inside = std::isfinite(best);
+        q[j] = std::clamp(best, lo[j], hi[j]);
+      }
+      if (inside) ++n;
+    }
+    std::sort(out.begin(), out.begin() + n, [&](const VecX& x, const VecX& y) {
+      return (x - seed).squaredNorm() < (y - seed).squaredNorm();
+    });
+    return n;
+  }
+
+ private:
   // Axes 2 ∥ 3 and axes 4, 5 meeting at c (axis 6 apart), in the spirit of IK-Geo: for a given
   // q6, c = X·X0⁻¹·M6(q6)⁻¹·c0 is where joints 1–3 must put c (up to 4 ways, as for a wrist
   // centre), and joints 4 and 5 then make R4·R5 = M if and only if the residual vanishes. The
@@ -593,6 +685,13 @@ std::unique_ptr<IkSolver> make_analytic_solver(KinematicChainPtr chain) {
 }
 std::unique_ptr<IkSolver> make_search_solver(KinematicChainPtr chain) {
   return std::make_unique<AnalyticSolver>(std::move(chain), true);
+}
+StartGuesses make_search_guesses(KinematicChainPtr chain, int steps) {
+  if (!search_ik_applies(*chain) || analytic_ik_applies(*chain)) return {};
+  auto solver = std::make_shared<AnalyticSolver>(std::move(chain), true);
+  return [solver, steps](const Pose& X, const VecX& seed, std::vector<VecX>& out) {
+    return solver->start_guesses(X, seed, steps, out);
+  };
 }
 }  // namespace detail
 

@@ -1,6 +1,8 @@
 // armkit's default IK: the analytic solver where the geometry allows it (all branches in
 // microseconds); otherwise Levenberg–Marquardt (unbounded then folded, and bounded) with restarts,
-// SLSQP for queries LM keeps missing, then LM again.
+// SLSQP for queries LM keeps missing, then LM again. On an arm of the search family that the
+// closed forms miss, LM's first restarts after the seed are the branches a coarse scan of the
+// search residual approximates.
 
 #include <chrono>
 
@@ -10,6 +12,11 @@ namespace armkit::detail {
 
 namespace {
 
+// Steps of q6 per way in the coarse scan. xArm6, protocol A, 2,000 samples, callgrind: 272k
+// instructions a query without guesses, 203k / 209k / 217k with 8 / 12 / 16 steps; p99
+// iterations 149 → 43 / 29 / 27.
+constexpr int kGuessSteps = 12;
+
 class DefaultSolver final : public IkSolver {
  public:
   explicit DefaultSolver(KinematicChainPtr chain)
@@ -18,6 +25,10 @@ class DefaultSolver final : public IkSolver {
         lm_free_(make_lm_solver(chain, false)),
         slsqp_(make_slsqp_solver(chain)) {
     if (analytic_ik_applies(*chain)) analytic_ = make_analytic_solver(chain);
+    // An arm of the search family outside the closed forms (an offset wrist, e.g. an xArm6):
+    // when the seed's descent misses, LM starts from the branches a coarse scan of the search
+    // residual approximates before it draws random restarts.
+    lm_free_->set_start_guesses(make_search_guesses(chain, kGuessSteps));
   }
   [[nodiscard]] std::string name() const override { return "armkit"; }
 
@@ -73,7 +84,7 @@ class DefaultSolver final : public IkSolver {
 
  private:
   std::unique_ptr<IkSolver> lm_;
-  std::unique_ptr<IkSolver> lm_free_;
+  std::unique_ptr<RestartingSolver> lm_free_;
   std::unique_ptr<IkSolver> slsqp_;
   std::unique_ptr<IkSolver> analytic_;
 };

@@ -60,6 +60,7 @@ IkResult RestartingSolver::do_solve(const Pose& X_WT, const VecX& seed,
   std::mt19937_64 rng(settings.seed);
   IkResult r;
   VecX q = seed.cwiseMax(bound_lo_).cwiseMin(bound_hi_);
+  int n_guesses = -1, next_guess = 0;  // -1: not computed yet
   while (true) {
     from_seed_ = ++r.attempts == 1;
     bool ok = descend(X_WT, q, settings, deadline, r.iterations, settings.max_iterations);
@@ -75,7 +76,11 @@ IkResult RestartingSolver::do_solve(const Pose& X_WT, const VecX& seed,
         break;
     }
     if (Clock::now() >= deadline || r.iterations >= settings.max_iterations) break;
-    if (r.attempts <= settings.local_restarts) {
+    if (guesses_ && n_guesses < 0 && r.attempts > settings.local_restarts)
+      n_guesses = guesses_(X_WT, seed, guess_buf_);
+    if (next_guess < n_guesses) {
+      q = guess_buf_[static_cast<size_t>(next_guess++)];
+    } else if (r.attempts <= settings.local_restarts) {
       const double radius = 0.02 * std::exp2(0.5 * (r.attempts - 1));
       for (int i = 0; i < q.size(); ++i)
         q[i] = seed[i] + radius * (2.0 * static_cast<double>(rng() >> 11) * 0x1.0p-53 - 1.0);
@@ -342,7 +347,7 @@ class PinvSolver final : public ClampedStepSolver {
 
 }  // namespace
 
-std::unique_ptr<IkSolver> make_lm_solver(KinematicChainPtr chain, bool bounded) {
+std::unique_ptr<RestartingSolver> make_lm_solver(KinematicChainPtr chain, bool bounded) {
   return std::make_unique<LmSolver>(std::move(chain), bounded);
 }
 std::unique_ptr<IkSolver> make_jt_solver(KinematicChainPtr chain) {

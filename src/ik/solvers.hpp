@@ -2,8 +2,10 @@
 // Private: the IK solver implementations and their shared restart loop.
 
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <random>
+#include <vector>
 
 #include "armkit/ik/ik.hpp"
 
@@ -12,8 +14,14 @@ namespace armkit::detail {
 /// Default grid of the general 6R search: steps of 2π/grid in q5 and q6.
 inline constexpr int kGeneral6rGrid = 96;
 
+class RestartingSolver;
+
+/// Starting points for a local method at pose X_WT: approximate solutions, written to out[0, n),
+/// nearest to `seed` first; returns n.
+using StartGuesses = std::function<int(const Pose& X_WT, const VecX& seed, std::vector<VecX>& out)>;
+
 std::unique_ptr<IkSolver> make_default_solver(KinematicChainPtr chain);
-std::unique_ptr<IkSolver> make_lm_solver(KinematicChainPtr chain, bool bounded = true);
+std::unique_ptr<RestartingSolver> make_lm_solver(KinematicChainPtr chain, bool bounded = true);
 std::unique_ptr<IkSolver> make_slsqp_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_analytic_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_search_solver(KinematicChainPtr chain);
@@ -30,6 +38,10 @@ bool general_6r_applies(const KinematicChain& chain, std::string* why_not = null
 /// All solutions of a 6R arm by a grid × grid search over (q5, q6) (general_6r.cpp).
 std::unique_ptr<IkSolver> make_general_6r_solver(KinematicChainPtr chain,
                                                  int grid = kGeneral6rGrid);
+/// For a chain of the search family that the closed forms miss (axes 2 ∥ 3, axes 4 and 5
+/// meeting, axis 6 apart, e.g. an xArm6): the search's residual scanned at `steps` values of q6
+/// per way, its sign changes narrowed roughly. Empty for any other chain.
+StartGuesses make_search_guesses(KinematicChainPtr chain, int steps);
 std::unique_ptr<IkSolver> make_jt_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_pinv_solver(KinematicChainPtr chain);
 
@@ -38,6 +50,10 @@ std::unique_ptr<IkSolver> make_pinv_solver(KinematicChainPtr chain);
 class RestartingSolver : public IkSolver {
  public:
   explicit RestartingSolver(KinematicChainPtr chain);
+
+  /// Starting points tried, when the seed's descent (and the local restarts) failed, before the
+  /// uniform restarts; computed only then. Empty: none.
+  void set_start_guesses(StartGuesses guesses) { guesses_ = std::move(guesses); }
 
  protected:
   IkResult do_solve(const Pose& X_WT, const VecX& seed, const IkSettings& settings) override;
@@ -54,6 +70,8 @@ class RestartingSolver : public IkSolver {
   /// Uniform within the limits (continuous joints in [-π, π]).
   void random_configuration(std::mt19937_64& rng, VecX& q) const;
 
+  StartGuesses guesses_;
+  std::vector<VecX> guess_buf_;
   VecX lo_, hi_;  // limits with continuous joints as ±π for sampling, ±inf for bounds
   VecX bound_lo_, bound_hi_;
   bool from_seed_ = false;  // the descent under way starts at the seed (the first attempt)
