@@ -196,7 +196,7 @@ class LmSolver final : public RestartingSolver {
       else
         jacobian(*chain_, ws_, q, JacobianFrame::kWorld);
       for (int i = 0; i < 6; ++i) ws_.J.row(i) *= w[i];
-      const SmallVec g = ws_.J.transpose() * e;  // descent direction of ½|e|²
+      const SmallVec g = ws_.J.transpose().lazyProduct(e);  // descent direction of ½|e|²
       // Active set: joints pinned at a bound by the gradient.
       int free_idx[kMaxDof];
       int nf = 0;
@@ -211,8 +211,9 @@ class LmSolver final : public RestartingSolver {
       auto normal_equations = [&] {
         Jf.resize(6, nf);
         for (int k = 0; k < nf; ++k) Jf.col(k) = ws_.J.col(free_idx[k]);
-        A = Jf.transpose() * Jf;
-        b = Jf.transpose() * e;
+        // Coefficient-wise products: at 6 × n the blocked matrix product costs more than it saves.
+        A.noalias() = Jf.transpose().lazyProduct(Jf);
+        b.noalias() = Jf.transpose().lazyProduct(e);
       };
       if (nf == 0) return false;
       normal_equations();
@@ -220,7 +221,8 @@ class LmSolver final : public RestartingSolver {
       while (!accepted && lambda < 1e8) {
         SmallMat Ad = A;
         Ad.diagonal().array() += lambda * (1.0 + A.diagonal().array());
-        const SmallVec dq = Ad.ldlt().solve(b);
+        // Ad is positive definite for lambda > 0: Cholesky needs no pivoting (cheaper than LDLT).
+        const SmallVec dq = Ad.llt().solve(b);
         // A joint at a bound that the step (not only the gradient) pushes out of it joins the
         // active set; without this the step would be cut to nothing at that joint.
         int kept = 0;
