@@ -555,7 +555,7 @@ class AnalyticSolver final : public IkSolver {
 
  public:
   // Approximate branches of the search family, as starting points for a local method: the
-  // residual at `steps` values of q6 per way, each sign change narrowed by 3 steps of regula
+  // residual at `steps` values of q6 per way, each sign change narrowed by 2 steps of regula
   // falsi (no finer scan, no bisection to the end), each branch moved by 2π to the variant
   // closest to the seed within the limits (0.1 rad of slack, then clamped), nearest to the seed
   // first. Returns how many it wrote to out[0, n).
@@ -573,7 +573,7 @@ class AnalyticSolver final : public IkSolver {
         if (p0[way].ok && p1[way].ok && (p0[way].e < 0) != (p1[way].e < 0)) {
           double ta = t0, tb = t1, t = t0;
           SearchPoint pa = p0[way], pb = p1[way], pm = p0[way];
-          for (int i = 0; i < 3 && pm.ok; ++i) {
+          for (int i = 0; i < 2 && pm.ok; ++i) {
             t = ta - pa.e * (tb - ta) / (pb.e - pa.e);
             pm = search_point(Y, t, way / 2, way % 2, seed);
             if ((pm.e < 0) == (pa.e < 0))

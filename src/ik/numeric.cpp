@@ -46,6 +46,18 @@ void RestartingSolver::random_configuration(std::mt19937_64& rng, VecX& q) const
   }
 }
 
+bool RestartingSolver::seed_far(const Pose& X_WT, const VecX& q, const Vec6& tolerance) {
+  constexpr double kFarM = 0.1, kFarRad = 0.5;
+  forward_kinematics(*chain_, ws_, q);
+  const Vec6 e = pose_error(X_WT, ws_.X_WT);
+  double p = 0, o = 0;
+  for (int i = 0; i < 3; ++i) {
+    if (std::isfinite(tolerance[i])) p += e[i] * e[i];
+    if (std::isfinite(tolerance[i + 3])) o += e[i + 3] * e[i + 3];
+  }
+  return p > kFarM * kFarM || o > kFarRad * kFarRad;
+}
+
 double RestartingSolver::weighted_error(const Pose& X_WT, const VecX& q, const Vec6& w, Vec6& e) {
   forward_kinematics(*chain_, ws_, q);
   e = pose_error(X_WT, ws_.X_WT).cwiseProduct(w);
@@ -61,8 +73,21 @@ IkResult RestartingSolver::do_solve(const Pose& X_WT, const VecX& seed,
   IkResult r;
   VecX q = seed.cwiseMax(bound_lo_).cwiseMin(bound_hi_);
   int n_guesses = -1, next_guess = 0;  // -1: not computed yet
+  // A seed far from the target (protocol A's middle of the limits) is no better a start than the
+  // guesses: they go first and the seed after them. A seed near it (a tracked path) goes first.
+  bool at_seed = true, seed_pending = false;
+  if (guesses_ && seed_far(X_WT, q, settings.tolerance)) {
+    n_guesses = guesses_(X_WT, seed, guess_buf_);
+    if (n_guesses > 0) {
+      q = guess_buf_[static_cast<size_t>(next_guess++)];
+      at_seed = false;
+      seed_pending = true;
+    }
+  }
   while (true) {
-    from_seed_ = ++r.attempts == 1;
+    ++r.attempts;
+    from_seed_ = at_seed;
+    at_seed = false;
     bool ok = descend(X_WT, q, settings, deadline, r.iterations, settings.max_iterations);
     if (ok && settings.accept && !settings.accept(q)) {
       ok = false;
@@ -80,6 +105,10 @@ IkResult RestartingSolver::do_solve(const Pose& X_WT, const VecX& seed,
       n_guesses = guesses_(X_WT, seed, guess_buf_);
     if (next_guess < n_guesses) {
       q = guess_buf_[static_cast<size_t>(next_guess++)];
+    } else if (seed_pending) {
+      q = seed.cwiseMax(bound_lo_).cwiseMin(bound_hi_);
+      at_seed = true;
+      seed_pending = false;
     } else if (r.attempts <= settings.local_restarts) {
       const double radius = 0.02 * std::exp2(0.5 * (r.attempts - 1));
       for (int i = 0; i < q.size(); ++i)

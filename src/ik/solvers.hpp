@@ -51,8 +51,9 @@ class RestartingSolver : public IkSolver {
  public:
   explicit RestartingSolver(KinematicChainPtr chain);
 
-  /// Starting points tried, when the seed's descent (and the local restarts) failed, before the
-  /// uniform restarts; computed only then. Empty: none.
+  /// Starting points tried before the uniform restarts: first of all when the seed is far from
+  /// the target (over 0.1 m or 0.5 rad off, the seed then right after them), else once the
+  /// seed's descent and the local restarts failed (computed only then). Empty: none.
   void set_start_guesses(StartGuesses guesses) { guesses_ = std::move(guesses); }
 
  protected:
@@ -66,6 +67,9 @@ class RestartingSolver : public IkSolver {
 
   /// Weighted error and its squared norm: free components (tolerance +inf) weigh 0.
   double weighted_error(const Pose& X_WT, const VecX& q, const Vec6& w, Vec6& e);
+
+  /// Whether q's pose is over 0.1 m or 0.5 rad from X_WT (in the constrained components).
+  bool seed_far(const Pose& X_WT, const VecX& q, const Vec6& tolerance);
 
   /// Uniform within the limits (continuous joints in [-π, π]).
   void random_configuration(std::mt19937_64& rng, VecX& q) const;
