@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <type_traits>
 
 namespace armkit::detail {
 
@@ -31,6 +32,22 @@ RestSplineWork::RestSplineWork(int dof_, int num_waypoints)
 // since the substitution can break diagonal dominance; the factors stay for apply_inverse().
 namespace {
 
+// Calls f(std::integral_constant<int, D>) with D = n for 6 and 7 joints (the loops unrolled) and
+// D = 0 (n entries) otherwise.
+template <class F>
+void with_width(int n, F&& f) {
+  switch (n) {
+    case 6:
+      f(std::integral_constant<int, 6>{});
+      return;
+    case 7:
+      f(std::integral_constant<int, 7>{});
+      return;
+    default:
+      f(std::integral_constant<int, 0>{});
+  }
+}
+
 // out = a·x + b·y + c·z over n = D entries (D > 0: unrolled, computed before the stores so that
 // they vectorise; D = 0: n entries).
 template <int D>
@@ -46,14 +63,7 @@ void combine3(int n, double a, const double* x, double b, const double* y, doubl
 }
 void combine3(int n, double a, const double* x, double b, const double* y, double c,
               const double* z, double* out) {
-  switch (n) {
-    case 6:
-      return combine3<6>(n, a, x, b, y, c, z, out);
-    case 7:
-      return combine3<7>(n, a, x, b, y, c, z, out);
-    default:
-      return combine3<0>(n, a, x, b, y, c, z, out);
-  }
+  with_width(n, [&](auto w) { combine3<decltype(w)::value>(n, a, x, b, y, c, z, out); });
 }
 
 // v = (q1 − q0)/h − c6·(2·m0 + m1) over n = D entries, as combine3.
@@ -70,14 +80,7 @@ void knot_velocity(int n, double h, double c6, const double* q0, const double* q
 }
 void knot_velocity(int n, double h, double c6, const double* q0, const double* q1, const double* m0,
                    const double* m1, double* v) {
-  switch (n) {
-    case 6:
-      return knot_velocity<6>(n, h, c6, q0, q1, m0, m1, v);
-    case 7:
-      return knot_velocity<7>(n, h, c6, q0, q1, m0, m1, v);
-    default:
-      return knot_velocity<0>(n, h, c6, q0, q1, m0, m1, v);
-  }
+  with_width(n, [&](auto w) { knot_velocity<decltype(w)::value>(n, h, c6, q0, q1, m0, m1, v); });
 }
 
 // y = y − l·x, and x = (x − u·x1 − u2·x2) / d (x1, x2 may be x), over n = D entries, as
@@ -93,14 +96,7 @@ void eliminate(int n, double l, const double* x, double* y) {
   }
 }
 void eliminate(int n, double l, const double* x, double* y) {
-  switch (n) {
-    case 6:
-      return eliminate<6>(n, l, x, y);
-    case 7:
-      return eliminate<7>(n, l, x, y);
-    default:
-      return eliminate<0>(n, l, x, y);
-  }
+  with_width(n, [&](auto w) { eliminate<decltype(w)::value>(n, l, x, y); });
 }
 template <int D>
 void back_substitute(int n, double d, double u, const double* x1, double u2, const double* x2,
@@ -115,14 +111,7 @@ void back_substitute(int n, double d, double u, const double* x1, double u2, con
 }
 void back_substitute(int n, double d, double u, const double* x1, double u2, const double* x2,
                      double* x) {
-  switch (n) {
-    case 6:
-      return back_substitute<6>(n, d, u, x1, u2, x2, x);
-    case 7:
-      return back_substitute<7>(n, d, u, x1, u2, x2, x);
-    default:
-      return back_substitute<0>(n, d, u, x1, u2, x2, x);
-  }
+  with_width(n, [&](auto w) { back_substitute<decltype(w)::value>(n, d, u, x1, u2, x2, x); });
 }
 
 }  // namespace
@@ -465,32 +454,18 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
   }
   // Knot accelerations lo + 1 … hi + 1 from the window, the two beyond it taken as unmoved.
   dM.col(lo).setZero();
-  switch (dof) {  // fixed joint counts get unrolled loops
-    case 6:
-      window_accelerations<6>(m, dof, x, g0, g1, dM.col(lo + 1).data());
-      break;
-    case 7:
-      window_accelerations<7>(m, dof, x, g0, g1, dM.col(lo + 1).data());
-      break;
-    default:
-      window_accelerations<0>(m, dof, x, g0, g1, dM.col(lo + 1).data());
-  }
+  with_width(dof, [&](auto w) {
+    window_accelerations<decltype(w)::value>(m, dof, x, g0, g1, dM.col(lo + 1).data());
+  });
   if (hi + 2 <= N) dM.col(hi + 2).setZero();
   first = lo;
   last = hi + 1;
   // V_k = (Q_{k+1} − Q_k)/h_k − h_k/6·(2M_k + M_{k+1}); the extra knots Q_1 (on h_0 and M_1)
   // and Q_{N−1} (on h_{N−1} and M_{N−1}) move too.
   const bool has1 = lo == 0, hasn = hi == N - 2;
-  switch (dof) {
-    case 6:
-      window_curvature<6>(first, last, dof, h, dM.data(), dV.data());
-      break;
-    case 7:
-      window_curvature<7>(first, last, dof, h, dM.data(), dV.data());
-      break;
-    default:
-      window_curvature<0>(first, last, dof, h, dM.data(), dV.data());
-  }
+  with_width(dof, [&](auto w) {
+    window_curvature<decltype(w)::value>(first, last, dof, h, dM.data(), dV.data());
+  });
   for (int k = first; k <= last; ++k) {
     const double hk = h[k];
     double* v = dV.col(k).data();
