@@ -58,6 +58,19 @@ std::vector<fs::path> files_in(const fs::path& dir) {
   return out;
 }
 
+// The tree of g, built by a cache on dir (which writes its files there).
+SphereTree tree_written_to(const fs::path& dir, const Geometry& g) {
+  GeometryCache first(in_folder(dir));
+  return first.sphere_tree(g, collision_detail::kLeafRadius);
+}
+
+// Sets the byte of f at offset `at` (counted from the end when negative) to c.
+void put_byte(const fs::path& f, std::streamoff at, char c) {
+  std::fstream io(f, std::ios::in | std::ios::out | std::ios::binary);
+  io.seekp(at < 0 ? static_cast<std::streamoff>(fs::file_size(f)) + at : at);
+  io.put(c);
+}
+
 // Bit-for-bit the same tree.
 void expect_same(const SphereTree& a, const SphereTree& b) {
   ASSERT_EQ(a.nodes.size(), b.nodes.size());
@@ -113,24 +126,12 @@ TEST(SetupCache, SecondCacheReadsTheSameMeshAndTreeFromDisk) {
 TEST(SetupCache, DamagedOrCutFilesAreRebuiltAndRewritten) {
   const auto dir = fresh("setup_cache_damaged");
   const Geometry g = cube_link(test::cube_stl());
-  SphereTree built;
-  {
-    GeometryCache first(in_folder(dir));
-    built = first.sphere_tree(g, collision_detail::kLeafRadius);
-  }
+  const SphereTree built = tree_written_to(dir, g);
   const std::vector<std::function<void(const fs::path&)>> damage = {
       [](const fs::path& f) { fs::resize_file(f, fs::file_size(f) / 2); },
-      [](const fs::path& f) {
-        std::fstream io(f, std::ios::in | std::ios::out | std::ios::binary);
-        io.seekp(static_cast<std::streamoff>(fs::file_size(f) - 5));
-        io.put('\x7f');
-      },
+      [](const fs::path& f) { put_byte(f, -5, '\x7f'); },
       [](const fs::path& f) { fs::resize_file(f, 0); },
-      [](const fs::path& f) {
-        std::fstream io(f, std::ios::in | std::ios::out | std::ios::binary);
-        io.seekp(8);
-        io.put('\x63');  // the format
-      },
+      [](const fs::path& f) { put_byte(f, 8, '\x63'); },  // the format
       [](const fs::path& f) { fs::resize_file(f, fs::file_size(f) + 24); },
   };
   for (size_t d = 0; d < damage.size(); ++d) {
@@ -218,11 +219,7 @@ TEST(SetupCache, HashInPartsIsTheHashOfTheWhole) {
 TEST(SetupCache, AForgedFileWithARightChecksumIsRebuilt) {
   const auto dir = fresh("setup_cache_forged");
   const Geometry g = cube_link(test::cube_stl());
-  SphereTree built;
-  {
-    GeometryCache first(in_folder(dir));
-    built = first.sphere_tree(g, collision_detail::kLeafRadius);
-  }
+  const SphereTree built = tree_written_to(dir, g);
   SphereTree forged = built;
   size_t leaf = 0;
   while (forged.nodes[leaf].left >= 0) ++leaf;
@@ -285,17 +282,9 @@ TEST(SetupCache, SceneTreesReadTheirTrianglesOnFirstUse) {
 TEST(SetupCache, TrianglesDamagedAfterTheNodesWereReadAreRebuilt) {
   const auto dir = fresh("setup_cache_deferred_damaged");
   const Geometry g = cube_link(test::cube_stl());
-  SphereTree built;
-  {
-    GeometryCache first(in_folder(dir));
-    built = first.sphere_tree(g, collision_detail::kLeafRadius);
-  }
+  const SphereTree built = tree_written_to(dir, g);
   const std::vector<std::function<void(const fs::path&)>> damage = {
-      [](const fs::path& f) {
-        std::fstream io(f, std::ios::in | std::ios::out | std::ios::binary);
-        io.seekp(static_cast<std::streamoff>(fs::file_size(f) - 5));
-        io.put('\x7f');
-      },
+      [](const fs::path& f) { put_byte(f, -5, '\x7f'); },
       [](const fs::path& f) { fs::resize_file(f, fs::file_size(f) - 72); },
       [](const fs::path& f) { fs::remove(f); },
   };
@@ -324,11 +313,7 @@ TEST(SetupCache, TrianglesDamagedAfterTheNodesWereReadAreRebuilt) {
 TEST(SetupCache, AForgedTreeFoundOnFirstUseThrowsAndIsRewritten) {
   const auto dir = fresh("setup_cache_deferred_forged");
   const Geometry g = cube_link(test::cube_stl());
-  SphereTree built;
-  {
-    GeometryCache first(in_folder(dir));
-    built = first.sphere_tree(g, collision_detail::kLeafRadius);
-  }
+  const SphereTree built = tree_written_to(dir, g);
   SphereTree forged = built;
   size_t leaf = 0;
   while (forged.nodes[leaf].left >= 0) ++leaf;
