@@ -767,6 +767,16 @@ void ramp_the_stalled_shoulder(HilRig& dut, FirmwareHost& host, std::uint8_t con
   dut.stall_joint(1, false);
 }
 
+// Writes an EEPROM gains image at the firmware's offset (128) with its CRC in the last two bytes
+// (little-endian, over the bytes before them), as the firmware seals it.
+void write_sealed_image(HilRig& dut, std::vector<std::uint8_t> image) {
+  const std::size_t n = image.size() - 2;
+  const std::uint16_t crc = proto::crc16(image.data(), n);
+  image[n] = static_cast<std::uint8_t>(crc);
+  image[n + 1] = static_cast<std::uint8_t>(crc >> 8);
+  dut.write_eeprom(128, image);
+}
+
 // FOLLOWING_SET/GET: a window and a reaction per controller. By default open loop only warns
 // (0x400, the servos stay driven) where PID faults; a wider PID window lets the same ramp pass;
 // GAINS_SAVE keeps the windows and a version-1 image (gains only) still loads its gains.
@@ -853,12 +863,9 @@ TEST(HilRealFirmware, TheFollowingWindowAndItsReactionArePerController) {
     v1[0] = 1;
     v1[1] = proto::kControlPid;
     for (int j = 0; j < 6; ++j) proto::pack_gains(gains_of(0.2, 3.0, 0.0, 0.01), &v1[2 + 16 * j]);
-    const std::uint16_t crc = proto::crc16(v1.data(), 98);
-    v1[98] = static_cast<std::uint8_t>(crc);
-    v1[99] = static_cast<std::uint8_t>(crc >> 8);
     auto arm = make_arm();
     HilRig dut(elf, *arm);
-    dut.write_eeprom(128, v1);
+    write_sealed_image(dut, v1);
     FirmwareHost host(dut);
     ASSERT_TRUE(host.run(0.05));
     EXPECT_EQ(host.state.faults & proto::kFaultGains, 0);
@@ -880,12 +887,9 @@ TEST(HilRealFirmware, TheFollowingWindowAndItsReactionArePerController) {
       proto::pack_gains(gains_of(0.2, 3.0, 0.0, 0.01), &v2[2 + 16 * j]);
       proto::pack_following({{261799, 174533, 174533}, 1}, &v2[98 + 16 * j]);
     }
-    const std::uint16_t crc = proto::crc16(v2.data(), 194);
-    v2[194] = static_cast<std::uint8_t>(crc);
-    v2[195] = static_cast<std::uint8_t>(crc >> 8);
     auto arm = make_arm();
     HilRig dut(elf, *arm);
-    dut.write_eeprom(128, v2);
+    write_sealed_image(dut, v2);
     FirmwareHost host(dut);
     ASSERT_TRUE(host.run(0.05));
     EXPECT_EQ(host.state.faults & proto::kFaultGains, 0);
