@@ -23,8 +23,7 @@ double motion_along(const Motion& m, double turn, const Eigen::Matrix3d& rotatio
                     double r, const Vec3& n) {
   if (!m.any) return 0.0;
   const Vec3 v = rotation * (m.omega.cross(c) - m.k);
-  const double second = std::min(m.cap, m.quad * ((c - m.o_ref).norm() + m.rho));
-  return std::abs(n.dot(v)) + turn * r + second;
+  return std::abs(n.dot(v)) + turn * r + m.second_order(c);
 }
 
 /// The nearest points of two segments p1q1 and p2q2 (Ericson, Real-Time Collision Detection,

@@ -557,7 +557,11 @@ struct ChainMotion {
     bool any;  // a joint moves
     [[nodiscard]] double of(const Sphere& s) const {
       if (!any) return 0.0;
-      return (omega.cross(s.c) - k).norm() + std::min(cap, quad * ((s.c - o_ref).norm() + rho));
+      return (omega.cross(s.c) - k).norm() + second_order(s.c);
+    }
+    /// The second-order part of how far a point at c (or a ball holding it, by rho) moves.
+    [[nodiscard]] double second_order(const Vec3& c) const {
+      return std::min(cap, quad * ((c - o_ref).norm() + rho));
     }
   };
   [[nodiscard]] InFrame in_frame(const Pose& X_BW, const Vec3& t_WB) const {
