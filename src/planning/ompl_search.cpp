@@ -53,6 +53,9 @@ namespace planning_detail {
 
 namespace {
 
+/// The share of the time limit an optimising OMPL planner leaves to the final check and repair.
+constexpr double kOptimizerCheckShare = 0.2;
+
 void quiet_ompl() {
   static std::once_flag once;
   std::call_once(once, [] { ompl::msg::setLogLevel(ompl::msg::LOG_ERROR); });
@@ -365,9 +368,14 @@ bool ompl_plan(MotionPlanner::Impl& impl, const PlanProblem& problem,
     ~ClearOnReturn() { planner->clear(); }
   } clear_on_return{planner};
 
+  // A planner that optimises its path searches until it is stopped: it is stopped early enough
+  // to leave the final check and a repair their share of the time limit.
+  const double search_deadline = !problem.peer && planner->getSpecs().optimizingPaths
+                                     ? (1.0 - kOptimizerCheckShare) * problem.deadline
+                                     : problem.deadline;
   ob::PlannerTerminationCondition ptc([&] {
     ++iterations;
-    return iterations > problem.max_iterations || seconds_since(problem.t0) > problem.deadline;
+    return iterations > problem.max_iterations || seconds_since(problem.t0) > search_deadline;
   });
   const auto ts = Clock::now();
   ob::PlannerStatus st;
