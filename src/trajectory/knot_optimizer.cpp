@@ -191,7 +191,8 @@ std::vector<Constraint> all_rows(int N, int dof, bool jerk) {
 }
 
 // The work of one interior-point run: the selected rows, their values, the band Jacobian in
-// log(h) (row c, column i at J(c, i − k_c + W)) and the Newton system.
+// log(h) (its rows in knot order: selected row c = order[q] at row q, column i at
+// J(q, i − k_c + W)) and the Newton system.
 struct InteriorPoint {
   Problem& p;
   const InteriorPointOptions& o;
@@ -203,12 +204,11 @@ struct InteriorPoint {
   std::vector<double> r;                // values of the selected rows at the current point
   std::vector<double> now, trial;       // values of every row at the current and a trial point
   std::vector<int> start, order;  // selected rows at knot k: order[start[k] … start[k+1]−1]
-  std::vector<Linear> lin;        // derivative forms of the selected rows
-  // A selected row as the Jacobian assembly reads it: its form, index, joint, and whether it
+  // A selected row as the Jacobian assembly reads it: its form, knot, joint, and whether it
   // needs knot k + 1 (segment rows).
   struct SortedRow {
     Linear f;
-    int c, j;
+    int k, j;
     bool next;
   };
   std::vector<SortedRow> sorted;  // the selected rows in knot order (order[])
@@ -219,10 +219,10 @@ struct InteriorPoint {
   bool feasible() const {
     return detail::feasibility_scale(p.w.ratios(p.h.data(), p.L)) < 1.0 - 1e-12;
   }
-  // value() of every row of `all`, in all_rows' order, without the dispatch per row.
-  void values(std::vector<double>& v) const {
+  // value() of every row of `all` on the spline of work w (solved for p.h), in all_rows' order,
+  // without the dispatch per row.
+  void values(const RestSplineWork& w, std::vector<double>& v) const {
     v.resize(all.size());
-    const RestSplineWork& w = p.w;
     const double* h = p.h.data();
     const bool jerk = p.L.has_jerk();
     size_t q = 0;
@@ -281,15 +281,13 @@ struct InteriorPoint {
     const int N = p.w.N;
     const auto m = static_cast<Eigen::Index>(p.cons.size());
     J.setZero(m, 2 * W + 1);
-    lin.resize(static_cast<size_t>(m));
-    for (size_t c = 0; c < p.cons.size(); ++c) lin[c] = linear_form(p, p.cons[c]);
     // The rows in knot order with what their entries need, read in sequence below; the
     // sensitivities and J through plain pointers (their addresses do not change in the loop).
     sorted.resize(static_cast<size_t>(m));
     for (size_t q = 0; q < sorted.size(); ++q) {
-      const int c = order[q];
-      const Linear& f = lin[static_cast<size_t>(c)];
-      sorted[q] = {f, c, p.cons[static_cast<size_t>(c)].j, f.a1 != 0.0 || f.b1 != 0.0};
+      const Constraint& c = p.cons[static_cast<size_t>(order[q])];
+      const Linear f = linear_form(p, c);
+      sorted[q] = {f, c.k, c.j, f.a1 != 0.0 || f.b1 != 0.0};
     }
     const Eigen::Index ld = p.dM.rows(), jw = J.cols();
     const double *dM = p.dM.data(), *dV = p.dV.data();
@@ -305,7 +303,9 @@ struct InteriorPoint {
       const auto knot = [&](int k, bool next, bool diag) {
         const double *mk = dM + k * ld, *vk = dV + k * ld;
         const double *mn = dM + (k + 1) * ld, *vn = dV + (k + 1) * ld;
-        for (int q = st[k]; q < st[k + 1]; ++q) {
+        // The knot's rows are consecutive rows of J: their entries for h_i one column apart.
+        double* out = Jd + st[k] * jw + (i - k + W);
+        for (int q = st[k]; q < st[k + 1]; ++q, out += jw) {
           const SortedRow& sr = sorted[static_cast<size_t>(q)];
           const Linear& f = sr.f;
           const int j = sr.j;
@@ -313,7 +313,7 @@ struct InteriorPoint {
           double d = f.a0 * mk[j] + f.b0 * vk[j];
           if (next) d += f.a1 * mn[j] + f.b1 * vn[j];
           if (diag) d += f.e;
-          Jd[sr.c * jw + i - k + W] = hi * d;
+          *out = hi * d;
         }
       };
       const int kb = std::max(first, i - W), ke = std::min({last, N - 1, i + W});
@@ -326,18 +326,24 @@ struct InteriorPoint {
       }
     }
   }
-  // J·v for the selected rows.
+  // J·v for the selected rows (out[c] for selected row c).
   void times(const VecX& v, VecX& out) const {
     const int N = p.w.N;
     out.resize(static_cast<Eigen::Index>(p.cons.size()));
     const double* vd = v.data();
-    for (size_t c = 0; c < p.cons.size(); ++c) {
-      const int k = p.cons[c].k;
-      const double* row = J.data() + static_cast<Eigen::Index>(c) * J.cols();
+    for (size_t q = 0; q < sorted.size(); ++q) {
+      const int k = sorted[q].k;
+      const double* row = J.data() + static_cast<Eigen::Index>(q) * J.cols();
+      const int lo = std::max(0, k - W), hi = std::min(N - 1, k + W);
       double d = 0.0;
-      for (int i = std::max(0, k - W); i <= std::min(N - 1, k + W); ++i)
-        d += row[i - k + W] * vd[i];
-      out[static_cast<Eigen::Index>(c)] = d;
+      if (W == 4 && lo == k - W && hi == k + W) {
+        // A full row of the default window: its 9 entries in one fixed-length loop (the same
+        // sum, in the same order).
+        for (int t = 0; t < 9; ++t) d += row[t] * vd[lo + t];
+      } else {
+        for (int i = lo; i <= hi; ++i) d += row[i - k + W] * vd[i];
+      }
+      out[order[q]] = d;
     }
   }
   // H(lo + u, lo + t) += d·row[t]·row[u] for t ≤ u < L and grad(lo + t) += e·row[t]: the
@@ -369,13 +375,14 @@ struct InteriorPoint {
     H.reset(N, 2 * W);
     grad = p.h / T0;
     for (int i = 0; i < N; ++i) H.add(i, i, p.h[i] / T0 + 1e-9);
-    for (size_t c = 0; c < p.cons.size(); ++c) {
+    for (size_t q = 0; q < sorted.size(); ++q) {
+      const auto c = static_cast<size_t>(order[q]);
       const auto ci = static_cast<Eigen::Index>(c);
-      const int k = p.cons[c].k;
+      const int k = sorted[q].k;
       const double d = z[ci] / s[ci];
       const double e = mu / s[ci] + d * (r[c] - 1.0 + s[ci]);
       const int lo = std::max(0, k - W), hi = std::min(N - 1, k + W);
-      const auto row = J.row(ci);
+      const auto row = J.row(static_cast<Eigen::Index>(q));
       if (lo == k - W && hi == k + W) {
         // A full row: the fixed-width update (the same operations, unrolled).
         switch (W) {
@@ -462,27 +469,13 @@ bool interior_point_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const 
                                const InteriorPointOptions& o, int& evaluations) {
   const int N = w.N;
   Problem p{w, P, L, h, h, 1.0, {}, MatX(N - 1, w.dof), MatX(w.dof, N + 1), MatX(w.dof, N + 1)};
-  InteriorPoint b{p,
-                  o,
-                  o.window + 2,
-                  h.sum(),
-                  all_rows(N, w.dof, L.has_jerk()),
-                  {},
-                  {},
-                  {},
-                  {},
-                  {},
-                  {},
-                  {},
-                  {},
-                  {},
-                  {},
-                  {},
-                  {},
-                  {}};
+  InteriorPoint b{p,  o,  o.window + 2, h.sum(), all_rows(N, w.dof, L.has_jerk()),
+                  {}, {}, {},           {},      {},
+                  {}, {}, {},           {},      {},
+                  {}, {}};
   ++evaluations;
   if (!w.solve(P, p.h.data())) return false;
-  b.values(b.now);
+  b.values(w, b.now);
   b.add_rows(b.now, o.row_threshold);
   auto m = static_cast<Eigen::Index>(p.cons.size());
   if (m == 0) return false;
@@ -496,6 +489,9 @@ bool interior_point_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const 
   double best_T = h.sum() * detail::feasibility_scale(w.ratios(h.data(), L));
   const double T_start = best_T;
   int used = 1;
+  // Trial points are solved in a second work, so that the current point's spline stays in w
+  // when a trial is not taken (the two swap when it is).
+  RestSplineWork trial = w;
   const auto fraction = [](const VecX& v, const VecX& dv, double tau) {
     double a = 1.0;
     for (Eigen::Index c = 0; c < v.size(); ++c)
@@ -515,11 +511,11 @@ bool interior_point_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const 
     const double ad = fraction(z, dz, 0.99);
     ++used;
     p.h = (y + ap * b.step).array().exp();
-    bool solved = w.solve(P, p.h.data());
-    if (solved) b.values(b.trial);
+    if (!trial.solve(P, p.h.data())) break;
+    b.values(trial, b.trial);
     // A row outside the model that the step drove near its limit joins it, and the step is
-    // taken again from the same point.
-    if (solved && b.unselected_max(b.trial) > o.join_threshold) {
+    // taken again from the same point (whose spline is still in w).
+    if (b.unselected_max(b.trial) > o.join_threshold) {
       b.add_rows(b.trial, o.row_threshold);
       const auto m2 = static_cast<Eigen::Index>(p.cons.size());
       const double gap = s.dot(z) / static_cast<double>(m);
@@ -532,14 +528,10 @@ bool interior_point_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const 
       m = m2;
       ds.resize(m);
       dz.resize(m);
-      solved = false;
-    }
-    if (!solved) {
       p.h = y.array().exp();
-      ++used;
-      if (!w.solve(P, p.h.data())) break;
       continue;
     }
+    std::swap(w, trial);
     y += ap * b.step;
     s += ap * ds;
     z += ad * dz;

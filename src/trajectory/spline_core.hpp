@@ -84,7 +84,7 @@ bool optimize_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const Trajec
 
 // Settings of interior_point_knot_times.
 struct InteriorPointOptions {
-  int max_evaluations = 10;     // spline solves (one per step, one more when rows join)
+  int max_evaluations = 8;      // trial points (one solve per step, a retaken step again)
   int window = 2;               // knots on each side of a duration whose sensitivities count
   double row_threshold = 0.5;   // rows below this ratio stay out of the Newton system …
   double join_threshold = 0.9;  // … until a step takes one of them above this ratio

@@ -77,11 +77,17 @@ VecX waypoint_times(const VecX& h, Eigen::Index num_waypoints) {
   return t;
 }
 
+// Most grid points of the profile that re-times the raw curve (12 per knot up to this). On the
+// benchmark's random mega6 paths 300 instead of 600 points gives the same total duration (the
+// curve it re-times is densified and optimised afterwards) and the longest paths 5 % fewer
+// instructions (2026-12-24).
+constexpr int kRetimeProfileMaxPoints = 300;
+
 // Initial knot times from the time-optimal profile of the current curve: knot k, at path parameter
 // t_k, gets the profile's time there. Then scaled to feasibility; kept only if shorter.
 void retime_from_profile(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLimits& L) {
   const CubicTrajectory path = w.trajectory(h.data(), {});
-  const int grid = std::clamp(12 * static_cast<int>(h.size()), 100, 600);
+  const int grid = std::clamp(12 * static_cast<int>(h.size()), 100, kRetimeProfileMaxPoints);
   const TimeOptimalResult pr =
       time_optimal_profile(path, L, {grid, TimeOptimalDiscretization::kInterpolation, false});
   if (!pr.feasible) return;

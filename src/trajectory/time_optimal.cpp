@@ -123,7 +123,7 @@ void interval_rows(const IntervalDerivs& D, const TrajectoryLimits& L, double ds
   }
 }
 
-double velocity_bound(const VecX& d1, const TrajectoryLimits& L) {
+double velocity_bound(const Eigen::Ref<const VecX>& d1, const TrajectoryLimits& L) {
   double x = std::numeric_limits<double>::infinity();
   for (Eigen::Index j = 0; j < d1.size(); ++j)
     if (d1[j] != 0.0) x = std::min(x, (L.velocity[j] * L.velocity[j]) / (d1[j] * d1[j]));

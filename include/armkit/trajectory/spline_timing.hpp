@@ -61,10 +61,11 @@ struct SplineTimingSettings {
   int nlopt_max_evaluations = 60;
   /// The knot-time optimiser run after the local re-timing.
   KnotTimeOptimizer knot_optimizer = KnotTimeOptimizer::kInteriorPoint;
-  /// Most spline solves of one interior-point run (one per step, ≥ 1). traj-bench, median / p95
-  /// duration ratio and median compute: 8 gives 1.0096 / 1.0227 / 0.85 ms, 10 gives 1.0071 /
-  /// 1.0206 / 0.94 ms, 16 gives 1.0055 / 1.0178 / 1.26 ms (2026-12-24, loaded machine).
-  int interior_point_max_evaluations = 10;
+  /// Most trial points (spline solves) of one interior-point run (one per step, ≥ 1; a step
+  /// retaken because rows joined the model counts again). On traj-bench's random mega6 paths
+  /// 8 gives the total duration of 10 before a retaken step stopped costing a solve of its own,
+  /// with 17 % fewer instructions on the longest paths (2026-12-24; docs/benchmark-log.md).
+  int interior_point_max_evaluations = 8;
   /// Knots on each side of a duration whose sensitivities enter the interior point's Jacobian
   /// beyond the two it enters directly (≥ 0; the spline couples every knot, the nearest most).
   /// Narrower is cheaper and as good on random paths, not on long smooth ones: on 37 collinear
@@ -102,14 +103,15 @@ struct JerkTimingSettings {
   SplineTimingSettings spline = jerk_spline_settings();
 
   /// The default spline settings of the jerk-limited timing: a coarser densification than the
-  /// cubic timing's (48 profile steps on a 300-point profile instead of 72 on 400) and 10
-  /// interior-point steps instead of 16: it keeps 20-waypoint paths within a millisecond for a
-  /// duration within 5 % of the jerk-limited reference (docs/benchmark-log.md has the figures).
+  /// cubic timing's (48 profile steps on a 300-point profile instead of 72 on 400) and 7
+  /// interior-point trial points instead of 8: it keeps 20-waypoint paths within a millisecond
+  /// for a duration within 5 % of the jerk-limited reference (on the two 20-waypoint paths of
+  /// traj-bench the seventh is already the best; docs/benchmark-log.md has the figures).
   static SplineTimingSettings jerk_spline_settings() {
     SplineTimingSettings s;
     s.dense_segments = 48;
     s.profile_grid_points = 300;
-    s.interior_point_max_evaluations = 10;
+    s.interior_point_max_evaluations = 7;
     // The jerk rows start far from their optimum: the local re-timing takes 16 passes.
     s.retime_iterations = 16;
     return s;
