@@ -187,8 +187,9 @@ double box_distance(const collision_detail::SceneShape& s, const Vec3& p_shape) 
     case collision_detail::SceneShape::Kind::kBox:
       return (p.cwiseAbs() - s.half).cwiseMax(0.0).norm();
     case collision_detail::SceneShape::Kind::kCylinder:
-      return std::hypot(std::max(std::hypot(p.x(), p.y()) - s.half.x(), 0.0),
-                        std::max(std::abs(p.z()) - s.half.z(), 0.0));
+      return collision_detail::planar_norm(
+          std::max(collision_detail::planar_norm(p.x(), p.y()) - s.half.x(), 0.0),
+          std::max(std::abs(p.z()) - s.half.z(), 0.0));
     case collision_detail::SceneShape::Kind::kSphere:
       return std::max(p.norm() - s.half.x(), 0.0);
   }
@@ -205,7 +206,7 @@ bool support_normal(const collision_detail::SceneShape& s, const Vec3& p_shape, 
       nearest = p.cwiseMax(-s.half).cwiseMin(s.half);
       break;
     case collision_detail::SceneShape::Kind::kCylinder: {
-      const double rho = std::hypot(p.x(), p.y());
+      const double rho = collision_detail::planar_norm(p.x(), p.y());
       const double k = rho > s.half.x() ? s.half.x() / rho : 1.0;
       nearest = Vec3(p.x() * k, p.y() * k, std::clamp(p.z(), -s.half.z(), s.half.z()));
       break;

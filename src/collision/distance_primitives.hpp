@@ -12,6 +12,13 @@
 
 namespace armkit::collision_detail {
 
+/// The length of (x, y). std::hypot's guard against overflow is not needed for lengths in
+/// metres, and it costs several times as much (docs/benchmark-log.md, "Halved stretches before
+/// proofs").
+inline double planar_norm(double x, double y) {
+  return std::sqrt(x * x + y * y);
+}
+
 /// How far any point of the ball (centre c, radius r; the body's frame) moves along the unit
 /// vector n (another frame, `rotation` turning the body's frame into it) over a straight joint
 /// motion at most |t| of its half width from its middle, per unit of |t|: `m` the motion's
@@ -208,7 +215,7 @@ inline double triangle_box_distance(const Triangle& t, const Vec3& half) {
 
 /// The point of the solid cylinder of radius r about the z axis from −hz to hz nearest to p.
 inline Vec3 nearest_on_cylinder(const Vec3& p, double r, double hz) {
-  const double rho = std::hypot(p.x(), p.y());
+  const double rho = planar_norm(p.x(), p.y());
   const double k = rho > r ? r / rho : 1.0;
   return {k * p.x(), k * p.y(), std::clamp(p.z(), -hz, hz)};
 }
@@ -259,7 +266,7 @@ inline double triangle_cylinder_distance(const Triangle& t, double r, double hz,
     upper = std::min(upper, len);
     if (len <= 1e-9) break;
     const Vec3 n = gap / len;
-    const double support = hz * std::abs(n.z()) + r * std::hypot(n.x(), n.y());
+    const double support = hz * std::abs(n.z()) + r * planar_norm(n.x(), n.y());
     lower = std::max(lower, std::min({n.dot(t[0]), n.dot(t[1]), n.dot(t[2])}) - support);
     if (lower >= upper * (1.0 - tolerance)) {
       exact = true;
