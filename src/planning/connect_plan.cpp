@@ -30,12 +30,12 @@ bool direct_motion(MotionPlanner::Impl& impl, const PlanProblem& problem, bool c
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
     return (goals[a] - start).norm() < (goals[b] - start).norm();
   });
-  // The coarse step first: it finds most blocked motions with a fifth of the checks, and the
-  // fine check then skips the points it covered; then the final check.
+  // The coarse step first: it finds most blocked motions with a fifth of the checks; then the
+  // final check: the fine points (which skip those the coarse step covered), or the certificate,
+  // which proves every point the fine check would sample.
   for (size_t i : order)
     if (impl.edge_free(start, goals[i], problem.search_step) &&
-        impl.fine_edge_free(start, goals[i]) &&
-        (!certify || impl.final_edge_free(start, goals[i], true))) {
+        impl.final_edge_free(start, goals[i], certify)) {
       r.status = PlanStatus::kSuccess;
       r.certified = certify && !impl.custom;
       r.path = {start, goals[i]};
