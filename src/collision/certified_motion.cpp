@@ -38,10 +38,14 @@ constexpr double kMaxDistanceGrowth = 0.02;
 /// The trees are grown by at most this much (m): a stretch with more motion near something is
 /// split first (a tree grown by much visits most of its nodes).
 constexpr double kMaxTreeGrowth = 0.06;
-/// Straight motions start in stretches over which the joints turn this much together (rad); a
-/// first stretch that `motion_free` does not clear is halved before anything else is tried
+/// Straight motions start in stretches over which the joints turn this much together (rad)
 /// (docs/benchmark-log.md, "Supporting planes and halved first stretches").
 constexpr double kStretchTurn = 0.7;
+/// A straight stretch that `motion_free` does not clear, and that no proof has cut yet, is
+/// halved (the halves go to `motion_free` again) while its joints turn more than this together
+/// (rad); a shorter one goes to the certifier's proof (docs/benchmark-log.md, "Halved stretches
+/// before proofs").
+constexpr double kHalveTurn = 0.15;
 /// A self pair's leaf balls' gap is used instead of the meshes' distance when it proves at least
 /// this share of the stretch (docs/benchmark-log.md, "The certified check's measurement").
 constexpr double kGapShare = 0.4;
@@ -277,6 +281,9 @@ struct OpenPairs {
   static constexpr size_t kPairWords = 4;
   std::uint64_t bodies = ~0ull;
   std::array<std::uint64_t, kPairWords> pairs{~0ull, ~0ull, ~0ull, ~0ull};
+  /// The stretch is a piece of one a proof cut (its parent was proven in part, or asked for
+  /// pieces): it goes to the proof when `motion_free` does not clear it, not halved.
+  bool cut = false;
   [[nodiscard]] bool body(size_t b) const { return b >= 64 || (bodies >> b & 1u) != 0; }
   [[nodiscard]] bool pair(size_t k) const {
     return k >= 64 * kPairWords || (pairs[k / 64] >> (k % 64) & 1u) != 0;
@@ -906,10 +913,7 @@ MotionCertificate certify_motion(const CollisionScene& scene, CollisionContext& 
     out.contact = contact;
     return out;
   };
-  size_t initial_left = stack.size();
   while (!stack.empty()) {
-    const bool initial = stack.size() <= initial_left;
-    if (initial) initial_left = stack.size() - 1;
     const auto [s0, s1] = stack.back();
     stack.pop_back();
     OpenPairs open = open_pairs.back();
@@ -926,9 +930,9 @@ MotionCertificate certify_motion(const CollisionScene& scene, CollisionContext& 
         ++out.stretches;
         continue;
       }
-      // A first stretch is halved at once: `motion_free` clears most halves for less than the
+      // A long stretch is halved at once: `motion_free` clears most halves for less than the
       // certifier's set-up, which on a stretch this long mostly only asks for a split.
-      if (initial) {
+      if (!open.cut && c.cert_rate.sum() * 2.0 * h > kHalveTurn) {
         pending.push_pieces(s0, s1, h * (1.0 + 1e-6), open);
         continue;
       }
@@ -938,6 +942,7 @@ MotionCertificate certify_motion(const CollisionScene& scene, CollisionContext& 
     c.cert_hi = c.cert_q + h * c.cert_rate;
     const StretchProof p = certifier.prove(h, motion.straight(), open);
     if (p.contact) return fail(sc, true);
+    open.cut = true;
     if (!p.split && p.proven >= h) {
       ++out.stretches;
       continue;

@@ -25,7 +25,8 @@
 /// cut into pieces and proven again (only the pairs the parent stretch left open), down to
 /// `min_step`; a stretch that cannot be proven at that size, or a centre closer than the padding,
 /// rejects the motion. Straight stretches are first tried with `CollisionScene::motion_free` (the
-/// trees grown by the velocity bound at the stretch's middle).
+/// trees grown by the velocity bound at the stretch's middle); a long one it does not clear is
+/// halved and its halves tried with it again before any proof.
 
 #include <cstdint>
 #include <limits>
