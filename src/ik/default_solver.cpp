@@ -4,6 +4,7 @@
 // closed forms miss, LM's first restarts after the seed are the branches a coarse scan of the
 // search residual approximates.
 
+#include <algorithm>
 #include <chrono>
 
 #include "solvers.hpp"
@@ -17,13 +18,18 @@ namespace {
 // iterations 149 → 43 / 29 / 27.
 constexpr int kGuessSteps = 12;
 
+// rad: the continuation's answer wins when its step from the seed is at most this much larger
+// than the stages' (its self-motion away from the limits moves a redundant arm a little more).
+constexpr double kContinuationSlack = 0.01;
+
 class DefaultSolver final : public IkSolver {
  public:
   explicit DefaultSolver(KinematicChainPtr chain)
       : IkSolver(chain),
         lm_(make_lm_solver(chain)),
         lm_free_(make_lm_solver(chain, false)),
-        slsqp_(make_slsqp_solver(chain)) {
+        slsqp_(make_slsqp_solver(chain)),
+        continuation_(chain) {
     if (analytic_ik_applies(*chain)) analytic_ = make_analytic_solver(chain);
     // An arm of the search family outside the closed forms (an offset wrist, e.g. an xArm6):
     // when the seed's descent misses, LM starts from the branches a coarse scan of the search
@@ -46,6 +52,36 @@ class DefaultSolver final : public IkSolver {
       // but a miss then stays "unreachable".
       proven_unreachable = a.status == IkStatus::kUnreachable;
     }
+    if (!settings.continuation || settings.mode != IkMode::kFirst ||
+        !continuation_.applies(X_WT, seed, settings))
+      return numeric(X_WT, seed, settings, t0, proven_unreachable);
+    // A tracked path: the continuation from the seed, and the usual stages; the answer nearer to
+    // the seed (∞-norm) wins, the continuation on a tie. The stages' descent from the seed lands
+    // on a distant solution now and then near a singularity or a limit; the continuation's
+    // sub-steps then stay on the seed's branch. Where the continuation crosses a near-singular
+    // pose with a large motion, the stages' answer is the nearer one.
+    int iterations = 0;
+    cont_q_.resize(seed.size());
+    const bool reached = continuation_.follow(X_WT, seed, settings, cont_q_, iterations) &&
+                         (!settings.accept || settings.accept(cont_q_));
+    IkSettings s = settings;
+    s.max_iterations = std::max(1, settings.max_iterations - iterations);
+    IkResult r = numeric(X_WT, seed, s, t0, proven_unreachable);
+    // The continuation starts from the seed too: one start with the stages' descent from it.
+    r.iterations += iterations;
+    r.attempts = std::max(r.attempts, 1);
+    if (reached && (!r.solved() || (cont_q_ - seed).cwiseAbs().maxCoeff() <=
+                                       (r.q - seed).cwiseAbs().maxCoeff() + kContinuationSlack)) {
+      r.status = IkStatus::kSolved;
+      r.q = cont_q_;
+      r.solutions = {cont_q_};
+    }
+    return r;
+  }
+
+ private:
+  IkResult numeric(const Pose& X_WT, const VecX& seed, const IkSettings& settings,
+                   std::chrono::steady_clock::time_point t0, bool proven_unreachable) {
     // Unbounded LM folded into the limits solves almost everything within a fraction of the budget
     // (measured faster than bounded LM on 8 of 9 shared arms, equal on the ninth). The rare query
     // it keeps missing gets bounded LM, then SLSQP, whose different steps escape LM's traps, then
@@ -82,11 +118,12 @@ class DefaultSolver final : public IkSolver {
     return total;
   }
 
- private:
   std::unique_ptr<IkSolver> lm_;
   std::unique_ptr<RestartingSolver> lm_free_;
   std::unique_ptr<IkSolver> slsqp_;
   std::unique_ptr<IkSolver> analytic_;
+  SeedContinuation continuation_;
+  VecX cont_q_;
 };
 
 }  // namespace
