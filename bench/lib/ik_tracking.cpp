@@ -25,6 +25,8 @@ using detail::Checker;
 
 constexpr double kBranchJump = 0.02;  // rad: a step below this is never a branch change
 constexpr int kSubsteps = 4;          // continuation sub-steps per path step
+constexpr int kChordPoints = 16;      // the chord rule's checks along a step's joint segment
+constexpr double kChordRad = 0.05;    // the chord rule's rotation bound (rad; position: step_m)
 
 const char* const kFamilies[] = {"joint", "joint_singular", "line", "arc", "line_singular"};
 
@@ -87,6 +89,18 @@ class Continuation {
   }
 
   Pose fk(const VecX& q) { return tcp_pose(chain_, ws_, q); }
+
+  /// The chord rule: whether the straight joint segment from a to b keeps the tool within
+  /// `bound_m` and `bound_rad` of the pose interpolation from X_a to X_b at every check.
+  bool chord_follows(const VecX& a, const VecX& b, const Pose& X_a, const Pose& X_b, double bound_m,
+                     double bound_rad) {
+    for (int i = 1; i < kChordPoints; ++i) {
+      const double s = static_cast<double>(i) / kChordPoints;
+      const Vec6 e = pose_error(interpolate(X_a, X_b, s), fk(a + s * (b - a)));
+      if (e.head<3>().norm() > bound_m || e.tail<3>().norm() > bound_rad) return false;
+    }
+    return true;
+  }
 
  private:
   const KinematicChain& chain_;
@@ -277,10 +291,13 @@ IkTrackingMiss describe_miss(const KinematicChain& chain, Continuation& cont, co
 struct Tally {
   std::vector<double> jumps;
   int paths = 0, steps = 0, failures = 0, branch_changes = 0, clean = 0;
+  int chord_branch_changes = 0, chord_clean = 0;
 };
 
 IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
-                    const std::vector<Path>& paths, const IkSettings& s, double jump_target) {
+                    const std::vector<Path>& paths, const IkSettings& s,
+                    const IkTrackingSettings& settings) {
+  const double jump_target = settings.jump_target;
   Checker check(chain);
   Continuation cont(chain);
   std::vector<Tally> fam(5);
@@ -290,7 +307,7 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
   for (size_t pi = 0; pi < paths.size(); ++pi) {
     const Path& p = paths[pi];
     Tally& t = fam[static_cast<size_t>(p.family)];
-    int fails = 0, branches = 0;
+    int fails = 0, branches = 0, chord_branches = 0;
     double worst = 0;
     // The first failure, else the largest jump: step, seed, answer (empty: failure), attempts.
     struct Worst {
@@ -315,6 +332,8 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
         VecX follow = prev;
         const bool ok = cont.follow(follow, cont.fk(prev), p.targets[k]);
         if (ok ? (q - follow).cwiseAbs().maxCoeff() > kBranchJump : jump > jump_target) ++branches;
+        if (!cont.chord_follows(prev, q, cont.fk(prev), p.targets[k], settings.step_m, kChordRad))
+          ++chord_branches;
       }
       if (jump > worst && fails == 0) miss = Worst{static_cast<int>(k), prev, q, b.last_attempts};
       worst = std::max(worst, jump);
@@ -324,6 +343,7 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
     }
     const int steps = static_cast<int>(p.targets.size()) - 1;
     const bool clean = fails == 0 && branches == 0 && worst <= jump_target;
+    const bool chord_clean = fails == 0 && chord_branches == 0 && worst <= jump_target;
     if (!clean && miss) {
       misses.push_back(describe_miss(chain, cont, p, miss->step, miss->seed,
                                      miss->answer.size() ? &miss->answer : nullptr,
@@ -336,6 +356,8 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
       x->failures += fails;
       x->branch_changes += branches;
       x->clean += clean;
+      x->chord_branch_changes += chord_branches;
+      x->chord_clean += chord_clean;
     }
   }
   IkTrackingRow row;
@@ -345,6 +367,8 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
   row.failures = all.failures;
   row.branch_changes = all.branch_changes;
   row.clean_paths = all.clean;
+  row.chord_branch_changes = all.chord_branch_changes;
+  row.chord_clean_paths = all.chord_clean;
   row.misses = std::move(misses);
   row.worst_jump = percentile(all.jumps, 1.0, 0.0);
   row.p99_jump = percentile(all.jumps, 0.99, 0.0);
@@ -359,8 +383,8 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
     const Tally& t = fam[f];
     if (t.paths == 0) continue;
     row.families.push_back({kFamilies[f], t.paths, t.steps, t.failures, t.branch_changes,
-                            percentile(t.jumps, 1.0, 0.0), percentile(t.jumps, 0.99, 0.0),
-                            t.clean});
+                            percentile(t.jumps, 1.0, 0.0), percentile(t.jumps, 0.99, 0.0), t.clean,
+                            t.chord_branch_changes, t.chord_clean});
   }
   return row;
 }
@@ -400,7 +424,7 @@ IkTrackingResult run_ik_tracking(const IkBenchSettings& a, const IkTrackingSetti
     s.seed_distance =
         b.name == "armkit_l2rank" ? IkSeedDistance::kEuclidean : IkSeedDistance::kLargestJointMove;
     if (!a.quiet) std::fprintf(stderr, "  tracking %s ...\n", b.name.c_str());
-    res.rows.push_back(track(b, *chain, paths, s, t.jump_target));
+    res.rows.push_back(track(b, *chain, paths, s, t));
   }
   return res;
 }
@@ -442,6 +466,8 @@ std::string ik_tracking_json(const IkBenchSettings& a, const IkTrackingSettings&
                         {"p99_jump_rad", row.p99_jump},
                         {"mean_jump_rad", row.mean_jump},
                         {"clean_paths", row.clean_paths},
+                        {"chord_branch_changes", row.chord_branch_changes},
+                        {"chord_clean_paths", row.chord_clean_paths},
                         {"mean_ms", row.mean_ms},
                         {"p99_ms", row.p99_ms}};
     for (const auto& f : row.families)
@@ -452,7 +478,9 @@ std::string ik_tracking_json(const IkBenchSettings& a, const IkTrackingSettings&
                                {"branch_changes", f.branch_changes},
                                {"worst_jump_rad", f.worst_jump},
                                {"p99_jump_rad", f.p99_jump},
-                               {"clean_paths", f.clean_paths}});
+                               {"clean_paths", f.clean_paths},
+                               {"chord_branch_changes", f.chord_branch_changes},
+                               {"chord_clean_paths", f.chord_clean_paths}});
     j["misses"] = nlohmann::json::array();
     for (const auto& m : row.misses)
       j["misses"].push_back({{"family", m.family},
@@ -479,15 +507,15 @@ std::string ik_tracking_csv(const IkTrackingResult& r) {
   std::ostringstream o;
   o.precision(8);
   o << "solver,family,paths,steps,failures,branch_changes,worst_jump_rad,p99_jump_rad,"
-       "clean_paths\n";
+       "clean_paths,chord_branch_changes,chord_clean_paths\n";
   for (const auto& row : r.rows) {
     o << row.solver << ",all," << row.paths << "," << row.steps << "," << row.failures << ","
       << row.branch_changes << "," << row.worst_jump << "," << row.p99_jump << ","
-      << row.clean_paths << "\n";
+      << row.clean_paths << "," << row.chord_branch_changes << "," << row.chord_clean_paths << "\n";
     for (const auto& f : row.families)
       o << row.solver << "," << f.family << "," << f.paths << "," << f.steps << "," << f.failures
         << "," << f.branch_changes << "," << f.worst_jump << "," << f.p99_jump << ","
-        << f.clean_paths << "\n";
+        << f.clean_paths << "," << f.chord_branch_changes << "," << f.chord_clean_paths << "\n";
   }
   return o.str();
 }
@@ -498,15 +526,18 @@ void print_ik_tracking_table(const IkTrackingSettings& t, const IkTrackingResult
       "smallest manipulability on the singular families %.2e\n",
       r.robot.c_str(), r.base.c_str(), r.tip.c_str(), r.dof, r.paths, r.steps, r.witness_worst,
       r.min_manipulability);
-  std::printf("  %-14s %-14s %6s %6s %8s %8s %9s %9s %7s %9s\n", "solver", "family", "paths",
-              "steps", "failures", "branches", "worst_rad", "p99_rad", "clean", "mean_ms");
+  std::printf("  %-14s %-14s %6s %6s %8s %8s %9s %9s %7s %9s %7s %9s\n", "solver", "family",
+              "paths", "steps", "failures", "branches", "worst_rad", "p99_rad", "clean", "mean_ms",
+              "chord_b", "chord_cl");
   for (const auto& row : r.rows) {
-    std::printf("  %-14s %-14s %6d %6d %8d %8d %9.4f %9.4f %7d %9.4f\n", row.solver.c_str(), "all",
-                row.paths, row.steps, row.failures, row.branch_changes, row.worst_jump,
-                row.p99_jump, row.clean_paths, row.mean_ms);
+    std::printf("  %-14s %-14s %6d %6d %8d %8d %9.4f %9.4f %7d %9.4f %7d %9d\n", row.solver.c_str(),
+                "all", row.paths, row.steps, row.failures, row.branch_changes, row.worst_jump,
+                row.p99_jump, row.clean_paths, row.mean_ms, row.chord_branch_changes,
+                row.chord_clean_paths);
     for (const auto& f : row.families)
-      std::printf("  %-14s %-14s %6d %6d %8d %8d %9.4f %9.4f %7d\n", "", f.family.c_str(), f.paths,
-                  f.steps, f.failures, f.branch_changes, f.worst_jump, f.p99_jump, f.clean_paths);
+      std::printf("  %-14s %-14s %6d %6d %8d %8d %9.4f %9.4f %7d %9s %7d %9d\n", "",
+                  f.family.c_str(), f.paths, f.steps, f.failures, f.branch_changes, f.worst_jump,
+                  f.p99_jump, f.clean_paths, "", f.chord_branch_changes, f.chord_clean_paths);
   }
   for (const auto& row : r.rows)
     for (const auto& m : row.misses) {
@@ -526,8 +557,11 @@ void print_ik_tracking_table(const IkTrackingSettings& t, const IkTrackingResult
           m.local_residual, m.local_jump);
     }
   for (const auto& s : r.skipped) std::printf("  skipped %s\n", s.c_str());
-  std::printf("  target: worst jump <= %.3g rad, no branch change, no failure (clean paths)\n",
-              t.jump_target);
+  std::printf(
+      "  target: worst jump <= %.3g rad, no branch change, no failure (clean paths); chord_b, "
+      "chord_cl: branch changes and clean paths by the chord rule (tool within %.3g m / %.3g rad "
+      "of the path along each step's joint segment)\n",
+      t.jump_target, t.step_m, kChordRad);
 }
 
 }  // namespace armkit::bench

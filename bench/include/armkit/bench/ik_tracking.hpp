@@ -20,6 +20,20 @@
 /// good seed), and branch changes: a step whose jump exceeds 0.02 rad while the answer is more
 /// than 0.02 rad (∞-norm) away from where continuing from q_{k−1} along the path leads (the same
 /// continuation as the witness'); where that continuation fails, a jump above `jump_target`.
+///
+/// Beside it, a second count by the *chord rule*: a step whose jump exceeds 0.02 rad is a branch
+/// change when the straight joint segment from q_{k−1} to q_k takes the tool more than `step_m`
+/// or 0.05 rad away from the pose interpolation between the two targets at one of 15 points
+/// along it. Why both: the first rule measures the distance to one particular continuation, the
+/// damped minimum-norm one. Near a singular configuration (and along the self-motion of a
+/// redundant arm) a pose has a continuum of nearby solutions and several continuations part
+/// there, so a continuous step of 0.021–0.07 rad on another of them counts as a branch change;
+/// and a deliberate self-motion of a redundant arm counts too. The chord rule asks what a branch
+/// change means for the arm: whether moving between the two answers keeps the tool on the path.
+/// A flip to another branch (elbow, wrist, a different part of the self-motion) moves the tool
+/// off the path, since the answers are far apart in joint space with the tool at the same pose
+/// only at the ends. Both counts are reported, and clean paths by each; the jump target applies
+/// to both alike.
 
 #include <string>
 #include <vector>
@@ -44,9 +58,11 @@ struct IkTrackingSettings {
 struct IkTrackingFamily {
   std::string family;
   int paths = 0, steps = 0, failures = 0, branch_changes = 0;
-  double worst_jump = 0.0;  ///< rad, ∞-norm
-  double p99_jump = 0.0;    ///< rad
-  int clean_paths = 0;      ///< no failure, no branch change, every jump ≤ jump_target
+  double worst_jump = 0.0;       ///< rad, ∞-norm
+  double p99_jump = 0.0;         ///< rad
+  int clean_paths = 0;           ///< no failure, no branch change, every jump ≤ jump_target
+  int chord_branch_changes = 0;  ///< branch changes by the chord rule
+  int chord_clean_paths = 0;     ///< clean paths with branch changes by the chord rule
 };
 
 /// What happened at the worst step of a path that was not clean: where the jump (or the failure)
@@ -75,6 +91,7 @@ struct IkTrackingMiss {
 struct IkTrackingRow {
   std::string solver;
   int steps = 0, failures = 0, branch_changes = 0, clean_paths = 0, paths = 0;
+  int chord_branch_changes = 0, chord_clean_paths = 0;       ///< by the chord rule
   double worst_jump = 0.0, p99_jump = 0.0, mean_jump = 0.0;  ///< rad, ∞-norm
   double mean_ms = 0.0, p99_ms = 0.0;
   std::vector<IkTrackingFamily> families;
@@ -104,7 +121,8 @@ IkTrackingResult run_ik_tracking(const IkBenchSettings& settings,
 std::string ik_tracking_json(const IkBenchSettings& settings, const IkTrackingSettings& tracking,
                              const IkTrackingResult& result);
 /// The results as CSV text: a row per solver and family (family "all" for the totals):
-/// solver,family,paths,steps,failures,branch_changes,worst_jump_rad,p99_jump_rad,clean_paths.
+/// solver,family,paths,steps,failures,branch_changes,worst_jump_rad,p99_jump_rad,clean_paths,
+/// chord_branch_changes,chord_clean_paths.
 std::string ik_tracking_csv(const IkTrackingResult& result);
 /// Prints the table to stdout.
 void print_ik_tracking_table(const IkTrackingSettings& tracking, const IkTrackingResult& result);
