@@ -595,5 +595,51 @@ TEST(PoseError, IsTheRotationVectorAndTranslation) {
   EXPECT_NEAR(pose_error(Pose::Identity(), A).tail<3>().norm(), 3.1, 1e-12);
 }
 
+// Tracking joint paths of a 7R arm through its elbow and wrist singularities (0.01 rad steps,
+// each query seeded by the last answer, as ik-bench's tracking track does): the continuation
+// from the seed keeps the answers joined to the seed. Without it, 3 of the 53 paths have a step
+// of more than 0.1 rad (worst 0.35 rad); with it, at most 1 (0.102 rad).
+TEST(Ik, ContinuationTracksThroughASingularityWithoutJumps) {
+  const auto chain = chain_of(k7r);
+  auto dut = make_ik_solver("armkit", chain);
+  int jumps[2] = {0, 0}, paths = 0;
+  for (const bool continuation : {false, true}) {
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(-1, 1);
+    paths = 0;
+    for (int k = 0; k < 60; ++k) {
+      VecX center = test::random_configuration(*chain, rng);
+      const int j = (k % 2) ? 3 : 5;  // the elbow, the wrist
+      center[j] = 0.0;
+      VecX d(7);
+      for (int i = 0; i < 7; ++i) d[i] = 0.3 * u(rng);
+      d[j] = 1.0;
+      bool inside = true;
+      for (int s = -30; s <= 30; ++s)
+        inside = inside && chain->within_limits(center + s * 0.01 * d);
+      if (!inside) continue;
+      ++paths;
+      VecX prev = center - 0.3 * d;
+      double worst = 0;
+      for (int s = -29; s <= 30; ++s) {
+        IkSettings st;
+        st.seed_distance = IkSeedDistance::kLargestJointMove;
+        st.local_restarts = 12;
+        st.max_iterations = 20000;  // iteration-bounded: independent of the machine's speed
+        st.budget_s = 60;
+        st.continuation = continuation;
+        const IkResult r = dut->solve(tree_fk(*chain, center + s * 0.01 * d), prev, st);
+        ASSERT_TRUE(r.solved()) << "path " << k << " step " << s;
+        worst = std::max(worst, (r.q - prev).cwiseAbs().maxCoeff());
+        prev = r.q;
+      }
+      jumps[continuation ? 1 : 0] += worst > 0.1 ? 1 : 0;
+    }
+  }
+  EXPECT_GE(paths, 40);
+  EXPECT_LE(jumps[1], 1) << "paths with a step over 0.1 rad, of " << paths;
+  EXPECT_LT(jumps[1], jumps[0]) << "without the continuation: " << jumps[0];
+}
+
 }  // namespace
 }  // namespace armkit
