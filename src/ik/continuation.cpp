@@ -15,15 +15,15 @@ namespace {
 
 constexpr double kReachM = 0.05;        // seeds farther from the target than this are not tracked
 constexpr double kReachRad = 0.25;      // (m, rad)
-constexpr double kSubstepM = 0.002;     // sub-step of the Cartesian motion (m)
-constexpr double kSubstepRad = 0.01;    // (rad)
+constexpr double kSubstepM = 0.004;     // sub-step of the Cartesian motion (m)
+constexpr double kSubstepRad = 0.02;    // (rad)
 constexpr int kMaxSubsteps = 64;        // more than this and the motion is not followed
 constexpr int kMaxHalvings = 5;         // a sub-step is halved at most this often
 constexpr double kMaxJointStep = 0.05;  // rad (m): a sub-step that moves a joint more is halved
 constexpr int kIterations = 12;         // Newton corrections per sub-step
 constexpr int kMaxIterations = 400;     // Newton corrections (with damping retries) in all
-constexpr double kConverged = 1e-11;    // pose error (2-norm) at which a correction stops
-constexpr double kIntermediate = 1e-7;  // enough for a sub-step short of the target
+constexpr double kConverged = 1e-11;    // pose error (2-norm) at which the last correction stops
+constexpr double kIntermediate = 1e-7;  // ...and one of a sub-step short of the target
 constexpr double kLimitMargin = 0.3;    // rad (m): a redundant arm's joints closer to a limit...
 constexpr double kAvoidStep = 0.002;    // ...move away from it along the self-motion by up to this
 
@@ -56,13 +56,14 @@ bool SeedContinuation::correct(const Pose& X, VecX& q, double done, int& iterati
   const int n = chain_->dof();
   const VecX& lo = chain_->lower();
   const VecX& hi = chain_->upper();
-  const VecX start = q;
+  start_ = q;
+  const VecX& start = start_;
   double lambda2 = 1e-12;
   forward_kinematics(*chain_, ws_, q);
   Vec6 e = pose_error(X, ws_.X_WT);
   double err = e.norm();
   for (int it = 0; it < kIterations && iterations < cap; ++it) {
-    if (err < kConverged) break;
+    if (err < (done < 1.0 ? kIntermediate : kConverged)) break;
     jacobian_from_last_fk(*chain_, ws_, JacobianFrame::kWorld);
     // A joint at a limit that the step would push out of it is held there: its column leaves the
     // Jacobian and the other joints take the motion (the limit's active set).

@@ -46,7 +46,7 @@ std::unique_ptr<IkSolver> make_jt_solver(KinematicChainPtr chain);
 std::unique_ptr<IkSolver> make_pinv_solver(KinematicChainPtr chain);
 
 /// Tracking from a seed near the target: the straight Cartesian motion from the seed's pose to the
-/// target (position on a line, rotation by slerp), followed in sub-steps of 2 mm / 0.01 rad by
+/// target (position on a line, rotation by slerp), followed in sub-steps of 4 mm / 0.02 rad by
 /// damped minimum-norm Newton corrections (Levenberg damping where a step does not pay, so it
 /// converges at a singular pose too; a joint at a limit that a step pushes out is held there). A
 /// sub-step that does not converge or moves a joint more than 0.05 rad is halved, at most five
@@ -54,8 +54,9 @@ std::unique_ptr<IkSolver> make_pinv_solver(KinematicChainPtr chain);
 class SeedContinuation {
  public:
   explicit SeedContinuation(KinematicChainPtr chain);
-  /// Whether the continuation is tried: every tolerance finite, the seed within limits and its
-  /// pose within 0.05 m and 0.25 rad of X_WT. Keeps the seed's pose for `follow`.
+  /// Whether the continuation is tried: six joints or more, every tolerance finite, the seed
+  /// within limits and its pose within 0.05 m and 0.25 rad of X_WT. Keeps the seed's pose for
+  /// `follow`.
   bool applies(const Pose& X_WT, const VecX& seed, const IkSettings& settings);
   /// After `applies`: follows the motion from the seed into q. True when q is within the limits
   /// and the tolerance. Adds its Newton steps to `iterations`.
@@ -73,7 +74,7 @@ class SeedContinuation {
   Pose X0_ = Pose::Identity();
   double dist_m_ = 0.0, dist_rad_ = 0.0, final_tolerance_ = 1e-6;
   Mat6X Jf_;
-  VecX dq_, trial_, sub_q_, free_, z_;
+  VecX dq_, trial_, sub_q_, free_, z_, start_;
 };
 
 /// A local method started from many points: the seed first, then uniform random configurations,
