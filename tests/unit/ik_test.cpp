@@ -598,7 +598,7 @@ TEST(PoseError, IsTheRotationVectorAndTranslation) {
 // Tracking joint paths of a 7R arm through its elbow and wrist singularities (0.01 rad steps,
 // each query seeded by the last answer, as ik-bench's tracking track does): the continuation
 // from the seed keeps the answers joined to the seed. Without it, 3 of the 53 paths have a step
-// of more than 0.1 rad (worst 0.35 rad); with it, at most 1 (0.102 rad).
+// of more than 0.1 rad (worst 0.35 rad); with it, at most 1.
 TEST(Ik, ContinuationTracksThroughASingularityWithoutJumps) {
   const auto chain = chain_of(k7r);
   auto dut = make_ik_solver("armkit", chain);
