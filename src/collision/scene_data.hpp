@@ -426,29 +426,65 @@ inline bool tree_touches_shape(const RobotGeom& g, const Pose& X_WB, const Scene
 }
 
 /// Do any two leaves of two geometries' trees touch (within `pad`, each node pair's spheres grown
-/// by `grow(node_a, node_b)` more)? X_ab: b's body frame in a's.
+/// by `grow(node_a, node_b)` more)? X_ab: b's body frame in a's. A node pair's two children pairs
+/// are tested when it is split and only those that overlap are kept, the one overlapping deeper
+/// visited first: a descent that ends at a touching leaf pair goes straight down to it, one that
+/// proves the trees apart tests the same pairs in another order (measured in
+/// docs/benchmark-log.md, "Deepest pair first").
 template <class Grow>
 inline bool grown_trees_touch(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad,
                               const Grow& grow) {
-  // b's centres into a's body frame: one transform per visit.
+  // b's centres into a's body frame: one transform per tested pair or fewer.
   const Frame F(X_ab);
+  // r² − d² of a node pair's grown spheres, with r (set) their summed radii and d their centres'
+  // distance: >= 0 where they overlap.
+  auto overlap = [&](const SphereTree::Node& na, const SphereTree::Node& nb, const Vec3& cb,
+                     double& r) {
+    r = na.s.r + nb.s.r + pad + grow(na.s, nb.s);
+    return r * r - (na.s.c - cb).squaredNorm();
+  };
+  {
+    double r;
+    if (overlap(a.nodes[0], b.nodes[0], F * b.nodes[0].s.c, r) < 0.0) return false;
+  }
   std::pair<int, int> stack[128];
   int top = 0;
-  stack[top++] = {0, 0};
+  stack[top++] = {0, 0};  // pairs on the stack overlap
   while (top > 0) {
     const auto [i, j] = stack[--top];
     const auto& na = a.nodes[static_cast<size_t>(i)];
     const auto& nb = b.nodes[static_cast<size_t>(j)];
-    const double r = na.s.r + nb.s.r + pad + grow(na.s, nb.s);
-    if ((na.s.c - F * nb.s.c).squaredNorm() > r * r) continue;
     const bool leaf_a = na.left < 0, leaf_b = nb.left < 0;
     if (leaf_a && leaf_b) return true;
+    std::pair<int, int> child[2];
+    double o[2], r[2];
     if (!leaf_a && (leaf_b || na.s.r >= nb.s.r)) {
-      stack[top++] = {na.left, j};
-      stack[top++] = {na.right, j};
+      const Vec3 cb = F * nb.s.c;
+      child[0] = {na.left, j};
+      child[1] = {na.right, j};
+      for (int s = 0; s < 2; ++s)
+        o[s] = overlap(a.nodes[static_cast<size_t>(child[s].first)], nb, cb, r[s]);
     } else {
-      stack[top++] = {i, nb.left};
-      stack[top++] = {i, nb.right};
+      child[0] = {i, nb.left};
+      child[1] = {i, nb.right};
+      for (int s = 0; s < 2; ++s) {
+        const auto& nc = b.nodes[static_cast<size_t>(child[s].second)];
+        o[s] = overlap(na, nc, F * nc.s.c, r[s]);
+      }
+    }
+    // Kept unless proven apart (a NaN keeps a pair, as the comparison did before).
+    const bool keep0 = !(o[0] < 0.0), keep1 = !(o[1] < 0.0);
+    if (keep0 && keep1) {
+      // The deeper overlap, r − d, first.
+      const double d0 = std::sqrt(std::max(r[0] * r[0] - o[0], 0.0));
+      const double d1 = std::sqrt(std::max(r[1] * r[1] - o[1], 0.0));
+      const int deeper = r[1] - d1 > r[0] - d0 ? 1 : 0;
+      stack[top++] = child[1 - deeper];
+      stack[top++] = child[deeper];
+    } else if (keep0) {
+      stack[top++] = child[0];
+    } else if (keep1) {
+      stack[top++] = child[1];
     }
   }
   return false;

@@ -5,11 +5,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <numbers>
 #include <random>
@@ -23,6 +25,7 @@
 #include "armkit/model/load.hpp"
 #include "armkit/model/srdf.hpp"
 #include "collision_test_support.hpp"
+#include "scene_data.hpp"
 #include "triangle_tests.hpp"
 
 namespace armkit {
@@ -1119,6 +1122,83 @@ TEST(CollisionFclBaseline, AgreesWithTheExactCheck) {
   EXPECT_GT(colliding, 100);
   EXPECT_LT(colliding, 1900);
   EXPECT_THROW((void)baseline.in_collision(VecX::Zero(2)), InvalidArgument);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The pair descent of two sphere trees against every pair of their leaves.
+
+/// A nested sphere tree over random leaf balls (each parent holds its children's balls).
+collision_detail::RobotGeom random_tree(std::mt19937_64& rng, int leaves, double spread) {
+  using Node = collision_detail::SphereTree::Node;
+  std::uniform_real_distribution<double> u(-spread, spread);
+  std::vector<Node> nodes;
+  std::vector<collision_detail::Sphere> balls;
+  for (int k = 0; k < leaves; ++k)
+    balls.push_back({Vec3(u(rng), u(rng), 0.2 * u(rng)), collision_detail::kLeafRadius});
+  // Median splits on the widest axis, parents made after their children.
+  const std::function<int(std::vector<collision_detail::Sphere>)> build =
+      [&](std::vector<collision_detail::Sphere> part) {
+        const int id = static_cast<int>(nodes.size());
+        nodes.emplace_back();
+        if (part.size() == 1) {
+          nodes[static_cast<size_t>(id)].s = part[0];
+          return id;
+        }
+        Vec3 lo = part[0].c, hi = part[0].c;
+        for (const auto& b : part) {
+          lo = lo.cwiseMin(b.c);
+          hi = hi.cwiseMax(b.c);
+        }
+        int axis = 0;
+        (hi - lo).maxCoeff(&axis);
+        std::sort(part.begin(), part.end(),
+                  [&](const auto& x, const auto& y) { return x.c[axis] < y.c[axis]; });
+        const auto mid = part.begin() + static_cast<long>(part.size() / 2);
+        const int left = build({part.begin(), mid});
+        const int right = build({mid, part.end()});
+        const auto& l = nodes[static_cast<size_t>(left)].s;
+        const auto& r = nodes[static_cast<size_t>(right)].s;
+        const Vec3 c = 0.5 * (l.c + r.c);
+        Node& n = nodes[static_cast<size_t>(id)];
+        n.s = {c, std::max((l.c - c).norm() + l.r, (r.c - c).norm() + r.r) * (1.0 + 1e-12)};
+        n.left = left;
+        n.right = right;
+        return id;
+      };
+  build(balls);
+  collision_detail::RobotGeom g;
+  g.nodes = collision_detail::SharedNodes(std::move(nodes));
+  g.bound = g.nodes.front().s;
+  return g;
+}
+
+TEST(CollisionTreePairs, DescentFindsATouchingPairExactlyWhenAnyTwoLeavesTouch) {
+  std::mt19937_64 rng(5);
+  const auto a = random_tree(rng, 60, 0.05), b = random_tree(rng, 45, 0.04);
+  std::uniform_real_distribution<double> shift(-0.12, 0.12), angle(-3.0, 3.0);
+  int touching = 0, apart = 0;
+  for (int k = 0; k < 400; ++k) {
+    const Pose X_ab = Eigen::Translation3d(shift(rng), shift(rng), 0.3 * shift(rng)) *
+                      Eigen::AngleAxisd(angle(rng), Vec3(0.3, -0.5, 1.0).normalized());
+    // A growth that rises with the distance from an axis, as a joint's turn does.
+    const double turn = k % 2 == 0 ? 0.0 : 0.05;
+    auto grow = [&](const collision_detail::Sphere& sa, const collision_detail::Sphere& sb) {
+      return turn * (std::hypot(sa.c.x(), sa.c.y()) + sa.r + sb.r);
+    };
+    bool any = false;
+    for (size_t i = 0; i < a.nodes.size() && !any; ++i)
+      for (size_t j = 0; j < b.nodes.size() && !any; ++j) {
+        const auto& na = a.nodes[i];
+        const auto& nb = b.nodes[j];
+        if (na.left >= 0 || nb.left >= 0) continue;
+        const double r = na.s.r + nb.s.r + 0.001 + grow(na.s, nb.s);
+        any = (na.s.c - X_ab * nb.s.c).squaredNorm() <= r * r;
+      }
+    EXPECT_EQ(collision_detail::grown_trees_touch(a, b, X_ab, 0.001, grow), any) << "pose " << k;
+    (any ? touching : apart) += 1;
+  }
+  EXPECT_GT(touching, 40);
+  EXPECT_GT(apart, 40);
 }
 
 }  // namespace
