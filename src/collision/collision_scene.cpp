@@ -402,7 +402,7 @@ bool may_touch_scene(const SceneData& d, const CollisionContext::Impl& c, int g,
                      const collision_detail::SceneShape& shape, double pad) {
   const auto& geom = d.geoms[static_cast<size_t>(g)];
   const Pose& X = c.X_WB[static_cast<size_t>(geom.body)];
-  const Vec3 cg = X * geom.bound.c;
+  const Vec3 cg = collision_detail::apply(X, geom.bound.c);
   if (!collision_detail::spheres_overlap(cg, geom.bound.r + pad, shape.bound.c, shape.bound.r))
     return false;
   return collision_detail::tree_touches_shape(geom, X, shape, pad);
@@ -563,7 +563,7 @@ bool CollisionScene::sphere_check(CollisionContext& ctx, const Eigen::Ref<const 
     const auto& body = d.bodies[b];
     if (body.geoms.empty()) return false;
     const Pose& X = c.X_WB[b];
-    const Vec3 cb = X * body.bound.c;
+    const Vec3 cb = collision_detail::apply(X, body.bound.c);
     for (size_t o = 0; o < d.objects.size(); ++o) {
       const auto& obj = d.objects[o];
       const auto& gs = body.object_geoms[o];
@@ -575,8 +575,9 @@ bool CollisionScene::sphere_check(CollisionContext& ctx, const Eigen::Ref<const 
         const Pose X_SB = shape.X_SW * X;  // the body frame in the shape's
         for (int g : gs) {
           const auto& geom = d.geoms[static_cast<size_t>(g)];
-          if (gs.size() > 1 && !collision_detail::sphere_touches_shape_local(
-                                   shape, X_SB * geom.bound.c, geom.bound.r + pad))
+          if (gs.size() > 1 &&
+              !collision_detail::sphere_touches_shape_local(
+                  shape, collision_detail::apply(X_SB, geom.bound.c), geom.bound.r + pad))
             continue;
           if (conservative) {
             // The trees alone: the first touching leaf answers (docs/planning.md, "Conservative
@@ -609,8 +610,9 @@ bool CollisionScene::sphere_check(CollisionContext& ctx, const Eigen::Ref<const 
     const Pose& Xb = c.X_WB[static_cast<size_t>(bp.b)];
     const auto& ba = d.bodies[static_cast<size_t>(bp.a)];
     const auto& bb = d.bodies[static_cast<size_t>(bp.b)];
-    if (!collision_detail::spheres_overlap(Xa * ba.bound.c, ba.bound.r + pad, Xb * bb.bound.c,
-                                           bb.bound.r))
+    if (!collision_detail::spheres_overlap(collision_detail::apply(Xa, ba.bound.c),
+                                           ba.bound.r + pad,
+                                           collision_detail::apply(Xb, bb.bound.c), bb.bound.r))
       continue;
     // b's frame in a's (and back), once for every geometry pair of the two bodies.
     const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
@@ -631,7 +633,7 @@ bool CollisionScene::sphere_check(CollisionContext& ctx, const Eigen::Ref<const 
       if (run.shared_descent) {
         for (size_t r = run.first; r < run.end; ++r) {
           const auto& gj = d.geoms[static_cast<size_t>(bp.pairs[r].second)];
-          c.ball_c[r - run.first] = X_ij * gj.bound.c;
+          c.ball_c[r - run.first] = collision_detail::apply(X_ij, gj.bound.c);
           c.ball_r[r - run.first] = gj.bound.r;
         }
         near = collision_detail::tree_meets_balls(gi, c.ball_c.data(), c.ball_r.data(),
@@ -687,10 +689,10 @@ bool CollisionScene::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
     ChainMotion world_motion;
     for (const auto& a : body.chain) add(world_motion, a);
     world_motion.finish();
-    world_motion.cap_for(X * body.bound.c, body.bound.r);
+    world_motion.cap_for(collision_detail::apply(X, body.bound.c), body.bound.r);
     const auto m = world_motion.in_frame(c.X_BW[b], X.translation());
     c.body_growth[b] = m.of(body.bound);
-    const Vec3 cb = X * body.bound.c;
+    const Vec3 cb = collision_detail::apply(X, body.bound.c);
     const double rb = body.bound.r + pad + c.body_growth[b];
     for (size_t o = 0; o < d.objects.size(); ++o) {
       const auto& obj = d.objects[o];
@@ -717,16 +719,17 @@ bool CollisionScene::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
     const auto& bb = d.bodies[ib];
     const Pose& Xa = c.X_WB[ia];
     const Pose& Xb = c.X_WB[ib];
-    if (!collision_detail::spheres_overlap(Xa * ba.bound.c, ba.bound.r + pad + c.body_growth[ia],
-                                           Xb * bb.bound.c, bb.bound.r + c.body_growth[ib]))
+    if (!collision_detail::spheres_overlap(
+            collision_detail::apply(Xa, ba.bound.c), ba.bound.r + pad + c.body_growth[ia],
+            collision_detail::apply(Xb, bb.bound.c), bb.bound.r + c.body_growth[ib]))
       continue;
     ChainMotion side[2];
     for (const auto& [s, e] : bp.joints)
       add(side[s], d.bodies[s == 0 ? ia : ib].chain[static_cast<size_t>(e)]);
     side[0].finish();
     side[1].finish();
-    side[0].cap_for(Xa * ba.bound.c, ba.bound.r);
-    side[1].cap_for(Xb * bb.bound.c, bb.bound.r);
+    side[0].cap_for(collision_detail::apply(Xa, ba.bound.c), ba.bound.r);
+    side[1].cap_for(collision_detail::apply(Xb, bb.bound.c), bb.bound.r);
     const auto ma = side[0].in_frame(c.X_BW[ia], Xa.translation());
     const auto mb = side[1].in_frame(c.X_BW[ib], Xb.translation());
     const Pose X_ab = c.X_BW[ia] * Xb;
@@ -737,7 +740,8 @@ bool CollisionScene::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
       const auto& ga = d.geoms[static_cast<size_t>(swap ? j : i)];
       const auto& gb = d.geoms[static_cast<size_t>(swap ? i : j)];
       if (!collision_detail::spheres_overlap(ga.bound.c, ga.bound.r + pad + ma.of(ga.bound),
-                                             X_ab * gb.bound.c, gb.bound.r + mb.of(gb.bound)))
+                                             collision_detail::apply(X_ab, gb.bound.c),
+                                             gb.bound.r + mb.of(gb.bound)))
         continue;
       if (grid_range_free(d, c, bp, k, q_a, q_b)) continue;
       if (collision_detail::grown_trees_touch(

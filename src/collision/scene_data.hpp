@@ -242,8 +242,22 @@ struct Frame {
   Eigen::Matrix3d R;
   Vec3 t;
   explicit Frame(const Pose& X) : R(X.linear()), t(X.translation()) {}
-  [[nodiscard]] Vec3 operator*(const Vec3& p) const { return R * p + t; }
+  /// R·p + t written out: Eigen's expression is an out-of-line call in some of these loops.
+  [[nodiscard, gnu::always_inline]] Vec3 operator*(const Vec3& p) const {
+    return {R(0, 0) * p.x() + R(0, 1) * p.y() + R(0, 2) * p.z() + t.x(),
+            R(1, 0) * p.x() + R(1, 1) * p.y() + R(1, 2) * p.z() + t.y(),
+            R(2, 0) * p.x() + R(2, 1) * p.y() + R(2, 2) * p.z() + t.z()};
+  }
 };
+
+/// X·p written out and always inlined, for the checks' loops (Eigen's product of a pose and a point
+/// is an out-of-line call there: 5 % of a search's instructions).
+[[gnu::always_inline]] inline Vec3 apply(const Pose& X, const Vec3& p) {
+  const double* m = X.data();  // column-major 4 × 4
+  return {m[0] * p.x() + m[4] * p.y() + m[8] * p.z() + m[12],
+          m[1] * p.x() + m[5] * p.y() + m[9] * p.z() + m[13],
+          m[2] * p.x() + m[6] * p.y() + m[10] * p.z() + m[14]};
+}
 
 inline bool spheres_overlap(const Vec3& a, double ra, const Vec3& b, double rb) {
   const double r = ra + rb;
@@ -276,7 +290,7 @@ inline bool sphere_touches_shape_local(const SceneShape& s, const Vec3& p_shape,
 
 /// The same with the centre in the world.
 inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, double r) {
-  return sphere_touches_shape_local(s, s.X_SW * c_world, r);
+  return sphere_touches_shape_local(s, apply(s.X_SW, c_world), r);
 }
 
 /// A scene descent visits a node's left child next (stored right after it, so mostly in a cache
