@@ -744,9 +744,9 @@ bool CollisionScene::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
                                              gb.bound.r + mb.of(gb.bound)))
         continue;
       if (grid_range_free(d, c, bp, k, q_a, q_b)) continue;
-      if (collision_detail::grown_trees_touch(
-              ga, gb, X_ab, pad,
-              [&](const Sphere& sa, const Sphere& sb) { return ma.of(sa) + mb.of(sb); }))
+      if (collision_detail::grown_apart_trees_touch(
+              ga, gb, X_ab, pad, [&](const Sphere& sa) { return ma.of(sa); },
+              [&](const Sphere& sb) { return mb.of(sb); }))
         return false;
     }
   }

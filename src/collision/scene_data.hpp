@@ -439,51 +439,57 @@ inline bool tree_touches_shape(const RobotGeom& g, const Pose& X_WB, const Scene
   return tree_touches_shape_rel(g, s.X_SW * X_WB, s, pad);
 }
 
-/// Do any two leaves of two geometries' trees touch (within `pad`, each node pair's spheres grown
-/// by `grow(node_a, node_b)` more)? X_ab: b's body frame in a's. A node pair's two children pairs
-/// are tested when it is split and only those that overlap are kept, the one overlapping deeper
-/// visited first: a descent that ends at a touching leaf pair goes straight down to it, one that
-/// proves the trees apart tests the same pairs in another order (measured in
-/// docs/benchmark-log.md, "Deepest pair first").
-template <class Grow>
-inline bool grown_trees_touch(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad,
-                              const Grow& grow) {
+/// The pair descent under grown_trees_touch and grown_apart_trees_touch. `Growth` gives each
+/// side's own growth of a node (`a(sphere)`, `b(sphere)`, kept with the node pairs on the stack
+/// so that a split computes it for the new node only) and a node pair's from those
+/// (`pair(sphere_a, growth_a, sphere_b, growth_b)`).
+template <class Growth>
+inline bool descend_tree_pair(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad,
+                              const Growth& growth) {
   // b's centres into a's body frame: one transform per tested pair or fewer.
   const Frame F(X_ab);
+  struct Entry {
+    int i, j;
+    double ga, gb;  // the nodes' own growths
+  };
   // r² − d² of a node pair's grown spheres, with r (set) their summed radii and d their centres'
   // distance: >= 0 where they overlap.
-  auto overlap = [&](const SphereTree::Node& na, const SphereTree::Node& nb, const Vec3& cb,
+  auto overlap = [&](const Sphere& sa, double ga, const Sphere& sb, double gb, const Vec3& cb,
                      double& r) {
-    r = na.s.r + nb.s.r + pad + grow(na.s, nb.s);
-    return r * r - (na.s.c - cb).squaredNorm();
+    r = sa.r + sb.r + pad + growth.pair(sa, ga, sb, gb);
+    return r * r - (sa.c - cb).squaredNorm();
   };
+  Entry root{0, 0, growth.a(a.nodes[0].s), growth.b(b.nodes[0].s)};
   {
     double r;
-    if (overlap(a.nodes[0], b.nodes[0], F * b.nodes[0].s.c, r) < 0.0) return false;
+    if (overlap(a.nodes[0].s, root.ga, b.nodes[0].s, root.gb, F * b.nodes[0].s.c, r) < 0.0)
+      return false;
   }
-  std::pair<int, int> stack[128];
+  Entry stack[128];
   int top = 0;
-  stack[top++] = {0, 0};  // pairs on the stack overlap
+  stack[top++] = root;  // pairs on the stack overlap
   while (top > 0) {
-    const auto [i, j] = stack[--top];
-    const auto& na = a.nodes[static_cast<size_t>(i)];
-    const auto& nb = b.nodes[static_cast<size_t>(j)];
+    const Entry e = stack[--top];
+    const auto& na = a.nodes[static_cast<size_t>(e.i)];
+    const auto& nb = b.nodes[static_cast<size_t>(e.j)];
     const bool leaf_a = na.left < 0, leaf_b = nb.left < 0;
     if (leaf_a && leaf_b) return true;
-    std::pair<int, int> child[2];
+    Entry child[2];
     double o[2], r[2];
     if (!leaf_a && (leaf_b || na.s.r >= nb.s.r)) {
       const Vec3 cb = F * nb.s.c;
-      child[0] = {na.left, j};
-      child[1] = {na.right, j};
-      for (int s = 0; s < 2; ++s)
-        o[s] = overlap(a.nodes[static_cast<size_t>(child[s].first)], nb, cb, r[s]);
-    } else {
-      child[0] = {i, nb.left};
-      child[1] = {i, nb.right};
+      const int ids[2] = {na.left, na.right};
       for (int s = 0; s < 2; ++s) {
-        const auto& nc = b.nodes[static_cast<size_t>(child[s].second)];
-        o[s] = overlap(na, nc, F * nc.s.c, r[s]);
+        const auto& nc = a.nodes[static_cast<size_t>(ids[s])].s;
+        child[s] = {ids[s], e.j, growth.a(nc), e.gb};
+        o[s] = overlap(nc, child[s].ga, nb.s, e.gb, cb, r[s]);
+      }
+    } else {
+      const int ids[2] = {nb.left, nb.right};
+      for (int s = 0; s < 2; ++s) {
+        const auto& nc = b.nodes[static_cast<size_t>(ids[s])].s;
+        child[s] = {e.i, ids[s], e.ga, growth.b(nc)};
+        o[s] = overlap(na.s, e.ga, nc, child[s].gb, F * nc.c, r[s]);
       }
     }
     // Kept unless proven apart (a NaN keeps a pair, as the comparison did before).
@@ -502,6 +508,43 @@ inline bool grown_trees_touch(const RobotGeom& a, const RobotGeom& b, const Pose
     }
   }
   return false;
+}
+
+/// Do any two leaves of two geometries' trees touch (within `pad`, each node pair's spheres grown
+/// by `grow(node_a, node_b)` more)? X_ab: b's body frame in a's. A node pair's two children pairs
+/// are tested when it is split and only those that overlap are kept, the one overlapping deeper
+/// visited first: a descent that ends at a touching leaf pair goes straight down to it, one that
+/// proves the trees apart tests the same pairs in another order (measured in
+/// docs/benchmark-log.md, "Deepest pair first").
+template <class Grow>
+inline bool grown_trees_touch(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad,
+                              const Grow& grow) {
+  struct Growth {
+    const Grow& grow;
+    [[nodiscard]] double a(const Sphere&) const { return 0.0; }
+    [[nodiscard]] double b(const Sphere&) const { return 0.0; }
+    [[nodiscard]] double pair(const Sphere& sa, double, const Sphere& sb, double) const {
+      return grow(sa, sb);
+    }
+  };
+  return descend_tree_pair(a, b, X_ab, pad, Growth{grow});
+}
+
+/// The same with a node pair grown by `grow_a(node_a) + grow_b(node_b)`: each node's growth is
+/// computed once per descent step that reaches it, not once per pair.
+template <class GrowA, class GrowB>
+inline bool grown_apart_trees_touch(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab,
+                                    double pad, const GrowA& grow_a, const GrowB& grow_b) {
+  struct Growth {
+    const GrowA& ga;
+    const GrowB& gb;
+    [[nodiscard]] double a(const Sphere& s) const { return ga(s); }
+    [[nodiscard]] double b(const Sphere& s) const { return gb(s); }
+    [[nodiscard]] double pair(const Sphere&, double x, const Sphere&, double y) const {
+      return x + y;
+    }
+  };
+  return descend_tree_pair(a, b, X_ab, pad, Growth{grow_a, grow_b});
 }
 
 /// Do any two leaves of two geometries' trees touch (within `pad`)? X_ab: b's body frame in a's.
@@ -630,9 +673,9 @@ struct ChainMotion {
 inline bool moving_trees_touch(const RobotGeom& a, const Pose& Xa, const NodeMotion& ma,
                                const RobotGeom& b, const Pose& Xb, const NodeMotion& mb,
                                double pad) {
-  return grown_trees_touch(
-      a, b, Xa.inverse(Eigen::Isometry) * Xb, pad,
-      [&](const Sphere& sa, const Sphere& sb) { return ma.of(sa) + mb.of(sb); });
+  return grown_apart_trees_touch(
+      a, b, Xa.inverse(Eigen::Isometry) * Xb, pad, [&](const Sphere& sa) { return ma.of(sa); },
+      [&](const Sphere& sb) { return mb.of(sb); });
 }
 
 }  // namespace armkit::collision_detail

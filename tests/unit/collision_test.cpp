@@ -1195,6 +1195,15 @@ TEST(CollisionTreePairs, DescentFindsATouchingPairExactlyWhenAnyTwoLeavesTouch) 
         any = (na.s.c - X_ab * nb.s.c).squaredNorm() <= r * r;
       }
     EXPECT_EQ(collision_detail::grown_trees_touch(a, b, X_ab, 0.001, grow), any) << "pose " << k;
+    // The same growth as each side's own.
+    EXPECT_EQ(collision_detail::grown_apart_trees_touch(
+                  a, b, X_ab, 0.001,
+                  [&](const collision_detail::Sphere& sa) {
+                    return turn * (std::hypot(sa.c.x(), sa.c.y()) + sa.r);
+                  },
+                  [&](const collision_detail::Sphere& sb) { return turn * sb.r; }),
+              any)
+        << "pose " << k;
     (any ? touching : apart) += 1;
   }
   EXPECT_GT(touching, 40);
