@@ -269,8 +269,10 @@ inline bool spheres_overlap(const Vec3& a, double ra, const Vec3& b, double rb) 
 inline constexpr double kLeafRadius = 0.003;
 
 /// May a sphere (centre p in the shape's frame, radius r) touch the shape? Conservative: true
-/// whenever the sphere meets the shape's bound.
-inline bool sphere_touches_shape_local(const SceneShape& s, const Vec3& p_shape, double r) {
+/// whenever the sphere meets the shape's bound. Always inlined: GCC left it an out-of-line call
+/// in the shape descents (1–3 % of a plan's instructions).
+[[gnu::always_inline]] inline bool sphere_touches_shape_local(const SceneShape& s,
+                                                              const Vec3& p_shape, double r) {
   const Vec3 p = p_shape - s.offset;
   switch (s.kind) {
     case SceneShape::Kind::kBox: {
