@@ -242,8 +242,22 @@ struct Frame {
   Eigen::Matrix3d R;
   Vec3 t;
   explicit Frame(const Pose& X) : R(X.linear()), t(X.translation()) {}
-  [[nodiscard]] Vec3 operator*(const Vec3& p) const { return R * p + t; }
+  /// R·p + t written out: Eigen's expression is an out-of-line call in some of these loops.
+  [[nodiscard, gnu::always_inline]] Vec3 operator*(const Vec3& p) const {
+    return {R(0, 0) * p.x() + R(0, 1) * p.y() + R(0, 2) * p.z() + t.x(),
+            R(1, 0) * p.x() + R(1, 1) * p.y() + R(1, 2) * p.z() + t.y(),
+            R(2, 0) * p.x() + R(2, 1) * p.y() + R(2, 2) * p.z() + t.z()};
+  }
 };
+
+/// X·p written out and always inlined, for the checks' loops (Eigen's product of a pose and a point
+/// is an out-of-line call there: 5 % of a search's instructions).
+[[gnu::always_inline]] inline Vec3 apply(const Pose& X, const Vec3& p) {
+  const double* m = X.data();  // column-major 4 × 4
+  return {m[0] * p.x() + m[4] * p.y() + m[8] * p.z() + m[12],
+          m[1] * p.x() + m[5] * p.y() + m[9] * p.z() + m[13],
+          m[2] * p.x() + m[6] * p.y() + m[10] * p.z() + m[14]};
+}
 
 inline bool spheres_overlap(const Vec3& a, double ra, const Vec3& b, double rb) {
   const double r = ra + rb;
@@ -255,8 +269,10 @@ inline bool spheres_overlap(const Vec3& a, double ra, const Vec3& b, double rb) 
 inline constexpr double kLeafRadius = 0.003;
 
 /// May a sphere (centre p in the shape's frame, radius r) touch the shape? Conservative: true
-/// whenever the sphere meets the shape's bound.
-inline bool sphere_touches_shape_local(const SceneShape& s, const Vec3& p_shape, double r) {
+/// whenever the sphere meets the shape's bound. Always inlined: GCC left it an out-of-line call
+/// in the shape descents (1–3 % of a plan's instructions).
+[[gnu::always_inline]] inline bool sphere_touches_shape_local(const SceneShape& s,
+                                                              const Vec3& p_shape, double r) {
   const Vec3 p = p_shape - s.offset;
   switch (s.kind) {
     case SceneShape::Kind::kBox: {
@@ -276,7 +292,7 @@ inline bool sphere_touches_shape_local(const SceneShape& s, const Vec3& p_shape,
 
 /// The same with the centre in the world.
 inline bool sphere_touches_shape(const SceneShape& s, const Vec3& c_world, double r) {
-  return sphere_touches_shape_local(s, s.X_SW * c_world, r);
+  return sphere_touches_shape_local(s, apply(s.X_SW, c_world), r);
 }
 
 /// A scene descent visits a node's left child next (stored right after it, so mostly in a cache
@@ -425,33 +441,112 @@ inline bool tree_touches_shape(const RobotGeom& g, const Pose& X_WB, const Scene
   return tree_touches_shape_rel(g, s.X_SW * X_WB, s, pad);
 }
 
-/// Do any two leaves of two geometries' trees touch (within `pad`, each node pair's spheres grown
-/// by `grow(node_a, node_b)` more)? X_ab: b's body frame in a's.
-template <class Grow>
-inline bool grown_trees_touch(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad,
-                              const Grow& grow) {
-  // b's centres into a's body frame: one transform per visit.
+/// The pair descent under grown_trees_touch and grown_apart_trees_touch. `Growth` gives each
+/// side's own growth of a node (`a(sphere)`, `b(sphere)`, kept with the node pairs on the stack
+/// so that a split computes it for the new node only) and a node pair's from those
+/// (`pair(sphere_a, growth_a, sphere_b, growth_b)`).
+template <class Growth>
+inline bool descend_tree_pair(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad,
+                              const Growth& growth) {
+  // b's centres into a's body frame: one transform per tested pair or fewer.
   const Frame F(X_ab);
-  std::pair<int, int> stack[128];
+  struct Entry {
+    int i, j;
+    double ga, gb;  // the nodes' own growths
+  };
+  // r² − d² of a node pair's grown spheres, with r (set) their summed radii and d their centres'
+  // distance: >= 0 where they overlap.
+  auto overlap = [&](const Sphere& sa, double ga, const Sphere& sb, double gb, const Vec3& cb,
+                     double& r) {
+    r = sa.r + sb.r + pad + growth.pair(sa, ga, sb, gb);
+    return r * r - (sa.c - cb).squaredNorm();
+  };
+  Entry root{0, 0, growth.a(a.nodes[0].s), growth.b(b.nodes[0].s)};
+  {
+    double r;
+    if (overlap(a.nodes[0].s, root.ga, b.nodes[0].s, root.gb, F * b.nodes[0].s.c, r) < 0.0)
+      return false;
+  }
+  Entry stack[128];
   int top = 0;
-  stack[top++] = {0, 0};
+  stack[top++] = root;  // pairs on the stack overlap
   while (top > 0) {
-    const auto [i, j] = stack[--top];
-    const auto& na = a.nodes[static_cast<size_t>(i)];
-    const auto& nb = b.nodes[static_cast<size_t>(j)];
-    const double r = na.s.r + nb.s.r + pad + grow(na.s, nb.s);
-    if ((na.s.c - F * nb.s.c).squaredNorm() > r * r) continue;
+    const Entry e = stack[--top];
+    const auto& na = a.nodes[static_cast<size_t>(e.i)];
+    const auto& nb = b.nodes[static_cast<size_t>(e.j)];
     const bool leaf_a = na.left < 0, leaf_b = nb.left < 0;
     if (leaf_a && leaf_b) return true;
+    Entry child[2];
+    double o[2], r[2];
     if (!leaf_a && (leaf_b || na.s.r >= nb.s.r)) {
-      stack[top++] = {na.left, j};
-      stack[top++] = {na.right, j};
+      const Vec3 cb = F * nb.s.c;
+      const int ids[2] = {na.left, na.right};
+      for (int s = 0; s < 2; ++s) {
+        const auto& nc = a.nodes[static_cast<size_t>(ids[s])].s;
+        child[s] = {ids[s], e.j, growth.a(nc), e.gb};
+        o[s] = overlap(nc, child[s].ga, nb.s, e.gb, cb, r[s]);
+      }
     } else {
-      stack[top++] = {i, nb.left};
-      stack[top++] = {i, nb.right};
+      const int ids[2] = {nb.left, nb.right};
+      for (int s = 0; s < 2; ++s) {
+        const auto& nc = b.nodes[static_cast<size_t>(ids[s])].s;
+        child[s] = {e.i, ids[s], e.ga, growth.b(nc)};
+        o[s] = overlap(na.s, e.ga, nc, child[s].gb, F * nc.c, r[s]);
+      }
+    }
+    // Kept unless proven apart (a NaN keeps a pair, as the comparison did before).
+    const bool keep0 = !(o[0] < 0.0), keep1 = !(o[1] < 0.0);
+    if (keep0 && keep1) {
+      // The deeper overlap, r − d, first.
+      const double d0 = std::sqrt(std::max(r[0] * r[0] - o[0], 0.0));
+      const double d1 = std::sqrt(std::max(r[1] * r[1] - o[1], 0.0));
+      const int deeper = r[1] - d1 > r[0] - d0 ? 1 : 0;
+      stack[top++] = child[1 - deeper];
+      stack[top++] = child[deeper];
+    } else if (keep0) {
+      stack[top++] = child[0];
+    } else if (keep1) {
+      stack[top++] = child[1];
     }
   }
   return false;
+}
+
+/// Do any two leaves of two geometries' trees touch (within `pad`, each node pair's spheres grown
+/// by `grow(node_a, node_b)` more)? X_ab: b's body frame in a's. A node pair's two children pairs
+/// are tested when it is split and only those that overlap are kept, the one overlapping deeper
+/// visited first: a descent that ends at a touching leaf pair goes straight down to it, one that
+/// proves the trees apart tests the same pairs in another order (measured in
+/// docs/benchmark-log.md, "Deepest pair first").
+template <class Grow>
+inline bool grown_trees_touch(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab, double pad,
+                              const Grow& grow) {
+  struct Growth {
+    const Grow& grow;
+    [[nodiscard]] double a(const Sphere&) const { return 0.0; }
+    [[nodiscard]] double b(const Sphere&) const { return 0.0; }
+    [[nodiscard]] double pair(const Sphere& sa, double, const Sphere& sb, double) const {
+      return grow(sa, sb);
+    }
+  };
+  return descend_tree_pair(a, b, X_ab, pad, Growth{grow});
+}
+
+/// The same with a node pair grown by `grow_a(node_a) + grow_b(node_b)`: each node's growth is
+/// computed once per descent step that reaches it, not once per pair.
+template <class GrowA, class GrowB>
+inline bool grown_apart_trees_touch(const RobotGeom& a, const RobotGeom& b, const Pose& X_ab,
+                                    double pad, const GrowA& grow_a, const GrowB& grow_b) {
+  struct Growth {
+    const GrowA& ga;
+    const GrowB& gb;
+    [[nodiscard]] double a(const Sphere& s) const { return ga(s); }
+    [[nodiscard]] double b(const Sphere& s) const { return gb(s); }
+    [[nodiscard]] double pair(const Sphere&, double x, const Sphere&, double y) const {
+      return x + y;
+    }
+  };
+  return descend_tree_pair(a, b, X_ab, pad, Growth{grow_a, grow_b});
 }
 
 /// Do any two leaves of two geometries' trees touch (within `pad`)? X_ab: b's body frame in a's.
@@ -580,9 +675,9 @@ struct ChainMotion {
 inline bool moving_trees_touch(const RobotGeom& a, const Pose& Xa, const NodeMotion& ma,
                                const RobotGeom& b, const Pose& Xb, const NodeMotion& mb,
                                double pad) {
-  return grown_trees_touch(
-      a, b, Xa.inverse(Eigen::Isometry) * Xb, pad,
-      [&](const Sphere& sa, const Sphere& sb) { return ma.of(sa) + mb.of(sb); });
+  return grown_apart_trees_touch(
+      a, b, Xa.inverse(Eigen::Isometry) * Xb, pad, [&](const Sphere& sa) { return ma.of(sa); },
+      [&](const Sphere& sb) { return mb.of(sb); });
 }
 
 }  // namespace armkit::collision_detail
