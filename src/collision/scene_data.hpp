@@ -20,6 +20,7 @@
 
 #include "armkit/collision/collision_model.hpp"
 #include "armkit/collision/collision_scene.hpp"
+#include "distance_primitives.hpp"
 #include "mesh_data.hpp"
 #include "triangle_tests.hpp"
 
@@ -280,7 +281,7 @@ inline constexpr double kLeafRadius = 0.003;
       return d.squaredNorm() <= r * r;
     }
     case SceneShape::Kind::kCylinder: {
-      const double dr = std::max(std::hypot(p.x(), p.y()) - s.half.x(), 0.0);
+      const double dr = std::max(planar_norm(p.x(), p.y()) - s.half.x(), 0.0);
       const double dz = std::max(std::abs(p.z()) - s.half.z(), 0.0);
       return dr * dr + dz * dz <= r * r;
     }
@@ -372,7 +373,7 @@ inline bool sphere_inside_primitive_local(const SceneShape& s, const Vec3& p, do
     case SceneShape::Kind::kBox:
       return (p.cwiseAbs().array() + rr <= s.exact_half.array()).all();
     case SceneShape::Kind::kCylinder:
-      return std::hypot(p.x(), p.y()) + rr <= s.exact_half.x() &&
+      return planar_norm(p.x(), p.y()) + rr <= s.exact_half.x() &&
              std::abs(p.z()) + rr <= s.exact_half.z();
     case SceneShape::Kind::kSphere:
       return p.norm() + rr <= s.exact_half.x();
