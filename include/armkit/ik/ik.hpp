@@ -55,12 +55,13 @@ struct IkSettings {
   /// a flip. 0: uniform restarts only.
   int local_restarts = 0;
   /// `armkit`, kFirst mode, every tolerance finite, the seed within limits and its pose within
-  /// 0.05 m / 0.25 rad of the target (a tracked path): before anything else, follow the straight
-  /// Cartesian motion from the seed's pose to the target in small sub-steps (damped minimum-norm
-  /// Newton corrections, a sub-step halved while it does not converge or would move a joint more
-  /// than 0.05 rad). Its answer is joined to the seed by a continuous joint path, so it never
-  /// changes branch; when it does not get there the usual stages run. The analytic solver, where
-  /// it applies, goes first all the same (it ranks every branch). False: the usual stages only.
+  /// 0.05 m / 0.25 rad of the target (a tracked path): also follow the straight Cartesian motion
+  /// from the seed's pose to the target in small sub-steps (damped minimum-norm Newton
+  /// corrections, a sub-step halved while it does not converge or would move a joint more than
+  /// 0.05 rad). Its answer is joined to the seed by a continuous joint path. The usual stages run
+  /// as well, and the continuation's answer wins unless theirs is more than 0.01 rad nearer to the
+  /// seed (∞-norm). The analytic solver, where it applies, goes first all the same (it ranks every
+  /// branch). False: the usual stages only.
   bool continuation = true;
   /// Optional acceptance test of a solution (chain variables), e.g. "collision-free": when set, a
   /// solution counts only if it returns true; the numerical solvers then restart from new random
