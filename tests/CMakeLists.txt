@@ -660,10 +660,13 @@ set_tests_properties(cli.ik_bench_tracking_mega6 PROPERTIES LABELS "cli;files"
   PASS_REGULAR_EXPRESSION "armkit +all +20 +[0-9]+ +0 +0 +0\\.0[0-9]+ +0\\.0[0-9]+ +20 ")
 # The two branch-change rules apart: on mega6, lm takes one step below 0.05 rad that is more than
 # 0.02 rad from the damped minimum-norm continuation (a branch change by the first rule) while the
-# joint segment between its answers keeps the tool on the path (none by the chord rule).
+# joint segment between its answers keeps the tool on the path (none by the chord rule). Which
+# way lm goes at that step is a near tie that the build decides: the sanitizer build (clang -O1)
+# stays within 0.02 rad of the continuation there, so the test carries the bench label, which
+# that job leaves out.
 add_test(NAME cli.ik_bench_tracking_chord_rule COMMAND armkit ik-bench --urdf mega6 --base base_link
   --tip tool0 --track tracking --paths 4 --solvers lm --quiet)
-set_tests_properties(cli.ik_bench_tracking_chord_rule PROPERTIES LABELS "cli;files"
+set_tests_properties(cli.ik_bench_tracking_chord_rule PROPERTIES LABELS "cli;files;bench"
   PASS_REGULAR_EXPRESSION "lm +all +20 +[0-9]+ +0 +1 +0\\.0[0-9]+ +0\\.0[0-9]+ +19 +[0-9.]+ +0 +20")
 # A path that is not clean reports its worst step: the Jacobian transpose misses the first query
 # of the first path within 1 ms, while the local solve from the seed reaches it.
