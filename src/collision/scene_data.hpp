@@ -237,27 +237,31 @@ FclGeometry make_fcl_geometry(GeometryCache& cache, const Geometry& g);
 bool exact_pair(const FclGeometry& a, const Pose& Xa, const FclGeometry& b, const Pose& Xb,
                 double padding);
 
+/// R·p + t written out and always inlined: Eigen's expression is an out-of-line call in some of
+/// the checks' loops.
+template <class Rotation, class Translation>
+[[gnu::always_inline]] inline Vec3 rotate_translate(const Rotation& R, const Translation& t,
+                                                    const Vec3& p) {
+  return {R(0, 0) * p.x() + R(0, 1) * p.y() + R(0, 2) * p.z() + t.x(),
+          R(1, 0) * p.x() + R(1, 1) * p.y() + R(1, 2) * p.z() + t.y(),
+          R(2, 0) * p.x() + R(2, 1) * p.y() + R(2, 2) * p.z() + t.z()};
+}
+
 /// A pose as a rotation and a translation, applied inline in the descents' loops (a Pose's
 /// product with a point is an out-of-line call there: 7 % of a search's instructions).
 struct Frame {
   Eigen::Matrix3d R;
   Vec3 t;
   explicit Frame(const Pose& X) : R(X.linear()), t(X.translation()) {}
-  /// R·p + t written out: Eigen's expression is an out-of-line call in some of these loops.
   [[nodiscard, gnu::always_inline]] Vec3 operator*(const Vec3& p) const {
-    return {R(0, 0) * p.x() + R(0, 1) * p.y() + R(0, 2) * p.z() + t.x(),
-            R(1, 0) * p.x() + R(1, 1) * p.y() + R(1, 2) * p.z() + t.y(),
-            R(2, 0) * p.x() + R(2, 1) * p.y() + R(2, 2) * p.z() + t.z()};
+    return rotate_translate(R, t, p);
   }
 };
 
 /// X·p written out and always inlined, for the checks' loops (Eigen's product of a pose and a point
 /// is an out-of-line call there: 5 % of a search's instructions).
 [[gnu::always_inline]] inline Vec3 apply(const Pose& X, const Vec3& p) {
-  const double* m = X.data();  // column-major 4 × 4
-  return {m[0] * p.x() + m[4] * p.y() + m[8] * p.z() + m[12],
-          m[1] * p.x() + m[5] * p.y() + m[9] * p.z() + m[13],
-          m[2] * p.x() + m[6] * p.y() + m[10] * p.z() + m[14]};
+  return rotate_translate(X.linear(), X.translation(), p);
 }
 
 inline bool spheres_overlap(const Vec3& a, double ra, const Vec3& b, double rb) {
