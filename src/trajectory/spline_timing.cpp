@@ -80,7 +80,7 @@ VecX waypoint_times(const VecX& h, Eigen::Index num_waypoints) {
 // Most grid points of the profile that re-times the raw curve (12 per knot up to this). On the
 // benchmark's random mega6 paths 300 instead of 600 points gives the same total duration (the
 // curve it re-times is densified and optimised afterwards) and the longest paths 5 % fewer
-// instructions (2026-12-24).
+// instructions.
 constexpr int kRetimeProfileMaxPoints = 300;
 
 // Initial knot times from the time-optimal profile of the current curve: knot k, at path parameter

@@ -62,9 +62,8 @@ struct SplineTimingSettings {
   /// The knot-time optimiser run after the local re-timing.
   KnotTimeOptimizer knot_optimizer = KnotTimeOptimizer::kInteriorPoint;
   /// Most trial points (spline solves) of one interior-point run (one per step, ≥ 1; a step
-  /// retaken because rows joined the model counts again). On traj-bench's random mega6 paths
-  /// 8 gives the total duration of 10 before a retaken step stopped costing a solve of its own,
-  /// with 17 % fewer instructions on the longest paths (2026-12-24; docs/benchmark-log.md).
+  /// retaken because rows joined the model counts again). The figures behind 8 are in
+  /// docs/benchmark-log.md, "Time-parameterisation compute: retaken steps without a solve".
   int interior_point_max_evaluations = 8;
   /// Knots on each side of a duration whose sensitivities enter the interior point's Jacobian
   /// beyond the two it enters directly (≥ 0; the spline couples every knot, the nearest most).
