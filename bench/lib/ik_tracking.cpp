@@ -46,13 +46,6 @@ Vec3 random_unit(std::mt19937_64& rng) {
   return v.norm() > 1e-9 ? Vec3(v.normalized()) : Vec3::UnitX();
 }
 
-Pose interpolate(const Pose& a, const Pose& b, double t) {
-  Pose X = Pose::Identity();
-  X.translation() = (1 - t) * a.translation() + t * b.translation();
-  X.linear() = Quat(a.linear()).slerp(t, Quat(b.linear())).normalized().toRotationMatrix();
-  return X;
-}
-
 /// Follows the path continuously from q (whose pose is X_from) to X_to: damped Newton steps
 /// (minimum-norm for redundant arms) over sub-steps. False when it does not converge or leaves
 /// the limits; q is then unspecified.
@@ -63,7 +56,7 @@ class Continuation {
   /// `residual`, when given, receives the last pose error (∞-norm, m or rad).
   bool follow(VecX& q, const Pose& X_from, const Pose& X_to, double* residual = nullptr) {
     for (int s = 1; s <= kSubsteps; ++s) {
-      const Pose X = interpolate(X_from, X_to, static_cast<double>(s) / kSubsteps);
+      const Pose X = interpolate_pose(X_from, X_to, static_cast<double>(s) / kSubsteps);
       bool converged = false;
       for (int it = 0; it < 30 && !converged; ++it) {
         jacobian(chain_, ws_, q);
@@ -96,7 +89,7 @@ class Continuation {
                      double bound_rad) {
     for (int i = 1; i < kChordPoints; ++i) {
       const double s = static_cast<double>(i) / kChordPoints;
-      const Vec6 e = pose_error(interpolate(X_a, X_b, s), fk(a + s * (b - a)));
+      const Vec6 e = pose_error(interpolate_pose(X_a, X_b, s), fk(a + s * (b - a)));
       if (e.head<3>().norm() > bound_m || e.tail<3>().norm() > bound_rad) return false;
     }
     return true;

@@ -27,13 +27,6 @@ constexpr double kIntermediate = 1e-7;  // ...and one of a sub-step short of the
 constexpr double kLimitMargin = 0.3;    // rad (m): a redundant arm's joints closer to a limit...
 constexpr double kAvoidStep = 0.002;    // ...move away from it along the self-motion by up to this
 
-Pose interpolate(const Pose& a, const Pose& b, double t) {
-  Pose X = Pose::Identity();
-  X.translation() = (1 - t) * a.translation() + t * b.translation();
-  X.linear() = Quat(a.linear()).slerp(t, Quat(b.linear())).normalized().toRotationMatrix();
-  return X;
-}
-
 }  // namespace
 
 SeedContinuation::SeedContinuation(KinematicChainPtr chain)
@@ -146,8 +139,8 @@ bool SeedContinuation::follow(const Pose& X_WT, const VecX& seed, const IkSettin
     const double t_next = t + h >= 1.0 - 1e-12 ? 1.0 : t + h;
     sub_q_ = q;
     if (chain_->dof() > 6) avoid_limits(sub_q_);
-    if (correct(t_next >= 1.0 ? X_WT : interpolate(X0_, X_WT, t_next), sub_q_, t_next, iterations,
-                cap)) {
+    if (correct(t_next >= 1.0 ? X_WT : interpolate_pose(X0_, X_WT, t_next), sub_q_, t_next,
+                iterations, cap)) {
       q = sub_q_;
       t = t_next;
       h = std::min(h * 2.0, h0);

@@ -30,6 +30,13 @@ Vec6 pose_error(const Pose& X_target, const Pose& X) {
   return e;
 }
 
+Pose interpolate_pose(const Pose& a, const Pose& b, double t) {
+  Pose X = Pose::Identity();
+  X.translation() = (1 - t) * a.translation() + t * b.translation();
+  X.linear() = Quat(a.linear()).slerp(t, Quat(b.linear())).normalized().toRotationMatrix();
+  return X;
+}
+
 double seed_distance(const VecX& q, const VecX& seed, IkSeedDistance metric) {
   return metric == IkSeedDistance::kEuclidean ? (q - seed).norm()
                                               : (q - seed).cwiseAbs().maxCoeff();

@@ -101,6 +101,10 @@ bool closer_to_seed(const VecX& a, const VecX& b, const VecX& seed, IkSeedDistan
 /// Pose error e = [p_target − p ; log(R_target · Rᵀ)] in the base frame (m, rad).
 Vec6 pose_error(const Pose& X_target, const Pose& X);
 
+/// The pose a fraction t ∈ [0, 1] of the way from a to b: the position on the straight line, the
+/// rotation by slerp (the motion a tracked Cartesian step stands for).
+Pose interpolate_pose(const Pose& a, const Pose& b, double t);
+
 /// True when |e_i| ≤ tolerance_i for every component.
 bool within_tolerance(const Vec6& e, const Vec6& tolerance);
 
