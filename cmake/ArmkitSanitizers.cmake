@@ -2,7 +2,8 @@
 #   -DARMKIT_SANITIZER=asan-ubsan   every target with -fsanitize=address,undefined (the whole suite)
 #   -DARMKIT_SANITIZER=tsan         every target with -fsanitize=thread (the threads test)
 #   -DARMKIT_FUZZ=ON                the libFuzzer targets in fuzz/ (clang only), with coverage
-#                                   instrumentation on every target; combines with asan-ubsan
+#                                   instrumentation on the readers they drive (fuzz/CMakeLists.txt);
+#                                   combines with asan-ubsan
 # Third-party libraries (FCL, OMPL, assimp, yaml-cpp, MuJoCo, simavr) are not instrumented: their
 # reports are suppressed by the files in cmake/sanitizers/, each entry saying why.
 set(ARMKIT_SANITIZER "" CACHE STRING "Sanitizer build: empty, asan-ubsan or tsan")
@@ -24,8 +25,6 @@ if(ARMKIT_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "ARMKIT_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
   endif()
-  # Coverage feedback from armkit's own code; the fuzz targets add the libFuzzer driver.
-  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 # The suppression files, for the test environment (ctest) and for scripts/dev.sh.

@@ -114,8 +114,11 @@ sanitizer_configure() {
 # uninstrumented interpreter and browser), the tests that assert a wall-clock budget (planning
 # within 1 s) and the kill -9 test (14 whole plans).
 asan_timed_tests='Scenario\.EveryShippedMega6ScenarioPlans|PlanningInvalid\.EnclosedGoalTimesOut|cli\.plan_killed_leaves_previous_or_new'
+# The build holds what that suite and the fuzz targets run: no Python module and no fk benchmark
+# (their tests are left out above), the fuzz targets (coverage on their readers only).
+asan_options=(-DARMKIT_SANITIZER=asan-ubsan -DARMKIT_FUZZ=ON -DARMKIT_PYTHON=OFF -DARMKIT_BUILD_BENCH=OFF)
 asan_suite() {
-  sanitizer_configure "$asan_build" -DARMKIT_SANITIZER=asan-ubsan -DARMKIT_FUZZ=ON
+  sanitizer_configure "$asan_build" "${asan_options[@]}"
   cmake --build "$asan_build" -j "$jobs"
   asan_env ctest --test-dir "$asan_build" --output-on-failure -j "$jobs" --timeout 900 \
     -LE '^(export|shared|bench|python|browser)$' -E "$asan_timed_tests"
@@ -142,8 +145,8 @@ tsan_test() {
 # case in fuzz/regressions/TARGET/ once fixed). Any crash, leak, timeout (20 s) or run over 1 GB
 # fails the job.
 fuzz_budgets() {
-  [ -f "$asan_build/fuzz/targets.txt" ] || { sanitizer_configure "$asan_build" \
-    -DARMKIT_SANITIZER=asan-ubsan -DARMKIT_FUZZ=ON; cmake --build "$asan_build" -j "$jobs"; }
+  [ -f "$asan_build/fuzz/targets.txt" ] || { sanitizer_configure "$asan_build" "${asan_options[@]}"
+    cmake --build "$asan_build" -j "$jobs"; }
   local seconds=${ARMKIT_FUZZ_SECONDS:-20} out=$asan_build/fuzz/artifacts failed=0 t
   mkdir -p "$out"
   local -a running=()
