@@ -5,7 +5,7 @@
 # NAME_fuzz.cpp. READERS are the library sources (from the project root) that read the target's
 # input: they get libFuzzer's coverage instrumentation, which guides the search. Only they do:
 # the same build runs the whole suite under the sanitizers, and coverage callbacks on every
-# comparison of the numerical code would slow it several times over for no fuzzing gain. The
+# comparison of the numerical code slow that suite down for no fuzzing gain. The
 # seed corpus is the shipped files matched by SEEDS (copied into the build folder's corpus/NAME,
 # where the fuzzer also keeps what it finds) and the small hand-made seeds in seeds/NAME. The
 # test fuzz.NAME runs every seed and every kept crash input (regressions/NAME) once.
