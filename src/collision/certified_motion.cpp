@@ -478,20 +478,27 @@ class Certifier {
         outside = std::min(outside, box_distance(shape, centre) - n.s.r);
         continue;
       }
+      // A node within reach whose ball the supporting plane keeps clear over the whole stretch
+      // (its points move toward the plane by less than its gap beyond the padding) is not
+      // descended: its triangles stay clear, and its leaves and triangles are not read.
+      const double gap = box_distance(shape, centre) - n.s.r;
+      Vec3 normal;
+      const double along = plane && gap > pad_ && support_normal(shape, centre, normal)
+                               ? plane->along(n.s, normal)
+                               : kInf;
+      if (along < (gap - pad_) * (1.0 - 1e-9)) {
+        outside = std::min(outside, gap);
+        continue;
+      }
       if (n.left >= 0) {
         stack[top++] = n.right;
         stack[top++] = n.left;
         continue;
       }
-      const double gap = box_distance(shape, centre) - n.s.r;
       near.emplace_back(gap, id);
       const double pm = point_grow(n.s);
       motion = std::max(motion, pm);
-      Vec3 normal;
-      const double along = plane && gap > pad_ && support_normal(shape, centre, normal)
-                               ? std::min(pm, plane->along(n.s, normal))
-                               : kInf;
-      bounds.push_back({gap, pm, along});
+      bounds.push_back({gap, pm, along < kInf ? std::min(pm, along) : kInf});
     }
     cleared = near.empty();
     if (cleared) {
