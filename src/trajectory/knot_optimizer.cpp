@@ -213,6 +213,13 @@ struct InteriorPoint {
   };
   std::vector<SortedRow> sorted;  // the selected rows in knot order (order[])
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> J;
+  // sensitivities(): per duration i, columns sens_first[i] … sens_last[i] of dM and dV at
+  // sens_M / sens_V + i·C·dof, computed at the durations sens_h.
+  int C;
+  std::vector<double> sens_M, sens_V;
+  std::vector<int> sens_first, sens_last;
+  VecX sens_h;
+  bool regular = false;  // every window factored: away from the ends first = i − W, last = i + W
   Band H;
   VecX grad, step;
 
@@ -262,12 +269,20 @@ struct InteriorPoint {
   }
   // The time scale that brings every row of v within its limit (feasibility_scale()).
   double scale(const std::vector<double>& v) const {
+    // The rows in all_rows' pattern (per knot and joint: acceleration and velocity from knot 1,
+    // interior velocity, jerk), so that no row's kind is looked up.
     double rv = 0.0, ra = 0.0, rj = 0.0;
-    for (size_t q = 0; q < all.size(); ++q) {
-      const Kind k = all[q].kind;
-      double& x = k == Kind::kAcceleration ? ra : k == Kind::kJerk ? rj : rv;
-      x = std::max(x, v[q]);
-    }
+    const bool jerk = p.L.has_jerk();
+    const double* x = v.data();
+    for (int k = 0; k < p.w.N; ++k)
+      for (int j = 0; j < p.w.dof; ++j) {
+        if (k >= 1) {
+          ra = std::max(ra, *x++);
+          rv = std::max(rv, *x++);
+        }
+        rv = std::max(rv, *x++);
+        if (jerk) rj = std::max(rj, *x++);
+      }
     return std::max({rv, std::sqrt(ra), std::cbrt(rj)});
   }
   // Largest value over the rows not selected, in v.
@@ -277,52 +292,89 @@ struct InteriorPoint {
       if (!selected[q]) m = std::max(m, v[q]);
     return m;
   }
+  // Every duration's windowed sensitivities at p.h, kept per duration (columns first … last of
+  // dM and dV, dof entries each) so that the Jacobian rows are built row by row afterwards; a
+  // step retaken from the same point (rows joined) reuses them.
+  void sensitivities() {
+    const int N = p.w.N, d = p.w.dof;
+    const auto stride = static_cast<size_t>(C) * static_cast<size_t>(d);
+    sens_M.resize(static_cast<size_t>(N) * stride);
+    sens_V.resize(static_cast<size_t>(N) * stride);
+    sens_first.resize(static_cast<size_t>(N));
+    sens_last.resize(static_cast<size_t>(N));
+    const Eigen::Index ld = p.dM.rows();
+    regular = true;
+    for (int i = 0; i < N; ++i) {
+      int first = 0, last = -1;
+      p.w.local_sensitivities(p.h.data(), i, o.window, p.dM, p.dV, first, last);
+      sens_first[static_cast<size_t>(i)] = first;
+      sens_last[static_cast<size_t>(i)] = last;
+      if (last < first) {
+        regular = false;  // a window that could not be factored
+        continue;
+      }
+      const auto count = static_cast<size_t>(last - first + 1) * static_cast<size_t>(d);
+      const double* m = p.dM.data() + first * ld;
+      const double* v = p.dV.data() + first * ld;
+      std::copy(m, m + count, sens_M.begin() + static_cast<std::ptrdiff_t>(i * stride));
+      std::copy(v, v + count, sens_V.begin() + static_cast<std::ptrdiff_t>(i * stride));
+    }
+    sens_h = p.h;
+  }
   void jacobian() {
-    const int N = p.w.N;
+    const int N = p.w.N, d = p.w.dof;
     const auto m = static_cast<Eigen::Index>(p.cons.size());
-    J.setZero(m, 2 * W + 1);
-    // The rows in knot order with what their entries need, read in sequence below; the
-    // sensitivities and J through plain pointers (their addresses do not change in the loop).
+    if (sens_h.size() != p.h.size() || sens_h != p.h) sensitivities();
+    J.resize(m, 2 * W + 1);
     sorted.resize(static_cast<size_t>(m));
     for (size_t q = 0; q < sorted.size(); ++q) {
       const Constraint& c = p.cons[static_cast<size_t>(order[q])];
       const Linear f = linear_form(p, c);
       sorted[q] = {f, c.k, c.j, f.a1 != 0.0 || f.b1 != 0.0};
     }
-    const Eigen::Index ld = p.dM.rows(), jw = J.cols();
-    const double *dM = p.dM.data(), *dV = p.dV.data();
-    double* Jd = J.data();
-    const int* st = start.data();
-    int first = 0, last = -1;
-    for (int i = 0; i < N; ++i) {
-      p.w.local_sensitivities(p.h.data(), i, o.window, p.dM, p.dV, first, last);
-      const double hi = p.h[i];
-      // The rows of knot k: with knot k + 1 (next) or without it (at the window's end, where
-      // segment rows are left out), and with the direct term when k = i (diag); each case is
-      // its own loop without tests per entry.
-      const auto knot = [&](int k, bool next, bool diag) {
-        const double *mk = dM + k * ld, *vk = dV + k * ld;
-        const double *mn = dM + (k + 1) * ld, *vn = dV + (k + 1) * ld;
-        // The knot's rows are consecutive rows of J: their entries for h_i one column apart.
-        double* out = Jd + st[k] * jw + (i - k + W);
-        for (int q = st[k]; q < st[k + 1]; ++q, out += jw) {
-          const SortedRow& sr = sorted[static_cast<size_t>(q)];
-          const Linear& f = sr.f;
-          const int j = sr.j;
-          if (!next && sr.next) continue;
-          double d = f.a0 * mk[j] + f.b0 * vk[j];
-          if (next) d += f.a1 * mn[j] + f.b1 * vn[j];
-          if (diag) d += f.e;
-          *out = hi * d;
+    // Row by row: entry t of a row at knot k is its derivative by h_i, i = k − W + t, from
+    // duration i's window (zero where the window does not reach knot k, or knot k + 1 for a
+    // segment row), the direct term added when i = k.
+    const auto stride = static_cast<std::ptrdiff_t>(C) * d;
+    const double *sm = sens_M.data(), *sv = sens_V.data();
+    const int *sf = sens_first.data(), *sl = sens_last.data();
+    const double* hd = p.h.data();
+    for (size_t q = 0; q < sorted.size(); ++q) {
+      const SortedRow& sr = sorted[q];
+      const Linear& f = sr.f;
+      const int k = sr.k, j = sr.j;
+      double* row = J.data() + static_cast<Eigen::Index>(q) * J.cols();
+      if (regular && k >= 2 * W && k <= N - 2 - 2 * W) {
+        // Every window of the row is a full one (first = i − W, last = i + W): knot k sits at
+        // column 2W − t of duration i's block, a fixed stride apart from one t to the next, and
+        // only the first (i = k − W) lacks knot k + 1.
+        const std::ptrdiff_t gap = stride - d;
+        const double* pm = sm + (k - W) * stride + 2 * W * d + j;
+        const double* pv = sv + (k - W) * stride + 2 * W * d + j;
+        const double* ht = hd + (k - W);
+        row[0] = sr.next ? 0.0 : ht[0] * (f.a0 * pm[0] + f.b0 * pv[0]);
+        for (int t = 1; t <= 2 * W; ++t) {
+          const std::ptrdiff_t at = t * gap;
+          double e = f.a0 * pm[at] + f.b0 * pv[at];
+          e += f.a1 * pm[at + d] + f.b1 * pv[at + d];
+          if (t == W) e += f.e;
+          row[t] = ht[t] * e;
         }
-      };
-      const int kb = std::max(first, i - W), ke = std::min({last, N - 1, i + W});
-      for (int k = kb; k <= ke; ++k) {
-        const bool next = k + 1 <= last;  // segment rows need k + 1 inside the window
-        if (k == i)
-          next ? knot(k, true, true) : knot(k, false, true);
-        else
-          next ? knot(k, true, false) : knot(k, false, false);
+        continue;
+      }
+      for (int t = 0; t <= 2 * W; ++t) {
+        const int i = k - W + t;
+        row[t] = 0.0;
+        if (i < 0 || i >= N) continue;
+        const int first = sf[i], last = sl[i];
+        if (k < first || k > last) continue;
+        const bool next = k + 1 <= last;
+        if (!next && sr.next) continue;
+        const std::ptrdiff_t at = i * stride + (k - first) * d + j;
+        double e = f.a0 * sm[at] + f.b0 * sv[at];
+        if (next) e += f.a1 * sm[at + d] + f.b1 * sv[at + d];
+        if (k == i) e += f.e;
+        row[t] = hd[i] * e;
       }
     }
   }
@@ -469,10 +521,11 @@ bool interior_point_knot_times(RestSplineWork& w, const MatX& P, VecX& h, const 
                                const InteriorPointOptions& o, int& evaluations) {
   const int N = w.N;
   Problem p{w, P, L, h, h, 1.0, {}, MatX(N - 1, w.dof), MatX(w.dof, N + 1), MatX(w.dof, N + 1)};
-  InteriorPoint b{p,  o,  o.window + 2, h.sum(), all_rows(N, w.dof, L.has_jerk()),
-                  {}, {}, {},           {},      {},
-                  {}, {}, {},           {},      {},
-                  {}, {}};
+  InteriorPoint b{p,     o,  o.window + 2, h.sum(), all_rows(N, w.dof, L.has_jerk()),
+                  {},    {}, {},           {},      {},
+                  {},    {}, {},           {},      2 * o.window + 6,
+                  {},    {}, {},           {},      {},
+                  false, {}, {},           {}};
   ++evaluations;
   if (!w.solve(P, p.h.data())) return false;
   b.values(w, b.now);

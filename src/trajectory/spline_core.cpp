@@ -466,7 +466,14 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
   with_width(dof, [&](auto w) {
     window_curvature<decltype(w)::value>(first, last, dof, h, dM.data(), dV.data());
   });
-  for (int k = first; k <= last; ++k) {
+  // Only knots 0, 1, N − 2, N − 1 and i take a term beyond the curvature: those columns, in
+  // increasing order (each once), instead of a test per column.
+  int cand[5] = {i, 0, 1, N - 2, N - 1};
+  const int count = first > 1 && last < N - 2 ? 1 : 5;  // away from the ends: i alone
+  std::sort(cand, cand + count);
+  for (int c = 0; c < count; ++c) {
+    const int k = cand[c];
+    if (k < first || k > last || (c > 0 && k == cand[c - 1])) continue;
     const double hk = h[k];
     double* v = dV.col(k).data();
     if (k + 1 == 1 || k == 1)

@@ -107,7 +107,8 @@ void retime_from_profile(RestSplineWork& w, const MatX& P, VecX& h, const Trajec
     prev = t;
   }
   if (make_feasible(w, P, h2, L) > 0.0 && h2.sum() < h.sum()) {
-    h = h2;
+    h = h2;  // the work holds h2's spline, within the limits
+    return;
   }
   make_feasible(w, P, h, L);
 }
@@ -212,8 +213,10 @@ void optimize(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLimits&
     o.max_evaluations = st.interior_point_max_evaluations;
     o.window = st.interior_point_window;
     if (detail::interior_point_knot_times(w, P, h2, L, o, evaluations) &&
-        make_feasible(w, P, h2, L) > 0.0 && h2.sum() < h.sum())
-      h = h2;
+        make_feasible(w, P, h2, L) > 0.0 && h2.sum() < h.sum()) {
+      h = h2;  // make_feasible's last solve was at h2
+      return;
+    }
     w.solve(P, h.data());
     return;
   }
