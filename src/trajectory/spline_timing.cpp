@@ -332,27 +332,42 @@ DenseKnots profile_knots(const CubicTrajectory& raw, const MatX& P, const VecX& 
 // overestimate the true distance, so the tolerance test is conservative. The raw samples are
 // taken once per set of new waypoints (RawSamples) and serve every dense curve through them.
 constexpr int kRawSamples = 9;
+// The position of t (the same operations as CubicTrajectory::evaluate, without the velocity
+// and acceleration) into q, dof entries.
+void position(const CubicTrajectory& c, double t, double* q) {
+  t = std::clamp(t, 0.0, c.duration());
+  const int k = c.segment_at(t);
+  const double tau = t - c.knot_times()[k];
+  const auto a = c.coefficients().middleCols(4 * k, 4);
+  for (int j = 0; j < c.dof(); ++j)
+    q[j] = a(j, 0) + tau * (a(j, 1) + tau * (a(j, 2) + tau * a(j, 3)));
+}
 struct RawSamples {
   MatX q;  // dof × (9 · segments)
   RawSamples(const CubicTrajectory& raw, const VecX& sigma)
       : q(raw.dof(), kRawSamples * (sigma.size() - 1)) {
-    VecX v(raw.dof()), acc(raw.dof());
     for (Eigen::Index i = 0; i + 1 < sigma.size(); ++i)
       for (int k = 0; k < kRawSamples; ++k)
-        raw.evaluate(sigma[i] + (sigma[i + 1] - sigma[i]) * k / (kRawSamples - 1),
-                     q.col(kRawSamples * i + k), v, acc);
+        position(raw, sigma[i] + (sigma[i + 1] - sigma[i]) * k / (kRawSamples - 1),
+                 q.col(kRawSamples * i + k).data());
   }
 };
 double deviation_from_raw(const CubicTrajectory& dense, const VecX& t2, const RawSamples& raw) {
   const int d = dense.dof();
-  VecX a(d), v(d), acc(d);
+  VecX a(d);
   double dev = 0.0;
   for (Eigen::Index i = 0; i + 1 < t2.size(); ++i)
     for (double u : {0.25, 0.5, 0.75}) {
-      dense.evaluate(t2[i] + u * (t2[i + 1] - t2[i]), a, v, acc);
+      position(dense, t2[i] + u * (t2[i + 1] - t2[i]), a.data());
+      // The nearest sample in the max norm; a sample is left as soon as one joint is at least
+      // as far as the nearest so far (it cannot be nearer).
       double best = std::numeric_limits<double>::infinity();
-      for (int k = 0; k < kRawSamples; ++k)
-        best = std::min(best, (a - raw.q.col(kRawSamples * i + k)).cwiseAbs().maxCoeff());
+      for (int k = 0; k < kRawSamples; ++k) {
+        const double* q = raw.q.col(kRawSamples * i + k).data();
+        double m = 0.0;
+        for (int j = 0; j < d && m < best; ++j) m = std::max(m, std::abs(a[j] - q[j]));
+        if (m < best) best = m;
+      }
       dev = std::max(dev, best);
     }
   return dev;
