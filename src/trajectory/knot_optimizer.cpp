@@ -216,7 +216,7 @@ struct InteriorPoint {
   // sensitivities(): per duration i, columns sens_first[i] … sens_last[i] of dM and dV at
   // sens_M / sens_V + i·C·dof, computed at the durations sens_h.
   int C;
-  std::vector<double> sens_M, sens_V;
+  VecX sens_M, sens_V;  // not zeroed when sized (every entry read is written first)
   std::vector<int> sens_first, sens_last;
   VecX sens_h;
   bool regular = false;  // every window factored: away from the ends first = i − W, last = i + W
@@ -298,8 +298,8 @@ struct InteriorPoint {
   void sensitivities() {
     const int N = p.w.N, d = p.w.dof;
     const auto stride = static_cast<size_t>(C) * static_cast<size_t>(d);
-    sens_M.resize(static_cast<size_t>(N) * stride);
-    sens_V.resize(static_cast<size_t>(N) * stride);
+    sens_M.resize(static_cast<Eigen::Index>(static_cast<size_t>(N) * stride));
+    sens_V.resize(static_cast<Eigen::Index>(static_cast<size_t>(N) * stride));
     sens_first.resize(static_cast<size_t>(N));
     sens_last.resize(static_cast<size_t>(N));
     const Eigen::Index ld = p.dM.rows();
@@ -316,8 +316,8 @@ struct InteriorPoint {
       const auto count = static_cast<size_t>(last - first + 1) * static_cast<size_t>(d);
       const double* m = p.dM.data() + first * ld;
       const double* v = p.dV.data() + first * ld;
-      std::copy(m, m + count, sens_M.begin() + static_cast<std::ptrdiff_t>(i * stride));
-      std::copy(v, v + count, sens_V.begin() + static_cast<std::ptrdiff_t>(i * stride));
+      std::copy(m, m + count, sens_M.data() + i * stride);
+      std::copy(v, v + count, sens_V.data() + i * stride);
     }
     sens_h = p.h;
   }

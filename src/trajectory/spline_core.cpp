@@ -189,7 +189,11 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
   }
   M.col(0).setZero();
   M.col(N).setZero();
-  if (!M.allFinite()) return false;
+  // Every entry finite: x·0 is 0 for a finite x and NaN otherwise, so the sum is NaN exactly
+  // when one is not (one pass without a test per entry).
+  double nonfinite = 0.0;
+  for (Eigen::Index e = 0; e < M.size(); ++e) nonfinite += M.data()[e] * 0.0;
+  if (nonfinite != 0.0) return false;
   Q.col(1) = Q.col(0) + (h[0] * h[0] / 6.0) * M.col(1);
   Q.col(N - 1) = Q.col(N) + (h[N - 1] * h[N - 1] / 6.0) * M.col(N - 1);
   // V_k = (Q_{k+1} − Q_k)/h_k − h_k/6·(2M_k + M_{k+1}), column by column through pointers (an
@@ -496,14 +500,6 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
     dV.col(N).setZero();
     last = N;
   }
-}
-
-double interior_velocity(double v0, double m0, double m1, double h) {
-  // a(τ) = m0 + (m1 − m0)·τ/h vanishes at τ* = h·m0 / (m0 − m1).
-  const double dm = m0 - m1;
-  double tau = 0.0;
-  if (dm != 0.0) tau = std::clamp(h * m0 / dm, 0.0, h);
-  return v0 + m0 * tau - 0.5 * (m0 - m1) / h * tau * tau;
 }
 
 RestSplineWork::Ratios RestSplineWork::ratios(const double* h,

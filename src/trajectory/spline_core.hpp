@@ -2,6 +2,7 @@
 // Private core of the spline timing methods: the rest-to-rest C2 spline solve into preallocated
 // buffers, its exact limit ratios, and the time scale that makes it feasible.
 
+#include <algorithm>
 #include <vector>
 
 #include "armkit/core/types.hpp"
@@ -63,7 +64,14 @@ double feasibility_scale(const RestSplineWork::Ratios& r);
 
 // The velocity of the cubic with end velocity v0, end accelerations m0, m1 over h at its interior
 // extremum, clamped to the segment (equals an end velocity when there is none inside).
-double interior_velocity(double v0, double m0, double m1, double h);
+// (Inline: the timing methods call it once per joint and segment in their inner loops.)
+inline double interior_velocity(double v0, double m0, double m1, double h) {
+  // a(τ) = m0 + (m1 − m0)·τ/h vanishes at τ* = h·m0 / (m0 − m1).
+  const double dm = m0 - m1;
+  double tau = 0.0;
+  if (dm != 0.0) tau = std::clamp(h * m0 / dm, 0.0, h);
+  return v0 + m0 * tau - 0.5 * (m0 - m1) / h * tau * tau;
+}
 
 // Settings of optimize_knot_times.
 struct KnotOptimizerOptions {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <memory>
 #include <span>
 #include <string>
 
@@ -98,18 +99,19 @@ struct Row {
 };
 
 struct IntervalDerivs {
-  const VecX &d1a, &d2a, &d1m, &d2m, &d1b, &d2b;  // at the start, the middle and the end
+  const double *d1a, *d2a, *d1m, *d2m, *d1b, *d2b;  // at the start, the middle and the end
+  int dof;
 };
 
-void interval_rows(const IntervalDerivs& D, const TrajectoryLimits& L, double ds,
-                   std::vector<Row>& rows) {
-  rows.clear();
+// The rows into out (at most 4 per joint); returns how many.
+int interval_rows(const IntervalDerivs& D, const TrajectoryLimits& L, double ds, Row* out) {
   const double h = 2.0 * ds;
-  const auto both = [&rows](double p, double q, double c) {
-    rows.push_back({p, q, c});
-    rows.push_back({-p, -q, c});
+  Row* const begin = out;
+  const auto both = [&out](double p, double q, double c) {
+    *out++ = {p, q, c};
+    *out++ = {-p, -q, c};
   };
-  for (Eigen::Index j = 0; j < D.d1a.size(); ++j) {
+  for (int j = 0; j < D.dof; ++j) {
     const double c = h * L.acceleration[j];
     if (std::abs(D.d1m[j]) >= ds * std::abs(D.d2m[j])) {
       // midpoint: ds·q''_m·(x + y) + q'_m·(y − x)
@@ -121,6 +123,7 @@ void interval_rows(const IntervalDerivs& D, const TrajectoryLimits& L, double ds
     // at s_{i+1}: −q'_{i+1}·x + (h·q''_{i+1} + q'_{i+1})·y
     both(-D.d1b[j], h * D.d2b[j] + D.d1b[j], c);
   }
+  return static_cast<int>(out - begin);
 }
 
 double velocity_bound(const Eigen::Ref<const VecX>& d1, const TrajectoryLimits& L) {
@@ -322,16 +325,17 @@ TimeOptimalResult profile_interpolation(const CubicTrajectory& path, const Traje
       d2s[e]->col(i) = 2.0 * C.col(c + 2) + 6.0 * t * C.col(c + 3);
     }
   }
-  VecX d1a(d), d2a(d), d1m(d), d2m(d), d1b(d), d2b(d);
-  const IntervalDerivs D{d1a, d2a, d1m, d2m, d1b, d2b};
-  const auto load = [&](int i) {
-    d1a = dA.col(i);
-    d2a = ddA.col(i);
-    d1m = dM.col(i);
-    d2m = ddM.col(i);
-    d1b = dB.col(i);
-    d2b = ddB.col(i);
+  // Interval i's derivatives, read in place from the columns above.
+  const auto derivs = [&](int i) {
+    return IntervalDerivs{dA.col(i).data(),
+                          ddA.col(i).data(),
+                          dM.col(i).data(),
+                          ddM.col(i).data(),
+                          dB.col(i).data(),
+                          ddB.col(i).data(),
+                          d};
   };
+
   // Rest at an end is q'·ṡ = 0: ṡ = 0, unless the path itself is at rest there (q' = 0, as for
   // the rest splines and the trapezoids), where any ṡ with |q''|·ṡ² within the acceleration
   // limits will do. Forcing ṡ = 0 there anyway costs O(Δs) of time (the first-order error that
@@ -349,20 +353,16 @@ TimeOptimalResult profile_interpolation(const CubicTrajectory& path, const Traje
   Ku[G - 1] = end_bound(dB.col(n - 1), ddB.col(n - 1));
   // Every interval's rows, kept from the backward pass for the forward one: at most 4 per joint
   // each, interval i's from stored[i · 4d], count[i] of them.
-  std::vector<Row> rows;
-  rows.reserve(4 * static_cast<size_t>(d));
   const size_t per = 4 * static_cast<size_t>(d);
-  std::vector<Row> stored(per * static_cast<size_t>(n));
+  const std::unique_ptr<Row[]> stored(new Row[per * static_cast<size_t>(n)]);  // not zeroed
   std::vector<int> count(static_cast<size_t>(n));
   const auto interval = [&](int i) {
-    return std::span<const Row>(stored.data() + per * static_cast<size_t>(i),
+    return std::span<const Row>(stored.get() + per * static_cast<size_t>(i),
                                 static_cast<size_t>(count[static_cast<size_t>(i)]));
   };
   for (int i = G - 2; i >= 0; --i) {
-    load(i);
-    interval_rows(D, L, out.s[i + 1] - out.s[i], rows);
-    std::copy(rows.begin(), rows.end(), stored.begin() + static_cast<std::ptrdiff_t>(per) * i);
-    count[static_cast<size_t>(i)] = static_cast<int>(rows.size());
+    count[static_cast<size_t>(i)] = interval_rows(derivs(i), L, out.s[i + 1] - out.s[i],
+                                                  stored.get() + per * static_cast<size_t>(i));
     Ku[i] = max_feasible_x(interval(i), velocity_bound(dA.col(i), L), Ku[i + 1]);
   }
   // Forward pass: from rest, the largest next ṡ² that stays controllable.
