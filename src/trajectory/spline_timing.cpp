@@ -47,13 +47,19 @@ VecX segment_bounds(const MatX& P, const TrajectoryLimits& L) {
 }
 
 // Scales h until the solved spline is within the limits (ratio ≤ 1 − 1e−12). Returns the total
-// scale applied, or a negative number when the spline cannot be solved.
-double make_feasible(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLimits& L) {
+// scale applied, or a negative number when the spline cannot be solved; `checked` (optional) is
+// set when the spline of the returned h was tested within the limits (not after the last pass).
+double make_feasible(RestSplineWork& w, const MatX& P, VecX& h, const TrajectoryLimits& L,
+                     bool* checked = nullptr) {
   double total = 1.0;
+  if (checked) *checked = false;
   for (int pass = 0; pass < 8; ++pass) {
     if (!w.solve(P, h.data())) return -1.0;
     const double s = detail::feasibility_scale(w.ratios(h.data(), L));
-    if (s <= 1.0 - 1e-13) return total;
+    if (s <= 1.0 - 1e-13) {
+      if (checked) *checked = true;
+      return total;
+    }
     if (!(s > 0.0) || !std::isfinite(s)) return -1.0;
     const double f = s * (1.0 + 1e-12);
     h *= f;
@@ -106,9 +112,10 @@ void retime_from_profile(RestSplineWork& w, const MatX& P, VecX& h, const Trajec
     if (!(h2[k] > 1e-9 * pr.duration)) return;
     prev = t;
   }
-  if (make_feasible(w, P, h2, L) > 0.0 && h2.sum() < h.sum()) {
-    h = h2;  // the work holds h2's spline, within the limits
-    return;
+  bool checked = false;
+  if (make_feasible(w, P, h2, L, &checked) > 0.0 && h2.sum() < h.sum()) {
+    h = h2;
+    if (checked) return;  // the work holds h2's spline, tested within the limits
   }
   make_feasible(w, P, h, L);
 }
