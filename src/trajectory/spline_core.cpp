@@ -189,7 +189,11 @@ bool RestSplineWork::solve(const MatX& P, const double* h) {
   }
   M.col(0).setZero();
   M.col(N).setZero();
-  if (!M.allFinite()) return false;
+  // Every entry finite: x·0 is 0 for a finite x and NaN otherwise, so the sum is NaN exactly
+  // when one is not (one pass without a test per entry).
+  double nonfinite = 0.0;
+  for (Eigen::Index e = 0; e < M.size(); ++e) nonfinite += M.data()[e] * 0.0;
+  if (nonfinite != 0.0) return false;
   Q.col(1) = Q.col(0) + (h[0] * h[0] / 6.0) * M.col(1);
   Q.col(N - 1) = Q.col(N) + (h[N - 1] * h[N - 1] / 6.0) * M.col(N - 1);
   // V_k = (Q_{k+1} − Q_k)/h_k − h_k/6·(2M_k + M_{k+1}), column by column through pointers (an
@@ -466,7 +470,14 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
   with_width(dof, [&](auto w) {
     window_curvature<decltype(w)::value>(first, last, dof, h, dM.data(), dV.data());
   });
-  for (int k = first; k <= last; ++k) {
+  // Only knots 0, 1, N − 2, N − 1 and i take a term beyond the curvature: those columns, in
+  // increasing order (each once), instead of a test per column.
+  int cand[5] = {i, 0, 1, N - 2, N - 1};
+  const int count = first > 1 && last < N - 2 ? 1 : 5;  // away from the ends: i alone
+  std::sort(cand, cand + count);
+  for (int c = 0; c < count; ++c) {
+    const int k = cand[c];
+    if (k < first || k > last || (c > 0 && k == cand[c - 1])) continue;
     const double hk = h[k];
     double* v = dV.col(k).data();
     if (k + 1 == 1 || k == 1)
@@ -489,14 +500,6 @@ void RestSplineWork::local_sensitivities(const double* h, int i, int width, MatX
     dV.col(N).setZero();
     last = N;
   }
-}
-
-double interior_velocity(double v0, double m0, double m1, double h) {
-  // a(τ) = m0 + (m1 − m0)·τ/h vanishes at τ* = h·m0 / (m0 − m1).
-  const double dm = m0 - m1;
-  double tau = 0.0;
-  if (dm != 0.0) tau = std::clamp(h * m0 / dm, 0.0, h);
-  return v0 + m0 * tau - 0.5 * (m0 - m1) / h * tau * tau;
 }
 
 RestSplineWork::Ratios RestSplineWork::ratios(const double* h,
