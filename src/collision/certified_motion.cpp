@@ -585,11 +585,12 @@ class Certifier {
     const Pose& X = c_.X_WB[b];
     const Vec3 cb = X * body.bound.c;
     const double rb = body.bound.r + pad_ + body_growth;
-    for (size_t o = 0; o < d_.objects.size(); ++o) {
-      const auto& obj = d_.objects[o];
-      const auto& gs = body.object_geoms[o];
-      if (gs.empty() || !collision_detail::spheres_overlap(cb, rb, obj.bound.c, obj.bound.r))
-        continue;
+    for (const int o : body.objects) {
+      const auto uo = static_cast<size_t>(o);
+      const Sphere& bound = d_.object_bounds[uo];
+      if (!collision_detail::spheres_overlap(cb, rb, bound.c, bound.r)) continue;
+      const auto& obj = d_.objects[uo];
+      const auto& gs = body.object_geoms[uo];
       for (size_t si = 0; si < obj.shapes.size(); ++si) {
         const auto& shape = obj.shapes[si];
         if (!collision_detail::sphere_touches_shape(shape, cb, rb)) continue;
@@ -601,7 +602,7 @@ class Certifier {
           if (!collision_detail::sphere_touches_shape_local(shape, X_SB * geom.bound.c,
                                                             geom.bound.r + pad_ + growth))
             continue;
-          const size_t slot = shape_slot(static_cast<size_t>(g), o, si);
+          const size_t slot = shape_slot(static_cast<size_t>(g), uo, si);
           if (remembered_clear(slot, [&](const double* qm) { return body_reach(b, qm); })) continue;
           const bool touched_before = touched_;
           touched_ = true;  // cleared below, or not

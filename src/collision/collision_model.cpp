@@ -93,7 +93,7 @@ void SceneData::build_robot(const RobotModelPtr& m, double pad) {
     const int ref = model.rigid_root(l);
     if (body_of_ref[static_cast<size_t>(ref)] < 0) {
       body_of_ref[static_cast<size_t>(ref)] = static_cast<int>(bodies.size());
-      bodies.push_back(Body{ref, {}, {}, {}, {}});
+      bodies.push_back(Body{ref, {}, {}, {}, {}, {}});
     }
     link_body[static_cast<size_t>(l)] = body_of_ref[static_cast<size_t>(ref)];
     // Fixed joints only between ref and l: this pose does not depend on q.

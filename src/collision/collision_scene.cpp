@@ -95,7 +95,12 @@ void SceneData::rebuild_pairs(const AllowedCollisionMatrix& acm) {
     for (int g : b.geoms)
       for (int o : geoms[static_cast<size_t>(g)].scene_objects)
         b.object_geoms[static_cast<size_t>(o)].push_back(g);
+    b.objects.clear();
+    for (int o = 0; o < static_cast<int>(objects.size()); ++o)
+      if (!b.object_geoms[static_cast<size_t>(o)].empty()) b.objects.push_back(o);
   }
+  object_bounds.clear();
+  for (const auto& o : objects) object_bounds.push_back(o.bound);
   ++generation;
 }
 
@@ -354,8 +359,10 @@ void prepare(const RobotModel& model, const SceneData& d, CollisionContext::Impl
                           " joint values, got " + std::to_string(q.size()));
   c.sync(d);
   forward_kinematics_rigid(model, c.tree, q);
-  for (size_t b = 0; b < d.bodies.size(); ++b)
+  for (size_t b = 0; b < d.bodies.size(); ++b) {
     c.X_WB[b] = c.tree.X_RL[static_cast<size_t>(d.bodies[b].ref_link)];
+    c.body_c[b] = apply(c.X_WB[b], d.bodies[b].bound.c);
+  }
   if (++c.current == 0) {
     std::fill(c.stamp.begin(), c.stamp.end(), 0u);
     c.current = 1;
@@ -563,15 +570,16 @@ bool CollisionScene::sphere_check(CollisionContext& ctx, const Eigen::Ref<const 
     const auto& body = d.bodies[b];
     if (body.geoms.empty()) return false;
     const Pose& X = c.X_WB[b];
-    const Vec3 cb = collision_detail::apply(X, body.bound.c);
-    for (size_t o = 0; o < d.objects.size(); ++o) {
-      const auto& obj = d.objects[o];
-      const auto& gs = body.object_geoms[o];
-      if (gs.empty() ||
-          !collision_detail::spheres_overlap(cb, body.bound.r + pad, obj.bound.c, obj.bound.r))
-        continue;
+    const Vec3& cb = c.body_c[b];
+    const double rb = body.bound.r + pad;
+    for (const int o : body.objects) {
+      const auto uo = static_cast<size_t>(o);
+      const Sphere& bound = d.object_bounds[uo];
+      if (!collision_detail::spheres_overlap(cb, rb, bound.c, bound.r)) continue;
+      const auto& obj = d.objects[uo];
+      const auto& gs = body.object_geoms[uo];
       for (const auto& shape : obj.shapes) {
-        if (!collision_detail::sphere_touches_shape(shape, cb, body.bound.r + pad)) continue;
+        if (!collision_detail::sphere_touches_shape(shape, cb, rb)) continue;
         const Pose X_SB = shape.X_SW * X;  // the body frame in the shape's
         for (int g : gs) {
           const auto& geom = d.geoms[static_cast<size_t>(g)];
@@ -610,9 +618,8 @@ bool CollisionScene::sphere_check(CollisionContext& ctx, const Eigen::Ref<const 
     const Pose& Xb = c.X_WB[static_cast<size_t>(bp.b)];
     const auto& ba = d.bodies[static_cast<size_t>(bp.a)];
     const auto& bb = d.bodies[static_cast<size_t>(bp.b)];
-    if (!collision_detail::spheres_overlap(collision_detail::apply(Xa, ba.bound.c),
-                                           ba.bound.r + pad,
-                                           collision_detail::apply(Xb, bb.bound.c), bb.bound.r))
+    if (!collision_detail::spheres_overlap(c.body_c[static_cast<size_t>(bp.a)], ba.bound.r + pad,
+                                           c.body_c[static_cast<size_t>(bp.b)], bb.bound.r))
       continue;
     // b's frame in a's (and back), once for every geometry pair of the two bodies.
     const Pose X_ab = Xa.inverse(Eigen::Isometry) * Xb;
@@ -689,17 +696,17 @@ bool CollisionScene::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
     ChainMotion world_motion;
     for (const auto& a : body.chain) add(world_motion, a);
     world_motion.finish();
-    world_motion.cap_for(collision_detail::apply(X, body.bound.c), body.bound.r);
+    const Vec3& cb = c.body_c[b];
+    world_motion.cap_for(cb, body.bound.r);
     const auto m = world_motion.in_frame(c.X_BW[b], X.translation());
     c.body_growth[b] = m.of(body.bound);
-    const Vec3 cb = collision_detail::apply(X, body.bound.c);
     const double rb = body.bound.r + pad + c.body_growth[b];
-    for (size_t o = 0; o < d.objects.size(); ++o) {
-      const auto& obj = d.objects[o];
-      const auto& gs = body.object_geoms[o];
-      if (gs.empty() || !collision_detail::spheres_overlap(cb, rb, obj.bound.c, obj.bound.r))
-        continue;
-      for (const auto& shape : obj.shapes) {
+    for (const int o : body.objects) {
+      const auto uo = static_cast<size_t>(o);
+      const Sphere& bound = d.object_bounds[uo];
+      if (!collision_detail::spheres_overlap(cb, rb, bound.c, bound.r)) continue;
+      const auto& gs = body.object_geoms[uo];
+      for (const auto& shape : d.objects[uo].shapes) {
         if (!collision_detail::sphere_touches_shape(shape, cb, rb)) continue;
         const Pose X_SB = shape.X_SW * X;
         for (int g : gs)
@@ -719,17 +726,16 @@ bool CollisionScene::motion_free(CollisionContext& ctx, const Eigen::Ref<const V
     const auto& bb = d.bodies[ib];
     const Pose& Xa = c.X_WB[ia];
     const Pose& Xb = c.X_WB[ib];
-    if (!collision_detail::spheres_overlap(
-            collision_detail::apply(Xa, ba.bound.c), ba.bound.r + pad + c.body_growth[ia],
-            collision_detail::apply(Xb, bb.bound.c), bb.bound.r + c.body_growth[ib]))
+    if (!collision_detail::spheres_overlap(c.body_c[ia], ba.bound.r + pad + c.body_growth[ia],
+                                           c.body_c[ib], bb.bound.r + c.body_growth[ib]))
       continue;
     ChainMotion side[2];
     for (const auto& [s, e] : bp.joints)
       add(side[s], d.bodies[s == 0 ? ia : ib].chain[static_cast<size_t>(e)]);
     side[0].finish();
     side[1].finish();
-    side[0].cap_for(collision_detail::apply(Xa, ba.bound.c), ba.bound.r);
-    side[1].cap_for(collision_detail::apply(Xb, bb.bound.c), bb.bound.r);
+    side[0].cap_for(c.body_c[ia], ba.bound.r);
+    side[1].cap_for(c.body_c[ib], bb.bound.r);
     const auto ma = side[0].in_frame(c.X_BW[ia], Xa.translation());
     const auto mb = side[1].in_frame(c.X_BW[ib], Xb.translation());
     const Pose X_ab = c.X_BW[ia] * Xb;

@@ -19,8 +19,9 @@ struct CollisionContext::Impl {
   TreeWorkspace tree;
   const collision_detail::SceneData* scene = nullptr;  // the scene last synced to
   std::uint64_t generation = ~0ull;
-  std::vector<Pose> X_WB;  // body reference frames
-  std::vector<Pose> X_WG;  // geometry poses (valid where stamp == current)
+  std::vector<Pose> X_WB;    // body reference frames
+  std::vector<Vec3> body_c;  // the centres of the bodies' bounding spheres in the world
+  std::vector<Pose> X_WG;    // geometry poses (valid where stamp == current)
   std::vector<std::uint32_t> stamp;
   std::uint32_t current = 0;
   std::uint64_t checks = 0;
@@ -58,6 +59,7 @@ struct CollisionContext::Impl {
                             robot->name() + "', the scene is of '" + d.robot->name() + "'");
     scene = &d;
     X_WB.assign(d.bodies.size(), Pose::Identity());
+    body_c.assign(d.bodies.size(), Vec3::Zero());
     X_WG.assign(d.geoms.size(), Pose::Identity());
     stamp.assign(d.geoms.size(), 0);
     current = 0;
@@ -67,7 +69,8 @@ struct CollisionContext::Impl {
 
 namespace collision_detail {
 
-/// Poses the bodies at q (syncs the context to the scene first); counts one check.
+/// Poses the bodies at q and places their bounding spheres' centres (syncs the context to the
+/// scene first); counts one check.
 /// @throws InvalidArgument for a configuration of the wrong size.
 void prepare(const RobotModel& model, const SceneData& d, CollisionContext::Impl& c,
              const Eigen::Ref<const VecX>& q);

@@ -120,6 +120,7 @@ struct Body {
   Sphere bound;
   std::vector<AncestorJoint> chain;            // the moving joints above the body, nearest first
   std::vector<std::vector<int>> object_geoms;  // per scene object: the geometries checked with it
+  std::vector<int> objects;  // the scene objects with geometries checked with it, ascending
 };
 
 /// Grids over the one or two configuration entries that move two robot geometries against each
@@ -200,6 +201,9 @@ struct SceneData {
   std::vector<RobotGeom> geoms;
   std::vector<BodyPair> body_pairs;
   std::vector<SceneObject> objects;
+  /// The objects' bounds, one after the other: the checks' first loop over bodies and objects
+  /// reads these only (measured in docs/benchmark-log.md, "Flat object bounds").
+  std::vector<Sphere> object_bounds;
   std::map<int, Pose> attached_X_LO;
   std::map<int, SceneObjectDescription> attached_desc;
   std::uint64_t generation = 0;
