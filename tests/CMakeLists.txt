@@ -669,11 +669,21 @@ add_test(NAME cli.ik_bench_tracking_chord_rule COMMAND armkit ik-bench --urdf me
 set_tests_properties(cli.ik_bench_tracking_chord_rule PROPERTIES LABELS "cli;files;bench"
   PASS_REGULAR_EXPRESSION "lm +all +20 +[0-9]+ +0 +1 +0\\.0[0-9]+ +0\\.0[0-9]+ +19 +[0-9.]+ +0 +20")
 # A path that is not clean reports its worst step: the Jacobian transpose misses the first query
-# of the first path within 1 ms, while the local solve from the seed reaches it.
+# of the first path within 1 ms, while the local solve from the seed reaches it (so a solution
+# near the seed exists: not a dead end).
 add_test(NAME cli.ik_bench_tracking_misses COMMAND armkit ik-bench --urdf mega6 --base base_link
   --tip tool0 --track tracking --paths 1 --budget-ms 1 --solvers jt --quiet)
 set_tests_properties(cli.ik_bench_tracking_misses PROPERTIES LABELS "cli;files"
-  PASS_REGULAR_EXPRESSION "miss jt joint path 0 step 1: failure \\(attempts [0-9]+\\); seed: joint [0-9] [0-9.e-]+ from its limit, witness [0-9.]+ rad away; local solve reaches")
+  PASS_REGULAR_EXPRESSION "miss jt joint path 0 step 1: failure \\(attempts [0-9]+\\); seed: joint [0-9] [0-9.e-]+ from its limit, witness [0-9.]+ rad away; local solve reaches, residual [0-9.e+-]+, step [0-9.]+ rad; a solution [0-9.]+ rad from the seed.*jt: 0 of 1 paths not clean are dead ends")
+# A dead end: on the xArm6 the first joint path's answers leave the witness continuously at a
+# near-singular pose; 55 steps later the pose has no solution within 0.1 rad of the last answer.
+add_test(NAME cli.ik_bench_tracking_dead_end COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>
+  -DARGS=ik-bench\;--urdf\;${ARMKIT_SHARED_DIR}/robots/xarm6_pybullet/xarm6_robot.urdf\;--base\;world\;--tip\;link6\;--track\;tracking\;--paths\;1\;--solvers\;armkit\;--quiet
+  -DEXPECT_RC=0 -DEXPECT_TEXT=armkit:\ 1\ of\ 1\ paths\ not\ clean\ are\ dead\ ends
+  -DREQUIRE=${ARMKIT_SHARED_DIR}/robots/xarm6_pybullet/xarm6_robot.urdf
+  -P ${PROJECT_SOURCE_DIR}/tests/cli/expect.cmake)
+set_tests_properties(cli.ik_bench_tracking_dead_end PROPERTIES LABELS "cli;shared"
+  SKIP_REGULAR_EXPRESSION "skipped:")
 # The completeness track: no solution that independent numerical runs find is missing.
 add_test(NAME cli.ik_bench_completeness_mega6 COMMAND armkit ik-bench --urdf mega6 --base base_link
   --tip tool0 --track completeness --poses 3 --restarts 100 --quiet)

@@ -27,6 +27,7 @@ constexpr double kBranchJump = 0.02;  // rad: a step below this is never a branc
 constexpr int kSubsteps = 4;          // continuation sub-steps per path step
 constexpr int kChordPoints = 16;      // the chord rule's checks along a step's joint segment
 constexpr double kChordRad = 0.05;    // the chord rule's rotation bound (rad; position: step_m)
+constexpr int kBoxStarts = 64;        // random starts of the search for a solution near a seed
 
 const char* const kFamilies[] = {"joint", "joint_singular", "line", "arc", "line_singular"};
 
@@ -83,6 +84,27 @@ class Continuation {
 
   Pose fk(const VecX& q) { return tcp_pose(chain_, ws_, q); }
 
+  /// Whether the pose X has a solution within `radius` (∞-norm) of `seed` and the limits: damped
+  /// Newton descents held in that box (a joint on a face that the step pushes out stays there),
+  /// from the seed, from `hint` clamped into the box and from `kBoxStarts` points drawn uniformly
+  /// in it (a fixed RNG seed). `nearest` receives the ∞-norm from the seed of the nearest solution
+  /// found (+inf if none).
+  bool solution_near(const VecX& seed, const VecX& hint, const Pose& X, double radius,
+                     double& nearest) {
+    const VecX lo = (seed.array() - radius).max(chain_.lower().array()).matrix();
+    const VecX hi = (seed.array() + radius).min(chain_.upper().array()).matrix();
+    std::mt19937_64 rng(7);
+    nearest = std::numeric_limits<double>::infinity();
+    for (int start = 0; start < kBoxStarts + 2; ++start) {
+      VecX q = start == 0 ? seed : hint.cwiseMax(lo).cwiseMin(hi);
+      if (start >= 2)
+        for (int i = 0; i < q.size(); ++i)
+          q[i] = lo[i] + (hi[i] - lo[i]) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
+      if (box_descent(q, X, lo, hi)) nearest = std::min(nearest, (q - seed).cwiseAbs().maxCoeff());
+    }
+    return std::isfinite(nearest);
+  }
+
   /// The chord rule: whether the straight joint segment from a to b keeps the tool within
   /// `bound_m` and `bound_rad` of the pose interpolation from X_a to X_b at every check.
   bool chord_follows(const VecX& a, const VecX& b, const Pose& X_a, const Pose& X_b, double bound_m,
@@ -96,6 +118,46 @@ class Continuation {
   }
 
  private:
+  // Levenberg-damped minimum-norm Newton steps towards X within [lo, hi].
+  bool box_descent(VecX& q, const Pose& X, const VecX& lo, const VecX& hi) {
+    const int n = chain_.dof();
+    double lambda2 = 1e-10;
+    jacobian(chain_, ws_, q);
+    Vec6 e = pose_error(X, ws_.X_WT);
+    Eigen::Matrix<double, 6, Eigen::Dynamic> Jq = ws_.J;
+    for (int it = 0; it < 80; ++it) {
+      if (e.cwiseAbs().maxCoeff() < 1e-10) return true;
+      Eigen::Matrix<double, 6, Eigen::Dynamic> J = Jq;
+      VecX dq(n);
+      for (int pass = 0; pass <= n; ++pass) {
+        const Eigen::Matrix<double, 6, 6> A =
+            J * J.transpose() + lambda2 * Eigen::Matrix<double, 6, 6>::Identity();
+        dq = J.transpose() * A.ldlt().solve(e);
+        bool changed = false;
+        for (int i = 0; i < n; ++i)
+          if (J.col(i).squaredNorm() > 0 &&
+              ((q[i] <= lo[i] && dq[i] < 0) || (q[i] >= hi[i] && dq[i] > 0))) {
+            J.col(i).setZero();
+            changed = true;
+          }
+        if (!changed) break;
+      }
+      const VecX trial = (q + dq).cwiseMax(lo).cwiseMin(hi);
+      const Vec6 e_new = pose_error(X, fk(trial));
+      if (trial.allFinite() && e_new.norm() < e.norm()) {
+        q = trial;
+        e = e_new;
+        lambda2 = std::max(lambda2 * 0.1, 1e-12);
+        jacobian(chain_, ws_, q);
+        Jq = ws_.J;
+      } else {
+        lambda2 *= 100.0;
+        if (lambda2 > 1e4) return false;
+      }
+    }
+    return e.cwiseAbs().maxCoeff() < 1e-10;
+  }
+
   const KinematicChain& chain_;
   ChainWorkspace ws_;
 };
@@ -257,7 +319,8 @@ double limit_distance(const KinematicChain& chain, const VecX& q, int j) {
 
 /// The worst step of a path that was not clean, with the local solve from its seed.
 IkTrackingMiss describe_miss(const KinematicChain& chain, Continuation& cont, const Path& p,
-                             int step, const VecX& seed, const VecX* answer, int attempts) {
+                             int step, const VecX& seed, const VecX* answer, int attempts,
+                             int chord_before, double jump_target) {
   IkTrackingMiss m;
   m.family = kFamilies[p.family];
   m.step = step;
@@ -278,13 +341,18 @@ IkTrackingMiss describe_miss(const KinematicChain& chain, Continuation& cont, co
   m.local_reached =
       cont.follow(q, cont.fk(seed), p.targets[static_cast<size_t>(step)], &m.local_residual);
   m.local_jump = q.allFinite() ? (q - seed).cwiseAbs().maxCoeff() : 0.0;
+  m.near_solution =
+      cont.solution_near(seed, m.local_reached ? q : p.witness[static_cast<size_t>(step)],
+                         p.targets[static_cast<size_t>(step)], jump_target, m.near_jump);
+  m.chord_before = chord_before;
+  m.dead_end = !m.near_solution && chord_before == 0;
   return m;
 }
 
 struct Tally {
   std::vector<double> jumps;
   int paths = 0, steps = 0, failures = 0, branch_changes = 0, clean = 0;
-  int chord_branch_changes = 0, chord_clean = 0;
+  int chord_branch_changes = 0, chord_clean = 0, dead_ends = 0;
 };
 
 IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
@@ -307,6 +375,7 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
       int step = 0;
       VecX seed, answer;
       int attempts = 0;
+      int chord_before = 0;  // chord-rule branch changes before the step
     };
     std::optional<Worst> miss;
     VecX prev = p.witness.front();
@@ -317,10 +386,12 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
       ms.push_back(
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       if (!claimed || !check.ok(p.targets[k], q, s.tolerance)) {
-        if (fails++ == 0) miss = Worst{static_cast<int>(k), prev, VecX(), b.last_attempts};
+        if (fails++ == 0)
+          miss = Worst{static_cast<int>(k), prev, VecX(), b.last_attempts, chord_branches};
         continue;
       }
       const double jump = (q - prev).cwiseAbs().maxCoeff();
+      const int chord_before = chord_branches;
       if (jump > kBranchJump) {
         VecX follow = prev;
         const bool ok = cont.follow(follow, cont.fk(prev), p.targets[k]);
@@ -328,7 +399,8 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
         if (!cont.chord_follows(prev, q, cont.fk(prev), p.targets[k], settings.step_m, kChordRad))
           ++chord_branches;
       }
-      if (jump > worst && fails == 0) miss = Worst{static_cast<int>(k), prev, q, b.last_attempts};
+      if (jump > worst && fails == 0)
+        miss = Worst{static_cast<int>(k), prev, q, b.last_attempts, chord_before};
       worst = std::max(worst, jump);
       t.jumps.push_back(jump);
       all.jumps.push_back(jump);
@@ -339,8 +411,10 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
     const bool chord_clean = fails == 0 && chord_branches == 0 && worst <= jump_target;
     if (!clean && miss) {
       misses.push_back(describe_miss(chain, cont, p, miss->step, miss->seed,
-                                     miss->answer.size() ? &miss->answer : nullptr,
-                                     miss->attempts));
+                                     miss->answer.size() ? &miss->answer : nullptr, miss->attempts,
+                                     miss->chord_before, jump_target));
+      t.dead_ends += misses.back().dead_end ? 1 : 0;
+      all.dead_ends += misses.back().dead_end ? 1 : 0;
       misses.back().path = static_cast<int>(pi);
     }
     for (Tally* x : {&t, &all}) {
@@ -362,6 +436,7 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
   row.clean_paths = all.clean;
   row.chord_branch_changes = all.chord_branch_changes;
   row.chord_clean_paths = all.chord_clean;
+  row.dead_ends = all.dead_ends;
   row.misses = std::move(misses);
   row.worst_jump = percentile(all.jumps, 1.0, 0.0);
   row.p99_jump = percentile(all.jumps, 0.99, 0.0);
@@ -377,7 +452,7 @@ IkTrackingRow track(detail::BenchSolver& b, const KinematicChain& chain,
     if (t.paths == 0) continue;
     row.families.push_back({kFamilies[f], t.paths, t.steps, t.failures, t.branch_changes,
                             percentile(t.jumps, 1.0, 0.0), percentile(t.jumps, 0.99, 0.0), t.clean,
-                            t.chord_branch_changes, t.chord_clean});
+                            t.chord_branch_changes, t.chord_clean, t.dead_ends});
   }
   return row;
 }
@@ -461,6 +536,7 @@ std::string ik_tracking_json(const IkBenchSettings& a, const IkTrackingSettings&
                         {"clean_paths", row.clean_paths},
                         {"chord_branch_changes", row.chord_branch_changes},
                         {"chord_clean_paths", row.chord_clean_paths},
+                        {"dead_ends", row.dead_ends},
                         {"mean_ms", row.mean_ms},
                         {"p99_ms", row.p99_ms}};
     for (const auto& f : row.families)
@@ -473,7 +549,8 @@ std::string ik_tracking_json(const IkBenchSettings& a, const IkTrackingSettings&
                                {"p99_jump_rad", f.p99_jump},
                                {"clean_paths", f.clean_paths},
                                {"chord_branch_changes", f.chord_branch_changes},
-                               {"chord_clean_paths", f.chord_clean_paths}});
+                               {"chord_clean_paths", f.chord_clean_paths},
+                               {"dead_ends", f.dead_ends}});
     j["misses"] = nlohmann::json::array();
     for (const auto& m : row.misses)
       j["misses"].push_back({{"family", m.family},
@@ -490,7 +567,11 @@ std::string ik_tracking_json(const IkBenchSettings& a, const IkTrackingSettings&
                              {"attempts", m.attempts},
                              {"local_reached", m.local_reached},
                              {"local_residual", m.local_residual},
-                             {"local_jump_rad", m.local_jump}});
+                             {"local_jump_rad", m.local_jump},
+                             {"near_solution", m.near_solution},
+                             {"near_jump_rad", finite_or_null(m.near_jump)},
+                             {"chord_before", m.chord_before},
+                             {"dead_end", m.dead_end}});
     out["results"].push_back(j);
   }
   return out.dump(2) + "\n";
@@ -545,10 +626,21 @@ void print_ik_tracking_table(const IkTrackingSettings& t, const IkTrackingResult
             m.seed_limit, m.answer_limit);
       std::printf(
           "; seed: joint %d %.3g from its limit, witness %.3f rad away; local solve %s, "
-          "residual %.1e, step %.3f rad\n",
+          "residual %.1e, step %.3f rad; ",
           m.nearest_joint, m.nearest_limit, m.witness_jump, m.local_reached ? "reaches" : "misses",
           m.local_residual, m.local_jump);
+      if (m.near_solution)
+        std::printf("a solution %.3f rad from the seed\n", m.near_jump);
+      else
+        std::printf("no solution within %.3g rad of the seed%s\n", t.jump_target,
+                    m.dead_end ? ", a dead end" : "");
     }
+  for (const auto& row : r.rows)
+    if (!row.misses.empty())
+      std::printf(
+          "  %s: %d of %zu paths not clean are dead ends (the answers continuous up to a step "
+          "with no solution within %.3g rad of the seed)\n",
+          row.solver.c_str(), row.dead_ends, row.misses.size(), t.jump_target);
   for (const auto& s : r.skipped) std::printf("  skipped %s\n", s.c_str());
   std::printf(
       "  target: worst jump <= %.3g rad, no branch change, no failure (clean paths); chord_b, "

@@ -63,6 +63,7 @@ struct IkTrackingFamily {
   int clean_paths = 0;           ///< no failure, no branch change, every jump ≤ jump_target
   int chord_branch_changes = 0;  ///< branch changes by the chord rule
   int chord_clean_paths = 0;     ///< clean paths with branch changes by the chord rule
+  int dead_ends = 0;             ///< paths not clean whose worst step is a dead end (see below)
 };
 
 /// What happened at the worst step of a path that was not clean: where the jump (or the failure)
@@ -85,13 +86,27 @@ struct IkTrackingMiss {
   bool local_reached = false;   ///< the continuation from the seed met the pose within limits
   double local_residual = 0.0;  ///< its pose error, ∞-norm (m, rad)
   double local_jump = 0.0;      ///< its step, ∞-norm (rad)
+  /// Whether the pose at this step has any solution within `jump_target` (∞-norm) of the seed:
+  /// damped Newton descents held in that box around the seed, from the seed, the local solve's
+  /// end and 64 random points in the box. False: no such solution was found, so no solver
+  /// seeded there could have stepped within the target.
+  bool near_solution = false;
+  double near_jump = 0.0;  ///< the nearest solution found in that box (rad, ∞-norm; +inf: none)
+  int chord_before = 0;    ///< branch changes by the chord rule on this path before this step
+  /// A dead end: no solution within the target near the seed, and no branch change by the chord
+  /// rule before this step: the answers moved continuously onto a part of the solution set (past
+  /// a near-singular pose, along the self-motion) from which the path cannot be followed within
+  /// the target. The path admits a continuous solution (its witness); the answers' history does
+  /// not, and a solver that sees only the last answer cannot tell the parts apart when it enters.
+  bool dead_end = false;
 };
 
 /// One solver over every path.
 struct IkTrackingRow {
   std::string solver;
   int steps = 0, failures = 0, branch_changes = 0, clean_paths = 0, paths = 0;
-  int chord_branch_changes = 0, chord_clean_paths = 0;       ///< by the chord rule
+  int chord_branch_changes = 0, chord_clean_paths = 0;  ///< by the chord rule
+  int dead_ends = 0;  ///< paths not clean whose worst step is a dead end (IkTrackingMiss)
   double worst_jump = 0.0, p99_jump = 0.0, mean_jump = 0.0;  ///< rad, ∞-norm
   double mean_ms = 0.0, p99_ms = 0.0;
   std::vector<IkTrackingFamily> families;
