@@ -674,7 +674,7 @@ set_tests_properties(cli.ik_bench_tracking_chord_rule PROPERTIES LABELS "cli;fil
 add_test(NAME cli.ik_bench_tracking_misses COMMAND armkit ik-bench --urdf mega6 --base base_link
   --tip tool0 --track tracking --paths 1 --budget-ms 1 --solvers jt --quiet)
 set_tests_properties(cli.ik_bench_tracking_misses PROPERTIES LABELS "cli;files"
-  PASS_REGULAR_EXPRESSION "miss jt joint path 0 step 1: failure \\(attempts [0-9]+\\); seed: joint [0-9] [0-9.e-]+ from its limit, witness [0-9.]+ rad away; local solve reaches, residual [0-9.e+-]+, step [0-9.]+ rad; a solution [0-9.]+ rad from the seed.*jt: 0 of 1 paths not clean are dead ends")
+  PASS_REGULAR_EXPRESSION "miss jt joint path 0 step 1: failure \\(attempts [0-9]+\\); seed: joint [0-9] [0-9.e-]+ from its limit, witness [0-9.]+ rad away; local solve reaches, residual [0-9.e+-]+, step [0-9.]+ rad; a solution found [0-9.]+ rad from the seed.*jt: 0 of 1 paths not clean are dead ends")
 # A dead end: on the xArm6 the first joint path's answers leave the witness continuously at a
 # near-singular pose; 55 steps later the pose has no solution within 0.1 rad of the last answer.
 add_test(NAME cli.ik_bench_tracking_dead_end COMMAND ${CMAKE_COMMAND} -DARMKIT=$<TARGET_FILE:armkit>

@@ -344,6 +344,11 @@ IkTrackingMiss describe_miss(const KinematicChain& chain, Continuation& cont, co
   m.near_solution =
       cont.solution_near(seed, m.local_reached ? q : p.witness[static_cast<size_t>(step)],
                          p.targets[static_cast<size_t>(step)], jump_target, m.near_jump);
+  // The answer itself, when within the target, is such a solution (the descents may miss it).
+  if (answer && m.jump <= jump_target) {
+    m.near_jump = std::min(m.near_jump, (*answer - seed).cwiseAbs().maxCoeff());
+    m.near_solution = true;
+  }
   m.chord_before = chord_before;
   m.dead_end = !m.near_solution && chord_before == 0;
   return m;
@@ -630,7 +635,7 @@ void print_ik_tracking_table(const IkTrackingSettings& t, const IkTrackingResult
           m.nearest_joint, m.nearest_limit, m.witness_jump, m.local_reached ? "reaches" : "misses",
           m.local_residual, m.local_jump);
       if (m.near_solution)
-        std::printf("a solution %.3f rad from the seed\n", m.near_jump);
+        std::printf("a solution found %.3f rad from the seed\n", m.near_jump);
       else
         std::printf("no solution within %.3g rad of the seed%s\n", t.jump_target,
                     m.dead_end ? ", a dead end" : "");

@@ -91,8 +91,10 @@ struct IkTrackingMiss {
   /// end and 64 random points in the box. False: no such solution was found, so no solver
   /// seeded there could have stepped within the target.
   bool near_solution = false;
-  double near_jump = 0.0;  ///< the nearest solution found in that box (rad, ∞-norm; +inf: none)
-  int chord_before = 0;    ///< branch changes by the chord rule on this path before this step
+  /// The nearest solution found in that box, the answer included when within the target (rad,
+  /// ∞-norm; +inf: none). The descents find solutions, they do not minimize the distance.
+  double near_jump = 0.0;
+  int chord_before = 0;  ///< branch changes by the chord rule on this path before this step
   /// A dead end: no solution within the target near the seed, and no branch change by the chord
   /// rule before this step: the answers moved continuously onto a part of the solution set (past
   /// a near-singular pose, along the self-motion) from which the path cannot be followed within
