@@ -4,6 +4,7 @@
 // continuous joint path, which is what a tracked path needs: no other branch, no jump.
 
 #include <Eigen/Cholesky>
+#include <Eigen/SVD>
 #include <cmath>
 #include <limits>
 
@@ -26,6 +27,8 @@ constexpr double kConverged = 1e-11;    // pose error (2-norm) at which the last
 constexpr double kIntermediate = 1e-7;  // ...and one of a sub-step short of the target
 constexpr double kLimitMargin = 0.3;    // rad (m): a redundant arm's joints closer to a limit...
 constexpr double kAvoidStep = 0.002;    // ...move away from it along the self-motion by up to this
+constexpr int kReduceRounds = 4;        // self-motion rounds that shrink the largest joint move
+constexpr double kReduceAbove = 0.08;   // rad: a redundant arm's answer moving a joint more is reduced
 
 }  // namespace
 
@@ -122,6 +125,55 @@ void SeedContinuation::avoid_limits(VecX& q) {
       ws_.J * ws_.J.transpose() + 1e-10 * Eigen::Matrix<double, 6, 6>::Identity();
   dq_ = z_ - ws_.J.transpose() * A.ldlt().solve(ws_.J * z_);
   q = (q + kAvoidStep * dq_).cwiseMax(lo).cwiseMin(hi);
+}
+
+namespace {
+
+// The α in [-r, r] minimizing max_i |d_i + α v_i| (convex, piecewise linear): ternary search.
+double largest_move_minimizer(const VecX& d, const VecX& v, double r) {
+  auto f = [&](double a) { return (d + a * v).cwiseAbs().maxCoeff(); };
+  double a = -r, b = r;
+  for (int i = 0; i < 60; ++i) {
+    const double m1 = a + (b - a) / 3, m2 = b - (b - a) / 3;
+    if (f(m1) <= f(m2))
+      b = m2;
+    else
+      a = m1;
+  }
+  return 0.5 * (a + b);
+}
+
+}  // namespace
+
+void SeedContinuation::reduce_largest_move(const Pose& X_WT, const VecX& seed,
+                                           const IkSettings& settings, VecX& q, int& iterations) {
+  const int n = chain_->dof();
+  if (n <= 6 || (q - seed).cwiseAbs().maxCoeff() <= kReduceAbove) return;
+  const int cap = iterations + std::min(settings.max_iterations, kMaxIterations);
+  final_tolerance_ = std::min(settings.tolerance.minCoeff(), 1e-6);
+  for (int round = 0; round < kReduceRounds; ++round) {
+    const double before = (q - seed).cwiseAbs().maxCoeff();
+    jacobian(*chain_, ws_, q, JacobianFrame::kWorld);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(ws_.J, Eigen::ComputeFullV);
+    bool improved = false;
+    for (int k = 6; k < n; ++k) {
+      const VecX v = svd.matrixV().col(k);
+      d_ = q - seed;
+      const double a = largest_move_minimizer(d_, v, kMaxJointStep / v.cwiseAbs().maxCoeff());
+      trial_ = (q + a * v).cwiseMax(chain_->lower()).cwiseMin(chain_->upper());
+      if (!correct(X_WT, trial_, 1.0, iterations, cap)) continue;
+      forward_kinematics(*chain_, ws_, trial_);
+      if (!chain_->within_limits(trial_) ||
+          !within_tolerance(pose_error(X_WT, ws_.X_WT), settings.tolerance))
+        continue;
+      if ((trial_ - seed).cwiseAbs().maxCoeff() < (q - seed).cwiseAbs().maxCoeff() - 1e-9) {
+        q = trial_;
+        improved = true;
+      }
+      if (k + 1 < n) jacobian(*chain_, ws_, q, JacobianFrame::kWorld);
+    }
+    if (!improved || (q - seed).cwiseAbs().maxCoeff() > before - 1e-6) break;
+  }
 }
 
 bool SeedContinuation::follow(const Pose& X_WT, const VecX& seed, const IkSettings& settings,

@@ -76,6 +76,12 @@ class DefaultSolver final : public IkSolver {
       r.q = cont_q_;
       r.solutions = {cont_q_};
     }
+    if (r.solved() && !settings.accept) {
+      // A step of more than 0.05 rad on a redundant arm: the self-motion shrinks its largest
+      // joint move (the one a tracked path's jump is measured by).
+      continuation_.reduce_largest_move(X_WT, seed, settings, r.q, r.iterations);
+      r.solutions = {r.q};
+    }
     return r;
   }
 

@@ -62,6 +62,13 @@ class SeedContinuation {
   /// and the tolerance. Adds its Newton steps to `iterations`.
   bool follow(const Pose& X_WT, const VecX& seed, const IkSettings& settings, VecX& q,
               int& iterations);
+  /// After `applies`, a redundant arm whose answer q (a solution of X_WT) moves a joint more than
+  /// 0.08 rad from the seed: moves q along the self-motion so that its largest joint move from
+  /// the seed shrinks (a 1-D minimization along each null-space direction of the Jacobian, then
+  /// Newton corrections back onto the pose), while it stays within the limits and the tolerance.
+  /// Adds its Newton steps to `iterations`.
+  void reduce_largest_move(const Pose& X_WT, const VecX& seed, const IkSettings& settings, VecX& q,
+                           int& iterations);
 
  private:
   /// Newton corrections of q towards X; `done` the fraction of the motion X stands for.
@@ -74,7 +81,7 @@ class SeedContinuation {
   Pose X0_ = Pose::Identity();
   double dist_m_ = 0.0, dist_rad_ = 0.0, final_tolerance_ = 1e-6;
   Mat6X Jf_;
-  VecX dq_, trial_, sub_q_, free_, z_, start_;
+  VecX dq_, trial_, sub_q_, free_, z_, start_, d_;
 };
 
 /// A local method started from many points: the seed first, then uniform random configurations,

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
+
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -639,6 +641,57 @@ TEST(Ik, ContinuationTracksThroughASingularityWithoutJumps) {
   EXPECT_GE(paths, 40);
   EXPECT_LE(jumps[1], 1) << "paths with a step over 0.1 rad, of " << paths;
   EXPECT_LT(jumps[1], jumps[0]) << "without the continuation: " << jumps[0];
+}
+
+// A tracked step of more than 0.08 rad on a 7R arm: the answer is a local minimum of the largest
+// joint move along the self-motion (moving a little either way along the null space of the
+// Jacobian, then back onto the pose, does not shrink it). Before the self-motion reduction, 115 of
+// the 150 such steps could shrink that way.
+TEST(Ik, ALargeTrackedStepOfA7rArmHasTheSmallestLargestJointMove) {
+  const auto chain = chain_of(k7r);
+  auto dut = make_ik_solver("armkit", chain);
+  ChainWorkspace ws(*chain);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int large = 0, shrinkable = 0;
+  for (int k = 0; k < 400; ++k) {
+    const VecX seed = test::random_configuration(*chain, rng);
+    VecX d(7);
+    for (int i = 0; i < 7; ++i) d[i] = 0.04 * u(rng);
+    d[k % 7] = 0.1;
+    const VecX truth = seed + d;
+    if (!chain->within_limits(seed) || !chain->within_limits(truth)) continue;
+    IkSettings st;
+    st.seed_distance = IkSeedDistance::kLargestJointMove;
+    st.local_restarts = 12;
+    st.max_iterations = 20000;
+    st.budget_s = 60;
+    const Pose X = tree_fk(*chain, truth);
+    const Vec6 gap = pose_error(X, tree_fk(*chain, seed));
+    if (gap.head<3>().norm() > 0.05 || gap.tail<3>().norm() > 0.25) continue;  // not tracked
+    const IkResult r = dut->solve(X, seed, st);
+    ASSERT_TRUE(r.solved());
+    const double step = (r.q - seed).cwiseAbs().maxCoeff();
+    if (step <= 0.08) continue;
+    ++large;
+    jacobian(*chain, ws, r.q);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(ws.J, Eigen::ComputeFullV);
+    bool shrinks = false;
+    for (const double eps : {-0.01, 0.01}) {
+      VecX q = r.q + eps * svd.matrixV().col(6);
+      for (int it = 0; it < 20; ++it) {
+        jacobian(*chain, ws, q);
+        const Vec6 e = pose_error(X, ws.X_WT);
+        if (e.norm() < 1e-12) break;
+        q += ws.J.transpose() * (ws.J * ws.J.transpose()).ldlt().solve(e);
+      }
+      shrinks =
+          shrinks || (chain->within_limits(q) && (q - seed).cwiseAbs().maxCoeff() < step - 1e-4);
+    }
+    shrinkable += shrinks ? 1 : 0;
+  }
+  EXPECT_GE(large, 10);
+  EXPECT_EQ(shrinkable, 0) << "of " << large << " steps over 0.08 rad";
 }
 
 }  // namespace

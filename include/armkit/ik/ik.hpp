@@ -60,8 +60,10 @@ struct IkSettings {
   /// corrections, a sub-step halved while it does not converge or would move a joint more than
   /// 0.05 rad). Its answer is joined to the seed by a continuous joint path. The usual stages run
   /// as well, and the continuation's answer wins unless theirs is more than 0.01 rad nearer to the
-  /// seed (∞-norm). The analytic solver, where it applies, goes first all the same (it ranks every
-  /// branch). False: the usual stages only.
+  /// seed (∞-norm). On a redundant arm an answer that moves a joint more than 0.08 rad is then
+  /// moved along the self-motion to shrink its largest joint move (unless `accept` is set). The
+  /// analytic solver, where it applies, goes first all the same (it ranks every branch). False:
+  /// the usual stages only.
   bool continuation = true;
   /// Optional acceptance test of a solution (chain variables), e.g. "collision-free": when set, a
   /// solution counts only if it returns true; the numerical solvers then restart from new random
