@@ -77,7 +77,7 @@ class DefaultSolver final : public IkSolver {
       r.solutions = {cont_q_};
     }
     if (r.solved() && !settings.accept) {
-      // A step of more than 0.05 rad on a redundant arm: the self-motion shrinks its largest
+      // A step of more than 0.08 rad on a redundant arm: the self-motion shrinks its largest
       // joint move (the one a tracked path's jump is measured by).
       continuation_.reduce_largest_move(X_WT, seed, settings, r.q, r.iterations);
       r.solutions = {r.q};
