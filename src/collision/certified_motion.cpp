@@ -342,7 +342,7 @@ class Certifier {
         collision_detail::ChainMotion world;
         for (const auto& a : body.chain) add(world, a.joint);
         world.finish();
-        world.cap_for(X * body.bound.c, body.bound.r);
+        world.cap_for(c_.body_c[b], body.bound.r);
         c_.cert_motion[b] = world.in_frame(c_.X_BW[b], X.translation());
         c_.cert_turn[b] = world.S;
       }
@@ -590,7 +590,7 @@ class Certifier {
     const double body_growth = growth_of(body.bound);
     PlaneMotion plane;
     const Pose& X = c_.X_WB[b];
-    const Vec3 cb = X * body.bound.c;
+    const Vec3& cb = c_.body_c[b];
     const double rb = body.bound.r + pad_ + body_growth;
     for (const int o : body.objects) {
       const auto uo = static_cast<size_t>(o);
@@ -663,16 +663,16 @@ class Certifier {
     const auto& bb = d_.bodies[ib];
     const Pose& Xa = c_.X_WB[ia];
     const Pose& Xb = c_.X_WB[ib];
-    if (!collision_detail::spheres_overlap(Xa * ba.bound.c, ba.bound.r + pad_ + chain_growth,
-                                           Xb * bb.bound.c, bb.bound.r))
+    if (!collision_detail::spheres_overlap(c_.body_c[ia], ba.bound.r + pad_ + chain_growth,
+                                           c_.body_c[ib], bb.bound.r))
       return true;
     auto ma = collision_detail::ChainMotion{}.in_frame(Pose::Identity(), Vec3::Zero());
     auto mb = ma;
     if (tight_) {
       side[0].finish();
       side[1].finish();
-      side[0].cap_for(Xa * ba.bound.c, ba.bound.r);
-      side[1].cap_for(Xb * bb.bound.c, bb.bound.r);
+      side[0].cap_for(c_.body_c[ia], ba.bound.r);
+      side[1].cap_for(c_.body_c[ib], bb.bound.r);
       ma = side[0].in_frame(c_.X_BW[ia], Xa.translation());
       mb = side[1].in_frame(c_.X_BW[ib], Xb.translation());
     }
