@@ -104,7 +104,8 @@ void bind_trajectory_types(py::module_& m) {
       .def_property_readonly("coefficients", &CubicTrajectory::coefficients,
                              "dof x 4K, column 4k+p = a_p of segment k")
       .def_property_readonly("joint_names", &CubicTrajectory::joint_names)
-      .def("position_at", &CubicTrajectory::position_at, py::arg("t"))
+      .def("position_at", py::overload_cast<double>(&CubicTrajectory::position_at, py::const_),
+           py::arg("t"))
       .def(
           "evaluate",
           [](const CubicTrajectory& t, double time) {

@@ -82,9 +82,22 @@ void CubicTrajectory::evaluate(double t, Eigen::Ref<VecX> position, Eigen::Ref<V
 }
 
 VecX CubicTrajectory::position_at(double t) const {
-  VecX q(dof_), qd(dof_), qdd(dof_);
-  evaluate(t, q, qd, qdd);
+  VecX q(dof_);
+  position_at(t, q);
   return q;
+}
+
+void CubicTrajectory::position_at(double t, Eigen::Ref<VecX> position) const {
+  if (num_segments() == 0) {
+    position = hold_;
+    return;
+  }
+  t = std::clamp(t, 0.0, duration());
+  const int k = segment_at(t);
+  const double tau = t - knot_times_[k];
+  const auto c = coefficients_.middleCols(4 * k, 4);
+  for (int j = 0; j < dof_; ++j)
+    position[j] = c(j, 0) + tau * (c(j, 1) + tau * (c(j, 2) + tau * c(j, 3)));
 }
 
 namespace {

@@ -339,24 +339,14 @@ DenseKnots profile_knots(const CubicTrajectory& raw, const MatX& P, const VecX& 
 // overestimate the true distance, so the tolerance test is conservative. The raw samples are
 // taken once per set of new waypoints (RawSamples) and serve every dense curve through them.
 constexpr int kRawSamples = 9;
-// The position of t (the same operations as CubicTrajectory::evaluate, without the velocity
-// and acceleration) into q, dof entries.
-void position(const CubicTrajectory& c, double t, double* q) {
-  t = std::clamp(t, 0.0, c.duration());
-  const int k = c.segment_at(t);
-  const double tau = t - c.knot_times()[k];
-  const auto a = c.coefficients().middleCols(4 * k, 4);
-  for (int j = 0; j < c.dof(); ++j)
-    q[j] = a(j, 0) + tau * (a(j, 1) + tau * (a(j, 2) + tau * a(j, 3)));
-}
 struct RawSamples {
   MatX q;  // dof × (9 · segments)
   RawSamples(const CubicTrajectory& raw, const VecX& sigma)
       : q(raw.dof(), kRawSamples * (sigma.size() - 1)) {
     for (Eigen::Index i = 0; i + 1 < sigma.size(); ++i)
       for (int k = 0; k < kRawSamples; ++k)
-        position(raw, sigma[i] + (sigma[i + 1] - sigma[i]) * k / (kRawSamples - 1),
-                 q.col(kRawSamples * i + k).data());
+        raw.position_at(sigma[i] + (sigma[i + 1] - sigma[i]) * k / (kRawSamples - 1),
+                        q.col(kRawSamples * i + k));
   }
 };
 double deviation_from_raw(const CubicTrajectory& dense, const VecX& t2, const RawSamples& raw) {
@@ -365,7 +355,7 @@ double deviation_from_raw(const CubicTrajectory& dense, const VecX& t2, const Ra
   double dev = 0.0;
   for (Eigen::Index i = 0; i + 1 < t2.size(); ++i)
     for (double u : {0.25, 0.5, 0.75}) {
-      position(dense, t2[i] + u * (t2[i + 1] - t2[i]), a.data());
+      dense.position_at(t2[i] + u * (t2[i + 1] - t2[i]), a);
       // The nearest sample in the max norm; a sample is left as soon as one joint is at least
       // as far as the nearest so far (it cannot be nearer).
       double best = std::numeric_limits<double>::infinity();

@@ -63,6 +63,9 @@ class CubicTrajectory {
                 Eigen::Ref<VecX> acceleration) const;
   /// Position at time t (s), clamped; allocates the returned vector.
   [[nodiscard]] VecX position_at(double t) const;
+  /// Position at time t (s), clamped, into `position` (dof() entries): the position alone, no
+  /// velocity or acceleration, no allocation.
+  void position_at(double t, Eigen::Ref<VecX> position) const;
 
   /// Knot k's position, velocity and acceleration (left limit at the final knot), dof entries.
   [[nodiscard]] VecX knot_position(int k) const;
