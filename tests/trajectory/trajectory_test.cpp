@@ -725,6 +725,16 @@ TEST(Sampling, AnyRateAnalyticDerivatives) {
     VecX q(6), v(6), a(6);
     t.evaluate(tq, q, v, a);
     EXPECT_LT((fd - v).cwiseAbs().maxCoeff(), 1e-6);
+    // The position-only overload gives evaluate's position, bit for bit.
+    VecX p = VecX::Constant(6, -1.0);
+    t.position_at(tq, p);
+    EXPECT_EQ(p, q);
+  }
+  {  // clamped past the end, like evaluate
+    VecX p(6), q(6), v(6), a(6);
+    t.position_at(t.duration() + 1.0, p);
+    t.evaluate(t.duration() + 1.0, q, v, a);
+    EXPECT_EQ(p, q);
   }
   EXPECT_THROW((void)t.sample(0.0), InvalidArgument);
 }
